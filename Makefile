@@ -1,0 +1,42 @@
+# Anisophong: `make demo` renders the default scene, `make test` runs every check.
+# Both first install what is missing (`make deps`).
+SHELL := /bin/bash
+CARGO ?= cargo
+DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev glslang-dev spirv-tools
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+BIN := target/release/anisophong
+
+.PHONY: deps build demo grazing test fmt clippy unit
+
+deps:
+	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
+	fi
+	@command -v $(CARGO) >/dev/null || { echo "cargo not found: install Rust from https://rustup.rs"; exit 1; }
+	@$(CARGO) fmt --version >/dev/null 2>&1 || rustup component add rustfmt
+	@$(CARGO) clippy --version >/dev/null 2>&1 || rustup component add clippy
+
+build: deps
+	$(CARGO) build --release --workspace
+
+demo: build
+	@mkdir -p out
+	$(BIN) render teapot --mode gouraud --out out/teapot-gouraud.png --stats out/teapot-gouraud.json --frames 10
+	$(BIN) render teapot --mode phong --out out/teapot-phong.png --stats out/teapot-phong.json --frames 10
+	$(BIN) render teapot --mode aniso --samples 16 --out out/teapot-aniso.png --exr out/teapot-aniso.exr --stats out/teapot-aniso.json --frames 10
+	@echo "images: out/teapot-gouraud.png out/teapot-phong.png out/teapot-aniso.png (+ .json stats, out/teapot-aniso.exr)"
+
+grazing: build
+	@mkdir -p out
+	$(CARGO) run --release -q -p anisophong-samples --bin grazing -- --out docs/grazing.png --frames 20
+
+fmt:
+	$(CARGO) fmt --all -- --check
+
+clippy:
+	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
+
+test: deps fmt clippy
+	ANISOPHONG_VALIDATION=1 $(CARGO) test --release --workspace

@@ -1,0 +1,248 @@
+//! Triangle meshes: OBJ loading (tobj), vertex normals the paper's way, and validation.
+use std::path::Path;
+
+use glam::DVec3;
+
+use crate::error::{EngineError, Result};
+
+/// An indexed triangle mesh. `position_ids` names the geometric position each vertex stands
+/// on, so that vertices split only by their normals (seams) still count as one point for
+/// watertightness and normal averaging.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub positions: Vec<DVec3>,
+    pub normals: Vec<DVec3>,
+    pub position_ids: Vec<u32>,
+    pub indices: Vec<[u32; 3]>,
+}
+
+/// Upper bound on what a mesh may hold (vertices or triangles), checked before allocating.
+pub const MAX_ELEMENTS: usize = 1 << 26;
+
+impl Mesh {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Area-weighted vertex normals: each vertex gets the sum of the (unnormalised, so
+    /// area-weighted) face normals of the triangles around its position, normalised. This is
+    /// the paper's "average of the normals of the adjacent faces", weighted by area so that a
+    /// finely tessellated side does not outvote a large face.
+    pub fn compute_normals(&mut self) {
+        let ids = self
+            .position_ids
+            .iter()
+            .map(|&i| i as usize)
+            .max()
+            .map_or(0, |m| m + 1);
+        let mut sums = vec![DVec3::ZERO; ids];
+        for t in &self.indices {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let n = (b - a).cross(c - a);
+            for &v in t {
+                sums[self.position_ids[v as usize] as usize] += n;
+            }
+        }
+        self.normals = self
+            .position_ids
+            .iter()
+            .map(|&id| sums[id as usize].try_normalize().unwrap_or(DVec3::Z))
+            .collect();
+    }
+
+    /// Load an OBJ file. Quads and polygons are triangulated (fans); positions are shared
+    /// between faces; `vn` normals are used (renormalised) where every face vertex has one,
+    /// otherwise all normals are computed with [`Mesh::compute_normals`].
+    pub fn load_obj(path: &Path) -> Result<Mesh> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            EngineError::Scene(format!("{}: cannot read mesh: {e}", path.display()))
+        })?;
+        prescan_obj(path, &text)?;
+        let opts = tobj::LoadOptions {
+            triangulate: true,
+            single_index: false,
+            ignore_points: true,
+            ignore_lines: true,
+        };
+        let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &opts, |_| {
+            Err(tobj::LoadError::OpenFileFailed)
+        })
+        .map_err(|e| {
+            EngineError::Scene(format!("{}: not a valid OBJ file: {e}", path.display()))
+        })?;
+
+        let mut mesh = Mesh::default();
+        let mut all_have_normals = true;
+        let mut key_to_vertex = std::collections::HashMap::new();
+        for model in &models {
+            let m = &model.mesh;
+            let base_pos = mesh_position_base(&mesh);
+            let has_normals = !m.normals.is_empty() && m.normal_indices.len() == m.indices.len();
+            all_have_normals &= has_normals;
+            for tri in 0..m.indices.len() / 3 {
+                let mut out = [0u32; 3];
+                for (k, slot) in out.iter_mut().enumerate() {
+                    let corner = tri * 3 + k;
+                    let p = m.indices[corner] as usize;
+                    let n = if has_normals {
+                        m.normal_indices[corner] as usize
+                    } else {
+                        usize::MAX
+                    };
+                    let key = (model as *const _ as usize, p, n);
+                    let v = *key_to_vertex.entry(key).or_insert_with(|| {
+                        let pos = DVec3::new(
+                            m.positions[3 * p] as f64,
+                            m.positions[3 * p + 1] as f64,
+                            m.positions[3 * p + 2] as f64,
+                        );
+                        let nrm = if has_normals {
+                            DVec3::new(
+                                m.normals[3 * n] as f64,
+                                m.normals[3 * n + 1] as f64,
+                                m.normals[3 * n + 2] as f64,
+                            )
+                        } else {
+                            DVec3::ZERO
+                        };
+                        mesh.positions.push(pos);
+                        mesh.normals.push(nrm);
+                        mesh.position_ids.push((base_pos + p) as u32);
+                        (mesh.positions.len() - 1) as u32
+                    });
+                    *slot = v;
+                }
+                mesh.indices.push(out);
+            }
+        }
+        if mesh.indices.is_empty() {
+            return Err(EngineError::Scene(format!(
+                "{}: the mesh has no faces",
+                path.display()
+            )));
+        }
+        compact_position_ids(&mut mesh);
+        let mut zero_normals = 0;
+        if all_have_normals {
+            for n in &mut mesh.normals {
+                match n.try_normalize() {
+                    Some(u) => *n = u,
+                    None => zero_normals += 1,
+                }
+            }
+        }
+        if !all_have_normals || zero_normals > 0 {
+            if zero_normals > 0 {
+                log::warn!(
+                    "{}: {zero_normals} zero-length normal(s) in the file; all vertex normals \
+                     recomputed from the faces",
+                    path.display()
+                );
+            }
+            mesh.compute_normals();
+        }
+        Ok(mesh)
+    }
+
+    /// Check that the mesh is usable: finite numbers, indices in range, at least one face.
+    pub fn validate(&self, what: &str) -> Result<()> {
+        if self.indices.is_empty() {
+            return Err(EngineError::Scene(format!("{what}: the mesh has no faces")));
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            return Err(EngineError::Scene(format!(
+                "{what}: vertex {i} has a non-finite coordinate"
+            )));
+        }
+        let n = self.positions.len() as u32;
+        if self.indices.iter().flatten().any(|&i| i >= n) {
+            return Err(EngineError::Scene(format!(
+                "{what}: a face index is out of range"
+            )));
+        }
+        Ok(())
+    }
+}
+
+fn mesh_position_base(mesh: &Mesh) -> usize {
+    mesh.position_ids
+        .iter()
+        .map(|&i| i as usize + 1)
+        .max()
+        .unwrap_or(0)
+}
+
+/// Renumber position ids densely (0..n) in order of first use.
+fn compact_position_ids(mesh: &mut Mesh) {
+    let mut map = std::collections::HashMap::new();
+    for id in &mut mesh.position_ids {
+        let next = map.len() as u32;
+        *id = *map.entry(*id).or_insert(next);
+    }
+}
+
+/// A line-by-line check of an OBJ file for what tobj reports without a line number:
+/// non-finite numbers in `v`/`vn`, face indices out of range, and absurd sizes.
+fn prescan_obj(path: &Path, text: &str) -> Result<()> {
+    let err = |line: usize, msg: String| {
+        EngineError::Scene(format!("{}:{}: {msg}", path.display(), line + 1))
+    };
+    let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
+    for (ln, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let Some(tag) = words.next() else { continue };
+        match tag {
+            "v" | "vn" | "vt" => {
+                for w in words.clone().take(if tag == "vt" { 2 } else { 3 }) {
+                    match w.parse::<f64>() {
+                        Ok(x) if x.is_finite() => {}
+                        Ok(_) => {
+                            return Err(err(ln, format!("non-finite number '{w}' in '{tag}'")))
+                        }
+                        Err(_) => return Err(err(ln, format!("'{w}' is not a number"))),
+                    }
+                }
+                match tag {
+                    "v" => nv += 1,
+                    "vn" => nvn += 1,
+                    _ => nvt += 1,
+                }
+            }
+            "f" => {
+                let mut corners = 0;
+                for w in words {
+                    corners += 1;
+                    for (slot, part) in w.split('/').enumerate() {
+                        if part.is_empty() {
+                            continue;
+                        }
+                        let count = [nv, nvt, nvn].get(slot).copied().unwrap_or(0);
+                        let idx: i64 = part.parse().map_err(|_| {
+                            err(ln, format!("face index '{part}' is not an integer"))
+                        })?;
+                        let ok = (idx > 0 && idx as usize <= count)
+                            || (idx < 0 && idx.unsigned_abs() as usize <= count);
+                        if !ok {
+                            let kind = ["vertex", "texture", "normal"][slot.min(2)];
+                            return Err(err(
+                                ln,
+                                format!("face {kind} index {idx} is out of range (1..={count})"),
+                            ));
+                        }
+                    }
+                }
+                if corners < 3 {
+                    return Err(err(
+                        ln,
+                        format!("a face needs at least 3 vertices, got {corners}"),
+                    ));
+                }
+            }
+            _ => {}
+        }
+        if nv > MAX_ELEMENTS {
+            return Err(err(ln, format!("more than {MAX_ELEMENTS} vertices")));
+        }
+    }
+    Ok(())
+}

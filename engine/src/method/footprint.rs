@@ -1,0 +1,148 @@
+//! The pixel's footprint on the triangle's plane, in f64 (twin of
+//! shaders/include/footprint.glsl). A screen point s (pixels) sees the plane point
+//! P(s) = t(s) d(s) with d(s) the view-space ray and t = (nh.A) / (nh.d).
+use glam::{DVec2, DVec3};
+
+/// The image and its view-space ray scale: a ray through pixel position s is
+/// (sx (2 s.x / w - 1), -sy (2 s.y / h - 1), -1).
+#[derive(Clone, Copy, Debug)]
+pub struct Screen {
+    pub width: f64,
+    pub height: f64,
+    pub sx: f64,
+    pub sy: f64,
+}
+
+impl Screen {
+    pub fn ray(&self, s: DVec2) -> DVec3 {
+        DVec3::new(
+            self.sx * (2.0 * s.x / self.width - 1.0),
+            -self.sy * (2.0 * s.y / self.height - 1.0),
+            -1.0,
+        )
+    }
+}
+
+/// Exact back-projection of screen point `s` onto the plane through `a` with unit normal
+/// `nh`. Guards as in the shader: a ray (nearly) parallel to the plane, or one that meets it
+/// behind the eye or beyond 1e30, gives `None` (the sample is dropped).
+pub fn backproject(screen: &Screen, s: DVec2, a: DVec3, nh: DVec3) -> Option<DVec3> {
+    let d = screen.ray(s);
+    let nd = nh.dot(d);
+    if nd.abs() < 1e-7 * d.length() {
+        return None;
+    }
+    let t = nh.dot(a) / nd;
+    if t.is_nan() || t <= 0.0 || t > 1e30 {
+        return None;
+    }
+    Some(d * t)
+}
+
+/// dP/ds at the pixel centre s0 with plane point p0: columns d/dx, d/dy.
+pub fn plane_jacobian(screen: &Screen, s0: DVec2, p0: DVec3, nh: DVec3) -> [DVec3; 2] {
+    let d = screen.ray(s0);
+    let t = -p0.z;
+    let ddx = DVec3::new(2.0 * screen.sx / screen.width, 0.0, 0.0);
+    let ddy = DVec3::new(0.0, -2.0 * screen.sy / screen.height, 0.0);
+    let mut nd = nh.dot(d);
+    // Guard (as in the shader): keep the grazing centre ray's nh.d away from 0.
+    if nd.abs() < 1e-20 {
+        nd = if nd < 0.0 { -1e-20 } else { 1e-20 };
+    }
+    [
+        (ddx - d * (nh.dot(ddx) / nd)) * t,
+        (ddy - d * (nh.dot(ddy) / nd)) * t,
+    ]
+}
+
+/// dc/ds (columns d/dx, d/dy; components c1, c2, c3): c_i has gradient n x (Pk - Pj) / |n|^2.
+pub fn barycentric_jacobian(dp: [DVec3; 2], a: DVec3, b: DVec3, c: DVec3) -> [DVec3; 2] {
+    let n = (b - a).cross(c - a);
+    let inv = 1.0 / n.length_squared();
+    let g = [
+        n.cross(c - b) * inv,
+        n.cross(a - c) * inv,
+        n.cross(b - a) * inv,
+    ];
+    dp.map(|col| DVec3::new(g[0].dot(col), g[1].dot(col), g[2].dot(col)))
+}
+
+/// The footprint ellipse's semi-axes (pixels of radius r -> plane units): the singular
+/// values of dP/ds times r. Their ratio is the footprint's anisotropy.
+pub fn ellipse_axes(dp: [DVec3; 2], r: f64) -> (f64, f64) {
+    let (a, b, c) = (dp[0].dot(dp[0]), dp[0].dot(dp[1]), dp[1].dot(dp[1]));
+    let mean = 0.5 * (a + c);
+    let dev = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    ((mean + dev).sqrt() * r, (mean - dev).max(0.0).sqrt() * r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::method::barycentric;
+
+    fn screen() -> Screen {
+        Screen {
+            width: 64.0,
+            height: 48.0,
+            sx: 0.55,
+            sy: 0.41,
+        }
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences_of_exact_backprojection() {
+        let sc = screen();
+        let (a, b, c) = (
+            DVec3::new(-1.0, -0.5, -2.0),
+            DVec3::new(1.5, -0.4, -4.0),
+            DVec3::new(0.2, 1.0, -3.0),
+        );
+        let nh = (b - a).cross(c - a).normalize();
+        let s0 = DVec2::new(30.5, 20.5);
+        let p0 = backproject(&sc, s0, a, nh).unwrap();
+        let dp = plane_jacobian(&sc, s0, p0, nh);
+        let dc = barycentric_jacobian(dp, a, b, c);
+        let h = 1e-4;
+        for (k, e) in [DVec2::X, DVec2::Y].into_iter().enumerate() {
+            let pp = backproject(&sc, s0 + e * h, a, nh).unwrap();
+            let pm = backproject(&sc, s0 - e * h, a, nh).unwrap();
+            let fd = (pp - pm) / (2.0 * h);
+            assert!((fd - dp[k]).length() < 1e-7 * fd.length().max(1.0));
+            let cfd =
+                (barycentric::signed(pp, a, b, c) - barycentric::signed(pm, a, b, c)) / (2.0 * h);
+            assert!((cfd - dc[k]).length() < 1e-7, "{cfd:?} vs {:?}", dc[k]);
+            // The coordinates sum to 1, so their derivatives sum to 0.
+            assert!(dc[k].element_sum().abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn backprojection_guards_drop_rays_that_miss() {
+        let sc = screen();
+        // A plane seen exactly edge-on: every ray runs inside it or parallel.
+        let a = DVec3::new(0.0, -1.0, -2.0);
+        assert!(backproject(&sc, DVec2::new(32.0, 40.0), a, DVec3::Y).is_some());
+        // A ray pointing above the horizon of the floor plane y = -1 never meets it (t < 0).
+        assert!(backproject(&sc, DVec2::new(32.0, 1.0), a, DVec3::Y).is_none());
+        // Parallel: plane x = 0 and a ray in it.
+        assert!(backproject(
+            &sc,
+            DVec2::new(32.0, 10.0),
+            DVec3::new(0.0, 0.0, -1.0),
+            DVec3::X
+        )
+        .is_none());
+    }
+
+    #[test]
+    fn axes_of_a_grazing_footprint_are_elongated() {
+        let sc = screen();
+        let a = DVec3::new(0.0, -1.0, -2.0);
+        let s0 = DVec2::new(32.0, 25.0);
+        let p0 = backproject(&sc, s0, a, DVec3::Y).unwrap();
+        let (major, minor) = ellipse_axes(plane_jacobian(&sc, s0, p0, DVec3::Y), 1.0);
+        assert!(major / minor > 10.0, "{major} {minor}");
+    }
+}

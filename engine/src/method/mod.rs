@@ -1,0 +1,13 @@
+//! The paper's method in f64, formula by formula; the CPU twins of the shaders:
+//! - [`normal_field`]: formula (2) (shaders/include/normal_field.glsl)
+//! - [`enlarged_triangle`]: formulas (4) and (5) (shaders/enlarged_triangle.geom)
+//! - [`barycentric`]: the inside test (3), robust and the paper's side-length form
+//! - [`footprint`]: the pixel's footprint on the plane, Jacobian and exact
+//! - [`pattern`]: sample placement in the disk
+//! - [`pixel`]: the per-pixel algorithm that puts them together
+pub mod barycentric;
+pub mod enlarged_triangle;
+pub mod footprint;
+pub mod normal_field;
+pub mod pattern;
+pub mod pixel;

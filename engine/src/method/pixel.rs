@@ -1,0 +1,162 @@
+//! The per-pixel algorithm (METHOD.md), in f64: K samples in the footprint ellipse, the edge
+//! policy's inside test (3) and normal field (2), shading (1), average. Twin of
+//! shaders/anisotropic.frag, decision for decision.
+use glam::{DVec2, DVec3};
+
+use super::barycentric;
+use super::enlarged_triangle::{enlarged_normals, enlarged_triangle, to_enlarged};
+use super::footprint::{backproject, barycentric_jacobian, plane_jacobian, Screen};
+use super::normal_field::{unit_normal, QuadraticField};
+use super::pattern::{disk_sample, pixel_rotation};
+use crate::options::{Bary, Edge, Footprint, Normals, Pattern, ShadingOptions};
+use crate::scene::Material;
+use crate::shading::{shade, ViewLight};
+
+/// A triangle in view space with everything the geometry stage would emit.
+#[derive(Clone, Copy, Debug)]
+pub struct PreparedTriangle {
+    pub p: [DVec3; 3],
+    /// (B - A) x (C - A).
+    pub n: DVec3,
+    /// Unit face normal on the side of the vertex normals.
+    pub face: DVec3,
+    pub field: QuadraticField,
+    pub pe: [DVec3; 3],
+    pub field_e: QuadraticField,
+}
+
+impl PreparedTriangle {
+    pub fn new(p: [DVec3; 3], normals: [DVec3; 3]) -> PreparedTriangle {
+        let nv = normals.map(|n| n.normalize_or(DVec3::Z));
+        let n = (p[1] - p[0]).cross(p[2] - p[0]);
+        // Guard (as in the geometry stage): a zero-area triangle uses the mean vertex normal.
+        let mut face = n
+            .try_normalize()
+            .unwrap_or_else(|| unit_normal(nv[0] + nv[1] + nv[2], nv[0]));
+        if face.dot(nv[0] + nv[1] + nv[2]) < 0.0 {
+            face = -face;
+        }
+        PreparedTriangle {
+            p,
+            n,
+            face,
+            field: QuadraticField::new(nv, face),
+            pe: enlarged_triangle(p),
+            field_e: QuadraticField::new(enlarged_normals(nv), face),
+        }
+    }
+
+    fn field(&self, f: &QuadraticField, c: DVec3, normals: Normals) -> DVec3 {
+        match normals {
+            Normals::Quadratic => f.quadratic(c),
+            Normals::Linear => f.linear(c),
+        }
+    }
+
+    /// The edge policy at plane point `p` with signed coordinates `c` over ABC: `Some(N)`
+    /// (not normalised) if the sample survives the inside test.
+    pub fn normal_at(&self, p: DVec3, c: DVec3, o: &ShadingOptions) -> Option<DVec3> {
+        let inside = |c: DVec3| match o.bary {
+            Bary::Robust => barycentric::inside_robust(c, o.bary_eps),
+            Bary::Paper => barycentric::inside_paper(c, o.bary_eps),
+        };
+        if o.edge != Edge::Enlarged {
+            let ca = match o.bary {
+                Bary::Robust => c,
+                Bary::Paper => barycentric::paper(p, self.p[0], self.p[1], self.p[2]),
+            };
+            let in_abc = inside(ca);
+            if in_abc || o.edge == Edge::Clip {
+                return in_abc.then(|| self.field(&self.field, ca, o.normals));
+            }
+        }
+        let ce = match o.bary {
+            Bary::Robust => to_enlarged(c),
+            Bary::Paper => barycentric::paper(p, self.pe[0], self.pe[1], self.pe[2]),
+        };
+        inside(ce).then(|| self.field(&self.field_e, ce, o.normals))
+    }
+
+    /// The normal the pixel centre falls back to when no sample survives.
+    pub fn centre_normal(&self, c0: DVec3, o: &ShadingOptions) -> DVec3 {
+        if o.edge == Edge::Enlarged {
+            self.field(&self.field_e, to_enlarged(c0), o.normals)
+        } else {
+            self.field(&self.field, c0, o.normals)
+        }
+    }
+}
+
+/// Shading context of one object.
+pub struct ShadeContext<'a> {
+    pub material: &'a Material,
+    pub ambient: DVec3,
+    pub lights: &'a [ViewLight],
+    pub screen: Screen,
+}
+
+/// The colour of pixel (x, y) whose centre s0 = (x + 0.5, y + 0.5) hits `tri` at signed
+/// coordinates `c0`.
+pub fn shade_pixel(
+    tri: &PreparedTriangle,
+    c0: DVec3,
+    pixel: (u32, u32),
+    o: &ShadingOptions,
+    ctx: &ShadeContext<'_>,
+) -> DVec3 {
+    let k = o.effective_samples();
+    let s0 = DVec2::new(pixel.0 as f64 + 0.5, pixel.1 as f64 + 0.5);
+    let [a, b, c] = tri.p;
+    let p0 = a * c0.x + b * c0.y + c * c0.z;
+    let (dp, dc) = if o.footprint == Footprint::Jacobian && k > 1 {
+        let dp = plane_jacobian(&ctx.screen, s0, p0, tri.face);
+        (dp, barycentric_jacobian(dp, a, b, c))
+    } else {
+        ([DVec3::ZERO; 2], [DVec3::ZERO; 2])
+    };
+    let rotation = if o.pattern == Pattern::Rotated {
+        pixel_rotation(pixel.0, pixel.1)
+    } else {
+        0.0
+    };
+    let mut sum = DVec3::ZERO;
+    let mut count = 0u32;
+    for i in 0..k {
+        let off = disk_sample(i, k, rotation) * o.radius;
+        let (p, cs) = if k == 1 {
+            (p0, c0)
+        } else if o.footprint == Footprint::Jacobian {
+            (
+                p0 + dp[0] * off.x + dp[1] * off.y,
+                c0 + dc[0] * off.x + dc[1] * off.y,
+            )
+        } else {
+            match backproject(&ctx.screen, s0 + off, a, tri.face) {
+                Some(p) => (p, barycentric::signed(p, a, b, c)),
+                None => continue,
+            }
+        };
+        let Some(n) = tri.normal_at(p, cs, o) else {
+            continue;
+        };
+        sum += shade(
+            p,
+            unit_normal(n, tri.face),
+            ctx.material,
+            ctx.ambient,
+            ctx.lights,
+        );
+        count += 1;
+    }
+    if count == 0 {
+        let n = tri.centre_normal(c0, o);
+        return shade(
+            p0,
+            unit_normal(n, tri.face),
+            ctx.material,
+            ctx.ambient,
+            ctx.lights,
+        );
+    }
+    sum / count as f64
+}

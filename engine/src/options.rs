@@ -1,0 +1,160 @@
+//! Render modes and the method's options. Each option maps to a specialization constant (see
+//! shaders/anisotropic.frag) or a push constant; none needs its own shader copy.
+use serde::Serialize;
+
+use crate::error::{EngineError, Result};
+
+macro_rules! choice {
+    ($(#[$m:meta])* $name:ident { $($(#[$vm:meta])* $var:ident = $s:literal),+ $(,)? }) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+        #[serde(rename_all = "lowercase")]
+        pub enum $name { $($(#[$vm])* $var),+ }
+        impl $name {
+            pub const ALL: &'static [$name] = &[$($name::$var),+];
+            pub fn name(self) -> &'static str { match self { $($name::$var => $s),+ } }
+        }
+        impl std::str::FromStr for $name {
+            type Err = EngineError;
+            fn from_str(s: &str) -> Result<$name> {
+                match s { $($s => Ok($name::$var),)+ _ => Err(EngineError::Options(format!(
+                    "unknown {} '{}'; expected one of: {}", stringify!($name).to_lowercase(), s,
+                    [$($s),+].join(", ")))) }
+            }
+        }
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result { f.write_str(self.name()) }
+        }
+    };
+}
+
+choice!(
+    /// The shading method.
+    Mode { Gouraud = "gouraud", Phong = "phong", Aniso = "aniso" }
+);
+choice!(
+    /// The normal field: linear interpolation, or the quadratic field of formula (2).
+    Normals { Linear = "linear", Quadratic = "quadratic" }
+);
+choice!(
+    /// Where the normal field is defined and where samples are rejected (METHOD.md).
+    Edge {
+        /// Field (2) on ABC; samples outside ABC rejected.
+        Clip = "clip",
+        /// The paper literally: field, coordinates and test on the enlarged triangle.
+        Enlarged = "enlarged",
+        /// Field (2) inside ABC, the enlarged field outside it, rejected outside A'B'C'.
+        Hybrid = "hybrid"
+    }
+);
+choice!(
+    /// How a footprint sample finds its plane point.
+    Footprint { Jacobian = "jacobian", Exact = "exact" }
+);
+choice!(
+    /// Sample placement in the disk.
+    Pattern { Spiral = "spiral", Rotated = "rotated" }
+);
+choice!(
+    /// Barycentric form of the inside test (3).
+    Bary { Robust = "robust", Paper = "paper" }
+);
+
+/// Largest supported sample count K.
+pub const MAX_SAMPLES: u32 = 64;
+
+/// Everything that selects how a frame is shaded.
+#[derive(Clone, Debug, Serialize)]
+pub struct ShadingOptions {
+    pub mode: Mode,
+    pub normals: Normals,
+    pub samples: u32,
+    pub edge: Edge,
+    pub footprint: Footprint,
+    pub pattern: Pattern,
+    /// Footprint disk radius in pixels (default 1/sqrt(pi): the disk with the pixel's area).
+    pub radius: f64,
+    pub bary: Bary,
+    /// Epsilon of the inside test.
+    pub bary_eps: f64,
+    /// Subdivision depth limit (0 turns the pre-pass off).
+    pub max_subdiv: u32,
+}
+
+impl ShadingOptions {
+    pub fn new(mode: Mode) -> ShadingOptions {
+        ShadingOptions {
+            mode,
+            normals: if mode == Mode::Aniso {
+                Normals::Quadratic
+            } else {
+                Normals::Linear
+            },
+            samples: if mode == Mode::Aniso { 16 } else { 1 },
+            edge: Edge::Clip,
+            footprint: Footprint::Jacobian,
+            pattern: Pattern::Spiral,
+            radius: 1.0 / std::f64::consts::PI.sqrt(),
+            bary: Bary::Robust,
+            bary_eps: 1e-5,
+            max_subdiv: 4,
+        }
+    }
+
+    /// Whether this mode runs the footprint pipeline (geometry stage + anisotropic.frag).
+    /// Phong with the quadratic field is that pipeline with one sample at the pixel centre.
+    pub fn uses_footprint_pipeline(&self) -> bool {
+        self.mode == Mode::Aniso || (self.mode == Mode::Phong && self.normals == Normals::Quadratic)
+    }
+
+    /// The sample count the shader runs (1 for Phong).
+    pub fn effective_samples(&self) -> u32 {
+        if self.mode == Mode::Aniso {
+            self.samples
+        } else {
+            1
+        }
+    }
+
+    /// Whether the subdivision rule applies: any mode that evaluates formula (2) or the
+    /// enlarged triangle.
+    pub fn subdivides(&self) -> bool {
+        self.uses_footprint_pipeline() && self.max_subdiv > 0
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        if self.mode == Mode::Gouraud && self.normals == Normals::Quadratic {
+            return Err(EngineError::Options(
+                "--normals quadratic needs a per-pixel mode (phong or aniso); gouraud shades \
+                 at the vertices"
+                    .into(),
+            ));
+        }
+        if !(1..=MAX_SAMPLES).contains(&self.samples) {
+            return Err(EngineError::Options(format!(
+                "--samples {} is out of range; K must be from 1 to {MAX_SAMPLES}",
+                self.samples
+            )));
+        }
+        if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= 64.0) {
+            return Err(EngineError::Options(format!(
+                "--radius {} is out of range; it must be in (0, 64] pixels",
+                self.radius
+            )));
+        }
+        if !(self.bary_eps.is_finite() && (0.0..0.5).contains(&self.bary_eps)) {
+            return Err(EngineError::Options(format!(
+                "--bary-eps {} is out of range; it must be in [0, 0.5)",
+                self.bary_eps
+            )));
+        }
+        if self.max_subdiv > 8 {
+            return Err(EngineError::Options(format!(
+                "--max-subdiv {} is out of range; at most 8 (each level can multiply the \
+                 triangle count by 4)",
+                self.max_subdiv
+            )));
+        }
+        Ok(())
+    }
+}

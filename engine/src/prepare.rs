@@ -1,0 +1,86 @@
+//! A scene made ready for one render: image size fixed, the subdivision pre-pass run where the
+//! mode needs it, the view matrix computed. Shared by the GPU renderer and the CPU reference
+//! so that both see exactly the same triangles.
+use std::sync::Arc;
+
+use glam::{DMat4, DVec3};
+
+use crate::error::{EngineError, Result};
+use crate::options::ShadingOptions;
+use crate::scene::{Camera, Light, Object, Scene, MAX_IMAGE_SIDE};
+use crate::subdivide::{subdivide, SubdivStats};
+
+#[derive(Clone, Debug)]
+pub struct PreparedScene {
+    pub width: u32,
+    pub height: u32,
+    pub camera: Camera,
+    pub view: DMat4,
+    pub ambient: DVec3,
+    pub lights: Vec<Light>,
+    pub objects: Vec<Object>,
+    pub subdiv: SubdivStats,
+}
+
+impl PreparedScene {
+    pub fn triangle_count(&self) -> usize {
+        self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
+    }
+}
+
+/// Prepare `scene` for `opts`; `size` overrides the scene's image size.
+pub fn prepare(
+    scene: &Scene,
+    opts: &ShadingOptions,
+    size: Option<(u32, u32)>,
+) -> Result<Arc<PreparedScene>> {
+    opts.validate()?;
+    let (width, height) = size.unwrap_or((scene.width, scene.height));
+    for (name, v) in [("--width", width), ("--height", height)] {
+        if v == 0 || v > MAX_IMAGE_SIDE {
+            return Err(EngineError::Options(format!(
+                "{name} {v} is out of range; it must be from 1 to {MAX_IMAGE_SIDE}"
+            )));
+        }
+    }
+    let mut subdiv = SubdivStats {
+        input_triangles: scene.triangle_count(),
+        ..Default::default()
+    };
+    let mut objects = scene.objects.clone();
+    if opts.subdivides() {
+        let mut done: Vec<(
+            *const crate::mesh::Mesh,
+            Arc<crate::mesh::Mesh>,
+            SubdivStats,
+        )> = Vec::new();
+        for o in &mut objects {
+            let key = Arc::as_ptr(&o.mesh);
+            let (mesh, s) = match done.iter().find(|(k, _, _)| *k == key) {
+                Some((_, m, s)) => (m.clone(), *s),
+                None => {
+                    let (m, s) = subdivide(&o.mesh, opts.max_subdiv);
+                    let m = Arc::new(m);
+                    done.push((key, m.clone(), s));
+                    (m, s)
+                }
+            };
+            subdiv.split_triangles += s.split_triangles;
+            subdiv.unresolved += s.unresolved;
+            subdiv.levels = subdiv.levels.max(s.levels);
+            o.mesh = mesh;
+        }
+    }
+    let mut prepared = PreparedScene {
+        width,
+        height,
+        camera: scene.camera.clone(),
+        view: scene.camera.view(),
+        ambient: scene.ambient,
+        lights: scene.lights.clone(),
+        objects,
+        subdiv,
+    };
+    prepared.subdiv.output_triangles = prepared.triangle_count();
+    Ok(Arc::new(prepared))
+}

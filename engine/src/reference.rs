@@ -1,0 +1,342 @@
+//! The CPU reference renderer, in f64: for each pixel centre a ray, the nearest triangle (BVH),
+//! its perspective-correct barycentric coordinates, and the same shading as the GPU mode. It
+//! is the oracle of the tests.
+use std::sync::Arc;
+
+use glam::{DMat3, DVec2, DVec3};
+
+use crate::error::Result;
+use crate::method::footprint::Screen;
+use crate::method::pixel::{shade_pixel, PreparedTriangle, ShadeContext};
+use crate::options::{Mode, Normals, ShadingOptions};
+use crate::prepare::PreparedScene;
+use crate::shading::{shade, ViewLight};
+
+/// A view-space triangle of the scene.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneTriangle {
+    pub prepared: PreparedTriangle,
+    pub normals: [DVec3; 3],
+    pub object: u32,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Aabb {
+    min: DVec3,
+    max: DVec3,
+}
+
+impl Aabb {
+    fn empty() -> Aabb {
+        Aabb {
+            min: DVec3::splat(f64::INFINITY),
+            max: DVec3::splat(f64::NEG_INFINITY),
+        }
+    }
+    fn grow(&mut self, p: DVec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+    fn hit(&self, o: DVec3, inv_d: DVec3, t_max: f64) -> bool {
+        let t1 = (self.min - o) * inv_d;
+        let t2 = (self.max - o) * inv_d;
+        let tmin = t1.min(t2).max_element().max(0.0);
+        let tmax = t1.max(t2).min_element().min(t_max);
+        tmin <= tmax
+    }
+}
+
+enum Node {
+    Leaf {
+        bounds: Aabb,
+        first: usize,
+        count: usize,
+    },
+    Inner {
+        bounds: Aabb,
+        left: usize,
+        right: usize,
+    },
+}
+
+/// A bounding-volume hierarchy over triangles (median split on the longest axis).
+pub struct Bvh {
+    nodes: Vec<Node>,
+    order: Vec<u32>,
+}
+
+impl Bvh {
+    pub fn build(tris: &[SceneTriangle]) -> Bvh {
+        let mut bvh = Bvh {
+            nodes: Vec::new(),
+            order: (0..tris.len() as u32).collect(),
+        };
+        if !tris.is_empty() {
+            let centroids: Vec<DVec3> = tris
+                .iter()
+                .map(|t| t.prepared.p.iter().sum::<DVec3>() / 3.0)
+                .collect();
+            let n = tris.len();
+            bvh.build_node(tris, &centroids, 0, n);
+        }
+        bvh
+    }
+
+    fn build_node(
+        &mut self,
+        tris: &[SceneTriangle],
+        centroids: &[DVec3],
+        first: usize,
+        count: usize,
+    ) -> usize {
+        let mut bounds = Aabb::empty();
+        let mut cb = Aabb::empty();
+        for &i in &self.order[first..first + count] {
+            for p in tris[i as usize].prepared.p {
+                bounds.grow(p);
+            }
+            cb.grow(centroids[i as usize]);
+        }
+        let index = self.nodes.len();
+        self.nodes.push(Node::Leaf {
+            bounds,
+            first,
+            count,
+        });
+        if count <= 4 {
+            return index;
+        }
+        let ext = cb.max - cb.min;
+        let axis = if ext.x >= ext.y && ext.x >= ext.z {
+            0
+        } else if ext.y >= ext.z {
+            1
+        } else {
+            2
+        };
+        let mid = count / 2;
+        self.order[first..first + count].select_nth_unstable_by(mid, |&a, &b| {
+            centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis])
+        });
+        let left = self.build_node(tris, centroids, first, mid);
+        let right = self.build_node(tris, centroids, first + mid, count - mid);
+        self.nodes[index] = Node::Inner {
+            bounds,
+            left,
+            right,
+        };
+        index
+    }
+
+    /// Nearest hit with t in [t_min, t_max] of the ray o + t d: (triangle, t, barycentric).
+    pub fn intersect(
+        &self,
+        tris: &[SceneTriangle],
+        o: DVec3,
+        d: DVec3,
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<(u32, f64, DVec3)> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let inv_d = d.recip();
+        let mut best: Option<(u32, f64, DVec3)> = None;
+        let mut limit = t_max;
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            match &self.nodes[i] {
+                Node::Leaf {
+                    bounds,
+                    first,
+                    count,
+                } => {
+                    if !bounds.hit(o, inv_d, limit) {
+                        continue;
+                    }
+                    for &ti in &self.order[*first..first + count] {
+                        if let Some((t, c)) = ray_triangle(o, d, &tris[ti as usize].prepared.p) {
+                            if t >= t_min && t <= limit {
+                                limit = t;
+                                best = Some((ti, t, c));
+                            }
+                        }
+                    }
+                }
+                Node::Inner {
+                    bounds,
+                    left,
+                    right,
+                } => {
+                    if bounds.hit(o, inv_d, limit) {
+                        stack.push(*left);
+                        stack.push(*right);
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+/// Möller-Trumbore: (t, barycentric (1-u-v, u, v)); both faces count.
+fn ray_triangle(o: DVec3, d: DVec3, p: &[DVec3; 3]) -> Option<(f64, DVec3)> {
+    let e1 = p[1] - p[0];
+    let e2 = p[2] - p[0];
+    let h = d.cross(e2);
+    let det = e1.dot(h);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - p[0];
+    let u = s.dot(h) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    Some((t, DVec3::new(1.0 - u - v, u, v)))
+}
+
+/// A CPU-rendered image with per-pixel hit information for the tests' masks.
+#[derive(Clone, Debug)]
+pub struct ReferenceImage {
+    pub width: u32,
+    pub height: u32,
+    /// RGBA, alpha = coverage (1 where a triangle was hit).
+    pub radiance: Vec<[f32; 4]>,
+    /// Hit triangle per pixel (u32::MAX for background).
+    pub triangle: Vec<u32>,
+    /// Smallest barycentric coordinate at the pixel centre (distance to the triangle's edge,
+    /// as a fraction of the triangle).
+    pub edge_coordinate: Vec<f32>,
+}
+
+/// View-space triangles of a prepared scene.
+pub fn scene_triangles(scene: &PreparedScene) -> Vec<SceneTriangle> {
+    let mut tris = Vec::new();
+    for (oi, o) in scene.objects.iter().enumerate() {
+        let mv = scene.view * o.transform;
+        let nm = DMat3::from_mat4(mv).inverse().transpose();
+        let m = &o.mesh;
+        for t in &m.indices {
+            let p = t.map(|i| mv.transform_point3(m.positions[i as usize]));
+            let n = t.map(|i| (nm * m.normals[i as usize]).normalize_or(DVec3::Z));
+            tris.push(SceneTriangle {
+                prepared: PreparedTriangle::new(p, n),
+                normals: n,
+                object: oi as u32,
+            });
+        }
+    }
+    tris
+}
+
+/// Render `scene` on the CPU with the GPU mode's semantics.
+pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<ReferenceImage> {
+    opts.validate()?;
+    let (w, h) = (scene.width, scene.height);
+    let tris = scene_triangles(scene);
+    let bvh = Bvh::build(&tris);
+    let lights = scene.view_lights();
+    let (sx, sy) = scene.camera.ray_scale(w, h);
+    let screen = Screen {
+        width: w as f64,
+        height: h as f64,
+        sx,
+        sy,
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(h as usize)
+        .max(1);
+    let rows_per = (h as usize).div_ceil(threads);
+    let mut out = ReferenceImage {
+        width: w,
+        height: h,
+        radiance: vec![[0.0; 4]; (w * h) as usize],
+        triangle: vec![u32::MAX; (w * h) as usize],
+        edge_coordinate: vec![0.0; (w * h) as usize],
+    };
+    let chunk = rows_per * w as usize;
+    std::thread::scope(|s| {
+        for (((t, rad), tri_out), edge) in out
+            .radiance
+            .chunks_mut(chunk)
+            .enumerate()
+            .zip(out.triangle.chunks_mut(chunk))
+            .zip(out.edge_coordinate.chunks_mut(chunk))
+        {
+            let (tris, bvh, lights) = (&tris, &bvh, &lights);
+            s.spawn(move || {
+                for (k, px) in rad.iter_mut().enumerate() {
+                    let idx = t * chunk + k;
+                    let (x, y) = ((idx % w as usize) as u32, (idx / w as usize) as u32);
+                    let d = screen.ray(DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
+                    let Some((ti, _t, c)) =
+                        bvh.intersect(tris, DVec3::ZERO, d, scene.camera.near, scene.camera.far)
+                    else {
+                        continue;
+                    };
+                    let tri = &tris[ti as usize];
+                    let ctx = ShadeContext {
+                        material: &scene.objects[tri.object as usize].material,
+                        ambient: scene.ambient,
+                        lights,
+                        screen,
+                    };
+                    let color = shade_reference_pixel(tri, c, (x, y), opts, &ctx);
+                    *px = [color.x as f32, color.y as f32, color.z as f32, 1.0];
+                    tri_out[k] = ti;
+                    edge[k] = c.min_element() as f32;
+                }
+            });
+        }
+    });
+    Ok(out)
+}
+
+fn shade_reference_pixel(
+    tri: &SceneTriangle,
+    c: DVec3,
+    pixel: (u32, u32),
+    opts: &ShadingOptions,
+    ctx: &ShadeContext<'_>,
+) -> DVec3 {
+    let p = tri.prepared.p;
+    match opts.mode {
+        Mode::Gouraud => {
+            let col: [DVec3; 3] = std::array::from_fn(|i| {
+                shade(p[i], tri.normals[i], ctx.material, ctx.ambient, ctx.lights)
+            });
+            col[0] * c.x + col[1] * c.y + col[2] * c.z
+        }
+        Mode::Phong if opts.normals == Normals::Linear => {
+            let n = tri.normals[0] * c.x + tri.normals[1] * c.y + tri.normals[2] * c.z;
+            let pos = p[0] * c.x + p[1] * c.y + p[2] * c.z;
+            shade(
+                pos,
+                crate::method::normal_field::unit_normal(n, tri.prepared.face),
+                ctx.material,
+                ctx.ambient,
+                ctx.lights,
+            )
+        }
+        _ => shade_pixel(&tri.prepared, c, pixel, opts, ctx),
+    }
+}
+
+impl PreparedScene {
+    /// The scene's lights in view space.
+    pub fn view_lights(&self) -> Vec<ViewLight> {
+        self.lights
+            .iter()
+            .map(|l| ViewLight::from_world(l.kind, l.intensity, &self.view))
+            .collect()
+    }
+}

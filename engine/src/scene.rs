@@ -1,0 +1,422 @@
+//! Scene files (TOML): camera, ambient light, lights and objects with materials. Unknown keys
+//! are rejected; every error names the file and the line or key. Paths are relative to the
+//! scene file.
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::{DMat3, DMat4, DVec3};
+use serde::Deserialize;
+
+use crate::builtin::{self, BuiltinParams};
+use crate::error::{EngineError, Result};
+use crate::mesh::Mesh;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    width: Option<u32>,
+    height: Option<u32>,
+    camera: RawCamera,
+    ambient: Option<RawAmbient>,
+    #[serde(default)]
+    lights: Vec<RawLight>,
+    #[serde(default)]
+    objects: Vec<RawObject>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCamera {
+    eye: [f64; 3],
+    target: [f64; 3],
+    up: [f64; 3],
+    fov_y_deg: f64,
+    near: Option<f64>,
+    far: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAmbient {
+    intensity: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLight {
+    #[serde(rename = "type")]
+    kind: String,
+    direction: Option<[f64; 3]>,
+    position: Option<[f64; 3]>,
+    intensity: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObject {
+    mesh: String,
+    translate: Option<[f64; 3]>,
+    rotate_deg: Option<[f64; 3]>,
+    scale: Option<f64>,
+    params: Option<BuiltinParams>,
+    material: RawMaterial,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMaterial {
+    ka: [f64; 3],
+    kd: [f64; 3],
+    ks: [f64; 3],
+    shininess: f64,
+}
+
+/// The most lights a scene may have (the size of the shaders' light array).
+pub const MAX_LIGHTS: usize = 16;
+/// The largest image side accepted from a scene or the command line (device limits may be
+/// lower; the renderer checks them too).
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+#[derive(Clone, Debug)]
+pub struct Camera {
+    pub eye: DVec3,
+    pub target: DVec3,
+    pub up: DVec3,
+    pub fov_y_deg: f64,
+    pub near: f64,
+    pub far: f64,
+}
+
+impl Camera {
+    /// World -> view (right-handed; the camera looks down -z with y up).
+    pub fn view(&self) -> DMat4 {
+        let f = (self.target - self.eye).normalize();
+        let s = f.cross(self.up).normalize();
+        let u = s.cross(f);
+        DMat4::from_cols(
+            glam::DVec4::new(s.x, u.x, -f.x, 0.0),
+            glam::DVec4::new(s.y, u.y, -f.y, 0.0),
+            glam::DVec4::new(s.z, u.z, -f.z, 0.0),
+            glam::DVec4::new(-s.dot(self.eye), -u.dot(self.eye), f.dot(self.eye), 1.0),
+        )
+    }
+
+    /// (sx, sy) = (tan(fov/2) * aspect, tan(fov/2)): a view-space ray through NDC (x, y) is
+    /// (x sx, -y sy, -1).
+    pub fn ray_scale(&self, width: u32, height: u32) -> (f64, f64) {
+        let sy = (self.fov_y_deg.to_radians() * 0.5).tan();
+        (sy * width as f64 / height as f64, sy)
+    }
+
+    /// View -> clip for Vulkan (y down, depth 0..1), consistent with `ray_scale`.
+    pub fn projection(&self, width: u32, height: u32) -> DMat4 {
+        let (sx, sy) = self.ray_scale(width, height);
+        let (n, f) = (self.near, self.far);
+        DMat4::from_cols_array(&[
+            1.0 / sx,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            -1.0 / sy,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            f / (n - f),
+            -1.0,
+            0.0,
+            0.0,
+            n * f / (n - f),
+            0.0,
+        ])
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+pub enum LightKind {
+    /// Unit direction from the surface towards the light (world space).
+    Directional(DVec3),
+    /// World-space position; no falloff.
+    Point(DVec3),
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Light {
+    pub kind: LightKind,
+    pub intensity: DVec3,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Material {
+    pub ka: DVec3,
+    pub kd: DVec3,
+    pub ks: DVec3,
+    pub shininess: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Object {
+    pub name: String,
+    pub mesh: Arc<Mesh>,
+    /// Object -> world.
+    pub transform: DMat4,
+    pub material: Material,
+}
+
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The file it came from (for messages).
+    pub path: PathBuf,
+    pub width: u32,
+    pub height: u32,
+    pub camera: Camera,
+    pub ambient: DVec3,
+    pub lights: Vec<Light>,
+    pub objects: Vec<Object>,
+}
+
+impl Scene {
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            EngineError::Scene(format!("{}: cannot read scene file: {e}", path.display()))
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Scene::parse(&text, path, base)
+    }
+
+    /// Parse scene text; `path` names it in messages, `base` resolves mesh paths.
+    pub fn parse(text: &str, path: &Path, base: &Path) -> Result<Scene> {
+        let file = path.display().to_string();
+        let raw: RawScene = toml::from_str(text).map_err(|e| {
+            let msg = e.message().trim().replace('\n', " ");
+            match e.span() {
+                Some(span) => {
+                    let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+                    EngineError::Scene(format!("{file}:{line}: {msg}"))
+                }
+                None => EngineError::Scene(format!("{file}: {msg}")),
+            }
+        })?;
+        let key_err =
+            |key: &str, why: String| EngineError::Scene(format!("{file}: key '{key}' {why}"));
+        let vec3 = |key: &str, v: [f64; 3]| -> Result<DVec3> {
+            if v.iter().all(|x| x.is_finite()) {
+                Ok(DVec3::from_array(v))
+            } else {
+                Err(key_err(key, format!("has a non-finite number: {v:?}")))
+            }
+        };
+        let num = |key: &str, v: f64| -> Result<f64> {
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(key_err(key, format!("is not a finite number: {v}")))
+            }
+        };
+        let non_negative = |key: &str, v: DVec3| -> Result<DVec3> {
+            if v.min_element() >= 0.0 {
+                Ok(v)
+            } else {
+                Err(key_err(key, format!("must not be negative: {v:?}")))
+            }
+        };
+
+        let width = raw.width.unwrap_or(512);
+        let height = raw.height.unwrap_or(512);
+        for (key, v) in [("width", width), ("height", height)] {
+            if v == 0 || v > MAX_IMAGE_SIDE {
+                return Err(key_err(
+                    key,
+                    format!("must be from 1 to {MAX_IMAGE_SIDE}, got {v}"),
+                ));
+            }
+        }
+
+        let c = raw.camera;
+        let eye = vec3("camera.eye", c.eye)?;
+        let target = vec3("camera.target", c.target)?;
+        let up = vec3("camera.up", c.up)?;
+        let fov = num("camera.fov_y_deg", c.fov_y_deg)?;
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(key_err(
+                "camera.fov_y_deg",
+                format!("must be in (0, 180), got {fov}"),
+            ));
+        }
+        let near = num("camera.near", c.near.unwrap_or(0.01))?;
+        let far = num("camera.far", c.far.unwrap_or(100.0))?;
+        if !(near > 0.0 && far > near) {
+            return Err(key_err(
+                "camera.near",
+                format!("and 'camera.far' must satisfy 0 < near < far, got {near} and {far}"),
+            ));
+        }
+        let forward = target - eye;
+        if forward.length() == 0.0 {
+            return Err(key_err(
+                "camera.target",
+                "must differ from 'camera.eye'".into(),
+            ));
+        }
+        if up.length() == 0.0 {
+            return Err(key_err("camera.up", "must not be zero-length".into()));
+        }
+        if forward.normalize().cross(up.normalize()).length() < 1e-9 {
+            return Err(key_err(
+                "camera.up",
+                "must not be parallel to the view direction".into(),
+            ));
+        }
+        let camera = Camera {
+            eye,
+            target,
+            up,
+            fov_y_deg: fov,
+            near,
+            far,
+        };
+
+        let ambient = match raw.ambient {
+            Some(a) => non_negative("ambient.intensity", vec3("ambient.intensity", a.intensity)?)?,
+            None => DVec3::ZERO,
+        };
+
+        if raw.lights.len() > MAX_LIGHTS {
+            return Err(key_err(
+                "lights",
+                format!("has {} entries; at most {MAX_LIGHTS}", raw.lights.len()),
+            ));
+        }
+        let mut lights = Vec::new();
+        for (i, l) in raw.lights.iter().enumerate() {
+            let k = |s: &str| format!("lights[{i}].{s}");
+            let intensity = non_negative(&k("intensity"), vec3(&k("intensity"), l.intensity)?)?;
+            let kind = match l.kind.as_str() {
+                "directional" => {
+                    if l.position.is_some() {
+                        return Err(key_err(
+                            &k("position"),
+                            "is not used by a directional light".into(),
+                        ));
+                    }
+                    let d = vec3(
+                        &k("direction"),
+                        l.direction
+                            .ok_or_else(|| key_err(&k("direction"), "is missing".into()))?,
+                    )?;
+                    LightKind::Directional(d.try_normalize().ok_or_else(|| {
+                        key_err(&k("direction"), "must not be zero-length".into())
+                    })?)
+                }
+                "point" => {
+                    if l.direction.is_some() {
+                        return Err(key_err(
+                            &k("direction"),
+                            "is not used by a point light".into(),
+                        ));
+                    }
+                    LightKind::Point(vec3(
+                        &k("position"),
+                        l.position
+                            .ok_or_else(|| key_err(&k("position"), "is missing".into()))?,
+                    )?)
+                }
+                other => {
+                    return Err(key_err(
+                        &k("type"),
+                        format!("must be \"directional\" or \"point\", got \"{other}\""),
+                    ))
+                }
+            };
+            lights.push(Light { kind, intensity });
+        }
+
+        let mut objects = Vec::new();
+        let mut cache: Vec<(String, String, Arc<Mesh>)> = Vec::new();
+        for (i, o) in raw.objects.iter().enumerate() {
+            let k = |s: &str| format!("objects[{i}].{s}");
+            let m = &o.material;
+            let material = Material {
+                ka: non_negative(&k("material.ka"), vec3(&k("material.ka"), m.ka)?)?,
+                kd: non_negative(&k("material.kd"), vec3(&k("material.kd"), m.kd)?)?,
+                ks: non_negative(&k("material.ks"), vec3(&k("material.ks"), m.ks)?)?,
+                shininess: num(&k("material.shininess"), m.shininess)?,
+            };
+            if material.shininess < 0.0 {
+                return Err(key_err(
+                    &k("material.shininess"),
+                    format!("must not be negative, got {}", material.shininess),
+                ));
+            }
+            let translate = vec3(&k("translate"), o.translate.unwrap_or([0.0; 3]))?;
+            let rot = vec3(&k("rotate_deg"), o.rotate_deg.unwrap_or([0.0; 3]))?;
+            let scale = num(&k("scale"), o.scale.unwrap_or(1.0))?;
+            if scale <= 0.0 {
+                return Err(key_err(
+                    &k("scale"),
+                    format!("must be positive, got {scale}"),
+                ));
+            }
+            let rotation = DMat3::from_rotation_z(rot.z.to_radians())
+                * DMat3::from_rotation_y(rot.y.to_radians())
+                * DMat3::from_rotation_x(rot.x.to_radians());
+            let transform = DMat4::from_translation(translate)
+                * DMat4::from_mat3(rotation)
+                * DMat4::from_scale(DVec3::splat(scale));
+
+            let params_key = format!("{:?}", o.params);
+            let mesh = if let Some((_, _, m)) = cache
+                .iter()
+                .find(|(n, p, _)| *n == o.mesh && *p == params_key)
+            {
+                m.clone()
+            } else {
+                let mesh = if let Some(name) = o.mesh.strip_prefix("builtin:") {
+                    builtin::build(
+                        name,
+                        &o.params.clone().unwrap_or_default(),
+                        &format!("{file}: objects[{i}]"),
+                    )?
+                } else {
+                    if o.params.is_some() {
+                        return Err(key_err(
+                            &k("params"),
+                            "applies only to builtin meshes".into(),
+                        ));
+                    }
+                    let mesh_path = base.join(&o.mesh);
+                    Mesh::load_obj(&mesh_path)?
+                };
+                mesh.validate(&format!("{file}: objects[{i}].mesh '{}'", o.mesh))?;
+                let mesh = Arc::new(mesh);
+                cache.push((o.mesh.clone(), params_key, mesh.clone()));
+                mesh
+            };
+            objects.push(Object {
+                name: o.mesh.clone(),
+                mesh,
+                transform,
+                material,
+            });
+        }
+        if objects.is_empty() {
+            return Err(EngineError::Scene(format!(
+                "{file}: the scene has no [[objects]]"
+            )));
+        }
+        Ok(Scene {
+            path: path.to_path_buf(),
+            width,
+            height,
+            camera,
+            ambient,
+            lights,
+            objects,
+        })
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
+    }
+}

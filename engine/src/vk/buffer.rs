@@ -1,0 +1,119 @@
+//! Buffers and their memory (gpu-allocator). A `Buffer` destroys its handle, then frees its
+//! allocation, when dropped.
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use super::device::Gpu;
+use crate::error::{EngineError, Result};
+
+pub struct Buffer {
+    pub raw: vk::Buffer,
+    pub size: u64,
+    allocation: Option<Allocation>,
+    gpu: Arc<Gpu>,
+}
+
+impl Buffer {
+    /// A buffer of `size` bytes in `location`; CPU-visible locations come mapped.
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Buffer> {
+        let size = size.max(4);
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info on a live device.
+        let raw = unsafe { gpu.device.create_buffer(&info, None) }
+            .map_err(EngineError::vk("vkCreateBuffer"))?;
+        // SAFETY: `raw` was just created on this device.
+        let requirements = unsafe { gpu.device.get_buffer_memory_requirements(raw) };
+        let allocation = gpu.allocator().allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        });
+        let allocation = match allocation {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: the buffer is unused and unbound.
+                unsafe { gpu.device.destroy_buffer(raw, None) };
+                return Err(EngineError::Allocation {
+                    name: name.into(),
+                    source,
+                });
+            }
+        };
+        // SAFETY: the allocation satisfies `requirements` and is bound once.
+        let bound = unsafe {
+            gpu.device
+                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
+        };
+        let buffer = Buffer {
+            raw,
+            size,
+            allocation: Some(allocation),
+            gpu: gpu.clone(),
+        };
+        bound.map_err(EngineError::vk("vkBindBufferMemory"))?;
+        gpu.set_name(raw, name);
+        Ok(buffer)
+    }
+
+    /// A CPU-to-GPU buffer filled with `data`.
+    pub fn with_data<T: Copy>(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        data: &[T],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Buffer> {
+        let bytes = std::mem::size_of_val(data);
+        let mut buffer = Buffer::new(gpu, name, bytes as u64, usage, MemoryLocation::CpuToGpu)?;
+        buffer.write(data)?;
+        Ok(buffer)
+    }
+
+    /// Copy `data` into the start of a mapped buffer.
+    pub fn write<T: Copy>(&mut self, data: &[T]) -> Result<()> {
+        let bytes = std::mem::size_of_val(data);
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .filter(|s| s.len() >= bytes)
+            .ok_or_else(|| EngineError::Options("buffer is not mapped or too small".into()))?;
+        // SAFETY: `T: Copy` is plain data; the destination holds at least `bytes` bytes and
+        // does not overlap `data`.
+        unsafe {
+            std::ptr::copy_nonoverlapping(data.as_ptr() as *const u8, slice.as_mut_ptr(), bytes)
+        };
+        Ok(())
+    }
+
+    /// The mapped contents of a CPU-visible buffer.
+    pub fn mapped(&self) -> Option<&[u8]> {
+        self.allocation.as_ref().and_then(|a| a.mapped_slice())
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: the owner waited for the GPU to finish with this buffer (renders end with a
+        // fence wait); the handle is destroyed before its memory is freed.
+        unsafe { self.gpu.device.destroy_buffer(self.raw, None) };
+        if let Some(a) = self.allocation.take() {
+            if let Err(e) = self.gpu.allocator().free(a) {
+                log::warn!("freeing buffer memory failed: {e}");
+            }
+        }
+    }
+}

@@ -1,0 +1,120 @@
+//! Command pools, command buffers and the fence that a submit waits on.
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::Gpu;
+use crate::error::{EngineError, Result};
+
+/// A command pool with one primary command buffer and a fence, for record-once,
+/// submit-many headless work.
+pub struct Commands {
+    pub pool: vk::CommandPool,
+    pub cmd: vk::CommandBuffer,
+    pub fence: vk::Fence,
+    gpu: Arc<Gpu>,
+}
+
+impl Commands {
+    pub fn new(gpu: &Arc<Gpu>, name: &str) -> Result<Commands> {
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(gpu.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid create info for the device's graphics family.
+        let pool = unsafe { gpu.device.create_command_pool(&info, None) }
+            .map_err(EngineError::vk("vkCreateCommandPool"))?;
+        let mut commands = Commands {
+            pool,
+            cmd: vk::CommandBuffer::null(),
+            fence: vk::Fence::null(),
+            gpu: gpu.clone(),
+        };
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool is live; one buffer is requested.
+        commands.cmd = unsafe { gpu.device.allocate_command_buffers(&alloc) }
+            .map_err(EngineError::vk("vkAllocateCommandBuffers"))?[0];
+        // SAFETY: plain fence creation.
+        commands.fence = unsafe {
+            gpu.device
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+        }
+        .map_err(EngineError::vk("vkCreateFence"))?;
+        gpu.set_name(pool, name);
+        gpu.set_name(commands.cmd, name);
+        Ok(commands)
+    }
+
+    /// Begin recording (the buffer may be submitted several times).
+    pub fn begin(&self) -> Result<()> {
+        // SAFETY: the buffer is not pending (every submit waits on the fence).
+        unsafe {
+            self.gpu
+                .device
+                .begin_command_buffer(self.cmd, &vk::CommandBufferBeginInfo::default())
+        }
+        .map_err(EngineError::vk("vkBeginCommandBuffer"))
+    }
+
+    pub fn end(&self) -> Result<()> {
+        // SAFETY: the buffer is recording.
+        unsafe { self.gpu.device.end_command_buffer(self.cmd) }
+            .map_err(EngineError::vk("vkEndCommandBuffer"))
+    }
+
+    /// Submit the recorded buffer and wait for it to finish.
+    pub fn submit_and_wait(&self) -> Result<()> {
+        let cmds = [self.cmd];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        // SAFETY: the buffer is executable, the fence unsignalled (reset after every wait),
+        // and the queue is used from one thread at a time (the renderer borrows it mutably).
+        unsafe {
+            let d = &self.gpu.device;
+            d.queue_submit(self.gpu.queue, &submit, self.fence)
+                .map_err(EngineError::vk("vkQueueSubmit"))?;
+            d.wait_for_fences(&[self.fence], true, u64::MAX)
+                .map_err(EngineError::vk("vkWaitForFences"))?;
+            d.reset_fences(&[self.fence])
+                .map_err(EngineError::vk("vkResetFences"))?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Commands {
+    fn drop(&mut self) {
+        // SAFETY: submits always wait on the fence, so nothing is pending; destroying the pool
+        // frees its command buffer.
+        unsafe {
+            if self.fence != vk::Fence::null() {
+                self.gpu.device.destroy_fence(self.fence, None);
+            }
+            self.gpu.device.destroy_command_pool(self.pool, None);
+        }
+    }
+}
+
+/// An image layout transition (synchronization2).
+pub fn image_barrier(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    aspect: vk::ImageAspectFlags,
+    (src_stage, src_access, old): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+    (dst_stage, dst_access, new): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+) {
+    let barrier = [vk::ImageMemoryBarrier2::default()
+        .src_stage_mask(src_stage)
+        .src_access_mask(src_access)
+        .old_layout(old)
+        .dst_stage_mask(dst_stage)
+        .dst_access_mask(dst_access)
+        .new_layout(new)
+        .image(image)
+        .subresource_range(super::image::Image::range(aspect))];
+    let dep = vk::DependencyInfo::default().image_memory_barriers(&barrier);
+    // SAFETY: `cmd` is recording; the barrier names a live image of this device.
+    unsafe { gpu.device.cmd_pipeline_barrier2(cmd, &dep) };
+}

@@ -1,0 +1,259 @@
+//! The one shared device owner: physical-device choice, the logical device, its queue and the
+//! memory allocator. Every resource holds an `Arc<Gpu>`; `Gpu::drop` runs last.
+use std::ffi::CStr;
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use ash::{ext::debug_utils, vk};
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use super::instance::{Instance, ValidationCounts};
+use crate::error::{EngineError, Result};
+
+/// How to create a [`Gpu`].
+#[derive(Clone, Debug, Default)]
+pub struct GpuDesc {
+    /// Enable VK_LAYER_KHRONOS_validation (also on with `ANISOPHONG_VALIDATION=1`).
+    pub validation: bool,
+    /// Pick the first device whose name contains this substring (case-insensitive).
+    pub device: Option<String>,
+}
+
+/// Optional device features, and whether the chosen device has them.
+#[derive(Clone, Copy, Debug)]
+pub struct Features {
+    pub geometry_shader: bool,
+    pub pipeline_statistics: bool,
+    pub sample_rate_shading: bool,
+    /// Relaxed interface matching between stages (Vulkan 1.3 maintenance4).
+    pub maintenance4: bool,
+    /// Timestamps are valid on the graphics queue (timestampValidBits > 0).
+    pub timestamps: bool,
+}
+
+pub struct Gpu {
+    pub device: ash::Device,
+    pub physical: vk::PhysicalDevice,
+    pub queue: vk::Queue,
+    pub queue_family: u32,
+    pub properties: vk::PhysicalDeviceProperties,
+    pub features: Features,
+    pub name: String,
+    pub driver: String,
+    debug_utils: Option<debug_utils::Device>,
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+    // Dropped after `Gpu::drop` has destroyed the device (fields drop after the body).
+    pub instance: Instance,
+}
+
+fn device_type_rank(t: vk::PhysicalDeviceType) -> u32 {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 3,
+        _ => 4,
+    }
+}
+
+impl Gpu {
+    pub fn new(desc: &GpuDesc) -> Result<Arc<Gpu>> {
+        let validation = desc.validation
+            || std::env::var("ANISOPHONG_VALIDATION").is_ok_and(|v| v == "1" || v == "true");
+        let instance = Instance::new(validation)?;
+        let raw = &instance.raw;
+        // SAFETY: plain queries on a live instance.
+        let physicals = unsafe { raw.enumerate_physical_devices() }
+            .map_err(EngineError::vk("vkEnumeratePhysicalDevices"))?;
+        let mut candidates = Vec::new();
+        for pd in physicals {
+            // SAFETY: `pd` was returned by this instance.
+            let props = unsafe { raw.get_physical_device_properties(pd) };
+            let name = props
+                .device_name_as_c_str()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            if props.api_version < vk::API_VERSION_1_3 {
+                log::info!("skipping '{name}': Vulkan 1.3 not supported");
+                continue;
+            }
+            if let Some(want) = &desc.device {
+                if !name.to_lowercase().contains(&want.to_lowercase()) {
+                    continue;
+                }
+            }
+            // SAFETY: as above.
+            let families = unsafe { raw.get_physical_device_queue_family_properties(pd) };
+            let Some(family) = families
+                .iter()
+                .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
+            else {
+                continue;
+            };
+            let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+            let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+            // SAFETY: `f2` chains only a struct that lives across the call.
+            unsafe { raw.get_physical_device_features2(pd, &mut f2) };
+            let base = f2.features;
+            if f13.dynamic_rendering == vk::FALSE || f13.synchronization2 == vk::FALSE {
+                log::info!("skipping '{name}': no dynamic rendering / synchronization2");
+                continue;
+            }
+            let maintenance4 = f13.maintenance4 == vk::TRUE;
+            let features = Features {
+                maintenance4,
+                geometry_shader: base.geometry_shader == vk::TRUE,
+                pipeline_statistics: base.pipeline_statistics_query == vk::TRUE,
+                sample_rate_shading: base.sample_rate_shading == vk::TRUE,
+                timestamps: families[family].timestamp_valid_bits > 0,
+            };
+            candidates.push((pd, props, name, family as u32, features));
+        }
+        candidates.sort_by_key(|c| device_type_rank(c.1.device_type));
+        let Some((physical, properties, name, queue_family, features)) =
+            candidates.into_iter().next()
+        else {
+            return Err(EngineError::NoDevice(match &desc.device {
+                Some(want) => format!(
+                    "no Vulkan 1.3 device with graphics and dynamic rendering matches '{want}'"
+                ),
+                None => "no Vulkan 1.3 device with graphics and dynamic rendering was found; \
+                         install the Debian package mesa-vulkan-drivers (lavapipe) or your \
+                         GPU's driver (run `make deps`)"
+                    .into(),
+            }));
+        };
+
+        let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver_props);
+        // SAFETY: `props2` chains only a struct that lives across the call.
+        unsafe { raw.get_physical_device_properties2(physical, &mut props2) };
+        let cstr = |s: Result<&CStr, _>| s.map(|s| s.to_string_lossy().into_owned());
+        let driver = format!(
+            "{} {}",
+            cstr(driver_props.driver_name_as_c_str()).unwrap_or_default(),
+            cstr(driver_props.driver_info_as_c_str()).unwrap_or_default()
+        )
+        .trim()
+        .to_string();
+
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let base = vk::PhysicalDeviceFeatures::default()
+            .geometry_shader(features.geometry_shader)
+            .pipeline_statistics_query(features.pipeline_statistics)
+            .sample_rate_shading(features.sample_rate_shading);
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true)
+            .maintenance4(features.maintenance4);
+        let info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_features(&base)
+            .push_next(&mut f13);
+        // SAFETY: the features requested were reported supported above; pointers are locals.
+        let device = unsafe { raw.create_device(physical, &info, None) }
+            .map_err(EngineError::vk("vkCreateDevice"))?;
+        // SAFETY: family `queue_family`, index 0 was created with the device.
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: raw.clone(),
+            device: device.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .map_err(|source| EngineError::Allocation {
+            name: "allocator".into(),
+            source,
+        })?;
+        let debug_utils = instance
+            .debug_utils
+            .as_ref()
+            .map(|_| debug_utils::Device::new(raw, &device));
+        log::info!("using device '{name}' ({driver})");
+        Ok(Arc::new(Gpu {
+            device,
+            physical,
+            queue,
+            queue_family,
+            properties,
+            features,
+            name,
+            driver,
+            debug_utils,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            instance,
+        }))
+    }
+
+    /// The allocator, locked. A poisoned lock (a panic elsewhere) is recovered: the allocator's
+    /// state is only mutated inside its own methods.
+    pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    pub fn validation_counts(&self) -> Arc<ValidationCounts> {
+        self.instance.counts()
+    }
+
+    /// Give a Vulkan object a name that validation messages and debuggers show.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        if let Some(du) = &self.debug_utils {
+            let Ok(cname) = std::ffi::CString::new(name) else {
+                return;
+            };
+            let info = vk::DebugUtilsObjectNameInfoEXT::default()
+                .object_handle(handle)
+                .object_name(&cname);
+            // SAFETY: the handle belongs to this device; the name outlives the call. A failure
+            // to name is harmless and ignored.
+            let _ = unsafe { du.set_debug_utils_object_name(&info) };
+        }
+    }
+
+    /// Open a labelled region in a command buffer (shown by validation and debuggers).
+    pub fn begin_label(&self, cmd: vk::CommandBuffer, label: &str) {
+        if let Some(du) = &self.debug_utils {
+            let Ok(cname) = std::ffi::CString::new(label) else {
+                return;
+            };
+            let info = vk::DebugUtilsLabelEXT::default().label_name(&cname);
+            // SAFETY: `cmd` is in the recording state (callers record between begin and end).
+            unsafe { du.cmd_begin_debug_utils_label(cmd, &info) };
+        }
+    }
+
+    pub fn end_label(&self, cmd: vk::CommandBuffer) {
+        if let Some(du) = &self.debug_utils {
+            // SAFETY: pairs with `begin_label` on the same recording command buffer.
+            unsafe { du.cmd_end_debug_utils_label(cmd) };
+        }
+    }
+
+    pub fn wait_idle(&self) {
+        // SAFETY: waiting is always valid on a live device; a failure (device lost) leaves
+        // nothing to wait for.
+        let _ = unsafe { self.device.device_wait_idle() };
+    }
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        self.wait_idle();
+        // SAFETY: every resource holds an Arc<Gpu>, so when this runs they are all gone; the
+        // allocator is dropped (freeing its memory blocks) before the device is destroyed.
+        unsafe {
+            let allocator = ManuallyDrop::take(&mut self.allocator);
+            allocator
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .report_memory_leaks(log::Level::Warn);
+            drop(allocator);
+            self.device.destroy_device(None);
+        }
+    }
+}

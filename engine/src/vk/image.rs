@@ -1,0 +1,146 @@
+//! Images, their views and memory. Described by plain `ImageDesc` values.
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use super::device::Gpu;
+use crate::error::{EngineError, Result};
+
+/// What an image is; doubles as a cache key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ImageDesc {
+    pub width: u32,
+    pub height: u32,
+    pub format: vk::Format,
+    pub usage: vk::ImageUsageFlags,
+    pub aspect: vk::ImageAspectFlags,
+    pub samples: vk::SampleCountFlags,
+}
+
+impl ImageDesc {
+    /// A linear-radiance color target that can be copied out.
+    pub fn color_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
+        ImageDesc {
+            width,
+            height,
+            format,
+            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            aspect: vk::ImageAspectFlags::COLOR,
+            samples: vk::SampleCountFlags::TYPE_1,
+        }
+    }
+
+    pub fn depth_target(width: u32, height: u32) -> ImageDesc {
+        ImageDesc {
+            width,
+            height,
+            format: vk::Format::D32_SFLOAT,
+            usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            aspect: vk::ImageAspectFlags::DEPTH,
+            samples: vk::SampleCountFlags::TYPE_1,
+        }
+    }
+}
+
+pub struct Image {
+    pub raw: vk::Image,
+    pub view: vk::ImageView,
+    pub desc: ImageDesc,
+    allocation: Option<Allocation>,
+    gpu: Arc<Gpu>,
+}
+
+impl Image {
+    pub fn new(gpu: &Arc<Gpu>, name: &str, desc: ImageDesc) -> Result<Image> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D {
+                width: desc.width,
+                height: desc.height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(desc.samples)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info; sizes were checked against device limits by the caller.
+        let raw = unsafe { gpu.device.create_image(&info, None) }
+            .map_err(EngineError::vk("vkCreateImage"))?;
+        // SAFETY: `raw` was just created on this device.
+        let requirements = unsafe { gpu.device.get_image_memory_requirements(raw) };
+        let allocation = match gpu.allocator().allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        }) {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: the image is unused and unbound.
+                unsafe { gpu.device.destroy_image(raw, None) };
+                return Err(EngineError::Allocation {
+                    name: name.into(),
+                    source,
+                });
+            }
+        };
+        // SAFETY: the allocation satisfies the image's requirements and is bound once.
+        let bound = unsafe {
+            gpu.device
+                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+        };
+        let mut image = Image {
+            raw,
+            view: vk::ImageView::null(),
+            desc,
+            allocation: Some(allocation),
+            gpu: gpu.clone(),
+        };
+        bound.map_err(EngineError::vk("vkBindImageMemory"))?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(desc.format)
+            .subresource_range(Self::range(desc.aspect));
+        // SAFETY: the image is bound to memory and the view matches its format and aspect.
+        image.view = unsafe { gpu.device.create_image_view(&view_info, None) }
+            .map_err(EngineError::vk("vkCreateImageView"))?;
+        gpu.set_name(raw, name);
+        gpu.set_name(image.view, &format!("{name} view"));
+        Ok(image)
+    }
+
+    pub fn range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange {
+            aspect_mask: aspect,
+            base_mip_level: 0,
+            level_count: 1,
+            base_array_layer: 0,
+            layer_count: 1,
+        }
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: the GPU is done with the image (renders end with a fence wait); view, then
+        // image, then memory.
+        unsafe {
+            if self.view != vk::ImageView::null() {
+                self.gpu.device.destroy_image_view(self.view, None);
+            }
+            self.gpu.device.destroy_image(self.raw, None);
+        }
+        if let Some(a) = self.allocation.take() {
+            if let Err(e) = self.gpu.allocator().free(a) {
+                log::warn!("freeing image memory failed: {e}");
+            }
+        }
+    }
+}

@@ -1,0 +1,101 @@
+//! Shared set-up of the command line and the samples: finding shipped scenes and the shading
+//! options every command takes.
+use std::path::{Path, PathBuf};
+
+use anisophong::{Bary, Edge, EngineError, Footprint, Mode, Normals, Pattern, ShadingOptions};
+use clap::Args;
+
+/// Folder of the shipped scenes.
+pub fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
+
+/// SCENE is a path to a .toml file, or the name of a shipped scene (`samples/scenes/NAME.toml`).
+pub fn resolve_scene(scene: &str) -> Result<PathBuf, EngineError> {
+    let p = PathBuf::from(scene);
+    if p.exists() {
+        return Ok(p);
+    }
+    let shipped = scenes_dir().join(format!("{scene}.toml"));
+    if !scene.contains('/') && !scene.ends_with(".toml") && shipped.exists() {
+        return Ok(shipped);
+    }
+    let names: Vec<String> = std::fs::read_dir(scenes_dir())
+        .map(|d| {
+            let mut v: Vec<String> = d
+                .filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    e.path()
+                        .file_stem()
+                        .map(|s| s.to_string_lossy().into_owned())
+                })
+                .collect();
+            v.sort();
+            v
+        })
+        .unwrap_or_default();
+    Err(EngineError::Scene(format!(
+        "{scene}: no such scene file, nor a shipped scene (shipped: {})",
+        names.join(", ")
+    )))
+}
+
+/// Shading options shared by `render` and `reference`.
+#[derive(Args, Clone, Debug)]
+pub struct ShadingArgs {
+    /// Shading method.
+    #[arg(long, default_value = "phong")]
+    pub mode: String,
+    /// Normal field for per-pixel modes: linear or quadratic (formula 2). Default: quadratic
+    /// for aniso, linear for phong.
+    #[arg(long)]
+    pub normals: Option<String>,
+    /// Footprint samples per pixel K (aniso), 1..=64.
+    #[arg(long, default_value_t = 16)]
+    pub samples: u32,
+    /// Edge policy: clip, enlarged or hybrid.
+    #[arg(long, default_value = "clip")]
+    pub edge: String,
+    /// Footprint: jacobian (first-order ellipse) or exact (per-sample back-projection).
+    #[arg(long, default_value = "jacobian")]
+    pub footprint: String,
+    /// Sample pattern: spiral, or rotated (the spiral rotated per pixel).
+    #[arg(long, default_value = "spiral")]
+    pub pattern: String,
+    /// Footprint disk radius in pixels (default 1/sqrt(pi), the disk of the pixel's area).
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// Barycentric form of the inside test: robust (signed) or paper (side lengths).
+    #[arg(long, default_value = "robust")]
+    pub bary: String,
+    /// Epsilon of the inside test.
+    #[arg(long)]
+    pub bary_eps: Option<f64>,
+    /// Subdivision depth limit for the pre-pass (0 turns it off).
+    #[arg(long, default_value_t = 4)]
+    pub max_subdiv: u32,
+}
+
+impl ShadingArgs {
+    pub fn options(&self) -> Result<ShadingOptions, EngineError> {
+        let mode: Mode = self.mode.parse()?;
+        let mut o = ShadingOptions::new(mode);
+        if let Some(n) = &self.normals {
+            o.normals = n.parse::<Normals>()?;
+        }
+        o.samples = self.samples;
+        o.edge = self.edge.parse::<Edge>()?;
+        o.footprint = self.footprint.parse::<Footprint>()?;
+        o.pattern = self.pattern.parse::<Pattern>()?;
+        o.bary = self.bary.parse::<Bary>()?;
+        if let Some(r) = self.radius {
+            o.radius = r;
+        }
+        if let Some(e) = self.bary_eps {
+            o.bary_eps = e;
+        }
+        o.max_subdiv = self.max_subdiv;
+        o.validate()?;
+        Ok(o)
+    }
+}

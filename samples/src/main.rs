@@ -1,0 +1,187 @@
+//! `anisophong`: render a scene on the GPU, or with the CPU f64 reference.
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anisophong::output::{check_writable, write_exr, write_json, write_png};
+use anisophong::{prepare, FrameCount, Gpu, GpuDesc, Renderer, Scene};
+use anisophong_samples::{resolve_scene, ShadingArgs};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "anisophong",
+    version,
+    about = "Anisotropic Phong shading on raw Vulkan"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args)]
+struct ImageArgs {
+    /// Scene file, or the name of a shipped scene (samples/scenes/NAME.toml).
+    scene: String,
+    /// Image width (overrides the scene's).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height (overrides the scene's).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Write an sRGB PNG (clamped to [0, 1]).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write the linear radiance as OpenEXR float.
+    #[arg(long)]
+    exr: Option<PathBuf>,
+    #[command(flatten)]
+    shading: ShadingArgs,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene on the GPU.
+    Render {
+        #[command(flatten)]
+        image: ImageArgs,
+        /// Write statistics (device, timings, counters, validation) as JSON.
+        #[arg(long)]
+        stats: Option<PathBuf>,
+        /// Timed frames after one warm-up frame.
+        #[arg(long, default_value_t = 1)]
+        frames: usize,
+        /// Pick the device whose name contains this.
+        #[arg(long)]
+        device: Option<String>,
+        /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1).
+        #[arg(long)]
+        validation: bool,
+    },
+    /// Render a scene with the CPU f64 reference (pixel centres, same shading modes).
+    Reference {
+        #[command(flatten)]
+        image: ImageArgs,
+    },
+}
+
+fn size(image: &ImageArgs, scene: &Scene) -> (u32, u32) {
+    (
+        image.width.unwrap_or(scene.width),
+        image.height.unwrap_or(scene.height),
+    )
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Render {
+            image,
+            stats,
+            frames,
+            device,
+            validation,
+        } => {
+            let opts = image.shading.options()?;
+            let path = resolve_scene(&image.scene)?;
+            for p in [&image.out, &image.exr, &stats].into_iter().flatten() {
+                check_writable(p)?;
+            }
+            if !(1..=10_000).contains(&frames) {
+                anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 10000");
+            }
+            let scene = Scene::load(&path)?;
+            let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
+            let gpu = Gpu::new(&GpuDesc { validation, device })?;
+            let counts = gpu.validation_counts();
+            let renderer = Renderer::new(gpu);
+            let (frame, render_stats) = renderer.render(&prepared, &opts, FrameCount(frames))?;
+            if let Some(p) = &image.out {
+                write_png(&frame, p)?;
+            }
+            if let Some(p) = &image.exr {
+                write_exr(&frame, p)?;
+            }
+            let t = render_stats.gpu_ms.as_ref();
+            println!(
+                "{}: {} {}x{} on '{}': {} triangles, GPU ms median {} (min {}, max {}, {} frames), {} fragment invocations",
+                path.display(),
+                opts.mode,
+                render_stats.width,
+                render_stats.height,
+                render_stats.device,
+                render_stats.triangles,
+                t.map_or("n/a".into(), |t| format!("{:.3}", t.median_ms)),
+                t.map_or("n/a".into(), |t| format!("{:.3}", t.min_ms)),
+                t.map_or("n/a".into(), |t| format!("{:.3}", t.max_ms)),
+                t.map_or(0, |t| t.frames),
+                render_stats.pipeline.map_or("n/a".into(), |p| p.fragment_shader_invocations.to_string()),
+            );
+            if let Some(p) = &stats {
+                let json = serde_json::json!({
+                    "scene": path.display().to_string(),
+                    "device": render_stats.device,
+                    "driver": render_stats.driver,
+                    "mode": opts.mode,
+                    "options": opts,
+                    "width": render_stats.width,
+                    "height": render_stats.height,
+                    "triangles": render_stats.triangles,
+                    "subdivision": prepared.subdiv,
+                    "gpu_ms": render_stats.gpu_ms,
+                    "pipeline_statistics": render_stats.pipeline,
+                    "fragment_shader_invocations": render_stats.pipeline.map(|p| p.fragment_shader_invocations),
+                    "primitives": render_stats.pipeline.map(|p| p.input_assembly_primitives),
+                    "validation": { "enabled": validation || std::env::var("ANISOPHONG_VALIDATION").is_ok_and(|v| v == "1" || v == "true"),
+                                    "warnings": counts.warnings(), "errors": counts.errors() },
+                });
+                write_json(&json, p)?;
+            }
+            drop(renderer);
+            if counts.errors() > 0 {
+                anyhow::bail!("the validation layer reported {} error(s)", counts.errors());
+            }
+        }
+        Command::Reference { image } => {
+            let opts = image.shading.options()?;
+            let path = resolve_scene(&image.scene)?;
+            for p in [&image.out, &image.exr].into_iter().flatten() {
+                check_writable(p)?;
+            }
+            let scene = Scene::load(&path)?;
+            let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
+            let start = std::time::Instant::now();
+            let img = anisophong::reference::render(&prepared, &opts)?;
+            let frame = anisophong::Frame {
+                width: img.width,
+                height: img.height,
+                radiance: img.radiance,
+            };
+            if let Some(p) = &image.out {
+                write_png(&frame, p)?;
+            }
+            if let Some(p) = &image.exr {
+                write_exr(&frame, p)?;
+            }
+            println!(
+                "{}: CPU reference {} {}x{} in {:.2} s",
+                path.display(),
+                opts.mode,
+                img.width,
+                img.height,
+                start.elapsed().as_secs_f64()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,48 @@
+// Barycentric coordinates and the inside test (3). Mirrors engine/src/method/barycentric.rs.
+#ifndef BARYCENTRIC_GLSL
+#define BARYCENTRIC_GLSL
+
+// Signed barycentric coordinates of point P (on the plane of A, B, C); n = (B-A) x (C-A).
+// Each coordinate is linear in P: c_i = (n . ((Pj - P) x (Pk - P))) / |n|^2.
+vec3 signed_barycentric(vec3 P, vec3 A, vec3 B, vec3 C, vec3 n) {
+    float inv = 1.0 / dot(n, n);
+    return vec3(dot(n, cross(B - P, C - P)),
+                dot(n, cross(C - P, A - P)),
+                dot(n, cross(A - P, B - P))) * inv;
+}
+
+// The paper's "accelerated" form from side lengths only: for the sub-triangle (P, Pj, Pk) with
+// a = |P-Pj|, b = |P-Pk|, c = |Pj-Pk|, a^2 b^2 - (a^2 + b^2 - c^2)^2 / 4 = (2 area)^2, and
+// tau = 1 / (2 area(ABC))^2; the root of their product is the unsigned coordinate of vertex i.
+float paper_coordinate(vec3 P, vec3 Pj, vec3 Pk, float tau) {
+    vec3 da = P - Pj, db = P - Pk, dc = Pj - Pk;
+    float a2 = dot(da, da), b2 = dot(db, db), c2 = dot(dc, dc);
+    float t = a2 + b2 - c2;
+    // Guard: the difference cancels catastrophically on thin sub-triangles (P near an edge)
+    // and can come out slightly negative in f32; the area is clamped at 0.
+    return sqrt(max(a2 * b2 - 0.25 * t * t, 0.0) * tau);
+}
+
+vec3 paper_barycentric(vec3 P, vec3 A, vec3 B, vec3 C, vec3 n) {
+    float tau = 1.0 / dot(n, n);
+    return vec3(paper_coordinate(P, B, C, tau), paper_coordinate(P, C, A, tau),
+                paper_coordinate(P, A, B, tau));
+}
+
+// Inside test. Robust: min(c) >= -eps. The paper's (3): c1 + c2 + c3 > 1 + eps => outside.
+bool inside_robust(vec3 c, float eps) {
+    return min(c.x, min(c.y, c.z)) >= -eps;
+}
+bool inside_paper(vec3 c, float eps) {
+    return c.x + c.y + c.z <= 1.0 + eps;
+}
+
+// Barycentric coordinates over the enlarged triangle A'B'C' of formula (4), from those over
+// ABC: A = (4,1,2)/7, B = (2,4,1)/7, C = (1,2,4)/7 in A'B'C'.
+vec3 to_enlarged(vec3 c) {
+    return vec3(4.0 * c.x + 2.0 * c.y + c.z,
+                c.x + 4.0 * c.y + 2.0 * c.z,
+                2.0 * c.x + c.y + 4.0 * c.z) * (1.0 / 7.0);
+}
+
+#endif

@@ -1,0 +1,47 @@
+// Per-frame and per-object data shared by every stage. Layouts mirror engine/src/gpu_data.rs.
+#ifndef FRAME_GLSL
+#define FRAME_GLSL
+
+#define MAX_LIGHTS 16
+
+struct Light {
+    vec4 position;  // w = 0: directional, xyz = unit direction towards the light (view space)
+                    // w = 1: point light, xyz = view-space position
+    vec4 intensity; // Il (rgb)
+};
+
+layout(set = 0, binding = 0, std140) uniform Frame {
+    mat4 proj;          // view -> clip (Vulkan: y down, depth 0..1)
+    vec4 ambient;       // Ia (rgb)
+    vec4 screen;        // width, height, sx = tan(fov/2) * aspect, sy = tan(fov/2)
+    uvec4 counts;       // x = number of lights
+    Light lights[MAX_LIGHTS];
+} frame;
+
+struct Object {
+    mat4 model_view;
+    mat4 normal_matrix; // inverse transpose of model_view's upper 3x3 (in a mat4)
+    vec4 ka;
+    vec4 kd;
+    vec4 ks_shininess;  // rgb = ks, a = shininess n
+};
+
+layout(set = 0, binding = 1, std430) readonly buffer Objects {
+    Object objects[];
+};
+
+layout(push_constant) uniform Push {
+    uint object;
+    float radius;   // footprint disk radius, pixels
+    float bary_eps; // epsilon of the inside test (3)
+    uint pad;
+} push;
+
+// View-space direction of the ray through screen point `s` (pixels, y down; the eye is at the
+// origin looking down -z).
+vec3 screen_ray(vec2 s) {
+    vec2 ndc = 2.0 * s / frame.screen.xy - 1.0;
+    return vec3(ndc.x * frame.screen.z, -ndc.y * frame.screen.w, -1.0);
+}
+
+#endif

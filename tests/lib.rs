@@ -1,0 +1,136 @@
+//! Test harness: a renderer with the validation layer on that fails the test on any
+//! validation message, scene builders, and image comparisons with silhouette masks.
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anisophong::reference::ReferenceImage;
+use anisophong::vk::instance::ValidationCounts;
+use anisophong::{
+    prepare, Frame, FrameCount, Gpu, GpuDesc, PreparedScene, RenderStats, Renderer, Scene,
+    ShadingOptions,
+};
+
+pub fn models_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/models")
+}
+
+pub fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/scenes")
+}
+
+/// Parse a scene from TOML text; mesh paths resolve against samples/models.
+pub fn scene(text: &str) -> Scene {
+    Scene::parse(text, Path::new("test-scene.toml"), &models_dir())
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A renderer with validation on. Dropping it destroys every Vulkan object and then asserts
+/// that the validation layer said nothing, creation to teardown.
+pub struct Harness {
+    renderer: Option<Renderer>,
+    counts: Arc<ValidationCounts>,
+}
+
+impl Default for Harness {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Harness {
+    pub fn new() -> Harness {
+        let gpu = Gpu::new(&GpuDesc {
+            validation: true,
+            device: None,
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+        let counts = gpu.validation_counts();
+        Harness {
+            renderer: Some(Renderer::new(gpu)),
+            counts,
+        }
+    }
+
+    pub fn renderer(&self) -> &Renderer {
+        self.renderer.as_ref().expect("renderer alive")
+    }
+
+    pub fn render(
+        &self,
+        scene: &Scene,
+        opts: &ShadingOptions,
+        size: (u32, u32),
+    ) -> (Frame, RenderStats, Arc<PreparedScene>) {
+        let prepared = prepare(scene, opts, Some(size)).unwrap_or_else(|e| panic!("{e}"));
+        let (frame, stats) = self
+            .renderer()
+            .render(&prepared, opts, FrameCount(1))
+            .unwrap_or_else(|e| panic!("{e}"));
+        (frame, stats, prepared)
+    }
+}
+
+impl Drop for Harness {
+    fn drop(&mut self) {
+        drop(self.renderer.take());
+        if !std::thread::panicking() {
+            assert_eq!(
+                (self.counts.warnings(), self.counts.errors()),
+                (0, 0),
+                "the validation layer reported warnings/errors (see the log)"
+            );
+        }
+    }
+}
+
+/// Pixels at least `margin` pixels from any silhouette in the reference: the pixel and every
+/// neighbour within `margin` are covered.
+pub fn interior_mask(r: &ReferenceImage, margin: i32) -> Vec<bool> {
+    let (w, h) = (r.width as i32, r.height as i32);
+    let covered = |x: i32, y: i32| {
+        x >= 0 && y >= 0 && x < w && y < h && r.radiance[(y * w + x) as usize][3] > 0.0
+    };
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            (-margin..=margin).all(|dy| (-margin..=margin).all(|dx| covered(x + dx, y + dy)))
+        })
+        .collect()
+}
+
+/// Largest absolute channel difference over masked pixels, and where.
+pub fn max_diff(a: &Frame, r: &ReferenceImage, mask: &[bool]) -> (f32, usize) {
+    let mut worst = (0.0f32, 0usize);
+    for (i, (p, q)) in a.radiance.iter().zip(&r.radiance).enumerate() {
+        if !mask[i] {
+            continue;
+        }
+        for c in 0..3 {
+            let d = (p[c] - q[c]).abs();
+            let d = if d.is_nan() { f32::INFINITY } else { d };
+            if d > worst.0 {
+                worst = (d, i);
+            }
+        }
+    }
+    worst
+}
+
+/// Root-mean-square error over masked pixels (all three channels).
+pub fn rmse(a: &[[f32; 4]], b: &[[f32; 4]], mask: &[bool]) -> f64 {
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for i in 0..a.len() {
+        if mask[i] {
+            for c in 0..3 {
+                let d = a[i][c] as f64 - b[i][c] as f64;
+                sum += d * d;
+                n += 1;
+            }
+        }
+    }
+    (sum / n.max(1) as f64).sqrt()
+}
+
+pub fn count(mask: &[bool]) -> usize {
+    mask.iter().filter(|&&b| b).count()
+}

@@ -1,0 +1,245 @@
+//! The foundation: Gouraud and Phong on the GPU agree with the f64 CPU reference, flat
+//! shading is exact, and every shipped scene and builtin renders, all with validation on.
+use anisophong::reference;
+use anisophong::{prepare, Mode, Scene, ShadingOptions};
+use anisophong_tests::{count, interior_mask, max_diff, scene, scenes_dir, Harness};
+
+const SPHERE_AND_TEAPOT: &str = r#"
+[camera]
+eye = [0.3, 1.2, 4.0]
+target = [0.0, 0.2, 0.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 45.0
+[ambient]
+intensity = [0.1, 0.1, 0.1]
+[[lights]]
+type = "directional"
+direction = [0.3, 1.0, 0.5]
+intensity = [1.0, 0.9, 0.8]
+[[lights]]
+type = "point"
+position = [-3.0, 2.0, 3.0]
+intensity = [0.3, 0.4, 0.5]
+[[objects]]
+mesh = "builtin:sphere"
+translate = [-0.9, 0.0, 0.0]
+params = { segments = 24, size = 0.8 }
+[objects.material]
+ka = [0.2, 0.2, 0.2]
+kd = [0.5, 0.6, 0.7]
+ks = [0.5, 0.5, 0.5]
+shininess = 40.0
+[[objects]]
+mesh = "teapot.obj"
+translate = [0.9, -0.3, 0.0]
+scale = 0.3
+rotate_deg = [0.0, 30.0, 0.0]
+[objects.material]
+ka = [0.1, 0.1, 0.1]
+kd = [0.7, 0.4, 0.3]
+ks = [0.4, 0.4, 0.4]
+shininess = 60.0
+"#;
+
+fn check_against_reference(mode: Mode) {
+    let h = Harness::new();
+    let s = scene(SPHERE_AND_TEAPOT);
+    let opts = ShadingOptions::new(mode);
+    let (frame, stats, prepared) = h.render(&s, &opts, (160, 120));
+    let r = reference::render(&prepared, &opts).unwrap();
+    // Coverage: every pixel whose coverage differs lies on a silhouette (within 1 px of a
+    // pixel whose reference coverage differs from its own).
+    let interior = interior_mask(&r, 1);
+    let (w, hgt) = (r.width as i32, r.height as i32);
+    let mut bad_coverage = 0;
+    for y in 0..hgt {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let g = frame.radiance[i][3] > 0.0;
+            let c = r.radiance[i][3] > 0.0;
+            if g != c {
+                let on_edge = (-1..=1).any(|dy: i32| {
+                    (-1..=1).any(|dx: i32| {
+                        let (xx, yy) = (x + dx, y + dy);
+                        xx >= 0
+                            && yy >= 0
+                            && xx < w
+                            && yy < hgt
+                            && (r.radiance[(yy * w + xx) as usize][3] > 0.0) != c
+                    })
+                });
+                if !on_edge {
+                    bad_coverage += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(bad_coverage, 0, "coverage differs away from silhouettes");
+    assert!(
+        count(&interior) > 3000,
+        "too few interior pixels: {}",
+        count(&interior)
+    );
+    let (d, at) = max_diff(&frame, &r, &interior);
+    println!(
+        "{mode}: max |GPU - CPU| = {d:.2e} at pixel {at}; {} triangles; {:?}",
+        stats.triangles,
+        stats.gpu_ms.map(|t| t.median_ms)
+    );
+    assert!(d < 1e-3, "{mode}: max difference {d} at pixel {at}");
+}
+
+#[test]
+fn phong_matches_cpu_reference() {
+    check_against_reference(Mode::Phong);
+}
+
+#[test]
+fn gouraud_matches_cpu_reference() {
+    check_against_reference(Mode::Gouraud);
+}
+
+#[test]
+fn flat_triangle_shades_to_the_exact_constant_of_formula_1() {
+    let text = r#"
+[camera]
+eye = [0.0, 2.0, 2.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 50.0
+[ambient]
+intensity = [0.2, 0.3, 0.4]
+[[lights]]
+type = "directional"
+direction = [0.0, 1.0, 1.0]
+intensity = [0.9, 0.8, 0.7]
+[[objects]]
+mesh = "builtin:plane"
+[objects.material]
+ka = [0.5, 0.5, 0.5]
+kd = [0.6, 0.5, 0.4]
+ks = [0.0, 0.0, 0.0]
+shininess = 10.0
+"#;
+    let h = Harness::new();
+    let s = scene(text);
+    let ndl = 1.0f64 / 2f64.sqrt();
+    let expect = [
+        0.2 * 0.5 + 0.9 * 0.6 * ndl,
+        0.3 * 0.5 + 0.8 * 0.5 * ndl,
+        0.4 * 0.5 + 0.7 * 0.4 * ndl,
+    ];
+    for mode in [Mode::Gouraud, Mode::Phong, Mode::Aniso] {
+        let (frame, _, _) = h.render(&s, &ShadingOptions::new(mode), (64, 64));
+        let mut n = 0;
+        for p in frame.radiance.iter().filter(|p| p[3] > 0.0) {
+            for c in 0..3 {
+                assert!(
+                    (p[c] as f64 - expect[c]).abs() < 2e-6,
+                    "{mode}: {p:?} vs {expect:?}"
+                );
+            }
+            n += 1;
+        }
+        assert!(n > 1000, "{mode}: only {n} covered pixels");
+    }
+}
+
+#[test]
+fn shipped_scenes_render() {
+    let h = Harness::new();
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(scenes_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            names.push(path);
+        }
+    }
+    names.sort();
+    assert!(names.len() >= 2);
+    for path in names {
+        let s = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        for mode in [Mode::Gouraud, Mode::Phong, Mode::Aniso] {
+            let mut opts = ShadingOptions::new(mode);
+            opts.samples = 4;
+            let (frame, stats, _) = h.render(&s, &opts, (96, 72));
+            let covered = frame.radiance.iter().filter(|p| p[3] > 0.0).count();
+            assert!(
+                covered > 50,
+                "{}: {mode}: only {covered} pixels covered",
+                path.display()
+            );
+            assert!(
+                frame
+                    .radiance
+                    .iter()
+                    .all(|p| p.iter().all(|c| c.is_finite())),
+                "{}: non-finite pixel",
+                path.display()
+            );
+            assert!(stats.triangles > 0);
+        }
+    }
+}
+
+#[test]
+fn builtin_meshes_render() {
+    let h = Harness::new();
+    for name in anisophong::builtin::NAMES {
+        let text = format!(
+            r#"
+[camera]
+eye = [0.5, 2.5, 3.5]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 45.0
+[[lights]]
+type = "directional"
+direction = [0.3, 1.0, 0.5]
+intensity = [1.0, 1.0, 1.0]
+[[objects]]
+mesh = "builtin:{name}"
+[objects.material]
+ka = [0.1, 0.1, 0.1]
+kd = [0.6, 0.6, 0.6]
+ks = [0.3, 0.3, 0.3]
+shininess = 50.0
+"#
+        );
+        let s = scene(&text);
+        for mode in [Mode::Phong, Mode::Aniso] {
+            let opts = ShadingOptions::new(mode);
+            let (frame, _, prepared) = h.render(&s, &opts, (64, 48));
+            let covered = frame.radiance.iter().filter(|p| p[3] > 0.0).count();
+            assert!(covered > 100, "builtin:{name} {mode}: {covered} pixels");
+            assert!(frame
+                .radiance
+                .iter()
+                .all(|p| p.iter().all(|c| c.is_finite())));
+            let r = reference::render(&prepared, &opts).unwrap();
+            let rc = r.radiance.iter().filter(|p| p[3] > 0.0).count();
+            assert!(
+                (covered as i64 - rc as i64).abs() < (covered as i64 / 10).max(20),
+                "builtin:{name}: {covered} vs {rc}"
+            );
+        }
+    }
+}
+
+#[test]
+fn stats_report_timings_and_counters() {
+    let h = Harness::new();
+    let s = scene(SPHERE_AND_TEAPOT);
+    let opts = ShadingOptions::new(Mode::Phong);
+    let prepared = prepare(&s, &opts, Some((64, 48))).unwrap();
+    let (_, stats) = h
+        .renderer()
+        .render(&prepared, &opts, anisophong::FrameCount(5))
+        .unwrap();
+    let t = stats.gpu_ms.expect("lavapipe has timestamps");
+    assert_eq!(t.frames, 5);
+    assert!(t.min_ms > 0.0 && t.min_ms <= t.median_ms && t.median_ms <= t.max_ms);
+    let p = stats.pipeline.expect("pipeline statistics");
+    assert_eq!(p.input_assembly_primitives as usize, stats.triangles);
+    assert!(p.fragment_shader_invocations > 500);
+}
