@@ -77,13 +77,12 @@ void main() {
 
     vec3 sum = vec3(0.0);
     int count = 0;
-    for (int i = 0; i < SAMPLES; ++i) {
+    // K = 1 is the pixel centre, inside the triangle by rasterisation: no test (it would only
+    // flip on rounding), straight to the centre's shading below.
+    for (int i = 0; i < (SAMPLES == 1 ? 0 : SAMPLES); ++i) {
         vec2 off = push.radius * disk_sample(i, SAMPLES, rotation);
         vec3 P, c;
-        if (SAMPLES == 1) {
-            P = P0;
-            c = c0;
-        } else if (FOOTPRINT == 0) {
+        if (FOOTPRINT == 0) {
             P = P0 + dP * off;
             c = c0 + dc * off;
         } else {
@@ -100,8 +99,8 @@ void main() {
         count += 1;
     }
     if (count == 0) {
-        // No sample survived (a sliver, a grazing footprint): shade the pixel centre with the
-        // policy's field, without the test.
+        // K = 1, or no sample survived (a sliver, a grazing footprint): shade the pixel
+        // centre with the policy's field, without the test.
         vec3 N = EDGE == 1 ? field_enlarged(g_bary_enlarged) : field_original(c0);
         sum = shade(P0, unit_normal(N, g_face), o);
         count = 1;

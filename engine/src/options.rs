@@ -91,7 +91,9 @@ impl ShadingOptions {
                 Normals::Linear
             },
             samples: if mode == Mode::Aniso { 16 } else { 1 },
-            edge: Edge::Clip,
+            // Hybrid: the exact field (2) inside the triangle, the enlarged field where the
+            // footprint pokes out; it converges where clip does not (BENCHMARKS.md).
+            edge: Edge::Hybrid,
             footprint: Footprint::Jacobian,
             pattern: Pattern::Spiral,
             radius: 1.0 / std::f64::consts::PI.sqrt(),

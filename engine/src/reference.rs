@@ -179,6 +179,33 @@ impl Bvh {
     }
 }
 
+/// Distance in pixels from the centre of pixel (x, y) to the nearest edge of the projected
+/// triangle `p` (view space); 0 if a vertex is not in front of the eye.
+fn edge_distance_px(p: &[DVec3; 3], screen: &Screen, x: u32, y: u32) -> f64 {
+    if p.iter().any(|v| v.z >= 0.0) {
+        return 0.0;
+    }
+    let q = p.map(|v| {
+        DVec2::new(
+            ((v.x / -v.z) / screen.sx + 1.0) * 0.5 * screen.width,
+            (1.0 - (v.y / -v.z) / screen.sy) * 0.5 * screen.height,
+        )
+    });
+    let c = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+    (0..3)
+        .map(|i| {
+            let (a, b) = (q[i], q[(i + 1) % 3]);
+            let e = b - a;
+            let len = e.length();
+            if len == 0.0 {
+                (c - a).length()
+            } else {
+                (e.perp_dot(c - a) / len).abs()
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Möller-Trumbore: (t, barycentric (1-u-v, u, v)); both faces count.
 fn ray_triangle(o: DVec3, d: DVec3, p: &[DVec3; 3]) -> Option<(f64, DVec3)> {
     let e1 = p[1] - p[0];
@@ -212,9 +239,10 @@ pub struct ReferenceImage {
     pub radiance: Vec<[f32; 4]>,
     /// Hit triangle per pixel (u32::MAX for background).
     pub triangle: Vec<u32>,
-    /// Smallest barycentric coordinate at the pixel centre (distance to the triangle's edge,
-    /// as a fraction of the triangle).
-    pub edge_coordinate: Vec<f32>,
+    /// Screen-space distance (pixels) from the pixel centre to the nearest edge of the hit
+    /// triangle: where it is below the rasteriser's sub-pixel precision (1/256 px on many
+    /// GPUs), the GPU may give the pixel to the neighbour. 0 where a vertex is behind the eye.
+    pub edge_distance_px: Vec<f32>,
 }
 
 /// View-space triangles of a prepared scene.
@@ -261,7 +289,7 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
         height: h,
         radiance: vec![[0.0; 4]; (w * h) as usize],
         triangle: vec![u32::MAX; (w * h) as usize],
-        edge_coordinate: vec![0.0; (w * h) as usize],
+        edge_distance_px: vec![0.0; (w * h) as usize],
     };
     let chunk = rows_per * w as usize;
     std::thread::scope(|s| {
@@ -270,7 +298,7 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
             .chunks_mut(chunk)
             .enumerate()
             .zip(out.triangle.chunks_mut(chunk))
-            .zip(out.edge_coordinate.chunks_mut(chunk))
+            .zip(out.edge_distance_px.chunks_mut(chunk))
         {
             let (tris, bvh, lights) = (&tris, &bvh, &lights);
             s.spawn(move || {
@@ -293,7 +321,7 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
                     let color = shade_reference_pixel(tri, c, (x, y), opts, &ctx);
                     *px = [color.x as f32, color.y as f32, color.z as f32, 1.0];
                     tri_out[k] = ti;
-                    edge[k] = c.min_element() as f32;
+                    edge[k] = edge_distance_px(&tri.prepared.p, &screen, x, y) as f32;
                 }
             });
         }
@@ -339,4 +367,110 @@ impl PreparedScene {
             .map(|l| ViewLight::from_world(l.kind, l.intensity, &self.view))
             .collect()
     }
+}
+
+/// The most samples per pixel the disk truth takes.
+pub const MAX_TRUTH_SAMPLES: u32 = 65_536;
+
+/// Ground truth over the pixel's disk: `samples` spiral points in the disk of `radius`
+/// pixels around each pixel centre, each a ray that finds its own triangle and is shaded with
+/// `normals` on that triangle (misses count as background, radiance 0). Alpha = coverage.
+pub fn render_disk_truth(
+    scene: &Arc<PreparedScene>,
+    normals: Normals,
+    samples: u32,
+    radius: f64,
+) -> Result<ReferenceImage> {
+    if !(1..=MAX_TRUTH_SAMPLES).contains(&samples) {
+        return Err(crate::EngineError::Options(format!(
+            "truth samples {samples} out of range 1..={MAX_TRUTH_SAMPLES}"
+        )));
+    }
+    let (w, h) = (scene.width, scene.height);
+    let tris = scene_triangles(scene);
+    let bvh = Bvh::build(&tris);
+    let lights = scene.view_lights();
+    let (sx, sy) = scene.camera.ray_scale(w, h);
+    let screen = Screen {
+        width: w as f64,
+        height: h as f64,
+        sx,
+        sy,
+    };
+    let offsets: Vec<DVec2> = (0..samples)
+        .map(|i| crate::method::pattern::disk_sample(i, samples, 0.0) * radius)
+        .collect();
+    let mut out = ReferenceImage {
+        width: w,
+        height: h,
+        radiance: vec![[0.0; 4]; (w * h) as usize],
+        triangle: vec![u32::MAX; (w * h) as usize],
+        edge_distance_px: vec![0.0; (w * h) as usize],
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .max(1);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<Vec<(usize, [f32; 4])>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let y = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if y >= h as usize {
+                            break;
+                        }
+                        for x in 0..w as usize {
+                            let s0 = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+                            let mut sum = DVec3::ZERO;
+                            let mut hits = 0u32;
+                            for off in &offsets {
+                                let d = screen.ray(s0 + *off);
+                                let Some((ti, t, c)) = bvh.intersect(
+                                    &tris,
+                                    DVec3::ZERO,
+                                    d,
+                                    scene.camera.near,
+                                    scene.camera.far,
+                                ) else {
+                                    continue;
+                                };
+                                let tri = &tris[ti as usize];
+                                let f = &tri.prepared.field;
+                                let n = match normals {
+                                    Normals::Quadratic => f.quadratic(c),
+                                    Normals::Linear => f.linear(c),
+                                };
+                                let n =
+                                    crate::method::normal_field::unit_normal(n, tri.prepared.face);
+                                let m = &scene.objects[tri.object as usize].material;
+                                sum += shade(d * t, n, m, scene.ambient, &lights);
+                                hits += 1;
+                            }
+                            let v = sum / samples as f64;
+                            mine.push((
+                                y * w as usize + x,
+                                [
+                                    v.x as f32,
+                                    v.y as f32,
+                                    v.z as f32,
+                                    hits as f32 / samples as f32,
+                                ],
+                            ));
+                        }
+                    }
+                    mine
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_default())
+            .collect()
+    });
+    for (i, px) in results.into_iter().flatten() {
+        out.radiance[i] = px;
+    }
+    Ok(out)
 }

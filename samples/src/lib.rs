@@ -54,7 +54,7 @@ pub struct ShadingArgs {
     #[arg(long, default_value_t = 16)]
     pub samples: u32,
     /// Edge policy: clip, enlarged or hybrid.
-    #[arg(long, default_value = "clip")]
+    #[arg(long, default_value = "hybrid")]
     pub edge: String,
     /// Footprint: jacobian (first-order ellipse) or exact (per-sample back-projection).
     #[arg(long, default_value = "jacobian")]

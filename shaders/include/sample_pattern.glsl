@@ -5,13 +5,20 @@
 const float GOLDEN_ANGLE = 2.39996322972865332;
 const float TWO_PI = 6.28318530717958648;
 
-// Sample i of k on a golden-angle (Vogel) spiral, equal area per sample; k = 1 is the centre.
+// Sample i of k: a golden-angle (Vogel) spiral of antithetic pairs, equal area per sample.
+// Samples 2j and 2j+1 are opposite points (r_j, t_j) and (r_j, t_j + pi), so the pattern's
+// mean is the centre and shading that varies linearly over the footprint averages exactly.
+// For odd k, sample k-1 is the centre (k = 1: the centre alone) and the pairs cover the disk
+// outside the centre's share 1/k of the area.
 vec2 disk_sample(int i, int k, float rotation) {
-    if (k == 1) {
+    int pairs = k / 2;
+    if (i >= 2 * pairs) {
         return vec2(0.0);
     }
-    float r = sqrt((float(i) + 0.5) / float(k));
-    float t = float(i) * GOLDEN_ANGLE + rotation;
+    int j = i / 2;
+    float inner = (k % 2 == 1) ? 1.0 / float(k) : 0.0;
+    float r = sqrt(inner + (1.0 - inner) * (float(j) + 0.5) / float(pairs));
+    float t = float(j) * GOLDEN_ANGLE + rotation + ((i % 2 == 1) ? 3.14159265358979324 : 0.0);
     return r * vec2(cos(t), sin(t));
 }
 

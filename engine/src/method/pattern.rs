@@ -1,16 +1,29 @@
-//! Sample placement in the unit disk: a golden-angle (Vogel) spiral, optionally rotated per
-//! pixel by a hash. The same integer hash as shaders/include/sample_pattern.glsl.
+//! Sample placement in the unit disk: a golden-angle (Vogel) spiral of antithetic pairs,
+//! optionally rotated per pixel by a hash. The same integer hash as shaders/include/sample_pattern.glsl.
 use glam::DVec2;
 
 pub const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653_3;
 
-/// Sample i of k; k = 1 is the disk's centre.
+/// Sample i of k. Samples 2j and 2j+1 are opposite points of a golden-angle spiral with equal
+/// area per sample, so the pattern's mean is the centre: shading that varies linearly over the
+/// footprint is averaged exactly (a plain spiral of 2 points is off-centre and worse than one
+/// centre sample). For odd k the last sample is the centre (k = 1: the centre alone) and the
+/// pairs share the rest of the disk.
 pub fn disk_sample(i: u32, k: u32, rotation: f64) -> DVec2 {
-    if k == 1 {
+    let pairs = k / 2;
+    if i >= 2 * pairs {
         return DVec2::ZERO;
     }
-    let r = ((i as f64 + 0.5) / k as f64).sqrt();
-    let t = i as f64 * GOLDEN_ANGLE + rotation;
+    let j = i / 2;
+    let inner = if k % 2 == 1 { 1.0 / k as f64 } else { 0.0 };
+    let r = (inner + (1.0 - inner) * (j as f64 + 0.5) / pairs as f64).sqrt();
+    let t = j as f64 * GOLDEN_ANGLE
+        + rotation
+        + if i % 2 == 1 {
+            std::f64::consts::PI
+        } else {
+            0.0
+        };
     DVec2::new(t.cos(), t.sin()) * r
 }
 
@@ -34,15 +47,22 @@ mod tests {
     use super::*;
 
     #[test]
-    fn spiral_stays_in_the_disk_and_is_centred() {
-        for k in [2u32, 4, 16, 64] {
+    fn spiral_stays_in_the_disk_is_centred_and_spreads_equal_area() {
+        for k in 1..=64u32 {
             let mut mean = DVec2::ZERO;
+            let mut second = 0.0;
             for i in 0..k {
                 let s = disk_sample(i, k, 0.3);
                 assert!(s.length() <= 1.0);
                 mean += s / k as f64;
+                second += s.length_squared() / k as f64;
             }
-            assert!(mean.length() < 0.6 / (k as f64).sqrt(), "k = {k}: {mean:?}");
+            assert!(mean.length() < 1e-12, "k = {k}: {mean:?}");
+            // The mean of r^2 over a uniform unit disk is 1/2; equal-area radii hit it exactly
+            // when every sample is on a ring (even k; odd k puts one at the centre).
+            if k % 2 == 0 {
+                assert!((second - 0.5).abs() < 1e-12, "k = {k}: {second}");
+            }
         }
         assert_eq!(disk_sample(0, 1, 1.0), DVec2::ZERO);
     }

@@ -121,11 +121,10 @@ pub fn shade_pixel(
     };
     let mut sum = DVec3::ZERO;
     let mut count = 0u32;
-    for i in 0..k {
+    // K = 1 is the pixel centre: no test, straight to the centre's shading (as the shader).
+    for i in 0..if k == 1 { 0 } else { k } {
         let off = disk_sample(i, k, rotation) * o.radius;
-        let (p, cs) = if k == 1 {
-            (p0, c0)
-        } else if o.footprint == Footprint::Jacobian {
+        let (p, cs) = if o.footprint == Footprint::Jacobian {
             (
                 p0 + dp[0] * off.x + dp[1] * off.y,
                 c0 + dc[0] * off.x + dc[1] * off.y,

@@ -1,0 +1,349 @@
+//! The paper's method on the GPU: anisotropic Phong against Phong, against the CPU f64 twin,
+//! and converging to a 4096-sample disk truth; the subdivision pre-pass on a cube.
+use anisophong::reference::{self, render_disk_truth};
+use anisophong::{Edge, Footprint, Mode, Normals, Pattern, Scene, ShadingOptions};
+use anisophong_tests::{count, interior_mask, max_diff, rmse, scene, Harness};
+
+fn sphere_scene(shininess: f64, point_light: bool) -> Scene {
+    let point = if point_light {
+        "[[lights]]\ntype = \"point\"\nposition = [-2.0, 1.5, 2.5]\nintensity = [0.4, 0.3, 0.3]\n"
+    } else {
+        ""
+    };
+    scene(&format!(
+        r#"
+[camera]
+eye = [0.2, 0.6, 3.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 40.0
+[ambient]
+intensity = [0.1, 0.1, 0.1]
+[[lights]]
+type = "directional"
+direction = [0.4, 0.8, 0.6]
+intensity = [0.9, 0.9, 0.9]
+{point}
+[[objects]]
+mesh = "builtin:sphere"
+params = {{ segments = 16, size = 1.0 }}
+[objects.material]
+ka = [0.2, 0.2, 0.2]
+kd = [0.5, 0.4, 0.3]
+ks = [0.6, 0.6, 0.6]
+shininess = {shininess}
+"#
+    ))
+}
+
+fn aniso(k: u32, edge: Edge, footprint: Footprint) -> ShadingOptions {
+    let mut o = ShadingOptions::new(Mode::Aniso);
+    o.samples = k;
+    o.edge = edge;
+    o.footprint = footprint;
+    o
+}
+
+#[test]
+fn one_centre_sample_equals_phong_with_the_same_normals() {
+    let h = Harness::new();
+    let s = sphere_scene(80.0, true);
+    for normals in [Normals::Linear, Normals::Quadratic] {
+        let mut phong = ShadingOptions::new(Mode::Phong);
+        phong.normals = normals;
+        let mut a = aniso(1, Edge::Clip, Footprint::Jacobian);
+        a.normals = normals;
+        let (fp, _, pp) = h.render(&s, &phong, (96, 96));
+        let (fa, _, pa) = h.render(&s, &a, (96, 96));
+        assert_eq!(
+            pa.subdiv.split_triangles, 0,
+            "the sphere must not need splitting here"
+        );
+        assert_eq!(pp.triangle_count(), pa.triangle_count());
+        let mut worst = 0.0f32;
+        let mut n = 0;
+        for (p, q) in fp.radiance.iter().zip(&fa.radiance) {
+            assert_eq!(p[3], q[3], "coverage differs");
+            if p[3] > 0.0 {
+                n += 1;
+                for c in 0..3 {
+                    worst = worst.max((p[c] - q[c]).abs());
+                }
+            }
+        }
+        println!("{normals}: max |aniso K=1 - phong| = {worst:.2e} over {n} pixels");
+        assert!(n > 3000);
+        assert!(worst < 1e-4, "{normals}: {worst}");
+    }
+}
+
+#[test]
+fn equal_vertex_normals_make_aniso_equal_phong() {
+    let h = Harness::new();
+    let s = scene(
+        r#"
+[camera]
+eye = [0.0, 0.5, 2.5]
+target = [0.0, 0.0, -1.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 45.0
+[ambient]
+intensity = [0.1, 0.2, 0.3]
+[[lights]]
+type = "directional"
+direction = [0.2, 1.0, 0.3]
+intensity = [0.8, 0.8, 0.8]
+[[objects]]
+mesh = "builtin:wavy-plane"
+params = { segments = 12, size = 2.0, amplitude = 0.0 }
+[objects.material]
+ka = [0.5, 0.5, 0.5]
+kd = [0.5, 0.6, 0.7]
+ks = [0.0, 0.0, 0.0]
+shininess = 100.0
+"#,
+    );
+    let (fp, _, _) = h.render(&s, &ShadingOptions::new(Mode::Phong), (64, 48));
+    for edge in Edge::ALL {
+        for k in [1, 2, 4, 8, 16, 32, 64] {
+            let (fa, _, _) = h.render(&s, &aniso(k, *edge, Footprint::Exact), (64, 48));
+            for (p, q) in fp.radiance.iter().zip(&fa.radiance) {
+                for c in 0..4 {
+                    assert!((p[c] - q[c]).abs() < 1e-5, "{edge} K={k}: {p:?} vs {q:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn gpu_aniso_agrees_with_the_cpu_reference() {
+    let h = Harness::new();
+    let s = scene(
+        r#"
+[camera]
+eye = [0.0, 0.7, 2.6]
+target = [0.0, 0.0, -0.5]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 45.0
+[ambient]
+intensity = [0.1, 0.1, 0.1]
+[[lights]]
+type = "directional"
+direction = [0.2, 0.5, -1.0]
+intensity = [0.9, 0.9, 0.9]
+[[lights]]
+type = "point"
+position = [1.0, 2.0, 1.0]
+intensity = [0.3, 0.3, 0.3]
+[[objects]]
+mesh = "builtin:wavy-plane"
+params = { segments = 40, size = 2.0, amplitude = 0.03, waves = 6.0 }
+[objects.material]
+ka = [0.2, 0.2, 0.2]
+kd = [0.3, 0.3, 0.35]
+ks = [0.7, 0.7, 0.7]
+shininess = 120.0
+[[objects]]
+mesh = "builtin:sphere"
+translate = [0.5, 0.4, -0.6]
+params = { segments = 12, size = 0.35 }
+[objects.material]
+ka = [0.2, 0.2, 0.2]
+kd = [0.6, 0.3, 0.2]
+ks = [0.5, 0.5, 0.5]
+shininess = 60.0
+"#,
+    );
+    for footprint in Footprint::ALL {
+        for edge in Edge::ALL {
+            for pattern in [Pattern::Spiral, Pattern::Rotated] {
+                if pattern == Pattern::Rotated && *edge != Edge::Clip {
+                    continue;
+                }
+                let mut o = aniso(16, *edge, *footprint);
+                o.pattern = pattern;
+                let (f, _, prepared) = h.render(&s, &o, (96, 72));
+                let r = reference::render(&prepared, &o).unwrap();
+                let mut mask = interior_mask(&r, 1);
+                // Pixel centres within 1/50 px of a triangle edge may be owned by either
+                // triangle (the rasteriser snaps vertices to 1/256 px).
+                for (m, e) in mask.iter_mut().zip(&r.edge_distance_px) {
+                    *m &= *e > 0.02;
+                }
+                let (d, at) = max_diff(&f, &r, &mask);
+                println!("{footprint} {edge} {pattern}: max |GPU - CPU| = {d:.2e} at {at} over {} pixels", count(&mask));
+                assert!(count(&mask) > 2000);
+                assert!(d < 2e-3, "{footprint} {edge} {pattern}: {d} at pixel {at}");
+            }
+        }
+    }
+}
+
+#[test]
+fn converges_to_the_disk_truth_at_a_grazing_view() {
+    let h = Harness::new();
+    let s = scene(
+        r#"
+[camera]
+eye = [0.0, 0.25, 2.0]
+target = [0.0, 0.0, -1.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 35.0
+near = 0.05
+[ambient]
+intensity = [0.05, 0.05, 0.05]
+[[lights]]
+type = "directional"
+direction = [0.0, 0.35, -1.0]
+intensity = [1.0, 1.0, 1.0]
+[[objects]]
+mesh = "builtin:wavy-plane"
+params = { segments = 16, size = 3.0, amplitude = 0.03, waves = 2.0 }
+[objects.material]
+ka = [0.2, 0.2, 0.2]
+kd = [0.15, 0.15, 0.2]
+ks = [0.9, 0.9, 0.9]
+shininess = 800.0
+"#,
+    );
+    let size = (80, 48);
+    let base = aniso(1, Edge::Hybrid, Footprint::Exact);
+    let prepared = anisophong::prepare(&s, &base, Some(size)).unwrap();
+    let truth = render_disk_truth(&prepared, Normals::Quadratic, 4096, base.radius).unwrap();
+    // Pixels whose whole disk lies on the surface.
+    let mask: Vec<bool> = truth.radiance.iter().map(|p| p[3] == 1.0).collect();
+    assert!(count(&mask) > 1000, "{}", count(&mask));
+    for edge in Edge::ALL {
+        let mut errors = Vec::new();
+        for k in [1, 2, 4, 8, 16, 32, 64] {
+            let (f, _, _) = h.render(&s, &aniso(k, *edge, Footprint::Exact), size);
+            errors.push((k, rmse(&f.radiance, &truth.radiance, &mask)));
+        }
+        let text: Vec<String> = errors
+            .iter()
+            .map(|(k, e)| format!("K={k}: {e:.5}"))
+            .collect();
+        println!(
+            "convergence ({edge}, exact footprint, vs 4096-sample disk truth): {}",
+            text.join(", ")
+        );
+        let first = errors[0].1;
+        let last = errors[errors.len() - 1].1;
+        // Clip drops every sample outside the pixel's own triangle, so where footprints cross
+        // edges it estimates the average over part of the disk and stalls (printed above,
+        // reported in BENCHMARKS.md); the enlarged field is what makes the method converge.
+        if *edge != Edge::Clip {
+            for pair in errors.windows(2) {
+                assert!(
+                    pair[1].1 <= pair[0].1 * 1.02,
+                    "{edge}: RMSE rose from K={} to K={}: {text:?}",
+                    pair[0].0,
+                    pair[1].0
+                );
+            }
+            assert!(
+                last <= 0.25 * first,
+                "{edge}: K=64 RMSE {last} is more than a quarter of K=1's {first}"
+            );
+        }
+    }
+}
+
+#[test]
+fn subdivided_cube_is_split_and_renders_without_cracks() {
+    let h = Harness::new();
+    let s = scene(
+        r#"
+[camera]
+eye = [1.6, 1.3, 2.2]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 40.0
+[ambient]
+intensity = [0.1, 0.1, 0.1]
+[[lights]]
+type = "directional"
+direction = [0.3, 1.0, 0.6]
+intensity = [0.9, 0.9, 0.9]
+[[objects]]
+mesh = "builtin:cube"
+params = { size = 0.5 }
+[objects.material]
+ka = [0.2, 0.2, 0.2]
+kd = [0.6, 0.6, 0.6]
+ks = [0.4, 0.4, 0.4]
+shininess = 50.0
+"#,
+    );
+    let plain = ShadingOptions::new(Mode::Phong);
+    let (fp, _, pp) = h.render(&s, &plain, (128, 128));
+    let (fa, _, pa) = h.render(&s, &aniso(8, Edge::Hybrid, Footprint::Jacobian), (128, 128));
+    println!("cube: {:?}", pa.subdiv);
+    assert_eq!(pp.subdiv.split_triangles, 0);
+    assert!(pa.subdiv.split_triangles > 0 && pa.subdiv.output_triangles > 12);
+    let counts = anisophong::subdivide::edge_use_counts(&pa.objects[0].mesh);
+    assert!(counts.values().all(|&c| c == 2), "not watertight");
+    // Every pixel inside the unsplit cube's silhouette (1 px margin) is covered when split.
+    let w = 128i32;
+    let covered = |f: &anisophong::Frame, x: i32, y: i32| f.radiance[(y * w + x) as usize][3] > 0.0;
+    let mut inside = 0;
+    for y in 1..w - 1 {
+        for x in 1..w - 1 {
+            if (-1..=1).all(|dy| (-1..=1).all(|dx| covered(&fp, x + dx, y + dy))) {
+                inside += 1;
+                assert!(covered(&fa, x, y), "crack at ({x}, {y})");
+            }
+        }
+    }
+    assert!(inside > 2000);
+    assert!(fa.radiance.iter().all(|p| p.iter().all(|c| c.is_finite())));
+}
+
+#[test]
+fn opposite_vertex_normals_render_without_nan() {
+    let dir = std::env::temp_dir().join(format!("anisophong-opposite-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // N1.N2 = -1 exactly, and N1.N3 = -1 + ~1e-7.
+    std::fs::write(
+        dir.join("opposite.obj"),
+        "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 -1\nvn 0.0004472 0 -0.9999999\nf 1//1 2//2 3//3\n",
+    )
+    .unwrap();
+    let text = r#"
+[camera]
+eye = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 50.0
+[[lights]]
+type = "directional"
+direction = [0.2, 0.3, 1.0]
+intensity = [1.0, 1.0, 1.0]
+[[objects]]
+mesh = "opposite.obj"
+[objects.material]
+ka = [0.1, 0.1, 0.1]
+kd = [0.6, 0.6, 0.6]
+ks = [0.5, 0.5, 0.5]
+shininess = 30.0
+"#;
+    let s = Scene::parse(text, &dir.join("s.toml"), &dir).unwrap();
+    let h = Harness::new();
+    for max_subdiv in [0, 4] {
+        for edge in Edge::ALL {
+            let mut o = aniso(16, *edge, Footprint::Exact);
+            o.max_subdiv = max_subdiv;
+            let (f, _, prepared) = h.render(&s, &o, (64, 64));
+            let covered = f.radiance.iter().filter(|p| p[3] > 0.0).count();
+            assert!(covered > 500);
+            assert!(
+                f.radiance.iter().all(|p| p.iter().all(|c| c.is_finite())),
+                "NaN with max_subdiv {max_subdiv}, {edge}"
+            );
+            let r = reference::render(&prepared, &o).unwrap();
+            assert!(r.radiance.iter().all(|p| p.iter().all(|c| c.is_finite())));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
