@@ -1,0 +1,78 @@
+//! Sample: the wavy plane at a grazing angle with a tight highlight, rendered as Phong and as
+//! anisotropic Phong with K = 4, 16 and 64 samples, in one 2 x 2 picture (Phong top left,
+//! then K = 4 top right, K = 16 bottom left, K = 64 bottom right), with the GPU time of each.
+//!
+//!     cargo run --release -p anisophong-samples --bin grazing -- --out docs/grazing.png --frames 20
+use std::path::PathBuf;
+
+use anisophong::output::{check_writable, to_rgb8, write_rgb_png};
+use anisophong::{
+    prepare, FrameCount, Gpu, GpuDesc, Mode, Normals, Renderer, Scene, ShadingOptions,
+};
+use clap::Parser;
+
+#[derive(Parser)]
+struct Args {
+    /// Output PNG (2 x 2 panels).
+    #[arg(long, default_value = "out/grazing.png")]
+    out: PathBuf,
+    /// Timed frames per method (after one warm-up frame).
+    #[arg(long, default_value_t = 20)]
+    frames: usize,
+    /// Pick the device whose name contains this.
+    #[arg(long)]
+    device: Option<String>,
+}
+
+fn main() -> anyhow::Result<()> {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let args = Args::parse();
+    check_writable(&args.out)?;
+    let scene = Scene::load(&anisophong_samples::resolve_scene("wavy-grazing")?)?;
+    let renderer = Renderer::new(Gpu::new(&GpuDesc {
+        validation: false,
+        device: args.device,
+    })?);
+    let mut phong = ShadingOptions::new(Mode::Phong);
+    phong.normals = Normals::Quadratic;
+    let mut runs = vec![("phong (quadratic normals)".to_string(), phong)];
+    for k in [4, 16, 64] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        o.samples = k;
+        runs.push((format!("aniso K = {k}"), o));
+    }
+    let (w, h) = (scene.width, scene.height);
+    let mut sheet = image::RgbImage::new(2 * w, 2 * h);
+    println!(
+        "| method | GPU ms (median of {}) | min | max |",
+        args.frames
+    );
+    println!("|---|---|---|---|");
+    for (i, (name, o)) in runs.iter().enumerate() {
+        let prepared = prepare(&scene, o, None)?;
+        let (frame, stats) = renderer.render(&prepared, o, FrameCount(args.frames))?;
+        let panel = to_rgb8(&frame);
+        image::imageops::replace(
+            &mut sheet,
+            &panel,
+            (i as u32 % 2 * w) as i64,
+            (i as u32 / 2 * h) as i64,
+        );
+        match stats.gpu_ms {
+            Some(t) => println!(
+                "| {name} | {:.2} | {:.2} | {:.2} |",
+                t.median_ms, t.min_ms, t.max_ms
+            ),
+            None => println!("| {name} | no timestamps | | |"),
+        }
+        if i == 0 {
+            eprintln!(
+                "device: {} ({}), {}x{}, {} triangles",
+                stats.device, stats.driver, w, h, stats.triangles
+            );
+        }
+    }
+    write_rgb_png(&sheet, &args.out)?;
+    eprintln!("wrote {}", args.out.display());
+    Ok(())
+}
