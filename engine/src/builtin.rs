@@ -1,7 +1,7 @@
 //! Procedural meshes named `builtin:NAME` in scene files.
 use std::f64::consts::{PI, TAU};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use serde::Deserialize;
 
 use crate::error::{EngineError, Result};
@@ -76,19 +76,25 @@ pub fn build(name: &str, p: &BuiltinParams, what: &str) -> Result<Mesh> {
     Ok(mesh)
 }
 
-/// Grid of (u, v) in [0,1]^2 with `nu` x `nv` cells; `f` gives position and normal.
+/// Grid of (u, v) in [0,1]^2 with `nu` x `nv` cells; `f` gives position and normal. Every
+/// vertex keeps its (u, v) so that the analytic surface can be evaluated at interpolated
+/// parameters; a wrapped seam (`wrap_u`) has its own u = 1 column, welded to u = 0 by
+/// position id.
 fn grid(nu: u32, nv: u32, wrap_u: bool, f: impl Fn(f64, f64) -> (DVec3, DVec3)) -> Mesh {
     let mut m = Mesh::default();
-    let cols = if wrap_u { nu } else { nu + 1 };
+    let cols = nu + 1;
     for j in 0..=nv {
         for i in 0..cols {
-            let (p, n) = f(i as f64 / nu as f64, j as f64 / nv as f64);
+            let (u, v) = (i as f64 / nu as f64, j as f64 / nv as f64);
+            let (p, n) = f(u, v);
             m.positions.push(p);
             m.normals.push(n.normalize_or(DVec3::Y));
-            m.position_ids.push(m.position_ids.len() as u32);
+            let id = if wrap_u && i == nu { j * cols } else { j * cols + i };
+            m.position_ids.push(id);
+            m.params.push(DVec2::new(u, v));
         }
     }
-    let idx = |i: u32, j: u32| j * cols + (i % cols);
+    let idx = |i: u32, j: u32| j * cols + i;
     for j in 0..nv {
         for i in 0..nu {
             let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
@@ -112,7 +118,7 @@ fn sphere(r: f64, segments: u32) -> Mesh {
     });
     // The poles are one point each: weld their ring so that no sliver of zero area remains
     // with a gap, and drop the degenerate triangles.
-    let cols = segments;
+    let cols = segments + 1;
     let last = rings * cols;
     for i in 0..cols {
         m.position_ids[i as usize] = 0;
@@ -122,6 +128,7 @@ fn sphere(r: f64, segments: u32) -> Mesh {
         let ids = t.map(|v| m.position_ids[v as usize]);
         ids[0] != ids[1] && ids[1] != ids[2] && ids[0] != ids[2]
     });
+    m.surface = Some(Surface::Sphere);
     m
 }
 
@@ -133,11 +140,12 @@ fn torus(major: f64, minor: f64, segments: u32) -> Mesh {
         (centre + n * minor, n)
     });
     // Close the seam in v: the last ring is the first.
-    let cols = segments;
+    let cols = segments + 1;
     let rows = (segments / 2).max(3);
     for i in 0..cols {
-        m.position_ids[(rows * cols + i) as usize] = i;
+        m.position_ids[(rows * cols + i) as usize] = m.position_ids[i as usize];
     }
+    m.surface = Some(Surface::Torus { major, minor });
     m
 }
 
@@ -146,13 +154,46 @@ fn torus(major: f64, minor: f64, segments: u32) -> Mesh {
 /// y = amplitude * sin(2 pi waves (z + size) / (2 size)).
 fn wavy_plane(size: f64, segments: u32, amplitude: f64, waves: f64) -> Mesh {
     let k = TAU * waves / (2.0 * size);
-    grid(segments, segments, false, |u, v| {
+    let mut m = grid(segments, segments, false, |u, v| {
         let x = -size + 2.0 * size * u;
         let z = size - 2.0 * size * v;
         let y = amplitude * (k * (z + size)).sin();
         let dydz = amplitude * k * (k * (z + size)).cos();
         (DVec3::new(x, y, z), DVec3::new(0.0, 1.0, -dydz))
-    })
+    });
+    m.surface = Some(Surface::Wavy { size, amplitude, k });
+    m
+}
+
+/// The exact surface a builtin mesh tessellates, for the analytic ground truth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Surface {
+    /// Unit normal = the direction from the centre.
+    Sphere,
+    Torus { major: f64, minor: f64 },
+    /// y = amplitude sin(k (z + size)) over x, z in [-size, size].
+    Wavy { size: f64, amplitude: f64, k: f64 },
+}
+
+impl Surface {
+    /// The exact unit normal (object space) at surface parameters (u, v).
+    pub fn normal(&self, uv: DVec2) -> DVec3 {
+        match *self {
+            Surface::Sphere => {
+                let (phi, theta) = (uv.x * TAU, uv.y * PI);
+                DVec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin())
+            }
+            Surface::Torus { .. } => {
+                let (a, b) = (uv.x * TAU, uv.y * TAU);
+                DVec3::new(b.cos() * a.cos(), b.sin(), -b.cos() * a.sin())
+            }
+            Surface::Wavy { size, amplitude, k } => {
+                let z = size - 2.0 * size * uv.y;
+                let dydz = amplitude * k * (k * (z + size)).cos();
+                DVec3::new(0.0, 1.0, -dydz).normalize()
+            }
+        }
+    }
 }
 
 /// An axis-aligned cube of half-edge `h` with 8 shared corners whose normals are the average

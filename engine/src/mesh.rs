@@ -1,7 +1,7 @@
 //! Triangle meshes: OBJ loading (tobj), vertex normals the paper's way, and validation.
 use std::path::Path;
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use crate::error::{EngineError, Result};
 
@@ -14,6 +14,10 @@ pub struct Mesh {
     pub normals: Vec<DVec3>,
     pub position_ids: Vec<u32>,
     pub indices: Vec<[u32; 3]>,
+    /// Per-vertex surface parameters (u, v) of a builtin's analytic surface; empty otherwise.
+    pub params: Vec<DVec2>,
+    /// The analytic surface the mesh tessellates, if known.
+    pub surface: Option<crate::builtin::Surface>,
 }
 
 /// Upper bound on what a mesh may hold (vertices or triangles), checked before allocating.
@@ -22,6 +26,11 @@ pub const MAX_ELEMENTS: usize = 1 << 26;
 impl Mesh {
     pub fn triangle_count(&self) -> usize {
         self.indices.len()
+    }
+
+    /// Whether the exact surface normal can be evaluated (analytic truth).
+    pub fn has_surface(&self) -> bool {
+        self.surface.is_some() && self.params.len() == self.positions.len()
     }
 
     /// Area-weighted vertex normals: each vertex gets the sum of the (unnormalised, so
