@@ -89,7 +89,11 @@ fn grid(nu: u32, nv: u32, wrap_u: bool, f: impl Fn(f64, f64) -> (DVec3, DVec3)) 
             let (p, n) = f(u, v);
             m.positions.push(p);
             m.normals.push(n.normalize_or(DVec3::Y));
-            let id = if wrap_u && i == nu { j * cols } else { j * cols + i };
+            let id = if wrap_u && i == nu {
+                j * cols
+            } else {
+                j * cols + i
+            };
             m.position_ids.push(id);
             m.params.push(DVec2::new(u, v));
         }
@@ -170,9 +174,16 @@ fn wavy_plane(size: f64, segments: u32, amplitude: f64, waves: f64) -> Mesh {
 pub enum Surface {
     /// Unit normal = the direction from the centre.
     Sphere,
-    Torus { major: f64, minor: f64 },
+    Torus {
+        major: f64,
+        minor: f64,
+    },
     /// y = amplitude sin(k (z + size)) over x, z in [-size, size].
-    Wavy { size: f64, amplitude: f64, k: f64 },
+    Wavy {
+        size: f64,
+        amplitude: f64,
+        k: f64,
+    },
 }
 
 impl Surface {
@@ -181,7 +192,11 @@ impl Surface {
         match *self {
             Surface::Sphere => {
                 let (phi, theta) = (uv.x * TAU, uv.y * PI);
-                DVec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin())
+                DVec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    -theta.sin() * phi.sin(),
+                )
             }
             Surface::Torus { .. } => {
                 let (a, b) = (uv.x * TAU, uv.y * TAU);

@@ -41,8 +41,10 @@ pub struct GpuVertex {
     pub normal: [f32; 3],
 }
 
-pub fn frame(scene: &PreparedScene) -> GpuFrame {
-    let (sx, sy) = scene.camera.ray_scale(scene.width, scene.height);
+/// The frame block for a render target of `width` x `height` (the scene's size times the
+/// supersampling factor).
+pub fn frame(scene: &PreparedScene, width: u32, height: u32) -> GpuFrame {
+    let (sx, sy) = scene.camera.ray_scale(width, height);
     let mut lights = [GpuLight::default(); MAX_LIGHTS];
     for (dst, l) in lights.iter_mut().zip(&scene.lights) {
         let (p, w) = match l.kind {
@@ -53,7 +55,7 @@ pub fn frame(scene: &PreparedScene) -> GpuFrame {
         dst.intensity = l.intensity.as_vec3().extend(0.0);
     }
     GpuFrame {
-        proj: scene.camera.projection(scene.width, scene.height).as_mat4(),
+        proj: scene.camera.projection(width, height).as_mat4(),
         ambient: scene.ambient.as_vec3().extend(0.0),
         screen: Vec4::new(
             scene.width as f32,

@@ -30,7 +30,18 @@ macro_rules! choice {
 
 choice!(
     /// The shading method.
-    Mode { Gouraud = "gouraud", Phong = "phong", Aniso = "aniso" }
+    Mode {
+        Gouraud = "gouraud",
+        Phong = "phong",
+        Aniso = "aniso",
+        /// Render at s x s the size (s = --samples) and box-downsample on the GPU.
+        Ssaa = "ssaa",
+        /// 4x MSAA with sample-rate shading (Phong, linear normals).
+        Msaa4 = "msaa4",
+        /// Geometric specular antialiasing: one sample, roughness widened by the normal's
+        /// screen-space variance (Phong, linear normals).
+        Specaa = "specaa"
+    }
 );
 choice!(
     /// The normal field: linear interpolation, or the quadratic field of formula (2).
@@ -62,6 +73,20 @@ choice!(
 
 /// Largest supported sample count K.
 pub const MAX_SAMPLES: u32 = 64;
+/// Largest supersampling factor per axis.
+pub const MAX_SSAA: u32 = 8;
+
+/// Named (sigma2, kappa) presets of geometric specular antialiasing (METHOD.md).
+pub fn specaa_preset(name: &str) -> Result<(f64, f64)> {
+    match name {
+        "tk21" => Ok((1.0 / (2.0 * std::f64::consts::PI), 0.18)),
+        "filament" => Ok((2.0 * 0.15, 0.2)),
+        "godot" => Ok((0.25, 0.18)),
+        _ => Err(EngineError::Options(format!(
+            "unknown --specaa-preset '{name}'; expected one of: tk21, filament, godot"
+        ))),
+    }
+}
 
 /// Everything that selects how a frame is shaded.
 #[derive(Clone, Debug, Serialize)]
@@ -79,6 +104,9 @@ pub struct ShadingOptions {
     pub bary_eps: f64,
     /// Subdivision depth limit (0 turns the pre-pass off).
     pub max_subdiv: u32,
+    /// Geometric specular AA: variance scale sigma^2 and clamp kappa.
+    pub specaa_sigma2: f64,
+    pub specaa_kappa: f64,
 }
 
 impl ShadingOptions {
@@ -90,7 +118,11 @@ impl ShadingOptions {
             } else {
                 Normals::Linear
             },
-            samples: if mode == Mode::Aniso { 16 } else { 1 },
+            samples: match mode {
+                Mode::Aniso => 16,
+                Mode::Ssaa => 4,
+                _ => 1,
+            },
             // Hybrid: the exact field (2) inside the triangle, the enlarged field where the
             // footprint pokes out; it converges where clip does not (BENCHMARKS.md).
             edge: Edge::Hybrid,
@@ -100,13 +132,25 @@ impl ShadingOptions {
             bary: Bary::Robust,
             bary_eps: 1e-5,
             max_subdiv: 4,
+            specaa_sigma2: 1.0 / (2.0 * std::f64::consts::PI),
+            specaa_kappa: 0.18,
+        }
+    }
+
+    /// Render-target scale per axis (the supersampling factor for ssaa, else 1).
+    pub fn scale(&self) -> u32 {
+        if self.mode == Mode::Ssaa {
+            self.samples
+        } else {
+            1
         }
     }
 
     /// Whether this mode runs the footprint pipeline (geometry stage + anisotropic.frag).
     /// Phong with the quadratic field is that pipeline with one sample at the pixel centre.
     pub fn uses_footprint_pipeline(&self) -> bool {
-        self.mode == Mode::Aniso || (self.mode == Mode::Phong && self.normals == Normals::Quadratic)
+        self.mode == Mode::Aniso
+            || (matches!(self.mode, Mode::Phong | Mode::Ssaa) && self.normals == Normals::Quadratic)
     }
 
     /// The sample count the shader runs (1 for Phong).
@@ -131,6 +175,28 @@ impl ShadingOptions {
                  at the vertices"
                     .into(),
             ));
+        }
+        if matches!(self.mode, Mode::Msaa4 | Mode::Specaa) && self.normals == Normals::Quadratic {
+            return Err(EngineError::Options(format!(
+                "--mode {} supports linear normals only",
+                self.mode
+            )));
+        }
+        if self.mode == Mode::Ssaa && !(1..=MAX_SSAA).contains(&self.samples) {
+            return Err(EngineError::Options(format!(
+                "--samples {} is out of range for ssaa; the factor s must be from 1 to {MAX_SSAA}",
+                self.samples
+            )));
+        }
+        for (name, v) in [
+            ("--specaa-sigma2", self.specaa_sigma2),
+            ("--specaa-kappa", self.specaa_kappa),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(EngineError::Options(format!(
+                    "{name} {v} must be a finite number >= 0"
+                )));
+            }
         }
         if !(1..=MAX_SAMPLES).contains(&self.samples) {
             return Err(EngineError::Options(format!(

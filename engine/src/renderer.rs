@@ -13,10 +13,10 @@ use crate::options::{Mode, Normals, ShadingOptions};
 use crate::prepare::PreparedScene;
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::{image_barrier, Commands};
-use crate::vk::descriptors::FrameDescriptors;
+use crate::vk::descriptors::{FrameDescriptors, StorageImagePair};
 use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
-use crate::vk::pipeline::{Pipeline, PipelineDesc, PushConstants, StageDesc};
+use crate::vk::pipeline::{ComputePipeline, Pipeline, PipelineDesc, PushConstants, StageDesc};
 use crate::vk::query::{PipelineStats, Queries};
 
 pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
@@ -30,7 +30,7 @@ pub struct Frame {
     pub radiance: Vec<[f32; 4]>,
 }
 
-/// GPU time of the draw pass over the timed frames.
+/// GPU time of the method (the draw pass, plus SSAA's downsample) over the timed frames.
 #[derive(Clone, Debug, Serialize)]
 pub struct Timing {
     pub median_ms: f64,
@@ -48,7 +48,7 @@ pub struct RenderStats {
     pub width: u32,
     pub height: u32,
     pub triangles: usize,
-    /// GPU time of the draw pass; `None` where the device has no timestamps.
+    /// GPU time of the method; `None` where the device has no timestamps.
     pub gpu_ms: Option<Timing>,
     pub pipeline: Option<PipelineStats>,
 }
@@ -74,41 +74,138 @@ fn footprint_constants(o: &ShadingOptions) -> Vec<u32> {
     ]
 }
 
-fn pipeline_desc(o: &ShadingOptions) -> PipelineDesc {
-    let gouraud = (o.mode == Mode::Gouraud) as u32;
-    if o.uses_footprint_pipeline() {
-        PipelineDesc {
-            name: format!("{} footprint pipeline", o.mode),
-            vertex: StageDesc {
-                shader: "mesh.vert",
-                constants: vec![0],
-            },
-            geometry: Some(StageDesc {
-                shader: "enlarged_triangle.geom",
-                constants: vec![],
-            }),
-            fragment: StageDesc {
-                shader: "anisotropic.frag",
-                constants: footprint_constants(o),
-            },
-            color_format: COLOR_FORMAT,
-            depth_format: DEPTH_FORMAT,
-        }
+fn msaa_samples(o: &ShadingOptions) -> vk::SampleCountFlags {
+    if o.mode == Mode::Msaa4 {
+        vk::SampleCountFlags::TYPE_4
     } else {
-        PipelineDesc {
-            name: format!("{} pipeline", o.mode),
-            vertex: StageDesc {
-                shader: "mesh.vert",
-                constants: vec![gouraud],
-            },
-            geometry: None,
-            fragment: StageDesc {
-                shader: "interpolated.frag",
-                constants: vec![1 - gouraud],
-            },
+        vk::SampleCountFlags::TYPE_1
+    }
+}
+
+/// The pipeline a mode draws with: the footprint pipeline for the method (and Phong or SSAA
+/// with the quadratic field), the interpolated one otherwise.
+fn pipeline_desc(o: &ShadingOptions) -> PipelineDesc {
+    let samples = msaa_samples(o);
+    if o.uses_footprint_pipeline() {
+        return PipelineDesc {
+            name: format!("{} footprint pipeline", o.mode),
+            vertex: StageDesc::new("mesh.vert", vec![0]),
+            geometry: Some(StageDesc::new("enlarged_triangle.geom", vec![])),
+            fragment: StageDesc::new("anisotropic.frag", footprint_constants(o)),
             color_format: COLOR_FORMAT,
             depth_format: DEPTH_FORMAT,
+            samples,
+            sample_shading: false,
+        };
+    }
+    let gouraud = (o.mode == Mode::Gouraud) as u32;
+    let frag_mode = match o.mode {
+        Mode::Gouraud => 0,
+        Mode::Specaa => 2,
+        _ => 1,
+    };
+    let mut fragment = StageDesc::new("interpolated.frag", vec![frag_mode]);
+    if o.mode == Mode::Msaa4 {
+        fragment.defines.push("PER_SAMPLE");
+    }
+    PipelineDesc {
+        name: format!("{} pipeline", o.mode),
+        vertex: StageDesc::new("mesh.vert", vec![gouraud]),
+        geometry: None,
+        fragment,
+        color_format: COLOR_FORMAT,
+        depth_format: DEPTH_FORMAT,
+        samples,
+        sample_shading: o.mode == Mode::Msaa4,
+    }
+}
+
+type Access = (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout);
+const UNDEFINED: Access = (
+    vk::PipelineStageFlags2::TOP_OF_PIPE,
+    vk::AccessFlags2::NONE,
+    vk::ImageLayout::UNDEFINED,
+);
+const COLOR_WRITE: Access = (
+    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+    vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+);
+const COPY_SRC: Access = (
+    vk::PipelineStageFlags2::COPY,
+    vk::AccessFlags2::TRANSFER_READ,
+    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+);
+const COMPUTE_READ: Access = (
+    vk::PipelineStageFlags2::COMPUTE_SHADER,
+    vk::AccessFlags2::SHADER_STORAGE_READ,
+    vk::ImageLayout::GENERAL,
+);
+const COMPUTE_WRITE: Access = (
+    vk::PipelineStageFlags2::COMPUTE_SHADER,
+    vk::AccessFlags2::SHADER_STORAGE_WRITE,
+    vk::ImageLayout::GENERAL,
+);
+const DEPTH_WRITE: Access = (
+    vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
+            | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
+    ),
+    vk::AccessFlags2::from_raw(
+        vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw()
+            | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw(),
+    ),
+    vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+);
+
+/// The images one mode renders into; `output` is the 1x image that is read back.
+struct Targets {
+    /// What the draw writes when it is not `output`: the large image of SSAA, or the 4x image
+    /// of MSAA (resolved into `output` at the end of rendering).
+    draw: Option<Image>,
+    output: Image,
+    depth: Image,
+    /// SSAA's downsample pass.
+    downsample: Option<(StorageImagePair, ComputePipeline)>,
+}
+
+impl Targets {
+    fn new(gpu: &Arc<Gpu>, o: &ShadingOptions, w: u32, h: u32) -> Result<Targets> {
+        let s = o.scale();
+        let samples = msaa_samples(o);
+        let mut out_desc = ImageDesc::color_target(w, h, COLOR_FORMAT);
+        if s > 1 {
+            out_desc.usage |= vk::ImageUsageFlags::STORAGE;
         }
+        let output = Image::new(gpu, "radiance output", out_desc)?;
+        let mut depth_desc = ImageDesc::depth_target(w * s, h * s);
+        depth_desc.samples = samples;
+        let depth = Image::new(gpu, "depth target", depth_desc)?;
+        let (draw, downsample) = if s > 1 {
+            let mut d = ImageDesc::color_target(w * s, h * s, COLOR_FORMAT);
+            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
+            let large = Image::new(gpu, "supersampled target", d)?;
+            let set = StorageImagePair::new(gpu, large.view, output.view)?;
+            let pipeline = ComputePipeline::new(gpu, "downsample.comp", set.layout, 4)?;
+            (Some(large), Some((set, pipeline)))
+        } else if samples != vk::SampleCountFlags::TYPE_1 {
+            let mut d = ImageDesc::color_target(w, h, COLOR_FORMAT);
+            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+            d.samples = samples;
+            (Some(Image::new(gpu, "multisampled target", d)?), None)
+        } else {
+            (None, None)
+        };
+        Ok(Targets {
+            draw,
+            output,
+            depth,
+            downsample,
+        })
+    }
+
+    fn draw_image(&self) -> &Image {
+        self.draw.as_ref().unwrap_or(&self.output)
     }
 }
 
@@ -129,10 +226,12 @@ impl Renderer {
             .max_image_dimension2_d
             .min(limits.max_framebuffer_width)
             .min(limits.max_framebuffer_height);
-        if scene.width > max || scene.height > max {
+        let scale = o.scale() as u64;
+        let (rw, rh) = (scene.width as u64 * scale, scene.height as u64 * scale);
+        if rw > max as u64 || rh > max as u64 {
             return Err(EngineError::Options(format!(
-                "image size {}x{} exceeds the device limit of {max} pixels per side on '{}'",
-                scene.width, scene.height, self.gpu.name
+                "render size {rw}x{rh} exceeds the device limit of {max} pixels per side on '{}'",
+                self.gpu.name
             )));
         }
         if o.uses_footprint_pipeline() && !self.gpu.features.geometry_shader {
@@ -142,13 +241,30 @@ impl Renderer {
                 needed_by: format!("mode {} with {} normals", o.mode, o.normals),
             });
         }
+        if o.mode == Mode::Msaa4 {
+            let both =
+                limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts;
+            if !both.contains(vk::SampleCountFlags::TYPE_4)
+                || !self.gpu.features.sample_rate_shading
+            {
+                return Err(EngineError::MissingFeature {
+                    device: self.gpu.name.clone(),
+                    feature: "4x MSAA with sample-rate shading",
+                    needed_by: "mode msaa4".into(),
+                });
+            }
+        }
         let vertices: usize = scene.objects.iter().map(|o| o.mesh.positions.len()).sum();
-        let bytes = vertices as u64 * 24 + scene.triangle_count() as u64 * 12;
+        let mesh_bytes = vertices as u64 * 24 + scene.triangle_count() as u64 * 12;
+        let target_bytes = rw * rh * (16 + 4) * if o.mode == Mode::Msaa4 { 4 } else { 1 };
         let heap = self.largest_device_heap();
-        if bytes > heap / 2 {
+        if mesh_bytes + target_bytes > heap / 2 {
             return Err(EngineError::Options(format!(
-                "the scene's meshes need {} MiB, more than half of the largest memory heap ({} MiB) of '{}'",
-                bytes >> 20, heap >> 20, self.gpu.name
+                "the scene's meshes and render targets need {} MiB, more than half of the largest \
+                 memory heap ({} MiB) of '{}'",
+                (mesh_bytes + target_bytes) >> 20,
+                heap >> 20,
+                self.gpu.name
             )));
         }
         Ok(())
@@ -179,6 +295,7 @@ impl Renderer {
         self.check(scene, o)?;
         let gpu = &self.gpu;
         let (w, h) = (scene.width, scene.height);
+        let (rw, rh) = (w * o.scale(), h * o.scale());
 
         // Geometry: all objects in one vertex and one index buffer.
         let mut vertices = Vec::new();
@@ -202,10 +319,11 @@ impl Renderer {
             vk::BufferUsageFlags::VERTEX_BUFFER,
         )?;
         let ibuf = Buffer::with_data(gpu, "indices", &indices, vk::BufferUsageFlags::INDEX_BUFFER)?;
+        let frame_data = gpu_data::frame(scene, rw, rh);
         let frame_buf = Buffer::with_data(
             gpu,
             "frame",
-            &[gpu_data::frame(scene)],
+            &[frame_data],
             vk::BufferUsageFlags::UNIFORM_BUFFER,
         )?;
         let object_buf = Buffer::with_data(
@@ -216,13 +334,7 @@ impl Renderer {
         )?;
         let descriptors = FrameDescriptors::new(gpu, &frame_buf, &object_buf)?;
         let pipeline = Pipeline::new(gpu, &pipeline_desc(o), descriptors.layout)?;
-
-        let color = Image::new(
-            gpu,
-            "radiance target",
-            ImageDesc::color_target(w, h, COLOR_FORMAT),
-        )?;
-        let depth = Image::new(gpu, "depth target", ImageDesc::depth_target(w, h))?;
+        let targets = Targets::new(gpu, o, w, h)?;
         let readback = Buffer::new(
             gpu,
             "readback",
@@ -237,53 +349,54 @@ impl Renderer {
         let d = &gpu.device;
         commands.begin()?;
         queries.reset(cmd);
+        let draw_image = targets.draw_image();
         image_barrier(
             gpu,
             cmd,
-            color.raw,
+            draw_image.raw,
             vk::ImageAspectFlags::COLOR,
-            (
-                vk::PipelineStageFlags2::TOP_OF_PIPE,
-                vk::AccessFlags2::NONE,
-                vk::ImageLayout::UNDEFINED,
-            ),
-            (
-                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            ),
+            UNDEFINED,
+            COLOR_WRITE,
         );
+        if o.mode == Mode::Msaa4 {
+            image_barrier(
+                gpu,
+                cmd,
+                targets.output.raw,
+                vk::ImageAspectFlags::COLOR,
+                UNDEFINED,
+                COLOR_WRITE,
+            );
+        }
         image_barrier(
             gpu,
             cmd,
-            depth.raw,
+            targets.depth.raw,
             vk::ImageAspectFlags::DEPTH,
-            (
-                vk::PipelineStageFlags2::TOP_OF_PIPE,
-                vk::AccessFlags2::NONE,
-                vk::ImageLayout::UNDEFINED,
-            ),
-            (
-                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
-                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-            ),
+            UNDEFINED,
+            DEPTH_WRITE,
         );
         queries.timestamp(cmd, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
         queries.begin_stats(cmd);
         gpu.begin_label(cmd, &format!("draw ({})", o.mode));
-        let color_att = [vk::RenderingAttachmentInfo::default()
-            .image_view(color.view)
+        let mut color_att = vk::RenderingAttachmentInfo::default()
+            .image_view(draw_image.view)
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
             .clear_value(vk::ClearValue {
                 color: vk::ClearColorValue { float32: [0.0; 4] },
-            })];
+            });
+        if o.mode == Mode::Msaa4 {
+            color_att = color_att
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+                .resolve_image_view(targets.output.view)
+                .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+        }
+        let color_att = [color_att];
         let depth_att = vk::RenderingAttachmentInfo::default()
-            .image_view(depth.view)
+            .image_view(targets.depth.view)
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::DONT_CARE)
@@ -296,8 +409,8 @@ impl Renderer {
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
             extent: vk::Extent2D {
-                width: w,
-                height: h,
+                width: rw,
+                height: rh,
             },
         };
         let rendering = vk::RenderingInfo::default()
@@ -309,25 +422,24 @@ impl Renderer {
             object: 0,
             radius: o.radius as f32,
             bary_eps: o.bary_eps as f32,
-            _pad: 0,
+            specaa_sigma2: o.specaa_sigma2 as f32,
+            specaa_kappa: o.specaa_kappa as f32,
+            _pad: [0; 3],
         };
         // SAFETY: `cmd` is recording; every handle used below is alive until the fence wait at
         // the end of this function; attachments are in the layouts the barriers above set.
         unsafe {
             d.cmd_begin_rendering(cmd, &rendering);
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-            d.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: w as f32,
-                    height: h as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
+            let viewport = vk::Viewport {
+                x: 0.0,
+                y: 0.0,
+                width: rw as f32,
+                height: rh as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            };
+            d.cmd_set_viewport(cmd, 0, &[viewport]);
             d.cmd_set_scissor(cmd, 0, &[area]);
             d.cmd_bind_descriptor_sets(
                 cmd,
@@ -362,22 +474,65 @@ impl Renderer {
         gpu.end_label(cmd);
         queries.end_stats(cmd);
         queries.timestamp(cmd, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
-        image_barrier(
-            gpu,
-            cmd,
-            color.raw,
-            vk::ImageAspectFlags::COLOR,
-            (
-                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            ),
-            (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_READ,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            ),
-        );
+        if let (Some(large), Some((set, down))) = (&targets.draw, &targets.downsample) {
+            gpu.begin_label(cmd, "downsample");
+            image_barrier(
+                gpu,
+                cmd,
+                large.raw,
+                vk::ImageAspectFlags::COLOR,
+                COLOR_WRITE,
+                COMPUTE_READ,
+            );
+            image_barrier(
+                gpu,
+                cmd,
+                targets.output.raw,
+                vk::ImageAspectFlags::COLOR,
+                UNDEFINED,
+                COMPUTE_WRITE,
+            );
+            let factor = o.scale();
+            // SAFETY: both images are in GENERAL layout for storage access; the set and the
+            // pipeline live until the fence wait.
+            unsafe {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, down.raw);
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::COMPUTE,
+                    down.layout,
+                    0,
+                    &[set.set],
+                    &[],
+                );
+                d.cmd_push_constants(
+                    cmd,
+                    down.layout,
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    &factor.to_ne_bytes(),
+                );
+                d.cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), 1);
+            }
+            image_barrier(
+                gpu,
+                cmd,
+                targets.output.raw,
+                vk::ImageAspectFlags::COLOR,
+                COMPUTE_WRITE,
+                COPY_SRC,
+            );
+            gpu.end_label(cmd);
+        } else {
+            image_barrier(
+                gpu,
+                cmd,
+                targets.output.raw,
+                vk::ImageAspectFlags::COLOR,
+                COLOR_WRITE,
+                COPY_SRC,
+            );
+        }
         queries.timestamp(cmd, 2, vk::PipelineStageFlags2::ALL_COMMANDS);
         gpu.begin_label(cmd, "readback");
         let region = [vk::BufferImageCopy {
@@ -401,7 +556,7 @@ impl Renderer {
         unsafe {
             d.cmd_copy_image_to_buffer(
                 cmd,
-                color.raw,
+                targets.output.raw,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 readback.raw,
                 &region,
@@ -426,8 +581,9 @@ impl Renderer {
         for i in 0..=timed {
             commands.submit_and_wait()?;
             if i > 0 {
+                // The method's cost: the draw plus SSAA's downsample (timestamps 0 to 2).
                 if let Some(ms) = queries.read_ms()? {
-                    times.push(ms[0]);
+                    times.push(ms[2]);
                 }
             }
         }

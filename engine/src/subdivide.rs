@@ -106,7 +106,8 @@ fn split_level(m: &Mesh, marks: &[bool]) -> Mesh {
         out.normals.push(n);
         out.position_ids.push(pid);
         if m.params.len() == m.positions.len() {
-            out.params.push((m.params[lo as usize] + m.params[hi as usize]) * 0.5);
+            out.params
+                .push((m.params[lo as usize] + m.params[hi as usize]) * 0.5);
         }
         let v = (out.positions.len() - 1) as u32;
         vert_of_edge.insert(vk, v);

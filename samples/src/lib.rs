@@ -50,9 +50,10 @@ pub struct ShadingArgs {
     /// for aniso, linear for phong.
     #[arg(long)]
     pub normals: Option<String>,
-    /// Footprint samples per pixel K (aniso), 1..=64.
-    #[arg(long, default_value_t = 16)]
-    pub samples: u32,
+    /// aniso: footprint samples per pixel K, 1..=64 (default 16); ssaa: the factor s per
+    /// axis, 1..=8 (default 4).
+    #[arg(long)]
+    pub samples: Option<u32>,
     /// Edge policy: clip, enlarged or hybrid.
     #[arg(long, default_value = "hybrid")]
     pub edge: String,
@@ -74,6 +75,15 @@ pub struct ShadingArgs {
     /// Subdivision depth limit for the pre-pass (0 turns it off).
     #[arg(long, default_value_t = 4)]
     pub max_subdiv: u32,
+    /// specaa parameters as a named preset: tk21 (default), filament or godot.
+    #[arg(long)]
+    pub specaa_preset: Option<String>,
+    /// specaa variance scale sigma^2 (overrides the preset).
+    #[arg(long)]
+    pub specaa_sigma2: Option<f64>,
+    /// specaa clamp kappa (overrides the preset).
+    #[arg(long)]
+    pub specaa_kappa: Option<f64>,
 }
 
 impl ShadingArgs {
@@ -83,7 +93,18 @@ impl ShadingArgs {
         if let Some(n) = &self.normals {
             o.normals = n.parse::<Normals>()?;
         }
-        o.samples = self.samples;
+        if let Some(k) = self.samples {
+            o.samples = k;
+        }
+        if let Some(p) = &self.specaa_preset {
+            (o.specaa_sigma2, o.specaa_kappa) = anisophong::options::specaa_preset(p)?;
+        }
+        if let Some(v) = self.specaa_sigma2 {
+            o.specaa_sigma2 = v;
+        }
+        if let Some(v) = self.specaa_kappa {
+            o.specaa_kappa = v;
+        }
         o.edge = self.edge.parse::<Edge>()?;
         o.footprint = self.footprint.parse::<Footprint>()?;
         o.pattern = self.pattern.parse::<Pattern>()?;

@@ -32,9 +32,13 @@ layout(set = 0, binding = 1, std430) readonly buffer Objects {
 
 layout(push_constant) uniform Push {
     uint object;
-    float radius;   // footprint disk radius, pixels
-    float bary_eps; // epsilon of the inside test (3)
-    uint pad;
+    float radius;        // footprint disk radius, pixels
+    float bary_eps;      // epsilon of the inside test (3)
+    float specaa_sigma2; // geometric specular AA: variance scale
+    float specaa_kappa;  // geometric specular AA: clamp
+    uint pad0;
+    uint pad1;
+    uint pad2;
 } push;
 
 // View-space direction of the ray through screen point `s` (pixels, y down; the eye is at the

@@ -5,11 +5,10 @@
 #define SHADING_GLSL
 #include "frame.glsl"
 
-// P: view-space surface point, N: unit normal.
-vec3 shade(vec3 P, vec3 N, Object o) {
+// P: view-space surface point, N: unit normal, n: shininess.
+vec3 shade_with_shininess(vec3 P, vec3 N, Object o, float n) {
     vec3 V = normalize(-P);
     vec3 color = frame.ambient.rgb * o.ka.rgb;
-    float n = o.ks_shininess.a;
     for (uint i = 0u; i < frame.counts.x; ++i) {
         Light l = frame.lights[i];
         vec3 L = l.position.w == 0.0 ? l.position.xyz : normalize(l.position.xyz - P);
@@ -31,6 +30,10 @@ vec3 shade(vec3 P, vec3 N, Object o) {
         color += l.intensity.rgb * (o.kd.rgb * ndl + o.ks_shininess.rgb * spec);
     }
     return color;
+}
+
+vec3 shade(vec3 P, vec3 N, Object o) {
+    return shade_with_shininess(P, N, o, o.ks_shininess.a);
 }
 
 #endif

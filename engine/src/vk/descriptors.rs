@@ -115,3 +115,91 @@ impl Drop for FrameDescriptors {
         }
     }
 }
+
+/// Two storage images (binding 0 read, binding 1 write) for the downsample compute pass.
+pub struct StorageImagePair {
+    pub layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    pub set: vk::DescriptorSet,
+    gpu: Arc<Gpu>,
+}
+
+impl StorageImagePair {
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        read: vk::ImageView,
+        write: vk::ImageView,
+    ) -> Result<StorageImagePair> {
+        let bindings: Vec<_> = (0..2)
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        // SAFETY: valid create info.
+        let layout = unsafe { gpu.device.create_descriptor_set_layout(&info, None) }
+            .map_err(EngineError::vk("vkCreateDescriptorSetLayout"))?;
+        let mut d = StorageImagePair {
+            layout,
+            pool: vk::DescriptorPool::null(),
+            set: vk::DescriptorSet::null(),
+            gpu: gpu.clone(),
+        };
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::STORAGE_IMAGE,
+            descriptor_count: 2,
+        }];
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info.
+        d.pool = unsafe { gpu.device.create_descriptor_pool(&pool_info, None) }
+            .map_err(EngineError::vk("vkCreateDescriptorPool"))?;
+        let layouts = [layout];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(d.pool)
+            .set_layouts(&layouts);
+        // SAFETY: the pool has room for exactly this set.
+        d.set = unsafe { gpu.device.allocate_descriptor_sets(&alloc) }
+            .map_err(EngineError::vk("vkAllocateDescriptorSets"))?[0];
+        let infos = [read, write].map(|view| {
+            [vk::DescriptorImageInfo {
+                sampler: vk::Sampler::null(),
+                image_view: view,
+                image_layout: vk::ImageLayout::GENERAL,
+            }]
+        });
+        let writes: Vec<_> = infos
+            .iter()
+            .enumerate()
+            .map(|(b, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(b as u32)
+                    .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+                    .image_info(info)
+            })
+            .collect();
+        // SAFETY: the set is unused; the views are live storage-capable image views.
+        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
+        Ok(d)
+    }
+}
+
+impl Drop for StorageImagePair {
+    fn drop(&mut self) {
+        // SAFETY: no pending command buffer uses the set.
+        unsafe {
+            if self.pool != vk::DescriptorPool::null() {
+                self.gpu.device.destroy_descriptor_pool(self.pool, None);
+            }
+            self.gpu
+                .device
+                .destroy_descriptor_set_layout(self.layout, None);
+        }
+    }
+}

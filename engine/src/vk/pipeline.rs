@@ -17,7 +17,10 @@ pub struct PushConstants {
     pub radius: f32,
     /// Epsilon of the barycentric inside test (3).
     pub bary_eps: f32,
-    pub _pad: u32,
+    /// Geometric specular AA: variance scale and clamp.
+    pub specaa_sigma2: f32,
+    pub specaa_kappa: f32,
+    pub _pad: [u32; 3],
 }
 
 /// One shader stage and its specialization constants (constant_id = index).
@@ -25,6 +28,19 @@ pub struct PushConstants {
 pub struct StageDesc {
     pub shader: &'static str,
     pub constants: Vec<u32>,
+    /// Preprocessor definitions (`#define NAME 1`), for variants that change declarations
+    /// (interpolation qualifiers), which specialization constants cannot.
+    pub defines: Vec<&'static str>,
+}
+
+impl StageDesc {
+    pub fn new(shader: &'static str, constants: Vec<u32>) -> StageDesc {
+        StageDesc {
+            shader,
+            constants,
+            defines: Vec::new(),
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -35,6 +51,10 @@ pub struct PipelineDesc {
     pub fragment: StageDesc,
     pub color_format: vk::Format,
     pub depth_format: vk::Format,
+    /// Rasterisation samples (1 or 4).
+    pub samples: vk::SampleCountFlags,
+    /// Shade every sample (sample-rate shading, minSampleShading = 1).
+    pub sample_shading: bool,
 }
 
 pub struct Pipeline {
@@ -74,7 +94,7 @@ impl Pipeline {
         stages.push((vk::ShaderStageFlags::FRAGMENT, &desc.fragment));
         let modules = stages
             .iter()
-            .map(|(_, s)| ShaderModule::new(gpu, s.shader))
+            .map(|(_, s)| ShaderModule::new(gpu, s.shader, &s.defines))
             .collect::<Result<Vec<_>>>()?;
         let entries: Vec<Vec<vk::SpecializationMapEntry>> = stages
             .iter()
@@ -143,7 +163,9 @@ impl Pipeline {
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
         let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+            .rasterization_samples(desc.samples)
+            .sample_shading_enable(desc.sample_shading)
+            .min_sample_shading(if desc.sample_shading { 1.0 } else { 0.0 });
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(true)
             .depth_write_enable(true)
@@ -183,6 +205,68 @@ impl Pipeline {
 }
 
 impl Drop for Pipeline {
+    fn drop(&mut self) {
+        // SAFETY: no pending command buffer uses the pipeline.
+        unsafe {
+            if self.raw != vk::Pipeline::null() {
+                self.gpu.device.destroy_pipeline(self.raw, None);
+            }
+            self.gpu.device.destroy_pipeline_layout(self.layout, None);
+        }
+    }
+}
+
+/// A compute pipeline with one descriptor set and a push-constant block.
+pub struct ComputePipeline {
+    pub raw: vk::Pipeline,
+    pub layout: vk::PipelineLayout,
+    gpu: Arc<Gpu>,
+}
+
+impl ComputePipeline {
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        shader: &'static str,
+        set_layout: vk::DescriptorSetLayout,
+        push_size: u32,
+    ) -> Result<ComputePipeline> {
+        let push = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::COMPUTE,
+            offset: 0,
+            size: push_size,
+        }];
+        let set_layouts = [set_layout];
+        let layout_info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(&push);
+        // SAFETY: valid create info.
+        let layout = unsafe { gpu.device.create_pipeline_layout(&layout_info, None) }
+            .map_err(EngineError::vk("vkCreatePipelineLayout"))?;
+        let mut pipeline = ComputePipeline {
+            raw: vk::Pipeline::null(),
+            layout,
+            gpu: gpu.clone(),
+        };
+        let module = ShaderModule::new(gpu, shader, &[])?;
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module.raw)
+            .name(c"main");
+        let info = [vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout)];
+        // SAFETY: the module and layout are alive across the call.
+        let created = unsafe {
+            gpu.device
+                .create_compute_pipelines(vk::PipelineCache::null(), &info, None)
+        };
+        pipeline.raw = created.map_err(|(_, e)| EngineError::vk("vkCreateComputePipelines")(e))?[0];
+        gpu.set_name(pipeline.raw, shader);
+        Ok(pipeline)
+    }
+}
+
+impl Drop for ComputePipeline {
     fn drop(&mut self) {
         // SAFETY: no pending command buffer uses the pipeline.
         unsafe {

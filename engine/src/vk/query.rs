@@ -97,7 +97,7 @@ impl Queries {
         }
     }
 
-    /// Milliseconds between consecutive timestamp pairs (0,1), (2,3), ...; `None` when the
+    /// Milliseconds from timestamp 0 to each timestamp (the first is 0); `None` when the
     /// queue has no valid timestamp bits.
     pub fn read_ms(&self) -> Result<Option<Vec<f64>>> {
         if !self.gpu.features.timestamps {
@@ -117,8 +117,8 @@ impl Queries {
         let period = self.gpu.properties.limits.timestamp_period as f64;
         Ok(Some(
             ticks
-                .chunks(2)
-                .map(|p| p[1].wrapping_sub(p[0]) as f64 * period * 1e-6)
+                .iter()
+                .map(|t| t.wrapping_sub(ticks[0]) as f64 * period * 1e-6)
                 .collect(),
         ))
     }

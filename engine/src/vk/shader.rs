@@ -27,6 +27,10 @@ pub const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/anisotropic.frag"),
     ),
     (
+        "downsample.comp",
+        include_str!("../../../shaders/downsample.comp"),
+    ),
+    (
         "include/frame.glsl",
         include_str!("../../../shaders/include/frame.glsl"),
     ),
@@ -56,14 +60,15 @@ fn source(name: &str) -> Option<&'static str> {
     SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
 
-/// Compile one embedded shader to SPIR-V words.
-pub fn compile(name: &str) -> Result<Vec<u32>> {
+/// Compile one embedded shader to SPIR-V words, with `defines` as `#define NAME 1`.
+pub fn compile(name: &str, defines: &[&str]) -> Result<Vec<u32>> {
     let text = source(name)
         .ok_or_else(|| EngineError::Shader(format!("{name}: no such shader source")))?;
     let kind = match name.rsplit('.').next() {
         Some("vert") => shaderc::ShaderKind::Vertex,
         Some("geom") => shaderc::ShaderKind::Geometry,
         Some("frag") => shaderc::ShaderKind::Fragment,
+        Some("comp") => shaderc::ShaderKind::Compute,
         _ => return Err(EngineError::Shader(format!("{name}: unknown shader stage"))),
     };
     let compiler = shaderc::Compiler::new()
@@ -76,6 +81,9 @@ pub fn compile(name: &str) -> Result<Vec<u32>> {
     );
     options.set_optimization_level(shaderc::OptimizationLevel::Performance);
     options.set_generate_debug_info();
+    for d in defines {
+        options.add_macro_definition(d, Some("1"));
+    }
     options.set_include_callback(|requested, _ty, _from, _depth| {
         let path = format!("include/{}", requested.trim_start_matches("include/"));
         source(&path)
@@ -98,8 +106,8 @@ pub struct ShaderModule {
 }
 
 impl ShaderModule {
-    pub fn new(gpu: &Arc<Gpu>, name: &str) -> Result<ShaderModule> {
-        let words = compile(name)?;
+    pub fn new(gpu: &Arc<Gpu>, name: &str, defines: &[&str]) -> Result<ShaderModule> {
+        let words = compile(name, defines)?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: `words` is SPIR-V produced by shaderc for Vulkan 1.3.
         let raw = unsafe { gpu.device.create_shader_module(&info, None) }
