@@ -2,11 +2,11 @@
 # Both first install what is missing (`make deps`).
 SHELL := /bin/bash
 CARGO ?= cargo
-DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev glslang-dev spirv-tools
+DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev glslang-dev spirv-tools fonts-dejavu-core
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/anisophong
 
-.PHONY: deps build demo grazing test fmt clippy unit
+.PHONY: deps build demo grazing bench bench-quick test fmt clippy
 
 deps:
 	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -31,6 +31,14 @@ demo: build
 grazing: build
 	@mkdir -p out
 	$(CARGO) run --release -q -p anisophong-samples --bin grazing -- --out docs/grazing.png --frames 20
+
+# The speed/accuracy benchmark: docs/tradeoff.{csv,json,png}, contact sheets, BENCHMARKS.md.
+bench: build
+	$(CARGO) run --release -q -p anisophong-samples --bin bench
+
+# A smoke run (under a minute): out/bench-quick/tradeoff.csv with a row per method.
+bench-quick: build
+	$(CARGO) run --release -q -p anisophong-samples --bin bench -- --quick
 
 fmt:
 	$(CARGO) fmt --all -- --check

@@ -18,6 +18,7 @@ pub mod builtin;
 pub mod error;
 pub mod gpu_data;
 pub mod mesh;
+pub mod metrics;
 pub mod method;
 pub mod options;
 pub mod output;
@@ -27,6 +28,7 @@ pub mod renderer;
 pub mod scene;
 pub mod shading;
 pub mod subdivide;
+pub mod truth;
 pub mod vk;
 
 pub use error::{EngineError, Result};

@@ -18,6 +18,8 @@ pub struct SceneTriangle {
     pub prepared: PreparedTriangle,
     pub normals: [DVec3; 3],
     pub object: u32,
+    /// Surface parameters of the vertices, where the mesh has an analytic surface.
+    pub uv: Option<[DVec2; 3]>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -255,10 +257,12 @@ pub fn scene_triangles(scene: &PreparedScene) -> Vec<SceneTriangle> {
         for t in &m.indices {
             let p = t.map(|i| mv.transform_point3(m.positions[i as usize]));
             let n = t.map(|i| (nm * m.normals[i as usize]).normalize_or(DVec3::Z));
+            let uv = m.has_surface().then(|| t.map(|i| m.params[i as usize]));
             tris.push(SceneTriangle {
                 prepared: PreparedTriangle::new(p, n),
                 normals: n,
                 object: oi as u32,
+                uv,
             });
         }
     }
@@ -367,110 +371,4 @@ impl PreparedScene {
             .map(|l| ViewLight::from_world(l.kind, l.intensity, &self.view))
             .collect()
     }
-}
-
-/// The most samples per pixel the disk truth takes.
-pub const MAX_TRUTH_SAMPLES: u32 = 65_536;
-
-/// Ground truth over the pixel's disk: `samples` spiral points in the disk of `radius`
-/// pixels around each pixel centre, each a ray that finds its own triangle and is shaded with
-/// `normals` on that triangle (misses count as background, radiance 0). Alpha = coverage.
-pub fn render_disk_truth(
-    scene: &Arc<PreparedScene>,
-    normals: Normals,
-    samples: u32,
-    radius: f64,
-) -> Result<ReferenceImage> {
-    if !(1..=MAX_TRUTH_SAMPLES).contains(&samples) {
-        return Err(crate::EngineError::Options(format!(
-            "truth samples {samples} out of range 1..={MAX_TRUTH_SAMPLES}"
-        )));
-    }
-    let (w, h) = (scene.width, scene.height);
-    let tris = scene_triangles(scene);
-    let bvh = Bvh::build(&tris);
-    let lights = scene.view_lights();
-    let (sx, sy) = scene.camera.ray_scale(w, h);
-    let screen = Screen {
-        width: w as f64,
-        height: h as f64,
-        sx,
-        sy,
-    };
-    let offsets: Vec<DVec2> = (0..samples)
-        .map(|i| crate::method::pattern::disk_sample(i, samples, 0.0) * radius)
-        .collect();
-    let mut out = ReferenceImage {
-        width: w,
-        height: h,
-        radiance: vec![[0.0; 4]; (w * h) as usize],
-        triangle: vec![u32::MAX; (w * h) as usize],
-        edge_distance_px: vec![0.0; (w * h) as usize],
-    };
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .max(1);
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<Vec<(usize, [f32; 4])>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..threads)
-            .map(|_| {
-                s.spawn(|| {
-                    let mut mine = Vec::new();
-                    loop {
-                        let y = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        if y >= h as usize {
-                            break;
-                        }
-                        for x in 0..w as usize {
-                            let s0 = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
-                            let mut sum = DVec3::ZERO;
-                            let mut hits = 0u32;
-                            for off in &offsets {
-                                let d = screen.ray(s0 + *off);
-                                let Some((ti, t, c)) = bvh.intersect(
-                                    &tris,
-                                    DVec3::ZERO,
-                                    d,
-                                    scene.camera.near,
-                                    scene.camera.far,
-                                ) else {
-                                    continue;
-                                };
-                                let tri = &tris[ti as usize];
-                                let f = &tri.prepared.field;
-                                let n = match normals {
-                                    Normals::Quadratic => f.quadratic(c),
-                                    Normals::Linear => f.linear(c),
-                                };
-                                let n =
-                                    crate::method::normal_field::unit_normal(n, tri.prepared.face);
-                                let m = &scene.objects[tri.object as usize].material;
-                                sum += shade(d * t, n, m, scene.ambient, &lights);
-                                hits += 1;
-                            }
-                            let v = sum / samples as f64;
-                            mine.push((
-                                y * w as usize + x,
-                                [
-                                    v.x as f32,
-                                    v.y as f32,
-                                    v.z as f32,
-                                    hits as f32 / samples as f32,
-                                ],
-                            ));
-                        }
-                    }
-                    mine
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_default())
-            .collect()
-    });
-    for (i, px) in results.into_iter().flatten() {
-        out.radiance[i] = px;
-    }
-    Ok(out)
 }

@@ -57,10 +57,46 @@ enum Command {
         #[arg(long)]
         validation: bool,
     },
-    /// Render a scene with the CPU f64 reference (pixel centres, same shading modes).
-    Reference {
+    /// The CPU f64 twin of a GPU mode (pixel centres, the same shading decisions): the oracle
+    /// of the tests.
+    Cpu {
         #[command(flatten)]
         image: ImageArgs,
+    },
+    /// Ground truth: a supersampled f64 CPU render (S x S samples per pixel over a box or
+    /// disk pixel filter, each a ray that finds its own triangle).
+    Reference {
+        /// Scene file, or the name of a shipped scene.
+        scene: String,
+        /// S: S x S samples per pixel (1..=64).
+        #[arg(long, default_value_t = 16)]
+        spp: u32,
+        /// Normal field of the truth: linear, quadratic or analytic (builtin surfaces).
+        #[arg(long, default_value = "quadratic")]
+        truth: String,
+        /// Pixel filter: box (the pixel square, stratified and jittered) or disk (radius as
+        /// aniso's footprint).
+        #[arg(long, default_value = "box")]
+        filter: String,
+        /// Disk filter radius in pixels (default 1/sqrt(pi)).
+        #[arg(long)]
+        radius: Option<f64>,
+        /// Place samples at stratum centres instead of jittering them.
+        #[arg(long)]
+        no_jitter: bool,
+        /// Seed of the jitter.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        width: Option<u32>,
+        #[arg(long)]
+        height: Option<u32>,
+        /// Write the linear radiance as OpenEXR float (alpha = coverage).
+        #[arg(long)]
+        exr: Option<PathBuf>,
+        /// Write an sRGB PNG.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -140,7 +176,43 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 anyhow::bail!("the validation layer reported {} error(s)", counts.errors());
             }
         }
-        Command::Reference { image } => {
+        Command::Reference { scene, spp, truth, filter, radius, no_jitter, seed, width, height, exr, out } => {
+            let path = resolve_scene(&scene)?;
+            for p in [&out, &exr].into_iter().flatten() {
+                check_writable(p)?;
+            }
+            let mut o = anisophong::truth::TruthOptions {
+                spp_side: spp,
+                filter: filter.parse()?,
+                normals: truth.parse()?,
+                jitter: !no_jitter,
+                seed,
+                ..Default::default()
+            };
+            if let Some(r) = radius {
+                o.radius = r;
+            }
+            let s = Scene::load(&path)?;
+            let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
+            // The truth sees the scene's own triangles (no subdivision pre-pass).
+            let mut plain = anisophong::ShadingOptions::new(anisophong::Mode::Phong);
+            plain.max_subdiv = 0;
+            let prepared = prepare(&s, &plain, Some(size))?;
+            let start = std::time::Instant::now();
+            let img = anisophong::truth::render(&prepared, &o, true)?;
+            let frame = anisophong::Frame { width: img.width, height: img.height, radiance: img.radiance };
+            if let Some(p) = &out {
+                write_png(&frame, p)?;
+            }
+            if let Some(p) = &exr {
+                write_exr(&frame, p)?;
+            }
+            println!(
+                "{}: truth ({} normals, {} filter, {}x{} spp) {}x{} in {:.2} s",
+                path.display(), o.normals, o.filter, spp, spp, frame.width, frame.height, start.elapsed().as_secs_f64()
+            );
+        }
+        Command::Cpu { image } => {
             let opts = image.shading.options()?;
             let path = resolve_scene(&image.scene)?;
             for p in [&image.out, &image.exr].into_iter().flatten() {

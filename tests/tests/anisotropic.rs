@@ -1,6 +1,7 @@
 //! The paper's method on the GPU: anisotropic Phong against Phong, against the CPU f64 twin,
 //! and converging to a 4096-sample disk truth; the subdivision pre-pass on a cube.
-use anisophong::reference::{self, render_disk_truth};
+use anisophong::reference;
+use anisophong::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::{Edge, Footprint, Mode, Normals, Pattern, Scene, ShadingOptions};
 use anisophong_tests::{count, interior_mask, max_diff, rmse, scene, Harness};
 
@@ -210,7 +211,8 @@ shininess = 800.0
     let size = (80, 48);
     let base = aniso(1, Edge::Hybrid, Footprint::Exact);
     let prepared = anisophong::prepare(&s, &base, Some(size)).unwrap();
-    let truth = render_disk_truth(&prepared, Normals::Quadratic, 4096, base.radius).unwrap();
+    let opts = TruthOptions { spp_side: 64, filter: Filter::Disk, normals: TruthNormals::Quadratic, jitter: false, seed: 1, radius: base.radius };
+    let truth = truth::render(&prepared, &opts, false).unwrap();
     // Pixels whose whole disk lies on the surface.
     let mask: Vec<bool> = truth.radiance.iter().map(|p| p[3] == 1.0).collect();
     assert!(count(&mask) > 1000, "{}", count(&mask));
