@@ -37,8 +37,10 @@ pub fn build(name: &str, p: &BuiltinParams, what: &str) -> Result<Mesh> {
         "torus" => 48,
         _ => 32,
     });
-    if !(3..=4096).contains(&segments) {
-        return Err(bad("segments", "must be from 3 to 4096"));
+    // Guard against a small file claiming a huge mesh: at most 1024 segments (a wavy plane of
+    // 2 million triangles).
+    if !(3..=1024).contains(&segments) {
+        return Err(bad("segments", "must be from 3 to 1024"));
     }
     for (key, v) in [
         ("amplitude", p.amplitude),

@@ -66,7 +66,12 @@ impl Mesh {
         let text = std::fs::read_to_string(path).map_err(|e| {
             EngineError::Scene(format!("{}: cannot read mesh: {e}", path.display()))
         })?;
-        prescan_obj(path, &text)?;
+        Mesh::parse_obj(&text, path)
+    }
+
+    /// Parse OBJ text; `path` names it in messages.
+    pub fn parse_obj(text: &str, path: &Path) -> Result<Mesh> {
+        prescan_obj(path, text)?;
         let opts = tobj::LoadOptions {
             triangulate: true,
             single_index: false,

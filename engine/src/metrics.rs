@@ -96,11 +96,17 @@ pub fn compare(image: &Frame, truth: &Frame) -> Metrics {
     }
     let n = (m.covered_pixels * 3).max(1) as f64;
     m.rmse = (sq / n).sqrt();
-    m.psnr_db = if sq > 0.0 { 10.0 * (n / sq).log10() } else { f64::INFINITY };
+    m.psnr_db = if sq > 0.0 {
+        10.0 * (n / sq).log10()
+    } else {
+        f64::INFINITY
+    };
     m.mean_abs = abs / n;
     covered_errors.sort_by(f64::total_cmp);
     if !covered_errors.is_empty() {
-        let k = ((covered_errors.len() as f64 * 0.999).ceil() as usize).clamp(1, covered_errors.len()) - 1;
+        let k = ((covered_errors.len() as f64 * 0.999).ceil() as usize)
+            .clamp(1, covered_errors.len())
+            - 1;
         m.p999 = covered_errors[k];
     }
     m.silhouette_rmse = (band_sq / (3 * m.silhouette_pixels).max(1) as f64).sqrt();
@@ -137,12 +143,22 @@ mod tests {
     use super::*;
 
     fn frame(w: u32, h: u32, f: impl Fn(u32, u32) -> [f32; 4]) -> Frame {
-        Frame { width: w, height: h, radiance: (0..w * h).map(|i| f(i % w, i / w)).collect() }
+        Frame {
+            width: w,
+            height: h,
+            radiance: (0..w * h).map(|i| f(i % w, i / w)).collect(),
+        }
     }
 
     #[test]
     fn identical_images_have_zero_error_and_one_pixel_off_is_found() {
-        let t = frame(8, 8, |x, _| if x < 6 { [0.5, 0.5, 0.5, 1.0] } else { [0.0; 4] });
+        let t = frame(8, 8, |x, _| {
+            if x < 6 {
+                [0.5, 0.5, 0.5, 1.0]
+            } else {
+                [0.0; 4]
+            }
+        });
         let m = compare(&t, &t);
         assert_eq!(m.rmse, 0.0);
         assert_eq!(m.covered_pixels, 48);

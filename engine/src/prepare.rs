@@ -68,6 +68,7 @@ pub fn prepare(
             subdiv.split_triangles += s.split_triangles;
             subdiv.unresolved += s.unresolved;
             subdiv.levels = subdiv.levels.max(s.levels);
+            subdiv.stopped_at_budget |= s.stopped_at_budget;
             o.mesh = mesh;
         }
     }

@@ -24,7 +24,12 @@ pub struct SubdivStats {
     pub levels: u32,
     /// Triangles still meeting the rule at the depth limit.
     pub unresolved: usize,
+    /// The pre-pass stopped early because another level could exceed MAX_TRIANGLES.
+    pub stopped_at_budget: bool,
 }
+
+/// The most triangles the pre-pass may produce (each level can multiply the count by 4).
+pub const MAX_TRIANGLES: usize = 1 << 23;
 
 fn face_normal(m: &Mesh, t: [u32; 3]) -> DVec3 {
     let [a, b, c] = t.map(|i| m.positions[i as usize]);
@@ -53,6 +58,12 @@ pub fn subdivide(mesh: &Mesh, max_depth: u32) -> (Mesh, SubdivStats) {
         let marks: Vec<bool> = m.indices.iter().map(|&t| marked(&m, t)).collect();
         let count = marks.iter().filter(|&&b| b).count();
         if count == 0 {
+            break;
+        }
+        // Guard: a deep limit on a large mesh could need more memory than the machine has.
+        if m.triangle_count() + 3 * count * 4 > MAX_TRIANGLES {
+            stats.stopped_at_budget = true;
+            log::warn!("subdivision stopped after {} levels: the next could exceed {MAX_TRIANGLES} triangles", stats.levels);
             break;
         }
         stats.split_triangles += count;

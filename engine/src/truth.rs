@@ -82,7 +82,10 @@ impl TruthOptions {
             )));
         }
         if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= 64.0) {
-            return Err(EngineError::Options(format!("--radius {} must be in (0, 64]", self.radius)));
+            return Err(EngineError::Options(format!(
+                "--radius {} must be in (0, 64]",
+                self.radius
+            )));
         }
         if self.normals == TruthNormals::Analytic {
             if let Some(o) = scene.objects.iter().find(|o| !o.mesh.has_surface()) {
@@ -103,16 +106,28 @@ impl TruthOptions {
                 .map(|i| {
                     let (a, b) = (i % s, i / s);
                     let (ja, jb) = if self.jitter {
-                        (unit_random(self.seed, pixel, 2 * i as u64), unit_random(self.seed, pixel, 2 * i as u64 + 1))
+                        (
+                            unit_random(self.seed, pixel, 2 * i as u64),
+                            unit_random(self.seed, pixel, 2 * i as u64 + 1),
+                        )
                     } else {
                         (0.5, 0.5)
                     };
-                    DVec2::new((a as f64 + ja) / s as f64 - 0.5, (b as f64 + jb) / s as f64 - 0.5)
+                    DVec2::new(
+                        (a as f64 + ja) / s as f64 - 0.5,
+                        (b as f64 + jb) / s as f64 - 0.5,
+                    )
                 })
                 .collect(),
             Filter::Disk => {
-                let rot = if self.jitter { unit_random(self.seed, pixel, u64::MAX) * std::f64::consts::TAU } else { 0.0 };
-                (0..s * s).map(|i| disk_sample(i, s * s, rot) * self.radius).collect()
+                let rot = if self.jitter {
+                    unit_random(self.seed, pixel, u64::MAX) * std::f64::consts::TAU
+                } else {
+                    0.0
+                };
+                (0..s * s)
+                    .map(|i| disk_sample(i, s * s, rot) * self.radius)
+                    .collect()
             }
         }
     }
@@ -138,11 +153,20 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
     let bvh = Bvh::build(&tris);
     let lights = scene.view_lights();
     let (sx, sy) = scene.camera.ray_scale(w, h);
-    let screen = Screen { width: w as f64, height: h as f64, sx, sy };
+    let screen = Screen {
+        width: w as f64,
+        height: h as f64,
+        sx,
+        sy,
+    };
     let normal_mats: Vec<DMat3> = scene
         .objects
         .iter()
-        .map(|ob| DMat3::from_mat4(scene.view * ob.transform).inverse().transpose())
+        .map(|ob| {
+            DMat3::from_mat4(scene.view * ob.transform)
+                .inverse()
+                .transpose()
+        })
         .collect();
     let n = o.spp_side * o.spp_side;
     let bar = (progress && (w as u64 * h as u64 * n as u64) > 20_000_000).then(|| {
@@ -164,7 +188,13 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
                     let mut hits = 0u32;
                     for off in o.offsets(pixel) {
                         let d = screen.ray(centre + off);
-                        let Some((ti, t, c)) = bvh.intersect(&tris, DVec3::ZERO, d, scene.camera.near, scene.camera.far) else {
+                        let Some((ti, t, c)) = bvh.intersect(
+                            &tris,
+                            DVec3::ZERO,
+                            d,
+                            scene.camera.near,
+                            scene.camera.far,
+                        ) else {
                             continue;
                         };
                         let tri = &tris[ti as usize];
@@ -240,7 +270,18 @@ pub fn cache_key(scene: &PreparedScene, o: &TruthOptions) -> String {
     }
     for ob in &scene.objects {
         let m = &ob.material;
-        h.f64s(&[m.ka.x, m.ka.y, m.ka.z, m.kd.x, m.kd.y, m.kd.z, m.ks.x, m.ks.y, m.ks.z, m.shininess]);
+        h.f64s(&[
+            m.ka.x,
+            m.ka.y,
+            m.ka.z,
+            m.kd.x,
+            m.kd.y,
+            m.kd.z,
+            m.ks.x,
+            m.ks.y,
+            m.ks.z,
+            m.shininess,
+        ]);
         h.bytes(format!("{:?}", ob.mesh.surface).as_bytes());
     }
     for t in scene_triangles(scene) {
@@ -259,7 +300,12 @@ pub fn cache_key(scene: &PreparedScene, o: &TruthOptions) -> String {
 
 /// Render the truth, or read it from `dir` if a render with the same key is there (an EXR
 /// whose alpha is coverage). Returns the image and whether it came from the cache.
-pub fn cached(scene: &PreparedScene, o: &TruthOptions, dir: &Path, progress: bool) -> Result<(Frame, bool)> {
+pub fn cached(
+    scene: &PreparedScene,
+    o: &TruthOptions,
+    dir: &Path,
+    progress: bool,
+) -> Result<(Frame, bool)> {
     let path: PathBuf = dir.join(format!("truth-{}.exr", cache_key(scene, o)));
     if let Ok(frame) = crate::output::read_exr(&path) {
         if frame.width == scene.width && frame.height == scene.height {
@@ -267,7 +313,11 @@ pub fn cached(scene: &PreparedScene, o: &TruthOptions, dir: &Path, progress: boo
         }
     }
     let img = render(scene, o, progress)?;
-    let frame = Frame { width: img.width, height: img.height, radiance: img.radiance };
+    let frame = Frame {
+        width: img.width,
+        height: img.height,
+        radiance: img.radiance,
+    };
     std::fs::create_dir_all(dir).map_err(|e| EngineError::io(dir, e))?;
     crate::output::write_exr(&frame, &path)?;
     Ok((frame, false))

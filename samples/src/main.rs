@@ -176,7 +176,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 anyhow::bail!("the validation layer reported {} error(s)", counts.errors());
             }
         }
-        Command::Reference { scene, spp, truth, filter, radius, no_jitter, seed, width, height, exr, out } => {
+        Command::Reference {
+            scene,
+            spp,
+            truth,
+            filter,
+            radius,
+            no_jitter,
+            seed,
+            width,
+            height,
+            exr,
+            out,
+        } => {
             let path = resolve_scene(&scene)?;
             for p in [&out, &exr].into_iter().flatten() {
                 check_writable(p)?;
@@ -200,7 +212,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let prepared = prepare(&s, &plain, Some(size))?;
             let start = std::time::Instant::now();
             let img = anisophong::truth::render(&prepared, &o, true)?;
-            let frame = anisophong::Frame { width: img.width, height: img.height, radiance: img.radiance };
+            let frame = anisophong::Frame {
+                width: img.width,
+                height: img.height,
+                radiance: img.radiance,
+            };
             if let Some(p) = &out {
                 write_png(&frame, p)?;
             }
@@ -209,7 +225,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             println!(
                 "{}: truth ({} normals, {} filter, {}x{} spp) {}x{} in {:.2} s",
-                path.display(), o.normals, o.filter, spp, spp, frame.width, frame.height, start.elapsed().as_secs_f64()
+                path.display(),
+                o.normals,
+                o.filter,
+                spp,
+                spp,
+                frame.width,
+                frame.height,
+                start.elapsed().as_secs_f64()
             );
         }
         Command::Cpu { image } => {

@@ -211,7 +211,14 @@ shininess = 800.0
     let size = (80, 48);
     let base = aniso(1, Edge::Hybrid, Footprint::Exact);
     let prepared = anisophong::prepare(&s, &base, Some(size)).unwrap();
-    let opts = TruthOptions { spp_side: 64, filter: Filter::Disk, normals: TruthNormals::Quadratic, jitter: false, seed: 1, radius: base.radius };
+    let opts = TruthOptions {
+        spp_side: 64,
+        filter: Filter::Disk,
+        normals: TruthNormals::Quadratic,
+        jitter: false,
+        seed: 1,
+        radius: base.radius,
+    };
     let truth = truth::render(&prepared, &opts, false).unwrap();
     // Pixels whose whole disk lies on the surface.
     let mask: Vec<bool> = truth.radiance.iter().map(|p| p[3] == 1.0).collect();

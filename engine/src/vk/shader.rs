@@ -60,8 +60,37 @@ fn source(name: &str) -> Option<&'static str> {
     SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
 
-/// Compile one embedded shader to SPIR-V words, with `defines` as `#define NAME 1`.
+type SpirvCache = std::sync::Mutex<std::collections::HashMap<(String, Vec<String>), Vec<u32>>>;
+
+/// SPIR-V of every (shader, defines) compiled in this process: the sources are embedded, so a
+/// result never goes stale, and repeated renders (benchmarks, sequences) skip shaderc.
+fn spirv_cache() -> &'static SpirvCache {
+    static CACHE: std::sync::OnceLock<SpirvCache> = std::sync::OnceLock::new();
+    CACHE.get_or_init(Default::default)
+}
+
+/// Compile one embedded shader to SPIR-V words, with `defines` as `#define NAME 1` (cached).
 pub fn compile(name: &str, defines: &[&str]) -> Result<Vec<u32>> {
+    let key = (
+        name.to_string(),
+        defines.iter().map(|d| d.to_string()).collect::<Vec<_>>(),
+    );
+    if let Some(words) = spirv_cache()
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .get(&key)
+    {
+        return Ok(words.clone());
+    }
+    let words = compile_uncached(name, defines)?;
+    spirv_cache()
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .insert(key, words.clone());
+    Ok(words)
+}
+
+fn compile_uncached(name: &str, defines: &[&str]) -> Result<Vec<u32>> {
     let text = source(name)
         .ok_or_else(|| EngineError::Shader(format!("{name}: no such shader source")))?;
     let kind = match name.rsplit('.').next() {

@@ -1,0 +1,60 @@
+//! `bench --quick` (what `make bench-quick` runs) writes a CSV with a row per method.
+use std::process::Command;
+
+#[test]
+fn quick_benchmark_has_a_row_per_method() {
+    let dir = std::env::temp_dir().join(format!("anisophong-bench-quick-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .arg("--quick")
+        .arg("--out-dir")
+        .arg(dir.join("out"))
+        .arg("--cache")
+        .arg(dir.join("cache"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let csv = std::fs::read_to_string(dir.join("out/tradeoff.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let methods: Vec<&str> = rows.iter().map(|r| r[2]).collect();
+    for expected in [
+        "gouraud",
+        "phong linear",
+        "phong quadratic",
+        "ssaa 2x2 (quadratic)",
+        "ssaa 8x8 (quadratic)",
+        "msaa4 sample shading",
+        "specaa tk21",
+        "specaa filament",
+        "aniso hybrid K=1",
+        "aniso hybrid K=64",
+        "aniso clip K=16",
+        "aniso enlarged K=64",
+    ] {
+        assert!(
+            methods.contains(&expected),
+            "no row for {expected}: {methods:?}"
+        );
+    }
+    assert_eq!(rows.len(), 32);
+    for r in &rows {
+        let rmse: f64 = r[16].parse().unwrap();
+        let ms: f64 = r[9].parse().unwrap();
+        assert!(rmse.is_finite() && rmse >= 0.0 && ms > 0.0, "{r:?}");
+    }
+    for f in [
+        "tradeoff.json",
+        "tradeoff.png",
+        "tradeoff-interior.png",
+        "contact-far-sphere.png",
+        "flicker-far-sphere.png",
+    ] {
+        assert!(dir.join("out").join(f).exists(), "{f} missing");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

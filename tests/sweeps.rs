@@ -1,0 +1,572 @@
+//! Numerical-stability sweeps: each case renders on the GPU (f32) and with the CPU f64 twin of
+//! the same mode, and records whether every pixel is finite and how far the two are apart.
+//! `tests/tests/stability.rs` asserts bounds on these rows; `stability-report` writes them to
+//! docs/stability.md.
+use std::sync::Arc;
+
+use anisophong::mesh::Mesh;
+use anisophong::reference;
+use anisophong::scene::{Camera, Light, LightKind, Material, Object};
+use anisophong::{
+    prepare, Edge, Footprint, Frame, FrameCount, Mode, Normals, Renderer, Scene, ShadingOptions,
+};
+use glam::{DMat4, DVec3};
+
+/// One case of one sweep, for one mode.
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub sweep: &'static str,
+    pub case: String,
+    pub mode: String,
+    /// Every GPU pixel is finite.
+    pub finite: bool,
+    /// Every CPU-twin pixel is finite (None: the mode has no CPU twin).
+    pub cpu_finite: Option<bool>,
+    /// Max |GPU - CPU f64| over pixels away from silhouettes and triangle edges (None: no
+    /// twin, or no such pixel).
+    pub max_err: Option<f64>,
+    /// Covered pixels on the GPU.
+    pub covered: usize,
+}
+
+pub fn material(shininess: f64) -> Material {
+    Material {
+        ka: DVec3::splat(0.1),
+        kd: DVec3::new(0.5, 0.5, 0.6),
+        ks: DVec3::splat(0.6),
+        shininess,
+    }
+}
+
+pub fn light(dir: DVec3) -> Light {
+    Light {
+        kind: LightKind::Directional(dir.normalize()),
+        intensity: DVec3::ONE,
+    }
+}
+
+pub fn one_object_scene(
+    mesh: Mesh,
+    camera: Camera,
+    lights: Vec<Light>,
+    m: Material,
+    transform: DMat4,
+) -> Scene {
+    Scene {
+        path: "sweep".into(),
+        width: 64,
+        height: 64,
+        camera,
+        ambient: DVec3::splat(0.1),
+        lights,
+        objects: vec![Object {
+            name: "sweep".into(),
+            mesh: Arc::new(mesh),
+            transform,
+            material: m,
+        }],
+    }
+}
+
+/// The per-pixel modes the sweeps run: (label, options, has a CPU twin).
+pub fn modes() -> Vec<(String, ShadingOptions, bool)> {
+    let mut v = Vec::new();
+    v.push(("phong".to_string(), ShadingOptions::new(Mode::Phong), true));
+    let mut q = ShadingOptions::new(Mode::Phong);
+    q.normals = Normals::Quadratic;
+    v.push(("phong quadratic".to_string(), q, true));
+    for edge in Edge::ALL {
+        for fp in Footprint::ALL {
+            let mut o = ShadingOptions::new(Mode::Aniso);
+            o.samples = 16;
+            o.edge = *edge;
+            o.footprint = *fp;
+            v.push((format!("aniso {edge} {fp}"), o, true));
+        }
+    }
+    v.push((
+        "specaa".to_string(),
+        ShadingOptions::new(Mode::Specaa),
+        false,
+    ));
+    let mut s = ShadingOptions::new(Mode::Ssaa);
+    s.samples = 2;
+    v.push(("ssaa 2x2".to_string(), s, false));
+    v
+}
+
+fn finite(f: &[[f32; 4]]) -> bool {
+    f.iter().all(|p| p.iter().all(|c| c.is_finite()))
+}
+
+/// Render one case in every mode.
+pub fn run_case(
+    r: &Renderer,
+    sweep: &'static str,
+    case: &str,
+    scene: &Scene,
+    size: (u32, u32),
+    rows: &mut Vec<Row>,
+) {
+    for (label, o, twin) in modes() {
+        let row = match render_pair(r, scene, &o, size, twin) {
+            Ok((frame, cpu)) => {
+                let covered = frame.radiance.iter().filter(|p| p[3] > 0.0).count();
+                let (cpu_finite, max_err) = match &cpu {
+                    Some(c) => (Some(finite(&c.radiance)), max_err(&frame, c)),
+                    None => (None, None),
+                };
+                Row {
+                    sweep,
+                    case: case.to_string(),
+                    mode: label,
+                    finite: finite(&frame.radiance),
+                    cpu_finite,
+                    max_err,
+                    covered,
+                }
+            }
+            Err(e) => panic!("{sweep} {case} {label}: {e}"),
+        };
+        rows.push(row);
+    }
+}
+
+fn render_pair(
+    r: &Renderer,
+    scene: &Scene,
+    o: &ShadingOptions,
+    size: (u32, u32),
+    twin: bool,
+) -> anisophong::Result<(Frame, Option<reference::ReferenceImage>)> {
+    let p = prepare(scene, o, Some(size))?;
+    let (frame, _) = r.render(&p, o, FrameCount(1))?;
+    let cpu = if twin {
+        Some(reference::render(&p, o)?)
+    } else {
+        None
+    };
+    Ok((frame, cpu))
+}
+
+/// Max difference over pixels both renderers cover, 1 px from the CPU's silhouettes and
+/// 1/50 px from triangle edges.
+fn max_err(gpu: &Frame, cpu: &reference::ReferenceImage) -> Option<f64> {
+    let (w, h) = (cpu.width as i32, cpu.height as i32);
+    let cov = |x: i32, y: i32| {
+        x >= 0 && y >= 0 && x < w && y < h && cpu.radiance[(y * w + x) as usize][3] > 0.0
+    };
+    let mut worst: Option<f64> = None;
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let interior = (-1..=1).all(|dy| (-1..=1).all(|dx| cov(x + dx, y + dy)));
+            if !interior || gpu.radiance[i][3] == 0.0 || cpu.edge_distance_px[i] <= 0.02 {
+                continue;
+            }
+            let d = (0..3)
+                .map(|c| (gpu.radiance[i][c] as f64 - cpu.radiance[i][c] as f64).abs())
+                .fold(0.0, f64::max);
+            let d = if d.is_nan() { f64::INFINITY } else { d };
+            worst = Some(worst.map_or(d, |w: f64| w.max(d)));
+        }
+    }
+    worst
+}
+
+/// A gently rippled square (normals vary a little) of half-width `size` in the XZ plane.
+pub fn ripple(size: f64, segments: u32) -> Mesh {
+    let p = anisophong::builtin::BuiltinParams {
+        segments: Some(segments),
+        size: Some(size),
+        amplitude: Some(0.004 * size),
+        waves: Some(3.0),
+        minor: None,
+    };
+    anisophong::builtin::build("wavy-plane", &p, "sweep").expect("builtin")
+}
+
+/// A one-triangle mesh with the given vertex normals.
+pub fn triangle(p: [DVec3; 3], n: [DVec3; 3]) -> Mesh {
+    Mesh {
+        positions: p.to_vec(),
+        normals: n.to_vec(),
+        position_ids: vec![0, 1, 2],
+        indices: vec![[0, 1, 2]],
+        ..Default::default()
+    }
+}
+
+pub fn camera(eye: DVec3, target: DVec3, up: DVec3, near: f64, far: f64) -> Camera {
+    Camera {
+        eye,
+        target,
+        up,
+        fov_y_deg: 40.0,
+        near,
+        far,
+    }
+}
+
+/// Viewing angle from 0 to 89.999 degrees off the plane's normal.
+pub fn viewing_angle(r: &Renderer, rows: &mut Vec<Row>) {
+    for deg in [0.0, 30.0, 60.0, 80.0, 85.0, 89.0, 89.9, 89.99, 89.999] {
+        let t = f64::to_radians(deg);
+        let eye = DVec3::new(0.0, 2.0 * t.cos(), 2.0 * t.sin());
+        let s = one_object_scene(
+            ripple(1.0, 8),
+            camera(eye, DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0), 0.01, 100.0),
+            vec![light(DVec3::new(0.3, 1.0, 0.5))],
+            material(200.0),
+            DMat4::IDENTITY,
+        );
+        run_case(
+            r,
+            "viewing angle",
+            &format!("{deg} deg"),
+            &s,
+            (64, 64),
+            rows,
+        );
+    }
+}
+
+/// Triangle sizes from 1e-3 to 1e4 pixels, and slivers of aspect ratio 1e1 to 1e7.
+pub fn triangle_size(r: &Renderer, rows: &mut Vec<Row>) {
+    // At distance 2 with fov 40 on 64 px, one pixel is 2 * 2 * tan(20 deg) / 64 world units.
+    let px = 4.0 * 20f64.to_radians().tan() / 64.0;
+    let cam = camera(
+        DVec3::new(0.0, 0.0, 2.0),
+        DVec3::ZERO,
+        DVec3::Y,
+        0.01,
+        100.0,
+    );
+    let tri = |a: DVec3, b: DVec3, c: DVec3| {
+        let n = [
+            DVec3::new(0.2, 0.1, 1.0),
+            DVec3::new(-0.1, 0.2, 1.0),
+            DVec3::new(0.0, -0.2, 1.0),
+        ];
+        triangle([a, b, c], n.map(|v| v.normalize()))
+    };
+    for size in [1e-3, 1e-1, 1.0, 10.0, 1e2, 1e3, 1e4] {
+        let h = size * px;
+        let m = tri(
+            DVec3::new(-h * 0.5, -h * 0.4, 0.0),
+            DVec3::new(h * 0.5, -h * 0.4, 0.0),
+            DVec3::new(0.1 * h, h * 0.6, 0.0),
+        );
+        let s = one_object_scene(
+            m,
+            cam.clone(),
+            vec![light(DVec3::new(0.2, 0.3, 1.0))],
+            material(100.0),
+            DMat4::IDENTITY,
+        );
+        run_case(
+            r,
+            "triangle size",
+            &format!("{size:e} px"),
+            &s,
+            (64, 64),
+            rows,
+        );
+    }
+    for aspect in [1e1, 1e3, 1e5, 1e7] {
+        let w = 50.0 * px;
+        let m = tri(
+            DVec3::new(-w * 0.5, 0.0, 0.0),
+            DVec3::new(w * 0.5, 0.0, 0.0),
+            DVec3::new(0.0, w / aspect, 0.0),
+        );
+        let s = one_object_scene(
+            m,
+            cam.clone(),
+            vec![light(DVec3::new(0.2, 0.3, 1.0))],
+            material(100.0),
+            DMat4::IDENTITY,
+        );
+        run_case(
+            r,
+            "sliver",
+            &format!("aspect {aspect:e}"),
+            &s,
+            (64, 64),
+            rows,
+        );
+    }
+}
+
+/// The object and the camera translated together far from the origin.
+pub fn far_from_origin(r: &Renderer, rows: &mut Vec<Row>) {
+    for t in [0.0, 1e3, 1e4, 1e5, 1e6, 1e7] {
+        let off = DVec3::new(t, 0.5 * t, -0.25 * t);
+        let cam = camera(off + DVec3::new(0.0, 1.2, 1.6), off, DVec3::Y, 0.01, 100.0);
+        let s = one_object_scene(
+            ripple(1.0, 8),
+            cam,
+            vec![light(DVec3::new(0.3, 1.0, 0.5))],
+            material(200.0),
+            DMat4::from_translation(off),
+        );
+        run_case(
+            r,
+            "far from origin",
+            &format!("translation {t:e}"),
+            &s,
+            (64, 64),
+            rows,
+        );
+    }
+}
+
+/// Vertex normals equal, opposite, nearly opposite, non-unit.
+pub fn normals(r: &Renderer, rows: &mut Vec<Row>) {
+    let cam = camera(
+        DVec3::new(0.0, 0.0, 2.2),
+        DVec3::ZERO,
+        DVec3::Y,
+        0.01,
+        100.0,
+    );
+    let cases: [(&str, [DVec3; 3]); 4] = [
+        ("equal", [DVec3::Z; 3]),
+        (
+            "opposite (N1.N2 = -1)",
+            [DVec3::Z, -DVec3::Z, DVec3::new(0.0, 0.6, 0.8)],
+        ),
+        (
+            "nearly opposite (-1 + 1e-7)",
+            [
+                DVec3::Z,
+                DVec3::new((2e-7f64).sqrt(), 0.0, -(1.0 - 1e-7)),
+                DVec3::new(0.0, 0.6, 0.8),
+            ],
+        ),
+        (
+            "non-unit (x3, x0.01)",
+            [
+                DVec3::Z * 3.0,
+                DVec3::new(0.1, 0.0, 1.0) * 0.01,
+                DVec3::new(0.0, 0.1, 1.0),
+            ],
+        ),
+    ];
+    for (name, n) in cases {
+        let m = triangle(
+            [
+                DVec3::new(-1.0, -0.8, 0.0),
+                DVec3::new(1.0, -0.8, 0.0),
+                DVec3::new(0.0, 1.0, 0.0),
+            ],
+            n,
+        );
+        let s = one_object_scene(
+            m,
+            cam.clone(),
+            vec![light(DVec3::new(0.2, 0.3, 1.0))],
+            material(50.0),
+            DMat4::IDENTITY,
+        );
+        run_case(r, "vertex normals", name, &s, (64, 64), rows);
+    }
+}
+
+/// Shininess at the extremes, N.H = 1 exactly, a light behind, the eye opposite the light.
+pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
+    let cam = camera(
+        DVec3::new(0.0, 0.0, 2.2),
+        DVec3::ZERO,
+        DVec3::Y,
+        0.01,
+        100.0,
+    );
+    let flat = || {
+        let p = anisophong::builtin::BuiltinParams {
+            segments: Some(3),
+            size: Some(1.0),
+            ..Default::default()
+        };
+        let mut m = anisophong::builtin::build("wavy-plane", &p, "sweep").expect("builtin");
+        // Face the camera: the plane's normal +y becomes +z.
+        for (p, n) in m.positions.iter_mut().zip(m.normals.iter_mut()) {
+            *p = DVec3::new(p.x, -p.z, p.y);
+            *n = DVec3::new(n.x, -n.z, n.y);
+        }
+        m
+    };
+    for n in [0.0, 1.0, 1e3, 1e5, 1e6] {
+        let s = one_object_scene(
+            flat(),
+            cam.clone(),
+            vec![light(DVec3::new(0.1, 0.2, 1.0))],
+            material(n),
+            DMat4::IDENTITY,
+        );
+        run_case(r, "shininess", &format!("n = {n:e}"), &s, (64, 64), rows);
+    }
+    // The eye on the axis and the light along it: H = N exactly at the centre.
+    let s = one_object_scene(
+        flat(),
+        cam.clone(),
+        vec![light(DVec3::Z)],
+        material(1e4),
+        DMat4::IDENTITY,
+    );
+    run_case(r, "shading", "N.H = 1 at the centre", &s, (64, 64), rows);
+    let s = one_object_scene(
+        flat(),
+        cam.clone(),
+        vec![light(-DVec3::Z)],
+        material(50.0),
+        DMat4::IDENTITY,
+    );
+    run_case(r, "shading", "light exactly behind", &s, (64, 64), rows);
+    // The plane seen from behind (its normals point away from the eye) with a light behind
+    // it on the axis: at the centre N.L = 1 and L = -V, so H = (L + V) / |L + V| is 0/0.
+    let mut back = flat();
+    for n in &mut back.normals {
+        *n = -*n;
+    }
+    let s = one_object_scene(
+        back,
+        cam,
+        vec![light(-DVec3::Z)],
+        material(50.0),
+        DMat4::IDENTITY,
+    );
+    run_case(
+        r,
+        "shading",
+        "eye opposite the light (L + V = 0)",
+        &s,
+        (64, 64),
+        rows,
+    );
+}
+
+/// Near and far planes from 1e-6 to 1e6 apart.
+pub fn clip_planes(r: &Renderer, rows: &mut Vec<Row>) {
+    // The eye is 2 units from the plane's centre.
+    for (near, far) in [
+        (2.0 - 5e-7, 2.0 + 5e-7),
+        (1.9, 2.1),
+        (1e-3, 1e3),
+        (1e-6, 1e6),
+        (1.0, 1e6),
+    ] {
+        let cam = camera(DVec3::new(0.0, 1.2, 1.6), DVec3::ZERO, DVec3::Y, near, far);
+        let s = one_object_scene(
+            ripple(1.0, 8),
+            cam,
+            vec![light(DVec3::new(0.3, 1.0, 0.5))],
+            material(200.0),
+            DMat4::IDENTITY,
+        );
+        run_case(
+            r,
+            "near/far",
+            &format!("near {near:e}, far {far:e}"),
+            &s,
+            (64, 64),
+            rows,
+        );
+    }
+}
+
+/// One row of the barycentric comparison: the fraction of points at relative distance `delta`
+/// (in units of the triangle's height) from an edge that a form classifies differently in f32
+/// from the f64 signed answer.
+#[derive(Clone, Debug)]
+pub struct BaryRow {
+    pub aspect: f64,
+    pub delta: f64,
+    pub robust: f64,
+    pub paper: f64,
+    pub paper_eps: f64,
+    /// Paper-form coordinates that came out NaN in f32 without the clamp at 0.
+    pub paper_nan_without_clamp: f64,
+}
+
+fn paper_coordinate_f32(
+    p: glam::Vec3,
+    pj: glam::Vec3,
+    pk: glam::Vec3,
+    tau: f32,
+    clamp: bool,
+) -> f32 {
+    let a2 = (p - pj).length_squared();
+    let b2 = (p - pk).length_squared();
+    let c2 = (pj - pk).length_squared();
+    let t = a2 + b2 - c2;
+    let v = a2 * b2 - 0.25 * t * t;
+    ((if clamp { v.max(0.0) } else { v }) * tau).sqrt()
+}
+
+/// The f32 inside tests (as the shader computes them) against the f64 truth, for triangles of
+/// aspect ratio 1 to 1e6 and points 1e-1 to 1e-8 triangle heights from the longest edge.
+pub fn barycentric_forms() -> Vec<BaryRow> {
+    use glam::Vec3;
+    let mut rows = Vec::new();
+    for aspect in [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6] {
+        // In the plane z = -2, rotated so that no edge is axis-aligned.
+        let rot = glam::DMat3::from_rotation_z(0.37) * glam::DMat3::from_rotation_x(0.21);
+        let a = rot * DVec3::new(0.0, 0.0, 0.0) + DVec3::new(0.3, -0.2, -2.0);
+        let b = rot * DVec3::new(1.0, 0.0, 0.0) + DVec3::new(0.3, -0.2, -2.0);
+        let c = rot * DVec3::new(0.4, 1.0 / aspect, 0.0) + DVec3::new(0.3, -0.2, -2.0);
+        let height = 1.0 / aspect;
+        let out_dir = (rot * DVec3::new(0.0, -1.0, 0.0)).normalize();
+        for delta in [1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8] {
+            let n = 400;
+            let (mut robust, mut paper, mut paper_eps, mut nan) = (0, 0, 0, 0);
+            for i in 0..n {
+                let along = a + (b - a) * (0.05 + 0.9 * (i as f64 + 0.5) / n as f64);
+                let side = if i % 2 == 0 { -1.0 } else { 1.0 };
+                let p = along + out_dir * (side * delta * height);
+                // The exact answer, in f64 (near the ends of the edge a point moved inwards can
+                // still be outside another edge).
+                let inside =
+                    anisophong::method::barycentric::signed(p, a, b, c).min_element() >= 0.0;
+                let (pf, af, bf, cf) = (p.as_vec3(), a.as_vec3(), b.as_vec3(), c.as_vec3());
+                let nf = (bf - af).cross(cf - af);
+                let inv = 1.0 / nf.length_squared();
+                let sc = Vec3::new(
+                    nf.dot((bf - pf).cross(cf - pf)),
+                    nf.dot((cf - pf).cross(af - pf)),
+                    nf.dot((af - pf).cross(bf - pf)),
+                ) * inv;
+                if (sc.min_element() >= 0.0) != inside {
+                    robust += 1;
+                }
+                let pc = |clamp| {
+                    Vec3::new(
+                        paper_coordinate_f32(pf, bf, cf, inv, clamp),
+                        paper_coordinate_f32(pf, cf, af, inv, clamp),
+                        paper_coordinate_f32(pf, af, bf, inv, clamp),
+                    )
+                };
+                let q = pc(true);
+                if (q.x + q.y + q.z <= 1.0) != inside {
+                    paper += 1;
+                }
+                if (q.x + q.y + q.z <= 1.0 + 1e-5) != inside {
+                    paper_eps += 1;
+                }
+                if pc(false).is_nan() {
+                    nan += 1;
+                }
+            }
+            let f = |k: usize| k as f64 / n as f64;
+            rows.push(BaryRow {
+                aspect,
+                delta,
+                robust: f(robust),
+                paper: f(paper),
+                paper_eps: f(paper_eps),
+                paper_nan_without_clamp: f(nan),
+            });
+        }
+    }
+    rows
+}

@@ -1,0 +1,123 @@
+//! Numerical stability at the extremes (the sweeps of tests/sweeps.rs): no NaN or infinity
+//! anywhere, and the GPU within stated bounds of the f64 twin.
+use anisophong_tests::sweeps::{self, Row};
+use anisophong_tests::Harness;
+
+fn check(rows: &[Row], bound: impl Fn(&Row) -> Option<f64>) {
+    for r in rows {
+        println!(
+            "{:<16} {:<36} {:<24} finite {} cpu {:?} max err {:?} covered {}",
+            r.sweep, r.case, r.mode, r.finite, r.cpu_finite, r.max_err, r.covered
+        );
+    }
+    for r in rows {
+        assert!(
+            r.finite,
+            "{} {} {}: non-finite GPU pixel",
+            r.sweep, r.case, r.mode
+        );
+        assert_ne!(
+            r.cpu_finite,
+            Some(false),
+            "{} {} {}: non-finite CPU pixel",
+            r.sweep,
+            r.case,
+            r.mode
+        );
+        if let (Some(b), Some(e)) = (bound(r), r.max_err) {
+            assert!(
+                e <= b,
+                "{} {} {}: |GPU - f64| = {e} > {b}",
+                r.sweep,
+                r.case,
+                r.mode
+            );
+        }
+    }
+}
+
+#[test]
+fn viewing_angle_sweep() {
+    let h = Harness::new();
+    let mut rows = Vec::new();
+    sweeps::viewing_angle(h.renderer(), &mut rows);
+    check(&rows, |r| {
+        let deg: f64 = r.case.trim_end_matches(" deg").parse().unwrap_or(0.0);
+        Some(if deg <= 85.0 { 2e-3 } else { 5e-3 })
+    });
+}
+
+#[test]
+fn triangle_size_and_sliver_sweep() {
+    let h = Harness::new();
+    let mut rows = Vec::new();
+    sweeps::triangle_size(h.renderer(), &mut rows);
+    check(&rows, |_| Some(2e-3));
+}
+
+#[test]
+fn far_from_origin_sweep() {
+    let h = Harness::new();
+    let mut rows = Vec::new();
+    sweeps::far_from_origin(h.renderer(), &mut rows);
+    // The model-view matrix is composed in f64 and only the camera-relative result reaches
+    // the GPU, so translation costs nothing.
+    check(&rows, |_| Some(2e-3));
+    assert!(rows.iter().all(|r| r.covered > 500));
+}
+
+#[test]
+fn vertex_normal_sweep() {
+    let h = Harness::new();
+    let mut rows = Vec::new();
+    sweeps::normals(h.renderer(), &mut rows);
+    check(&rows, |_| Some(2e-3));
+}
+
+#[test]
+fn shading_extremes_sweep() {
+    let h = Harness::new();
+    let mut rows = Vec::new();
+    sweeps::shading(h.renderer(), &mut rows);
+    check(&rows, |r| {
+        Some(if r.case.contains("e5") || r.case.contains("e6") {
+            5e-3
+        } else {
+            2e-3
+        })
+    });
+}
+
+#[test]
+fn near_far_sweep() {
+    let h = Harness::new();
+    let mut rows = Vec::new();
+    sweeps::clip_planes(h.renderer(), &mut rows);
+    check(&rows, |_| Some(2e-3));
+}
+
+#[test]
+fn barycentric_forms_in_f32() {
+    let rows = sweeps::barycentric_forms();
+    for r in &rows {
+        println!("aspect {:e} delta {:e}: robust {:.3} paper {:.3} paper+eps {:.3} nan-without-clamp {:.3}", r.aspect, r.delta, r.robust, r.paper, r.paper_eps, r.paper_nan_without_clamp);
+    }
+    // On a well-shaped triangle both forms (the paper's with its epsilon) are right down to
+    // 1e-3 heights from the edge; the signed form is right at a tenth of the height up to an
+    // aspect ratio of 1e5 (at 1e6 that is 1e-7 of the triangle's size: f32's resolution).
+    for r in rows.iter().filter(|r| r.delta >= 1e-3 && r.aspect == 1.0) {
+        assert_eq!((r.robust, r.paper_eps), (0.0, 0.0), "{r:?}");
+    }
+    for r in rows.iter().filter(|r| r.delta >= 1e-1 && r.aspect <= 1e5) {
+        assert_eq!(r.robust, 0.0, "{r:?}");
+    }
+    // The signed form is right wherever the point is at least 1e-6 of the triangle's size
+    // (delta / aspect) from the edge, on every aspect ratio.
+    for r in rows.iter().filter(|r| r.delta / r.aspect >= 1e-6) {
+        assert!(r.robust == 0.0, "{r:?}");
+    }
+    // The paper's form fails near edges: somewhere it misclassifies more than the signed form.
+    assert!(rows.iter().any(|r| r.paper_eps > r.robust + 0.1));
+    // The clamp at 0 is needed: without it some coordinates come out NaN.
+    assert!(rows.iter().any(|r| r.paper_nan_without_clamp > 0.0));
+}
