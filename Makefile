@@ -6,7 +6,7 @@ DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev gl
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/anisophong
 
-.PHONY: deps build demo grazing bench bench-quick test fmt clippy
+.PHONY: deps build demo grazing bench bench-quick stability test fmt clippy
 
 deps:
 	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -39,6 +39,10 @@ bench: build
 # A smoke run (under a minute): out/bench-quick/tradeoff.csv with a row per method.
 bench-quick: build
 	$(CARGO) run --release -q -p anisophong-samples --bin bench -- --quick
+
+# The numerical-stability report: docs/stability.md and docs/stability-bary.png.
+stability: build
+	$(CARGO) run --release -q -p anisophong-tests --bin stability-report
 
 fmt:
 	$(CARGO) fmt --all -- --check

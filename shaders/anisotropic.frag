@@ -69,9 +69,13 @@ void main() {
 
     mat2x3 dP = mat2x3(0.0);
     mat2x3 dc = mat2x3(0.0);
-    if (FOOTPRINT == 0 && SAMPLES > 1) {
+    vec3 clamp_sv = vec3(1.0, 1.0, 0.0);
+    if (SAMPLES > 1) {
         dP = plane_jacobian(s0, P0, g_face);
-        dc = barycentric_jacobian(dP, A, B, C, n);
+        clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
+        if (FOOTPRINT == 0) {
+            dc = barycentric_jacobian(dP, A, B, C, n);
+        }
     }
     float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
 
@@ -80,7 +84,7 @@ void main() {
     // K = 1 is the pixel centre, inside the triangle by rasterisation: no test (it would only
     // flip on rounding), straight to the centre's shading below.
     for (int i = 0; i < (SAMPLES == 1 ? 0 : SAMPLES); ++i) {
-        vec2 off = push.radius * disk_sample(i, SAMPLES, rotation);
+        vec2 off = clamp_offset(push.radius * disk_sample(i, SAMPLES, rotation), clamp_sv);
         vec3 P, c;
         if (FOOTPRINT == 0) {
             P = P0 + dP * off;

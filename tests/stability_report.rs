@@ -17,6 +17,7 @@ fn main() {
     sweeps::normals(r, &mut rows);
     sweeps::shading(r, &mut rows);
     sweeps::clip_planes(r, &mut rows);
+    let clamp = sweeps::anisotropy_clamp_cost(r);
     let bary = sweeps::barycentric_forms();
     let device = r.gpu().name.clone();
     let mut s = String::new();
@@ -47,6 +48,30 @@ fn main() {
             },
             row.max_err.map_or("-".into(), |e| format!("{e:.2e}")),
             row.covered
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n## The footprint's anisotropy clamp, and what it costs\n"
+    );
+    let _ = writeln!(s, "At grazing view the footprint ellipse's axis ratio passes 1e4 (the `viewing angle` sweep names it per");
+    let _ = writeln!(s, "case). Where the ratio of dP/ds's axes exceeds `--max-anisotropy` (default 64), the disk's offsets are");
+    let _ = writeln!(s, "shrunk along the screen direction that maps to the major axis, so that the ratio is the limit and the");
+    let _ = writeln!(s, "minor axis is kept (shaders/include/footprint.glsl `anisotropy_clamp`; method/footprint.rs). Both");
+    let _ = writeln!(s, "footprints use it. Cost, measured: aniso (exact footprint, K = 16, hybrid) on a grazing rippled plane");
+    let _ = writeln!(
+        s,
+        "(80 x 48, shininess 800), interior RMSE against a 32 x 32-sample disk-filter truth:\n"
+    );
+    let _ = writeln!(s, "| max anisotropy | interior RMSE | finite |");
+    let _ = writeln!(s, "|---|---|---|");
+    for c in &clamp {
+        let _ = writeln!(
+            s,
+            "| {} | {:.5} | {} |",
+            c.max_anisotropy,
+            c.rmse,
+            if c.finite { "yes" } else { "**no**" }
         );
     }
     let _ = writeln!(s, "\n## The barycentric forms in f32\n");

@@ -176,10 +176,15 @@ fn max_err(gpu: &Frame, cpu: &reference::ReferenceImage) -> Option<f64> {
 
 /// A gently rippled square (normals vary a little) of half-width `size` in the XZ plane.
 pub fn ripple(size: f64, segments: u32) -> Mesh {
+    ripple_with(size, segments, 0.004 * size)
+}
+
+/// A rippled square with ripples of the given amplitude (3 waves across).
+pub fn ripple_with(size: f64, segments: u32, amplitude: f64) -> Mesh {
     let p = anisophong::builtin::BuiltinParams {
         segments: Some(segments),
         size: Some(size),
-        amplitude: Some(0.004 * size),
+        amplitude: Some(amplitude),
         waves: Some(3.0),
         minor: None,
     };
@@ -208,27 +213,113 @@ pub fn camera(eye: DVec3, target: DVec3, up: DVec3, near: f64, far: f64) -> Came
     }
 }
 
-/// Viewing angle from 0 to 89.999 degrees off the plane's normal.
+/// Viewing angle from 0 to 89.999 degrees off the normal of a large plane that fills the view;
+/// the case names the footprint's anisotropy (axis ratio) at the centre pixel.
 pub fn viewing_angle(r: &Renderer, rows: &mut Vec<Row>) {
+    use anisophong::method::footprint::{backproject, ellipse_axes, plane_jacobian, Screen};
     for deg in [0.0, 30.0, 60.0, 80.0, 85.0, 89.0, 89.9, 89.99, 89.999] {
         let t = f64::to_radians(deg);
         let eye = DVec3::new(0.0, 2.0 * t.cos(), 2.0 * t.sin());
+        let cam = camera(eye, DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0), 0.01, 1000.0);
+        // Ripples of slope 1e-4: the surface's angle to the eye is the sweep's angle.
         let s = one_object_scene(
-            ripple(1.0, 8),
-            camera(eye, DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0), 0.01, 100.0),
+            ripple_with(100.0, 64, 1e-3),
+            cam.clone(),
             vec![light(DVec3::new(0.3, 1.0, 0.5))],
             material(200.0),
             DMat4::IDENTITY,
         );
+        // The centre pixel's footprint, from the f64 footprint code.
+        let view = cam.view();
+        // 65 x 65: the centre pixel's ray is the optical axis.
+        let (sx, sy) = cam.ray_scale(65, 65);
+        let screen = Screen {
+            width: 65.0,
+            height: 65.0,
+            sx,
+            sy,
+        };
+        let nh = view.transform_vector3(DVec3::Y).normalize();
+        let a = view.transform_point3(DVec3::ZERO);
+        let s0 = glam::DVec2::new(32.5, 32.5);
+        let ratio = backproject(&screen, s0, a, nh).map_or(f64::INFINITY, |p0| {
+            let (major, minor) = ellipse_axes(plane_jacobian(&screen, s0, p0, nh), 1.0);
+            major / minor
+        });
         run_case(
             r,
             "viewing angle",
-            &format!("{deg} deg"),
+            &format!("{deg} deg (anisotropy {ratio:.1e})"),
             &s,
-            (64, 64),
+            (65, 65),
             rows,
         );
     }
+}
+
+/// What the anisotropy clamp costs: aniso (exact footprint, K = 16) on a grazing rippled plane
+/// against a 32 x 32-sample disk truth, for clamps of 4, 16, 64 and none.
+#[derive(Clone, Debug)]
+pub struct ClampRow {
+    pub max_anisotropy: f64,
+    pub rmse: f64,
+    pub finite: bool,
+}
+
+pub fn anisotropy_clamp_cost(r: &Renderer) -> Vec<ClampRow> {
+    use anisophong::truth::{self, Filter, TruthNormals, TruthOptions};
+    let p = anisophong::builtin::BuiltinParams {
+        segments: Some(16),
+        size: Some(3.0),
+        amplitude: Some(0.03),
+        waves: Some(2.0),
+        minor: None,
+    };
+    let mesh = anisophong::builtin::build("wavy-plane", &p, "sweep").expect("builtin");
+    let cam = camera(
+        DVec3::new(0.0, 0.12, 2.0),
+        DVec3::new(0.0, 0.0, -1.0),
+        DVec3::Y,
+        0.05,
+        100.0,
+    );
+    let s = one_object_scene(
+        mesh,
+        cam,
+        vec![light(DVec3::new(0.0, 0.35, -1.0))],
+        material(800.0),
+        DMat4::IDENTITY,
+    );
+    let mut base = ShadingOptions::new(Mode::Aniso);
+    base.footprint = Footprint::Exact;
+    let prepared = prepare(&s, &base, Some((80, 48))).expect("prepare");
+    let t = TruthOptions {
+        spp_side: 32,
+        filter: Filter::Disk,
+        normals: TruthNormals::Quadratic,
+        jitter: false,
+        seed: 1,
+        radius: base.radius,
+    };
+    let truth = truth::render(&prepared, &t, false).expect("truth");
+    let truth = Frame {
+        width: truth.width,
+        height: truth.height,
+        radiance: truth.radiance,
+    };
+    let mut rows = Vec::new();
+    for m in [4.0, 16.0, 64.0, f64::INFINITY] {
+        let mut o = base.clone();
+        o.max_anisotropy = m;
+        let (f, _) = r.render(&prepared, &o, FrameCount(1)).expect("render");
+        let metrics = anisophong::metrics::compare(&f, &truth);
+        rows.push(ClampRow {
+            max_anisotropy: m,
+            rmse: metrics.interior_rmse,
+            finite: finite(&f.radiance),
+        });
+    }
+    rows
 }
 
 /// Triangle sizes from 1e-3 to 1e4 pixels, and slivers of aspect ratio 1e1 to 1e7.

@@ -104,6 +104,9 @@ pub struct ShadingOptions {
     pub bary_eps: f64,
     /// Subdivision depth limit (0 turns the pre-pass off).
     pub max_subdiv: u32,
+    /// The longest ratio of the footprint ellipse's axes; beyond it the major axis is
+    /// shortened (grazing views). `f64::INFINITY` turns the clamp off.
+    pub max_anisotropy: f64,
     /// Geometric specular AA: variance scale sigma^2 and clamp kappa.
     pub specaa_sigma2: f64,
     pub specaa_kappa: f64,
@@ -132,6 +135,7 @@ impl ShadingOptions {
             bary: Bary::Robust,
             bary_eps: 1e-5,
             max_subdiv: 4,
+            max_anisotropy: 64.0,
             specaa_sigma2: 1.0 / (2.0 * std::f64::consts::PI),
             specaa_kappa: 0.18,
         }
@@ -214,6 +218,12 @@ impl ShadingOptions {
             return Err(EngineError::Options(format!(
                 "--bary-eps {} is out of range; it must be in [0, 0.5)",
                 self.bary_eps
+            )));
+        }
+        if self.max_anisotropy.is_nan() || self.max_anisotropy < 1.0 {
+            return Err(EngineError::Options(format!(
+                "--max-anisotropy {} is out of range; it must be at least 1",
+                self.max_anisotropy
             )));
         }
         if self.max_subdiv > 8 {

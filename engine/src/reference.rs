@@ -182,10 +182,16 @@ impl Bvh {
 }
 
 /// Distance in pixels from the centre of pixel (x, y) to the nearest edge of the projected
-/// triangle `p` (view space); 0 if a vertex is not in front of the eye.
-fn edge_distance_px(p: &[DVec3; 3], screen: &Screen, x: u32, y: u32) -> f64 {
+/// triangle `p` (view space). A triangle with a vertex behind the eye has no projection:
+/// then a centre clearly inside (every barycentric coordinate `c` above 1e-4) counts as far
+/// from the edges, any other as on one.
+fn edge_distance_px(p: &[DVec3; 3], c: DVec3, screen: &Screen, x: u32, y: u32) -> f64 {
     if p.iter().any(|v| v.z >= 0.0) {
-        return 0.0;
+        return if c.min_element() > 1e-4 {
+            f64::INFINITY
+        } else {
+            0.0
+        };
     }
     let q = p.map(|v| {
         DVec2::new(
@@ -325,7 +331,7 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
                     let color = shade_reference_pixel(tri, c, (x, y), opts, &ctx);
                     *px = [color.x as f32, color.y as f32, color.z as f32, 1.0];
                     tri_out[k] = ti;
-                    edge[k] = edge_distance_px(&tri.prepared.p, &screen, x, y) as f32;
+                    edge[k] = edge_distance_px(&tri.prepared.p, c, &screen, x, y) as f32;
                 }
             });
         }

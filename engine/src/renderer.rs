@@ -209,6 +209,20 @@ impl Targets {
     }
 }
 
+/// A render needs `bytes` of device memory: refuse it, before any GPU work, when that is more
+/// than half of the largest heap (`heap` bytes) of `device`.
+pub fn check_memory(bytes: u64, heap: u64, device: &str) -> Result<()> {
+    if bytes > heap / 2 {
+        return Err(EngineError::Options(format!(
+            "the scene's meshes and render targets need {} MiB, more than half of the largest \
+             memory heap ({} MiB) of '{device}'",
+            bytes >> 20,
+            heap >> 20
+        )));
+    }
+    Ok(())
+}
+
 impl Renderer {
     pub fn new(gpu: Arc<Gpu>) -> Renderer {
         Renderer { gpu }
@@ -257,16 +271,11 @@ impl Renderer {
         let vertices: usize = scene.objects.iter().map(|o| o.mesh.positions.len()).sum();
         let mesh_bytes = vertices as u64 * 24 + scene.triangle_count() as u64 * 12;
         let target_bytes = rw * rh * (16 + 4) * if o.mode == Mode::Msaa4 { 4 } else { 1 };
-        let heap = self.largest_device_heap();
-        if mesh_bytes + target_bytes > heap / 2 {
-            return Err(EngineError::Options(format!(
-                "the scene's meshes and render targets need {} MiB, more than half of the largest \
-                 memory heap ({} MiB) of '{}'",
-                (mesh_bytes + target_bytes) >> 20,
-                heap >> 20,
-                self.gpu.name
-            )));
-        }
+        check_memory(
+            mesh_bytes + target_bytes,
+            self.largest_device_heap(),
+            &self.gpu.name,
+        )?;
         Ok(())
     }
 
@@ -424,7 +433,8 @@ impl Renderer {
             bary_eps: o.bary_eps as f32,
             specaa_sigma2: o.specaa_sigma2 as f32,
             specaa_kappa: o.specaa_kappa as f32,
-            _pad: [0; 3],
+            max_anisotropy: o.max_anisotropy as f32,
+            _pad: [0; 2],
         };
         // SAFETY: `cmd` is recording; every handle used below is alive until the fence wait at
         // the end of this function; attachments are in the layouts the barriers above set.

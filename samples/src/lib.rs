@@ -72,6 +72,10 @@ pub struct ShadingArgs {
     /// Epsilon of the inside test.
     #[arg(long)]
     pub bary_eps: Option<f64>,
+    /// The longest ratio of the footprint ellipse's axes (default 64); beyond it, at grazing
+    /// views, the major axis is shortened. `inf` turns the clamp off.
+    #[arg(long)]
+    pub max_anisotropy: Option<f64>,
     /// Subdivision depth limit for the pre-pass (0 turns it off).
     #[arg(long, default_value_t = 4)]
     pub max_subdiv: u32,
@@ -95,6 +99,9 @@ impl ShadingArgs {
         }
         if let Some(k) = self.samples {
             o.samples = k;
+        }
+        if let Some(m) = self.max_anisotropy {
+            o.max_anisotropy = m;
         }
         if let Some(p) = &self.specaa_preset {
             (o.specaa_sigma2, o.specaa_kappa) = anisophong::options::specaa_preset(p)?;

@@ -57,4 +57,27 @@ mat2x3 barycentric_jacobian(mat2x3 dP, vec3 A, vec3 B, vec3 C, vec3 n) {
                   vec3(dot(g0, dP[1]), dot(g1, dP[1]), dot(g2, dP[1])));
 }
 
+// Guard: at grazing view the footprint's major axis grows without bound (its ratio to the
+// minor axis passes 1e4 near 89.99 degrees) and its samples land far outside the triangle. The
+// screen-space direction v that maps to the major axis of dP/ds is found from the 2x2 Gram
+// matrix; where the axes' ratio exceeds max_anisotropy, offsets are shrunk along v so that the
+// ratio is max_anisotropy (the minor axis is kept). Returns the shrink factor s in (0, 1] and v.
+vec3 anisotropy_clamp(mat2x3 dP, float max_aniso) {
+    float a = dot(dP[0], dP[0]), b = dot(dP[0], dP[1]), c = dot(dP[1], dP[1]);
+    float mean = 0.5 * (a + c);
+    float dev = sqrt(0.25 * (a - c) * (a - c) + b * b);
+    float l1 = mean + dev, l2 = max(mean - dev, 0.0);
+    if (!(l1 > max_aniso * max_aniso * l2)) {
+        return vec3(1.0, 1.0, 0.0);
+    }
+    vec2 v = abs(b) > 1e-30 * l1 ? normalize(vec2(l1 - c, b)) : (a >= c ? vec2(1.0, 0.0) : vec2(0.0, 1.0));
+    return vec3(max_aniso * sqrt(l2 / l1), v);
+}
+
+// An offset with the clamp applied: shrunk by s along v.
+vec2 clamp_offset(vec2 off, vec3 clamp_sv) {
+    vec2 v = clamp_sv.yz;
+    return off - (1.0 - clamp_sv.x) * v * dot(v, off);
+}
+
 #endif

@@ -36,7 +36,7 @@ layout(push_constant) uniform Push {
     float bary_eps;      // epsilon of the inside test (3)
     float specaa_sigma2; // geometric specular AA: variance scale
     float specaa_kappa;  // geometric specular AA: clamp
-    uint pad0;
+    float max_anisotropy; // footprint: longest allowed major/minor axis ratio
     uint pad1;
     uint pad2;
 } push;

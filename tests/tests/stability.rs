@@ -42,7 +42,12 @@ fn viewing_angle_sweep() {
     let mut rows = Vec::new();
     sweeps::viewing_angle(h.renderer(), &mut rows);
     check(&rows, |r| {
-        let deg: f64 = r.case.trim_end_matches(" deg").parse().unwrap_or(0.0);
+        let deg: f64 = r
+            .case
+            .split(' ')
+            .next()
+            .and_then(|d| d.parse().ok())
+            .unwrap_or(90.0);
         Some(if deg <= 85.0 { 2e-3 } else { 5e-3 })
     });
 }
@@ -120,4 +125,22 @@ fn barycentric_forms_in_f32() {
     assert!(rows.iter().any(|r| r.paper_eps > r.robust + 0.1));
     // The clamp at 0 is needed: without it some coordinates come out NaN.
     assert!(rows.iter().any(|r| r.paper_nan_without_clamp > 0.0));
+}
+
+#[test]
+fn anisotropy_clamp_cost() {
+    let h = Harness::new();
+    let rows = sweeps::anisotropy_clamp_cost(h.renderer());
+    for r in &rows {
+        println!(
+            "max anisotropy {:e}: interior RMSE vs disk truth {:.5}",
+            r.max_anisotropy, r.rmse
+        );
+        assert!(r.finite && r.rmse.is_finite());
+    }
+    // The clamp is active here (a tight one changes the image), and the default (64) costs at
+    // most 10% over no clamp at all.
+    let (tight, default, off) = (rows[0].rmse, rows[2].rmse, rows[3].rmse);
+    assert!(tight != off, "clamp 4: {tight}, none: {off}");
+    assert!(default <= off * 1.1, "clamp 64: {default}, none: {off}");
 }

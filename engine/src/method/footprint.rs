@@ -68,6 +68,32 @@ pub fn barycentric_jacobian(dp: [DVec3; 2], a: DVec3, b: DVec3, c: DVec3) -> [DV
     dp.map(|col| DVec3::new(g[0].dot(col), g[1].dot(col), g[2].dot(col)))
 }
 
+/// The anisotropy clamp (twin of the shader's): where the axes' ratio of dP/ds exceeds
+/// `max_aniso`, offsets are shrunk by `s` along the screen direction `v` that maps to the
+/// major axis, so that the ratio becomes `max_aniso`. Returns (s, v); s = 1 means no clamp.
+pub fn anisotropy_clamp(dp: [DVec3; 2], max_aniso: f64) -> (f64, DVec2) {
+    let (a, b, c) = (dp[0].dot(dp[0]), dp[0].dot(dp[1]), dp[1].dot(dp[1]));
+    let mean = 0.5 * (a + c);
+    let dev = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let (l1, l2) = (mean + dev, (mean - dev).max(0.0));
+    if l1 <= max_aniso * max_aniso * l2 || l1.is_nan() {
+        return (1.0, DVec2::X);
+    }
+    let v = if b.abs() > 1e-30 * l1 {
+        DVec2::new(l1 - c, b).normalize()
+    } else if a >= c {
+        DVec2::X
+    } else {
+        DVec2::Y
+    };
+    (max_aniso * (l2 / l1).sqrt(), v)
+}
+
+/// An offset with the clamp applied.
+pub fn clamp_offset(off: DVec2, (s, v): (f64, DVec2)) -> DVec2 {
+    off - v * ((1.0 - s) * v.dot(off))
+}
+
 /// The footprint ellipse's semi-axes (pixels of radius r -> plane units): the singular
 /// values of dP/ds times r. Their ratio is the footprint's anisotropy.
 pub fn ellipse_axes(dp: [DVec3; 2], r: f64) -> (f64, f64) {
@@ -134,6 +160,30 @@ mod tests {
             DVec3::X
         )
         .is_none());
+    }
+
+    #[test]
+    fn clamp_limits_the_ratio_of_the_axes() {
+        let sc = screen();
+        let a = DVec3::new(0.0, -1.0, -2.0);
+        let s0 = DVec2::new(32.0, 24.6);
+        let p0 = backproject(&sc, s0, a, DVec3::Y).unwrap();
+        let dp = plane_jacobian(&sc, s0, p0, DVec3::Y);
+        let (major, minor) = ellipse_axes(dp, 1.0);
+        assert!(major / minor > 50.0, "{major} {minor}");
+        let clamp = anisotropy_clamp(dp, 16.0);
+        assert!(clamp.0 < 1.0);
+        // The clamped map: dP applied to clamped offsets.
+        let m = |off: DVec2| {
+            let o = clamp_offset(off, clamp);
+            dp[0] * o.x + dp[1] * o.y
+        };
+        let clamped = [m(DVec2::X), m(DVec2::Y)];
+        let (cmaj, cmin) = ellipse_axes(clamped, 1.0);
+        assert!((cmaj / cmin - 16.0).abs() < 1e-6 * 16.0, "{}", cmaj / cmin);
+        assert!((cmin - minor).abs() < 1e-9 * minor.max(1e-12));
+        // No clamp below the limit.
+        assert_eq!(anisotropy_clamp(dp, 1e6).0, 1.0);
     }
 
     #[test]

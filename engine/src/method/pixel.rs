@@ -5,7 +5,9 @@ use glam::{DVec2, DVec3};
 
 use super::barycentric;
 use super::enlarged_triangle::{enlarged_normals, enlarged_triangle, to_enlarged};
-use super::footprint::{backproject, barycentric_jacobian, plane_jacobian, Screen};
+use super::footprint::{
+    anisotropy_clamp, backproject, barycentric_jacobian, clamp_offset, plane_jacobian, Screen,
+};
 use super::normal_field::{unit_normal, QuadraticField};
 use super::pattern::{disk_sample, pixel_rotation};
 use crate::options::{Bary, Edge, Footprint, Normals, Pattern, ShadingOptions};
@@ -108,11 +110,12 @@ pub fn shade_pixel(
     let s0 = DVec2::new(pixel.0 as f64 + 0.5, pixel.1 as f64 + 0.5);
     let [a, b, c] = tri.p;
     let p0 = a * c0.x + b * c0.y + c * c0.z;
-    let (dp, dc) = if o.footprint == Footprint::Jacobian && k > 1 {
+    let (dp, dc, clamp) = if k > 1 {
         let dp = plane_jacobian(&ctx.screen, s0, p0, tri.face);
-        (dp, barycentric_jacobian(dp, a, b, c))
+        let clamp = anisotropy_clamp(dp, o.max_anisotropy);
+        (dp, barycentric_jacobian(dp, a, b, c), clamp)
     } else {
-        ([DVec3::ZERO; 2], [DVec3::ZERO; 2])
+        ([DVec3::ZERO; 2], [DVec3::ZERO; 2], (1.0, DVec2::X))
     };
     let rotation = if o.pattern == Pattern::Rotated {
         pixel_rotation(pixel.0, pixel.1)
@@ -123,7 +126,7 @@ pub fn shade_pixel(
     let mut count = 0u32;
     // K = 1 is the pixel centre: no test, straight to the centre's shading (as the shader).
     for i in 0..if k == 1 { 0 } else { k } {
-        let off = disk_sample(i, k, rotation) * o.radius;
+        let off = clamp_offset(disk_sample(i, k, rotation) * o.radius, clamp);
         let (p, cs) = if o.footprint == Footprint::Jacobian {
             (
                 p0 + dp[0] * off.x + dp[1] * off.y,

@@ -25,6 +25,7 @@ impl Buffer {
         usage: vk::BufferUsageFlags,
         location: MemoryLocation,
     ) -> Result<Buffer> {
+        super::injected_failure(name)?;
         let size = size.max(4);
         let info = vk::BufferCreateInfo::default()
             .size(size)

@@ -196,6 +196,11 @@ impl Gpu {
         self.allocator.lock().unwrap_or_else(|p| p.into_inner())
     }
 
+    /// Live GPU memory allocations (a leak check for tests).
+    pub fn live_allocations(&self) -> usize {
+        self.allocator().generate_report().allocations.len()
+    }
+
     pub fn validation_counts(&self) -> Arc<ValidationCounts> {
         self.instance.counts()
     }

@@ -54,6 +54,7 @@ pub struct Image {
 
 impl Image {
     pub fn new(gpu: &Arc<Gpu>, name: &str, desc: ImageDesc) -> Result<Image> {
+        super::injected_failure(name)?;
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)

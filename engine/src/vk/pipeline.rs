@@ -20,7 +20,9 @@ pub struct PushConstants {
     /// Geometric specular AA: variance scale and clamp.
     pub specaa_sigma2: f32,
     pub specaa_kappa: f32,
-    pub _pad: [u32; 3],
+    /// Footprint: the longest allowed ratio of the ellipse's axes.
+    pub max_anisotropy: f32,
+    pub _pad: [u32; 2],
 }
 
 /// One shader stage and its specialization constants (constant_id = index).
