@@ -163,16 +163,17 @@ fn evaluations(m: &Method, invocations: u64, triangles: usize, covered: usize) -
     }
 }
 
-/// The scene with the camera slid sideways by `t` steps of a quarter pixel (of an image
-/// `height` pixels high) at the target distance.
+/// The scene with the camera slid upwards (across the wavy plane's crests) by `t` steps of a
+/// quarter pixel (of an image `height` pixels high) at the target distance.
 fn slid(scene: &Scene, t: u32, height: u32) -> Scene {
     let mut s = scene.clone();
     let c = &scene.camera;
     let forward = (c.target - c.eye).normalize();
     let right = forward.cross(c.up).normalize();
+    let up = right.cross(forward);
     let dist = (c.target - c.eye).length();
     let pixel = 2.0 * dist * (c.fov_y_deg.to_radians() * 0.5).tan() / height as f64;
-    let offset = right * (0.25 * pixel * t as f64);
+    let offset = up * (0.25 * pixel * t as f64);
     s.camera.eye += offset;
     s.camera.target += offset;
     s
@@ -669,7 +670,7 @@ fn tables(
     let _ = writeln!(s, "{spp} x {spp} jittered samples per pixel over the pixel square (box filter); the analytic surface normal where");
     let _ = writeln!(s, "every mesh of the scene has one, the quadratic field (2) otherwise. Evaluations: shading evaluations per");
     let _ = writeln!(s, "covered pixel (for aniso an upper bound, K per fragment). Flicker: mean excess frame-to-frame change over");
-    let _ = writeln!(s, "the truth's along a 32-frame quarter-pixel camera slide, at half the size, for a subset. Full data: `docs/tradeoff.csv`; plot: `docs/tradeoff.png`.\n");
+    let _ = writeln!(s, "the truth's along a 32-frame camera slide upwards in quarter-pixel steps, at half the size, for a subset. Full data: `docs/tradeoff.csv`; plot: `docs/tradeoff.png`.\n");
     for spec in scenes {
         let sr: Vec<&Row> = rows.iter().filter(|r| r.scene == spec.name).collect();
         let Some(first) = sr.first() else { continue };
