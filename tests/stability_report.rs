@@ -27,7 +27,8 @@ fn main() {
     let _ = writeln!(s, "f64 CPU reference of the same mode. *finite*: every GPU pixel is finite (no NaN, no infinity). *max err*: max");
     let _ = writeln!(s, "|GPU - f64| over pixels both cover, 1 px inside the silhouettes and 1/50 px from triangle edges (- where the");
     let _ = writeln!(s, "mode has no twin or no such pixel). The same sweeps run as tests (`tests/tests/stability.rs`) with asserted");
-    let _ = writeln!(s, "bounds: finite everywhere; max err <= 2e-3, except 5e-3 beyond 85 degrees and for shininess 1e5 and 1e6.\n");
+    let _ = writeln!(s, "bounds: finite everywhere; max err <= 2e-3, except 5e-3 beyond 85 degrees and 2e-3 + n 2^-23 for shininess n
+(pow amplifies the f32 rounding of N.H by n).\n");
     let mut sweep = "";
     for row in &rows {
         if row.sweep != sweep {
@@ -129,20 +130,25 @@ fn main() {
 const GUARDS: &str = r#"
 ## Guards and clamps, and the tests that fail without them
 
-| guard (where) | extreme it handles | test |
-|---|---|---|
-| `midpoint_normal` (include/normal_field.glsl, method/normal_field.rs) | N_i . N_j = -1: formula (2) divides by 0 | `vertex normals` sweep, `opposite (N1.N2 = -1)`; `opposite_vertex_normals_render_without_nan`; unit test `opposite_normals_give_a_finite_unit_midpoint` |
-| `unit_normal` (include/normal_field.glsl, method/normal_field.rs) | the interpolated field vanishes | `vertex normals` sweep (opposite normals, linear field at the midpoint); unit test `unit_normal_guard` |
-| interpolated.frag: zero interpolated normal -> geometric normal | linear interpolation of opposite normals | `vertex normals` sweep, mode `phong` |
-| `shade`: L + V = 0 (include/shading.glsl, shading.rs) | the eye exactly opposite the light, H = 0/0 | `shading` sweep, `eye opposite the light (L + V = 0)` |
-| `shade`: 0^0 taken as 1 | shininess 0 with N.H = 0 (GLSL pow(0, 0) is undefined) | `shininess` sweep, `n = 0e0` |
-| `paper_coordinate` clamp at 0 (include/barycentric.glsl, method/barycentric.rs) | cancellation near an edge makes the bracket negative, the root NaN | barycentric table, column *NaN without clamp*; unit test `paper_guard_keeps_the_root_real_on_an_edge` |
-| `backproject`: ray parallel to the plane, or meeting it behind the eye or beyond 1e30 (include/footprint.glsl, method/footprint.rs) | grazing footprints | `viewing angle` sweep (exact footprint); unit test `backprojection_guards_drop_rays_that_miss` |
-| `plane_jacobian`: n.d kept away from 0 | a grazing centre ray | `viewing angle` sweep at 89.999 degrees (jacobian footprint) |
-| enlarged_triangle.geom: zero-area triangle -> mean vertex normal | degenerate triangles | `triangle size` sweep at 1e-3 px and slivers of aspect 1e7 |
-| specaa: alpha'^2 <= 1 | huge normal variance | `shininess` sweep, mode `specaa` |
-| subdivision budget (subdivide.rs) | a deep limit on a large mesh | `MAX_TRIANGLES`; see the fuzz tests |
-| builtin `segments` <= 1024 (builtin.rs) | a small file claiming a huge mesh | `regression_seeds` in engine/tests/fuzz_inputs.rs |
+*Removed and re-run*: the guard was deleted from the shader, the tests re-run, and the answer
+recorded here (by hand, in the change that added this table; not re-checked by `make
+stability`).
+
+| guard (where) | extreme it handles | test | removed and re-run |
+|---|---|---|---|
+| `midpoint_normal` (include/normal_field.glsl, method/normal_field.rs) | N_i . N_j = -1: formula (2) divides by 0 | `vertex normals` sweep, `opposite (N1.N2 = -1)`; unit test `opposite_normals_give_a_finite_unit_midpoint` | fails: `phong quadratic` 0.62 from the f64 twin |
+| `shade`: 0^0 taken as 1 (include/shading.glsl, shading.rs) | shininess 0 where max(N.H, 0) = 0 (GLSL pow(0, 0) is undefined) | `shading` sweep, `0^0: shininess 0 where N.H < 0` | fails: lavapipe's pow(0, 0) is 0, 0.60 from the twin |
+| `paper_coordinate` clamp at 0 (include/barycentric.glsl, method/barycentric.rs) | cancellation near an edge makes the bracket negative, the root NaN | `barycentric_forms_in_f32` (the f32 mirror: NaN without the clamp); unit test `paper_guard_keeps_the_root_real_on_an_edge` | the f32 mirror is tested, the shader copy is not |
+| `shade`: L + V = 0 (include/shading.glsl, shading.rs) | the eye exactly opposite the light, H = 0/0 | `shading` sweep, `eye opposite the light (L + V = 0)` | not observable on lavapipe: there max(NaN, 0) is 0, which is what the guard returns |
+| `unit_normal` (include/normal_field.glsl, method/normal_field.rs) | the interpolated field vanishes | unit test `unit_normal_guard` (CPU twin) | not observable: no pixel centre of the sweeps lands where the field is exactly 0 |
+| `backproject`: ray parallel to the plane, or meeting it behind the eye or beyond 1e30 (include/footprint.glsl, method/footprint.rs) | grazing footprints | `viewing angle` sweep (exact footprint); unit test `backprojection_guards_drop_rays_that_miss` (CPU twin) | not observable: such samples also fail the inside test |
+| `plane_jacobian`: n.d kept away from 0 | a grazing centre ray | `viewing angle` sweep at 89.999 degrees | not removed |
+| `anisotropy_clamp` (include/footprint.glsl, method/footprint.rs) | footprint anisotropy beyond `--max-anisotropy` | unit test `clamp_limits_the_ratio_of_the_axes`; `anisotropy_clamp_cost` | a clamp, not a guard: its cost is the table above |
+| interpolated.frag: zero interpolated normal -> geometric normal | linear interpolation of opposite normals | `vertex normals` sweep, mode `phong` | not removed |
+| enlarged_triangle.geom: zero-area triangle -> mean vertex normal | degenerate triangles | `triangle size` sweep at 1e-3 px and slivers of aspect 1e7 | not removed |
+| specaa: alpha'^2 <= 1 | huge normal variance | `shininess` sweep, mode `specaa` | not removed |
+| subdivision budget (subdivide.rs) | a deep limit on a large mesh | `MAX_TRIANGLES` | no test yet |
+| builtin `segments` <= 1024 (builtin.rs) | a small file claiming a huge mesh | `regression_seeds` in engine/tests/fuzz_inputs.rs | not removed (without it that test would build 2e10 triangles) |
 
 Far from the origin, nothing is lost: the model-view matrix is composed in f64 on the CPU and
 only camera-relative coordinates reach the GPU (the `far from origin` sweep shows the same

@@ -495,7 +495,7 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
             material(n),
             DMat4::IDENTITY,
         );
-        run_case(r, "shininess", &format!("n = {n:e}"), &s, (64, 64), rows);
+        run_case(r, "shininess", &format!("n = {n:e}"), &s, (65, 65), rows);
     }
     // The eye on the axis and the light along it: H = N exactly at the centre.
     let s = one_object_scene(
@@ -505,7 +505,7 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
         material(1e4),
         DMat4::IDENTITY,
     );
-    run_case(r, "shading", "N.H = 1 at the centre", &s, (64, 64), rows);
+    run_case(r, "shading", "N.H = 1 at the centre", &s, (65, 65), rows);
     let s = one_object_scene(
         flat(),
         cam.clone(),
@@ -513,7 +513,7 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
         material(50.0),
         DMat4::IDENTITY,
     );
-    run_case(r, "shading", "light exactly behind", &s, (64, 64), rows);
+    run_case(r, "shading", "light exactly behind", &s, (65, 65), rows);
     // The plane seen from behind (its normals point away from the eye) with a light behind
     // it on the axis: at the centre N.L = 1 and L = -V, so H = (L + V) / |L + V| is 0/0.
     let mut back = flat();
@@ -532,7 +532,35 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
         "shading",
         "eye opposite the light (L + V = 0)",
         &s,
-        (64, 64),
+        (65, 65),
+        rows,
+    );
+    // Seen from behind with the light in front of the normal: N.H < 0, so max(N.H, 0) = 0
+    // over an area, and shininess 0 asks for 0^0 there.
+    let mut back = flat();
+    for n in &mut back.normals {
+        *n = -*n;
+    }
+    let cam = camera(
+        DVec3::new(0.0, 0.0, 2.2),
+        DVec3::ZERO,
+        DVec3::Y,
+        0.01,
+        100.0,
+    );
+    let s = one_object_scene(
+        back,
+        cam,
+        vec![light(DVec3::new(0.3, 0.2, -1.0))],
+        material(0.0),
+        DMat4::IDENTITY,
+    );
+    run_case(
+        r,
+        "shading",
+        "0^0: shininess 0 where N.H < 0",
+        &s,
+        (65, 65),
         rows,
     );
 }

@@ -84,12 +84,15 @@ fn shading_extremes_sweep() {
     let h = Harness::new();
     let mut rows = Vec::new();
     sweeps::shading(h.renderer(), &mut rows);
+    // pow(N.H, n) amplifies the f32 rounding of N.H (2^-24 relative) by n: the bound grows
+    // with the shininess as 2e-3 + n * 2^-23.
     check(&rows, |r| {
-        Some(if r.case.contains("e5") || r.case.contains("e6") {
-            5e-3
-        } else {
-            2e-3
-        })
+        let n: f64 = r
+            .case
+            .strip_prefix("n = ")
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(0.0);
+        Some(2e-3 + n * 2f64.powi(-23))
     });
 }
 
