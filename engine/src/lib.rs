@@ -14,6 +14,9 @@
 //! - [`subdivide`]: the subdivision rule as a pre-pass.
 //! - [`renderer`]: the GPU renderer; [`reference`]: the CPU f64 oracle.
 //! - [`output`]: PNG, EXR and JSON written atomically.
+#[macro_use]
+mod macros;
+
 pub mod builtin;
 pub mod error;
 pub mod gpu_data;

@@ -4,30 +4,6 @@ use serde::Serialize;
 
 use crate::error::{EngineError, Result};
 
-macro_rules! choice {
-    ($(#[$m:meta])* $name:ident { $($(#[$vm:meta])* $var:ident = $s:literal),+ $(,)? }) => {
-        $(#[$m])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
-        #[serde(rename_all = "lowercase")]
-        pub enum $name { $($(#[$vm])* $var),+ }
-        impl $name {
-            pub const ALL: &'static [$name] = &[$($name::$var),+];
-            pub fn name(self) -> &'static str { match self { $($name::$var => $s),+ } }
-        }
-        impl std::str::FromStr for $name {
-            type Err = EngineError;
-            fn from_str(s: &str) -> Result<$name> {
-                match s { $($s => Ok($name::$var),)+ _ => Err(EngineError::Options(format!(
-                    "unknown {} '{}'; expected one of: {}", stringify!($name).to_lowercase(), s,
-                    [$($s),+].join(", ")))) }
-            }
-        }
-        impl std::fmt::Display for $name {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result { f.write_str(self.name()) }
-        }
-    };
-}
-
 choice!(
     /// The shading method.
     Mode {

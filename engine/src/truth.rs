@@ -19,30 +19,14 @@ use crate::reference::{scene_triangles, Bvh, ReferenceImage};
 use crate::renderer::Frame;
 use crate::shading::shade;
 
-macro_rules! named {
-    ($name:ident { $($var:ident = $s:literal),+ }) => {
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
-        #[serde(rename_all = "lowercase")]
-        pub enum $name { $($var),+ }
-        impl $name {
-            pub fn name(self) -> &'static str { match self { $($name::$var => $s),+ } }
-        }
-        impl std::str::FromStr for $name {
-            type Err = EngineError;
-            fn from_str(s: &str) -> Result<$name> {
-                match s { $($s => Ok($name::$var),)+ _ => Err(EngineError::Options(format!(
-                    "unknown {} '{}'; expected one of: {}", stringify!($name).to_lowercase(), s,
-                    [$($s),+].join(", ")))) }
-            }
-        }
-        impl std::fmt::Display for $name {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result { f.write_str(self.name()) }
-        }
-    };
-}
-
-named!(Filter { Box = "box", Disk = "disk" });
-named!(TruthNormals { Linear = "linear", Quadratic = "quadratic", Analytic = "analytic" });
+choice!(
+    /// The pixel filter of the truth.
+    Filter { Box = "box", Disk = "disk" }
+);
+choice!(
+    /// The normal field of the truth.
+    TruthNormals { Linear = "linear", Quadratic = "quadratic", Analytic = "analytic" }
+);
 
 /// Largest S (S x S samples per pixel).
 pub const MAX_SPP_SIDE: u32 = 64;

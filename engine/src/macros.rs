@@ -1,0 +1,27 @@
+//! Small macros shared by the option enums.
+
+/// A fieldless enum of named choices with `name()`, `ALL`, `FromStr` (an error that lists the
+/// choices) and `Display`.
+macro_rules! choice {
+    ($(#[$m:meta])* $name:ident { $($(#[$vm:meta])* $var:ident = $s:literal),+ $(,)? }) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+        #[serde(rename_all = "lowercase")]
+        pub enum $name { $($(#[$vm])* $var),+ }
+        impl $name {
+            pub const ALL: &'static [$name] = &[$($name::$var),+];
+            pub fn name(self) -> &'static str { match self { $($name::$var => $s),+ } }
+        }
+        impl std::str::FromStr for $name {
+            type Err = $crate::error::EngineError;
+            fn from_str(s: &str) -> $crate::error::Result<$name> {
+                match s { $($s => Ok($name::$var),)+ _ => Err($crate::error::EngineError::Options(format!(
+                    "unknown {} '{}'; expected one of: {}", stringify!($name).to_lowercase(), s,
+                    [$($s),+].join(", ")))) }
+            }
+        }
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result { f.write_str(self.name()) }
+        }
+    };
+}
