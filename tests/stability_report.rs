@@ -147,7 +147,7 @@ stability`).
 | interpolated.frag: zero interpolated normal -> geometric normal | linear interpolation of opposite normals | `vertex normals` sweep, mode `phong` | not removed |
 | enlarged_triangle.geom: zero-area triangle -> mean vertex normal | degenerate triangles | `triangle size` sweep at 1e-3 px and slivers of aspect 1e7 | not removed |
 | specaa: alpha'^2 <= 1 | huge normal variance | `shininess` sweep, mode `specaa` | not removed |
-| subdivision budget (subdivide.rs) | a deep limit on a large mesh | `MAX_TRIANGLES` | no test yet |
+| subdivision budget (subdivide.rs) | a deep limit on a large mesh | unit test `the_triangle_budget_stops_the_pre_pass` (a small budget) | not removed |
 | builtin `segments` <= 1024 (builtin.rs) | a small file claiming a huge mesh | `regression_seeds` in engine/tests/fuzz_inputs.rs | not removed (without it that test would build 2e10 triangles) |
 
 Far from the origin, nothing is lost: the model-view matrix is composed in f64 on the CPU and

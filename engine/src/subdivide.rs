@@ -49,6 +49,11 @@ fn marked(m: &Mesh, t: [u32; 3]) -> bool {
 
 /// Run the pre-pass. Returns the mesh unchanged (cloned) when nothing needs splitting.
 pub fn subdivide(mesh: &Mesh, max_depth: u32) -> (Mesh, SubdivStats) {
+    subdivide_within(mesh, max_depth, MAX_TRIANGLES)
+}
+
+/// The pre-pass with a triangle budget: a level that could exceed `budget` is not run.
+pub fn subdivide_within(mesh: &Mesh, max_depth: u32, budget: usize) -> (Mesh, SubdivStats) {
     let mut m = mesh.clone();
     let mut stats = SubdivStats {
         input_triangles: mesh.triangle_count(),
@@ -61,9 +66,12 @@ pub fn subdivide(mesh: &Mesh, max_depth: u32) -> (Mesh, SubdivStats) {
             break;
         }
         // Guard: a deep limit on a large mesh could need more memory than the machine has.
-        if m.triangle_count() + 3 * count * 4 > MAX_TRIANGLES {
+        if m.triangle_count() + 3 * count * 4 > budget {
             stats.stopped_at_budget = true;
-            log::warn!("subdivision stopped after {} levels: the next could exceed {MAX_TRIANGLES} triangles", stats.levels);
+            log::warn!(
+                "subdivision stopped after {} levels: the next could exceed {budget} triangles",
+                stats.levels
+            );
             break;
         }
         stats.split_triangles += count;
@@ -202,6 +210,22 @@ mod tests {
         for n in &m.normals {
             assert!((n.length() - 1.0).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn the_triangle_budget_stops_the_pre_pass() {
+        // Guard test: without the budget a deep limit on a large mesh runs out of memory; here
+        // a small budget stands for it.
+        let cube = build("cube", &BuiltinParams::default(), "test").unwrap();
+        let (full, s_full) = subdivide_within(&cube, 4, usize::MAX);
+        assert!(!s_full.stopped_at_budget && s_full.levels >= 2);
+        let (m, s) = subdivide_within(&cube, 4, 100);
+        assert!(s.stopped_at_budget, "{s:?}");
+        assert!(m.triangle_count() <= 100 && m.triangle_count() < full.triangle_count());
+        assert!(
+            edge_use_counts(&m).values().all(|&c| c == 2),
+            "still watertight"
+        );
     }
 
     #[test]
