@@ -563,6 +563,41 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
         (65, 65),
         rows,
     );
+    // |L + V| below the guard's 1e-6 but not 0: at the centre pixel (the optical axis of a
+    // 65 x 65 image) the light is 1e-7 rad off -V, seen from behind through tilted vertex
+    // normals (N.L = 0.8 > 0, N.V < 0). Without the guard H would be a direction made of
+    // rounding noise, here along x where N.H = 0.6.
+    let tilted = DVec3::new(0.6, 0.0, -0.8);
+    let m = triangle(
+        [
+            DVec3::new(-1.0, -0.8, 0.0),
+            DVec3::new(1.0, -0.8, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        ],
+        [tilted; 3],
+    );
+    let cam = camera(
+        DVec3::new(0.0, 0.0, 2.2),
+        DVec3::ZERO,
+        DVec3::Y,
+        0.01,
+        100.0,
+    );
+    let s = one_object_scene(
+        m,
+        cam,
+        vec![light(DVec3::new(1e-7, 0.0, -1.0))],
+        material(1.0),
+        DMat4::IDENTITY,
+    );
+    run_case(
+        r,
+        "shading",
+        "|L + V| = 1e-7 (H undefined in f32)",
+        &s,
+        (65, 65),
+        rows,
+    );
 }
 
 /// Near and far planes from 1e-6 to 1e6 apart.
