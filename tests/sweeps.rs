@@ -593,7 +593,7 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
     run_case(
         r,
         "shading",
-        "|L + V| = 1e-7 (H undefined in f32)",
+        "L + V of length 1e-7 (H undefined in f32)",
         &s,
         (65, 65),
         rows,
