@@ -13,7 +13,7 @@ use crate::options::{Mode, Normals, ShadingOptions};
 use crate::prepare::PreparedScene;
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::{image_barrier, Commands};
-use crate::vk::descriptors::{FrameDescriptors, StorageImagePair};
+use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
 use crate::vk::pipeline::{ComputePipeline, Pipeline, PipelineDesc, PushConstants, StageDesc};
@@ -166,7 +166,7 @@ struct Targets {
     output: Image,
     depth: Image,
     /// SSAA's downsample pass.
-    downsample: Option<(StorageImagePair, ComputePipeline)>,
+    downsample: Option<(DescriptorSet, ComputePipeline)>,
 }
 
 impl Targets {
@@ -185,7 +185,7 @@ impl Targets {
             let mut d = ImageDesc::color_target(w * s, h * s, COLOR_FORMAT);
             d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
             let large = Image::new(gpu, "supersampled target", d)?;
-            let set = StorageImagePair::new(gpu, large.view, output.view)?;
+            let set = DescriptorSet::storage_image_pair(gpu, large.view, output.view)?;
             let pipeline = ComputePipeline::new(gpu, "downsample.comp", set.layout, 4)?;
             (Some(large), Some((set, pipeline)))
         } else if samples != vk::SampleCountFlags::TYPE_1 {
@@ -341,7 +341,7 @@ impl Renderer {
             &gpu_data::objects(scene),
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?;
-        let descriptors = FrameDescriptors::new(gpu, &frame_buf, &object_buf)?;
+        let descriptors = DescriptorSet::frame(gpu, &frame_buf, &object_buf)?;
         let pipeline = Pipeline::new(gpu, &pipeline_desc(o), descriptors.layout)?;
         let targets = Targets::new(gpu, o, w, h)?;
         let readback = Buffer::new(
