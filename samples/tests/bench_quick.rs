@@ -5,7 +5,9 @@ use std::process::Command;
 fn quick_benchmark_has_a_row_per_method() {
     let dir = std::env::temp_dir().join(format!("anisophong-bench-quick-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
+    // With the validation layer on: the bench fails on any validation message.
     let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .env("ANISOPHONG_VALIDATION", "1")
         .arg("--quick")
         .arg("--out-dir")
         .arg(dir.join("out"))

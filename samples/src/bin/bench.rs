@@ -420,6 +420,15 @@ fn main() -> anyhow::Result<()> {
         started.elapsed().as_secs_f64(),
         out_dir.display()
     );
+    let counts = renderer.gpu().validation_counts();
+    drop(renderer);
+    if counts.warnings() + counts.errors() > 0 {
+        anyhow::bail!(
+            "the validation layer reported {} warning(s) and {} error(s) (see the log)",
+            counts.warnings(),
+            counts.errors()
+        );
+    }
     Ok(())
 }
 
