@@ -245,8 +245,6 @@ pub struct ReferenceImage {
     pub height: u32,
     /// RGBA, alpha = coverage (1 where a triangle was hit).
     pub radiance: Vec<[f32; 4]>,
-    /// Hit triangle per pixel (u32::MAX for background).
-    pub triangle: Vec<u32>,
     /// Screen-space distance (pixels) from the pixel centre to the nearest edge of the hit
     /// triangle: where it is below the rasteriser's sub-pixel precision (1/256 px on many
     /// GPUs), the GPU may give the pixel to the neighbour. 0 where a vertex is behind the eye.
@@ -298,16 +296,14 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
         width: w,
         height: h,
         radiance: vec![[0.0; 4]; (w * h) as usize],
-        triangle: vec![u32::MAX; (w * h) as usize],
         edge_distance_px: vec![0.0; (w * h) as usize],
     };
     let chunk = rows_per * w as usize;
     std::thread::scope(|s| {
-        for (((t, rad), tri_out), edge) in out
+        for ((t, rad), edge) in out
             .radiance
             .chunks_mut(chunk)
             .enumerate()
-            .zip(out.triangle.chunks_mut(chunk))
             .zip(out.edge_distance_px.chunks_mut(chunk))
         {
             let (tris, bvh, lights) = (&tris, &bvh, &lights);
@@ -330,7 +326,6 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
                     };
                     let color = shade_reference_pixel(tri, c, (x, y), opts, &ctx);
                     *px = [color.x as f32, color.y as f32, color.z as f32, 1.0];
-                    tri_out[k] = ti;
                     edge[k] = edge_distance_px(&tri.prepared.p, c, &screen, x, y) as f32;
                 }
             });

@@ -16,7 +16,7 @@ use crate::vk::commands::{image_barrier, Commands};
 use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
-use crate::vk::pipeline::{ComputePipeline, Pipeline, PipelineDesc, PushConstants, StageDesc};
+use crate::vk::pipeline::{Pipeline, PipelineDesc, PushConstants, StageDesc};
 use crate::vk::query::{PipelineStats, Queries};
 
 pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
@@ -166,7 +166,7 @@ struct Targets {
     output: Image,
     depth: Image,
     /// SSAA's downsample pass.
-    downsample: Option<(DescriptorSet, ComputePipeline)>,
+    downsample: Option<(DescriptorSet, Pipeline)>,
 }
 
 impl Targets {
@@ -186,7 +186,7 @@ impl Targets {
             d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
             let large = Image::new(gpu, "supersampled target", d)?;
             let set = DescriptorSet::storage_image_pair(gpu, large.view, output.view)?;
-            let pipeline = ComputePipeline::new(gpu, "downsample.comp", set.layout, 4)?;
+            let pipeline = Pipeline::compute(gpu, "downsample.comp", set.layout, 4)?;
             (Some(large), Some((set, pipeline)))
         } else if samples != vk::SampleCountFlags::TYPE_1 {
             let mut d = ImageDesc::color_target(w, h, COLOR_FORMAT);

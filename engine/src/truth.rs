@@ -217,7 +217,6 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
         width: w,
         height: h,
         radiance: rows.into_iter().flatten().collect(),
-        triangle: Vec::new(),
         edge_distance_px: Vec::new(),
     })
 }

@@ -71,18 +71,12 @@ impl Pipeline {
         desc: &PipelineDesc,
         set_layout: vk::DescriptorSetLayout,
     ) -> Result<Pipeline> {
-        let push = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::ALL_GRAPHICS,
-            offset: 0,
-            size: std::mem::size_of::<PushConstants>() as u32,
-        }];
-        let set_layouts = [set_layout];
-        let layout_info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&set_layouts)
-            .push_constant_ranges(&push);
-        // SAFETY: valid create info.
-        let layout = unsafe { gpu.device.create_pipeline_layout(&layout_info, None) }
-            .map_err(EngineError::vk("vkCreatePipelineLayout"))?;
+        let layout = pipeline_layout(
+            gpu,
+            set_layout,
+            vk::ShaderStageFlags::ALL_GRAPHICS,
+            std::mem::size_of::<PushConstants>() as u32,
+        )?;
         let mut pipeline = Pipeline {
             raw: vk::Pipeline::null(),
             layout,
@@ -218,33 +212,37 @@ impl Drop for Pipeline {
     }
 }
 
-/// A compute pipeline with one descriptor set and a push-constant block.
-pub struct ComputePipeline {
-    pub raw: vk::Pipeline,
-    pub layout: vk::PipelineLayout,
-    gpu: Arc<Gpu>,
+/// A pipeline layout with one descriptor set and one push-constant block of `push_size` bytes.
+fn pipeline_layout(
+    gpu: &Gpu,
+    set_layout: vk::DescriptorSetLayout,
+    stages: vk::ShaderStageFlags,
+    push_size: u32,
+) -> Result<vk::PipelineLayout> {
+    let push = [vk::PushConstantRange {
+        stage_flags: stages,
+        offset: 0,
+        size: push_size,
+    }];
+    let set_layouts = [set_layout];
+    let info = vk::PipelineLayoutCreateInfo::default()
+        .set_layouts(&set_layouts)
+        .push_constant_ranges(&push);
+    // SAFETY: valid create info.
+    unsafe { gpu.device.create_pipeline_layout(&info, None) }
+        .map_err(EngineError::vk("vkCreatePipelineLayout"))
 }
 
-impl ComputePipeline {
-    pub fn new(
+impl Pipeline {
+    /// A compute pipeline with one descriptor set and a push-constant block.
+    pub fn compute(
         gpu: &Arc<Gpu>,
         shader: &'static str,
         set_layout: vk::DescriptorSetLayout,
         push_size: u32,
-    ) -> Result<ComputePipeline> {
-        let push = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::COMPUTE,
-            offset: 0,
-            size: push_size,
-        }];
-        let set_layouts = [set_layout];
-        let layout_info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&set_layouts)
-            .push_constant_ranges(&push);
-        // SAFETY: valid create info.
-        let layout = unsafe { gpu.device.create_pipeline_layout(&layout_info, None) }
-            .map_err(EngineError::vk("vkCreatePipelineLayout"))?;
-        let mut pipeline = ComputePipeline {
+    ) -> Result<Pipeline> {
+        let layout = pipeline_layout(gpu, set_layout, vk::ShaderStageFlags::COMPUTE, push_size)?;
+        let mut pipeline = Pipeline {
             raw: vk::Pipeline::null(),
             layout,
             gpu: gpu.clone(),
@@ -265,17 +263,5 @@ impl ComputePipeline {
         pipeline.raw = created.map_err(|(_, e)| EngineError::vk("vkCreateComputePipelines")(e))?[0];
         gpu.set_name(pipeline.raw, shader);
         Ok(pipeline)
-    }
-}
-
-impl Drop for ComputePipeline {
-    fn drop(&mut self) {
-        // SAFETY: no pending command buffer uses the pipeline.
-        unsafe {
-            if self.raw != vk::Pipeline::null() {
-                self.gpu.device.destroy_pipeline(self.raw, None);
-            }
-            self.gpu.device.destroy_pipeline_layout(self.layout, None);
-        }
     }
 }

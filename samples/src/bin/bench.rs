@@ -567,17 +567,13 @@ fn plot(
         let root = BitMapBackend::with_buffer(&mut buffer, (pw, ph)).into_drawing_area();
         root.fill(&WHITE)?;
         let areas = root.split_evenly((grid_rows, cols));
-        let families: Vec<String> = {
-            let mut f: Vec<String> = rows.iter().map(|r| r.family.clone()).collect();
-            f.dedup();
-            let mut seen = Vec::new();
-            for x in f {
-                if !seen.contains(&x) {
-                    seen.push(x);
-                }
+        // Families in order of first appearance.
+        let mut families: Vec<&str> = Vec::new();
+        for r in rows {
+            if !families.contains(&r.family.as_str()) {
+                families.push(&r.family);
             }
-            seen
-        };
+        }
         for (spec, area) in scenes.iter().zip(areas.iter()) {
             let sr: Vec<&Row> = rows
                 .iter()
@@ -628,7 +624,7 @@ fn plot(
                 let color = Palette99::pick(fi).to_rgba();
                 chart
                     .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?
-                    .label(fam.clone())
+                    .label(fam.to_string())
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
                     });
