@@ -102,9 +102,14 @@ void main() {
         sum += shade(P, unit_normal(N, g_face), o);
         count += 1;
     }
+#ifndef NO_GUARD_EMPTY_FOOTPRINT
+    // Guard (EMPTY_FOOTPRINT): no sample survived (a sliver, a grazing footprint) and the
+    // average would be 0/0; as for K = 1, the pixel centre is shaded with the policy's field,
+    // without the test.
     if (count == 0) {
-        // K = 1, or no sample survived (a sliver, a grazing footprint): shade the pixel
-        // centre with the policy's field, without the test.
+#else
+    if (SAMPLES == 1) {
+#endif
         vec3 N = EDGE == 1 ? field_enlarged(g_bary_enlarged) : field_original(c0);
         sum = shade(P0, unit_normal(N, g_face), o);
         count = 1;

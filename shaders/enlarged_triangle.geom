@@ -31,14 +31,7 @@ layout(location = 20) flat out vec3 g_face;     // unit face normal, on the vert
 void main() {
     vec3 A = v_position[0], B = v_position[1], C = v_position[2];
     vec3 NA = normalize(v_normal[0]), NB = normalize(v_normal[1]), NC = normalize(v_normal[2]);
-    vec3 n = cross(B - A, C - A);
-    float n2 = dot(n, n);
-    // Guard: a degenerate (zero-area) triangle has no plane; it covers no pixel, and its face
-    // normal falls back to the mean vertex normal so that nothing downstream is NaN.
-    vec3 face = n2 > 0.0 ? n * inversesqrt(n2) : unit_normal(NA + NB + NC, NA);
-    if (dot(face, NA + NB + NC) < 0.0) {
-        face = -face;
-    }
+    vec3 face = face_normal(A, B, C, NA + NB + NC, NA);
 
     // Formula (2): midpoint normals of ABC.
     vec3 M[3] = vec3[3](midpoint_normal(NA, NB, face), midpoint_normal(NB, NC, face),

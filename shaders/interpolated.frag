@@ -3,11 +3,10 @@
 // under MSAA with sample-rate shading, compiled with PER_SAMPLE):
 //   MODE 0: Gouraud (the colour interpolated from the vertices);
 //   MODE 1: Phong with linearly interpolated normals;
-//   MODE 2: geometric specular antialiasing (Kaplanyan et al. 2016, Tokuyoshi & Kaplanyan
-//           2019/2021): Phong whose Blinn-Phong lobe is widened by the normal's screen-space
-//           variance, alpha'^2 = alpha^2 + min(sigma2 (|dN/dx|^2 + |dN/dy|^2), kappa), with
-//           alpha^2 = 2 / (n + 2) and back n' = 2 / alpha'^2 - 2.
+//   MODE 2: geometric specular antialiasing: Phong whose Blinn-Phong lobe is widened by the
+//           normal's screen-space variance (specaa_shininess in include/shading.glsl).
 #include "include/shading.glsl"
+#include "include/normal_field.glsl"
 
 layout(constant_id = 0) const uint MODE = 0;
 
@@ -29,18 +28,16 @@ void main() {
     if (MODE == 0u) {
         c = v_color;
     } else {
-        float l2 = dot(v_normal, v_normal);
-        // Guard: linearly interpolated opposite normals vanish between them; fall back to the
-        // geometric normal of the surface (derivatives taken in uniform control flow).
+        // The geometric normal of the surface is the fallback where linearly interpolated
+        // opposite normals vanish (unit_normal's guard); derivatives taken in uniform control
+        // flow.
         vec3 geometric = normalize(cross(dFdx(v_position), dFdy(v_position)));
-        vec3 N = l2 > 1e-20 ? v_normal * inversesqrt(l2) : geometric;
+        vec3 N = unit_normal(v_normal, geometric);
         float n = o.ks_shininess.a;
         if (MODE == 2u) {
             vec3 dx = dFdx(N), dy = dFdy(N);
-            float widen = min(push.specaa_sigma2 * (dot(dx, dx) + dot(dy, dy)), push.specaa_kappa);
-            // Guard: alpha'^2 stays in (0, 1]; n' >= 0.
-            float alpha2 = min(2.0 / (n + 2.0) + widen, 1.0);
-            n = 2.0 / alpha2 - 2.0;
+            n = specaa_shininess(n, dot(dx, dx) + dot(dy, dy), push.specaa_sigma2,
+                                 push.specaa_kappa);
         }
         c = shade_with_shininess(v_position, N, o, n);
     }

@@ -1,5 +1,6 @@
 //! Test harness: a renderer with the validation layer on that fails the test on any
 //! validation message, scene builders, and image comparisons with silhouette masks.
+pub mod guards;
 pub mod sweeps;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

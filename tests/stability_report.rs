@@ -2,6 +2,7 @@
 //! (`make stability`). Every number in the report comes from this run.
 use std::fmt::Write as _;
 
+use anisophong_tests::guards::{run_without, GUARDS};
 use anisophong_tests::sweeps::{self, BaryRow, Row};
 use anisophong_tests::Harness;
 use plotters::prelude::*;
@@ -117,7 +118,8 @@ fn main() {
             first_fail(&rs, |r| r.paper_eps)
         );
     }
-    s.push_str(GUARDS);
+    guard_table(&mut s, r);
+    s.push_str(NOTES);
     std::fs::create_dir_all(out).expect("docs folder");
     std::fs::write(out.join("stability.md"), s).expect("write docs/stability.md");
     plot(&out.join("stability-bary.png"), &bary).expect("plot");
@@ -127,33 +129,65 @@ fn main() {
     );
 }
 
-const GUARDS: &str = r#"
-## Guards and clamps, and the tests that fail without them
+/// Every guard's checks, run with the shaders as shipped and again compiled without it.
+fn guard_table(s: &mut String, r: &anisophong::Renderer) {
+    let _ = writeln!(
+        s,
+        "\n## Guards and clamps, and the checks that fail without them\n"
+    );
+    let _ = writeln!(s, "Every guard in the shaders is wrapped in `#ifndef NO_GUARD_<NAME>` with a comment saying which extreme it");
+    let _ = writeln!(s, "handles. Each check below ran twice in this run: with the shaders as shipped (*with*) and compiled without");
+    let _ = writeln!(s, "that one guard (*without*). *probe*: the guarded function itself on the GPU at the extreme");
+    let _ = writeln!(s, "(shaders/guard_probe.comp, the same include files as the pipelines); *sweep*: a case of the sweeps above");
+    let _ = writeln!(s, "in every mode, against the f64 twin. `tests/tests/guards.rs` asserts both columns (holds with, fails");
+    let _ = writeln!(s, "without) for every guard in `make test`, and that every `NO_GUARD_` name in shaders/ has checks.\n");
+    let _ = writeln!(
+        s,
+        "| guard | where (shaders/) | extreme it handles | check | with | without |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for g in GUARDS {
+        for c in g.checks {
+            let with = run_without(r, &[], c);
+            let without = run_without(r, &[g.name], c);
+            // Markdown tables: a literal | in a cell is written \|.
+            let esc = |t: &str| t.replace('|', "\\|");
+            let cell = |o: &anisophong_tests::guards::Outcome| {
+                format!(
+                    "{}: {}",
+                    if o.holds { "holds" } else { "**fails**" },
+                    esc(&o.detail)
+                )
+            };
+            let _ = writeln!(
+                s,
+                "| `{}` | {} | {} | {} | {} | {} |",
+                g.name,
+                esc(g.place),
+                esc(g.extreme),
+                esc(c.what),
+                cell(&with),
+                cell(&without)
+            );
+        }
+    }
+}
 
-*Removed and re-run*: the guard was deleted from the shader, the tests re-run, and the answer
-recorded here (by hand, in the change that added this table; not re-checked by `make
-stability`).
-
-| guard (where) | extreme it handles | test | removed and re-run |
-|---|---|---|---|
-| `midpoint_normal` (include/normal_field.glsl, method/normal_field.rs) | N_i . N_j = -1: formula (2) divides by 0 | `vertex normals` sweep, `opposite (N1.N2 = -1)`; unit test `opposite_normals_give_a_finite_unit_midpoint` | fails: `phong quadratic` 0.62 from the f64 twin |
-| `shade`: 0^0 taken as 1 (include/shading.glsl, shading.rs) | shininess 0 where max(N.H, 0) = 0 (GLSL pow(0, 0) is undefined) | `shading` sweep, `0^0: shininess 0 where N.H < 0` | fails: lavapipe's pow(0, 0) is 0, 0.60 from the twin |
-| `paper_coordinate` clamp at 0 (include/barycentric.glsl, method/barycentric.rs) | cancellation near an edge makes the bracket negative, the root NaN | `barycentric_forms_in_f32` (the f32 mirror: NaN without the clamp); unit test `paper_guard_keeps_the_root_real_on_an_edge` | the f32 mirror is tested, the shader copy is not |
-| `shade`: L + V = 0 (include/shading.glsl, shading.rs) | the eye (nearly) opposite the light, H = 0/0 or rounding noise | `shading` sweep, `eye opposite the light (L + V = 0)` and `L + V of length 1e-7 (H undefined in f32)` | fails: the 1e-7 case, phong 0.35 from the twin (exactly 0 is not observable: lavapipe's max(NaN, 0) is 0) |
-| `unit_normal` (include/normal_field.glsl, method/normal_field.rs) | the interpolated field vanishes | unit test `unit_normal_guard` (CPU twin) | not observable: no pixel centre of the sweeps lands where the field is exactly 0 |
-| `backproject`: ray parallel to the plane, or meeting it behind the eye or beyond 1e30 (include/footprint.glsl, method/footprint.rs) | grazing footprints | `viewing angle` sweep (exact footprint); unit test `backprojection_guards_drop_rays_that_miss` (CPU twin) | not observable: such samples also fail the inside test |
-| `plane_jacobian`: n.d kept away from 0 | a grazing centre ray | `viewing angle` sweep at 89.999 degrees | not removed |
-| `anisotropy_clamp` (include/footprint.glsl, method/footprint.rs) | footprint anisotropy beyond `--max-anisotropy` | unit test `clamp_limits_the_ratio_of_the_axes`; `anisotropy_clamp_cost` | a clamp, not a guard: its cost is the table above |
-| interpolated.frag: zero interpolated normal -> geometric normal | linear interpolation of opposite normals | `vertex normals` sweep, mode `phong` | not removed |
-| enlarged_triangle.geom: zero-area triangle -> mean vertex normal | degenerate triangles | `triangle size` sweep at 1e-3 px and slivers of aspect 1e7 | not removed |
-| specaa: alpha'^2 <= 1 | huge normal variance | `shininess` sweep, mode `specaa` | not removed |
-| subdivision budget (subdivide.rs) | a deep limit on a large mesh | unit test `the_triangle_budget_stops_the_pre_pass` (a small budget) | not removed |
-| builtin `segments` <= 1024 (builtin.rs) | a small file claiming a huge mesh | `regression_seeds` in engine/tests/fuzz_inputs.rs | not removed (without it that test would build 2e10 triangles) |
+const NOTES: &str = r#"
+The engine's guards outside the shaders have unit tests of their own: the subdivision budget
+(`the_triangle_budget_stops_the_pre_pass`, subdivide.rs), the builtin `segments` cap
+(`regression_seeds`, engine/tests/fuzz_inputs.rs: without it that test would build 2e10
+triangles), and the CPU twin's copies of the shader guards (method/*.rs, shading.rs).
 
 Far from the origin, nothing is lost: the model-view matrix is composed in f64 on the CPU and
 only camera-relative coordinates reach the GPU (the `far from origin` sweep shows the same
 error at a translation of 1e7 as at 0). Meshes whose own vertex coordinates are far from their
 origin would lose precision in f32; none of the shipped ones are.
+
+Triangles of 1e-3 px cover no pixel: below the rasteriser's sub-pixel grid (1/256 px on
+lavapipe) their vertices snap together. From 0.1 px up every triangle, and every sliver, covers
+pixels (asserted); the slivers' pixels all lie within 1 px of a silhouette, so their rows are
+finite-only (no max err).
 "#;
 
 fn plot(path: &std::path::Path, rows: &[BaryRow]) -> Result<(), Box<dyn std::error::Error>> {

@@ -99,6 +99,16 @@ fn finite(f: &[[f32; 4]]) -> bool {
     f.iter().all(|p| p.iter().all(|c| c.is_finite()))
 }
 
+thread_local! {
+    static ONLY: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Run only the cases named `case` (None: all) in the sweeps called on this thread: a guard
+/// check re-runs the one case that needs its guard.
+pub fn only_case(case: Option<&str>) {
+    ONLY.with(|o| *o.borrow_mut() = case.map(str::to_string));
+}
+
 /// Render one case in every mode.
 pub fn run_case(
     r: &Renderer,
@@ -108,6 +118,9 @@ pub fn run_case(
     size: (u32, u32),
     rows: &mut Vec<Row>,
 ) {
+    if ONLY.with(|o| o.borrow().as_deref().is_some_and(|only| only != case)) {
+        return;
+    }
     for (label, o, twin) in modes() {
         let row = match render_pair(r, scene, &o, size, twin) {
             Ok((frame, cpu)) => {
@@ -341,12 +354,17 @@ pub fn triangle_size(r: &Renderer, rows: &mut Vec<Row>) {
         ];
         triangle([a, b, c], n.map(|v| v.normalize()))
     };
+    // The centre of pixel (32, 32): the image centre is a pixel corner; y is up in the world.
+    let centre = DVec3::new(0.5 * px, -0.5 * px, 0.0);
+    // Each triangle contains that pixel centre, so that even the smallest covers a pixel when
+    // the rasteriser can resolve it at all (below its sub-pixel grid, 1/256 px on lavapipe, a
+    // triangle snaps to a point and covers nothing).
     for size in [1e-3, 1e-1, 1.0, 10.0, 1e2, 1e3, 1e4] {
         let h = size * px;
         let m = tri(
-            DVec3::new(-h * 0.5, -h * 0.4, 0.0),
-            DVec3::new(h * 0.5, -h * 0.4, 0.0),
-            DVec3::new(0.1 * h, h * 0.6, 0.0),
+            centre + DVec3::new(-h * 0.5, -h * 0.4, 0.0),
+            centre + DVec3::new(h * 0.5, -h * 0.4, 0.0),
+            centre + DVec3::new(0.1 * h, h * 0.6, 0.0),
         );
         let s = one_object_scene(
             m,
@@ -364,12 +382,15 @@ pub fn triangle_size(r: &Renderer, rows: &mut Vec<Row>) {
             rows,
         );
     }
+    // Slivers 0.2 px high and 0.2 aspect px long, straddling the row of pixel centres through
+    // `centre` (they cover it over the middle third of their length, clipped to the image).
     for aspect in [1e1, 1e3, 1e5, 1e7] {
-        let w = 50.0 * px;
+        let h = 0.2 * px;
+        let w = h * aspect;
         let m = tri(
-            DVec3::new(-w * 0.5, 0.0, 0.0),
-            DVec3::new(w * 0.5, 0.0, 0.0),
-            DVec3::new(0.0, w / aspect, 0.0),
+            centre + DVec3::new(-w * 0.5, -h / 3.0, 0.0),
+            centre + DVec3::new(w * 0.5, -h / 3.0, 0.0),
+            centre + DVec3::new(0.0, 2.0 * h / 3.0, 0.0),
         );
         let s = one_object_scene(
             m,

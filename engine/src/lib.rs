@@ -20,6 +20,7 @@ mod macros;
 pub mod builtin;
 pub mod error;
 pub mod gpu_data;
+pub mod guard_probe;
 pub mod mesh;
 pub mod method;
 pub mod metrics;

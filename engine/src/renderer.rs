@@ -12,7 +12,7 @@ use crate::gpu_data::{self, GpuVertex};
 use crate::options::{Mode, Normals, ShadingOptions};
 use crate::prepare::PreparedScene;
 use crate::vk::buffer::Buffer;
-use crate::vk::commands::{image_barrier, Commands};
+use crate::vk::commands::{host_read_barrier, image_barrier, Commands};
 use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
@@ -575,15 +575,12 @@ impl Renderer {
         gpu.end_label(cmd);
         queries.timestamp(cmd, 3, vk::PipelineStageFlags2::ALL_COMMANDS);
         // Make the copy visible to the host.
-        let host = [vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-        // SAFETY: `cmd` is recording.
-        unsafe {
-            d.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&host))
-        };
+        host_read_barrier(
+            gpu,
+            cmd,
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        );
         commands.end()?;
 
         let timed = frames.0.max(1);

@@ -18,9 +18,14 @@ float paper_coordinate(vec3 P, vec3 Pj, vec3 Pk, float tau) {
     vec3 da = P - Pj, db = P - Pk, dc = Pj - Pk;
     float a2 = dot(da, da), b2 = dot(db, db), c2 = dot(dc, dc);
     float t = a2 + b2 - c2;
-    // Guard: the difference cancels catastrophically on thin sub-triangles (P near an edge)
-    // and can come out slightly negative in f32; the area is clamped at 0.
-    return sqrt(max(a2 * b2 - 0.25 * t * t, 0.0) * tau);
+    float area2 = a2 * b2 - 0.25 * t * t;
+#ifndef NO_GUARD_PAPER_AREA
+    // Guard (PAPER_AREA): the difference cancels catastrophically on thin sub-triangles (P
+    // on or near an edge) and can come out slightly negative in f32: the root would be NaN.
+    // The squared area is clamped at 0.
+    area2 = max(area2, 0.0);
+#endif
+    return sqrt(area2 * tau);
 }
 
 vec3 paper_barycentric(vec3 P, vec3 A, vec3 B, vec3 C, vec3 n) {

@@ -9,40 +9,60 @@
 #define FOOTPRINT_GLSL
 #include "frame.glsl"
 
-// Exact back-projection of screen point s onto the plane through A with unit normal nh.
-bool backproject(vec2 s, vec3 A, vec3 nh, out vec3 P) {
-    vec3 d = screen_ray(s);
+// Exact back-projection of the view-space ray d onto the plane through A with unit normal
+// nh: false (the sample is dropped) where the ray does not usably meet the plane.
+bool backproject_ray(vec3 d, vec3 A, vec3 nh, out vec3 P) {
+    P = vec3(0.0);
     float nd = dot(nh, d);
-    // Guard: at grazing view a sample's ray can run (nearly) parallel to the plane and never
-    // meet it; such a sample is dropped rather than placed at infinity.
+#ifndef NO_GUARD_PARALLEL_RAY
+    // Guard (PARALLEL_RAY): at grazing view a sample's ray can run within 1e-7 rad of the
+    // plane, below what f32 resolves of the angle between two unit vectors (rounding, 2^-24
+    // per component): the distance t = (nh.A) / (nh.d) is noise and unbounded, and the point
+    // so far away that the barycentric products overflow. The sample is dropped.
     if (abs(nd) < 1e-7 * length(d)) {
-        P = vec3(0.0);
         return false;
     }
+#endif
     float t = dot(nh, A) / nd;
-    // Guard: past the plane's horizon the ray meets the plane behind the eye (t <= 0), or
-    // beyond any representable distance; the sample is dropped.
+#ifndef NO_GUARD_RAY_RANGE
+    // Guard (RAY_RANGE): past the plane's horizon the ray meets the plane behind the eye
+    // (t <= 0), or nowhere (t NaN: a plane through the eye), or beyond any representable
+    // distance (t > 1e30); the sample is dropped.
     if (!(t > 0.0) || t > 1e30) {
-        P = vec3(0.0);
         return false;
     }
+#endif
     P = t * d;
     return true;
 }
 
-// dP/ds at the pixel centre s0 whose plane point is P0 (columns: d/dx, d/dy), from
-// P = t d: dP/ds = t (dd/ds - d (nh . dd/ds) / (nh . d)).
+// Exact back-projection of screen point s (pixels).
+bool backproject(vec2 s, vec3 A, vec3 nh, out vec3 P) {
+    return backproject_ray(screen_ray(s), A, nh, P);
+}
+
+// dP/ds for the ray d whose plane point is t d (columns: d/dx, d/dy), ddx and ddy the ray's
+// derivatives along the screen axes: dP/ds = t (dd/ds - d (nh . dd/ds) / (nh . d)).
+mat2x3 plane_jacobian_ray(vec3 d, vec3 ddx, vec3 ddy, float t, vec3 nh) {
+    float nd = dot(nh, d);
+#ifndef NO_GUARD_EDGE_ON_PLANE
+    // Guard (EDGE_ON_PLANE): the centre ray of a rasterised fragment meets the plane, but
+    // seen within 1e-7 rad of edge-on (the threshold of PARALLEL_RAY) nh.d is rounding noise
+    // or exactly 0, and the Jacobian infinite. The footprint is then longer than f32 can
+    // place: a zero Jacobian puts every sample on the centre (the pixel is shaded at its
+    // centre, as Phong would).
+    if (abs(nd) < 1e-7 * length(d)) {
+        return mat2x3(0.0);
+    }
+#endif
+    return mat2x3(t * (ddx - d * (dot(nh, ddx) / nd)), t * (ddy - d * (dot(nh, ddy) / nd)));
+}
+
+// dP/ds at the pixel centre s0 whose plane point is P0.
 mat2x3 plane_jacobian(vec2 s0, vec3 P0, vec3 nh) {
-    vec3 d = screen_ray(s0);
-    float t = -P0.z; // d.z = -1
     vec3 ddx = vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
     vec3 ddy = vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
-    float nd = dot(nh, d);
-    // Guard: the centre ray of a rasterised fragment meets the plane, but at grazing view nd
-    // can underflow; it is kept away from 0 (the Jacobian's axes then become huge and the
-    // samples fall outside the triangle, leaving the centre sample).
-    nd = abs(nd) < 1e-20 ? (nd < 0.0 ? -1e-20 : 1e-20) : nd;
-    return mat2x3(t * (ddx - d * (dot(nh, ddx) / nd)), t * (ddy - d * (dot(nh, ddy) / nd)));
+    return plane_jacobian_ray(screen_ray(s0), ddx, ddy, -P0.z, nh); // d.z = -1: t = -P0.z
 }
 
 // The screen-space Jacobian of the barycentric coordinates (rows c1, c2, c3; columns x, y):
@@ -57,21 +77,41 @@ mat2x3 barycentric_jacobian(mat2x3 dP, vec3 A, vec3 B, vec3 C, vec3 n) {
                   vec3(dot(g0, dP[1]), dot(g1, dP[1]), dot(g2, dP[1])));
 }
 
-// Guard: at grazing view the footprint's major axis grows without bound (its ratio to the
-// minor axis passes 1e4 near 89.99 degrees) and its samples land far outside the triangle. The
-// screen-space direction v that maps to the major axis of dP/ds is found from the 2x2 Gram
-// matrix; where the axes' ratio exceeds max_anisotropy, offsets are shrunk along v so that the
-// ratio is max_anisotropy (the minor axis is kept). Returns the shrink factor s in (0, 1] and v.
+// Clamp (ANISOTROPY): at grazing view the footprint's major axis grows without bound (its
+// ratio to the minor axis passes 1e4 near 89.99 degrees) and its samples land far outside the
+// triangle. The screen-space direction v that maps to the major axis of dP/ds is found from
+// the 2x2 Gram matrix; where the axes' ratio exceeds max_anisotropy, offsets are shrunk along
+// v so that the ratio is max_anisotropy (the minor axis is kept). Returns the shrink factor
+// s in [0, 1] and v; (1, v) leaves offsets as they are.
 vec3 anisotropy_clamp(mat2x3 dP, float max_aniso) {
+#ifdef NO_GUARD_ANISOTROPY
+    return vec3(1.0, 1.0, 0.0);
+#else
     float a = dot(dP[0], dP[0]), b = dot(dP[0], dP[1]), c = dot(dP[1], dP[1]);
-    float mean = 0.5 * (a + c);
-    float dev = sqrt(0.25 * (a - c) * (a - c) + b * b);
-    float l1 = mean + dev, l2 = max(mean - dev, 0.0);
-    if (!(l1 > max_aniso * max_aniso * l2)) {
+    // The footprint's semi-axes are the singular values s1 >= s2 of dP: s1^2 = l1, the larger
+    // eigenvalue of the Gram matrix [[a, b], [b, c]] (a sum of positive terms: accurate), and
+    // s1 s2 = |dP0 x dP1|, the area of the pixel's parallelogram. s2 comes from that area, not
+    // from the smaller eigenvalue mean - dev, which cancels in f32 (measured: the clamped
+    // ratio 1.5% off at an anisotropy of 1e3; and it can round below 0, a NaN root, for a
+    // segment-shaped footprint).
+    float l1 = 0.5 * (a + c) + sqrt(0.25 * (a - c) * (a - c) + b * b);
+    float area = length(cross(dP[0], dP[1]));
+    // s1 / s2 = l1 / area. Written so that a NaN Jacobian leaves the offsets alone.
+    if (!(l1 > max_aniso * area)) {
         return vec3(1.0, 1.0, 0.0);
     }
-    vec2 v = abs(b) > 1e-30 * l1 ? normalize(vec2(l1 - c, b)) : (a >= c ? vec2(1.0, 0.0) : vec2(0.0, 1.0));
-    return vec3(max_aniso * sqrt(l2 / l1), v);
+    // The major eigenvector of [[a, b], [b, c]]: (l1 - c, b), or equally (b, l1 - a).
+    vec2 v = vec2(l1 - c, b);
+#ifndef NO_GUARD_MAJOR_AXIS
+    // Guard (MAJOR_AXIS): the first form cancels when the major axis is near y (l1 ~ c), and
+    // is exactly (0, 0) with axes along x and y (b = 0, a < c): NaN after normalising. The
+    // other form is exact there; the longer of the two is taken (they cannot both vanish:
+    // this footprint is anisotropic, s1 > s2).
+    vec2 w = vec2(b, l1 - a);
+    v = dot(w, w) > dot(v, v) ? w : v;
+#endif
+    return vec3(max_aniso * area / l1, normalize(v));
+#endif
 }
 
 // An offset with the clamp applied: shrunk by s along v.

@@ -58,6 +58,19 @@ fn triangle_size_and_sliver_sweep() {
     let mut rows = Vec::new();
     sweeps::triangle_size(h.renderer(), &mut rows);
     check(&rows, |_| Some(2e-3));
+    // Every triangle from 0.1 px up, and every sliver, covers pixels (1e-3 px is below the
+    // rasteriser's sub-pixel grid and covers none).
+    for r in &rows {
+        if r.case != "1e-3 px" && !r.mode.starts_with("ssaa") {
+            assert!(
+                r.covered > 0,
+                "{} {} {}: covers no pixel",
+                r.sweep,
+                r.case,
+                r.mode
+            );
+        }
+    }
 }
 
 #[test]

@@ -45,10 +45,11 @@ pub fn plane_jacobian(screen: &Screen, s0: DVec2, p0: DVec3, nh: DVec3) -> [DVec
     let t = -p0.z;
     let ddx = DVec3::new(2.0 * screen.sx / screen.width, 0.0, 0.0);
     let ddy = DVec3::new(0.0, -2.0 * screen.sy / screen.height, 0.0);
-    let mut nd = nh.dot(d);
-    // Guard (as in the shader): keep the grazing centre ray's nh.d away from 0.
-    if nd.abs() < 1e-20 {
-        nd = if nd < 0.0 { -1e-20 } else { 1e-20 };
+    let nd = nh.dot(d);
+    // Guard EDGE_ON_PLANE (as in the shader, where f32 cannot resolve the angle): a plane seen
+    // within 1e-7 rad of edge-on gets a zero Jacobian, every sample on the centre.
+    if nd.abs() < 1e-7 * d.length() {
+        return [DVec3::ZERO; 2];
     }
     [
         (ddx - d * (nh.dot(ddx) / nd)) * t,
@@ -73,20 +74,23 @@ pub fn barycentric_jacobian(dp: [DVec3; 2], a: DVec3, b: DVec3, c: DVec3) -> [DV
 /// major axis, so that the ratio becomes `max_aniso`. Returns (s, v); s = 1 means no clamp.
 pub fn anisotropy_clamp(dp: [DVec3; 2], max_aniso: f64) -> (f64, DVec2) {
     let (a, b, c) = (dp[0].dot(dp[0]), dp[0].dot(dp[1]), dp[1].dot(dp[1]));
-    let mean = 0.5 * (a + c);
-    let dev = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-    let (l1, l2) = (mean + dev, (mean - dev).max(0.0));
-    if l1 <= max_aniso * max_aniso * l2 || l1.is_nan() {
+    // As in the shader: the major semi-axis squared, l1, from the Gram matrix; the product of
+    // the semi-axes from the parallelogram's area (no cancellation).
+    let l1 = 0.5 * (a + c) + (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let area = dp[0].cross(dp[1]).length();
+    if l1 <= max_aniso * area || l1.is_nan() {
         return (1.0, DVec2::X);
     }
-    let v = if b.abs() > 1e-30 * l1 {
-        DVec2::new(l1 - c, b).normalize()
-    } else if a >= c {
-        DVec2::X
+    // Guard MAJOR_AXIS (as in the shader): of the two forms of the major eigenvector, the
+    // longer (the other cancels near the y axis, and is 0 with axes along x and y).
+    let (v1, v2) = (DVec2::new(l1 - c, b), DVec2::new(b, l1 - a));
+    let v = if v2.length_squared() > v1.length_squared() {
+        v2
     } else {
-        DVec2::Y
-    };
-    (max_aniso * (l2 / l1).sqrt(), v)
+        v1
+    }
+    .normalize();
+    (max_aniso * area / l1, v)
 }
 
 /// An offset with the clamp applied.

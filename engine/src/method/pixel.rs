@@ -31,7 +31,8 @@ impl PreparedTriangle {
     pub fn new(p: [DVec3; 3], normals: [DVec3; 3]) -> PreparedTriangle {
         let nv = normals.map(|n| n.normalize_or(DVec3::Z));
         let n = (p[1] - p[0]).cross(p[2] - p[0]);
-        // Guard (as in the geometry stage): a zero-area triangle uses the mean vertex normal.
+        // Guard ZERO_AREA (as in the geometry stage): a zero-area triangle uses the mean vertex
+        // normal.
         let mut face = n
             .try_normalize()
             .unwrap_or_else(|| unit_normal(nv[0] + nv[1] + nv[2], nv[0]));

@@ -118,3 +118,21 @@ pub fn image_barrier(
     // SAFETY: `cmd` is recording; the barrier names a live image of this device.
     unsafe { gpu.device.cmd_pipeline_barrier2(cmd, &dep) };
 }
+
+/// Make writes by `src_stage` (`src_access`) visible to the host once the submit's fence is
+/// waited on.
+pub fn host_read_barrier(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    src_stage: vk::PipelineStageFlags2,
+    src_access: vk::AccessFlags2,
+) {
+    let host = [vk::MemoryBarrier2::default()
+        .src_stage_mask(src_stage)
+        .src_access_mask(src_access)
+        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+        .dst_access_mask(vk::AccessFlags2::HOST_READ)];
+    let dep = vk::DependencyInfo::default().memory_barriers(&host);
+    // SAFETY: `cmd` is recording.
+    unsafe { gpu.device.cmd_pipeline_barrier2(cmd, &dep) };
+}

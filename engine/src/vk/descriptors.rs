@@ -1,7 +1,7 @@
 //! Descriptor sets. A `DescriptorSet` owns its layout, a pool sized for it and the one set;
 //! named constructors build the two the renderer binds: the frame set (binding 0 the frame
 //! uniform buffer, binding 1 the per-object storage buffer) and the storage-image pair of
-//! the SSAA downsample pass.
+//! the SSAA downsample pass, plus the guard probe's storage buffers.
 use std::sync::Arc;
 
 use ash::vk;
@@ -25,12 +25,22 @@ impl DescriptorSet {
         types: &[vk::DescriptorType],
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
+        Self::with_bindings_from(gpu, 0, types, stages)
+    }
+
+    /// As `with_bindings`, numbering the bindings from `first`.
+    fn with_bindings_from(
+        gpu: &Arc<Gpu>,
+        first: u32,
+        types: &[vk::DescriptorType],
+        stages: vk::ShaderStageFlags,
+    ) -> Result<DescriptorSet> {
         let bindings: Vec<_> = types
             .iter()
             .enumerate()
             .map(|(i, &ty)| {
                 vk::DescriptorSetLayoutBinding::default()
-                    .binding(i as u32)
+                    .binding(first + i as u32)
                     .descriptor_type(ty)
                     .descriptor_count(1)
                     .stage_flags(stages)
@@ -107,6 +117,42 @@ impl DescriptorSet {
             })
             .collect();
         // SAFETY: the set is not in use; the buffers are live and have the right usage.
+        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
+        Ok(d)
+    }
+
+    /// Storage buffers for a compute shader at bindings `first`, `first + 1`, ... (the guard
+    /// probe's, after the frame set's two bindings that its includes declare).
+    pub fn storage_buffers(
+        gpu: &Arc<Gpu>,
+        first: u32,
+        buffers: &[&Buffer],
+    ) -> Result<DescriptorSet> {
+        let ty = vk::DescriptorType::STORAGE_BUFFER;
+        let types = vec![ty; buffers.len()];
+        let d = Self::with_bindings_from(gpu, first, &types, vk::ShaderStageFlags::COMPUTE)?;
+        let infos: Vec<_> = buffers
+            .iter()
+            .map(|b| {
+                [vk::DescriptorBufferInfo {
+                    buffer: b.raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }]
+            })
+            .collect();
+        let writes: Vec<_> = infos
+            .iter()
+            .enumerate()
+            .map(|(i, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(first + i as u32)
+                    .descriptor_type(ty)
+                    .buffer_info(info)
+            })
+            .collect();
+        // SAFETY: the set is not in use; the buffers are live storage buffers.
         unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
         Ok(d)
     }

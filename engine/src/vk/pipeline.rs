@@ -212,7 +212,8 @@ impl Drop for Pipeline {
     }
 }
 
-/// A pipeline layout with one descriptor set and one push-constant block of `push_size` bytes.
+/// A pipeline layout with one descriptor set and one push-constant block of `push_size` bytes
+/// (none when 0).
 fn pipeline_layout(
     gpu: &Gpu,
     set_layout: vk::DescriptorSetLayout,
@@ -227,7 +228,7 @@ fn pipeline_layout(
     let set_layouts = [set_layout];
     let info = vk::PipelineLayoutCreateInfo::default()
         .set_layouts(&set_layouts)
-        .push_constant_ranges(&push);
+        .push_constant_ranges(if push_size == 0 { &[] } else { &push });
     // SAFETY: valid create info.
     unsafe { gpu.device.create_pipeline_layout(&info, None) }
         .map_err(EngineError::vk("vkCreatePipelineLayout"))

@@ -31,6 +31,10 @@ pub const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/downsample.comp"),
     ),
     (
+        "guard_probe.comp",
+        include_str!("../../../shaders/guard_probe.comp"),
+    ),
+    (
         "include/frame.glsl",
         include_str!("../../../shaders/include/frame.glsl"),
     ),
@@ -69,12 +73,14 @@ fn spirv_cache() -> &'static SpirvCache {
     CACHE.get_or_init(Default::default)
 }
 
-/// Compile one embedded shader to SPIR-V words, with `defines` as `#define NAME 1` (cached).
+/// Compile one embedded shader to SPIR-V words, with `defines` as `#define NAME 1` (cached),
+/// plus the guards a test removed (`vk::fault::remove_guards`, feature `fault-injection`).
 pub fn compile(name: &str, defines: &[&str]) -> Result<Vec<u32>> {
-    let key = (
-        name.to_string(),
-        defines.iter().map(|d| d.to_string()).collect::<Vec<_>>(),
-    );
+    let mut all: Vec<String> = defines.iter().map(|d| d.to_string()).collect();
+    all.extend(super::fault::removed_guards());
+    let defines: Vec<&str> = all.iter().map(String::as_str).collect();
+    let defines = defines.as_slice();
+    let key = (name.to_string(), all.clone());
     if let Some(words) = spirv_cache()
         .lock()
         .unwrap_or_else(|p| p.into_inner())
