@@ -17,7 +17,6 @@ layout(constant_id = 4) const int PATTERN = 0;   // 0 = spiral, 1 = spiral rotat
 layout(constant_id = 5) const int BARY = 0;      // 0 = robust (signed), 1 = paper (side lengths)
 
 layout(location = 0) in vec3 g_bary;
-layout(location = 1) in vec3 g_bary_enlarged;
 layout(location = 2) flat in vec3 g_P[3];
 layout(location = 5) flat in vec3 g_N[3];
 layout(location = 8) flat in vec3 g_M[3];
@@ -64,8 +63,8 @@ void main() {
     vec3 A = g_P[0], B = g_P[1], C = g_P[2];
     vec3 n = cross(B - A, C - A);
     vec2 s0 = gl_FragCoord.xy;
-    vec3 c0 = g_bary;
-    vec3 P0 = c0.x * A + c0.y * B + c0.z * C;
+    vec3 P0;
+    vec3 c0 = centre_point(screen_ray(s0), A, B, C, n, g_face, g_bary, P0);
 
     mat2x3 dP = mat2x3(0.0);
     mat2x3 dc = mat2x3(0.0);
@@ -110,7 +109,7 @@ void main() {
 #else
     if (SAMPLES == 1) {
 #endif
-        vec3 N = EDGE == 1 ? field_enlarged(g_bary_enlarged) : field_original(c0);
+        vec3 N = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
         sum = shade(P0, unit_normal(N, g_face), o);
         count = 1;
     }

@@ -6,10 +6,10 @@
 //   the edge-midpoint normals of formula (2),
 //   the enlarged triangle A'B'C' of formula (4) and its adjusted normals of formula (5),
 //     with their own midpoint normals,
-//   each vertex's barycentric coordinates in ABC and in A'B'C'.
+//   each vertex's barycentric coordinates in ABC (the fragment stage's fallback where the
+//   pixel centre's ray cannot be intersected with the plane).
 // Mirrors engine/src/method/enlarged_triangle.rs.
 #include "include/normal_field.glsl"
-#include "include/barycentric.glsl"
 
 layout(triangles) in;
 layout(triangle_strip, max_vertices = 3) out;
@@ -19,7 +19,6 @@ layout(location = 1) in vec3 v_normal[];
 layout(location = 2) in vec3 v_color[];
 
 layout(location = 0) out vec3 g_bary;           // barycentric in ABC (perspective-correct)
-layout(location = 1) out vec3 g_bary_enlarged;  // barycentric in A'B'C'
 layout(location = 2) flat out vec3 g_P[3];      // A, B, C
 layout(location = 5) flat out vec3 g_N[3];      // N_A, N_B, N_C
 layout(location = 8) flat out vec3 g_M[3];      // N_AB, N_BC, N_CA            (2)
@@ -51,7 +50,6 @@ void main() {
         vec3 e = vec3(i == 0 ? 1.0 : 0.0, i == 1 ? 1.0 : 0.0, i == 2 ? 1.0 : 0.0);
         gl_Position = gl_in[i].gl_Position;
         g_bary = e;
-        g_bary_enlarged = to_enlarged(e);
         g_P = P;
         g_N = N;
         g_M = M;

@@ -32,6 +32,8 @@ const uint BACKPROJECT = 6u;  // backproject_ray(a1, a2, a3) -> r0 = (P, hit); r
 const uint JACOBIAN = 7u;     // dP = plane_jacobian_ray(a1, a2, a3, a4.x, a5) -> r0.xyz, r1.xyz;
                               // r2.xyz = Gram (a, b, c) of dP; r3.xyz = anisotropy_clamp(dP, a4.y)
 const uint CLAMP = 8u;        // anisotropy_clamp(mat2x3(a1, a2), a3.x)            -> r0.xyz
+const uint CENTRE = 9u;       // c0 = centre_point(a1, a2, a3, a4, (a3 - a2) x (a4 - a2), a5, a6)
+                              // -> r0.xyz = c0, r1.xyz = P0
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -70,6 +72,11 @@ void main() {
         r[3].xyz = anisotropy_clamp(dP, a[4].y);
     } else if (f == CLAMP) {
         r[0].xyz = anisotropy_clamp(mat2x3(a[1].xyz, a[2].xyz), a[3].x);
+    } else if (f == CENTRE) {
+        vec3 A = a[2].xyz, B = a[3].xyz, C = a[4].xyz;
+        vec3 P0;
+        r[0].xyz = centre_point(a[1].xyz, A, B, C, cross(B - A, C - A), a[5].xyz, a[6].xyz, P0);
+        r[1].xyz = P0;
     }
     for (uint k = 0u; k < 4u; ++k) {
         results[4u * i + k] = r[k];

@@ -603,6 +603,60 @@ fn major_axis(r: &Renderer) -> Outcome {
     )
 }
 
+fn centre_ray(r: &Renderer) -> Outcome {
+    // A triangle on the plane y = -1, the centre's ray ordinary, parallel (n.d = 0) and 1e-9
+    // rad off parallel; the rasteriser's coordinates given as (0.2, 0.3, 0.5).
+    let (a, b, c) = (
+        Vec3::new(-1.0, -1.0, -3.0),
+        Vec3::new(1.0, -1.0, -3.0),
+        Vec3::new(0.0, -1.0, -5.0),
+    );
+    let interpolated = Vec3::new(0.2, 0.3, 0.5);
+    let rays = [
+        Vec3::new(0.1, -0.4, -1.0),
+        Vec3::new(0.2, 0.0, -1.0),
+        Vec3::new(0.2, -1e-9, -1.0),
+    ];
+    let calls: Vec<Call> = rays
+        .iter()
+        .map(|d| {
+            Call::new(
+                Function::Centre,
+                &[
+                    d.to_array(),
+                    a.to_array(),
+                    b.to_array(),
+                    c.to_array(),
+                    Vec3::Y.to_array(),
+                    interpolated.to_array(),
+                ],
+                &[],
+            )
+        })
+        .collect();
+    let out = probe(r, &calls);
+    // The ordinary ray against f64: P0 = d (nh.A) / (nh.d), c0 its signed coordinates.
+    let d = rays[0].as_dvec3();
+    let p_want = d * (-1.0 / d.y);
+    let c_want =
+        anisophong::method::barycentric::signed(p_want, a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+    let (c_got, p_got) = (xyz(&out[0][0]).as_dvec3(), xyz(&out[0][1]).as_dvec3());
+    if (p_got - p_want).length() > 1e-5 * p_want.length() || (c_got - c_want).length() > 1e-5 {
+        return Outcome {
+            holds: false,
+            detail: format!(
+                "an ordinary ray: P0 {p_got:?} c0 {c_got:?}, f64 {p_want:?} {c_want:?}"
+            ),
+        };
+    }
+    let rows: Vec<(Vec3, Vec3)> = out[1..].iter().map(|o| (xyz(&o[0]), xyz(&o[1]))).collect();
+    all(
+        &rows,
+        |(c0, p0)| finite3(*c0) && (p0.y + 1.0).abs() < 1e-5 && p0.z < 0.0,
+        "a centre ray parallel to the plane: the centre is placed on the plane, in front of the eye",
+    )
+}
+
 // ---- the per-pixel loop ------------------------------------------------------------------
 
 fn empty_footprint_scene(r: &Renderer) -> Outcome {
@@ -789,6 +843,15 @@ pub const GUARDS: &[Guard] = &[
         checks: &[Check {
             what: "probe: clamp of axis-aligned footprints",
             run: major_axis,
+        }],
+    },
+    Guard {
+        name: "CENTRE_RAY",
+        place: "include/footprint.glsl, centre_point (anisotropic.frag)",
+        extreme: "the pixel centre's ray within 1e-7 rad of the plane: no usable intersection",
+        checks: &[Check {
+            what: "probe: the centre of a pixel whose ray is parallel to the plane",
+            run: centre_ray,
         }],
     },
     Guard {

@@ -27,7 +27,8 @@ fn main() {
     let _ = writeln!(s, "with the validation layer on. Each case renders 64 x 64 on the GPU (f32) and, for modes with a CPU twin, with the");
     let _ = writeln!(s, "f64 CPU reference of the same mode. *finite*: every GPU pixel is finite (no NaN, no infinity). *max err*: max");
     let _ = writeln!(s, "|GPU - f64| over pixels both cover, 1 px inside the silhouettes and 1/50 px from triangle edges (- where the");
-    let _ = writeln!(s, "mode has no twin or no such pixel). The same sweeps run as tests (`tests/tests/stability.rs`) with asserted");
+    let _ = writeln!(s, "mode has no twin or no such pixel). *max err, silhouettes incl.*: for one-triangle scenes, the same over every");
+    let _ = writeln!(s, "pixel both cover 1/50 px from the edges (a sliver has no other pixel). The same sweeps run as tests (`tests/tests/stability.rs`) with asserted");
     let _ = writeln!(s, "bounds: finite everywhere; max err <= 2e-3, except 5e-3 beyond 85 degrees and 2e-3 + n 2^-23 for shininess n
 (pow amplifies the f32 rounding of N.H by n).\n");
     let mut sweep = "";
@@ -35,12 +36,15 @@ fn main() {
         if row.sweep != sweep {
             sweep = row.sweep;
             let _ = writeln!(s, "\n## {sweep}\n");
-            let _ = writeln!(s, "| case | mode | finite | max err | covered px |");
-            let _ = writeln!(s, "|---|---|---|---|---|");
+            let _ = writeln!(
+                s,
+                "| case | mode | finite | max err | max err, silhouettes incl. | covered px |"
+            );
+            let _ = writeln!(s, "|---|---|---|---|---|---|");
         }
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} |",
             row.case,
             row.mode,
             if row.finite && row.cpu_finite != Some(false) {
@@ -49,6 +53,7 @@ fn main() {
                 "**no**"
             },
             row.max_err.map_or("-".into(), |e| format!("{e:.2e}")),
+            row.edge_err.map_or("-".into(), |e| format!("{e:.2e}")),
             row.covered
         );
     }
@@ -186,8 +191,13 @@ origin would lose precision in f32; none of the shipped ones are.
 
 Triangles of 1e-3 px cover no pixel: below the rasteriser's sub-pixel grid (1/256 px on
 lavapipe) their vertices snap together. From 0.1 px up every triangle, and every sliver, covers
-pixels (asserted); the slivers' pixels all lie within 1 px of a silhouette, so their rows are
-finite-only (no max err).
+pixels (asserted); the slivers' pixels all lie within 1 px of a silhouette, so they are
+compared in the *silhouettes incl.* column only. The footprint pipeline places the pixel centre
+by intersecting its ray with the plane (`centre_point`): the rasteriser's f32 interpolation of
+barycentric attributes across a sliver 2e6 px long (aspect 1e7, clipped by the frustum) put the
+quadratic field 0.09 off the f64 twin before that change. Phong (`interpolated.frag`) still
+interpolates the normals with the rasteriser, which is what Phong shading is; see its row at
+aspect 1e7.
 "#;
 
 fn plot(path: &std::path::Path, rows: &[BaryRow]) -> Result<(), Box<dyn std::error::Error>> {

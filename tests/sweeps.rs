@@ -25,6 +25,9 @@ pub struct Row {
     /// Max |GPU - CPU f64| over pixels away from silhouettes and triangle edges (None: no
     /// twin, or no such pixel).
     pub max_err: Option<f64>,
+    /// For a one-triangle scene: the same, silhouette pixels included (every pixel both
+    /// cover with its centre 1/50 px from the edges; a sliver has no other pixel).
+    pub edge_err: Option<f64>,
     /// Covered pixels on the GPU.
     pub covered: usize,
 }
@@ -125,9 +128,15 @@ pub fn run_case(
         let row = match render_pair(r, scene, &o, size, twin) {
             Ok((frame, cpu)) => {
                 let covered = frame.radiance.iter().filter(|p| p[3] > 0.0).count();
-                let (cpu_finite, max_err) = match &cpu {
-                    Some(c) => (Some(finite(&c.radiance)), max_err(&frame, c)),
-                    None => (None, None),
+                let one_triangle =
+                    scene.objects.len() == 1 && scene.objects[0].mesh.indices.len() == 1;
+                let (cpu_finite, max_err, edge_err) = match &cpu {
+                    Some(c) => (
+                        Some(finite(&c.radiance)),
+                        max_err(&frame, c, true),
+                        one_triangle.then(|| max_err(&frame, c, false)).flatten(),
+                    ),
+                    None => (None, None, None),
                 };
                 Row {
                     sweep,
@@ -136,6 +145,7 @@ pub fn run_case(
                     finite: finite(&frame.radiance),
                     cpu_finite,
                     max_err,
+                    edge_err,
                     covered,
                 }
             }
@@ -162,9 +172,9 @@ fn render_pair(
     Ok((frame, cpu))
 }
 
-/// Max difference over pixels both renderers cover, 1 px from the CPU's silhouettes and
-/// 1/50 px from triangle edges.
-fn max_err(gpu: &Frame, cpu: &reference::ReferenceImage) -> Option<f64> {
+/// Max difference over pixels both renderers cover, 1/50 px from triangle edges and, if
+/// `interior`, 1 px from the CPU's silhouettes.
+fn max_err(gpu: &Frame, cpu: &reference::ReferenceImage, interior: bool) -> Option<f64> {
     let (w, h) = (cpu.width as i32, cpu.height as i32);
     let cov = |x: i32, y: i32| {
         x >= 0 && y >= 0 && x < w && y < h && cpu.radiance[(y * w + x) as usize][3] > 0.0
@@ -173,8 +183,12 @@ fn max_err(gpu: &Frame, cpu: &reference::ReferenceImage) -> Option<f64> {
     for y in 0..h {
         for x in 0..w {
             let i = (y * w + x) as usize;
-            let interior = (-1..=1).all(|dy| (-1..=1).all(|dx| cov(x + dx, y + dy)));
-            if !interior || gpu.radiance[i][3] == 0.0 || cpu.edge_distance_px[i] <= 0.02 {
+            let inside = if interior {
+                (-1..=1).all(|dy| (-1..=1).all(|dx| cov(x + dx, y + dy)))
+            } else {
+                cov(x, y)
+            };
+            if !inside || gpu.radiance[i][3] == 0.0 || cpu.edge_distance_px[i] <= 0.02 {
                 continue;
             }
             let d = (0..3)

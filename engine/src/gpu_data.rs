@@ -57,12 +57,9 @@ pub fn frame(scene: &PreparedScene, width: u32, height: u32) -> GpuFrame {
     GpuFrame {
         proj: scene.camera.projection(width, height).as_mat4(),
         ambient: scene.ambient.as_vec3().extend(0.0),
-        screen: Vec4::new(
-            scene.width as f32,
-            scene.height as f32,
-            sx as f32,
-            sy as f32,
-        ),
+        // The drawn target's size (gl_FragCoord's pixels), not the scene's: supersampling
+        // draws into a larger target.
+        screen: Vec4::new(width as f32, height as f32, sx as f32, sy as f32),
         counts: [scene.lights.len() as u32, 0, 0, 0],
         lights,
     }

@@ -38,6 +38,9 @@ pub enum Function {
     Jacobian = 7,
     /// anisotropy_clamp(mat2x3(a1, a2), max = a3.x) -> r0.xyz = (s, v)
     Clamp = 8,
+    /// centre_point(d = a1, A = a2, B = a3, C = a4, nh = a5, interpolated = a6) -> r0.xyz =
+    /// the centre's barycentric coordinates, r1.xyz = its plane point
+    Centre = 9,
 }
 
 /// One call: the function and up to 7 vec4 arguments (a1..a7).

@@ -8,6 +8,7 @@
 #ifndef FOOTPRINT_GLSL
 #define FOOTPRINT_GLSL
 #include "frame.glsl"
+#include "barycentric.glsl"
 
 // Exact back-projection of the view-space ray d onto the plane through A with unit normal
 // nh: false (the sample is dropped) where the ray does not usably meet the plane.
@@ -34,6 +35,26 @@ bool backproject_ray(vec3 d, vec3 A, vec3 nh, out vec3 P) {
 #endif
     P = t * d;
     return true;
+}
+
+// The pixel centre's plane point P0 and its barycentric coordinates (returned) over ABC
+// (n = (B - A) x (C - A), nh the unit face normal), from the centre's ray d: exact in view
+// space, where the rasteriser's f32 interpolation of the barycentrics `interpolated` loses up
+// to a third of a coordinate on a long sliver clipped by the frustum (measured: the `sliver`
+// sweep at aspect 1e7, 0.09 off the f64 twin).
+vec3 centre_point(vec3 d, vec3 A, vec3 B, vec3 C, vec3 n, vec3 nh, vec3 interpolated,
+                  out vec3 P0) {
+    bool hit = backproject_ray(d, A, nh, P0);
+#ifndef NO_GUARD_CENTRE_RAY
+    // Guard (CENTRE_RAY): the centre's ray can miss the plane usably (the plane seen within
+    // 1e-7 rad of edge-on, where PARALLEL_RAY drops it, and P0 would be the eye); then the
+    // rasteriser's interpolated coordinates place the centre.
+    if (!hit) {
+        P0 = interpolated.x * A + interpolated.y * B + interpolated.z * C;
+        return interpolated;
+    }
+#endif
+    return signed_barycentric(P0, A, B, C, n);
 }
 
 // Exact back-projection of screen point s (pixels).

@@ -6,8 +6,8 @@ use anisophong_tests::Harness;
 fn check(rows: &[Row], bound: impl Fn(&Row) -> Option<f64>) {
     for r in rows {
         println!(
-            "{:<16} {:<36} {:<24} finite {} cpu {:?} max err {:?} covered {}",
-            r.sweep, r.case, r.mode, r.finite, r.cpu_finite, r.max_err, r.covered
+            "{:<16} {:<36} {:<24} finite {} cpu {:?} max err {:?} with silhouettes {:?} covered {}",
+            r.sweep, r.case, r.mode, r.finite, r.cpu_finite, r.max_err, r.edge_err, r.covered
         );
     }
     for r in rows {
@@ -28,6 +28,15 @@ fn check(rows: &[Row], bound: impl Fn(&Row) -> Option<f64>) {
             assert!(
                 e <= b,
                 "{} {} {}: |GPU - f64| = {e} > {b}",
+                r.sweep,
+                r.case,
+                r.mode
+            );
+        }
+        if let (Some(b), Some(e)) = (bound(r), r.edge_err) {
+            assert!(
+                e <= b,
+                "{} {} {}: |GPU - f64| = {e} > {b}, silhouette pixels included",
                 r.sweep,
                 r.case,
                 r.mode
