@@ -617,23 +617,13 @@ fn centre_ray(r: &Renderer) -> Outcome {
         Vec3::new(0.2, 0.0, -1.0),
         Vec3::new(0.2, -1e-9, -1.0),
     ];
-    let calls: Vec<Call> = rays
-        .iter()
-        .map(|d| {
-            Call::new(
-                Function::Centre,
-                &[
-                    d.to_array(),
-                    a.to_array(),
-                    b.to_array(),
-                    c.to_array(),
-                    Vec3::Y.to_array(),
-                    interpolated.to_array(),
-                ],
-                &[],
-            )
-        })
-        .collect();
+    let call = |d: Vec3, a: Vec3, b: Vec3, c: Vec3| {
+        let args = [d, a, b, c, Vec3::Y, interpolated].map(|v| v.to_array());
+        Call::new(Function::Centre, &args, &[])
+    };
+    let mut calls: Vec<Call> = rays.iter().map(|d| call(*d, a, b, c)).collect();
+    // A triangle with no plane (collinear vertices on y = -1) and an ordinary ray.
+    calls.push(call(rays[0], a, b, Vec3::new(3.0, -1.0, -3.0)));
     let out = probe(r, &calls);
     // The ordinary ray against f64: P0 = d (nh.A) / (nh.d), c0 its signed coordinates.
     let d = rays[0].as_dvec3();
@@ -653,7 +643,8 @@ fn centre_ray(r: &Renderer) -> Outcome {
     all(
         &rows,
         |(c0, p0)| finite3(*c0) && (p0.y + 1.0).abs() < 1e-5 && p0.z < 0.0,
-        "a centre ray parallel to the plane: the centre is placed on the plane, in front of the eye",
+        "a centre ray parallel to the plane, or a triangle without a plane: the centre is placed \
+         on the plane, in front of the eye, with finite coordinates",
     )
 }
 
@@ -848,9 +839,11 @@ pub const GUARDS: &[Guard] = &[
     Guard {
         name: "CENTRE_RAY",
         place: "include/footprint.glsl, centre_point (anisotropic.frag)",
-        extreme: "the pixel centre's ray within 1e-7 rad of the plane: no usable intersection",
+        extreme: "the pixel centre's ray within 1e-7 rad of the plane, or a triangle without a \
+                  plane in f32: no usable intersection",
         checks: &[Check {
-            what: "probe: the centre of a pixel whose ray is parallel to the plane",
+            what: "probe: the centre of a pixel whose ray is parallel to the plane, or of a \
+                   collinear triangle",
             run: centre_ray,
         }],
     },

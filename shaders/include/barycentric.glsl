@@ -35,8 +35,10 @@ vec3 paper_barycentric(vec3 P, vec3 A, vec3 B, vec3 C, vec3 n) {
 }
 
 // Inside test. Robust: min(c) >= -eps. The paper's (3): c1 + c2 + c3 > 1 + eps => outside.
+// Both are written as comparisons that are false for NaN coordinates (GLSL's min may drop a
+// NaN operand), so a sample whose coordinates are undefined is rejected.
 bool inside_robust(vec3 c, float eps) {
-    return min(c.x, min(c.y, c.z)) >= -eps;
+    return c.x >= -eps && c.y >= -eps && c.z >= -eps;
 }
 bool inside_paper(vec3 c, float eps) {
     return c.x + c.y + c.z <= 1.0 + eps;

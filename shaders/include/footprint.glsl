@@ -47,9 +47,10 @@ vec3 centre_point(vec3 d, vec3 A, vec3 B, vec3 C, vec3 n, vec3 nh, vec3 interpol
     bool hit = backproject_ray(d, A, nh, P0);
 #ifndef NO_GUARD_CENTRE_RAY
     // Guard (CENTRE_RAY): the centre's ray can miss the plane usably (the plane seen within
-    // 1e-7 rad of edge-on, where PARALLEL_RAY drops it, and P0 would be the eye); then the
-    // rasteriser's interpolated coordinates place the centre.
-    if (!hit) {
+    // 1e-7 rad of edge-on, where PARALLEL_RAY drops it, and P0 would be the eye), or the
+    // triangle has no plane in f32 (|n|^2 below 1e-36, as in ZERO_AREA: the coordinates
+    // would be 0/0); then the rasteriser's interpolated coordinates place the centre.
+    if (!hit || !(dot(n, n) > 1e-36)) {
         P0 = interpolated.x * A + interpolated.y * B + interpolated.z * C;
         return interpolated;
     }
