@@ -191,7 +191,8 @@ origin would lose precision in f32; none of the shipped ones are.
 
 Triangles of 1e-3 px cover no pixel: below the rasteriser's sub-pixel grid (1/256 px on
 lavapipe) their vertices snap together. From 0.1 px up every triangle, and every sliver, covers
-pixels (asserted); the slivers' pixels all lie within 1 px of a silhouette, so they are
+pixels (asserted; except under ssaa 2x2, whose sub-samples a quarter pixel from the centre miss
+the 0.1 px triangle and the 0.2 px slivers); the slivers' pixels all lie within 1 px of a silhouette, so they are
 compared in the *silhouettes incl.* column only. The footprint pipeline places the pixel centre
 by intersecting its ray with the plane (`centre_point`): the rasteriser's f32 interpolation of
 barycentric attributes across a sliver 2e6 px long (aspect 1e7, clipped by the frustum) put the
