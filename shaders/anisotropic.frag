@@ -63,14 +63,15 @@ void main() {
     vec3 A = g_P[0], B = g_P[1], C = g_P[2];
     vec3 n = cross(B - A, C - A);
     vec2 s0 = gl_FragCoord.xy;
+    vec3 d0 = screen_ray(s0);
     vec3 P0;
-    vec3 c0 = centre_point(screen_ray(s0), A, B, C, n, g_face, g_bary, P0);
+    vec3 c0 = centre_point(d0, A, B, C, n, g_face, g_bary, P0);
 
     mat2x3 dP = mat2x3(0.0);
     mat2x3 dc = mat2x3(0.0);
     vec3 clamp_sv = vec3(1.0, 1.0, 0.0);
     if (SAMPLES > 1) {
-        dP = plane_jacobian(s0, P0, g_face);
+        dP = plane_jacobian(d0, P0, g_face);
         clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
         if (FOOTPRINT == 0) {
             dc = barycentric_jacobian(dP, A, B, C, n);

@@ -50,6 +50,41 @@ fn probe(r: &Renderer, calls: &[Call]) -> Vec<Output> {
     evaluate(r.gpu(), calls).unwrap_or_else(|e| panic!("guard probe: {e}"))
 }
 
+/// Probe `function` once per input, with the vector and scalar arguments `args` makes of it;
+/// each input is paired with what `read` takes of its result.
+fn probe_each<T: Copy, U>(
+    r: &Renderer,
+    function: Function,
+    inputs: &[T],
+    args: impl Fn(T) -> (Vec<Vec3>, Vec<f32>),
+    read: impl Fn(&Output) -> U,
+) -> Vec<(T, U)> {
+    let calls: Vec<Call> = inputs
+        .iter()
+        .map(|i| {
+            let (vectors, scalars) = args(*i);
+            let vectors: Vec<[f32; 3]> = vectors.iter().map(|v| v.to_array()).collect();
+            Call::new(function, &vectors, &scalars)
+        })
+        .collect();
+    let out = probe(r, &calls);
+    inputs
+        .iter()
+        .zip(&out)
+        .map(|(i, o)| (*i, read(o)))
+        .collect()
+}
+
+/// The first result vector.
+fn r0(o: &Output) -> Vec3 {
+    xyz(&o[0])
+}
+
+/// The first result scalar.
+fn r0x(o: &Output) -> f32 {
+    o[0][0]
+}
+
 fn xyz(o: &[f32; 4]) -> Vec3 {
     Vec3::new(o[0], o[1], o[2])
 }
@@ -92,18 +127,13 @@ fn midpoint_opposite(r: &Renderer) -> Outcome {
         .into_iter()
         .filter(|n| n.dot(face).abs() < 0.99)
         .collect();
-    let calls: Vec<Call> = ns
-        .iter()
-        .map(|n| {
-            Call::new(
-                Function::Midpoint,
-                &[n.to_array(), (-*n).to_array(), face.to_array()],
-                &[],
-            )
-        })
-        .collect();
-    let out = probe(r, &calls);
-    let rows: Vec<(Vec3, Vec3)> = ns.iter().zip(&out).map(|(n, o)| (*n, xyz(&o[0]))).collect();
+    let rows = probe_each(
+        r,
+        Function::Midpoint,
+        &ns,
+        |n| (vec![n, -n, face], vec![]),
+        r0,
+    );
     // Finite, unit, on the great circle between N and -N (perpendicular to N), towards the face.
     all(
         &rows,
@@ -123,18 +153,7 @@ fn midpoint_opposite_scene(r: &Renderer) -> Outcome {
 
 fn midpoint_face(r: &Renderer) -> Outcome {
     let ns = unit_vectors(8);
-    let calls: Vec<Call> = ns
-        .iter()
-        .map(|n| {
-            Call::new(
-                Function::Midpoint,
-                &[n.to_array(), (-*n).to_array(), n.to_array()],
-                &[],
-            )
-        })
-        .collect();
-    let out = probe(r, &calls);
-    let rows: Vec<(Vec3, Vec3)> = ns.iter().zip(&out).map(|(n, o)| (*n, xyz(&o[0]))).collect();
+    let rows = probe_each(r, Function::Midpoint, &ns, |n| (vec![n, -n, n], vec![]), r0);
     all(
         &rows,
         |(n, m)| finite3(*m) && (*m - *n).length() < 1e-6,
@@ -150,16 +169,13 @@ fn unit_normal(r: &Renderer) -> Outcome {
         Vec3::new(1e-25, 0.0, 0.0),
         Vec3::NAN,
     ];
-    let calls: Vec<Call> = inputs
-        .iter()
-        .map(|n| Call::new(Function::Unit, &[n.to_array(), fallback.to_array()], &[]))
-        .collect();
-    let out = probe(r, &calls);
-    let rows: Vec<(Vec3, Vec3)> = inputs
-        .iter()
-        .zip(&out)
-        .map(|(n, o)| (*n, xyz(&o[0])))
-        .collect();
+    let rows = probe_each(
+        r,
+        Function::Unit,
+        &inputs,
+        |n| (vec![n, fallback], vec![]),
+        r0,
+    );
     all(
         &rows,
         |(_, m)| finite3(*m) && (*m - fallback).length() < 1e-6,
@@ -185,28 +201,12 @@ fn zero_area(r: &Renderer) -> Outcome {
             Vec3::new(0.0, 1e-10, -1.0),
         ],
     ];
-    let calls: Vec<Call> = tris
-        .iter()
-        .map(|t| {
-            Call::new(
-                Function::Face,
-                &[
-                    t[0].to_array(),
-                    t[1].to_array(),
-                    t[2].to_array(),
-                    nsum.to_array(),
-                    Vec3::Z.to_array(),
-                ],
-                &[],
-            )
-        })
-        .collect();
-    let out = probe(r, &calls);
+    let face = |t: [Vec3; 3]| (vec![t[0], t[1], t[2], nsum, Vec3::Z], vec![]);
+    let rows = probe_each(r, Function::Face, &tris, face, r0);
     let want = nsum.normalize();
-    let rows: Vec<Vec3> = out.iter().map(|o| xyz(&o[0])).collect();
     all(
         &rows,
-        |m| finite3(*m) && (*m - want).length() < 1e-5,
+        |(_, m)| finite3(*m) && (*m - want).length() < 1e-5,
         "face_normal of a collinear, coincident or underflowing triangle is the mean vertex normal",
     )
 }
@@ -218,21 +218,15 @@ fn half_vector(r: &Renderer) -> Outcome {
     let n = Vec3::new(0.6, 0.0, 0.8);
     // V = -L exactly, and V 1e-7 rad from -L (|L + V| = 1e-7: rounding noise in f32).
     let near = Vec3::new(1e-7, 0.0, -1.0).normalize();
-    let mut calls = Vec::new();
-    for v in [-l, near] {
-        for shininess in [0.0, 1.0, 50.0] {
-            calls.push(Call::new(
-                Function::Specular,
-                &[n.to_array(), l.to_array(), v.to_array()],
-                &[shininess],
-            ));
-        }
-    }
-    let out = probe(r, &calls);
-    let rows: Vec<f32> = out.iter().map(|o| o[0][0]).collect();
+    let cases: Vec<(Vec3, f32)> = [-l, near]
+        .into_iter()
+        .flat_map(|v| [0.0, 1.0, 50.0].map(|shininess| (v, shininess)))
+        .collect();
+    let spec = |(v, shininess): (Vec3, f32)| (vec![n, l, v], vec![shininess]);
+    let rows = probe_each(r, Function::Specular, &cases, spec, r0x);
     all(
         &rows,
-        |s| *s == 0.0,
+        |(_, s)| *s == 0.0,
         "blinn_phong_specular with L + V = 0 or |L + V| = 1e-7 is 0 (no highlight)",
     )
 }
@@ -253,21 +247,11 @@ fn zero_pow_zero(r: &Renderer) -> Outcome {
     // N.H < 0, and N.H = 0 exactly (N perpendicular to H, built from exact components).
     let perp = Vec3::new(1.0, 0.0, 0.0);
     assert_eq!(perp.dot(h), 0.0);
-    let calls: Vec<Call> = [-h, perp]
-        .iter()
-        .map(|n| {
-            Call::new(
-                Function::Specular,
-                &[n.to_array(), l.to_array(), v.to_array()],
-                &[0.0],
-            )
-        })
-        .collect();
-    let out = probe(r, &calls);
-    let rows: Vec<f32> = out.iter().map(|o| o[0][0]).collect();
+    let spec = |n: Vec3| (vec![n, l, v], vec![0.0]);
+    let rows = probe_each(r, Function::Specular, &[-h, perp], spec, r0x);
     all(
         &rows,
-        |s| *s == 1.0,
+        |(_, s)| *s == 1.0,
         "blinn_phong_specular with N.H <= 0 and shininess 0 is 0^0 = 1",
     )
 }
@@ -281,15 +265,10 @@ const KAPPA: f32 = 0.18;
 
 fn specaa_kappa(r: &Renderer) -> Outcome {
     let cases = [(1000.0f32, 1e6f32), (100.0, 1e3), (1e5, 1e9)];
-    let calls: Vec<Call> = cases
-        .iter()
-        .map(|(n, var)| Call::new(Function::Specaa, &[], &[*n, *var, SIGMA2, KAPPA]))
-        .collect();
-    let out = probe(r, &calls);
-    let rows: Vec<(f32, f32)> = cases
-        .iter()
-        .zip(&out)
-        .map(|((n, _), o)| (*n, o[0][0]))
+    let specaa = |(n, var): (f32, f32)| (vec![], vec![n, var, SIGMA2, KAPPA]);
+    let rows: Vec<(f32, f32)> = probe_each(r, Function::Specaa, &cases, specaa, r0x)
+        .into_iter()
+        .map(|((n, _), np)| (n, np))
         .collect();
     // n' = 2 / (2 / (n + 2) + kappa) - 2 at most widening.
     all(
@@ -304,15 +283,10 @@ fn specaa_kappa(r: &Renderer) -> Outcome {
 
 fn specaa_roughest(r: &Renderer) -> Outcome {
     let cases = [(0.0f32, 1.0f32), (0.0, 1e-3), (0.5, 10.0), (1.0, 100.0)];
-    let calls: Vec<Call> = cases
-        .iter()
-        .map(|(n, var)| Call::new(Function::Specaa, &[], &[*n, *var, SIGMA2, KAPPA]))
-        .collect();
-    let out = probe(r, &calls);
-    let rows: Vec<(f32, f32)> = cases
-        .iter()
-        .zip(&out)
-        .map(|((n, _), o)| (*n, o[0][0]))
+    let specaa = |(n, var): (f32, f32)| (vec![], vec![n, var, SIGMA2, KAPPA]);
+    let rows: Vec<(f32, f32)> = probe_each(r, Function::Specaa, &cases, specaa, r0x)
+        .into_iter()
+        .map(|((n, _), np)| (n, np))
         .collect();
     all(
         &rows,

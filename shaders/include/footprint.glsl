@@ -80,11 +80,11 @@ mat2x3 plane_jacobian_ray(vec3 d, vec3 ddx, vec3 ddy, float t, vec3 nh) {
     return mat2x3(t * (ddx - d * (dot(nh, ddx) / nd)), t * (ddy - d * (dot(nh, ddy) / nd)));
 }
 
-// dP/ds at the pixel centre s0 whose plane point is P0.
-mat2x3 plane_jacobian(vec2 s0, vec3 P0, vec3 nh) {
+// dP/ds at the pixel centre, whose ray (screen_ray) is d0 and plane point P0.
+mat2x3 plane_jacobian(vec3 d0, vec3 P0, vec3 nh) {
     vec3 ddx = vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
     vec3 ddy = vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
-    return plane_jacobian_ray(screen_ray(s0), ddx, ddy, -P0.z, nh); // d.z = -1: t = -P0.z
+    return plane_jacobian_ray(d0, ddx, ddy, -P0.z, nh); // d0.z = -1: t = -P0.z
 }
 
 // The screen-space Jacobian of the barycentric coordinates (rows c1, c2, c3; columns x, y):
