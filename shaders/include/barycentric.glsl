@@ -4,6 +4,9 @@
 
 // Signed barycentric coordinates of point P (on the plane of A, B, C); n = (B-A) x (C-A).
 // Each coordinate is linear in P: c_i = (n . ((Pj - P) x (Pk - P))) / |n|^2.
+// No guard here: for a triangle without a plane in f32 (|n|^2 = 0) the result is NaN, which
+// the callers absorb (centre_point falls back to the rasteriser's coordinates, the inside
+// tests reject NaN, unit_normal falls back to the face normal).
 vec3 signed_barycentric(vec3 P, vec3 A, vec3 B, vec3 C, vec3 n) {
     float inv = 1.0 / dot(n, n);
     return vec3(dot(n, cross(B - P, C - P)),

@@ -90,6 +90,7 @@ mat2x3 plane_jacobian(vec3 d0, vec3 P0, vec3 nh) {
 // The screen-space Jacobian of the barycentric coordinates (rows c1, c2, c3; columns x, y):
 // c_i is linear in P with gradient g_i = n x (Pk - Pj) / |n|^2, so dc/ds = G dP/ds. Only
 // two rows are independent (the three sum to 1): the 2x2 Jacobian of the design card.
+// As for signed_barycentric, |n|^2 = 0 gives NaN, and the samples it places are rejected.
 mat2x3 barycentric_jacobian(mat2x3 dP, vec3 A, vec3 B, vec3 C, vec3 n) {
     float inv = 1.0 / dot(n, n);
     vec3 g0 = cross(n, C - B) * inv;
