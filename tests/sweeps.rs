@@ -229,6 +229,17 @@ pub fn triangle(p: [DVec3; 3], n: [DVec3; 3]) -> Mesh {
     }
 }
 
+/// The camera of the one-triangle sweeps: on the z axis at 2.2, looking at the origin.
+pub fn axis_camera() -> Camera {
+    camera(
+        DVec3::new(0.0, 0.0, 2.2),
+        DVec3::ZERO,
+        DVec3::Y,
+        0.01,
+        100.0,
+    )
+}
+
 pub fn camera(eye: DVec3, target: DVec3, up: DVec3, near: f64, far: f64) -> Camera {
     Camera {
         eye,
@@ -259,13 +270,7 @@ pub fn viewing_angle(r: &Renderer, rows: &mut Vec<Row>) {
         // The centre pixel's footprint, from the f64 footprint code.
         let view = cam.view();
         // 65 x 65: the centre pixel's ray is the optical axis.
-        let (sx, sy) = cam.ray_scale(65, 65);
-        let screen = Screen {
-            width: 65.0,
-            height: 65.0,
-            sx,
-            sy,
-        };
+        let screen = Screen::of(&cam, 65, 65);
         let nh = view.transform_vector3(DVec3::Y).normalize();
         let a = view.transform_point3(DVec3::ZERO);
         let s0 = glam::DVec2::new(32.5, 32.5);
@@ -449,13 +454,7 @@ pub fn far_from_origin(r: &Renderer, rows: &mut Vec<Row>) {
 
 /// Vertex normals equal, opposite, nearly opposite, non-unit.
 pub fn normals(r: &Renderer, rows: &mut Vec<Row>) {
-    let cam = camera(
-        DVec3::new(0.0, 0.0, 2.2),
-        DVec3::ZERO,
-        DVec3::Y,
-        0.01,
-        100.0,
-    );
+    let cam = axis_camera();
     let cases: [(&str, [DVec3; 3]); 4] = [
         ("equal", [DVec3::Z; 3]),
         (
@@ -501,13 +500,7 @@ pub fn normals(r: &Renderer, rows: &mut Vec<Row>) {
 
 /// Shininess at the extremes, N.H = 1 exactly, a light behind, the eye opposite the light.
 pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
-    let cam = camera(
-        DVec3::new(0.0, 0.0, 2.2),
-        DVec3::ZERO,
-        DVec3::Y,
-        0.01,
-        100.0,
-    );
+    let cam = axis_camera();
     let flat = || {
         let p = anisophong::builtin::BuiltinParams {
             segments: Some(3),
@@ -576,13 +569,7 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
     for n in &mut back.normals {
         *n = -*n;
     }
-    let cam = camera(
-        DVec3::new(0.0, 0.0, 2.2),
-        DVec3::ZERO,
-        DVec3::Y,
-        0.01,
-        100.0,
-    );
+    let cam = axis_camera();
     let s = one_object_scene(
         back,
         cam,
@@ -611,13 +598,7 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
         ],
         [tilted; 3],
     );
-    let cam = camera(
-        DVec3::new(0.0, 0.0, 2.2),
-        DVec3::ZERO,
-        DVec3::Y,
-        0.01,
-        100.0,
-    );
+    let cam = axis_camera();
     let s = one_object_scene(
         m,
         cam,

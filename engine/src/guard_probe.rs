@@ -92,22 +92,14 @@ pub fn evaluate(gpu: &Arc<Gpu>, calls: &[Call]) -> Result<Vec<Output>> {
     let pipeline = Pipeline::compute(gpu, "guard_probe.comp", set.layout, 0)?;
     let commands = Commands::new(gpu, "guard probe")?;
     commands.begin()?;
-    let d = &gpu.device;
     let cmd = commands.cmd;
+    pipeline.bind_compute(cmd, set.set);
     // SAFETY: `cmd` is recording; the pipeline, the set and its buffers live until the fence
     // wait in `submit_and_wait`.
     unsafe {
-        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
-        d.cmd_bind_descriptor_sets(
-            cmd,
-            vk::PipelineBindPoint::COMPUTE,
-            pipeline.layout,
-            0,
-            &[set.set],
-            &[],
-        );
-        d.cmd_dispatch(cmd, (calls.len() as u32).div_ceil(64), 1, 1);
-    }
+        gpu.device
+            .cmd_dispatch(cmd, (calls.len() as u32).div_ceil(64), 1, 1)
+    };
     host_read_barrier(
         gpu,
         cmd,

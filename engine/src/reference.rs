@@ -280,13 +280,7 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
     let tris = scene_triangles(scene);
     let bvh = Bvh::build(&tris);
     let lights = scene.view_lights();
-    let (sx, sy) = scene.camera.ray_scale(w, h);
-    let screen = Screen {
-        width: w as f64,
-        height: h as f64,
-        sx,
-        sy,
-    };
+    let screen = Screen::of(&scene.camera, w, h);
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(h as usize)

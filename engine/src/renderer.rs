@@ -503,18 +503,10 @@ impl Renderer {
                 COMPUTE_WRITE,
             );
             let factor = o.scale();
+            down.bind_compute(cmd, set.set);
             // SAFETY: both images are in GENERAL layout for storage access; the set and the
             // pipeline live until the fence wait.
             unsafe {
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, down.raw);
-                d.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::COMPUTE,
-                    down.layout,
-                    0,
-                    &[set.set],
-                    &[],
-                );
                 d.cmd_push_constants(
                     cmd,
                     down.layout,

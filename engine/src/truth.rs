@@ -136,13 +136,7 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
     let tris = scene_triangles(scene);
     let bvh = Bvh::build(&tris);
     let lights = scene.view_lights();
-    let (sx, sy) = scene.camera.ray_scale(w, h);
-    let screen = Screen {
-        width: w as f64,
-        height: h as f64,
-        sx,
-        sy,
-    };
+    let screen = Screen::of(&scene.camera, w, h);
     let normal_mats: Vec<DMat3> = scene
         .objects
         .iter()

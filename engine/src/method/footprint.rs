@@ -14,6 +14,17 @@ pub struct Screen {
 }
 
 impl Screen {
+    /// The screen of `camera` on an image of `width` x `height` pixels.
+    pub fn of(camera: &crate::scene::Camera, width: u32, height: u32) -> Screen {
+        let (sx, sy) = camera.ray_scale(width, height);
+        Screen {
+            width: width as f64,
+            height: height as f64,
+            sx,
+            sy,
+        }
+    }
+
     pub fn ray(&self, s: DVec2) -> DVec3 {
         DVec3::new(
             self.sx * (2.0 * s.x / self.width - 1.0),

@@ -18,18 +18,9 @@ pub struct DescriptorSet {
 }
 
 impl DescriptorSet {
-    /// A layout with one descriptor per binding (binding i = `types[i]`), a pool for one set
-    /// of it, and the set.
+    /// A layout with one descriptor per binding (binding first + i = `types[i]`), a pool for
+    /// one set of it, and the set.
     fn with_bindings(
-        gpu: &Arc<Gpu>,
-        types: &[vk::DescriptorType],
-        stages: vk::ShaderStageFlags,
-    ) -> Result<DescriptorSet> {
-        Self::with_bindings_from(gpu, 0, types, stages)
-    }
-
-    /// As `with_bindings`, numbering the bindings from `first`.
-    fn with_bindings_from(
         gpu: &Arc<Gpu>,
         first: u32,
         types: &[vk::DescriptorType],
@@ -79,61 +70,18 @@ impl DescriptorSet {
         Ok(d)
     }
 
-    /// The frame set: binding 0 `frame` (uniform), binding 1 `objects` (storage).
-    pub fn frame(gpu: &Arc<Gpu>, frame: &Buffer, objects: &Buffer) -> Result<DescriptorSet> {
-        let mut stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        if gpu.features.geometry_shader {
-            stages |= vk::ShaderStageFlags::GEOMETRY;
-        }
-        let d = Self::with_bindings(
-            gpu,
-            &[
-                vk::DescriptorType::UNIFORM_BUFFER,
-                vk::DescriptorType::STORAGE_BUFFER,
-            ],
-            stages,
-        )?;
-        let infos = [frame, objects].map(|b| {
-            [vk::DescriptorBufferInfo {
-                buffer: b.raw,
-                offset: 0,
-                range: vk::WHOLE_SIZE,
-            }]
-        });
-        let types = [
-            vk::DescriptorType::UNIFORM_BUFFER,
-            vk::DescriptorType::STORAGE_BUFFER,
-        ];
-        let writes: Vec<_> = infos
-            .iter()
-            .zip(types)
-            .enumerate()
-            .map(|(b, (info, ty))| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(d.set)
-                    .dst_binding(b as u32)
-                    .descriptor_type(ty)
-                    .buffer_info(info)
-            })
-            .collect();
-        // SAFETY: the set is not in use; the buffers are live and have the right usage.
-        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
-        Ok(d)
-    }
-
-    /// Storage buffers for a compute shader at bindings `first`, `first + 1`, ... (the guard
-    /// probe's, after the frame set's two bindings that its includes declare).
-    pub fn storage_buffers(
+    /// Buffers at bindings `first`, `first + 1`, ..., each of its descriptor type.
+    fn buffers(
         gpu: &Arc<Gpu>,
         first: u32,
-        buffers: &[&Buffer],
+        buffers: &[(vk::DescriptorType, &Buffer)],
+        stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
-        let ty = vk::DescriptorType::STORAGE_BUFFER;
-        let types = vec![ty; buffers.len()];
-        let d = Self::with_bindings_from(gpu, first, &types, vk::ShaderStageFlags::COMPUTE)?;
+        let types: Vec<_> = buffers.iter().map(|(ty, _)| *ty).collect();
+        let d = Self::with_bindings(gpu, first, &types, stages)?;
         let infos: Vec<_> = buffers
             .iter()
-            .map(|b| {
+            .map(|(_, b)| {
                 [vk::DescriptorBufferInfo {
                     buffer: b.raw,
                     offset: 0,
@@ -143,18 +91,46 @@ impl DescriptorSet {
             .collect();
         let writes: Vec<_> = infos
             .iter()
+            .zip(&types)
             .enumerate()
-            .map(|(i, info)| {
+            .map(|(i, (info, ty))| {
                 vk::WriteDescriptorSet::default()
                     .dst_set(d.set)
                     .dst_binding(first + i as u32)
-                    .descriptor_type(ty)
+                    .descriptor_type(*ty)
                     .buffer_info(info)
             })
             .collect();
-        // SAFETY: the set is not in use; the buffers are live storage buffers.
+        // SAFETY: the set is not in use; the buffers are live and have the right usage.
         unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
         Ok(d)
+    }
+
+    /// The frame set: binding 0 `frame` (uniform), binding 1 `objects` (storage).
+    pub fn frame(gpu: &Arc<Gpu>, frame: &Buffer, objects: &Buffer) -> Result<DescriptorSet> {
+        let mut stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        if gpu.features.geometry_shader {
+            stages |= vk::ShaderStageFlags::GEOMETRY;
+        }
+        let buffers = [
+            (vk::DescriptorType::UNIFORM_BUFFER, frame),
+            (vk::DescriptorType::STORAGE_BUFFER, objects),
+        ];
+        Self::buffers(gpu, 0, &buffers, stages)
+    }
+
+    /// Storage buffers for a compute shader at bindings `first`, `first + 1`, ... (the guard
+    /// probe's, after the frame set's two bindings that its includes declare).
+    pub fn storage_buffers(
+        gpu: &Arc<Gpu>,
+        first: u32,
+        buffers: &[&Buffer],
+    ) -> Result<DescriptorSet> {
+        let typed: Vec<_> = buffers
+            .iter()
+            .map(|b| (vk::DescriptorType::STORAGE_BUFFER, *b))
+            .collect();
+        Self::buffers(gpu, first, &typed, vk::ShaderStageFlags::COMPUTE)
     }
 
     /// Two storage images in GENERAL layout: binding 0 read, binding 1 written.
@@ -164,7 +140,7 @@ impl DescriptorSet {
         write: vk::ImageView,
     ) -> Result<DescriptorSet> {
         let ty = vk::DescriptorType::STORAGE_IMAGE;
-        let d = Self::with_bindings(gpu, &[ty, ty], vk::ShaderStageFlags::COMPUTE)?;
+        let d = Self::with_bindings(gpu, 0, &[ty, ty], vk::ShaderStageFlags::COMPUTE)?;
         let infos = [read, write].map(|view| {
             [vk::DescriptorImageInfo {
                 sampler: vk::Sampler::null(),

@@ -200,6 +200,26 @@ impl Pipeline {
     }
 }
 
+impl Pipeline {
+    /// Bind this compute pipeline and its one descriptor set on `cmd`.
+    pub fn bind_compute(&self, cmd: vk::CommandBuffer, set: vk::DescriptorSet) {
+        let d = &self.gpu.device;
+        // SAFETY: `cmd` is recording; the caller keeps the pipeline and the set alive until
+        // the submit's fence wait.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                self.layout,
+                0,
+                &[set],
+                &[],
+            );
+        }
+    }
+}
+
 impl Drop for Pipeline {
     fn drop(&mut self) {
         // SAFETY: no pending command buffer uses the pipeline.
