@@ -2,8 +2,10 @@
 // Anisotropic Phong shading (METHOD.md, "The per-pixel algorithm"): K samples in the pixel's
 // footprint ellipse on the triangle's plane, those failing the inside test (3) dropped, each
 // survivor shaded with (1) using the normal field (2), averaged. With K = 1 and the centre
-// pattern this is Phong shading with the chosen normal field.
+// pattern this is Phong shading with the chosen normal field, and with SPECAA = 1 (K = 1 only)
+// geometric specular antialiasing on that field (shade_specaa in include/shading.glsl).
 #include "include/shading.glsl"
+#include "include/specaa.glsl"
 #include "include/normal_field.glsl"
 #include "include/barycentric.glsl"
 #include "include/footprint.glsl"
@@ -15,6 +17,7 @@ layout(constant_id = 2) const int EDGE = 0;      // 0 = clip, 1 = enlarged, 2 = 
 layout(constant_id = 3) const int FOOTPRINT = 0; // 0 = jacobian, 1 = exact
 layout(constant_id = 4) const int PATTERN = 0;   // 0 = spiral, 1 = spiral rotated per pixel
 layout(constant_id = 5) const int BARY = 0;      // 0 = robust (signed), 1 = paper (side lengths)
+layout(constant_id = 6) const int SPECAA = 0;    // 1 = specaa on the centre (needs K = 1)
 
 layout(location = 0) in vec3 g_bary;
 layout(location = 2) flat in vec3 g_P[3];
@@ -106,12 +109,18 @@ void main() {
     // Guard (EMPTY_FOOTPRINT): no sample survived (a sliver, a grazing footprint) and the
     // average would be 0/0; as for K = 1, the pixel centre is shaded with the policy's field,
     // without the test.
-    if (count == 0) {
+    if (count == 0 && SPECAA == 0) {
 #else
-    if (SAMPLES == 1) {
+    if (SAMPLES == 1 && SPECAA == 0) {
 #endif
         vec3 N = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
         sum = shade(P0, unit_normal(N, g_face), o);
+        count = 1;
+    }
+    if (SPECAA == 1) {
+        // Outside any branch (the derivatives need the quad's helpers): the centre's field.
+        vec3 N = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
+        sum = shade_specaa(P0, unit_normal(N, g_face), o);
         count = 1;
     }
     out_radiance = vec4(sum / float(count), 1.0);

@@ -4,8 +4,10 @@
 //   MODE 0: Gouraud (the colour interpolated from the vertices);
 //   MODE 1: Phong with linearly interpolated normals;
 //   MODE 2: geometric specular antialiasing: Phong whose Blinn-Phong lobe is widened by the
-//           normal's screen-space variance (specaa_shininess in include/shading.glsl).
+//           normal's screen-space variance, its energy kept (shade_specaa in
+//           include/shading.glsl).
 #include "include/shading.glsl"
+#include "include/specaa.glsl"
 #include "include/normal_field.glsl"
 
 layout(constant_id = 0) const uint MODE = 0;
@@ -33,13 +35,7 @@ void main() {
         // flow.
         vec3 geometric = normalize(cross(dFdx(v_position), dFdy(v_position)));
         vec3 N = unit_normal(v_normal, geometric);
-        float n = o.ks_shininess.a;
-        if (MODE == 2u) {
-            vec3 dx = dFdx(N), dy = dFdy(N);
-            n = specaa_shininess(n, dot(dx, dx) + dot(dy, dy), push.specaa_sigma2,
-                                 push.specaa_kappa);
-        }
-        c = shade_with_shininess(v_position, N, o, n);
+        c = MODE == 2u ? shade_specaa(v_position, N, o) : shade(v_position, N, o);
     }
     out_radiance = vec4(c, 1.0);
 }

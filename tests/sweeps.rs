@@ -326,7 +326,7 @@ pub fn anisotropy_clamp_cost(r: &Renderer) -> Vec<ClampRow> {
     base.footprint = Footprint::Exact;
     let prepared = prepare(&s, &base, Some((80, 48))).expect("prepare");
     let t = TruthOptions {
-        spp_side: 32,
+        spp: 32 * 32,
         filter: Filter::Disk,
         normals: TruthNormals::Quadratic,
         jitter: false,

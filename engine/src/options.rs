@@ -14,8 +14,8 @@ choice!(
         Ssaa = "ssaa",
         /// 4x MSAA with sample-rate shading (Phong, linear normals).
         Msaa4 = "msaa4",
-        /// Geometric specular antialiasing: one sample, roughness widened by the normal's
-        /// screen-space variance (Phong, linear normals).
+        /// Geometric specular antialiasing: one sample, the lobe widened by the normal's
+        /// screen-space variance with its energy kept (Phong, linear or quadratic normals).
         Specaa = "specaa"
     }
 );
@@ -130,7 +130,8 @@ impl ShadingOptions {
     /// Phong with the quadratic field is that pipeline with one sample at the pixel centre.
     pub fn uses_footprint_pipeline(&self) -> bool {
         self.mode == Mode::Aniso
-            || (matches!(self.mode, Mode::Phong | Mode::Ssaa) && self.normals == Normals::Quadratic)
+            || (matches!(self.mode, Mode::Phong | Mode::Ssaa | Mode::Specaa)
+                && self.normals == Normals::Quadratic)
     }
 
     /// The sample count the shader runs (1 for Phong).
@@ -156,7 +157,7 @@ impl ShadingOptions {
                     .into(),
             ));
         }
-        if matches!(self.mode, Mode::Msaa4 | Mode::Specaa) && self.normals == Normals::Quadratic {
+        if self.mode == Mode::Msaa4 && self.normals == Normals::Quadratic {
             return Err(EngineError::Options(format!(
                 "--mode {} supports linear normals only",
                 self.mode

@@ -10,7 +10,7 @@ use crate::method::footprint::Screen;
 use crate::method::pixel::{shade_pixel, PreparedTriangle, ShadeContext};
 use crate::options::{Mode, Normals, ShadingOptions};
 use crate::prepare::PreparedScene;
-use crate::shading::{shade, ViewLight};
+use crate::shading::{shade, specaa_material, ViewLight};
 
 /// A view-space triangle of the scene.
 #[derive(Clone, Copy, Debug)]
@@ -354,8 +354,57 @@ fn shade_reference_pixel(
                 ctx.lights,
             )
         }
+        Mode::Specaa => {
+            let normal = |s: DVec2| specaa_normal(tri, s, c, opts, ctx);
+            let (x, y) = pixel;
+            let centre = |x: u32, y: u32| DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+            // dFdxFine, dFdyFine: the 2x2 quad's differences along the pixel's own row and
+            // column, the quad's other pixels on the triangle's plane (as helper invocations).
+            let dx = normal(centre(x | 1, y)) - normal(centre(x & !1, y));
+            let dy = normal(centre(x, y | 1)) - normal(centre(x, y & !1));
+            let m = specaa_material(
+                ctx.material,
+                dx.length_squared() + dy.length_squared(),
+                opts.specaa_sigma2,
+                opts.specaa_kappa,
+            );
+            let pos = p[0] * c.x + p[1] * c.y + p[2] * c.z;
+            shade(
+                pos,
+                specaa_normal_at(tri, c, opts),
+                &m,
+                ctx.ambient,
+                ctx.lights,
+            )
+        }
         _ => shade_pixel(&tri.prepared, c, pixel, opts, ctx),
     }
+}
+
+/// The unit normal specaa shades with at coordinates `c`: the linear field, or the footprint
+/// pipeline's centre field (formula (2), enlarged under `--edge enlarged`).
+fn specaa_normal_at(tri: &SceneTriangle, c: DVec3, opts: &ShadingOptions) -> DVec3 {
+    let n = match opts.normals {
+        Normals::Linear => tri.prepared.field.linear(c),
+        Normals::Quadratic => tri.prepared.centre_normal(c, opts),
+    };
+    crate::method::normal_field::unit_normal(n, tri.prepared.face)
+}
+
+/// specaa's unit normal at screen point `s` on the triangle's plane, inside or outside the
+/// triangle (a helper invocation's extrapolated attributes). Where the ray misses the plane
+/// (seen edge-on) the pixel centre's coordinates `centre` stand in, so that difference is 0.
+fn specaa_normal(
+    tri: &SceneTriangle,
+    s: DVec2,
+    centre: DVec3,
+    opts: &ShadingOptions,
+    ctx: &ShadeContext<'_>,
+) -> DVec3 {
+    let [a, b, c] = tri.prepared.p;
+    let coords = crate::method::footprint::backproject(&ctx.screen, s, a, tri.prepared.face)
+        .map_or(centre, |p| crate::method::barycentric::signed(p, a, b, c));
+    specaa_normal_at(tri, coords, opts)
 }
 
 impl PreparedScene {

@@ -71,6 +71,7 @@ fn footprint_constants(o: &ShadingOptions) -> Vec<u32> {
         o.footprint as u32,
         o.pattern as u32,
         o.bary as u32,
+        (o.mode == Mode::Specaa) as u32,
     ]
 }
 

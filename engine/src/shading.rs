@@ -59,3 +59,65 @@ pub fn shade(p: DVec3, n: DVec3, m: &Material, ambient: DVec3, lights: &[ViewLig
     }
     color
 }
+
+/// Geometric specular antialiasing, twin of `specaa_shininess` in shaders/include/shading.glsl:
+/// alpha'^2 = min(2 / (n + 2) + min(sigma2 variance, kappa), 1), returned as the widened
+/// shininess n' = 2 / alpha'^2 - 2 (the clamps as in the shader: SPECAA_KAPPA, SPECAA_ROUGHEST).
+pub fn specaa_shininess(n: f64, variance: f64, sigma2: f64, kappa: f64) -> f64 {
+    let alpha2 = (2.0 / (n + 2.0) + (sigma2 * variance).min(kappa)).min(1.0);
+    2.0 / alpha2 - 2.0
+}
+
+/// The energy the widened lobe keeps, (n' + 2) / (n + 2): the ratio of the normalisations
+/// 2 pi / (n + 2) of the lobe (N.H)^n (derived in shaders/include/shading.glsl). n >= 0
+/// (scenes reject a negative shininess), so the denominator is at least 2.
+pub fn specaa_energy(n: f64, widened: f64) -> f64 {
+    (widened + 2.0) / (n + 2.0)
+}
+
+/// The material of formula (1) with the specaa lobe for a unit normal whose screen-space
+/// variance is `variance`: shininess n', ks scaled by the energy ratio.
+pub fn specaa_material(m: &Material, variance: f64, sigma2: f64, kappa: f64) -> Material {
+    let widened = specaa_shininess(m.shininess, variance, sigma2, kappa);
+    Material {
+        ks: m.ks * specaa_energy(m.shininess, widened),
+        shininess: widened,
+        ..*m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specaa_keeps_the_lobe_energy() {
+        // No variance: the lobe of (1) unchanged.
+        assert_eq!(specaa_shininess(200.0, 0.0, 0.16, 0.18), 200.0);
+        assert_eq!(specaa_energy(200.0, 200.0), 1.0);
+        // A widened lobe: ks (N.H)^n' integrated against the projected measure equals the
+        // original lobe's 2 pi / (n + 2), checked by quadrature over theta.
+        for (n, var) in [(600.0, 0.01), (50.0, 0.5), (0.0, 1.0), (1e5, 0.002)] {
+            let widened = specaa_shininess(n, var, 1.0 / (2.0 * std::f64::consts::PI), 0.18);
+            assert!(widened < n || n == 0.0, "{n} {widened}");
+            let lobe = |e: f64| {
+                let steps = 200_000;
+                (0..steps)
+                    .map(|i| {
+                        let th = (i as f64 + 0.5) / steps as f64 * std::f64::consts::FRAC_PI_2;
+                        th.cos().powf(e) * th.cos() * th.sin()
+                    })
+                    .sum::<f64>()
+                    * std::f64::consts::FRAC_PI_2
+                    / steps as f64
+                    * std::f64::consts::TAU
+            };
+            let kept = specaa_energy(n, widened) * lobe(widened);
+            let original = lobe(n);
+            assert!(
+                (kept / original - 1.0).abs() < 1e-3,
+                "n {n}: energy {kept} against {original}"
+            );
+        }
+    }
+}

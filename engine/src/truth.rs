@@ -1,10 +1,11 @@
-//! Ground truth: a supersampled f64 CPU renderer. Per pixel S x S samples over a pixel filter
-//! (the box over the pixel square, stratified and jittered; or the disk of the footprint, on
-//! the antithetic spiral), each a ray that finds its own triangle and is shaded with formula
+//! Ground truth: a supersampled f64 CPU renderer. Per pixel N samples over a pixel filter
+//! (the box over the pixel square, in N equal-area strata, jittered; or the disk of the
+//! footprint, on the antithetic spiral), each a ray that finds its own triangle and is shaded with formula
 //! (1) using the chosen normal field: `linear`, `quadratic` (formula (2)) or `analytic` (the
 //! exact normal of a builtin's surface at the sample's interpolated surface parameters).
 //! Deterministic (seeded), threaded (rayon), cached on disk by a hash of everything it reads.
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{DMat3, DVec2, DVec3};
 use rayon::prelude::*;
@@ -14,9 +15,11 @@ use crate::error::{EngineError, Result};
 use crate::method::footprint::Screen;
 use crate::method::normal_field::unit_normal;
 use crate::method::pattern::disk_sample;
-use crate::prepare::PreparedScene;
+use crate::options::{Mode, ShadingOptions};
+use crate::prepare::{prepare, PreparedScene};
 use crate::reference::{scene_triangles, Bvh, ReferenceImage};
 use crate::renderer::Frame;
+use crate::scene::Scene;
 use crate::shading::shade;
 
 choice!(
@@ -28,13 +31,13 @@ choice!(
     TruthNormals { Linear = "linear", Quadratic = "quadratic", Analytic = "analytic" }
 );
 
-/// Largest S (S x S samples per pixel).
-pub const MAX_SPP_SIDE: u32 = 64;
+/// Largest number of samples per pixel (256 x 256).
+pub const MAX_SPP: u32 = 65536;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct TruthOptions {
-    /// S: S x S samples per pixel.
-    pub spp_side: u32,
+    /// N: samples per pixel, 1..=65536 (see `box_strata` for how the box filter places them).
+    pub spp: u32,
     pub filter: Filter,
     pub normals: TruthNormals,
     /// Jitter inside each stratum (box) or rotate the spiral per pixel (disk).
@@ -47,7 +50,7 @@ pub struct TruthOptions {
 impl Default for TruthOptions {
     fn default() -> Self {
         TruthOptions {
-            spp_side: 16,
+            spp: 256,
             filter: Filter::Box,
             normals: TruthNormals::Quadratic,
             jitter: true,
@@ -59,10 +62,10 @@ impl Default for TruthOptions {
 
 impl TruthOptions {
     pub fn validate(&self, scene: &PreparedScene) -> Result<()> {
-        if !(1..=MAX_SPP_SIDE).contains(&self.spp_side) {
+        if !(1..=MAX_SPP).contains(&self.spp) {
             return Err(EngineError::Options(format!(
-                "--spp {} is out of range; S must be from 1 to {MAX_SPP_SIDE} (S x S samples per pixel)",
-                self.spp_side
+                "--spp {} is out of range; the samples per pixel must be from 1 to {MAX_SPP}",
+                self.spp
             )));
         }
         if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= 64.0) {
@@ -84,11 +87,10 @@ impl TruthOptions {
 
     /// Where in the pixel the samples of filter `self` lie, relative to the pixel centre.
     fn offsets(&self, pixel: u64) -> Vec<DVec2> {
-        let s = self.spp_side;
+        let n = self.spp;
         match self.filter {
-            Filter::Box => (0..s * s)
+            Filter::Box => (0..n)
                 .map(|i| {
-                    let (a, b) = (i % s, i / s);
                     let (ja, jb) = if self.jitter {
                         (
                             unit_random(self.seed, pixel, 2 * i as u64),
@@ -97,10 +99,8 @@ impl TruthOptions {
                     } else {
                         (0.5, 0.5)
                     };
-                    DVec2::new(
-                        (a as f64 + ja) / s as f64 - 0.5,
-                        (b as f64 + jb) / s as f64 - 0.5,
-                    )
+                    let cell = box_stratum(i, n);
+                    cell.min + cell.size * DVec2::new(ja, jb) - DVec2::splat(0.5)
                 })
                 .collect(),
             Filter::Disk => {
@@ -109,12 +109,64 @@ impl TruthOptions {
                 } else {
                     0.0
                 };
-                (0..s * s)
-                    .map(|i| disk_sample(i, s * s, rot) * self.radius)
+                (0..n)
+                    .map(|i| disk_sample(i, n, rot) * self.radius)
                     .collect()
             }
         }
     }
+}
+
+/// One stratum of the unit pixel square: `min` is its corner, `size` its extent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stratum {
+    pub min: DVec2,
+    pub size: DVec2,
+}
+
+/// The stratum of sample `i` of `n` in the box filter: the square is cut into R = round(sqrt n)
+/// rows, the first n mod R of them holding floor(n / R) + 1 samples and the rest floor(n / R);
+/// each row is as tall as its share of the samples, so every stratum has area exactly 1 / n
+/// and the samples keep equal weights. For n = S x S this is the S x S grid (row-major, x
+/// fastest); for any other n the strata are as close to square as rows allow (n = 200: 14 rows
+/// of 14 or 15, no stratum more than 1.3 times longer than wide; from n = 4 on, at most 2).
+pub fn box_stratum(i: u32, n: u32) -> Stratum {
+    // sqrt is exact for perfect squares in f64 (n <= 2^16 here), so S x S gives S rows.
+    let rows = ((n as f64).sqrt().round() as u32).clamp(1, n.max(1));
+    let (base, long_rows) = (n / rows, n % rows);
+    // Samples before row r: r * base + min(r, long_rows).
+    let before = |r: u32| r * base + r.min(long_rows);
+    // The row holding sample i.
+    let r = if i < long_rows * (base + 1) {
+        i / (base + 1)
+    } else {
+        long_rows + (i - long_rows * (base + 1)) / base
+    };
+    let count = base + (r < long_rows) as u32;
+    let column = i - before(r);
+    let y0 = before(r) as f64 / n as f64;
+    Stratum {
+        min: DVec2::new(column as f64 / count as f64, y0),
+        size: DVec2::new(1.0 / count as f64, count as f64 / n as f64),
+    }
+}
+
+/// The scene prepared for a truth render at `size`: its triangles as loaded (`max_subdiv` 0),
+/// or after the subdivision pre-pass of that depth, the mesh the footprint pipeline draws
+/// with the same `--max-subdiv`. Comparing a method with the truth on its own mesh keeps a
+/// change of surface by subdivision out of the method's error.
+pub fn prepare_mesh(
+    scene: &Scene,
+    max_subdiv: u32,
+    size: (u32, u32),
+) -> Result<Arc<PreparedScene>> {
+    let mut o = ShadingOptions::new(if max_subdiv == 0 {
+        Mode::Phong
+    } else {
+        Mode::Aniso
+    });
+    o.max_subdiv = max_subdiv;
+    prepare(scene, &o, Some(size))
 }
 
 /// A deterministic uniform number in [0, 1) from (seed, pixel, index) (splitmix64).
@@ -146,7 +198,7 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
                 .transpose()
         })
         .collect();
-    let n = o.spp_side * o.spp_side;
+    let n = o.spp;
     let bar = (progress && (w as u64 * h as u64 * n as u64) > 20_000_000).then(|| {
         let b = indicatif::ProgressBar::new(h as u64);
         b.set_style(
@@ -298,4 +350,54 @@ pub fn cached(
     std::fs::create_dir_all(dir).map_err(|e| EngineError::io(dir, e))?;
     crate::output::write_exr(&frame, &path)?;
     Ok((frame, false))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_strata_tile_the_pixel_in_equal_areas() {
+        for n in (1u32..=300).chain([1000, 4095, 4096, 65535, 65536]) {
+            let cells: Vec<Stratum> = (0..n).map(|i| box_stratum(i, n)).collect();
+            let area: f64 = cells.iter().map(|c| c.size.x * c.size.y).sum();
+            assert!((area - 1.0).abs() < 1e-9, "n {n}: area {area}");
+            for c in &cells {
+                assert!(
+                    ((c.size.x * c.size.y) * n as f64 - 1.0).abs() < 1e-9,
+                    "n {n}"
+                );
+                assert!(
+                    c.min.min_element() >= 0.0 && (c.min + c.size).max_element() <= 1.0 + 1e-12
+                );
+            }
+            // No two strata overlap: the rows are consecutive and each row's cells abut.
+            for w in cells.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                if a.min.y == b.min.y {
+                    assert!((a.min.x + a.size.x - b.min.x).abs() < 1e-12, "n {n}");
+                } else {
+                    assert!((a.min.y + a.size.y - b.min.y).abs() < 1e-12, "n {n}");
+                    assert!((a.min.x + a.size.x - 1.0).abs() < 1e-12 && b.min.x == 0.0);
+                }
+            }
+            // As square as rows allow: n = 2 and 3 can do no better than 2 and 3.
+            let aspect = cells
+                .iter()
+                .map(|c| (c.size.x / c.size.y).max(c.size.y / c.size.x))
+                .fold(1.0, f64::max);
+            let bound = if n >= 4 { 2.0 } else { n as f64 };
+            assert!(aspect <= bound + 1e-9, "n {n}: aspect {aspect}");
+        }
+        // n = S x S is the S x S grid, row-major with x fastest.
+        for (i, s) in [(0u32, 16u32), (17, 16), (255, 16), (5, 3)] {
+            let c = box_stratum(i, s * s);
+            let (a, b) = ((i % s) as f64, (i / s) as f64);
+            assert!(
+                (c.min - DVec2::new(a, b) / s as f64).length() < 1e-12,
+                "{i} of {s}^2"
+            );
+            assert!((c.size - DVec2::splat(1.0 / s as f64)).length() < 1e-12);
+        }
+    }
 }

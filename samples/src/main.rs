@@ -63,14 +63,20 @@ enum Command {
         #[command(flatten)]
         image: ImageArgs,
     },
-    /// Ground truth: a supersampled f64 CPU render (S x S samples per pixel over a box or
-    /// disk pixel filter, each a ray that finds its own triangle).
+    /// Ground truth: a supersampled f64 CPU render (N samples per pixel over a box or disk
+    /// pixel filter, each a ray that finds its own triangle).
     Reference {
         /// Scene file, or the name of a shipped scene.
         scene: String,
-        /// S: S x S samples per pixel (1..=64).
-        #[arg(long, default_value_t = 16)]
+        /// N: samples per pixel, 1..=65536. The box filter cuts the pixel into N equal-area
+        /// strata in floor(sqrt N) rows (the N = S x S grid when N is a square) and jitters one
+        /// sample in each; the disk filter places N on the antithetic spiral.
+        #[arg(long, default_value_t = 256)]
         spp: u32,
+        /// Render the truth on the mesh after the subdivision pre-pass of this depth (what the
+        /// footprint pipeline draws with --max-subdiv D); 0 (default): the mesh as loaded.
+        #[arg(long, default_value_t = 0)]
+        max_subdiv: u32,
         /// Normal field of the truth: linear, quadratic or analytic (builtin surfaces).
         #[arg(long, default_value = "quadratic")]
         truth: String,
@@ -97,6 +103,9 @@ enum Command {
         /// Write an sRGB PNG.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write statistics (samples per pixel, filter, triangles, CPU seconds) as JSON.
+        #[arg(long)]
+        stats: Option<PathBuf>,
     },
 }
 
@@ -179,6 +188,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Reference {
             scene,
             spp,
+            max_subdiv,
             truth,
             filter,
             radius,
@@ -188,13 +198,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             height,
             exr,
             out,
+            stats,
         } => {
             let path = resolve_scene(&scene)?;
-            for p in [&out, &exr].into_iter().flatten() {
+            for p in [&out, &exr, &stats].into_iter().flatten() {
                 check_writable(p)?;
             }
             let mut o = anisophong::truth::TruthOptions {
-                spp_side: spp,
+                spp,
                 filter: filter.parse()?,
                 normals: truth.parse()?,
                 jitter: !no_jitter,
@@ -206,10 +217,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let s = Scene::load(&path)?;
             let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
-            // The truth sees the scene's own triangles (no subdivision pre-pass).
-            let mut plain = anisophong::ShadingOptions::new(anisophong::Mode::Phong);
-            plain.max_subdiv = 0;
-            let prepared = prepare(&s, &plain, Some(size))?;
+            // The truth sees the scene's own triangles, or those of the subdivision pre-pass
+            // (the footprint pipeline's mesh) with --max-subdiv D.
+            let prepared = anisophong::truth::prepare_mesh(&s, max_subdiv, size)?;
+            o.validate(&prepared)?;
             let start = std::time::Instant::now();
             let img = anisophong::truth::render(&prepared, &o, true)?;
             let frame = anisophong::Frame {
@@ -224,16 +235,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 write_exr(&frame, p)?;
             }
             println!(
-                "{}: truth ({} normals, {} filter, {}x{} spp) {}x{} in {:.2} s",
+                "{}: truth ({} normals, {} filter, {} spp, {} triangles) {}x{} in {:.2} s",
                 path.display(),
                 o.normals,
                 o.filter,
-                spp,
-                spp,
+                o.spp,
+                prepared.triangle_count(),
                 frame.width,
                 frame.height,
                 start.elapsed().as_secs_f64()
             );
+            if let Some(p) = &stats {
+                let json = serde_json::json!({
+                    "scene": path.display().to_string(),
+                    "truth": o,
+                    "samples_per_pixel": o.spp,
+                    "width": frame.width,
+                    "height": frame.height,
+                    "triangles": prepared.triangle_count(),
+                    "subdivision": prepared.subdiv,
+                    "cpu_seconds": start.elapsed().as_secs_f64(),
+                });
+                write_json(&json, p)?;
+            }
         }
         Command::Cpu { image } => {
             let opts = image.shading.options()?;

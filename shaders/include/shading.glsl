@@ -49,8 +49,22 @@ float specaa_shininess(float n, float variance, float sigma2, float kappa) {
     return 2.0 / alpha2 - 2.0;
 }
 
-// P: view-space surface point, N: unit normal, n: shininess.
-vec3 shade_with_shininess(vec3 P, vec3 N, Object o, float n) {
+// The energy the widened lobe keeps. The lobe (N.H)^n of (1) is not normalised: over the
+// hemisphere of half-vectors, with the projected measure the highlight's energy is
+//   int_0^{2 pi} int_0^{pi/2} cos^n(theta) cos(theta) sin(theta) dtheta dphi = 2 pi / (n + 2),
+// so widening n to n' alone would brighten every highlight by (n + 2) / (n' + 2). The
+// normalised distributions the presets come from (GGX in Filament, Godot, Tokuyoshi and
+// Kaplanyan) keep their energy, so the specular term is scaled by the ratio of the
+// normalisations, (n' + 2) / (n + 2) = alpha^2 / alpha'^2, which is 1 where the normal does
+// not vary (n' = n: a flat plane renders exactly as Phong). n >= 0 (the scene loader rejects a
+// negative shininess) keeps n + 2 >= 2, so the ratio has no vanishing denominator.
+float specaa_energy(float n, float n_widened) {
+    return (n_widened + 2.0) / (n + 2.0);
+}
+
+// P: view-space surface point, N: unit normal, n: shininess, ks_scale: a factor on ks (the
+// energy of a widened lobe, specaa_energy; 1 for formula (1) as it stands).
+vec3 shade_with_lobe(vec3 P, vec3 N, Object o, float n, float ks_scale) {
     vec3 V = normalize(-P);
     vec3 color = frame.ambient.rgb * o.ka.rgb;
     for (uint i = 0u; i < frame.counts.x; ++i) {
@@ -61,13 +75,13 @@ vec3 shade_with_shininess(vec3 P, vec3 N, Object o, float n) {
             continue;
         }
         float spec = blinn_phong_specular(N, L, V, n);
-        color += l.intensity.rgb * (o.kd.rgb * ndl + o.ks_shininess.rgb * spec);
+        color += l.intensity.rgb * (o.kd.rgb * ndl + (ks_scale * o.ks_shininess.rgb) * spec);
     }
     return color;
 }
 
 vec3 shade(vec3 P, vec3 N, Object o) {
-    return shade_with_shininess(P, N, o, o.ks_shininess.a);
+    return shade_with_lobe(P, N, o, o.ks_shininess.a, 1.0);
 }
 
 #endif

@@ -212,7 +212,7 @@ shininess = 800.0
     let base = aniso(1, Edge::Hybrid, Footprint::Exact);
     let prepared = anisophong::prepare(&s, &base, Some(size)).unwrap();
     let opts = TruthOptions {
-        spp_side: 64,
+        spp: 64 * 64,
         filter: Filter::Disk,
         normals: TruthNormals::Quadratic,
         jitter: false,

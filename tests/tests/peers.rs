@@ -50,7 +50,7 @@ fn ssaa_8_and_the_cpu_truth_at_the_same_positions_agree() {
         o.max_subdiv = 0;
         let (gpu, _, prepared) = h.render(&s, &o, (48, 48));
         let t = TruthOptions {
-            spp_side: 8,
+            spp: 64,
             filter: Filter::Box,
             normals: if normals == Normals::Linear {
                 TruthNormals::Linear
@@ -113,7 +113,7 @@ shininess = 100.0
 "#,
     );
     let t = TruthOptions {
-        spp_side: 8,
+        spp: 64,
         normals: TruthNormals::Analytic,
         ..Default::default()
     };
@@ -165,7 +165,7 @@ fn truth_is_deterministic_and_the_analytic_normal_is_close_to_the_quadratic_fiel
     plain.max_subdiv = 0;
     let p = anisophong::prepare(&s, &plain, Some((40, 40))).unwrap();
     let a = TruthOptions {
-        spp_side: 4,
+        spp: 16,
         normals: TruthNormals::Analytic,
         ..Default::default()
     };

@@ -43,6 +43,10 @@ pub const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/include/shading.glsl"),
     ),
     (
+        "include/specaa.glsl",
+        include_str!("../../../shaders/include/specaa.glsl"),
+    ),
+    (
         "include/normal_field.glsl",
         include_str!("../../../shaders/include/normal_field.glsl"),
     ),
