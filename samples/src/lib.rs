@@ -1,5 +1,7 @@
 //! Shared set-up of the command line and the samples: finding shipped scenes and the shading
 //! options every command takes.
+pub mod labels;
+
 use std::path::{Path, PathBuf};
 
 use anisophong::{Bary, Edge, EngineError, Footprint, Mode, Normals, Pattern, ShadingOptions};

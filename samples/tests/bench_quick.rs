@@ -18,12 +18,19 @@ fn quick_benchmark_has_a_row_per_method() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     let csv = std::fs::read_to_string(dir.join("out/tradeoff.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap_or("").split(',').collect();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+    };
     let rows: Vec<Vec<&str>> = csv
         .lines()
         .skip(1)
         .map(|l| l.split(',').collect())
         .collect();
-    let methods: Vec<&str> = rows.iter().map(|r| r[2]).collect();
+    let methods: Vec<&str> = rows.iter().map(|r| r[column("method")]).collect();
     for expected in [
         "gouraud",
         "phong linear",
@@ -33,6 +40,7 @@ fn quick_benchmark_has_a_row_per_method() {
         "msaa4 sample shading",
         "specaa tk21",
         "specaa filament",
+        "specaa tk21 quadratic",
         "aniso hybrid K=1",
         "aniso hybrid K=64",
         "aniso clip K=16",
@@ -43,11 +51,17 @@ fn quick_benchmark_has_a_row_per_method() {
             "no row for {expected}: {methods:?}"
         );
     }
-    assert_eq!(rows.len(), 32);
+    assert_eq!(rows.len(), 33);
     for r in &rows {
-        let rmse: f64 = r[16].parse().unwrap();
-        let ms: f64 = r[9].parse().unwrap();
+        assert_eq!(r.len(), header.len(), "{r:?}");
+        let rmse: f64 = r[column("rmse")].parse().unwrap();
+        let ms: f64 = r[column("gpu_ms_median")].parse().unwrap();
         assert!(rmse.is_finite() && rmse >= 0.0 && ms > 0.0, "{r:?}");
+        // Every row names the mesh its truth was rendered on.
+        assert!(
+            ["loaded", "subdivided"].contains(&r[column("truth_mesh")]),
+            "{r:?}"
+        );
     }
     for f in [
         "tradeoff.json",

@@ -1,6 +1,7 @@
 //! Sample: the wavy plane at a grazing angle with a tight highlight, rendered as Phong and as
 //! anisotropic Phong with K = 4, 16 and 64 samples, in one 2 x 2 picture (Phong top left,
-//! then K = 4 top right, K = 16 bottom left, K = 64 bottom right), with the GPU time of each.
+//! then K = 4 top right, K = 16 bottom left, K = 64 bottom right), each panel labelled with
+//! its method and GPU time.
 //!
 //!     cargo run --release -p anisophong-samples --bin grazing -- --out docs/grazing.png --frames 20
 use std::path::PathBuf;
@@ -9,6 +10,7 @@ use anisophong::output::{check_writable, to_rgb8, write_rgb_png};
 use anisophong::{
     prepare, FrameCount, Gpu, GpuDesc, Mode, Normals, Renderer, Scene, ShadingOptions,
 };
+use anisophong_samples::labels::{draw_labels, label};
 use clap::Parser;
 
 #[derive(Parser)]
@@ -42,7 +44,9 @@ fn main() -> anyhow::Result<()> {
         runs.push((format!("aniso K = {k}"), o));
     }
     let (w, h) = (scene.width, scene.height);
-    let mut sheet = image::RgbImage::new(2 * w, 2 * h);
+    let head = 22u32;
+    let mut sheet = image::RgbImage::from_pixel(2 * w, 2 * (h + head), image::Rgb([255, 255, 255]));
+    let mut labels = Vec::new();
     println!(
         "| method | GPU ms (median of {}) | min | max |",
         args.frames
@@ -52,12 +56,19 @@ fn main() -> anyhow::Result<()> {
         let prepared = prepare(&scene, o, None)?;
         let (frame, stats) = renderer.render(&prepared, o, FrameCount(args.frames))?;
         let panel = to_rgb8(&frame);
-        image::imageops::replace(
-            &mut sheet,
-            &panel,
-            (i as u32 % 2 * w) as i64,
-            (i as u32 / 2 * h) as i64,
-        );
+        let (x, y) = (i as u32 % 2 * w, i as u32 / 2 * (h + head));
+        image::imageops::replace(&mut sheet, &panel, x as i64, (y + head) as i64);
+        let ms = stats
+            .gpu_ms
+            .as_ref()
+            .map_or("no timestamps".to_string(), |t| {
+                format!("{:.2} GPU ms", t.median_ms)
+            });
+        labels.push(label(
+            format!("{name}: {ms} on {}", stats.device),
+            (x + 4, y + 4),
+            13.0,
+        ));
         match stats.gpu_ms {
             Some(t) => println!(
                 "| {name} | {:.2} | {:.2} | {:.2} |",
@@ -72,6 +83,8 @@ fn main() -> anyhow::Result<()> {
             );
         }
     }
+    anisophong_samples::labels::register_font()?;
+    draw_labels(&mut sheet, &labels)?;
     write_rgb_png(&sheet, &args.out)?;
     eprintln!("wrote {}", args.out.display());
     Ok(())

@@ -1,20 +1,24 @@
 //! The speed/accuracy benchmark (`make bench`, `make bench-quick`): for each scene, every
 //! method and sample count, the error against the ground truth (the analytic normal where the
-//! scene has one, the quadratic field otherwise; 16 x 16 jittered samples over the pixel
-//! square), the GPU time (median of timed frames after warm-up, timestamps), fragment
-//! invocations and shading evaluations per covered pixel, and temporal stability. Writes
-//! CSV, JSON, a plot, contact sheets and the tables of BENCHMARKS.md.
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+//! scene has one, the quadratic field otherwise; 256 jittered samples per pixel over the pixel
+//! square, rendered on the mesh the method draws: as loaded, or after the subdivision
+//! pre-pass for the footprint pipeline), the GPU time (median of timed frames after warm-up,
+//! timestamps), fragment invocations and shading evaluations per covered pixel, and temporal
+//! stability. Writes CSV, JSON, plots, labelled contact sheets and flicker strips, and the
+//! tables of BENCHMARKS.md.
+mod methods;
+mod pictures;
+mod tables;
 
-use anisophong::metrics::{compare, error_map, Metrics};
-use anisophong::output::{to_rgb8, write_json, write_rgb_png};
+use std::path::PathBuf;
+
+use anisophong::metrics::{compare, Metrics};
+use anisophong::output::{to_rgb8, write_json};
 use anisophong::truth::{self, Filter, TruthNormals, TruthOptions};
-use anisophong::{
-    prepare, Edge, Frame, FrameCount, Gpu, GpuDesc, Mode, Normals, Renderer, Scene, ShadingOptions,
-};
+use anisophong::{Frame, FrameCount, Gpu, GpuDesc, Mode, Renderer, Scene};
 use clap::Parser;
-use plotters::prelude::*;
+use methods::Method;
+use pictures::Panel;
 use serde::Serialize;
 
 #[derive(Parser)]
@@ -36,110 +40,49 @@ struct Args {
     device: Option<String>,
 }
 
-struct SceneSpec {
-    name: &'static str,
-    size: (u32, u32),
+pub struct SceneSpec {
+    pub name: &'static str,
+    pub size: (u32, u32),
     /// Temporal stability is measured on these (it renders 32 frames of every method).
     temporal: bool,
 }
 
-#[derive(Clone)]
-struct Method {
-    /// One curve per family in the plot.
-    family: String,
-    label: String,
-    /// Samples or factor along the family's curve.
-    param: u32,
-    opts: ShadingOptions,
-}
-
-fn methods() -> Vec<Method> {
-    let m = |family: &str, label: String, param: u32, opts: ShadingOptions| Method {
-        family: family.into(),
-        label,
-        param,
-        opts,
-    };
-    let mut v = vec![m(
-        "gouraud",
-        "gouraud".into(),
-        1,
-        ShadingOptions::new(Mode::Gouraud),
-    )];
-    v.push(m(
-        "phong-linear",
-        "phong linear".into(),
-        1,
-        ShadingOptions::new(Mode::Phong),
-    ));
-    let mut pq = ShadingOptions::new(Mode::Phong);
-    pq.normals = Normals::Quadratic;
-    v.push(m("phong-quadratic", "phong quadratic".into(), 1, pq));
-    for s in [2, 3, 4, 6, 8] {
-        let mut o = ShadingOptions::new(Mode::Ssaa);
-        o.samples = s;
-        o.normals = Normals::Quadratic;
-        v.push(m("ssaa", format!("ssaa {s}x{s} (quadratic)"), s * s, o));
-    }
-    v.push(m(
-        "msaa4",
-        "msaa4 sample shading".into(),
-        4,
-        ShadingOptions::new(Mode::Msaa4),
-    ));
-    for preset in ["tk21", "filament"] {
-        let mut o = ShadingOptions::new(Mode::Specaa);
-        (o.specaa_sigma2, o.specaa_kappa) =
-            anisophong::options::specaa_preset(preset).unwrap_or((0.0, 0.0));
-        v.push(m(
-            &format!("specaa-{preset}"),
-            format!("specaa {preset}"),
-            1,
-            o,
-        ));
-    }
-    for edge in [Edge::Hybrid, Edge::Clip, Edge::Enlarged] {
-        for k in [1, 2, 4, 8, 16, 32, 64] {
-            let mut o = ShadingOptions::new(Mode::Aniso);
-            o.samples = k;
-            o.edge = edge;
-            v.push(m(
-                &format!("aniso-{edge}"),
-                format!("aniso {edge} K={k}"),
-                k,
-                o,
-            ));
-        }
-    }
-    v
-}
-
 #[derive(Serialize, Clone)]
-struct Row {
-    scene: String,
-    family: String,
-    method: String,
-    param: u32,
-    truth: String,
-    filter: String,
-    width: u32,
-    height: u32,
-    triangles: usize,
-    gpu_ms_median: f64,
-    gpu_ms_min: f64,
-    gpu_ms_max: f64,
-    frames: usize,
-    fragment_invocations_per_covered_pixel: f64,
-    shading_evaluations_per_covered_pixel: f64,
+pub struct Row {
+    pub scene: String,
+    pub family: String,
+    /// The option within the family (one marker in the plots).
+    pub option: String,
+    pub method: String,
+    pub param: u32,
+    pub truth: String,
+    pub filter: String,
+    /// The mesh the truth was rendered on: the method's own, "loaded" (as loaded) or
+    /// "subdivided" (after the subdivision pre-pass, for the footprint pipeline).
+    pub truth_mesh: String,
+    pub width: u32,
+    pub height: u32,
+    pub triangles: usize,
+    pub gpu_ms_median: f64,
+    pub gpu_ms_min: f64,
+    pub gpu_ms_max: f64,
+    pub frames: usize,
+    pub fragment_invocations_per_covered_pixel: f64,
+    pub shading_evaluations_per_covered_pixel: f64,
     #[serde(flatten)]
-    metrics: Metrics,
-    flip_mean: f64,
+    pub metrics: Metrics,
+    pub flip_mean: f64,
     /// RMSE against the same truth with the disk pixel filter (aniso's footprint), whole
     /// image and away from silhouettes: how much of the error is the choice of filter.
-    disk_rmse: f64,
-    disk_interior_rmse: f64,
+    pub disk_rmse: f64,
+    pub disk_interior_rmse: f64,
+    /// RMSE and interior RMSE against the truth on the mesh as loaded, for the methods that
+    /// draw the subdivided mesh (equal to the above for the others): how much of the error is
+    /// the change of surface by subdivision.
+    pub loaded_rmse: f64,
+    pub loaded_interior_rmse: f64,
     /// Mean excess frame-to-frame change over the truth's, for temporal scenes.
-    excess_flicker: Option<f64>,
+    pub excess_flicker: Option<f64>,
 }
 
 fn flip_mean(image: &Frame, truth: &Frame) -> f64 {
@@ -192,6 +135,31 @@ fn mean_abs_change(a: &Frame, b: &Frame) -> Vec<f64> {
         .collect()
 }
 
+/// The truths of one scene: on the mesh as loaded, and on the subdivided mesh where the
+/// pre-pass changes it (`None`: it does not, and the loaded truth serves every method).
+struct Truths {
+    loaded: Frame,
+    loaded_disk: Frame,
+    subdivided: Option<(Frame, Frame)>,
+}
+
+impl Truths {
+    /// The truth (box, disk) on the mesh the method draws, and that mesh's name.
+    fn of(&self, m: &Method) -> (&Frame, &Frame, &'static str) {
+        match (&self.subdivided, m.opts.subdivides()) {
+            (Some((b, d)), true) => (b, d, "subdivided"),
+            _ => (&self.loaded, &self.loaded_disk, "loaded"),
+        }
+    }
+}
+
+/// The subdivision depth the footprint pipeline runs with (ShadingOptions' default).
+fn pipeline_subdiv(all: &[Method]) -> u32 {
+    all.iter()
+        .find(|m| m.opts.subdivides())
+        .map_or(0, |m| m.opts.max_subdiv)
+}
+
 fn main() -> anyhow::Result<()> {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let args = Args::parse();
@@ -203,6 +171,7 @@ fn main() -> anyhow::Result<()> {
         })
     });
     std::fs::create_dir_all(&out_dir)?;
+    anisophong_samples::labels::register_font()?;
     let scenes: Vec<SceneSpec> = if args.quick {
         vec![SceneSpec {
             name: "far-sphere",
@@ -234,16 +203,17 @@ fn main() -> anyhow::Result<()> {
         ]
     };
     let frames = if args.quick { 2 } else { 20 };
-    let spp = if args.quick { 4 } else { 16 };
+    let spp = if args.quick { 16 } else { 256 };
     let temporal_frames = if args.quick { 2 } else { 32 };
-    let temporal_spp = if args.quick { 2 } else { 8 };
+    let temporal_spp = if args.quick { 4 } else { 64 };
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
         device: args.device.clone(),
     })?);
     let device = renderer.gpu().name.clone();
     let driver = renderer.gpu().driver.clone();
-    let all = methods();
+    let all = methods::all();
+    let subdiv = pipeline_subdiv(&all);
     let mut rows: Vec<Row> = Vec::new();
     let started = std::time::Instant::now();
 
@@ -251,7 +221,7 @@ fn main() -> anyhow::Result<()> {
         let scene = Scene::load(&anisophong_samples::resolve_scene(spec.name)?)?;
         let analytic = scene.objects.iter().all(|o| o.mesh.has_surface());
         let topts = TruthOptions {
-            spp_side: spp,
+            spp,
             filter: Filter::Box,
             normals: if analytic {
                 TruthNormals::Analytic
@@ -260,39 +230,60 @@ fn main() -> anyhow::Result<()> {
             },
             ..Default::default()
         };
-        let mut plain = ShadingOptions::new(Mode::Phong);
-        plain.max_subdiv = 0;
-        let truth_scene = prepare(&scene, &plain, Some(spec.size))?;
-        let (truth, from_cache) = truth::cached(&truth_scene, &topts, &args.cache, true)?;
         let dopts = TruthOptions {
             filter: Filter::Disk,
             ..topts.clone()
         };
-        let (disk_truth, _) = truth::cached(&truth_scene, &dopts, &args.cache, true)?;
+        let render_truths = |depth: u32| -> anyhow::Result<(Frame, Frame, usize, bool)> {
+            let p = truth::prepare_mesh(&scene, depth, spec.size)?;
+            let (b, cached) = truth::cached(&p, &topts, &args.cache, true)?;
+            let (d, _) = truth::cached(&p, &dopts, &args.cache, true)?;
+            Ok((b, d, p.triangle_count(), cached))
+        };
+        let (loaded, loaded_disk, loaded_tris, from_cache) = render_truths(0)?;
+        let subdivided_tris = truth::prepare_mesh(&scene, subdiv, spec.size)?.triangle_count();
+        let subdivided = if subdivided_tris != loaded_tris {
+            let (b, d, _, _) = render_truths(subdiv)?;
+            Some((b, d))
+        } else {
+            None
+        };
         eprintln!(
-            "{}: truth {} ({}x{} spp, box){}",
+            "{}: truth {} ({spp} spp, box) on {loaded_tris} triangles{}{}",
             spec.name,
             topts.normals,
-            spp,
-            spp,
-            if from_cache { " from cache" } else { "" }
+            if subdivided.is_some() {
+                format!(" and on the {subdivided_tris} of the subdivided mesh")
+            } else {
+                " (subdivision changes nothing)".to_string()
+            },
+            if from_cache { ", from cache" } else { "" }
         );
+        let truths = Truths {
+            loaded,
+            loaded_disk,
+            subdivided,
+        };
 
-        let mut images: Vec<(String, Frame)> = Vec::new();
+        let mut images: Vec<Frame> = Vec::new();
         for m in &all {
-            let prepared = prepare(&scene, &m.opts, Some(spec.size))?;
+            let prepared = anisophong::prepare(&scene, &m.opts, Some(spec.size))?;
             let (frame, stats) = renderer.render(&prepared, &m.opts, FrameCount(frames))?;
-            let metrics = compare(&frame, &truth);
-            let disk = compare(&frame, &disk_truth);
+            let (truth, disk_truth, truth_mesh) = truths.of(m);
+            let metrics = compare(&frame, truth);
+            let disk = compare(&frame, disk_truth);
+            let vs_loaded = compare(&frame, &truths.loaded);
             let t = stats.gpu_ms.clone();
             let invocations = stats.pipeline.map_or(0, |p| p.fragment_shader_invocations);
             rows.push(Row {
                 scene: spec.name.into(),
-                family: m.family.clone(),
+                family: m.family.name().into(),
+                option: m.option.clone(),
                 method: m.label.clone(),
                 param: m.param,
                 truth: topts.normals.to_string(),
                 filter: topts.filter.to_string(),
+                truth_mesh: truth_mesh.into(),
                 width: spec.size.0,
                 height: spec.size.1,
                 triangles: stats.triangles,
@@ -309,23 +300,52 @@ fn main() -> anyhow::Result<()> {
                     metrics.covered_pixels,
                 ),
                 metrics,
-                flip_mean: flip_mean(&frame, &truth),
+                flip_mean: flip_mean(&frame, truth),
                 disk_rmse: disk.rmse,
                 disk_interior_rmse: disk.interior_rmse,
+                loaded_rmse: vs_loaded.rmse,
+                loaded_interior_rmse: vs_loaded.interior_rmse,
                 excess_flicker: None,
             });
-            images.push((m.label.clone(), frame));
+            images.push(frame);
             eprintln!(
-                "  {:<28} {:>9.3} ms  rmse {:.5}",
+                "  {:<28} {:>9.3} ms  rmse {:.5} ({} mesh truth)",
                 m.label,
                 rows.last().map_or(0.0, |r| r.gpu_ms_median),
-                metrics.rmse
+                metrics.rmse,
+                truth_mesh
             );
         }
-        contact_sheet(
+        let scene_rows = &rows[rows.len() - all.len()..];
+        let panels: Vec<(Panel<'_>, &Frame)> = all
+            .iter()
+            .zip(&images)
+            .zip(scene_rows)
+            .map(|((m, f), r)| {
+                (
+                    Panel {
+                        title: m.label.clone(),
+                        detail: format!(
+                            "{} ms, RMSE {:.4}{}",
+                            pictures::plain_ms(r.gpu_ms_median),
+                            r.metrics.rmse,
+                            if r.truth_mesh == "subdivided" {
+                                " (subdiv. truth)"
+                            } else {
+                                ""
+                            }
+                        ),
+                        frame: f,
+                    },
+                    truths.of(m).0,
+                )
+            })
+            .collect();
+        pictures::contact_sheet(
             &out_dir.join(format!("contact-{}.png", spec.name)),
-            &truth,
-            &images,
+            &format!("truth: {}, {spp} spp", topts.normals),
+            &truths.loaded,
+            &panels,
         )?;
 
         if spec.temporal {
@@ -335,24 +355,26 @@ fn main() -> anyhow::Result<()> {
                 .map(|t| slid(&scene, t, tsize.1))
                 .collect();
             let tt = TruthOptions {
-                spp_side: temporal_spp,
+                spp: temporal_spp,
                 ..topts.clone()
             };
+            // The slide's truth on the loaded mesh (on the shipped temporal scenes the
+            // subdivision pre-pass changes nothing: the log line above says so).
             let mut truth_frames = Vec::new();
             for s in &ts {
-                let p = prepare(s, &plain, Some(tsize))?;
+                let p = truth::prepare_mesh(s, 0, tsize)?;
                 truth_frames.push(truth::cached(&p, &tt, &args.cache, false)?.0);
             }
             let mut strip_rows: Vec<(String, Vec<Frame>)> =
-                vec![("truth".into(), truth_frames.clone())];
+                vec![(format!("truth ({temporal_spp} spp)"), truth_frames.clone())];
             let start_row = rows.len() - all.len();
             for (mi, m) in all.iter().enumerate() {
-                if !TEMPORAL.contains(&m.label.as_str()) {
+                if !m.temporal {
                     continue;
                 }
                 let mut fr = Vec::new();
                 for s in &ts {
-                    let p = prepare(s, &m.opts, Some(tsize))?;
+                    let p = anisophong::prepare(s, &m.opts, Some(tsize))?;
                     fr.push(renderer.render(&p, &m.opts, FrameCount(1))?.0);
                 }
                 let mut excess = 0.0;
@@ -367,40 +389,40 @@ fn main() -> anyhow::Result<()> {
                         }
                     }
                 }
-                rows[start_row + mi].excess_flicker = Some(excess / count.max(1) as f64);
-                if [
-                    "phong quadratic",
-                    "ssaa 4x4 (quadratic)",
-                    "specaa tk21",
-                    "aniso hybrid K=16",
-                    "aniso hybrid K=64",
-                ]
-                .contains(&m.label.as_str())
-                {
-                    strip_rows.push((m.label.clone(), fr));
+                let row = &mut rows[start_row + mi];
+                row.excess_flicker = Some(excess / count.max(1) as f64);
+                if m.strip {
+                    strip_rows.push((
+                        format!(
+                            "{}\n{} ms, flicker {:.4}",
+                            m.label,
+                            pictures::plain_ms(row.gpu_ms_median),
+                            excess / count.max(1) as f64
+                        ),
+                        fr,
+                    ));
                 }
             }
-            flicker_strip(
+            pictures::flicker_strip(
                 &out_dir.join(format!("flicker-{}.png", spec.name)),
                 &strip_rows,
             )?;
         }
     }
 
-    write_csv(&out_dir.join("tradeoff.csv"), &rows)?;
+    tables::write_csv(&out_dir.join("tradeoff.csv"), &rows)?;
     write_json(
         &serde_json::json!({ "device": device, "driver": driver, "frames": frames, "truth_spp": spp, "rows": rows }),
         &out_dir.join("tradeoff.json"),
     )?;
-    register_font()?;
-    plot(
+    pictures::plot(
         &out_dir.join("tradeoff.png"),
         &rows,
         &scenes,
         &device,
         ("RMSE", |r| r.metrics.rmse),
     )?;
-    plot(
+    pictures::plot(
         &out_dir.join("tradeoff-interior.png"),
         &rows,
         &scenes,
@@ -409,9 +431,9 @@ fn main() -> anyhow::Result<()> {
     )?;
     if !args.quick {
         let command = "make bench";
-        update_benchmarks(
+        tables::update_benchmarks(
             &args.benchmarks,
-            &tables(&rows, &scenes, &device, &driver, frames, spp, command),
+            &tables::tables(&rows, &scenes, &device, &driver, frames, spp, command),
         )?;
     }
     eprintln!(
@@ -429,339 +451,5 @@ fn main() -> anyhow::Result<()> {
             counts.errors()
         );
     }
-    Ok(())
-}
-
-fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
-    let mut s = String::from(
-        "scene,family,method,param,truth,filter,width,height,triangles,gpu_ms_median,gpu_ms_min,gpu_ms_max,frames,\
-         fragment_invocations_per_covered_pixel,shading_evaluations_per_covered_pixel,covered_pixels,rmse,psnr_db,\
-         mean_abs,max_abs,p999,silhouette_rmse,interior_rmse,flip_mean,disk_rmse,disk_interior_rmse,excess_flicker\n",
-    );
-    for r in rows {
-        let m = &r.metrics;
-        writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.3},{:.3},{},{:.6},{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.6},{:.6},{}",
-            r.scene, r.family, r.method, r.param, r.truth, r.filter, r.width, r.height, r.triangles, r.gpu_ms_median,
-            r.gpu_ms_min, r.gpu_ms_max, r.frames, r.fragment_invocations_per_covered_pixel,
-            r.shading_evaluations_per_covered_pixel, m.covered_pixels, m.rmse, m.psnr_db, m.mean_abs, m.max_abs,
-            m.p999, m.silhouette_rmse, m.interior_rmse, r.flip_mean, r.disk_rmse, r.disk_interior_rmse, r.excess_flicker.map_or(String::new(), |f| format!("{f:.6}"))
-        )?;
-    }
-    anisophong::output::write_atomic(path, |tmp| {
-        std::fs::write(tmp, &s).map_err(|e| anisophong::EngineError::io(path, e))
-    })?;
-    Ok(())
-}
-
-/// Truth, then per method its image above its error map, in a grid.
-fn contact_sheet(path: &Path, truth: &Frame, images: &[(String, Frame)]) -> anyhow::Result<()> {
-    let (w, h) = (truth.width, truth.height);
-    let cols = 8u32;
-    let n = images.len() as u32 + 1;
-    let rows = n.div_ceil(cols);
-    let mut sheet = image::RgbImage::new(cols * w, rows * 2 * h);
-    let scale = images
-        .iter()
-        .map(|(_, f)| compare(f, truth).p999)
-        .fold(1e-4, f64::max);
-    image::imageops::replace(&mut sheet, &to_rgb8(truth), 0, 0);
-    for (i, (_, f)) in images.iter().enumerate() {
-        let k = i as u32 + 1;
-        let (x, y) = ((k % cols) * w, (k / cols) * 2 * h);
-        image::imageops::replace(&mut sheet, &to_rgb8(f), x as i64, y as i64);
-        image::imageops::replace(
-            &mut sheet,
-            &error_map(f, truth, scale),
-            x as i64,
-            (y + h) as i64,
-        );
-    }
-    write_rgb_png(&sheet, path)?;
-    Ok(())
-}
-
-/// One row per method, eight consecutive frames of the camera slide, cropped to the middle.
-fn flicker_strip(path: &Path, rows: &[(String, Vec<Frame>)]) -> anyhow::Result<()> {
-    let Some((_, first)) = rows.first() else {
-        return Ok(());
-    };
-    let (w, h) = (first[0].width, first[0].height);
-    let (cw, ch) = ((w / 2).max(1), (h / 2).max(1));
-    let (cx, cy) = ((w - cw) / 2, (h - ch) / 2);
-    let n = first.len().min(8) as u32;
-    let mut sheet = image::RgbImage::new(n * cw, rows.len() as u32 * ch);
-    for (r, (_, frames)) in rows.iter().enumerate() {
-        for (t, f) in frames.iter().take(n as usize).enumerate() {
-            let crop = image::imageops::crop_imm(&to_rgb8(f), cx, cy, cw, ch).to_image();
-            image::imageops::replace(
-                &mut sheet,
-                &crop,
-                (t as u32 * cw) as i64,
-                (r as u32 * ch) as i64,
-            );
-        }
-    }
-    write_rgb_png(&sheet, path)?;
-    Ok(())
-}
-
-/// Points not dominated in (GPU ms, error) within one scene.
-fn pareto(rows: &[&Row], value: fn(&Row) -> f64) -> Vec<usize> {
-    (0..rows.len())
-        .filter(|&i| {
-            let (t, e) = (rows[i].gpu_ms_median, value(rows[i]));
-            !rows.iter().any(|o| {
-                (o.gpu_ms_median <= t && value(o) < e) || (o.gpu_ms_median < t && value(o) <= e)
-            })
-        })
-        .collect()
-}
-
-/// The methods whose temporal stability is measured.
-const TEMPORAL: &[&str] = &[
-    "gouraud",
-    "phong linear",
-    "phong quadratic",
-    "ssaa 2x2 (quadratic)",
-    "ssaa 4x4 (quadratic)",
-    "msaa4 sample shading",
-    "specaa tk21",
-    "aniso hybrid K=4",
-    "aniso hybrid K=16",
-    "aniso hybrid K=64",
-    "aniso clip K=16",
-];
-
-const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
-
-fn register_font() -> anyhow::Result<()> {
-    let bytes = std::fs::read(FONT).map_err(|e| {
-        anyhow::anyhow!(
-            "{FONT}: cannot read the plot font ({e}); install fonts-dejavu-core (make deps)"
-        )
-    })?;
-    plotters::style::register_font(
-        "sans-serif",
-        FontStyle::Normal,
-        Box::leak(bytes.into_boxed_slice()),
-    )
-    .map_err(|_| anyhow::anyhow!("{FONT}: not a usable font"))
-}
-
-/// Error (by `metric`) against GPU ms, log-log, one curve per family, Pareto front marked.
-fn plot(
-    path: &Path,
-    rows: &[Row],
-    scenes: &[SceneSpec],
-    device: &str,
-    metric: Metric,
-) -> anyhow::Result<()> {
-    let (metric_name, value) = metric;
-    let cols = if scenes.len() > 1 { 2 } else { 1 };
-    let grid_rows = scenes.len().div_ceil(cols);
-    let (pw, ph) = (700 * cols as u32, 520 * grid_rows as u32);
-    let mut buffer = vec![0u8; (pw * ph * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buffer, (pw, ph)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let areas = root.split_evenly((grid_rows, cols));
-        // Families in order of first appearance.
-        let mut families: Vec<&str> = Vec::new();
-        for r in rows {
-            if !families.contains(&r.family.as_str()) {
-                families.push(&r.family);
-            }
-        }
-        for (spec, area) in scenes.iter().zip(areas.iter()) {
-            let sr: Vec<&Row> = rows
-                .iter()
-                .filter(|r| r.scene == spec.name && r.gpu_ms_median > 0.0 && value(r) > 0.0)
-                .collect();
-            if sr.is_empty() {
-                continue;
-            }
-            let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, 0.0f64, f64::MAX, 0.0f64);
-            for r in &sr {
-                x0 = x0.min(r.gpu_ms_median);
-                x1 = x1.max(r.gpu_ms_median);
-                y0 = y0.min(value(r));
-                y1 = y1.max(value(r));
-            }
-            let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!(
-                        "{} ({}x{}) on {}",
-                        spec.name, spec.size.0, spec.size.1, device
-                    ),
-                    ("sans-serif", 16),
-                )
-                .margin(10)
-                .x_label_area_size(35)
-                .y_label_area_size(60)
-                .build_cartesian_2d(
-                    (x0 * 0.8..x1 * 1.25).log_scale(),
-                    (y0 * 0.8..y1 * 1.25).log_scale(),
-                )?;
-            chart
-                .configure_mesh()
-                .x_desc("GPU ms (median)")
-                .y_desc(format!("{metric_name} vs {} truth", sr[0].truth))
-                .label_style(("sans-serif", 12))
-                .x_label_formatter(&|v| format!("{v:.3}"))
-                .y_label_formatter(&|v| format!("{v:.0e}"))
-                .draw()?;
-            for (fi, fam) in families.iter().enumerate() {
-                let pts: Vec<(f64, f64)> = sr
-                    .iter()
-                    .filter(|r| &r.family == fam)
-                    .map(|r| (r.gpu_ms_median, value(r)))
-                    .collect();
-                if pts.is_empty() {
-                    continue;
-                }
-                let color = Palette99::pick(fi).to_rgba();
-                chart
-                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?
-                    .label(fam.to_string())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
-                    });
-                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
-            }
-            let front = pareto(&sr, value);
-            let mut fp: Vec<(f64, f64)> = front
-                .iter()
-                .map(|&i| (sr[i].gpu_ms_median, value(sr[i])))
-                .collect();
-            fp.sort_by(|a, b| a.0.total_cmp(&b.0));
-            chart
-                .draw_series(LineSeries::new(fp.clone(), BLACK.stroke_width(1)))?
-                .label("Pareto front")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
-            chart.draw_series(fp.iter().map(|&p| Circle::new(p, 6, BLACK.stroke_width(1))))?;
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font(("sans-serif", 11))
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
-        }
-        root.present()?;
-    }
-    let img = image::RgbImage::from_raw(pw, ph, buffer)
-        .ok_or_else(|| anyhow::anyhow!("plot buffer size"))?;
-    write_rgb_png(&img, path)?;
-    Ok(())
-}
-
-/// A named error measure of a row.
-type Metric = (&'static str, fn(&Row) -> f64);
-
-fn tables(
-    rows: &[Row],
-    scenes: &[SceneSpec],
-    device: &str,
-    driver: &str,
-    frames: usize,
-    spp: u32,
-    command: &str,
-) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "Generated by `{command}` on {device} ({driver}). GPU ms: median of {frames} timed frames after one warm-up");
-    let _ = writeln!(s, "frame (timestamps around the draw and, for ssaa, the downsample). Error: against a CPU f64 truth with");
-    let _ = writeln!(s, "{spp} x {spp} jittered samples per pixel over the pixel square (box filter); the analytic surface normal where");
-    let _ = writeln!(s, "every mesh of the scene has one, the quadratic field (2) otherwise. Evaluations: shading evaluations per");
-    let _ = writeln!(s, "covered pixel (for aniso an upper bound, K per fragment). Flicker: mean excess frame-to-frame change over");
-    let _ = writeln!(s, "the truth's along a 32-frame camera slide upwards in quarter-pixel steps, at half the size, for a subset. Full data: `docs/tradeoff.csv`; plot: `docs/tradeoff.png`.\n");
-    for spec in scenes {
-        let sr: Vec<&Row> = rows.iter().filter(|r| r.scene == spec.name).collect();
-        let Some(first) = sr.first() else { continue };
-        let _ = writeln!(
-            s,
-            "### {} ({}x{}, {} triangles rendered by phong, truth: {})\n",
-            spec.name,
-            spec.size.0,
-            spec.size.1,
-            sr.iter()
-                .find(|r| r.family == "phong-linear")
-                .map_or(first.triangles, |r| r.triangles),
-            first.truth
-        );
-        // Which method reaches a given error fastest, for the whole image and for the interior.
-        let metrics: [Metric; 3] = [
-            ("RMSE", |r| r.metrics.rmse),
-            ("interior RMSE", |r| r.metrics.interior_rmse),
-            ("interior RMSE against the disk-filter truth", |r| {
-                r.disk_interior_rmse
-            }),
-        ];
-        for (name, value) in metrics {
-            let phong = sr
-                .iter()
-                .find(|r| r.family == "phong-quadratic")
-                .map_or(value(first), |r| value(r));
-            let _ = writeln!(s, "Fastest method to reach a given {name} (relative to Phong with the quadratic field, {phong:.5}):\n");
-            let _ = writeln!(
-                s,
-                "| target | fastest method | GPU ms | its error | fastest aniso | GPU ms |"
-            );
-            let _ = writeln!(s, "|---|---|---|---|---|---|");
-            for frac in [1.0, 0.75, 0.5, 0.25] {
-                let target = phong * frac;
-                let fastest = |aniso: bool| {
-                    sr.iter()
-                        .filter(|r| value(r) <= target && (!aniso || r.family.starts_with("aniso")))
-                        .min_by(|a, b| a.gpu_ms_median.total_cmp(&b.gpu_ms_median))
-                };
-                let (best, best_aniso) = (fastest(false), fastest(true));
-                let cell = |r: Option<&&Row>| {
-                    r.map_or("none reaches it | -".to_string(), |r| {
-                        format!("{} | {:.2}", r.method, r.gpu_ms_median)
-                    })
-                };
-                let _ = writeln!(
-                    s,
-                    "| {:.0}% ({target:.5}) | {} | {} | {} |",
-                    frac * 100.0,
-                    cell(best),
-                    best.map_or("-".into(), |r| format!("{:.5}", value(r))),
-                    cell(best_aniso)
-                );
-            }
-            let _ = writeln!(s);
-        }
-        let _ = writeln!(s, "| method | GPU ms | RMSE | PSNR dB | p99.9 | silhouette RMSE | interior RMSE | FLIP | interior RMSE, disk truth | evaluations/px | flicker |");
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
-        for r in &sr {
-            let m = &r.metrics;
-            let _ = writeln!(
-                s,
-                "| {} | {:.2} | {:.5} | {:.1} | {:.4} | {:.4} | {:.5} | {:.4} | {:.5} | {:.1} | {} |",
-                r.method, r.gpu_ms_median, m.rmse, m.psnr_db, m.p999, m.silhouette_rmse, m.interior_rmse, r.flip_mean, r.disk_interior_rmse,
-                r.shading_evaluations_per_covered_pixel, r.excess_flicker.map_or("-".into(), |f| format!("{f:.5}"))
-            );
-        }
-        let _ = writeln!(s);
-    }
-    s
-}
-
-const BEGIN: &str =
-    "<!-- bench:begin (generated by `make bench`; edits between the markers are overwritten) -->";
-const END: &str = "<!-- bench:end -->";
-
-fn update_benchmarks(path: &Path, body: &str) -> anyhow::Result<()> {
-    let old = std::fs::read_to_string(path).unwrap_or_default();
-    let block = format!("{BEGIN}\n{body}{END}");
-    let new = match (old.find("<!-- bench:begin"), old.find(END)) {
-        (Some(a), Some(b)) if b > a => format!("{}{}{}", &old[..a], block, &old[b + END.len()..]),
-        _ => format!("{}\n## Speed against accuracy\n\n{block}\n", old.trim_end()),
-    };
-    anisophong::output::write_atomic(path, |tmp| {
-        std::fs::write(tmp, new).map_err(|e| anisophong::EngineError::io(path, e))
-    })?;
     Ok(())
 }

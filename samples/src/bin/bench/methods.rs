@@ -1,0 +1,176 @@
+//! The methods the benchmark measures, as typed values: a family (one colour in the plots), an
+//! option within it (one marker), the parameter along its curve, and what else is drawn of it.
+use anisophong::{Edge, Mode, Normals, ShadingOptions};
+
+/// A method family: one colour in every plot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Family {
+    Gouraud,
+    Phong,
+    Ssaa,
+    SampleShading,
+    Specaa,
+    Aniso,
+}
+
+impl Family {
+    pub const ALL: [Family; 6] = [
+        Family::Gouraud,
+        Family::Phong,
+        Family::Ssaa,
+        Family::SampleShading,
+        Family::Specaa,
+        Family::Aniso,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Gouraud => "gouraud",
+            Family::Phong => "phong",
+            Family::Ssaa => "ssaa",
+            Family::SampleShading => "msaa4 sample shading",
+            Family::Specaa => "specaa",
+            Family::Aniso => "aniso",
+        }
+    }
+
+    /// Colours chosen far apart (Okabe-Ito, colour-blind safe), one per family.
+    pub fn rgb(self) -> (u8, u8, u8) {
+        match self {
+            Family::Gouraud => (120, 120, 120),
+            Family::Phong => (0, 114, 178),
+            Family::Ssaa => (0, 158, 115),
+            Family::SampleShading => (204, 121, 167),
+            Family::Specaa => (230, 159, 0),
+            Family::Aniso => (213, 94, 0),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Method {
+    pub family: Family,
+    /// The option within the family ("linear", "hybrid", "tk21 quadratic"): one marker each.
+    pub option: String,
+    /// Unique row label: the family, option and parameter.
+    pub label: String,
+    /// Samples (aniso K, ssaa s x s) along the family's curve.
+    pub param: u32,
+    pub opts: ShadingOptions,
+    /// Its temporal stability is measured (a 32-frame camera slide).
+    pub temporal: bool,
+    /// It gets a row in the flicker strips.
+    pub strip: bool,
+}
+
+fn method(family: Family, option: &str, label: String, param: u32, opts: ShadingOptions) -> Method {
+    Method {
+        family,
+        option: option.into(),
+        label,
+        param,
+        opts,
+        temporal: false,
+        strip: false,
+    }
+}
+
+impl Method {
+    fn temporal(mut self, strip: bool) -> Method {
+        self.temporal = true;
+        self.strip = strip;
+        self
+    }
+}
+
+/// Every method of the benchmark, in table order.
+pub fn all() -> Vec<Method> {
+    let mut v = vec![method(
+        Family::Gouraud,
+        "",
+        "gouraud".into(),
+        1,
+        ShadingOptions::new(Mode::Gouraud),
+    )
+    .temporal(false)];
+    for normals in [Normals::Linear, Normals::Quadratic] {
+        let mut o = ShadingOptions::new(Mode::Phong);
+        o.normals = normals;
+        let m = method(
+            Family::Phong,
+            &normals.to_string(),
+            format!("phong {normals}"),
+            1,
+            o,
+        );
+        v.push(m.temporal(normals == Normals::Quadratic));
+    }
+    for s in [2, 3, 4, 6, 8] {
+        let mut o = ShadingOptions::new(Mode::Ssaa);
+        o.samples = s;
+        o.normals = Normals::Quadratic;
+        let m = method(
+            Family::Ssaa,
+            "quadratic",
+            format!("ssaa {s}x{s} (quadratic)"),
+            s * s,
+            o,
+        );
+        v.push(match s {
+            2 => m.temporal(false),
+            4 => m.temporal(true),
+            _ => m,
+        });
+    }
+    v.push(
+        method(
+            Family::SampleShading,
+            "",
+            "msaa4 sample shading".into(),
+            4,
+            ShadingOptions::new(Mode::Msaa4),
+        )
+        .temporal(false),
+    );
+    for (preset, normals) in [
+        ("tk21", Normals::Linear),
+        ("tk21", Normals::Quadratic),
+        ("filament", Normals::Linear),
+    ] {
+        let mut o = ShadingOptions::new(Mode::Specaa);
+        (o.specaa_sigma2, o.specaa_kappa) =
+            anisophong::options::specaa_preset(preset).unwrap_or((0.0, 0.0));
+        o.normals = normals;
+        let label = if normals == Normals::Linear {
+            format!("specaa {preset}")
+        } else {
+            format!("specaa {preset} {normals}")
+        };
+        let m = method(Family::Specaa, &format!("{preset} {normals}"), label, 1, o);
+        v.push(if preset == "tk21" {
+            m.temporal(normals == Normals::Linear)
+        } else {
+            m
+        });
+    }
+    for edge in [Edge::Hybrid, Edge::Clip, Edge::Enlarged] {
+        for k in [1, 2, 4, 8, 16, 32, 64] {
+            let mut o = ShadingOptions::new(Mode::Aniso);
+            o.samples = k;
+            o.edge = edge;
+            let m = method(
+                Family::Aniso,
+                &edge.to_string(),
+                format!("aniso {edge} K={k}"),
+                k,
+                o,
+            );
+            v.push(match (edge, k) {
+                (Edge::Hybrid, 4) | (Edge::Clip, 16) => m.temporal(false),
+                (Edge::Hybrid, 16 | 64) => m.temporal(true),
+                _ => m,
+            });
+        }
+    }
+    v
+}

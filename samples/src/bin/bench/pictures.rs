@@ -1,0 +1,363 @@
+//! The benchmark's pictures: contact sheets and flicker strips whose every panel is labelled,
+//! heat maps with a colour bar and its scale, and the error-against-time plots with plain tick
+//! numbers, one colour per method family and one marker per option.
+use std::path::Path;
+
+use anisophong::metrics::{compare, error_map};
+use anisophong::output::{to_rgb8, write_rgb_png};
+use anisophong::Frame;
+use image::RgbImage;
+use plotters::coord::combinators::BindKeyPoints;
+use plotters::prelude::*;
+
+use anisophong_samples::labels::{draw_labels, label, Label};
+
+use crate::methods::Family;
+use crate::{Row, SceneSpec};
+
+/// `img` scaled up by the integer factor `z` (nearest neighbour: pixels stay pixels).
+fn zoom(img: &RgbImage, z: u32) -> RgbImage {
+    if z <= 1 {
+        return img.clone();
+    }
+    image::imageops::resize(
+        img,
+        img.width() * z,
+        img.height() * z,
+        image::imageops::FilterType::Nearest,
+    )
+}
+
+/// The smallest integer zoom that makes an image of width `w` at least `min` pixels wide.
+fn zoom_for(w: u32, min: u32) -> u32 {
+    min.div_ceil(w.max(1)).max(1)
+}
+
+/// A horizontal colour bar of the heat map from 0 to `scale`, with its ticks, at (x, y).
+fn colour_bar(
+    sheet: &mut RgbImage,
+    labels: &mut Vec<Label>,
+    (x, y, w): (u32, u32, u32),
+    scale: f64,
+) {
+    let bar_h = 16;
+    let ramp = Frame {
+        width: w,
+        height: 1,
+        radiance: (0..w)
+            .map(|i| [(i as f32 + 0.5) / w as f32 * scale as f32, 0.0, 0.0, 1.0])
+            .collect(),
+    };
+    let zero = Frame {
+        radiance: vec![[0.0; 4]; w as usize],
+        ..ramp.clone()
+    };
+    // The heat map of a ramp against zero is the map's colour scale (red channel only: the
+    // per-pixel error is the RMS over R, G, B, so the ramp is scaled by sqrt(3)).
+    let ramp = Frame {
+        radiance: ramp
+            .radiance
+            .iter()
+            .map(|p| [p[0] * 3f32.sqrt(), 0.0, 0.0, 1.0])
+            .collect(),
+        ..ramp
+    };
+    let row = error_map(&ramp, &zero, scale);
+    for dy in 0..bar_h {
+        for dx in 0..w {
+            sheet.put_pixel(x + dx, y + dy, *row.get_pixel(dx, 0));
+        }
+    }
+    labels.push(label(
+        "per-pixel error (RMS of R, G, B)",
+        (x, y.saturating_sub(16)),
+        12.0,
+    ));
+    for (f, text) in [
+        (0.0, "0".to_string()),
+        (0.5, plain(scale * 0.5)),
+        (1.0, format!("{} and above", plain(scale))),
+    ] {
+        let tx = x + (f * (w - 1) as f64) as u32;
+        for dy in 0..4 {
+            sheet.put_pixel(tx, y + bar_h + dy, image::Rgb([0, 0, 0]));
+        }
+        let shift = match f {
+            0.0 => 0,
+            0.5 => 12,
+            _ => (text.len() as u32 * 7).min(tx),
+        };
+        labels.push(label(text, (tx - shift.min(tx), y + bar_h + 5), 12.0));
+    }
+}
+
+/// One panel of a contact sheet: the name, GPU ms and RMSE above the image and its error map.
+pub struct Panel<'a> {
+    pub title: String,
+    pub detail: String,
+    pub frame: &'a Frame,
+}
+
+/// The truth, then per method its image above its error map against `truths[i]` (the truth on
+/// the mesh that method draws), in a grid; every panel labelled, the heat maps' scale on a
+/// colour bar under the truth.
+pub fn contact_sheet(
+    path: &Path,
+    truth_title: &str,
+    truth: &Frame,
+    panels: &[(Panel<'_>, &Frame)],
+) -> anyhow::Result<()> {
+    let (w, h) = (truth.width, truth.height);
+    let z = zoom_for(w, 220);
+    let (pw, ph) = (w * z, h * z);
+    let (head, gap) = (36u32, 6u32);
+    let cols = 8u32;
+    let n = panels.len() as u32 + 1;
+    let rows = n.div_ceil(cols);
+    let (cell_w, cell_h) = (pw + gap, head + 2 * ph + gap);
+    let mut sheet = RgbImage::from_pixel(cols * cell_w, rows * cell_h, image::Rgb([255, 255, 255]));
+    let scale = panels
+        .iter()
+        .map(|(p, t)| compare(p.frame, t).p999)
+        .fold(1e-4, f64::max);
+    let mut labels = Vec::new();
+    image::imageops::replace(&mut sheet, &zoom(&to_rgb8(truth), z), 0, head as i64);
+    labels.push(label(truth_title, (2, 2), 13.0));
+    labels.push(label("(error maps below each image)", (2, 19), 11.0));
+    colour_bar(&mut sheet, &mut labels, (4, head + ph + 40, pw - 8), scale);
+    for (i, (p, t)) in panels.iter().enumerate() {
+        let k = i as u32 + 1;
+        let (x, y) = ((k % cols) * cell_w, (k / cols) * cell_h);
+        image::imageops::replace(
+            &mut sheet,
+            &zoom(&to_rgb8(p.frame), z),
+            x as i64,
+            (y + head) as i64,
+        );
+        image::imageops::replace(
+            &mut sheet,
+            &zoom(&error_map(p.frame, t, scale), z),
+            x as i64,
+            (y + head + ph) as i64,
+        );
+        labels.push(label(p.title.clone(), (x + 2, y + 2), 13.0));
+        labels.push(label(p.detail.clone(), (x + 2, y + 19), 11.0));
+    }
+    draw_labels(&mut sheet, &labels)?;
+    write_rgb_png(&sheet, path)?;
+    Ok(())
+}
+
+/// One row per method (its label on the left), eight consecutive frames of the camera slide,
+/// cropped to the middle and zoomed so that a pixel stays visible.
+pub fn flicker_strip(path: &Path, rows: &[(String, Vec<Frame>)]) -> anyhow::Result<()> {
+    let Some((_, first)) = rows.first() else {
+        return Ok(());
+    };
+    let (w, h) = (first[0].width, first[0].height);
+    let (cw, ch) = ((w / 2).max(1), (h / 2).max(1));
+    let (cx, cy) = ((w - cw) / 2, (h - ch) / 2);
+    let z = zoom_for(cw, 160);
+    let (zw, zh) = (cw * z, ch * z);
+    let (left, head, gap) = (230u32, 20u32, 2u32);
+    let n = first.len().min(8) as u32;
+    let mut sheet = RgbImage::from_pixel(
+        left + n * (zw + gap),
+        head + rows.len() as u32 * (zh + gap),
+        image::Rgb([255, 255, 255]),
+    );
+    let mut labels = vec![label(
+        format!("frames 1-{n} of the slide (quarter-pixel steps), middle crop x{z}; ms: GPU time at the bench's size"),
+        (left, 3),
+        12.0,
+    )];
+    for (r, (name, frames)) in rows.iter().enumerate() {
+        let y = head + r as u32 * (zh + gap);
+        for (line, text) in name.lines().enumerate() {
+            labels.push(label(text, (4, y + zh / 2 - 14 + 15 * line as u32), 12.0));
+        }
+        for (t, f) in frames.iter().take(n as usize).enumerate() {
+            let crop = image::imageops::crop_imm(&to_rgb8(f), cx, cy, cw, ch).to_image();
+            image::imageops::replace(
+                &mut sheet,
+                &zoom(&crop, z),
+                (left + t as u32 * (zw + gap)) as i64,
+                y as i64,
+            );
+        }
+    }
+    draw_labels(&mut sheet, &labels)?;
+    write_rgb_png(&sheet, path)?;
+    Ok(())
+}
+
+/// A tick value as a plain number: 100, 20, 1.5, 0.002 (no exponent, no trailing zeros).
+pub fn plain(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return format!("{v}");
+    }
+    let decimals = (-(v.log10().floor()) as i32 + 1).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Milliseconds for a label: three significant digits, plain.
+pub fn plain_ms(ms: f64) -> String {
+    if !ms.is_finite() {
+        return "n/a".into();
+    }
+    let decimals = (2 - ms.abs().max(1e-9).log10().floor() as i32).max(0) as usize;
+    format!("{ms:.decimals$}")
+}
+
+/// Ticks of a log axis over [lo, hi]: 1, 2, 5 times powers of ten; finer (1, 1.5, 2, 3, 4, 5,
+/// 6, 8) where the range holds fewer than three of those, and powers of ten alone where it
+/// holds more than twelve. Neighbours are at least 0.079 decades apart, so their labels never
+/// overlap at the plots' size.
+pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let within = |mantissas: &[f64]| -> Vec<f64> {
+        let (e0, e1) = (lo.log10().floor() as i32 - 1, hi.log10().ceil() as i32 + 1);
+        (e0..=e1)
+            .flat_map(|e| mantissas.iter().map(move |m| m * 10f64.powi(e)))
+            .filter(|v| *v >= lo && *v <= hi)
+            .collect()
+    };
+    let ticks = within(&[1.0, 2.0, 5.0]);
+    if ticks.len() < 3 {
+        within(&[1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0])
+    } else if ticks.len() > 12 {
+        within(&[1.0])
+    } else {
+        ticks
+    }
+}
+
+/// A named error measure of a row.
+pub type Metric = (&'static str, fn(&Row) -> f64);
+
+/// Error (by `metric`) against GPU ms, log-log, one curve per family and option (colour by
+/// family, marker by option), the Pareto front circled.
+pub fn plot(
+    path: &Path,
+    rows: &[Row],
+    scenes: &[SceneSpec],
+    device: &str,
+    (metric_name, value): Metric,
+) -> anyhow::Result<()> {
+    let cols = if scenes.len() > 1 { 2 } else { 1 };
+    let grid_rows = scenes.len().div_ceil(cols);
+    let (pw, ph) = (760 * cols as u32, 560 * grid_rows as u32);
+    let mut buffer = vec![0u8; (pw * ph * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (pw, ph)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let areas = root.split_evenly((grid_rows, cols));
+        for (spec, area) in scenes.iter().zip(areas.iter()) {
+            let sr: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.scene == spec.name && r.gpu_ms_median > 0.0 && value(r) > 0.0)
+                .collect();
+            if sr.is_empty() {
+                continue;
+            }
+            let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, 0.0f64, f64::MAX, 0.0f64);
+            for r in &sr {
+                x0 = x0.min(r.gpu_ms_median);
+                x1 = x1.max(r.gpu_ms_median);
+                y0 = y0.min(value(r));
+                y1 = y1.max(value(r));
+            }
+            let (x0, x1, y0, y1) = (x0 * 0.8, x1 * 1.25, y0 * 0.8, y1 * 1.25);
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!(
+                        "{} ({}x{}) on {}",
+                        spec.name, spec.size.0, spec.size.1, device
+                    ),
+                    ("sans-serif", 16),
+                )
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(64)
+                .build_cartesian_2d(
+                    (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
+                    (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
+                )?;
+            chart
+                .configure_mesh()
+                .x_desc("GPU ms (median, log scale)")
+                .y_desc(format!("{metric_name} vs truth (log scale)"))
+                .label_style(("sans-serif", 13))
+                .bold_line_style(BLACK.mix(0.12))
+                .x_label_formatter(&|v| plain(*v))
+                .y_label_formatter(&|v| plain(*v))
+                .draw()?;
+            for family in Family::ALL {
+                let (r, g, b) = family.rgb();
+                let color = RGBColor(r, g, b);
+                let mut options: Vec<&str> = Vec::new();
+                for row in sr.iter().filter(|row| row.family == family.name()) {
+                    if !options.contains(&row.option.as_str()) {
+                        options.push(&row.option);
+                    }
+                }
+                for (oi, option) in options.iter().enumerate() {
+                    let pts: Vec<(f64, f64)> = sr
+                        .iter()
+                        .filter(|row| row.family == family.name() && &row.option == option)
+                        .map(|row| (row.gpu_ms_median, value(row)))
+                        .collect();
+                    let name = if option.is_empty() {
+                        family.name().to_string()
+                    } else {
+                        format!("{} {option}", family.name())
+                    };
+                    let line = color.stroke_width(if oi == 0 { 2 } else { 1 });
+                    // One marker per option: filled circle, filled triangle, cross, square.
+                    macro_rules! series {
+                        ($shape:expr) => {{
+                            chart
+                                .draw_series(LineSeries::new(pts.clone(), line))?
+                                .label(name)
+                                .legend(move |(x, y)| $shape((x + 8, y)));
+                            chart.draw_series(pts.iter().map(|&p| $shape(p)))?;
+                        }};
+                    }
+                    match oi % 4 {
+                        0 => series!(|p| Circle::new(p, 4, color.filled())),
+                        1 => series!(|p| TriangleMarker::new(p, 6, color.filled())),
+                        2 => series!(|p| Cross::new(p, 5, color.stroke_width(2))),
+                        _ => series!(|p| Circle::new(p, 5, color.stroke_width(2))),
+                    }
+                }
+            }
+            let front = crate::tables::pareto(&sr, value);
+            let mut fp: Vec<(f64, f64)> = front
+                .iter()
+                .map(|&i| (sr[i].gpu_ms_median, value(sr[i])))
+                .collect();
+            fp.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(LineSeries::new(fp.clone(), BLACK.stroke_width(1)))?
+                .label("Pareto front")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
+            chart.draw_series(fp.iter().map(|&p| Circle::new(p, 7, BLACK.stroke_width(1))))?;
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font(("sans-serif", 12))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        root.present()?;
+    }
+    let img =
+        RgbImage::from_raw(pw, ph, buffer).ok_or_else(|| anyhow::anyhow!("plot buffer size"))?;
+    write_rgb_png(&img, path)?;
+    Ok(())
+}
