@@ -90,7 +90,7 @@ pub fn modes() -> Vec<(String, ShadingOptions, bool)> {
     v.push((
         "specaa".to_string(),
         ShadingOptions::new(Mode::Specaa),
-        false,
+        true,
     ));
     let mut s = ShadingOptions::new(Mode::Ssaa);
     s.samples = 2;

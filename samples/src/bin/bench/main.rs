@@ -85,6 +85,13 @@ pub struct Row {
     pub excess_flicker: Option<f64>,
 }
 
+impl Row {
+    /// Whether this row is of `family` with `option`.
+    pub fn is(&self, family: methods::Family, option: &str) -> bool {
+        self.family == family.name() && self.option == option
+    }
+}
+
 fn flip_mean(image: &Frame, truth: &Frame) -> f64 {
     let a = to_rgb8(truth);
     let b = to_rgb8(image);

@@ -116,10 +116,14 @@ pub fn contact_sheet(
     let rows = n.div_ceil(cols);
     let (cell_w, cell_h) = (pw + gap, head + 2 * ph + gap);
     let mut sheet = RgbImage::from_pixel(cols * cell_w, rows * cell_h, image::Rgb([255, 255, 255]));
-    let scale = panels
+    // The heat maps' scale: the median over the methods of their 99.9th-percentile error, so
+    // that the better half of the methods show their error and the worse half saturate.
+    let mut p999: Vec<f64> = panels
         .iter()
         .map(|(p, t)| compare(p.frame, t).p999)
-        .fold(1e-4, f64::max);
+        .collect();
+    p999.sort_by(f64::total_cmp);
+    let scale = p999.get(p999.len() / 2).copied().unwrap_or(0.0).max(1e-4);
     let mut labels = Vec::new();
     image::imageops::replace(&mut sheet, &zoom(&to_rgb8(truth), z), 0, head as i64);
     labels.push(label(truth_title, (2, 2), 13.0));
@@ -250,12 +254,16 @@ pub fn plot(
 ) -> anyhow::Result<()> {
     let cols = if scenes.len() > 1 { 2 } else { 1 };
     let grid_rows = scenes.len().div_ceil(cols);
-    let (pw, ph) = (760 * cols as u32, 560 * grid_rows as u32);
+    // One legend for every panel, in a column of its own, so that it hides no point.
+    let legend_w = 240u32;
+    let (pw, ph) = (760 * cols as u32 + legend_w, 560 * grid_rows as u32);
     let mut buffer = vec![0u8; (pw * ph * 3) as usize];
+    let mut legend: Vec<(String, RGBColor, usize)> = Vec::new();
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (pw, ph)).into_drawing_area();
         root.fill(&WHITE)?;
-        let areas = root.split_evenly((grid_rows, cols));
+        let (charts, legend_area) = root.split_horizontally(pw - legend_w);
+        let areas = charts.split_evenly((grid_rows, cols));
         for (spec, area) in scenes.iter().zip(areas.iter()) {
             let sr: Vec<&Row> = rows
                 .iter()
@@ -317,21 +325,25 @@ pub fn plot(
                         format!("{} {option}", family.name())
                     };
                     let line = color.stroke_width(if oi == 0 { 2 } else { 1 });
-                    // One marker per option: filled circle, filled triangle, cross, square.
-                    macro_rules! series {
-                        ($shape:expr) => {{
-                            chart
-                                .draw_series(LineSeries::new(pts.clone(), line))?
-                                .label(name)
-                                .legend(move |(x, y)| $shape((x + 8, y)));
-                            chart.draw_series(pts.iter().map(|&p| $shape(p)))?;
-                        }};
-                    }
+                    chart.draw_series(LineSeries::new(pts.clone(), line))?;
+                    // One marker per option: filled circle, filled triangle, cross, ring.
                     match oi % 4 {
-                        0 => series!(|p| Circle::new(p, 4, color.filled())),
-                        1 => series!(|p| TriangleMarker::new(p, 6, color.filled())),
-                        2 => series!(|p| Cross::new(p, 5, color.stroke_width(2))),
-                        _ => series!(|p| Circle::new(p, 5, color.stroke_width(2))),
+                        0 => chart
+                            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?,
+                        1 => chart.draw_series(
+                            pts.iter()
+                                .map(|&p| TriangleMarker::new(p, 6, color.filled())),
+                        )?,
+                        2 => chart.draw_series(
+                            pts.iter().map(|&p| Cross::new(p, 5, color.stroke_width(2))),
+                        )?,
+                        _ => chart.draw_series(
+                            pts.iter()
+                                .map(|&p| Circle::new(p, 5, color.stroke_width(2))),
+                        )?,
+                    };
+                    if !legend.iter().any(|(n, _, _)| *n == name) {
+                        legend.push((name, color, oi));
                     }
                 }
             }
@@ -341,19 +353,38 @@ pub fn plot(
                 .map(|&i| (sr[i].gpu_ms_median, value(sr[i])))
                 .collect();
             fp.sort_by(|a, b| a.0.total_cmp(&b.0));
-            chart
-                .draw_series(LineSeries::new(fp.clone(), BLACK.stroke_width(1)))?
-                .label("Pareto front")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
+            chart.draw_series(LineSeries::new(fp.clone(), BLACK.stroke_width(1)))?;
             chart.draw_series(fp.iter().map(|&p| Circle::new(p, 7, BLACK.stroke_width(1))))?;
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font(("sans-serif", 12))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()?;
         }
+        // The legend: family colour, option marker, in table order.
+        let font = ("sans-serif", 13).into_font();
+        for (i, (name, color, oi)) in legend.iter().enumerate() {
+            let (x, y) = (12, 40 + 22 * i as i32);
+            legend_area.draw(&PathElement::new(
+                vec![(x, y), (x + 28, y)],
+                color.stroke_width(2),
+            ))?;
+            let at = (x + 14, y);
+            match oi % 4 {
+                0 => legend_area.draw(&Circle::new(at, 4, color.filled()))?,
+                1 => legend_area.draw(&TriangleMarker::new(at, 6, color.filled()))?,
+                2 => legend_area.draw(&Cross::new(at, 5, color.stroke_width(2)))?,
+                _ => legend_area.draw(&Circle::new(at, 5, color.stroke_width(2)))?,
+            }
+            legend_area.draw(&Text::new(name.clone(), (x + 36, y - 8), font.clone()))?;
+        }
+        let y = 40 + 22 * legend.len() as i32;
+        legend_area.draw(&PathElement::new(
+            vec![(12, y), (40, y)],
+            BLACK.stroke_width(1),
+        ))?;
+        legend_area.draw(&Circle::new((26, y), 7, BLACK.stroke_width(1)))?;
+        legend_area.draw(&Text::new("Pareto front", (48, y - 8), font.clone()))?;
+        legend_area.draw(&Text::new(
+            "colour: family, marker: option",
+            (12, y + 24),
+            ("sans-serif", 12).into_font(),
+        ))?;
         root.present()?;
     }
     let img =
