@@ -6,8 +6,8 @@
 //! writes the outcomes to docs/stability.md.
 use std::f32::consts::PI;
 
-use anisophong::guard_probe::{evaluate, Call, Function, Output};
-use anisophong::vk::fault;
+use anisophong::eval::guard_probe::{evaluate, Call, Function, Output};
+use anisophong::render::RendererDesc;
 use anisophong::Renderer;
 use glam::{DMat2, DVec2, DVec3, Vec3};
 
@@ -38,16 +38,24 @@ pub struct Guard {
     pub checks: &'static [Check],
 }
 
-/// Run `check` with the shaders compiled without `removed` guards (none: as shipped).
+/// Run `check` with the shaders compiled without `removed` guards (none: as shipped), on a
+/// renderer of the same device made to compile them so.
 pub fn run_without(r: &Renderer, removed: &[&str], check: &Check) -> Outcome {
-    fault::remove_guards(removed);
-    let out = (check.run)(r);
-    fault::remove_guards(&[]);
-    out
+    if removed.is_empty() {
+        return (check.run)(r);
+    }
+    let without = Renderer::with_desc(
+        r.gpu().clone(),
+        RendererDesc {
+            shader_defines: removed.iter().map(|n| format!("NO_GUARD_{n}")).collect(),
+            ..Default::default()
+        },
+    );
+    (check.run)(&without)
 }
 
 fn probe(r: &Renderer, calls: &[Call]) -> Vec<Output> {
-    evaluate(r.gpu(), calls).unwrap_or_else(|e| panic!("guard probe: {e}"))
+    evaluate(r, calls).unwrap_or_else(|e| panic!("guard probe: {e}"))
 }
 
 /// Probe `function` once per input, with the vector and scalar arguments `args` makes of it;
@@ -834,7 +842,7 @@ pub const GUARDS: &[Guard] = &[
 
 /// The guard names that the shader sources wrap in `NO_GUARD_<NAME>`.
 pub fn guards_in_shaders() -> Vec<String> {
-    let mut names: Vec<String> = anisophong::vk::shader::SOURCES
+    let mut names: Vec<String> = anisophong::render::shaders::LIBRARY
         .iter()
         .flat_map(|(_, text)| {
             text.match_indices("NO_GUARD_").map(move |(i, _)| {

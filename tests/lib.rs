@@ -5,7 +5,7 @@ pub mod sweeps;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use anisophong::reference::ReferenceImage;
+use anisophong::eval::reference::ReferenceImage;
 use anisophong::vk::instance::ValidationCounts;
 use anisophong::{
     prepare, Frame, FrameCount, Gpu, GpuDesc, PreparedScene, RenderStats, Renderer, Scene,

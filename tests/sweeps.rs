@@ -4,8 +4,8 @@
 //! docs/stability.md.
 use std::sync::Arc;
 
-use anisophong::mesh::Mesh;
-use anisophong::reference;
+use anisophong::eval::reference;
+use anisophong::scene::mesh::Mesh;
 use anisophong::scene::{Camera, Light, LightKind, Material, Object};
 use anisophong::{
     prepare, Edge, Footprint, Frame, FrameCount, Mode, Normals, Renderer, Scene, ShadingOptions,
@@ -208,14 +208,14 @@ pub fn ripple(size: f64, segments: u32) -> Mesh {
 
 /// A rippled square with ripples of the given amplitude (3 waves across).
 pub fn ripple_with(size: f64, segments: u32, amplitude: f64) -> Mesh {
-    let p = anisophong::builtin::BuiltinParams {
+    let p = anisophong::scene::builtin::BuiltinParams {
         segments: Some(segments),
         size: Some(size),
         amplitude: Some(amplitude),
         waves: Some(3.0),
         minor: None,
     };
-    anisophong::builtin::build("wavy-plane", &p, "sweep").expect("builtin")
+    anisophong::scene::builtin::build("wavy-plane", &p, "sweep").expect("builtin")
 }
 
 /// A one-triangle mesh with the given vertex normals.
@@ -299,15 +299,15 @@ pub struct ClampRow {
 }
 
 pub fn anisotropy_clamp_cost(r: &Renderer) -> Vec<ClampRow> {
-    use anisophong::truth::{self, Filter, TruthNormals, TruthOptions};
-    let p = anisophong::builtin::BuiltinParams {
+    use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
+    let p = anisophong::scene::builtin::BuiltinParams {
         segments: Some(16),
         size: Some(3.0),
         amplitude: Some(0.03),
         waves: Some(2.0),
         minor: None,
     };
-    let mesh = anisophong::builtin::build("wavy-plane", &p, "sweep").expect("builtin");
+    let mesh = anisophong::scene::builtin::build("wavy-plane", &p, "sweep").expect("builtin");
     let cam = camera(
         DVec3::new(0.0, 0.12, 2.0),
         DVec3::new(0.0, 0.0, -1.0),
@@ -344,7 +344,7 @@ pub fn anisotropy_clamp_cost(r: &Renderer) -> Vec<ClampRow> {
         let mut o = base.clone();
         o.max_anisotropy = m;
         let (f, _) = r.render(&prepared, &o, FrameCount(1)).expect("render");
-        let metrics = anisophong::metrics::compare(&f, &truth);
+        let metrics = anisophong::eval::metrics::compare(&f, &truth);
         rows.push(ClampRow {
             max_anisotropy: m,
             rmse: metrics.interior_rmse,
@@ -502,12 +502,12 @@ pub fn normals(r: &Renderer, rows: &mut Vec<Row>) {
 pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
     let cam = axis_camera();
     let flat = || {
-        let p = anisophong::builtin::BuiltinParams {
+        let p = anisophong::scene::builtin::BuiltinParams {
             segments: Some(3),
             size: Some(1.0),
             ..Default::default()
         };
-        let mut m = anisophong::builtin::build("wavy-plane", &p, "sweep").expect("builtin");
+        let mut m = anisophong::scene::builtin::build("wavy-plane", &p, "sweep").expect("builtin");
         // Face the camera: the plane's normal +y becomes +z.
         for (p, n) in m.positions.iter_mut().zip(m.normals.iter_mut()) {
             *p = DVec3::new(p.x, -p.z, p.y);

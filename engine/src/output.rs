@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{EngineError, Result};
-use crate::renderer::Frame;
+use crate::render::Frame;
 
 /// Check, before any GPU work, that `path` can be created: its folder exists and is writable.
 pub fn check_writable(path: &Path) -> Result<()> {

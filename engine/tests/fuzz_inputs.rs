@@ -3,7 +3,7 @@
 //! sentence that names the file.
 use std::path::Path;
 
-use anisophong::mesh::Mesh;
+use anisophong::scene::mesh::Mesh;
 use anisophong::Scene;
 use proptest::prelude::*;
 

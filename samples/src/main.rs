@@ -204,7 +204,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             for p in [&out, &exr, &stats].into_iter().flatten() {
                 check_writable(p)?;
             }
-            let mut o = anisophong::truth::TruthOptions {
+            let mut o = anisophong::eval::truth::TruthOptions {
                 spp,
                 filter: filter.parse()?,
                 normals: truth.parse()?,
@@ -219,10 +219,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
             // The truth sees the scene's own triangles, or those of the subdivision pre-pass
             // (the footprint pipeline's mesh) with --max-subdiv D.
-            let prepared = anisophong::truth::prepare_mesh(&s, max_subdiv, size)?;
+            let prepared = anisophong::eval::truth::prepare_mesh(&s, max_subdiv, size)?;
             o.validate(&prepared)?;
             let start = std::time::Instant::now();
-            let img = anisophong::truth::render(&prepared, &o, true)?;
+            let img = anisophong::eval::truth::render(&prepared, &o, true)?;
             let frame = anisophong::Frame {
                 width: img.width,
                 height: img.height,
@@ -268,7 +268,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let scene = Scene::load(&path)?;
             let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
             let start = std::time::Instant::now();
-            let img = anisophong::reference::render(&prepared, &opts)?;
+            let img = anisophong::eval::reference::render(&prepared, &opts)?;
             let frame = anisophong::Frame {
                 width: img.width,
                 height: img.height,

@@ -1,7 +1,7 @@
 //! The paper's method on the GPU: anisotropic Phong against Phong, against the CPU f64 twin,
 //! and converging to a 4096-sample disk truth; the subdivision pre-pass on a cube.
-use anisophong::reference;
-use anisophong::truth::{self, Filter, TruthNormals, TruthOptions};
+use anisophong::eval::reference;
+use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::{Edge, Footprint, Mode, Normals, Pattern, Scene, ShadingOptions};
 use anisophong_tests::{count, interior_mask, max_diff, rmse, scene, Harness};
 
@@ -291,7 +291,7 @@ shininess = 50.0
     println!("cube: {:?}", pa.subdiv);
     assert_eq!(pp.subdiv.split_triangles, 0);
     assert!(pa.subdiv.split_triangles > 0 && pa.subdiv.output_triangles > 12);
-    let counts = anisophong::subdivide::edge_use_counts(&pa.objects[0].mesh);
+    let counts = anisophong::render::subdivide::edge_use_counts(&pa.objects[0].mesh);
     assert!(counts.values().all(|&c| c == 2), "not watertight");
     // Every pixel inside the unsplit cube's silhouette (1 px margin) is covered when split.
     let w = 128i32;

@@ -3,7 +3,7 @@
 //! leaves no output file; oversized requests fail before any GPU work.
 use anisophong::output::write_atomic;
 use anisophong::vk::fault::inject_allocation_failure;
-use anisophong::{prepare, EngineError, FrameCount, Mode, ShadingOptions};
+use anisophong::{prepare, EngineError, FrameCount, Mode, Renderer, ShadingOptions};
 use anisophong_tests::{scene, Harness};
 
 const SCENE: &str = r#"
@@ -42,21 +42,25 @@ fn injected_allocation_failures_leak_nothing() {
         let o = ShadingOptions::new(mode);
         let p = prepare(&s, &o, Some((32, 32))).unwrap();
         let before = gpu.live_allocations();
+        // A fresh renderer, so that the allocation is really made (a renderer keeps its
+        // targets and per-frame buffers between renders).
+        let renderer = Renderer::new(gpu.clone());
         inject_allocation_failure(Some(name));
-        let r = h.renderer().render(&p, &o, FrameCount(1));
+        let r = renderer.render(&p, &o, FrameCount(1));
         inject_allocation_failure(None);
         match r {
             Err(EngineError::Allocation { name: n, .. }) => assert_eq!(n, name),
             Err(e) => panic!("{mode} {name}: unexpected error {e}"),
             Ok(_) => panic!("{mode} {name}: the injected failure did not fail the render"),
         }
+        // The renderer still works afterwards; dropped, it leaves nothing behind.
+        renderer.render(&p, &o, FrameCount(1)).unwrap();
+        drop(renderer);
         assert_eq!(
             gpu.live_allocations(),
             before,
             "{mode} {name}: allocations leaked"
         );
-        // The renderer still works afterwards.
-        h.renderer().render(&p, &o, FrameCount(1)).unwrap();
     }
     drop(gpu);
     // Harness::drop destroys the device with validation on and asserts zero messages: a
@@ -108,13 +112,13 @@ fn oversized_requests_fail_before_gpu_work() {
         .to_string()
         .contains("1 to 64"));
     // A mesh over the memory budget: the check itself, with a small heap.
-    let e = anisophong::renderer::check_memory(3 << 30, 4 << 30, "a 4 GiB device")
+    let e = anisophong::render::check_memory(3 << 30, 4 << 30, "a 4 GiB device")
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("a 4 GiB device") && e.contains("3072 MiB"),
         "{e}"
     );
-    assert!(anisophong::renderer::check_memory(1 << 30, 4 << 30, "x").is_ok());
+    assert!(anisophong::render::check_memory(1 << 30, 4 << 30, "x").is_ok());
     drop(gpu);
 }

@@ -1,6 +1,6 @@
 //! The foundation: Gouraud and Phong on the GPU agree with the f64 CPU reference, flat
 //! shading is exact, and every shipped scene and builtin renders, all with validation on.
-use anisophong::reference;
+use anisophong::eval::reference;
 use anisophong::{prepare, Mode, Scene, ShadingOptions};
 use anisophong_tests::{count, interior_mask, max_diff, scene, scenes_dir, Harness};
 
@@ -185,7 +185,7 @@ fn shipped_scenes_render() {
 #[test]
 fn builtin_meshes_render() {
     let h = Harness::new();
-    for name in anisophong::builtin::NAMES {
+    for name in anisophong::scene::builtin::NAMES {
         let text = format!(
             r#"
 [camera]

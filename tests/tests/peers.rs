@@ -1,7 +1,7 @@
 //! The peers and the truth check each other: GPU supersampling at 8 x 8 against the CPU truth
 //! at the same sample positions; every method on a scene of constant normals against the
 //! truth.
-use anisophong::truth::{self, Filter, TruthNormals, TruthOptions};
+use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::{Frame, Mode, Normals, ShadingOptions};
 use anisophong_tests::{scene, Harness};
 
@@ -31,7 +31,7 @@ ks = [0.6, 0.6, 0.6]
 shininess = 60.0
 "#;
 
-fn truth_frame(img: anisophong::reference::ReferenceImage) -> Frame {
+fn truth_frame(img: anisophong::eval::reference::ReferenceImage) -> Frame {
     Frame {
         width: img.width,
         height: img.height,
@@ -143,7 +143,7 @@ shininess = 100.0
     cases.push(q);
     for o in cases {
         let (f, _, _) = h.render(&s, &o, (64, 48));
-        let m = anisophong::metrics::compare(&f, &truth);
+        let m = anisophong::eval::metrics::compare(&f, &truth);
         println!(
             "{} ({}): interior RMSE {:.2e}, silhouette RMSE {:.2e}",
             o.mode, o.normals, m.interior_rmse, m.silhouette_rmse
@@ -185,7 +185,7 @@ fn truth_is_deterministic_and_the_analytic_normal_is_close_to_the_quadratic_fiel
         ..a.clone()
     };
     let iq = truth_frame(truth::render(&p, &q, false).unwrap());
-    let m = anisophong::metrics::compare(&iq, &i1);
+    let m = anisophong::eval::metrics::compare(&iq, &i1);
     println!(
         "quadratic field vs analytic sphere normal: RMSE {:.2e}",
         m.rmse

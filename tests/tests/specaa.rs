@@ -1,9 +1,9 @@
 //! Geometric specular antialiasing, the cheapest peer: its lobe keeps its energy (a flat plane
 //! renders exactly as Phong, a grazing rippled surface keeps the truth's mean radiance and
 //! beats Phong's error), and the GPU agrees with its CPU f64 twin for both normal fields.
-use anisophong::metrics::compare;
-use anisophong::reference;
-use anisophong::truth::{self, Filter, TruthNormals, TruthOptions};
+use anisophong::eval::metrics::compare;
+use anisophong::eval::reference;
+use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::{Frame, Mode, Normals, ShadingOptions};
 use anisophong_tests::{count, interior_mask, max_diff, scene, Harness};
 

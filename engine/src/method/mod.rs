@@ -5,9 +5,11 @@
 //! - [`footprint`]: the pixel's footprint on the plane, Jacobian and exact
 //! - [`pattern`]: sample placement in the disk
 //! - [`pixel`]: the per-pixel algorithm that puts them together
+//! - [`shading`]: formula (1), Blinn-Phong, and the specaa lobe (shaders/include/shading.glsl)
 pub mod barycentric;
 pub mod enlarged_triangle;
 pub mod footprint;
 pub mod normal_field;
 pub mod pattern;
 pub mod pixel;
+pub mod shading;

@@ -10,9 +10,9 @@ use super::footprint::{
 };
 use super::normal_field::{unit_normal, QuadraticField};
 use super::pattern::{disk_sample, pixel_rotation};
+use crate::method::shading::{shade, ViewLight};
 use crate::options::{Bary, Edge, Footprint, Normals, Pattern, ShadingOptions};
 use crate::scene::Material;
-use crate::shading::{shade, ViewLight};
 
 /// A triangle in view space with everything the geometry stage would emit.
 #[derive(Clone, Copy, Debug)]

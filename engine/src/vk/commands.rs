@@ -49,7 +49,7 @@ impl Commands {
 
     /// Begin recording (the buffer may be submitted several times).
     pub fn begin(&self) -> Result<()> {
-        // SAFETY: the buffer is not pending (every submit waits on the fence).
+        // SAFETY: the buffer is not pending (its owner waits on the fence before recording).
         unsafe {
             self.gpu
                 .device
@@ -64,16 +64,19 @@ impl Commands {
             .map_err(EngineError::vk("vkEndCommandBuffer"))
     }
 
-    /// Submit the recorded buffer and wait for it to finish.
-    pub fn submit_and_wait(&self) -> Result<()> {
+    /// Submit the recorded buffer (the queue's lock is taken by `Gpu::submit`); its fence
+    /// signals when it is done. Call `wait` before recording it again.
+    pub fn submit(&self) -> Result<()> {
         let cmds = [self.cmd];
         let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-        // SAFETY: the buffer is executable, the fence unsignalled (reset after every wait),
-        // and the queue is used from one thread at a time (the renderer borrows it mutably).
+        self.gpu.submit(&submit, self.fence)
+    }
+
+    /// Wait for the last submit to finish and reset the fence.
+    pub fn wait(&self) -> Result<()> {
+        // SAFETY: the fence belongs to this device; it was submitted with the buffer.
         unsafe {
             let d = &self.gpu.device;
-            d.queue_submit(self.gpu.queue, &submit, self.fence)
-                .map_err(EngineError::vk("vkQueueSubmit"))?;
             d.wait_for_fences(&[self.fence], true, u64::MAX)
                 .map_err(EngineError::vk("vkWaitForFences"))?;
             d.reset_fences(&[self.fence])
@@ -81,12 +84,18 @@ impl Commands {
         }
         Ok(())
     }
+
+    /// Submit the recorded buffer and wait for it to finish.
+    pub fn submit_and_wait(&self) -> Result<()> {
+        self.submit()?;
+        self.wait()
+    }
 }
 
 impl Drop for Commands {
     fn drop(&mut self) {
-        // SAFETY: submits always wait on the fence, so nothing is pending; destroying the pool
-        // frees its command buffer.
+        // SAFETY: owners wait on the fence before dropping, so nothing is pending; destroying
+        // the pool frees its command buffer.
         unsafe {
             if self.fence != vk::Fence::null() {
                 self.gpu.device.destroy_fence(self.fence, None);

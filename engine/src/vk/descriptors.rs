@@ -1,7 +1,7 @@
 //! Descriptor sets. A `DescriptorSet` owns its layout, a pool sized for it and the one set;
-//! named constructors build the two the renderer binds: the frame set (binding 0 the frame
-//! uniform buffer, binding 1 the per-object storage buffer) and the storage-image pair of
-//! the SSAA downsample pass, plus the guard probe's storage buffers.
+//! constructors build sets of buffers (each binding its own descriptor type) and a pair of
+//! storage images. Which buffers a shader expects is the renderer's business
+//! (`render::interface::frame_set`).
 use std::sync::Arc;
 
 use ash::vk;
@@ -71,7 +71,7 @@ impl DescriptorSet {
     }
 
     /// Buffers at bindings `first`, `first + 1`, ..., each of its descriptor type.
-    fn buffers(
+    pub fn buffers(
         gpu: &Arc<Gpu>,
         first: u32,
         buffers: &[(vk::DescriptorType, &Buffer)],
@@ -104,19 +104,6 @@ impl DescriptorSet {
         // SAFETY: the set is not in use; the buffers are live and have the right usage.
         unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
         Ok(d)
-    }
-
-    /// The frame set: binding 0 `frame` (uniform), binding 1 `objects` (storage).
-    pub fn frame(gpu: &Arc<Gpu>, frame: &Buffer, objects: &Buffer) -> Result<DescriptorSet> {
-        let mut stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        if gpu.features.geometry_shader {
-            stages |= vk::ShaderStageFlags::GEOMETRY;
-        }
-        let buffers = [
-            (vk::DescriptorType::UNIFORM_BUFFER, frame),
-            (vk::DescriptorType::STORAGE_BUFFER, objects),
-        ];
-        Self::buffers(gpu, 0, &buffers, stages)
     }
 
     /// Storage buffers for a compute shader at bindings `first`, `first + 1`, ... (the guard

@@ -34,7 +34,10 @@ pub struct Features {
 pub struct Gpu {
     pub device: ash::Device,
     pub physical: vk::PhysicalDevice,
-    pub queue: vk::Queue,
+    /// The one queue, behind a lock: Vulkan requires queue access to be externally
+    /// synchronised, and `Gpu` is shared between threads. Submit through `submit` or
+    /// `with_queue`.
+    queue: Mutex<vk::Queue>,
     pub queue_family: u32,
     pub properties: vk::PhysicalDeviceProperties,
     pub features: Features,
@@ -178,7 +181,7 @@ impl Gpu {
         Ok(Arc::new(Gpu {
             device,
             physical,
-            queue,
+            queue: Mutex::new(queue),
             queue_family,
             properties,
             features,
@@ -194,6 +197,22 @@ impl Gpu {
     /// state is only mutated inside its own methods.
     pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
         self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Submit to the queue, holding its lock for the call.
+    pub fn submit(&self, submits: &[vk::SubmitInfo<'_>], fence: vk::Fence) -> Result<()> {
+        self.with_queue(|queue| {
+            // SAFETY: the queue lock is held, so no other thread uses the queue; the caller
+            // passes executable command buffers and an unsignalled fence (or null).
+            unsafe { self.device.queue_submit(queue, submits, fence) }
+                .map_err(EngineError::vk("vkQueueSubmit"))
+        })
+    }
+
+    /// Run `f` with the queue locked (for a caller's own submissions or presentation).
+    pub fn with_queue<R>(&self, f: impl FnOnce(vk::Queue) -> R) -> R {
+        let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner());
+        f(*queue)
     }
 
     /// Live GPU memory allocations (a leak check for tests).

@@ -27,31 +27,12 @@ pub mod fault {
     pub(crate) fn should_fail(name: &str) -> bool {
         FAIL.with(|f| f.borrow().as_deref() == Some(name))
     }
-
-    thread_local! {
-        static REMOVED: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
-    }
-
-    /// Compile the shaders made on this thread without the guards named here (each shader
-    /// guard is wrapped in `#ifndef NO_GUARD_<NAME>`; an empty list restores them all), so
-    /// that a test can show that it fails without a guard.
-    pub fn remove_guards(names: &[&str]) {
-        REMOVED.with(|r| *r.borrow_mut() = names.iter().map(|n| format!("NO_GUARD_{n}")).collect());
-    }
-
-    pub(crate) fn removed_guards() -> Vec<String> {
-        REMOVED.with(|r| r.borrow().clone())
-    }
 }
 
 #[cfg(not(feature = "fault-injection"))]
 pub(crate) mod fault {
     pub(crate) fn should_fail(_name: &str) -> bool {
         false
-    }
-
-    pub(crate) fn removed_guards() -> Vec<String> {
-        Vec::new()
     }
 }
 

@@ -5,38 +5,30 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::device::Gpu;
-use super::shader::ShaderModule;
+use super::shader::{ShaderLibrary, ShaderModule};
 use crate::error::{EngineError, Result};
 
-/// Push constants shared by every stage (see shaders/include/frame.glsl).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PushConstants {
-    pub object: u32,
-    /// Footprint disk radius in pixels.
-    pub radius: f32,
-    /// Epsilon of the barycentric inside test (3).
-    pub bary_eps: f32,
-    /// Geometric specular AA: variance scale and clamp.
-    pub specaa_sigma2: f32,
-    pub specaa_kappa: f32,
-    /// Footprint: the longest allowed ratio of the ellipse's axes.
-    pub max_anisotropy: f32,
-    pub _pad: [u32; 2],
+/// Specialization constants of one stage: map entries (constant id, byte offset) into `data`,
+/// each 4 bytes. Built from a `#[repr(C)]` struct of u32 fields whose ids are explicit (see
+/// `render::interface`), never from positions in a list.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Specialization {
+    pub entries: Vec<(u32, u32)>,
+    pub data: Vec<u8>,
 }
 
-/// One shader stage and its specialization constants (constant_id = index).
-#[derive(Clone, Debug)]
+/// One shader stage and its specialization constants.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct StageDesc {
     pub shader: &'static str,
-    pub constants: Vec<u32>,
+    pub constants: Specialization,
     /// Preprocessor definitions (`#define NAME 1`), for variants that change declarations
     /// (interpolation qualifiers), which specialization constants cannot.
-    pub defines: Vec<&'static str>,
+    pub defines: Vec<String>,
 }
 
 impl StageDesc {
-    pub fn new(shader: &'static str, constants: Vec<u32>) -> StageDesc {
+    pub fn new(shader: &'static str, constants: Specialization) -> StageDesc {
         StageDesc {
             shader,
             constants,
@@ -45,9 +37,13 @@ impl StageDesc {
     }
 }
 
-#[derive(Clone, Debug)]
+/// A graphics pipeline described as data; equal descriptions build equal pipelines, so the
+/// description is the key of a pipeline cache.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct PipelineDesc {
     pub name: String,
+    /// Where the stages' sources come from.
+    pub library: ShaderLibrary,
     pub vertex: StageDesc,
     pub geometry: Option<StageDesc>,
     pub fragment: StageDesc,
@@ -57,6 +53,8 @@ pub struct PipelineDesc {
     pub samples: vk::SampleCountFlags,
     /// Shade every sample (sample-rate shading, minSampleShading = 1).
     pub sample_shading: bool,
+    /// Bytes of the push-constant block every graphics stage sees.
+    pub push_size: u32,
 }
 
 pub struct Pipeline {
@@ -75,7 +73,7 @@ impl Pipeline {
             gpu,
             set_layout,
             vk::ShaderStageFlags::ALL_GRAPHICS,
-            std::mem::size_of::<PushConstants>() as u32,
+            desc.push_size,
         )?;
         let mut pipeline = Pipeline {
             raw: vk::Pipeline::null(),
@@ -90,28 +88,33 @@ impl Pipeline {
         stages.push((vk::ShaderStageFlags::FRAGMENT, &desc.fragment));
         let modules = stages
             .iter()
-            .map(|(_, s)| ShaderModule::new(gpu, s.shader, &s.defines))
+            .map(|(_, s)| {
+                let defines: Vec<&str> = s.defines.iter().map(String::as_str).collect();
+                ShaderModule::new(gpu, desc.library, s.shader, &defines)
+            })
             .collect::<Result<Vec<_>>>()?;
         let entries: Vec<Vec<vk::SpecializationMapEntry>> = stages
             .iter()
             .map(|(_, s)| {
-                (0..s.constants.len() as u32)
-                    .map(|i| vk::SpecializationMapEntry {
-                        constant_id: i,
-                        offset: i * 4,
+                s.constants
+                    .entries
+                    .iter()
+                    .map(|&(constant_id, offset)| vk::SpecializationMapEntry {
+                        constant_id,
+                        offset,
                         size: 4,
                     })
                     .collect()
             })
             .collect();
-        let data: Vec<Vec<u8>> = stages
-            .iter()
-            .map(|(_, s)| s.constants.iter().flat_map(|c| c.to_ne_bytes()).collect())
-            .collect();
         let spec: Vec<vk::SpecializationInfo> = entries
             .iter()
-            .zip(&data)
-            .map(|(e, d)| vk::SpecializationInfo::default().map_entries(e).data(d))
+            .zip(&stages)
+            .map(|(e, (_, s))| {
+                vk::SpecializationInfo::default()
+                    .map_entries(e)
+                    .data(&s.constants.data)
+            })
             .collect();
         let stage_infos: Vec<vk::PipelineShaderStageCreateInfo> = stages
             .iter()
@@ -255,10 +258,11 @@ fn pipeline_layout(
 }
 
 impl Pipeline {
-    /// A compute pipeline with one descriptor set and a push-constant block.
+    /// A compute pipeline with one descriptor set and a push-constant block, its shader from
+    /// `library` with `defines`.
     pub fn compute(
         gpu: &Arc<Gpu>,
-        shader: &'static str,
+        (library, shader, defines): (ShaderLibrary, &'static str, &[&str]),
         set_layout: vk::DescriptorSetLayout,
         push_size: u32,
     ) -> Result<Pipeline> {
@@ -268,7 +272,7 @@ impl Pipeline {
             layout,
             gpu: gpu.clone(),
         };
-        let module = ShaderModule::new(gpu, shader, &[])?;
+        let module = ShaderModule::new(gpu, library, shader, defines)?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module.raw)

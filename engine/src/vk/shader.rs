@@ -1,9 +1,11 @@
-//! GLSL shaders from `shaders/`, compiled at run time by shaderc.
+//! GLSL shaders compiled at run time by shaderc, from a library of embedded sources that the
+//! caller passes (the renderer's is `render::shaders::LIBRARY`).
 //!
 //! Run-time compilation (rather than build-time) keeps one source of truth that is also what
 //! the library ships: the sources are embedded in the binary, `#include` resolves against the
 //! same embedded table, and compile errors name the file and line. A compile costs ~0.1 s per
-//! pipeline on lavapipe, paid once per `Renderer` thanks to its module cache.
+//! shader on lavapipe, paid once per process (SPIR-V cache) and once per renderer (pipeline
+//! cache).
 use std::sync::Arc;
 
 use ash::vk;
@@ -11,61 +13,12 @@ use ash::vk;
 use super::device::Gpu;
 use crate::error::{EngineError, Result};
 
-/// Every shader source, keyed by its path under `shaders/`.
-pub const SOURCES: &[(&str, &str)] = &[
-    ("mesh.vert", include_str!("../../../shaders/mesh.vert")),
-    (
-        "interpolated.frag",
-        include_str!("../../../shaders/interpolated.frag"),
-    ),
-    (
-        "enlarged_triangle.geom",
-        include_str!("../../../shaders/enlarged_triangle.geom"),
-    ),
-    (
-        "anisotropic.frag",
-        include_str!("../../../shaders/anisotropic.frag"),
-    ),
-    (
-        "downsample.comp",
-        include_str!("../../../shaders/downsample.comp"),
-    ),
-    (
-        "guard_probe.comp",
-        include_str!("../../../shaders/guard_probe.comp"),
-    ),
-    (
-        "include/frame.glsl",
-        include_str!("../../../shaders/include/frame.glsl"),
-    ),
-    (
-        "include/shading.glsl",
-        include_str!("../../../shaders/include/shading.glsl"),
-    ),
-    (
-        "include/specaa.glsl",
-        include_str!("../../../shaders/include/specaa.glsl"),
-    ),
-    (
-        "include/normal_field.glsl",
-        include_str!("../../../shaders/include/normal_field.glsl"),
-    ),
-    (
-        "include/barycentric.glsl",
-        include_str!("../../../shaders/include/barycentric.glsl"),
-    ),
-    (
-        "include/footprint.glsl",
-        include_str!("../../../shaders/include/footprint.glsl"),
-    ),
-    (
-        "include/sample_pattern.glsl",
-        include_str!("../../../shaders/include/sample_pattern.glsl"),
-    ),
-];
+/// A set of embedded GLSL sources by name (file names relative to the shader folder, such as
+/// `include/frame.glsl`); `#include` resolves against the same set.
+pub type ShaderLibrary = &'static [(&'static str, &'static str)];
 
-fn source(name: &str) -> Option<&'static str> {
-    SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
+fn source(library: ShaderLibrary, name: &str) -> Option<&'static str> {
+    library.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
 
 type SpirvCache = std::sync::Mutex<std::collections::HashMap<(String, Vec<String>), Vec<u32>>>;
@@ -77,14 +30,12 @@ fn spirv_cache() -> &'static SpirvCache {
     CACHE.get_or_init(Default::default)
 }
 
-/// Compile one embedded shader to SPIR-V words, with `defines` as `#define NAME 1` (cached),
-/// plus the guards a test removed (`vk::fault::remove_guards`, feature `fault-injection`).
-pub fn compile(name: &str, defines: &[&str]) -> Result<Vec<u32>> {
-    let mut all: Vec<String> = defines.iter().map(|d| d.to_string()).collect();
-    all.extend(super::fault::removed_guards());
-    let defines: Vec<&str> = all.iter().map(String::as_str).collect();
-    let defines = defines.as_slice();
-    let key = (name.to_string(), all.clone());
+/// Compile one embedded shader to SPIR-V words, with `defines` as `#define NAME 1` (cached).
+pub fn compile(library: ShaderLibrary, name: &str, defines: &[&str]) -> Result<Vec<u32>> {
+    let key = (
+        name.to_string(),
+        defines.iter().map(|d| d.to_string()).collect::<Vec<_>>(),
+    );
     if let Some(words) = spirv_cache()
         .lock()
         .unwrap_or_else(|p| p.into_inner())
@@ -92,7 +43,7 @@ pub fn compile(name: &str, defines: &[&str]) -> Result<Vec<u32>> {
     {
         return Ok(words.clone());
     }
-    let words = compile_uncached(name, defines)?;
+    let words = compile_uncached(library, name, defines)?;
     spirv_cache()
         .lock()
         .unwrap_or_else(|p| p.into_inner())
@@ -100,8 +51,8 @@ pub fn compile(name: &str, defines: &[&str]) -> Result<Vec<u32>> {
     Ok(words)
 }
 
-fn compile_uncached(name: &str, defines: &[&str]) -> Result<Vec<u32>> {
-    let text = source(name)
+fn compile_uncached(library: ShaderLibrary, name: &str, defines: &[&str]) -> Result<Vec<u32>> {
+    let text = source(library, name)
         .ok_or_else(|| EngineError::Shader(format!("{name}: no such shader source")))?;
     let kind = match name.rsplit('.').next() {
         Some("vert") => shaderc::ShaderKind::Vertex,
@@ -125,7 +76,7 @@ fn compile_uncached(name: &str, defines: &[&str]) -> Result<Vec<u32>> {
     }
     options.set_include_callback(|requested, _ty, _from, _depth| {
         let path = format!("include/{}", requested.trim_start_matches("include/"));
-        source(&path)
+        source(library, &path)
             .map(|content| shaderc::ResolvedInclude {
                 resolved_name: path.clone(),
                 content: content.to_string(),
@@ -145,8 +96,13 @@ pub struct ShaderModule {
 }
 
 impl ShaderModule {
-    pub fn new(gpu: &Arc<Gpu>, name: &str, defines: &[&str]) -> Result<ShaderModule> {
-        let words = compile(name, defines)?;
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        library: ShaderLibrary,
+        name: &str,
+        defines: &[&str],
+    ) -> Result<ShaderModule> {
+        let words = compile(library, name, defines)?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: `words` is SPIR-V produced by shaderc for Vulkan 1.3.
         let raw = unsafe { gpu.device.create_shader_module(&info, None) }

@@ -12,9 +12,9 @@ mod tables;
 
 use std::path::PathBuf;
 
-use anisophong::metrics::{compare, Metrics};
+use anisophong::eval::metrics::{compare, Metrics};
+use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::output::{to_rgb8, write_json};
-use anisophong::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::{Frame, FrameCount, Gpu, GpuDesc, Mode, Renderer, Scene};
 use clap::Parser;
 use methods::Method;

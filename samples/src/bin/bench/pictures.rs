@@ -3,7 +3,7 @@
 //! numbers, one colour per method family and one marker per option.
 use std::path::Path;
 
-use anisophong::metrics::{compare, error_map};
+use anisophong::eval::metrics::{compare, error_map};
 use anisophong::output::{to_rgb8, write_rgb_png};
 use anisophong::Frame;
 use image::RgbImage;

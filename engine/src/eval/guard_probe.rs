@@ -2,13 +2,16 @@
 //! shaders' guarded functions (the same include files the pipelines use) on arguments chosen
 //! by the caller, at the extremes each guard handles. The guard tests (tests/guards.rs) and
 //! `make stability` use it to show that every guard holds, and that its check fails when the
-//! guard is compiled out (`vk::fault::remove_guards`, feature `fault-injection`).
+//! guard is compiled out (a renderer made with `RendererDesc::shader_defines` naming
+//! `NO_GUARD_<NAME>`). Test-only: built with feature `fault-injection`.
 use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::error::{EngineError, Result};
+use crate::render::shaders::LIBRARY;
+use crate::render::Renderer;
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::{host_read_barrier, Commands};
 use crate::vk::descriptors::DescriptorSet;
@@ -69,8 +72,10 @@ impl Call {
 /// The raw results of one call: 4 vec4.
 pub type Output = [[f32; 4]; 4];
 
-/// Evaluate `calls` in one dispatch and return their results, in order.
-pub fn evaluate(gpu: &Arc<Gpu>, calls: &[Call]) -> Result<Vec<Output>> {
+/// Evaluate `calls` in one dispatch, with the shaders as `renderer` compiles them, and return
+/// their results, in order.
+pub fn evaluate(renderer: &Renderer, calls: &[Call]) -> Result<Vec<Output>> {
+    let gpu: &Arc<Gpu> = renderer.gpu();
     if calls.is_empty() {
         return Ok(Vec::new());
     }
@@ -89,7 +94,13 @@ pub fn evaluate(gpu: &Arc<Gpu>, calls: &[Call]) -> Result<Vec<Output>> {
         MemoryLocation::GpuToCpu,
     )?;
     let set = DescriptorSet::storage_buffers(gpu, 2, &[&input, &output])?;
-    let pipeline = Pipeline::compute(gpu, "guard_probe.comp", set.layout, 0)?;
+    let defines: Vec<&str> = renderer
+        .desc()
+        .shader_defines
+        .iter()
+        .map(String::as_str)
+        .collect();
+    let pipeline = Pipeline::compute(gpu, (LIBRARY, "guard_probe.comp", &defines), set.layout, 0)?;
     let commands = Commands::new(gpu, "guard probe")?;
     commands.begin()?;
     let cmd = commands.cmd;

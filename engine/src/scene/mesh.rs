@@ -17,7 +17,7 @@ pub struct Mesh {
     /// Per-vertex surface parameters (u, v) of a builtin's analytic surface; empty otherwise.
     pub params: Vec<DVec2>,
     /// The analytic surface the mesh tessellates, if known.
-    pub surface: Option<crate::builtin::Surface>,
+    pub surface: Option<super::surface::Surface>,
 }
 
 /// Upper bound on what a mesh may hold (vertices or triangles), checked before allocating.

@@ -8,9 +8,9 @@ use glam::{DMat3, DVec2, DVec3};
 use crate::error::Result;
 use crate::method::footprint::Screen;
 use crate::method::pixel::{shade_pixel, PreparedTriangle, ShadeContext};
+use crate::method::shading::{shade, specaa_material, ViewLight};
 use crate::options::{Mode, Normals, ShadingOptions};
-use crate::prepare::PreparedScene;
-use crate::shading::{shade, specaa_material, ViewLight};
+use crate::render::prepare::PreparedScene;
 
 /// A view-space triangle of the scene.
 #[derive(Clone, Copy, Debug)]

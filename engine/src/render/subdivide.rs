@@ -9,9 +9,9 @@ use std::collections::HashMap;
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::mesh::Mesh;
 use crate::method::enlarged_triangle::needs_split;
 use crate::method::normal_field::midpoint_normal;
+use crate::scene::mesh::Mesh;
 
 /// What the pre-pass did.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
@@ -182,7 +182,7 @@ pub fn edge_use_counts(m: &Mesh) -> HashMap<(u32, u32), usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::builtin::{build, BuiltinParams};
+    use crate::scene::builtin::{build, BuiltinParams};
 
     #[test]
     fn cube_is_split_and_stays_watertight() {

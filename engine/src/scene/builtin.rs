@@ -4,8 +4,9 @@ use std::f64::consts::{PI, TAU};
 use glam::{DVec2, DVec3};
 use serde::Deserialize;
 
+use super::mesh::Mesh;
+use super::surface::Surface;
 use crate::error::{EngineError, Result};
-use crate::mesh::Mesh;
 
 /// Parameters of a builtin mesh (`[objects.params]`); each builtin reads the ones it uses.
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -169,48 +170,6 @@ fn wavy_plane(size: f64, segments: u32, amplitude: f64, waves: f64) -> Mesh {
     });
     m.surface = Some(Surface::Wavy { size, amplitude, k });
     m
-}
-
-/// The exact surface a builtin mesh tessellates, for the analytic ground truth.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Surface {
-    /// Unit normal = the direction from the centre.
-    Sphere,
-    Torus {
-        major: f64,
-        minor: f64,
-    },
-    /// y = amplitude sin(k (z + size)) over x, z in [-size, size].
-    Wavy {
-        size: f64,
-        amplitude: f64,
-        k: f64,
-    },
-}
-
-impl Surface {
-    /// The exact unit normal (object space) at surface parameters (u, v).
-    pub fn normal(&self, uv: DVec2) -> DVec3 {
-        match *self {
-            Surface::Sphere => {
-                let (phi, theta) = (uv.x * TAU, uv.y * PI);
-                DVec3::new(
-                    theta.sin() * phi.cos(),
-                    theta.cos(),
-                    -theta.sin() * phi.sin(),
-                )
-            }
-            Surface::Torus { .. } => {
-                let (a, b) = (uv.x * TAU, uv.y * TAU);
-                DVec3::new(b.cos() * a.cos(), b.sin(), -b.cos() * a.sin())
-            }
-            Surface::Wavy { size, amplitude, k } => {
-                let z = size - 2.0 * size * uv.y;
-                let dydz = amplitude * k * (k * (z + size)).cos();
-                DVec3::new(0.0, 1.0, -dydz).normalize()
-            }
-        }
-    }
 }
 
 /// An axis-aligned cube of half-edge `h` with 8 shared corners whose normals are the average

@@ -1,7 +1,7 @@
 //! Error metrics of an image against a truth image, over covered pixels, and error heat maps.
 use serde::Serialize;
 
-use crate::renderer::Frame;
+use crate::render::Frame;
 
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct Metrics {

@@ -12,15 +12,15 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{EngineError, Result};
+use crate::eval::reference::{scene_triangles, Bvh, ReferenceImage};
 use crate::method::footprint::Screen;
 use crate::method::normal_field::unit_normal;
 use crate::method::pattern::disk_sample;
+use crate::method::shading::shade;
 use crate::options::{Mode, ShadingOptions};
-use crate::prepare::{prepare, PreparedScene};
-use crate::reference::{scene_triangles, Bvh, ReferenceImage};
-use crate::renderer::Frame;
+use crate::render::prepare::{prepare, PreparedScene};
+use crate::render::Frame;
 use crate::scene::Scene;
-use crate::shading::shade;
 
 choice!(
     /// The pixel filter of the truth.

@@ -7,9 +7,13 @@ use std::sync::Arc;
 use glam::{DMat3, DMat4, DVec3};
 use serde::Deserialize;
 
-use crate::builtin::{self, BuiltinParams};
+pub mod builtin;
+pub mod mesh;
+pub mod surface;
+
 use crate::error::{EngineError, Result};
-use crate::mesh::Mesh;
+use builtin::BuiltinParams;
+use mesh::Mesh;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -103,6 +107,17 @@ impl Camera {
 
     /// (sx, sy) = (tan(fov/2) * aspect, tan(fov/2)): a view-space ray through NDC (x, y) is
     /// (x sx, -y sy, -1).
+    /// This camera turned by `deg` degrees about the axis through `target` along `up`,
+    /// right-handed: counter-clockwise seen from above (looking down along -up). The target
+    /// and `up` stay.
+    pub fn orbited(&self, deg: f64) -> Camera {
+        let r = DMat3::from_axis_angle(self.up.normalize(), deg.to_radians());
+        Camera {
+            eye: self.target + r * (self.eye - self.target),
+            ..self.clone()
+        }
+    }
+
     pub fn ray_scale(&self, width: u32, height: u32) -> (f64, f64) {
         let sy = (self.fov_y_deg.to_radians() * 0.5).tan();
         (sy * width as f64 / height as f64, sy)

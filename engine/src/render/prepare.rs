@@ -7,8 +7,8 @@ use glam::{DMat4, DVec3};
 
 use crate::error::{EngineError, Result};
 use crate::options::ShadingOptions;
+use crate::render::subdivide::{subdivide, SubdivStats};
 use crate::scene::{Camera, Light, Object, Scene, MAX_IMAGE_SIDE};
-use crate::subdivide::{subdivide, SubdivStats};
 
 #[derive(Clone, Debug)]
 pub struct PreparedScene {
@@ -50,8 +50,8 @@ pub fn prepare(
     let mut objects = scene.objects.clone();
     if opts.subdivides() {
         let mut done: Vec<(
-            *const crate::mesh::Mesh,
-            Arc<crate::mesh::Mesh>,
+            *const crate::scene::mesh::Mesh,
+            Arc<crate::scene::mesh::Mesh>,
             SubdivStats,
         )> = Vec::new();
         for o in &mut objects {

@@ -1,0 +1,129 @@
+//! Frames in flight: each slot has its command buffer and fence, its per-frame buffers (the
+//! frame block and the per-object records, rewritten every frame) and its queries. A resource
+//! replaced while frames that used it may still run is retired, not destroyed, and freed once
+//! the last of those frames has finished (deferred deletion, as in Granite).
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::interface::{self, GpuFrame, GpuObject};
+use super::prepare::PreparedScene;
+use crate::error::Result;
+use crate::scene::Camera;
+use crate::vk::buffer::Buffer;
+use crate::vk::commands::Commands;
+use crate::vk::descriptors::DescriptorSet;
+use crate::vk::device::Gpu;
+use crate::vk::query::Queries;
+
+/// The per-frame buffers of one frame and the descriptor set that binds them.
+pub struct FrameData {
+    frame: Buffer,
+    objects: Buffer,
+    capacity: usize,
+    pub(crate) set: DescriptorSet,
+}
+
+impl FrameData {
+    /// Buffers for a scene of up to `objects` objects.
+    pub(crate) fn new(gpu: &Arc<Gpu>, objects: usize) -> Result<FrameData> {
+        let capacity = objects.max(1);
+        let frame = Buffer::new(
+            gpu,
+            "frame",
+            std::mem::size_of::<GpuFrame>() as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let objects = Buffer::new(
+            gpu,
+            "objects",
+            (capacity * std::mem::size_of::<GpuObject>()) as u64,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let set = interface::frame_set(gpu, &frame, &objects)?;
+        Ok(FrameData {
+            frame,
+            objects,
+            capacity,
+            set,
+        })
+    }
+
+    pub(crate) fn fits(&self, objects: usize) -> bool {
+        objects <= self.capacity
+    }
+
+    /// Write the frame block and the object records for `camera` and a drawn target of
+    /// `width` x `height` pixels. The caller makes sure no pending frame reads them.
+    pub(crate) fn write(
+        &mut self,
+        scene: &PreparedScene,
+        camera: &Camera,
+        (width, height): (u32, u32),
+    ) -> Result<()> {
+        self.frame
+            .write(&[interface::frame(scene, camera, width, height)])?;
+        self.objects.write(&interface::objects(scene, camera))
+    }
+}
+
+/// A frame that was submitted and may still run.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct InFlight {
+    /// The renderer-wide frame number.
+    pub frame: u64,
+    /// Its index within the sequence that submitted it (0 is the warm-up frame).
+    pub index: usize,
+}
+
+/// One frame in flight's resources.
+pub(crate) struct Slot {
+    pub commands: Commands,
+    pub data: FrameData,
+    pub queries: Queries,
+    pub pending: Option<InFlight>,
+}
+
+impl Slot {
+    pub fn new(gpu: &Arc<Gpu>, objects: usize) -> Result<Slot> {
+        Ok(Slot {
+            commands: Commands::new(gpu, "frame commands")?,
+            data: FrameData::new(gpu, objects)?,
+            queries: Queries::new(gpu, 4)?,
+            pending: None,
+        })
+    }
+
+    /// Wait for the frame this slot holds, if any, and return it.
+    pub fn wait(&mut self) -> Result<Option<InFlight>> {
+        match self.pending.take() {
+            Some(f) => {
+                self.commands.wait()?;
+                Ok(Some(f))
+            }
+            None => Ok(None),
+        }
+    }
+}
+
+/// Resources retired while frames may still use them.
+#[derive(Default)]
+pub(crate) struct Retired {
+    items: Vec<(u64, Box<dyn Send>)>,
+}
+
+impl Retired {
+    /// Keep `resource` until frame `last_use` has finished.
+    pub fn retire(&mut self, last_use: u64, resource: Box<dyn Send>) {
+        self.items.push((last_use, resource));
+    }
+
+    /// Free everything whose last frame is at or before `completed` (frames finish in
+    /// submission order on the one queue).
+    pub fn collect(&mut self, completed: u64) {
+        self.items.retain(|(last, _)| *last > completed);
+    }
+}

@@ -1,0 +1,274 @@
+//! The interface between the renderer and its shaders: CPU mirrors of the buffer layouts
+//! (shaders/include/frame.glsl) in f32, the push constants, the specialization constants of
+//! each shader as `#[repr(C)]` structs with explicit ids (checked against the GLSL by
+//! `tests/tests/interface.rs`), and the frame descriptor set.
+use std::sync::Arc;
+
+use ash::vk;
+use glam::{DMat3, DMat4, Mat4, Vec4};
+
+use crate::error::Result;
+use crate::render::prepare::PreparedScene;
+use crate::scene::{Camera, LightKind, MAX_LIGHTS};
+use crate::vk::buffer::Buffer;
+use crate::vk::descriptors::DescriptorSet;
+use crate::vk::device::Gpu;
+use crate::vk::pipeline::Specialization;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GpuLight {
+    pub position: Vec4,
+    pub intensity: Vec4,
+}
+
+/// std140 `Frame` uniform block.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct GpuFrame {
+    pub proj: Mat4,
+    pub ambient: Vec4,
+    pub screen: Vec4,
+    pub counts: [u32; 4],
+    pub lights: [GpuLight; MAX_LIGHTS],
+}
+
+/// std430 `Object` record.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct GpuObject {
+    pub model_view: Mat4,
+    pub normal_matrix: Mat4,
+    pub ka: Vec4,
+    pub kd: Vec4,
+    pub ks_shininess: Vec4,
+}
+
+/// Interleaved vertex: position, normal (object space).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct GpuVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+}
+
+/// The frame block for a render target of `width` x `height` (the scene's size times the
+/// supersampling factor), seen from `camera`.
+pub fn frame(scene: &PreparedScene, camera: &Camera, width: u32, height: u32) -> GpuFrame {
+    let view = camera.view();
+    let (sx, sy) = camera.ray_scale(width, height);
+    let mut lights = [GpuLight::default(); MAX_LIGHTS];
+    for (dst, l) in lights.iter_mut().zip(&scene.lights) {
+        let (p, w) = match l.kind {
+            LightKind::Directional(d) => (view.transform_vector3(d).normalize(), 0.0),
+            LightKind::Point(p) => (view.transform_point3(p), 1.0),
+        };
+        dst.position = Vec4::new(p.x as f32, p.y as f32, p.z as f32, w);
+        dst.intensity = l.intensity.as_vec3().extend(0.0);
+    }
+    GpuFrame {
+        proj: camera.projection(width, height).as_mat4(),
+        ambient: scene.ambient.as_vec3().extend(0.0),
+        // The drawn target's size (gl_FragCoord's pixels), not the scene's: supersampling
+        // draws into a larger target.
+        screen: Vec4::new(width as f32, height as f32, sx as f32, sy as f32),
+        counts: [scene.lights.len() as u32, 0, 0, 0],
+        lights,
+    }
+}
+
+/// The per-object records, seen from `camera`.
+pub fn objects(scene: &PreparedScene, camera: &Camera) -> Vec<GpuObject> {
+    let view = camera.view();
+    scene
+        .objects
+        .iter()
+        .map(|o| {
+            let mv: DMat4 = view * o.transform;
+            let nm = DMat4::from_mat3(DMat3::from_mat4(mv).inverse().transpose());
+            let m = &o.material;
+            GpuObject {
+                model_view: mv.as_mat4(),
+                normal_matrix: nm.as_mat4(),
+                ka: m.ka.as_vec3().extend(0.0),
+                kd: m.kd.as_vec3().extend(0.0),
+                ks_shininess: m.ks.as_vec3().extend(m.shininess as f32),
+            }
+        })
+        .collect()
+}
+
+/// Push constants shared by every graphics stage (`Push` in shaders/include/frame.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PushConstants {
+    pub object: u32,
+    /// Footprint disk radius in pixels.
+    pub radius: f32,
+    /// Epsilon of the barycentric inside test (3).
+    pub bary_eps: f32,
+    /// Geometric specular AA: variance scale and clamp.
+    pub specaa_sigma2: f32,
+    pub specaa_kappa: f32,
+    /// Footprint: the longest allowed ratio of the ellipse's axes.
+    pub max_anisotropy: f32,
+    pub _pad: [u32; 2],
+}
+
+impl PushConstants {
+    pub fn bytes(&self) -> &[u8] {
+        // SAFETY: a `#[repr(C)]` struct of 4-byte plain fields with no padding between them.
+        unsafe {
+            std::slice::from_raw_parts(
+                self as *const PushConstants as *const u8,
+                std::mem::size_of::<PushConstants>(),
+            )
+        }
+    }
+}
+
+/// A `#[repr(C)]` struct of u32 fields that is one shader's specialization constants: `IDS`
+/// names each field's `constant_id` and GLSL name, in field order.
+pub trait SpecConstants: Copy {
+    /// The shader whose `layout(constant_id = N) const` declarations these are.
+    const SHADER: &'static str;
+    /// (constant_id, GLSL name), in the order of the struct's fields.
+    const IDS: &'static [(u32, &'static str)];
+
+    /// The map entries and bytes of the struct.
+    fn specialization(&self) -> Specialization {
+        let size = std::mem::size_of::<Self>();
+        debug_assert_eq!(size, 4 * Self::IDS.len());
+        // SAFETY: implementors are `#[repr(C)]` structs of u32 fields only.
+        let data =
+            unsafe { std::slice::from_raw_parts(self as *const Self as *const u8, size) }.to_vec();
+        Specialization {
+            entries: Self::IDS
+                .iter()
+                .enumerate()
+                .map(|(i, &(id, _))| (id, 4 * i as u32))
+                .collect(),
+            data,
+        }
+    }
+}
+
+/// The values of an option as the shaders spell them: `EDGE == 1` is enlarged. One table per
+/// option, checked against the comments of the GLSL declarations by the interface test.
+pub mod codes {
+    use crate::options::{Bary, Edge, Footprint, Normals, Pattern};
+
+    pub fn normals(n: Normals) -> u32 {
+        match n {
+            Normals::Linear => 0,
+            Normals::Quadratic => 1,
+        }
+    }
+    pub fn edge(e: Edge) -> u32 {
+        match e {
+            Edge::Clip => 0,
+            Edge::Enlarged => 1,
+            Edge::Hybrid => 2,
+        }
+    }
+    pub fn footprint(f: Footprint) -> u32 {
+        match f {
+            Footprint::Jacobian => 0,
+            Footprint::Exact => 1,
+        }
+    }
+    pub fn pattern(p: Pattern) -> u32 {
+        match p {
+            Pattern::Spiral => 0,
+            Pattern::Rotated => 1,
+        }
+    }
+    pub fn bary(b: Bary) -> u32 {
+        match b {
+            Bary::Robust => 0,
+            Bary::Paper => 1,
+        }
+    }
+}
+
+/// Specialization constants of shaders/anisotropic.frag.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct FootprintConstants {
+    /// K, 1..=64.
+    pub samples: u32,
+    /// `codes::normals`.
+    pub normals: u32,
+    /// `codes::edge`.
+    pub edge: u32,
+    /// `codes::footprint`.
+    pub footprint: u32,
+    /// `codes::pattern`.
+    pub pattern: u32,
+    /// `codes::bary`.
+    pub bary: u32,
+    /// 1: geometric specular AA on the centre (K = 1 only).
+    pub specaa: u32,
+}
+
+impl SpecConstants for FootprintConstants {
+    const SHADER: &'static str = "anisotropic.frag";
+    const IDS: &'static [(u32, &'static str)] = &[
+        (0, "SAMPLES"),
+        (1, "NORMALS"),
+        (2, "EDGE"),
+        (3, "FOOTPRINT"),
+        (4, "PATTERN"),
+        (5, "BARY"),
+        (6, "SPECAA"),
+    ];
+}
+
+/// What shaders/interpolated.frag shades.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum InterpolatedMode {
+    Gouraud = 0,
+    Phong = 1,
+    Specaa = 2,
+}
+
+/// Specialization constants of shaders/interpolated.frag.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct InterpolatedConstants {
+    /// `InterpolatedMode` as u32.
+    pub mode: u32,
+}
+
+impl SpecConstants for InterpolatedConstants {
+    const SHADER: &'static str = "interpolated.frag";
+    const IDS: &'static [(u32, &'static str)] = &[(0, "MODE")];
+}
+
+/// Specialization constants of shaders/mesh.vert.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct VertexConstants {
+    /// 1: shade the colour per vertex (Gouraud).
+    pub gouraud: u32,
+}
+
+impl SpecConstants for VertexConstants {
+    const SHADER: &'static str = "mesh.vert";
+    const IDS: &'static [(u32, &'static str)] = &[(0, "GOURAUD")];
+}
+
+/// The frame set every graphics stage binds: binding 0 `Frame` (uniform), binding 1
+/// `Objects` (storage), as shaders/include/frame.glsl declares them.
+pub fn frame_set(gpu: &Arc<Gpu>, frame: &Buffer, objects: &Buffer) -> Result<DescriptorSet> {
+    let mut stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+    if gpu.features.geometry_shader {
+        stages |= vk::ShaderStageFlags::GEOMETRY;
+    }
+    let buffers = [
+        (vk::DescriptorType::UNIFORM_BUFFER, frame),
+        (vk::DescriptorType::STORAGE_BUFFER, objects),
+    ];
+    DescriptorSet::buffers(gpu, 0, &buffers, stages)
+}

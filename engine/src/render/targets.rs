@@ -1,0 +1,85 @@
+//! The renderer's own render targets: the 1x radiance image that is read back, depth, the
+//! large image of SSAA or the multisampled image of MSAA, SSAA's downsample set, and the
+//! readback buffer. Reused while the size, scale and sample count stay.
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::error::Result;
+use crate::vk::buffer::Buffer;
+use crate::vk::descriptors::DescriptorSet;
+use crate::vk::device::Gpu;
+use crate::vk::image::{Image, ImageDesc};
+
+pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// What a set of targets is made for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TargetKey {
+    pub width: u32,
+    pub height: u32,
+    /// SSAA's factor per axis (1 otherwise).
+    pub scale: u32,
+    pub samples: vk::SampleCountFlags,
+}
+
+pub struct Targets {
+    pub key: TargetKey,
+    /// What the draw writes when it is not `output`: the large image of SSAA, or the
+    /// multisampled image of MSAA (resolved into `output` at the end of rendering).
+    pub draw: Option<Image>,
+    pub output: Image,
+    pub depth: Image,
+    /// SSAA's downsample pass: large image in, output written.
+    pub downsample: Option<DescriptorSet>,
+    pub readback: Buffer,
+}
+
+impl Targets {
+    pub fn new(gpu: &Arc<Gpu>, key: TargetKey) -> Result<Targets> {
+        let (w, h, s) = (key.width, key.height, key.scale);
+        let mut out_desc = ImageDesc::color_target(w, h, COLOR_FORMAT);
+        if s > 1 {
+            out_desc.usage |= vk::ImageUsageFlags::STORAGE;
+        }
+        let output = Image::new(gpu, "radiance output", out_desc)?;
+        let mut depth_desc = ImageDesc::depth_target(w * s, h * s);
+        depth_desc.samples = key.samples;
+        let depth = Image::new(gpu, "depth target", depth_desc)?;
+        let (draw, downsample) = if s > 1 {
+            let mut d = ImageDesc::color_target(w * s, h * s, COLOR_FORMAT);
+            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
+            let large = Image::new(gpu, "supersampled target", d)?;
+            let set = DescriptorSet::storage_image_pair(gpu, large.view, output.view)?;
+            (Some(large), Some(set))
+        } else if key.samples != vk::SampleCountFlags::TYPE_1 {
+            let mut d = ImageDesc::color_target(w, h, COLOR_FORMAT);
+            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+            d.samples = key.samples;
+            (Some(Image::new(gpu, "multisampled target", d)?), None)
+        } else {
+            (None, None)
+        };
+        let readback = Buffer::new(
+            gpu,
+            "readback",
+            w as u64 * h as u64 * 16,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        Ok(Targets {
+            key,
+            draw,
+            output,
+            depth,
+            downsample,
+            readback,
+        })
+    }
+
+    pub fn draw_image(&self) -> &Image {
+        self.draw.as_ref().unwrap_or(&self.output)
+    }
+}

@@ -1,0 +1,175 @@
+//! A shading technique: the options validated once and turned into what the GPU needs, typed:
+//! which pipeline (and its specialization constants), the push constants, the render-target
+//! scale and sample count. Its pipeline description is the key of the renderer's cache.
+use ash::vk;
+
+use super::interface::{
+    codes, FootprintConstants, InterpolatedConstants, InterpolatedMode, PushConstants,
+    SpecConstants, VertexConstants,
+};
+use super::shaders::LIBRARY;
+use crate::error::Result;
+use crate::options::{Mode, Normals, ShadingOptions};
+use crate::vk::pipeline::{PipelineDesc, StageDesc};
+
+/// The pipeline a technique draws with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Pipeline {
+    /// mesh.vert + interpolated.frag: Gouraud, Phong with linear normals, specaa (linear),
+    /// msaa4 (per sample).
+    Interpolated {
+        mode: InterpolatedMode,
+        per_sample: bool,
+    },
+    /// mesh.vert + enlarged_triangle.geom + anisotropic.frag: the method, and Phong, SSAA and
+    /// specaa with the quadratic field (one sample at the centre).
+    Footprint(FootprintConstants),
+}
+
+/// A validated shading technique.
+#[derive(Clone, Debug)]
+pub struct Technique {
+    options: ShadingOptions,
+    pub pipeline: Pipeline,
+    /// The push constants of every draw (the object index is set per draw).
+    pub push: PushConstants,
+    /// Render-target scale per axis (SSAA's factor, else 1).
+    pub scale: u32,
+    /// Rasterisation samples of its own targets (4 for msaa4).
+    pub samples: vk::SampleCountFlags,
+}
+
+impl Technique {
+    /// Validate `o` (the one place it is validated for rendering) and derive the technique.
+    pub fn new(o: &ShadingOptions) -> Result<Technique> {
+        o.validate()?;
+        let pipeline = if o.uses_footprint_pipeline() {
+            Pipeline::Footprint(FootprintConstants {
+                samples: o.effective_samples(),
+                normals: codes::normals(o.normals),
+                edge: codes::edge(o.edge),
+                footprint: codes::footprint(o.footprint),
+                pattern: codes::pattern(o.pattern),
+                bary: codes::bary(o.bary),
+                specaa: (o.mode == Mode::Specaa) as u32,
+            })
+        } else {
+            Pipeline::Interpolated {
+                mode: match o.mode {
+                    Mode::Gouraud => InterpolatedMode::Gouraud,
+                    Mode::Specaa => InterpolatedMode::Specaa,
+                    _ => InterpolatedMode::Phong,
+                },
+                per_sample: o.mode == Mode::Msaa4,
+            }
+        };
+        Ok(Technique {
+            options: o.clone(),
+            pipeline,
+            push: PushConstants {
+                object: 0,
+                radius: o.radius as f32,
+                bary_eps: o.bary_eps as f32,
+                specaa_sigma2: o.specaa_sigma2 as f32,
+                specaa_kappa: o.specaa_kappa as f32,
+                max_anisotropy: o.max_anisotropy as f32,
+                _pad: [0; 2],
+            },
+            scale: o.scale(),
+            samples: if o.mode == Mode::Msaa4 {
+                vk::SampleCountFlags::TYPE_4
+            } else {
+                vk::SampleCountFlags::TYPE_1
+            },
+        })
+    }
+
+    /// The options it was made from.
+    pub fn options(&self) -> &ShadingOptions {
+        &self.options
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.options.mode
+    }
+
+    /// Whether it runs the geometry stage.
+    pub fn uses_geometry_stage(&self) -> bool {
+        matches!(self.pipeline, Pipeline::Footprint(_))
+    }
+
+    /// Whether it shades every sample (the msaa4 peer).
+    pub fn sample_shading(&self) -> bool {
+        matches!(
+            self.pipeline,
+            Pipeline::Interpolated {
+                per_sample: true,
+                ..
+            }
+        )
+    }
+
+    /// The pipeline description for colour and depth formats and a sample count, with the
+    /// extra preprocessor `defines` of every stage (a test's removed guards).
+    pub fn pipeline_desc(
+        &self,
+        formats: (vk::Format, vk::Format),
+        samples: vk::SampleCountFlags,
+        defines: &[String],
+    ) -> PipelineDesc {
+        let stage = |shader: &'static str, constants| {
+            let mut s = StageDesc::new(shader, constants);
+            s.defines = defines.to_vec();
+            s
+        };
+        let (name, vertex, geometry, fragment) = match self.pipeline {
+            Pipeline::Footprint(c) => (
+                format!("{} footprint pipeline", self.options.mode),
+                stage(
+                    VertexConstants::SHADER,
+                    VertexConstants { gouraud: 0 }.specialization(),
+                ),
+                Some(stage("enlarged_triangle.geom", Default::default())),
+                stage(FootprintConstants::SHADER, c.specialization()),
+            ),
+            Pipeline::Interpolated { mode, per_sample } => {
+                let mut fragment = stage(
+                    InterpolatedConstants::SHADER,
+                    InterpolatedConstants { mode: mode as u32 }.specialization(),
+                );
+                if per_sample {
+                    fragment.defines.push("PER_SAMPLE".into());
+                }
+                (
+                    format!("{} pipeline", self.options.mode),
+                    stage(
+                        VertexConstants::SHADER,
+                        VertexConstants {
+                            gouraud: (mode == InterpolatedMode::Gouraud) as u32,
+                        }
+                        .specialization(),
+                    ),
+                    None,
+                    fragment,
+                )
+            }
+        };
+        PipelineDesc {
+            name,
+            library: LIBRARY,
+            vertex,
+            geometry,
+            fragment,
+            color_format: formats.0,
+            depth_format: formats.1,
+            samples,
+            sample_shading: self.sample_shading(),
+            push_size: std::mem::size_of::<PushConstants>() as u32,
+        }
+    }
+
+    /// The normals it shades with.
+    pub fn normals(&self) -> Normals {
+        self.options.normals
+    }
+}
