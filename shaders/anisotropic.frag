@@ -15,7 +15,7 @@ layout(constant_id = 0) const int SAMPLES = 1;   // K, 1..64
 layout(constant_id = 1) const int NORMALS = 1;   // 0 = linear, 1 = quadratic (2)
 layout(constant_id = 2) const int EDGE = 0;      // 0 = clip, 1 = enlarged, 2 = hybrid
 layout(constant_id = 3) const int FOOTPRINT = 0; // 0 = jacobian, 1 = exact
-layout(constant_id = 4) const int PATTERN = 0;   // 0 = spiral, 1 = spiral rotated per pixel
+layout(constant_id = 4) const int PATTERN = 0;   // 0 = spiral, 1 = rotated (per pixel)
 layout(constant_id = 5) const int BARY = 0;      // 0 = robust (signed), 1 = paper (side lengths)
 layout(constant_id = 6) const int SPECAA = 0;    // 1 = specaa on the centre (needs K = 1)
 

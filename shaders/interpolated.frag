@@ -10,7 +10,7 @@
 #include "include/specaa.glsl"
 #include "include/normal_field.glsl"
 
-layout(constant_id = 0) const uint MODE = 0;
+layout(constant_id = 0) const uint MODE = 0; // 0 = gouraud, 1 = phong, 2 = specaa
 
 #ifdef PER_SAMPLE
 #define INTERPOLATION sample

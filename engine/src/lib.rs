@@ -22,6 +22,31 @@
 //!   and the error metrics ([`eval::metrics`]).
 //! - [`output`]: PNG, EXR and JSON written atomically; [`options`]: the command line's
 //!   shading options.
+//!
+//! Using it (this is the README's example; it runs as a doctest):
+//!
+//! ```
+//! use anisophong::render::{FramePlan, Technique};
+//! use anisophong::{prepare, Gpu, GpuDesc, Mode, Renderer, Scene, ShadingOptions};
+//!
+//! # fn main() -> anisophong::Result<()> {
+//! # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../samples/scenes/teapot.toml");
+//! let scene = Scene::load(path.as_ref())?;
+//! let mut opts = ShadingOptions::new(Mode::Aniso);
+//! opts.samples = 16;
+//! let technique = Technique::new(&opts)?; // validated once
+//! let prepared = prepare(&scene, &opts, Some((160, 120)))?; // subdivision pre-pass, size
+//! let renderer = Renderer::new(Gpu::new(&GpuDesc { validation: true, device: None })?);
+//! let uploaded = renderer.upload(&prepared)?; // the scene on the GPU, once
+//! // A warm-up frame and 30 timed frames, the camera turning 45 degrees, two in flight.
+//! let plan = FramePlan::orbit(30, 45.0);
+//! let (frame, stats) = renderer.render_frames(&uploaded, &technique, &plan)?;
+//! assert_eq!((stats.setup.scene_uploads, stats.setup.pipelines_built), (1, 1));
+//! println!("{:?} GPU ms", stats.gpu_ms.map(|t| t.median_ms));
+//! # assert!(frame.radiance.iter().any(|p| p[3] > 0.0));
+//! # Ok(())
+//! # }
+//! ```
 #[macro_use]
 mod macros;
 
@@ -34,7 +59,10 @@ pub mod render;
 pub mod scene;
 pub mod vk;
 
+/// The Vulkan bindings and allocator the API speaks (so that a caller uses the same versions).
+pub use ash;
 pub use error::{EngineError, Result};
+pub use gpu_allocator;
 pub use options::{Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions};
 pub use render::prepare::{prepare, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};

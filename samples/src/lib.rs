@@ -1,6 +1,9 @@
 //! Shared set-up of the command line and the samples: finding shipped scenes and the shading
 //! options every command takes.
 pub mod labels;
+pub mod measure;
+pub mod methods;
+pub mod profile;
 
 use std::path::{Path, PathBuf};
 

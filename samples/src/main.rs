@@ -3,7 +3,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anisophong::output::{check_writable, write_exr, write_json, write_png};
-use anisophong::{prepare, FrameCount, Gpu, GpuDesc, Renderer, Scene};
+use anisophong::render::{FramePlan, Technique};
+use anisophong::{prepare, Gpu, GpuDesc, Renderer, Scene};
 use anisophong_samples::{resolve_scene, ShadingArgs};
 use clap::{Parser, Subcommand};
 
@@ -50,9 +51,36 @@ enum Command {
         /// Timed frames after one warm-up frame.
         #[arg(long, default_value_t = 1)]
         frames: usize,
+        /// Turn the camera by DEG degrees over the timed frames, about the axis through the
+        /// target along `up` (counter-clockwise seen from above); frame i of N is at
+        /// DEG * i / N, and --out/--exr write the last.
+        #[arg(long, default_value_t = 0.0)]
+        orbit: f64,
         /// Pick the device whose name contains this.
         #[arg(long)]
         device: Option<String>,
+        /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1).
+        #[arg(long)]
+        validation: bool,
+    },
+    /// Time every mode and sample count on one warm GPU scene (GPU timestamps and pipeline
+    /// statistics): DIR/profile.csv, DIR/profile.json and DIR/profile.png.
+    Profile {
+        /// Scene file, or the name of a shipped scene.
+        scene: String,
+        /// Pick the device whose name contains this.
+        #[arg(long)]
+        device: Option<String>,
+        /// Output folder.
+        #[arg(long, default_value = "out/profile")]
+        out: PathBuf,
+        /// Timed frames per configuration, after one warm-up frame.
+        #[arg(long, default_value_t = 10)]
+        frames: usize,
+        #[arg(long)]
+        width: Option<u32>,
+        #[arg(long)]
+        height: Option<u32>,
         /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1).
         #[arg(long)]
         validation: bool,
@@ -122,9 +150,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             image,
             stats,
             frames,
+            orbit,
             device,
             validation,
         } => {
+            if !orbit.is_finite() {
+                anyhow::bail!("--orbit {orbit} must be a finite number of degrees");
+            }
             let opts = image.shading.options()?;
             let path = resolve_scene(&image.scene)?;
             for p in [&image.out, &image.exr, &stats].into_iter().flatten() {
@@ -138,7 +170,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let gpu = Gpu::new(&GpuDesc { validation, device })?;
             let counts = gpu.validation_counts();
             let renderer = Renderer::new(gpu);
-            let (frame, render_stats) = renderer.render(&prepared, &opts, FrameCount(frames))?;
+            let technique = Technique::new(&opts)?;
+            renderer.check(&prepared, &technique)?;
+            let uploaded = renderer.upload(&prepared)?;
+            let (frame, render_stats) =
+                renderer.render_frames(&uploaded, &technique, &FramePlan::orbit(frames, orbit))?;
             if let Some(p) = &image.out {
                 write_png(&frame, p)?;
             }
@@ -172,6 +208,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     "triangles": render_stats.triangles,
                     "subdivision": prepared.subdiv,
                     "gpu_ms": render_stats.gpu_ms,
+                    "orbit_deg": orbit,
+                    "setup": render_stats.setup,
+                    "frames": render_stats.frames,
                     "pipeline_statistics": render_stats.pipeline,
                     "fragment_shader_invocations": render_stats.pipeline.map(|p| p.fragment_shader_invocations),
                     "primitives": render_stats.pipeline.map(|p| p.input_assembly_primitives),
@@ -257,6 +296,56 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     "cpu_seconds": start.elapsed().as_secs_f64(),
                 });
                 write_json(&json, p)?;
+            }
+        }
+        Command::Profile {
+            scene,
+            device,
+            out,
+            frames,
+            width,
+            height,
+            validation,
+        } => {
+            if !(1..=1000).contains(&frames) {
+                anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 1000");
+            }
+            let path = resolve_scene(&scene)?;
+            std::fs::create_dir_all(&out).map_err(|e| {
+                anyhow::anyhow!("{}: cannot create the output folder: {e}", out.display())
+            })?;
+            check_writable(&out.join("profile.csv"))?;
+            let s = Scene::load(&path)?;
+            let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
+            let gpu = Gpu::new(&GpuDesc { validation, device })?;
+            let counts = gpu.validation_counts();
+            let renderer = Renderer::new(gpu);
+            eprintln!(
+                "profile: {} at {}x{} on '{}' ({}), {frames} timed frames per configuration",
+                path.display(),
+                size.0,
+                size.1,
+                renderer.gpu().name,
+                renderer.gpu().driver
+            );
+            anisophong_samples::labels::register_font()?;
+            let mut warm = anisophong_samples::measure::WarmScene::new(s, size);
+            let rows =
+                anisophong_samples::profile::run(&renderer, &mut warm, &scene, frames, &out)?;
+            let setup = renderer.setup_stats();
+            println!(
+                "{}: {} configurations on '{}'; {} scene uploads, {} pipelines built; wrote {}/profile.{{csv,json,png}}",
+                path.display(),
+                rows.len(),
+                renderer.gpu().name,
+                setup.scene_uploads,
+                setup.pipelines_built,
+                out.display()
+            );
+            drop(warm);
+            drop(renderer);
+            if counts.errors() > 0 {
+                anyhow::bail!("the validation layer reported {} error(s)", counts.errors());
             }
         }
         Command::Cpu { image } => {

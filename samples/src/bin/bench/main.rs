@@ -6,7 +6,6 @@
 //! timestamps), fragment invocations and shading evaluations per covered pixel, and temporal
 //! stability. Writes CSV, JSON, plots, labelled contact sheets and flicker strips, and the
 //! tables of BENCHMARKS.md.
-mod methods;
 mod pictures;
 mod tables;
 
@@ -15,9 +14,10 @@ use std::path::PathBuf;
 use anisophong::eval::metrics::{compare, Metrics};
 use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::output::{to_rgb8, write_json};
-use anisophong::{Frame, FrameCount, Gpu, GpuDesc, Mode, Renderer, Scene};
+use anisophong::{Frame, FrameCount, Gpu, GpuDesc, Renderer, Scene};
+use anisophong_samples::measure::{measure, WarmScene};
+use anisophong_samples::methods::{self, Method};
 use clap::Parser;
-use methods::Method;
 use pictures::Panel;
 use serde::Serialize;
 
@@ -100,17 +100,6 @@ fn flip_mean(image: &Frame, truth: &Frame) -> f64 {
     let fb = nv_flip::FlipImageRgb8::with_data(w, h, b.as_raw());
     let map = nv_flip::flip(fa, fb, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
     nv_flip::FlipPool::from_image(&map).mean() as f64
-}
-
-/// Shading evaluations per fragment invocation (upper bound for aniso: rejected samples are
-/// not shaded), or per vertex for Gouraud.
-fn evaluations(m: &Method, invocations: u64, triangles: usize, covered: usize) -> f64 {
-    let covered = covered.max(1) as f64;
-    match m.opts.mode {
-        Mode::Gouraud => 3.0 * triangles as f64 / covered,
-        Mode::Aniso => invocations as f64 * m.opts.samples as f64 / covered,
-        _ => invocations as f64 / covered,
-    }
 }
 
 /// The scene with the camera slid upwards (across the wavy plane's crests) by `t` steps of a
@@ -273,15 +262,16 @@ fn main() -> anyhow::Result<()> {
         };
 
         let mut images: Vec<Frame> = Vec::new();
+        // One upload per mesh (as loaded, subdivided) for every method of the scene.
+        let mut warm = WarmScene::new(scene.clone(), spec.size);
         for m in &all {
-            let prepared = anisophong::prepare(&scene, &m.opts, Some(spec.size))?;
-            let (frame, stats) = renderer.render(&prepared, &m.opts, FrameCount(frames))?;
+            let measured = measure(&renderer, &mut warm, m, frames)?;
             let (truth, disk_truth, truth_mesh) = truths.of(m);
+            let frame = measured.frame.clone();
             let metrics = compare(&frame, truth);
             let disk = compare(&frame, disk_truth);
             let vs_loaded = compare(&frame, &truths.loaded);
-            let t = stats.gpu_ms.clone();
-            let invocations = stats.pipeline.map_or(0, |p| p.fragment_shader_invocations);
+            let (median, min, max) = measured.gpu_ms();
             rows.push(Row {
                 scene: spec.name.into(),
                 family: m.family.name().into(),
@@ -293,19 +283,15 @@ fn main() -> anyhow::Result<()> {
                 truth_mesh: truth_mesh.into(),
                 width: spec.size.0,
                 height: spec.size.1,
-                triangles: stats.triangles,
-                gpu_ms_median: t.as_ref().map_or(f64::NAN, |t| t.median_ms),
-                gpu_ms_min: t.as_ref().map_or(f64::NAN, |t| t.min_ms),
-                gpu_ms_max: t.as_ref().map_or(f64::NAN, |t| t.max_ms),
-                frames: t.as_ref().map_or(0, |t| t.frames),
-                fragment_invocations_per_covered_pixel: invocations as f64
+                triangles: measured.stats.triangles,
+                gpu_ms_median: median,
+                gpu_ms_min: min,
+                gpu_ms_max: max,
+                frames: measured.stats.gpu_ms.as_ref().map_or(0, |t| t.frames),
+                fragment_invocations_per_covered_pixel: measured.fragment_invocations() as f64
                     / metrics.covered_pixels.max(1) as f64,
-                shading_evaluations_per_covered_pixel: evaluations(
-                    m,
-                    invocations,
-                    stats.triangles,
-                    metrics.covered_pixels,
-                ),
+                shading_evaluations_per_covered_pixel: measured
+                    .evaluations_per_pixel(m, metrics.covered_pixels),
                 metrics,
                 flip_mean: flip_mean(&frame, truth),
                 disk_rmse: disk.rmse,
@@ -334,7 +320,7 @@ fn main() -> anyhow::Result<()> {
                         title: m.label.clone(),
                         detail: format!(
                             "{} ms, RMSE {:.4}{}",
-                            pictures::plain_ms(r.gpu_ms_median),
+                            anisophong_samples::labels::plain_ms(r.gpu_ms_median),
                             r.metrics.rmse,
                             if r.truth_mesh == "subdivided" {
                                 " (subdiv. truth)"
@@ -403,7 +389,7 @@ fn main() -> anyhow::Result<()> {
                         format!(
                             "{}\n{} ms, flicker {:.4}",
                             m.label,
-                            pictures::plain_ms(row.gpu_ms_median),
+                            anisophong_samples::labels::plain_ms(row.gpu_ms_median),
                             excess / count.max(1) as f64
                         ),
                         fr,

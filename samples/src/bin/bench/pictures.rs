@@ -10,10 +10,10 @@ use image::RgbImage;
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
 
-use anisophong_samples::labels::{draw_labels, label, Label};
+use anisophong_samples::labels::{draw_labels, label, log_ticks, plain, Label};
 
-use crate::methods::Family;
 use crate::{Row, SceneSpec};
+use anisophong_samples::methods::Family;
 
 /// `img` scaled up by the integer factor `z` (nearest neighbour: pixels stay pixels).
 fn zoom(img: &RgbImage, z: u32) -> RgbImage {
@@ -193,51 +193,6 @@ pub fn flicker_strip(path: &Path, rows: &[(String, Vec<Frame>)]) -> anyhow::Resu
     draw_labels(&mut sheet, &labels)?;
     write_rgb_png(&sheet, path)?;
     Ok(())
-}
-
-/// A tick value as a plain number: 100, 20, 1.5, 0.002 (no exponent, no trailing zeros).
-pub fn plain(v: f64) -> String {
-    if !(v.is_finite() && v > 0.0) {
-        return format!("{v}");
-    }
-    let decimals = (-(v.log10().floor()) as i32 + 1).max(0) as usize;
-    let s = format!("{v:.decimals$}");
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
-}
-
-/// Milliseconds for a label: three significant digits, plain.
-pub fn plain_ms(ms: f64) -> String {
-    if !ms.is_finite() {
-        return "n/a".into();
-    }
-    let decimals = (2 - ms.abs().max(1e-9).log10().floor() as i32).max(0) as usize;
-    format!("{ms:.decimals$}")
-}
-
-/// Ticks of a log axis over [lo, hi]: 1, 2, 5 times powers of ten; finer (1, 1.5, 2, 3, 4, 5,
-/// 6, 8) where the range holds fewer than three of those, and powers of ten alone where it
-/// holds more than twelve. Neighbours are at least 0.079 decades apart, so their labels never
-/// overlap at the plots' size.
-pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
-    let within = |mantissas: &[f64]| -> Vec<f64> {
-        let (e0, e1) = (lo.log10().floor() as i32 - 1, hi.log10().ceil() as i32 + 1);
-        (e0..=e1)
-            .flat_map(|e| mantissas.iter().map(move |m| m * 10f64.powi(e)))
-            .filter(|v| *v >= lo && *v <= hi)
-            .collect()
-    };
-    let ticks = within(&[1.0, 2.0, 5.0]);
-    if ticks.len() < 3 {
-        within(&[1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0])
-    } else if ticks.len() > 12 {
-        within(&[1.0])
-    } else {
-        ticks
-    }
 }
 
 /// A named error measure of a row.

@@ -2,9 +2,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::methods::Family;
 use crate::pictures::Metric;
 use crate::{Row, SceneSpec};
+use anisophong_samples::methods::Family;
 
 pub fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
     let mut s = String::from(

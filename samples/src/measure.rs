@@ -1,0 +1,128 @@
+//! Measurement shared by the benchmark and `anisophong profile`: warm GPU scenes (one upload
+//! per mesh a method draws: as loaded, or subdivided for the footprint pipeline) and one
+//! method's frames on them, timed with GPU timestamps and pipeline statistics.
+use anisophong::render::{FramePlan, GpuScene, Technique};
+use anisophong::{prepare, EngineError, Frame, Mode, RenderStats, Renderer, Scene};
+
+use crate::methods::Method;
+
+/// One scene at one size, uploaded once per mesh its methods draw.
+pub struct WarmScene {
+    scene: Scene,
+    size: (u32, u32),
+    /// (subdivision depth, index into `uploads`): depths whose pre-pass split nothing share
+    /// the upload of the mesh as loaded.
+    keys: Vec<(u32, usize)>,
+    uploads: Vec<GpuScene>,
+}
+
+/// The subdivision depth a method's mesh is prepared with (0: as loaded).
+pub fn mesh_depth(m: &Method) -> u32 {
+    if m.opts.subdivides() {
+        m.opts.max_subdiv
+    } else {
+        0
+    }
+}
+
+impl WarmScene {
+    pub fn new(scene: Scene, size: (u32, u32)) -> WarmScene {
+        WarmScene {
+            scene,
+            size,
+            keys: Vec::new(),
+            uploads: Vec::new(),
+        }
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The upload for `m`'s mesh, made on first use.
+    pub fn for_method(&mut self, renderer: &Renderer, m: &Method) -> anisophong::Result<&GpuScene> {
+        let depth = mesh_depth(m);
+        if let Some(&(_, i)) = self.keys.iter().find(|(d, _)| *d == depth) {
+            return Ok(&self.uploads[i]);
+        }
+        let prepared = prepare(&self.scene, &m.opts, Some(self.size))?;
+        // A pre-pass that split nothing drew the mesh as loaded.
+        let same = if prepared.subdiv.levels == 0 {
+            0
+        } else {
+            depth
+        };
+        let index = match self.keys.iter().find(|(d, _)| *d == same) {
+            Some(&(_, i)) => i,
+            None => {
+                self.uploads.push(renderer.upload(&prepared)?);
+                self.uploads.len() - 1
+            }
+        };
+        self.keys.push((depth, index));
+        if same != depth {
+            self.keys.push((same, index));
+        }
+        Ok(&self.uploads[index])
+    }
+}
+
+/// One method measured.
+pub struct Measurement {
+    pub frame: Frame,
+    pub stats: RenderStats,
+    /// Pixels the image covers (alpha > 0).
+    pub covered_pixels: usize,
+}
+
+impl Measurement {
+    pub fn gpu_ms(&self) -> (f64, f64, f64) {
+        self.stats
+            .gpu_ms
+            .as_ref()
+            .map_or((f64::NAN, f64::NAN, f64::NAN), |t| {
+                (t.median_ms, t.min_ms, t.max_ms)
+            })
+    }
+
+    pub fn fragment_invocations(&self) -> u64 {
+        self.stats
+            .pipeline
+            .map_or(0, |p| p.fragment_shader_invocations)
+    }
+
+    /// Shading evaluations per covered pixel: per fragment invocation (for aniso an upper
+    /// bound, K per fragment: rejected samples are not shaded), or per vertex for Gouraud.
+    pub fn evaluations_per_pixel(&self, m: &Method, covered: usize) -> f64 {
+        let covered = covered.max(1) as f64;
+        let invocations = self.fragment_invocations() as f64;
+        match m.opts.mode {
+            Mode::Gouraud => 3.0 * self.stats.triangles as f64 / covered,
+            Mode::Aniso => invocations * m.opts.samples as f64 / covered,
+            _ => invocations / covered,
+        }
+    }
+}
+
+/// Render `frames` timed frames (after one warm-up) of `m` on its warm upload.
+pub fn measure(
+    renderer: &Renderer,
+    warm: &mut WarmScene,
+    m: &Method,
+    frames: usize,
+) -> anisophong::Result<Measurement> {
+    let technique = Technique::new(&m.opts)?;
+    let uploaded = warm.for_method(renderer, m)?;
+    let (frame, stats) = renderer.render_frames(uploaded, &technique, &FramePlan::still(frames))?;
+    let covered_pixels = frame.radiance.iter().filter(|p| p[3] > 0.0).count();
+    Ok(Measurement {
+        frame,
+        stats,
+        covered_pixels,
+    })
+}
+
+/// A scene loaded from a path or a shipped scene's name.
+pub fn load_scene(name: &str) -> Result<Scene, EngineError> {
+    Scene::load(&crate::resolve_scene(name)?)
+}

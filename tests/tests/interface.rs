@@ -1,0 +1,136 @@
+//! The renderer's side of the shader interface agrees with the GLSL: every specialization
+//! constant struct's ids and names are the shader's `layout(constant_id = N) const` lines, the
+//! codes of each option are those the declaration's comment spells (`// 0 = clip, 1 = ...`),
+//! and the push-constant block has the size of the Rust struct. Reordering an enum's variants
+//! or a struct's fields without the shader fails here.
+use std::str::FromStr;
+
+use anisophong::render::interface::{
+    codes, FootprintConstants, InterpolatedConstants, InterpolatedMode, PushConstants,
+    SpecConstants, VertexConstants,
+};
+use anisophong::render::shaders::LIBRARY;
+use anisophong::{Bary, Edge, Footprint, Normals, Pattern};
+
+fn source(name: &str) -> &'static str {
+    LIBRARY
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, s)| *s)
+        .unwrap_or_else(|| panic!("no shader {name}"))
+}
+
+/// (id, name, comment) of each `layout(constant_id = N) const TYPE NAME = V; // comment`.
+fn declarations(shader: &str) -> Vec<(u32, String, String)> {
+    source(shader)
+        .lines()
+        .filter_map(|l| {
+            let rest = l.trim().strip_prefix("layout(constant_id = ")?;
+            let (id, rest) = rest.split_once(')')?;
+            let decl = rest.trim().strip_prefix("const")?.trim();
+            let (_ty, decl) = decl.split_once(' ')?;
+            let (name, after) = decl.split_once('=')?;
+            let comment = after.split_once("//").map_or("", |(_, c)| c).trim();
+            Some((
+                id.trim().parse().ok()?,
+                name.trim().to_string(),
+                comment.to_string(),
+            ))
+        })
+        .collect()
+}
+
+fn check<S: SpecConstants>() {
+    let glsl: Vec<(u32, String)> = declarations(S::SHADER)
+        .into_iter()
+        .map(|(id, name, _)| (id, name))
+        .collect();
+    let rust: Vec<(u32, String)> = S::IDS.iter().map(|&(id, n)| (id, n.to_string())).collect();
+    assert_eq!(
+        rust,
+        glsl,
+        "{}: specialization constants disagree",
+        S::SHADER
+    );
+    assert_eq!(std::mem::size_of::<S>(), 4 * S::IDS.len(), "{}", S::SHADER);
+}
+
+#[test]
+fn specialization_constants_match_the_shaders() {
+    check::<FootprintConstants>();
+    check::<InterpolatedConstants>();
+    check::<VertexConstants>();
+}
+
+/// The `N = word` pairs of a declaration's comment.
+fn codes_in(shader: &str, constant: &str) -> Vec<(u32, String)> {
+    let (_, _, comment) = declarations(shader)
+        .into_iter()
+        .find(|(_, n, _)| n == constant)
+        .unwrap_or_else(|| panic!("{shader}: no constant {constant}"));
+    comment
+        .split(',')
+        .filter_map(|part| {
+            let (v, word) = part.split_once('=')?;
+            let word = word.split_whitespace().next()?;
+            Some((v.trim().parse().ok()?, word.to_string()))
+        })
+        .collect()
+}
+
+fn check_codes<T: FromStr>(constant: &str, code: impl Fn(T) -> u32, expect: usize)
+where
+    T::Err: std::fmt::Debug,
+{
+    let pairs = codes_in("anisotropic.frag", constant);
+    assert_eq!(pairs.len(), expect, "{constant}: {pairs:?}");
+    for (value, word) in pairs {
+        let option: T = word.parse().unwrap();
+        assert_eq!(
+            code(option),
+            value,
+            "{constant}: '{word}' is {value} in the shader"
+        );
+    }
+}
+
+#[test]
+fn option_codes_match_the_shader_comments() {
+    check_codes::<Normals>("NORMALS", codes::normals, 2);
+    check_codes::<Edge>("EDGE", codes::edge, 3);
+    check_codes::<Footprint>("FOOTPRINT", codes::footprint, 2);
+    check_codes::<Pattern>("PATTERN", codes::pattern, 2);
+    check_codes::<Bary>("BARY", codes::bary, 2);
+    let modes = codes_in("interpolated.frag", "MODE");
+    let rust = [
+        (InterpolatedMode::Gouraud, "gouraud"),
+        (InterpolatedMode::Phong, "phong"),
+        (InterpolatedMode::Specaa, "specaa"),
+    ];
+    assert_eq!(modes.len(), rust.len());
+    for (mode, word) in rust {
+        assert!(
+            modes.contains(&(mode as u32, word.to_string())),
+            "MODE {word} is not {} in interpolated.frag: {modes:?}",
+            mode as u32
+        );
+    }
+}
+
+#[test]
+fn the_push_constant_block_has_the_rust_size() {
+    let text = source("include/frame.glsl");
+    let start = text
+        .find("layout(push_constant) uniform Push {")
+        .expect("push block");
+    let end = start + text[start..].find("} push;").expect("end of push block");
+    let fields = text[start..end]
+        .lines()
+        .skip(1)
+        .filter(|l| {
+            let t = l.trim();
+            t.starts_with("uint ") || t.starts_with("float ") || t.starts_with("int ")
+        })
+        .count();
+    assert_eq!(4 * fields, std::mem::size_of::<PushConstants>());
+}

@@ -1,0 +1,270 @@
+//! The retained renderer: one upload and one pipeline build for a whole camera orbit, no
+//! allocation after the second frame, the orbit's last frame equal to a fresh render from the
+//! orbited camera; two threads rendering at once; a caller recording the draw into its own
+//! command buffer and images. All with the validation layer on.
+use anisophong::ash::vk;
+use anisophong::render::{DrawTarget, FramePlan, Technique, COLOR_FORMAT, DEPTH_FORMAT};
+use anisophong::vk::buffer::Buffer;
+use anisophong::vk::commands::{host_read_barrier, image_barrier, Commands};
+use anisophong::vk::image::{Image, ImageDesc};
+use anisophong::{prepare, Frame, FrameCount, Mode, Renderer, Scene, ShadingOptions};
+use anisophong_tests::{scene, scenes_dir, Harness};
+
+fn teapot() -> Scene {
+    Scene::load(&scenes_dir().join("teapot.toml")).unwrap()
+}
+
+/// Largest channel difference over pixels both images cover fully, and how many there are.
+fn max_diff_covered(a: &Frame, b: &Frame) -> (f32, usize) {
+    let mut worst = 0.0f32;
+    let mut n = 0;
+    for (p, q) in a.radiance.iter().zip(&b.radiance) {
+        if p[3] == 1.0 && q[3] == 1.0 {
+            n += 1;
+            for c in 0..3 {
+                worst = worst.max((p[c] - q[c]).abs());
+            }
+        }
+    }
+    (worst, n)
+}
+
+#[test]
+fn an_orbit_uploads_once_builds_once_and_ends_where_a_fresh_render_does() {
+    let h = Harness::new();
+    let gpu = h.renderer().gpu().clone();
+    let s = teapot();
+    let size = (96, 72);
+    for mode in [Mode::Phong, Mode::Aniso] {
+        let o = ShadingOptions::new(mode);
+        let renderer = Renderer::new(gpu.clone());
+        let prepared = prepare(&s, &o, Some(size)).unwrap();
+        let uploaded = renderer.upload(&prepared).unwrap();
+        let t = Technique::new(&o).unwrap();
+        let (last, stats) = renderer
+            .render_frames(&uploaded, &t, &FramePlan::orbit(100, 90.0))
+            .unwrap();
+        assert_eq!(stats.frames.len(), 101, "a warm-up frame and 100 timed");
+        assert_eq!(stats.setup.scene_uploads, 1);
+        assert_eq!(stats.setup.pipelines_built, 1);
+        let allocations: Vec<usize> = stats.frames.iter().map(|f| f.allocations).collect();
+        println!(
+            "{mode}: allocations after frames 1, 2, 3, 101: {} {} {} {}; setup {:?}",
+            allocations[0], allocations[1], allocations[2], allocations[100], stats.setup
+        );
+        assert!(
+            allocations[1..].iter().all(|&a| a == allocations[1]),
+            "{mode}: allocations grow after the second frame: {allocations:?}"
+        );
+        // A fresh render, on a fresh renderer, from the camera turned by 90 degrees.
+        let mut turned = s.clone();
+        turned.camera = s.camera.orbited(90.0);
+        let fresh_renderer = Renderer::new(gpu.clone());
+        let (fresh, _) = fresh_renderer
+            .render(
+                &prepare(&turned, &o, Some(size)).unwrap(),
+                &o,
+                FrameCount(1),
+            )
+            .unwrap();
+        let (d, n) = max_diff_covered(&last, &fresh);
+        let (moved, _) = max_diff_covered(
+            &last,
+            &renderer.render(&prepared, &o, FrameCount(1)).unwrap().0,
+        );
+        println!("{mode}: last orbit frame vs a fresh render: max {d:.2e} over {n} pixels; vs the start: {moved:.3}");
+        assert!(n > 1000, "{n} pixels covered by both");
+        assert!(d <= 2e-3, "{mode}: {d}");
+        assert!(moved > 0.05, "{mode}: the camera did not move");
+    }
+}
+
+#[test]
+fn an_orbit_turns_counter_clockwise_seen_from_above() {
+    // Eye on +z looking at the origin, up +y: a quarter turn right-handed about +y puts it
+    // on +x.
+    let c = anisophong::scene::Camera {
+        eye: glam::DVec3::new(0.0, 1.0, 4.0),
+        target: glam::DVec3::ZERO,
+        up: glam::DVec3::Y,
+        fov_y_deg: 45.0,
+        near: 0.1,
+        far: 10.0,
+    };
+    let q = c.orbited(90.0);
+    assert!(
+        (q.eye - glam::DVec3::new(4.0, 1.0, 0.0)).length() < 1e-12,
+        "{:?}",
+        q.eye
+    );
+    assert_eq!(q.target, c.target);
+}
+
+#[test]
+fn two_threads_render_at_once() {
+    let h = Harness::new();
+    let s = scene(&std::fs::read_to_string(scenes_dir().join("far-sphere.toml")).unwrap());
+    let o = ShadingOptions::new(Mode::Aniso);
+    let p = prepare(&s, &o, Some((48, 48))).unwrap();
+    let (alone, _) = h.renderer().render(&p, &o, FrameCount(1)).unwrap();
+    let results: Vec<Frame> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..2)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut last = None;
+                    for _ in 0..5 {
+                        last = Some(h.renderer().render(&p, &o, FrameCount(2)).unwrap().0);
+                    }
+                    last.unwrap()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|t| t.join().unwrap()).collect()
+    });
+    for f in &results {
+        assert_eq!(f.radiance, alone.radiance, "a concurrent render differs");
+    }
+    // Harness::drop asserts that the validation layer said nothing.
+}
+
+#[test]
+fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
+    let h = Harness::new();
+    let r = h.renderer();
+    let gpu = r.gpu().clone();
+    let s = teapot();
+    let (w, hh) = (80u32, 60u32);
+    for o in [
+        ShadingOptions::new(Mode::Phong),
+        ShadingOptions::new(Mode::Aniso),
+    ] {
+        let prepared = prepare(&s, &o, Some((w, hh))).unwrap();
+        let uploaded = r.upload(&prepared).unwrap();
+        let t = Technique::new(&o).unwrap();
+        let color = Image::new(
+            &gpu,
+            "caller colour",
+            ImageDesc::color_target(w, hh, COLOR_FORMAT),
+        )
+        .unwrap();
+        let depth = Image::new(&gpu, "caller depth", ImageDesc::depth_target(w, hh)).unwrap();
+        let readback = Buffer::new(
+            &gpu,
+            "caller readback",
+            (w * hh * 16) as u64,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            anisophong::gpu_allocator::MemoryLocation::GpuToCpu,
+        )
+        .unwrap();
+        let mut data = r.frame_data(&uploaded).unwrap();
+        let commands = Commands::new(&gpu, "caller commands").unwrap();
+        let cmd = commands.cmd;
+        commands.begin().unwrap();
+        let undefined = (
+            vk::PipelineStageFlags2::TOP_OF_PIPE,
+            vk::AccessFlags2::NONE,
+            vk::ImageLayout::UNDEFINED,
+        );
+        let color_write = (
+            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        );
+        let depth_write = (
+            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+            vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
+                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+        );
+        let copy_src = (
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_READ,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
+        image_barrier(
+            &gpu,
+            cmd,
+            color.raw,
+            vk::ImageAspectFlags::COLOR,
+            undefined,
+            color_write,
+        );
+        image_barrier(
+            &gpu,
+            cmd,
+            depth.raw,
+            vk::ImageAspectFlags::DEPTH,
+            undefined,
+            depth_write,
+        );
+        let target = DrawTarget {
+            color: color.view,
+            color_format: COLOR_FORMAT,
+            depth: depth.view,
+            depth_format: DEPTH_FORMAT,
+            extent: vk::Extent2D {
+                width: w,
+                height: hh,
+            },
+            samples: vk::SampleCountFlags::TYPE_1,
+            resolve: None,
+        };
+        r.record(cmd, &uploaded, &t, &prepared.camera, &target, &mut data)
+            .unwrap();
+        image_barrier(
+            &gpu,
+            cmd,
+            color.raw,
+            vk::ImageAspectFlags::COLOR,
+            color_write,
+            copy_src,
+        );
+        let region = [vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: w,
+                height: hh,
+                depth: 1,
+            })];
+        // SAFETY: the image is in TRANSFER_SRC layout and the buffer holds w*h*16 bytes.
+        unsafe {
+            gpu.device.cmd_copy_image_to_buffer(
+                cmd,
+                color.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                readback.raw,
+                &region,
+            )
+        };
+        host_read_barrier(
+            &gpu,
+            cmd,
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        );
+        commands.end().unwrap();
+        commands.submit_and_wait().unwrap();
+        let bytes = readback.mapped().unwrap();
+        let mine: Vec<[f32; 4]> = bytes
+            .chunks_exact(16)
+            .map(|px| {
+                std::array::from_fn(|c| {
+                    f32::from_ne_bytes(px[4 * c..4 * c + 4].try_into().unwrap())
+                })
+            })
+            .collect();
+        let (theirs, _) = r.render(&prepared, &o, FrameCount(1)).unwrap();
+        assert!(mine.iter().filter(|p| p[3] > 0.0).count() > 500);
+        assert_eq!(
+            mine, theirs.radiance,
+            "{}: the caller's draw differs",
+            o.mode
+        );
+    }
+}
