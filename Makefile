@@ -6,7 +6,7 @@ DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev gl
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/anisophong
 
-.PHONY: deps build demo grazing bench bench-quick stability test fmt clippy
+.PHONY: deps build demo grazing bench bench-quick stability stages test fmt clippy
 
 deps:
 	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -40,6 +40,10 @@ bench: build
 bench-quick: build
 	$(CARGO) run --release -q -p anisophong-samples --bin bench -- --quick
 
+# The footprint pipeline's two stages against Phong, on every shipped scene and a dense grid.
+stages: build
+	$(CARGO) run --release -q -p anisophong-samples --bin stages
+
 # The numerical-stability report: docs/stability.md and docs/stability-bary.png.
 stability: build
 	$(CARGO) run --release -q -p anisophong-tests --bin stability-report
@@ -54,5 +58,5 @@ test: deps fmt clippy
 	ANISOPHONG_VALIDATION=1 $(CARGO) test --release --workspace
 	$(MAKE) --no-print-directory bench-quick
 	@rows=$$(tail -n +2 out/bench-quick/tradeoff.csv | wc -l); \
-	if [ "$$rows" -lt 33 ]; then echo "bench-quick: $$rows rows in out/bench-quick/tradeoff.csv, expected one per method (33)"; exit 1; fi; \
+	if [ "$$rows" -lt 37 ]; then echo "bench-quick: $$rows rows in out/bench-quick/tradeoff.csv, expected one per method (37)"; exit 1; fi; \
 	echo "bench-quick: $$rows rows (one per method) in out/bench-quick/tradeoff.csv"

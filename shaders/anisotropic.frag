@@ -3,13 +3,26 @@
 // footprint ellipse on the triangle's plane, those failing the inside test (3) dropped, each
 // survivor shaded with (1) using the normal field (2), averaged. With K = 1 and the centre
 // pattern this is Phong shading with the chosen normal field, and with SPECAA = 1 (K = 1 only)
-// geometric specular antialiasing on that field (shade_specaa in include/shading.glsl).
+// geometric specular antialiasing on that field (shade_specaa in include/specaa.glsl).
+//
+// The triangle comes from its per-triangle record (include/triangle_data.glsl, object space,
+// computed once per GPU scene): fetched by index, the enlarged triangle and its normals from
+// the geometry stage (`--stage geometry`) or from the record too (`--stage storage`, compiled
+// with STORAGE_STAGE: no geometry stage, the index from gl_PrimitiveID). Both stages compute
+// the same numbers from the same record, so they give the same image.
+//
+// The geometry is placed in eye-relative object space, X_rel = X_object - eye_object. The
+// model-view transform is a similarity (rotation, uniform scale, translation), so this space
+// is view space rotated and scaled: rays still start at the origin, planes, barycentric
+// coordinates and the footprint's ellipse are the same; view-space points are L X_rel (L the
+// 3x3 of model_view) and view-space normals are the normal matrix times the object's.
 #include "include/shading.glsl"
 #include "include/specaa.glsl"
 #include "include/normal_field.glsl"
 #include "include/barycentric.glsl"
 #include "include/footprint.glsl"
 #include "include/sample_pattern.glsl"
+#include "include/triangle_data.glsl"
 
 layout(constant_id = 0) const int SAMPLES = 1;   // K, 1..64
 layout(constant_id = 1) const int NORMALS = 1;   // 0 = linear, 1 = quadratic (2)
@@ -19,62 +32,122 @@ layout(constant_id = 4) const int PATTERN = 0;   // 0 = spiral, 1 = rotated (per
 layout(constant_id = 5) const int BARY = 0;      // 0 = robust (signed), 1 = paper (side lengths)
 layout(constant_id = 6) const int SPECAA = 0;    // 1 = specaa on the centre (needs K = 1)
 
-layout(location = 0) in vec3 g_bary;
-layout(location = 2) flat in vec3 g_P[3];
-layout(location = 5) flat in vec3 g_N[3];
-layout(location = 8) flat in vec3 g_M[3];
-layout(location = 11) flat in vec3 g_Pe[3];
-layout(location = 14) flat in vec3 g_Ne[3];
-layout(location = 17) flat in vec3 g_Me[3];
-layout(location = 20) flat in vec3 g_face;
+#ifdef STORAGE_STAGE
+layout(location = 0) in vec3 v_position; // view space, from mesh.vert
+#else
+layout(location = 0) in vec3 g_position; // view space, from the geometry stage
+layout(location = 1) flat in uint g_triangle;
+layout(location = 2) flat in vec3 g_Pe[3];
+layout(location = 5) flat in vec3 g_Ne[3];
+#endif
 
 layout(location = 0) out vec4 out_radiance;
 
+// The triangle in eye-relative object space, with its fields.
+vec3 P[3], N[3], M[3], Pe[3], Ne[3], Me[3];
+vec3 face;
+
 vec3 field_original(vec3 c) {
-    return NORMALS == 1 ? quadratic_normal(c, g_N[0], g_N[1], g_N[2], g_M[0], g_M[1], g_M[2])
-                        : linear_normal(c, g_N[0], g_N[1], g_N[2]);
+    return NORMALS == 1 ? quadratic_normal(c, N[0], N[1], N[2], M[0], M[1], M[2])
+                        : linear_normal(c, N[0], N[1], N[2]);
 }
 
 vec3 field_enlarged(vec3 c) {
-    return NORMALS == 1 ? quadratic_normal(c, g_Ne[0], g_Ne[1], g_Ne[2], g_Me[0], g_Me[1], g_Me[2])
-                        : linear_normal(c, g_Ne[0], g_Ne[1], g_Ne[2]);
+    return NORMALS == 1 ? quadratic_normal(c, Ne[0], Ne[1], Ne[2], Me[0], Me[1], Me[2])
+                        : linear_normal(c, Ne[0], Ne[1], Ne[2]);
 }
 
 bool inside(vec3 c) {
     return BARY == 0 ? inside_robust(c, push.bary_eps) : inside_paper(c, push.bary_eps);
 }
 
-// The edge policy: the inside test (3) and the normal at plane point P, whose signed
+// The edge policy: the inside test (3) and the normal at plane point X, whose signed
 // coordinates over ABC are c. False: the sample is rejected.
-bool normal_at(vec3 P, vec3 c, vec3 n, out vec3 N) {
-    N = g_face;
+bool normal_at(vec3 X, vec3 c, vec3 n, out vec3 Nx) {
+    Nx = face;
     if (EDGE != 1) {
-        vec3 ca = BARY == 0 ? c : paper_barycentric(P, g_P[0], g_P[1], g_P[2], n);
+        vec3 ca = BARY == 0 ? c : paper_barycentric(X, P[0], P[1], P[2], n);
         bool in_abc = inside(ca);
         if (in_abc || EDGE == 0) {
-            N = field_original(ca);
+            Nx = field_original(ca);
             return in_abc;
         }
     }
-    vec3 ce = BARY == 0 ? to_enlarged(c) : paper_barycentric(P, g_Pe[0], g_Pe[1], g_Pe[2], 7.0 * n);
-    N = field_enlarged(ce);
+    vec3 ce = BARY == 0 ? to_enlarged(c) : paper_barycentric(X, Pe[0], Pe[1], Pe[2], 7.0 * n);
+    Nx = field_enlarged(ce);
     return inside(ce);
+}
+
+// The view-space unit normal that the pixel centre at screen point s would shade with on this
+// triangle's plane (inside or outside the triangle): for specaa, whose normal variance is
+// taken from the 2x2 quad's pixel centres like dFdxFine and dFdyFine, but evaluated here in
+// the pixel's own invocation (on lavapipe a helper invocation's storage loads read zeros, so
+// derivatives of fetched data are wrong at triangle edges). Where the ray misses the plane the
+// centre's coordinates c0 stand in (that difference is then 0).
+vec3 centre_normal_at(vec2 s, mat3 to_object, mat3 normal_to_view, vec3 n, vec3 c0) {
+    vec3 X;
+    vec3 c = backproject_ray(to_object * screen_ray(s), P[0], face, X)
+                 ? signed_barycentric(X, P[0], P[1], P[2], n)
+                 : c0;
+    vec3 Nc = EDGE == 1 ? field_enlarged(to_enlarged(c)) : field_original(c);
+    return normalize(normal_to_view * unit_normal(Nc, face));
 }
 
 void main() {
     Object o = objects[push.object];
-    vec3 A = g_P[0], B = g_P[1], C = g_P[2];
+#ifdef STORAGE_STAGE
+    Triangle t = triangles[push.first_triangle + uint(gl_PrimitiveID)];
+    vec3 interpolated = v_position;
+    for (int i = 0; i < 3; ++i) {
+        Pe[i] = t.pe[i].xyz;
+        Ne[i] = t.ne[i].xyz;
+    }
+#else
+    Triangle t = triangles[g_triangle];
+    vec3 interpolated = g_position;
+    for (int i = 0; i < 3; ++i) {
+        Pe[i] = g_Pe[i];
+        Ne[i] = g_Ne[i];
+    }
+#endif
+    mat3 to_object = mat3(o.view_to_object);
+    vec3 eye = o.view_to_object[3].xyz;
+    mat3 to_view = mat3(o.model_view);
+    mat3 normal_to_view = mat3(o.normal_matrix);
+    for (int i = 0; i < 3; ++i) {
+        P[i] = t.p[i].xyz - eye;
+        N[i] = t.n[i].xyz;
+        M[i] = t.m[i].xyz;
+        Pe[i] -= eye;
+        Me[i] = t.me[i].xyz;
+    }
+    face = t.face.xyz;
+    vec3 A = P[0], B = P[1], C = P[2];
     vec3 n = cross(B - A, C - A);
     vec2 s0 = gl_FragCoord.xy;
-    vec3 d0 = screen_ray(s0);
+    vec3 d0 = to_object * screen_ray(s0);
+    // The fallback coordinates of the centre where its ray cannot be used (CENTRE_RAY): those
+    // of the rasteriser's interpolated position.
+    vec3 fallback = signed_barycentric(to_object * interpolated, A, B, C, n);
+#ifndef NO_GUARD_CENTRE_RAY
+    // Guard (CENTRE_RAY, continued): a triangle without a plane in f32 (|n|^2 below 1e-36)
+    // has no coordinates (0/0 above); the centroid's (1/3, 1/3, 1/3) stand in.
+    if (!(dot(n, n) > 1e-36)) {
+        fallback = vec3(1.0 / 3.0);
+    }
+#endif
     vec3 P0;
-    vec3 c0 = centre_point(d0, A, B, C, n, g_face, g_bary, P0);
+    vec3 c0 = centre_point(d0, A, B, C, n, face, fallback, P0);
 
     mat2x3 dP = mat2x3(0.0);
     mat2x3 dc = mat2x3(0.0);
     vec3 clamp_sv = vec3(1.0, 1.0, 0.0);
     if (SAMPLES > 1) {
-        dP = plane_jacobian(d0, P0, g_face);
+        // dP/ds at the centre: the view-space ray's screen derivatives mapped into object
+        // space; t is the centre's distance along d0 (view space d0.z = -1, so t = -P0view.z).
+        vec3 ddx = to_object * vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
+        vec3 ddy = to_object * vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
+        dP = plane_jacobian_ray(d0, ddx, ddy, -(to_view * P0).z, face);
         clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
         if (FOOTPRINT == 0) {
             dc = barycentric_jacobian(dP, A, B, C, n);
@@ -88,21 +161,21 @@ void main() {
     // flip on rounding), straight to the centre's shading below.
     for (int i = 0; i < (SAMPLES == 1 ? 0 : SAMPLES); ++i) {
         vec2 off = clamp_offset(push.radius * disk_sample(i, SAMPLES, rotation), clamp_sv);
-        vec3 P, c;
+        vec3 X, c;
         if (FOOTPRINT == 0) {
-            P = P0 + dP * off;
+            X = P0 + dP * off;
             c = c0 + dc * off;
         } else {
-            if (!backproject(s0 + off, A, g_face, P)) {
+            if (!backproject_ray(to_object * screen_ray(s0 + off), A, face, X)) {
                 continue;
             }
-            c = signed_barycentric(P, A, B, C, n);
+            c = signed_barycentric(X, A, B, C, n);
         }
-        vec3 N;
-        if (!normal_at(P, c, n, N)) {
+        vec3 Nx;
+        if (!normal_at(X, c, n, Nx)) {
             continue;
         }
-        sum += shade(P, unit_normal(N, g_face), o);
+        sum += shade(to_view * X, normalize(normal_to_view * unit_normal(Nx, face)), o);
         count += 1;
     }
 #ifndef NO_GUARD_EMPTY_FOOTPRINT
@@ -113,14 +186,22 @@ void main() {
 #else
     if (SAMPLES == 1 && SPECAA == 0) {
 #endif
-        vec3 N = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
-        sum = shade(P0, unit_normal(N, g_face), o);
+        vec3 Nc = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
+        sum = shade(to_view * P0, normalize(normal_to_view * unit_normal(Nc, face)), o);
         count = 1;
     }
     if (SPECAA == 1) {
-        // Outside any branch (the derivatives need the quad's helpers): the centre's field.
-        vec3 N = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
-        sum = shade_specaa(P0, unit_normal(N, g_face), o);
+        // The normal's screen-space variance from the quad's pixel centres along this pixel's
+        // row and column (what dFdxFine and dFdyFine difference), then the widened lobe.
+        vec2 qx = vec2(floor(s0.x * 0.5) * 2.0 + 0.5, s0.y);
+        vec2 qy = vec2(s0.x, floor(s0.y * 0.5) * 2.0 + 0.5);
+        vec3 dx = centre_normal_at(qx + vec2(1.0, 0.0), to_object, normal_to_view, n, c0)
+                - centre_normal_at(qx, to_object, normal_to_view, n, c0);
+        vec3 dy = centre_normal_at(qy + vec2(0.0, 1.0), to_object, normal_to_view, n, c0)
+                - centre_normal_at(qy, to_object, normal_to_view, n, c0);
+        vec3 Nc = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
+        vec3 Nv = normalize(normal_to_view * unit_normal(Nc, face));
+        sum = shade_specaa_variance(to_view * P0, Nv, o, dot(dx, dx) + dot(dy, dy));
         count = 1;
     }
     out_radiance = vec4(sum / float(count), 1.0);

@@ -63,7 +63,7 @@ pub mod vk;
 pub use ash;
 pub use error::{EngineError, Result};
 pub use gpu_allocator;
-pub use options::{Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions};
+pub use options::{Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage};
 pub use render::prepare::{prepare, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};
 pub use scene::Scene;

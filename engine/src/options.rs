@@ -46,6 +46,17 @@ choice!(
     /// Barycentric form of the inside test (3).
     Bary { Robust = "robust", Paper = "paper" }
 );
+choice!(
+    /// How the footprint pipeline's fragment stage gets its triangle.
+    Stage {
+        /// A geometry stage emits the enlarged triangle and its normals per vertex (the design
+        /// card's path).
+        Geometry = "geometry",
+        /// No geometry stage: the fragment stage reads the per-triangle record by
+        /// gl_PrimitiveID (programmable pulling).
+        Storage = "storage"
+    }
+);
 
 /// Largest supported sample count K.
 pub const MAX_SAMPLES: u32 = 64;
@@ -76,6 +87,8 @@ pub struct ShadingOptions {
     /// Footprint disk radius in pixels (default 1/sqrt(pi): the disk with the pixel's area).
     pub radius: f64,
     pub bary: Bary,
+    /// The footprint pipeline's stage.
+    pub stage: Stage,
     /// Epsilon of the inside test.
     pub bary_eps: f64,
     /// Subdivision depth limit (0 turns the pre-pass off).
@@ -109,6 +122,7 @@ impl ShadingOptions {
             pattern: Pattern::Spiral,
             radius: 1.0 / std::f64::consts::PI.sqrt(),
             bary: Bary::Robust,
+            stage: Stage::Geometry,
             bary_eps: 1e-5,
             max_subdiv: 4,
             max_anisotropy: 64.0,
@@ -156,6 +170,13 @@ impl ShadingOptions {
                  at the vertices"
                     .into(),
             ));
+        }
+        if self.stage == Stage::Storage && !self.uses_footprint_pipeline() {
+            return Err(EngineError::Options(format!(
+                "--stage storage applies to the footprint pipeline (aniso, or phong, ssaa and \
+                 specaa with --normals quadratic), not to --mode {} with {} normals",
+                self.mode, self.normals
+            )));
         }
         if self.mode == Mode::Msaa4 && self.normals == Normals::Quadratic {
             return Err(EngineError::Options(format!(

@@ -71,6 +71,11 @@ pub struct ShadingArgs {
     /// Footprint disk radius in pixels (default 1/sqrt(pi), the disk of the pixel's area).
     #[arg(long)]
     pub radius: Option<f64>,
+    /// The footprint pipeline's stage: geometry (a geometry stage emits the enlarged triangle
+    /// per vertex) or storage (no geometry stage; the fragment stage reads the per-triangle
+    /// record by gl_PrimitiveID).
+    #[arg(long, default_value = "geometry")]
+    pub stage: String,
     /// Barycentric form of the inside test: robust (signed) or paper (side lengths).
     #[arg(long, default_value = "robust")]
     pub bary: String,
@@ -121,6 +126,7 @@ impl ShadingArgs {
         o.footprint = self.footprint.parse::<Footprint>()?;
         o.pattern = self.pattern.parse::<Pattern>()?;
         o.bary = self.bary.parse::<Bary>()?;
+        o.stage = self.stage.parse::<anisophong::Stage>()?;
         if let Some(r) = self.radius {
             o.radius = r;
         }

@@ -1,6 +1,6 @@
 //! The methods the benchmark measures, as typed values: a family (one colour in the plots), an
 //! option within it (one marker), the parameter along its curve, and what else is drawn of it.
-use anisophong::{Edge, Mode, Normals, ShadingOptions};
+use anisophong::{Edge, Mode, Normals, ShadingOptions, Stage};
 
 /// A method family: one colour in every plot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -171,6 +171,18 @@ pub fn all() -> Vec<Method> {
                 _ => m,
             });
         }
+    }
+    for k in [1, 4, 16, 64] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        o.samples = k;
+        o.stage = Stage::Storage;
+        v.push(method(
+            Family::Aniso,
+            "hybrid storage",
+            format!("aniso hybrid K={k} storage"),
+            k,
+            o,
+        ));
     }
     v
 }

@@ -45,13 +45,14 @@ fn quick_benchmark_has_a_row_per_method() {
         "aniso hybrid K=64",
         "aniso clip K=16",
         "aniso enlarged K=64",
+        "aniso hybrid K=16 storage",
     ] {
         assert!(
             methods.contains(&expected),
             "no row for {expected}: {methods:?}"
         );
     }
-    assert_eq!(rows.len(), 33);
+    assert_eq!(rows.len(), 37);
     for r in &rows {
         assert_eq!(r.len(), header.len(), "{r:?}");
         let rmse: f64 = r[column("rmse")].parse().unwrap();

@@ -21,6 +21,8 @@ layout(set = 0, binding = 0, std140) uniform Frame {
 struct Object {
     mat4 model_view;
     mat4 normal_matrix; // inverse transpose of model_view's upper 3x3 (in a mat4)
+    mat4 view_to_object; // inverse of model_view: its 3x3 maps view-space rays into object
+                         // space, its last column is the eye in object space
     vec4 ka;
     vec4 kd;
     vec4 ks_shininess;  // rgb = ks, a = shininess n
@@ -37,8 +39,8 @@ layout(push_constant) uniform Push {
     float specaa_sigma2; // geometric specular AA: variance scale
     float specaa_kappa;  // geometric specular AA: clamp
     float max_anisotropy; // footprint: longest allowed major/minor axis ratio
-    uint pad1;
-    uint pad2;
+    uint first_triangle; // the draw's first triangle in the scene's per-triangle records
+    uint pad;
 } push;
 
 // View-space direction of the ray through screen point `s` (pixels, y down; the eye is at the

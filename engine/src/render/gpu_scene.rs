@@ -1,20 +1,30 @@
 //! A prepared scene uploaded once: every object's vertices in one vertex buffer and its
-//! triangles in one index buffer, and the draw of each object. Camera, lights and the
+//! triangles in one index buffer, the draw of each object, and the footprint pipeline's
+//! per-triangle records (object space), computed at upload by a compute pass
+//! (shaders/triangle_setup.comp) and bound as the scene set. Camera, lights and the
 //! per-object matrices change per frame and live in the renderer's per-frame buffers.
 use std::sync::Arc;
 
 use ash::vk;
 
-use super::interface::GpuVertex;
+use gpu_allocator::MemoryLocation;
+
+use super::interface::{self, GpuCorners, GpuTriangle, GpuVertex};
 use super::prepare::PreparedScene;
+use super::shaders::LIBRARY;
 use crate::error::Result;
 use crate::vk::buffer::Buffer;
+use crate::vk::commands::{memory_barrier, Commands};
+use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
+use crate::vk::pipeline::Pipeline;
 
 /// One object's indexed draw.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Draw {
     pub first_index: u32,
+    /// The object's first triangle in the per-triangle records.
+    pub first_triangle: u32,
     pub index_count: u32,
     pub vertex_offset: i32,
 }
@@ -25,21 +35,41 @@ pub struct GpuScene {
     pub(crate) vertices: Buffer,
     pub(crate) indices: Buffer,
     pub(crate) draws: Vec<Draw>,
+    /// The set (set 1) that binds the per-triangle records, and the records (kept alive for
+    /// it).
+    pub(crate) set: DescriptorSet,
+    _triangles: Buffer,
     scene: Arc<PreparedScene>,
-    /// CPU milliseconds the upload took.
+    /// CPU milliseconds the upload took, the per-triangle pass included.
     pub upload_ms: f64,
+    /// Of which the per-triangle compute pass (recorded, submitted and waited for).
+    pub triangle_setup_ms: f64,
 }
 
 impl GpuScene {
-    pub(crate) fn upload(gpu: &Arc<Gpu>, scene: &Arc<PreparedScene>) -> Result<GpuScene> {
+    /// Upload `scene`; the per-triangle pass is compiled with `defines` (a test's removed
+    /// guards).
+    pub(crate) fn upload(
+        gpu: &Arc<Gpu>,
+        scene: &Arc<PreparedScene>,
+        defines: &[String],
+    ) -> Result<GpuScene> {
         let start = std::time::Instant::now();
         let mut vertices = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
+        let mut corners = Vec::new();
         let mut draws = Vec::new();
         for obj in &scene.objects {
             let m = &obj.mesh;
             let vertex_offset = vertices.len() as i32;
             let first_index = indices.len() as u32;
+            let first_triangle = corners.len() as u32;
+            for t in &m.indices {
+                corners.push(GpuCorners {
+                    p: t.map(|i| m.positions[i as usize].as_vec3().extend(0.0)),
+                    n: t.map(|i| m.normals[i as usize].as_vec3().extend(0.0)),
+                });
+            }
             vertices.extend(m.positions.iter().zip(&m.normals).map(|(p, n)| GpuVertex {
                 position: p.as_vec3().to_array(),
                 normal: n.as_vec3().to_array(),
@@ -47,6 +77,7 @@ impl GpuScene {
             indices.extend(m.indices.iter().flatten());
             draws.push(Draw {
                 first_index,
+                first_triangle,
                 index_count: (m.indices.len() * 3) as u32,
                 vertex_offset,
             });
@@ -59,12 +90,19 @@ impl GpuScene {
         )?;
         let indices =
             Buffer::with_data(gpu, "indices", &indices, vk::BufferUsageFlags::INDEX_BUFFER)?;
+        let setup_start = std::time::Instant::now();
+        let triangles = triangle_setup(gpu, &corners, defines)?;
+        let triangle_setup_ms = setup_start.elapsed().as_secs_f64() * 1e3;
+        let set = interface::scene_set(gpu, &triangles)?;
         Ok(GpuScene {
             vertices,
             indices,
             draws,
+            set,
+            _triangles: triangles,
             scene: scene.clone(),
             upload_ms: start.elapsed().as_secs_f64() * 1e3,
+            triangle_setup_ms,
         })
     }
 
@@ -76,4 +114,65 @@ impl GpuScene {
     pub fn triangles(&self) -> usize {
         self.scene.triangle_count()
     }
+}
+
+/// Run shaders/triangle_setup.comp over every triangle's corners; returns the records.
+fn triangle_setup(gpu: &Arc<Gpu>, corners: &[GpuCorners], defines: &[String]) -> Result<Buffer> {
+    let count = corners.len().max(1);
+    let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+    let input = if corners.is_empty() {
+        Buffer::with_data(gpu, "triangle corners", &[GpuCorners::default()], storage)?
+    } else {
+        Buffer::with_data(gpu, "triangle corners", corners, storage)?
+    };
+    let records = Buffer::new(
+        gpu,
+        "triangle records",
+        (count * std::mem::size_of::<GpuTriangle>()) as u64,
+        storage,
+        MemoryLocation::GpuOnly,
+    )?;
+    let set = DescriptorSet::storage_buffers(gpu, 0, &[&input, &records])?;
+    let defines: Vec<&str> = defines.iter().map(String::as_str).collect();
+    let pipeline = Pipeline::compute(
+        gpu,
+        (LIBRARY, "triangle_setup.comp", &defines),
+        set.layout,
+        4,
+    )?;
+    let commands = Commands::new(gpu, "triangle setup")?;
+    commands.begin()?;
+    let cmd = commands.cmd;
+    pipeline.bind_compute(cmd, set.set);
+    let n = corners.len() as u32;
+    // SAFETY: `cmd` is recording; the pipeline, the set and its buffers live until the fence
+    // wait below.
+    unsafe {
+        gpu.device.cmd_push_constants(
+            cmd,
+            pipeline.layout,
+            vk::ShaderStageFlags::COMPUTE,
+            0,
+            &n.to_ne_bytes(),
+        );
+        gpu.device.cmd_dispatch(cmd, n.div_ceil(64).max(1), 1, 1);
+    }
+    // The draws that read the records are submitted later on the same queue: the barrier's
+    // second scope covers them.
+    let mut readers = vk::PipelineStageFlags2::FRAGMENT_SHADER;
+    if gpu.features.geometry_shader {
+        readers |= vk::PipelineStageFlags2::GEOMETRY_SHADER;
+    }
+    memory_barrier(
+        gpu,
+        cmd,
+        (
+            vk::PipelineStageFlags2::COMPUTE_SHADER,
+            vk::AccessFlags2::SHADER_STORAGE_WRITE,
+        ),
+        (readers, vk::AccessFlags2::SHADER_STORAGE_READ),
+    );
+    commands.end()?;
+    commands.submit_and_wait()?;
+    Ok(records)
 }

@@ -39,10 +39,39 @@ pub struct GpuFrame {
 pub struct GpuObject {
     pub model_view: Mat4,
     pub normal_matrix: Mat4,
+    /// The inverse of `model_view` (computed in f64): view-space rays into object space, and
+    /// the eye in object space.
+    pub view_to_object: Mat4,
     pub ka: Vec4,
     pub kd: Vec4,
     pub ks_shininess: Vec4,
 }
+
+/// One triangle's corners, the input of triangle_setup.comp (object space).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GpuCorners {
+    pub p: [Vec4; 3],
+    pub n: [Vec4; 3],
+}
+
+/// The per-triangle record of the footprint pipeline (`Triangle` in
+/// shaders/include/triangle_data.glsl), written on the GPU by triangle_setup.comp.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct GpuTriangle {
+    pub p: [Vec4; 3],
+    pub n: [Vec4; 3],
+    pub m: [Vec4; 3],
+    pub pe: [Vec4; 3],
+    pub ne: [Vec4; 3],
+    pub me: [Vec4; 3],
+    pub face: Vec4,
+}
+
+/// Components per vertex that the geometry stage emits (shaders/enlarged_triangle.geom):
+/// the view-space position (3), the triangle's index (1), A'B'C' (9) and its normals (9).
+pub const GEOMETRY_STAGE_COMPONENTS: u32 = 22;
 
 /// Interleaved vertex: position, normal (object space).
 #[repr(C)]
@@ -90,6 +119,7 @@ pub fn objects(scene: &PreparedScene, camera: &Camera) -> Vec<GpuObject> {
             GpuObject {
                 model_view: mv.as_mat4(),
                 normal_matrix: nm.as_mat4(),
+                view_to_object: mv.inverse().as_mat4(),
                 ka: m.ka.as_vec3().extend(0.0),
                 kd: m.kd.as_vec3().extend(0.0),
                 ks_shininess: m.ks.as_vec3().extend(m.shininess as f32),
@@ -112,7 +142,9 @@ pub struct PushConstants {
     pub specaa_kappa: f32,
     /// Footprint: the longest allowed ratio of the ellipse's axes.
     pub max_anisotropy: f32,
-    pub _pad: [u32; 2],
+    /// The draw's first triangle in the scene's per-triangle records.
+    pub first_triangle: u32,
+    pub _pad: u32,
 }
 
 impl PushConstants {
@@ -257,6 +289,21 @@ pub struct VertexConstants {
 impl SpecConstants for VertexConstants {
     const SHADER: &'static str = "mesh.vert";
     const IDS: &'static [(u32, &'static str)] = &[(0, "GOURAUD")];
+}
+
+/// The scene set (set 1): binding 0 the per-triangle records `Triangles` (storage), as
+/// shaders/include/triangle_data.glsl declares them.
+pub fn scene_set(gpu: &Arc<Gpu>, triangles: &Buffer) -> Result<DescriptorSet> {
+    let mut stages = vk::ShaderStageFlags::FRAGMENT;
+    if gpu.features.geometry_shader {
+        stages |= vk::ShaderStageFlags::GEOMETRY;
+    }
+    DescriptorSet::buffers(
+        gpu,
+        0,
+        &[(vk::DescriptorType::STORAGE_BUFFER, triangles)],
+        stages,
+    )
 }
 
 /// The frame set every graphics stage binds: binding 0 `Frame` (uniform), binding 1

@@ -294,7 +294,7 @@ impl Renderer {
 
     /// Upload a prepared scene once; draw it as often as wanted.
     pub fn upload(&self, scene: &Arc<PreparedScene>) -> Result<GpuScene> {
-        let uploaded = GpuScene::upload(&self.gpu, scene)?;
+        let uploaded = GpuScene::upload(&self.gpu, scene, &self.desc.shader_defines)?;
         let mut s = self.lock();
         s.setup.scene_uploads += 1;
         s.setup.upload_ms += uploaded.upload_ms;
@@ -361,22 +361,24 @@ impl Renderer {
             .unwrap_or(0)
     }
 
-    /// The pipeline of `t` for these attachments, built on first use.
+    /// The pipeline of `t` for these attachments, built on first use; its layout has the
+    /// frame set (0) and the scene set (1).
     fn pipeline(
         &self,
         s: &mut State,
         t: &Technique,
         formats: (vk::Format, vk::Format),
         samples: vk::SampleCountFlags,
-        set_layout: vk::DescriptorSetLayout,
+        set_layouts: [vk::DescriptorSetLayout; 2],
     ) -> Result<Arc<Pipeline>> {
         let desc = t.pipeline_desc(formats, samples, &self.desc.shader_defines);
         if let Some(p) = s.pipelines.get(&desc) {
             return Ok(p.clone());
         }
         let start = Instant::now();
-        // Every frame set has the same layout, so a pipeline made with one binds them all.
-        let p = Arc::new(Pipeline::new(&self.gpu, &desc, set_layout)?);
+        // Every frame set (and every scene set) has the same layout, so a pipeline made with
+        // one binds them all.
+        let p = Arc::new(Pipeline::new(&self.gpu, &desc, &set_layouts)?);
         s.setup.pipelines_built += 1;
         s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
         s.pipelines.insert(desc, p.clone());
@@ -528,9 +530,8 @@ impl Renderer {
             if !s.slots[k].data.fits(objects) {
                 s.slots[k].data = FrameData::new(&self.gpu, objects)?;
             }
-            let set_layout = s.slots[k].data.set.layout;
-            let pipeline =
-                self.pipeline(s, t, (COLOR_FORMAT, DEPTH_FORMAT), t.samples, set_layout)?;
+            let layouts = [s.slots[k].data.set.layout, scene.set.layout];
+            let pipeline = self.pipeline(s, t, (COLOR_FORMAT, DEPTH_FORMAT), t.samples, layouts)?;
             let downsample = match &s.targets {
                 Some(tg) if tg.downsample.is_some() => {
                     let layout = tg.downsample.as_ref().map(|d| d.layout);
@@ -770,7 +771,7 @@ impl Renderer {
                 t,
                 (target.color_format, target.depth_format),
                 target.samples,
-                data.set.layout,
+                [data.set.layout, scene.set.layout],
             )?
         };
         record_draw(&self.gpu, cmd, scene, t, &pipeline, data.set.set, target);
@@ -848,7 +849,7 @@ fn record_draw(
             vk::PipelineBindPoint::GRAPHICS,
             pipeline.layout,
             0,
-            &[set],
+            &[set, scene.set.set],
             &[],
         );
         d.cmd_bind_vertex_buffers(cmd, 0, &[scene.vertices.raw], &[0]);
@@ -856,6 +857,7 @@ fn record_draw(
         for (i, draw) in scene.draws.iter().enumerate() {
             let push = interface::PushConstants {
                 object: i as u32,
+                first_triangle: draw.first_triangle,
                 ..t.push
             };
             d.cmd_push_constants(

@@ -20,6 +20,14 @@ const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/anisotropic.frag"),
     ),
     (
+        "triangle_setup.comp",
+        include_str!("../../../shaders/triangle_setup.comp"),
+    ),
+    (
+        "include/triangle_data.glsl",
+        include_str!("../../../shaders/include/triangle_data.glsl"),
+    ),
+    (
         "downsample.comp",
         include_str!("../../../shaders/downsample.comp"),
     ),

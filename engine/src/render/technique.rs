@@ -9,7 +9,7 @@ use super::interface::{
 };
 use super::shaders::LIBRARY;
 use crate::error::Result;
-use crate::options::{Mode, Normals, ShadingOptions};
+use crate::options::{Mode, Normals, ShadingOptions, Stage};
 use crate::vk::pipeline::{PipelineDesc, StageDesc};
 
 /// The pipeline a technique draws with.
@@ -21,9 +21,11 @@ pub enum Pipeline {
         mode: InterpolatedMode,
         per_sample: bool,
     },
-    /// mesh.vert + enlarged_triangle.geom + anisotropic.frag: the method, and Phong, SSAA and
-    /// specaa with the quadratic field (one sample at the centre).
-    Footprint(FootprintConstants),
+    /// mesh.vert + enlarged_triangle.geom + anisotropic.frag (`Stage::Geometry`), or
+    /// mesh.vert + anisotropic.frag reading the per-triangle record by gl_PrimitiveID
+    /// (`Stage::Storage`): the method, and Phong, SSAA and specaa with the quadratic field
+    /// (one sample at the centre).
+    Footprint(FootprintConstants, Stage),
 }
 
 /// A validated shading technique.
@@ -44,15 +46,18 @@ impl Technique {
     pub fn new(o: &ShadingOptions) -> Result<Technique> {
         o.validate()?;
         let pipeline = if o.uses_footprint_pipeline() {
-            Pipeline::Footprint(FootprintConstants {
-                samples: o.effective_samples(),
-                normals: codes::normals(o.normals),
-                edge: codes::edge(o.edge),
-                footprint: codes::footprint(o.footprint),
-                pattern: codes::pattern(o.pattern),
-                bary: codes::bary(o.bary),
-                specaa: (o.mode == Mode::Specaa) as u32,
-            })
+            Pipeline::Footprint(
+                FootprintConstants {
+                    samples: o.effective_samples(),
+                    normals: codes::normals(o.normals),
+                    edge: codes::edge(o.edge),
+                    footprint: codes::footprint(o.footprint),
+                    pattern: codes::pattern(o.pattern),
+                    bary: codes::bary(o.bary),
+                    specaa: (o.mode == Mode::Specaa) as u32,
+                },
+                o.stage,
+            )
         } else {
             Pipeline::Interpolated {
                 mode: match o.mode {
@@ -73,7 +78,8 @@ impl Technique {
                 specaa_sigma2: o.specaa_sigma2 as f32,
                 specaa_kappa: o.specaa_kappa as f32,
                 max_anisotropy: o.max_anisotropy as f32,
-                _pad: [0; 2],
+                first_triangle: 0,
+                _pad: 0,
             },
             scale: o.scale(),
             samples: if o.mode == Mode::Msaa4 {
@@ -95,7 +101,19 @@ impl Technique {
 
     /// Whether it runs the geometry stage.
     pub fn uses_geometry_stage(&self) -> bool {
-        matches!(self.pipeline, Pipeline::Footprint(_))
+        matches!(self.pipeline, Pipeline::Footprint(_, Stage::Geometry))
+    }
+
+    /// Whether it runs the footprint pipeline (either stage).
+    pub fn uses_footprint_pipeline(&self) -> bool {
+        matches!(self.pipeline, Pipeline::Footprint(..))
+    }
+
+    /// Components per vertex between the geometry and fragment stages (None: no geometry
+    /// stage).
+    pub fn geometry_stage_components(&self) -> Option<u32> {
+        self.uses_geometry_stage()
+            .then_some(super::interface::GEOMETRY_STAGE_COMPONENTS)
     }
 
     /// Whether it shades every sample (the msaa4 peer).
@@ -123,15 +141,28 @@ impl Technique {
             s
         };
         let (name, vertex, geometry, fragment) = match self.pipeline {
-            Pipeline::Footprint(c) => (
-                format!("{} footprint pipeline", self.options.mode),
-                stage(
-                    VertexConstants::SHADER,
-                    VertexConstants { gouraud: 0 }.specialization(),
-                ),
-                Some(stage("enlarged_triangle.geom", Default::default())),
-                stage(FootprintConstants::SHADER, c.specialization()),
-            ),
+            Pipeline::Footprint(c, pipeline_stage) => {
+                let mut fragment = stage(FootprintConstants::SHADER, c.specialization());
+                let geometry = match pipeline_stage {
+                    Stage::Geometry => Some(stage("enlarged_triangle.geom", Default::default())),
+                    Stage::Storage => {
+                        fragment.defines.push("STORAGE_STAGE".into());
+                        None
+                    }
+                };
+                (
+                    format!(
+                        "{} footprint pipeline ({pipeline_stage} stage)",
+                        self.options.mode
+                    ),
+                    stage(
+                        VertexConstants::SHADER,
+                        VertexConstants { gouraud: 0 }.specialization(),
+                    ),
+                    geometry,
+                    fragment,
+                )
+            }
             Pipeline::Interpolated { mode, per_sample } => {
                 let mut fragment = stage(
                     InterpolatedConstants::SHADER,

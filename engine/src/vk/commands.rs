@@ -145,3 +145,21 @@ pub fn host_read_barrier(
     // SAFETY: `cmd` is recording.
     unsafe { gpu.device.cmd_pipeline_barrier2(cmd, &dep) };
 }
+
+/// A global memory barrier: writes by `src` made visible to `dst`, in this command buffer and
+/// in every later submission on the queue.
+pub fn memory_barrier(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    (src_stage, src_access): (vk::PipelineStageFlags2, vk::AccessFlags2),
+    (dst_stage, dst_access): (vk::PipelineStageFlags2, vk::AccessFlags2),
+) {
+    let barrier = [vk::MemoryBarrier2::default()
+        .src_stage_mask(src_stage)
+        .src_access_mask(src_access)
+        .dst_stage_mask(dst_stage)
+        .dst_access_mask(dst_access)];
+    let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
+    // SAFETY: `cmd` is recording.
+    unsafe { gpu.device.cmd_pipeline_barrier2(cmd, &dep) };
+}

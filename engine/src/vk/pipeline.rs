@@ -64,14 +64,15 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
+    /// A graphics pipeline whose layout has `set_layouts` (set 0, 1, ...).
     pub fn new(
         gpu: &Arc<Gpu>,
         desc: &PipelineDesc,
-        set_layout: vk::DescriptorSetLayout,
+        set_layouts: &[vk::DescriptorSetLayout],
     ) -> Result<Pipeline> {
         let layout = pipeline_layout(
             gpu,
-            set_layout,
+            set_layouts,
             vk::ShaderStageFlags::ALL_GRAPHICS,
             desc.push_size,
         )?;
@@ -235,11 +236,11 @@ impl Drop for Pipeline {
     }
 }
 
-/// A pipeline layout with one descriptor set and one push-constant block of `push_size` bytes
-/// (none when 0).
+/// A pipeline layout with descriptor sets `set_layouts` and one push-constant block of
+/// `push_size` bytes (none when 0).
 fn pipeline_layout(
     gpu: &Gpu,
-    set_layout: vk::DescriptorSetLayout,
+    set_layouts: &[vk::DescriptorSetLayout],
     stages: vk::ShaderStageFlags,
     push_size: u32,
 ) -> Result<vk::PipelineLayout> {
@@ -248,9 +249,8 @@ fn pipeline_layout(
         offset: 0,
         size: push_size,
     }];
-    let set_layouts = [set_layout];
     let info = vk::PipelineLayoutCreateInfo::default()
-        .set_layouts(&set_layouts)
+        .set_layouts(set_layouts)
         .push_constant_ranges(if push_size == 0 { &[] } else { &push });
     // SAFETY: valid create info.
     unsafe { gpu.device.create_pipeline_layout(&info, None) }
@@ -266,7 +266,7 @@ impl Pipeline {
         set_layout: vk::DescriptorSetLayout,
         push_size: u32,
     ) -> Result<Pipeline> {
-        let layout = pipeline_layout(gpu, set_layout, vk::ShaderStageFlags::COMPUTE, push_size)?;
+        let layout = pipeline_layout(gpu, &[set_layout], vk::ShaderStageFlags::COMPUTE, push_size)?;
         let mut pipeline = Pipeline {
             raw: vk::Pipeline::null(),
             layout,

@@ -1,0 +1,98 @@
+//! The footprint pipeline's two stages, a geometry stage that emits the enlarged triangle per
+//! vertex (`--stage geometry`) and none at all, the fragment stage reading the per-triangle
+//! record by gl_PrimitiveID (`--stage storage`), give the same image to 1e-5 in every mode and
+//! option, with the validation layer on.
+use anisophong::{Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage};
+use anisophong_tests::{scenes_dir, Harness};
+
+fn both_stages_agree(
+    h: &Harness,
+    s: &anisophong::Scene,
+    o: &ShadingOptions,
+    size: (u32, u32),
+) -> f32 {
+    let mut g = o.clone();
+    g.stage = Stage::Geometry;
+    let mut st = o.clone();
+    st.stage = Stage::Storage;
+    let (a, sa, _) = h.render(s, &g, size);
+    let (b, sb, _) = h.render(s, &st, size);
+    assert_eq!(sa.triangles, sb.triangles);
+    let covered = a.radiance.iter().filter(|p| p[3] > 0.0).count();
+    assert!(covered > 200, "{covered} covered pixels");
+    a.radiance
+        .iter()
+        .zip(&b.radiance)
+        .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
+        .fold(
+            0.0f32,
+            |m, d| if d.is_nan() { f32::INFINITY } else { m.max(d) },
+        )
+}
+
+#[test]
+fn both_stages_give_the_same_image_in_every_mode_and_option() {
+    let h = Harness::new();
+    let teapot = anisophong::Scene::load(&scenes_dir().join("teapot.toml")).unwrap();
+    let grazing = anisophong::Scene::load(&scenes_dir().join("wavy-grazing.toml")).unwrap();
+    let mut cases: Vec<ShadingOptions> = Vec::new();
+    for mode in [Mode::Phong, Mode::Ssaa, Mode::Specaa] {
+        let mut o = ShadingOptions::new(mode);
+        o.normals = Normals::Quadratic;
+        if mode == Mode::Ssaa {
+            o.samples = 2;
+        }
+        cases.push(o);
+    }
+    for edge in Edge::ALL {
+        for footprint in Footprint::ALL {
+            for (k, pattern, bary, normals) in [
+                (1, Pattern::Spiral, Bary::Robust, Normals::Quadratic),
+                (16, Pattern::Spiral, Bary::Robust, Normals::Quadratic),
+                (16, Pattern::Rotated, Bary::Paper, Normals::Linear),
+                (4, Pattern::Rotated, Bary::Robust, Normals::Linear),
+            ] {
+                let mut o = ShadingOptions::new(Mode::Aniso);
+                (o.edge, o.footprint, o.samples, o.pattern, o.bary, o.normals) =
+                    (*edge, *footprint, k, pattern, bary, normals);
+                cases.push(o);
+            }
+        }
+    }
+    let mut worst = 0.0f32;
+    for o in &cases {
+        for (name, s, size) in [
+            ("teapot", &teapot, (64, 48)),
+            ("wavy-grazing", &grazing, (64, 32)),
+        ] {
+            let d = both_stages_agree(&h, s, o, size);
+            worst = worst.max(d);
+            assert!(
+                d <= 1e-5,
+                "{name}, {} {} K={} {} {} {} {}: the stages differ by {d}",
+                o.mode,
+                o.normals,
+                o.samples,
+                o.edge,
+                o.footprint,
+                o.pattern,
+                o.bary
+            );
+        }
+    }
+    println!(
+        "{} cases on two scenes: the stages differ by at most {worst:.2e}",
+        cases.len()
+    );
+}
+
+#[test]
+fn storage_stage_is_refused_where_there_is_no_footprint_pipeline() {
+    let mut o = ShadingOptions::new(Mode::Phong);
+    o.stage = Stage::Storage;
+    let e = o.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("--stage storage") && e.contains("footprint pipeline"),
+        "{e}"
+    );
+}
