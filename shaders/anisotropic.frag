@@ -93,49 +93,61 @@ vec3 centre_normal_at(vec2 s, mat3 to_object, mat3 normal_to_view, vec3 n, vec3 
     return normalize(normal_to_view * unit_normal(Nc, face));
 }
 
+// Whether the enlarged triangle's data are read: by the enlarged policy, and by hybrid where
+// samples can leave ABC (K > 1). What the pixel does not need is not fetched.
+const bool ENLARGED_FIELD = EDGE == 1 || (EDGE == 2 && SAMPLES > 1);
+
 void main() {
     Object o = objects[push.object];
 #ifdef STORAGE_STAGE
-    Triangle t = triangles[push.first_triangle + uint(gl_PrimitiveID)];
+    uint index = push.first_triangle + uint(gl_PrimitiveID);
     vec3 interpolated = v_position;
-    for (int i = 0; i < 3; ++i) {
-        Pe[i] = t.pe[i].xyz;
-        Ne[i] = t.ne[i].xyz;
-    }
 #else
-    Triangle t = triangles[g_triangle];
+    uint index = g_triangle;
     vec3 interpolated = g_position;
-    for (int i = 0; i < 3; ++i) {
-        Pe[i] = g_Pe[i];
-        Ne[i] = g_Ne[i];
-    }
 #endif
     mat3 to_object = mat3(o.view_to_object);
     vec3 eye = o.view_to_object[3].xyz;
     mat3 to_view = mat3(o.model_view);
     mat3 normal_to_view = mat3(o.normal_matrix);
     for (int i = 0; i < 3; ++i) {
-        P[i] = t.p[i].xyz - eye;
-        N[i] = t.n[i].xyz;
-        M[i] = t.m[i].xyz;
-        Pe[i] -= eye;
-        Me[i] = t.me[i].xyz;
+        P[i] = triangles[index].p[i].xyz - eye;
+        N[i] = triangles[index].n[i].xyz;
+        if (NORMALS == 1) {
+            M[i] = triangles[index].m[i].xyz;
+        }
+        if (ENLARGED_FIELD) {
+#ifdef STORAGE_STAGE
+            Pe[i] = triangles[index].pe[i].xyz - eye;
+            Ne[i] = triangles[index].ne[i].xyz;
+#else
+            Pe[i] = g_Pe[i] - eye;
+            Ne[i] = g_Ne[i];
+#endif
+            if (NORMALS == 1) {
+                Me[i] = triangles[index].me[i].xyz;
+            }
+        }
     }
-    face = t.face.xyz;
+    face = triangles[index].face.xyz;
     vec3 A = P[0], B = P[1], C = P[2];
     vec3 n = cross(B - A, C - A);
     vec2 s0 = gl_FragCoord.xy;
     vec3 d0 = to_object * screen_ray(s0);
     // The fallback coordinates of the centre where its ray cannot be used (CENTRE_RAY): those
-    // of the rasteriser's interpolated position.
-    vec3 fallback = signed_barycentric(to_object * interpolated, A, B, C, n);
+    // of the rasteriser's interpolated position, computed only then.
+    vec3 fallback = vec3(1.0 / 3.0);
+    vec3 unused;
+    if (!backproject_ray(d0, A, face, unused) || !(dot(n, n) > 1e-36)) {
+        fallback = signed_barycentric(to_object * interpolated, A, B, C, n);
 #ifndef NO_GUARD_CENTRE_RAY
-    // Guard (CENTRE_RAY, continued): a triangle without a plane in f32 (|n|^2 below 1e-36)
-    // has no coordinates (0/0 above); the centroid's (1/3, 1/3, 1/3) stand in.
-    if (!(dot(n, n) > 1e-36)) {
-        fallback = vec3(1.0 / 3.0);
-    }
+        // Guard (CENTRE_RAY, continued): a triangle without a plane in f32 (|n|^2 below
+        // 1e-36) has no coordinates (0/0 above); the centroid's (1/3, 1/3, 1/3) stand in.
+        if (!(dot(n, n) > 1e-36)) {
+            fallback = vec3(1.0 / 3.0);
+        }
 #endif
+    }
     vec3 P0;
     vec3 c0 = centre_point(d0, A, B, C, n, face, fallback, P0);
 

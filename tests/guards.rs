@@ -709,7 +709,7 @@ pub const GUARDS: &[Guard] = &[
     },
     Guard {
         name: "ZERO_AREA",
-        place: "include/normal_field.glsl, face_normal (enlarged_triangle.geom)",
+        place: "include/normal_field.glsl, face_normal (triangle_setup.comp)",
         extreme: "a degenerate triangle: collinear, coincident, or |n|^2 underflowing in f32",
         checks: &[Check {
             what: "probe: face normal of degenerate triangles",

@@ -87,6 +87,21 @@ pub fn modes() -> Vec<(String, ShadingOptions, bool)> {
             v.push((format!("aniso {edge} {fp}"), o, true));
         }
     }
+    // The storage stage (no geometry stage) on the default policy, the enlarged one with the
+    // exact footprint, and Phong with the quadratic field.
+    for (edge, fp) in [
+        (Edge::Hybrid, Footprint::Jacobian),
+        (Edge::Enlarged, Footprint::Exact),
+    ] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        o.samples = 16;
+        (o.edge, o.footprint, o.stage) = (edge, fp, anisophong::Stage::Storage);
+        v.push((format!("aniso {edge} {fp} storage"), o, true));
+    }
+    let mut qs = ShadingOptions::new(Mode::Phong);
+    qs.normals = Normals::Quadratic;
+    qs.stage = anisophong::Stage::Storage;
+    v.push(("phong quadratic storage".to_string(), qs, true));
     v.push((
         "specaa".to_string(),
         ShadingOptions::new(Mode::Specaa),

@@ -109,12 +109,19 @@ fn main() -> anyhow::Result<()> {
                 t[t.len() / 2]
             })
             .collect();
-        let _ = write!(table, "| {name} ({}x{}) | {triangles} | {:.2} |", size.0, size.1, med[0]);
+        let _ = write!(
+            table,
+            "| {name} ({}x{}) | {triangles} | {:.2} |",
+            size.0, size.1, med[0]
+        );
         for t in &med[1..] {
             let _ = write!(table, " {t:.2} ({:.2}x) |", t / med[0]);
         }
         let _ = writeln!(table);
-        eprintln!("{name}: {:?}", med.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>());
+        eprintln!(
+            "{name}: {:?}",
+            med.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>()
+        );
     }
     print!("{table}");
     if !args.print_only {
@@ -124,7 +131,10 @@ fn main() -> anyhow::Result<()> {
             (Some(a), Some(b)) if b > a => {
                 format!("{}{}{}", &old[..a], block, &old[b + END.len()..])
             }
-            _ => format!("{}\n\n## The footprint pipeline's stages\n\n{block}\n", old.trim_end()),
+            _ => format!(
+                "{}\n\n## The footprint pipeline's stages\n\n{block}\n",
+                old.trim_end()
+            ),
         };
         anisophong::output::write_atomic(&args.benchmarks, |tmp| {
             std::fs::write(tmp, new).map_err(|e| anisophong::EngineError::io(&args.benchmarks, e))
