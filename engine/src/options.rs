@@ -157,10 +157,21 @@ impl ShadingOptions {
         }
     }
 
-    /// Whether the subdivision rule applies: any mode that evaluates formula (2) or the
-    /// enlarged triangle.
+    /// Whether the shader evaluates the enlarged triangle's field: the enlarged policy always,
+    /// hybrid where samples can leave the triangle (K > 1); clip, and one sample at the centre
+    /// with hybrid, never.
+    pub fn uses_enlarged_field(&self) -> bool {
+        self.uses_footprint_pipeline()
+            && (self.edge == Edge::Enlarged
+                || (self.edge == Edge::Hybrid && self.effective_samples() > 1))
+    }
+
+    /// Whether the subdivision rule applies. The rule exists for the enlarged field (it splits
+    /// triangles whose enlarged normals (5) are more than 90 degrees apart), so it runs only
+    /// where that field is evaluated: Phong, SSAA and specaa with the quadratic field, aniso
+    /// at K = 1 with hybrid, and clip draw the mesh as loaded.
     pub fn subdivides(&self) -> bool {
-        self.uses_footprint_pipeline() && self.max_subdiv > 0
+        self.uses_enlarged_field() && self.max_subdiv > 0
     }
 
     pub fn validate(&self) -> Result<()> {

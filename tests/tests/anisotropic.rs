@@ -307,6 +307,28 @@ shininess = 50.0
     }
     assert!(inside > 2000);
     assert!(fa.radiance.iter().all(|p| p.iter().all(|c| c.is_finite())));
+    // The rule runs only where the enlarged field is evaluated: not for Phong with the
+    // quadratic field, aniso at K = 1 (hybrid) or clip; always for the enlarged policy.
+    let mut quadratic = ShadingOptions::new(Mode::Phong);
+    quadratic.normals = Normals::Quadratic;
+    for (o, splits) in [
+        (quadratic, false),
+        (aniso(1, Edge::Hybrid, Footprint::Jacobian), false),
+        (aniso(16, Edge::Clip, Footprint::Jacobian), false),
+        (aniso(1, Edge::Enlarged, Footprint::Jacobian), true),
+        (aniso(4, Edge::Hybrid, Footprint::Exact), true),
+    ] {
+        let p = anisophong::prepare(&s, &o, Some((16, 16))).unwrap();
+        assert_eq!(
+            p.subdiv.split_triangles > 0,
+            splits,
+            "{} K={} {}: {:?}",
+            o.mode,
+            o.samples,
+            o.edge,
+            p.subdiv
+        );
+    }
 }
 
 #[test]
