@@ -8,7 +8,7 @@
 OLD=${OLD:-/tmp/oldtarget/release/anisophong}
 NEW=${NEW:-target/release/anisophong}
 med() { "$@" --frames 20 | sed -E 's/.*median ([0-9.]+).*/\1/'; }
-for sc in "wavy-grazing 320 160" "teapot 320 240" "bunny 256 256" "samples/scenes/dense-grid.toml 160 100"; do
+for sc in "samples/scenes/wavy-grazing.toml 320 160" "samples/scenes/teapot.toml 320 240" "samples/scenes/bunny.toml 256 256" "samples/scenes/dense-grid.toml 160 100"; do
   set -- $sc; s=$1; w=$2; h=$3
   for r in 1 2 3; do
     p=$(med $NEW render $s --width $w --height $h --mode phong)
