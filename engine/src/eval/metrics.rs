@@ -120,11 +120,12 @@ pub fn error_map(image: &Frame, truth: &Frame, scale: f64) -> image::RgbImage {
     let errors = pixel_errors(image, truth);
     image::RgbImage::from_fn(image.width, image.height, |x, y| {
         let t = (errors[(y * image.width + x) as usize] / scale.max(1e-12)).clamp(0.0, 1.0);
-        image::Rgb(ramp(t))
+        image::Rgb(heat_colour(t))
     })
 }
 
-fn ramp(t: f64) -> [u8; 3] {
+/// The heat maps' colour of `t` in [0, 1]: black through purple and orange to yellow.
+pub fn heat_colour(t: f64) -> [u8; 3] {
     const STOPS: [[f64; 3]; 5] = [
         [0.0, 0.0, 0.0],
         [0.34, 0.06, 0.43],

@@ -11,7 +11,6 @@ use gpu_allocator::MemoryLocation;
 
 use super::interface::{self, GpuCorners, GpuTriangle, GpuVertex};
 use super::prepare::PreparedScene;
-use super::shaders::LIBRARY;
 use crate::error::Result;
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::{memory_barrier, Commands};
@@ -47,12 +46,12 @@ pub struct GpuScene {
 }
 
 impl GpuScene {
-    /// Upload `scene`; the per-triangle pass is compiled with `defines` (a test's removed
-    /// guards).
+    /// Upload `scene`; `setup_pipeline` gives the per-triangle pass's pipeline for the layout
+    /// of its descriptor set (the renderer builds it once and keeps it).
     pub(crate) fn upload(
         gpu: &Arc<Gpu>,
         scene: &Arc<PreparedScene>,
-        defines: &[String],
+        setup_pipeline: &dyn Fn(vk::DescriptorSetLayout) -> Result<Arc<Pipeline>>,
     ) -> Result<GpuScene> {
         let start = std::time::Instant::now();
         let mut vertices = Vec::new();
@@ -91,7 +90,7 @@ impl GpuScene {
         let indices =
             Buffer::with_data(gpu, "indices", &indices, vk::BufferUsageFlags::INDEX_BUFFER)?;
         let setup_start = std::time::Instant::now();
-        let triangles = triangle_setup(gpu, &corners, defines)?;
+        let triangles = triangle_setup(gpu, &corners, setup_pipeline)?;
         let triangle_setup_ms = setup_start.elapsed().as_secs_f64() * 1e3;
         let set = interface::scene_set(gpu, &triangles)?;
         Ok(GpuScene {
@@ -117,7 +116,11 @@ impl GpuScene {
 }
 
 /// Run shaders/triangle_setup.comp over every triangle's corners; returns the records.
-fn triangle_setup(gpu: &Arc<Gpu>, corners: &[GpuCorners], defines: &[String]) -> Result<Buffer> {
+fn triangle_setup(
+    gpu: &Arc<Gpu>,
+    corners: &[GpuCorners],
+    setup_pipeline: &dyn Fn(vk::DescriptorSetLayout) -> Result<Arc<Pipeline>>,
+) -> Result<Buffer> {
     let count = corners.len().max(1);
     let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
     let input = if corners.is_empty() {
@@ -133,13 +136,7 @@ fn triangle_setup(gpu: &Arc<Gpu>, corners: &[GpuCorners], defines: &[String]) ->
         MemoryLocation::GpuOnly,
     )?;
     let set = DescriptorSet::storage_buffers(gpu, 0, &[&input, &records])?;
-    let defines: Vec<&str> = defines.iter().map(String::as_str).collect();
-    let pipeline = Pipeline::compute(
-        gpu,
-        (LIBRARY, "triangle_setup.comp", &defines),
-        set.layout,
-        4,
-    )?;
+    let pipeline = setup_pipeline(set.layout)?;
     let commands = Commands::new(gpu, "triangle setup")?;
     commands.begin()?;
     let cmd = commands.cmd;

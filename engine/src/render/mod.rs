@@ -60,6 +60,8 @@ pub struct Timing {
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct SetupStats {
     pub scene_uploads: usize,
+    /// Graphics pipelines built (one per distinct technique and attachment set); the compute
+    /// passes' (per-triangle set-up, SSAA's downsample) are built once each and not counted.
     pub pipelines_built: usize,
     /// CPU milliseconds spent uploading scenes and building pipelines.
     pub upload_ms: f64,
@@ -171,7 +173,8 @@ struct State {
     completed: u64,
     targets: Option<Targets>,
     pipelines: HashMap<PipelineDesc, Arc<Pipeline>>,
-    downsample: Option<Arc<Pipeline>>,
+    /// Compute passes' pipelines by shader name.
+    compute: Vec<(&'static str, Arc<Pipeline>)>,
     retired: Retired,
     setup: SetupStats,
 }
@@ -180,6 +183,8 @@ struct State {
 pub struct Renderer {
     gpu: Arc<Gpu>,
     desc: RendererDesc,
+    /// The device's largest memory heap, bytes (queried once).
+    largest_heap: u64,
     state: Mutex<State>,
 }
 
@@ -237,6 +242,35 @@ pub fn check_memory(bytes: u64, heap: u64, device: &str) -> Result<()> {
     Ok(())
 }
 
+/// Wait for slot `k`'s frame, if it has one: mark it completed and, unless it was the
+/// warm-up frame, add its time (the draw plus SSAA's downsample, timestamps 0 to 2).
+fn finish_slot(s: &mut State, k: usize, times: &mut Vec<f64>) -> Result<()> {
+    if let Some(done) = s.slots[k].wait()? {
+        s.completed = s.completed.max(done.frame);
+        if done.index > 0 {
+            if let Some(ms) = s.slots[k].queries.read_ms()? {
+                times.push(ms[2]);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The size of the device's largest memory heap.
+fn largest_device_heap(gpu: &Gpu) -> u64 {
+    // SAFETY: plain query on a live physical device.
+    let mem = unsafe {
+        gpu.instance
+            .raw
+            .get_physical_device_memory_properties(gpu.physical)
+    };
+    mem.memory_heaps[..mem.memory_heap_count as usize]
+        .iter()
+        .map(|h| h.size)
+        .max()
+        .unwrap_or(0)
+}
+
 fn median_timing(times: Vec<f64>) -> Option<Timing> {
     if times.is_empty() {
         return None;
@@ -265,6 +299,7 @@ impl Renderer {
 
     pub fn with_desc(gpu: Arc<Gpu>, desc: RendererDesc) -> Renderer {
         Renderer {
+            largest_heap: largest_device_heap(&gpu),
             gpu,
             desc: RendererDesc {
                 frames_in_flight: desc.frames_in_flight.max(1),
@@ -294,7 +329,10 @@ impl Renderer {
 
     /// Upload a prepared scene once; draw it as often as wanted.
     pub fn upload(&self, scene: &Arc<PreparedScene>) -> Result<GpuScene> {
-        let uploaded = GpuScene::upload(&self.gpu, scene, &self.desc.shader_defines)?;
+        let uploaded = GpuScene::upload(&self.gpu, scene, &|layout| {
+            let mut s = self.lock();
+            self.compute_pipeline(&mut s, "triangle_setup.comp", layout)
+        })?;
         let mut s = self.lock();
         s.setup.scene_uploads += 1;
         s.setup.upload_ms += uploaded.upload_ms;
@@ -338,27 +376,8 @@ impl Renderer {
         let mesh_bytes = vertices as u64 * 24 + scene.triangle_count() as u64 * 12;
         let samples = t.samples.as_raw() as u64;
         let target_bytes = rw * rh * (16 + 4) * samples;
-        check_memory(
-            mesh_bytes + target_bytes,
-            self.largest_device_heap(),
-            &self.gpu.name,
-        )?;
+        check_memory(mesh_bytes + target_bytes, self.largest_heap, &self.gpu.name)?;
         Ok(())
-    }
-
-    fn largest_device_heap(&self) -> u64 {
-        // SAFETY: plain query on a live physical device.
-        let mem = unsafe {
-            self.gpu
-                .instance
-                .raw
-                .get_physical_device_memory_properties(self.gpu.physical)
-        };
-        mem.memory_heaps[..mem.memory_heap_count as usize]
-            .iter()
-            .map(|h| h.size)
-            .max()
-            .unwrap_or(0)
     }
 
     /// The pipeline of `t` for these attachments, built on first use; its layout has the
@@ -385,12 +404,15 @@ impl Renderer {
         Ok(p)
     }
 
-    fn downsample_pipeline(
+    /// A compute pass's pipeline (SSAA's downsample, the per-triangle set-up), built once; its
+    /// layout has one set of `set_layout`'s shape and a 4-byte push-constant block.
+    fn compute_pipeline(
         &self,
         s: &mut State,
+        shader: &'static str,
         set_layout: vk::DescriptorSetLayout,
     ) -> Result<Arc<Pipeline>> {
-        if let Some(p) = &s.downsample {
+        if let Some((_, p)) = s.compute.iter().find(|(name, _)| *name == shader) {
             return Ok(p.clone());
         }
         let start = Instant::now();
@@ -402,13 +424,12 @@ impl Renderer {
             .collect();
         let p = Arc::new(Pipeline::compute(
             &self.gpu,
-            (shaders::LIBRARY, "downsample.comp", &defines),
+            (shaders::LIBRARY, shader, &defines),
             set_layout,
             4,
         )?);
-        s.setup.pipelines_built += 1;
         s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
-        s.downsample = Some(p.clone());
+        s.compute.push((shader, p.clone()));
         Ok(p)
     }
 
@@ -517,14 +538,7 @@ impl Renderer {
                 s.slots.push(Slot::new(&self.gpu, objects)?);
             }
             // The slot's previous frame: wait for it and take its time.
-            if let Some(done) = s.slots[k].wait()? {
-                s.completed = s.completed.max(done.frame);
-                if done.index > 0 {
-                    if let Some(ms) = s.slots[k].queries.read_ms()? {
-                        times.push(ms[2]);
-                    }
-                }
-            }
+            finish_slot(s, k, &mut times)?;
             s.retired.collect(s.completed);
             let start = Instant::now();
             if !s.slots[k].data.fits(objects) {
@@ -535,7 +549,7 @@ impl Renderer {
             let downsample = match &s.targets {
                 Some(tg) if tg.downsample.is_some() => {
                     let layout = tg.downsample.as_ref().map(|d| d.layout);
-                    Some(self.downsample_pipeline(s, layout.unwrap_or_default())?)
+                    Some(self.compute_pipeline(s, "downsample.comp", layout.unwrap_or_default())?)
                 }
                 _ => None,
             };
@@ -569,15 +583,7 @@ impl Renderer {
         // The remaining frames, oldest first.
         let n = s.slots.len();
         for j in 1..=n {
-            let k = (last_slot + j) % n;
-            if let Some(done) = s.slots[k].wait()? {
-                s.completed = s.completed.max(done.frame);
-                if done.index > 0 {
-                    if let Some(ms) = s.slots[k].queries.read_ms()? {
-                        times.push(ms[2]);
-                    }
-                }
-            }
+            finish_slot(s, (last_slot + j) % n, &mut times)?;
         }
         let pipeline_stats = s.slots[last_slot].queries.read_stats()?;
         let targets = s

@@ -3,7 +3,7 @@
 //! numbers, one colour per method family and one marker per option.
 use std::path::Path;
 
-use anisophong::eval::metrics::{compare, error_map};
+use anisophong::eval::metrics::{compare, error_map, heat_colour};
 use anisophong::output::{to_rgb8, write_rgb_png};
 use anisophong::Frame;
 use image::RgbImage;
@@ -41,31 +41,10 @@ fn colour_bar(
     scale: f64,
 ) {
     let bar_h = 16;
-    let ramp = Frame {
-        width: w,
-        height: 1,
-        radiance: (0..w)
-            .map(|i| [(i as f32 + 0.5) / w as f32 * scale as f32, 0.0, 0.0, 1.0])
-            .collect(),
-    };
-    let zero = Frame {
-        radiance: vec![[0.0; 4]; w as usize],
-        ..ramp.clone()
-    };
-    // The heat map of a ramp against zero is the map's colour scale (red channel only: the
-    // per-pixel error is the RMS over R, G, B, so the ramp is scaled by sqrt(3)).
-    let ramp = Frame {
-        radiance: ramp
-            .radiance
-            .iter()
-            .map(|p| [p[0] * 3f32.sqrt(), 0.0, 0.0, 1.0])
-            .collect(),
-        ..ramp
-    };
-    let row = error_map(&ramp, &zero, scale);
-    for dy in 0..bar_h {
-        for dx in 0..w {
-            sheet.put_pixel(x + dx, y + dy, *row.get_pixel(dx, 0));
+    for dx in 0..w {
+        let colour = heat_colour((dx as f64 + 0.5) / w as f64);
+        for dy in 0..bar_h {
+            sheet.put_pixel(x + dx, y + dy, image::Rgb(colour));
         }
     }
     labels.push(label(
