@@ -1,7 +1,9 @@
 #version 450
 // Anisotropic Phong shading (METHOD.md, "The per-pixel algorithm"): K samples in the pixel's
 // footprint ellipse on the triangle's plane, those failing the inside test (3) dropped, each
-// survivor shaded with (1) using the normal field (2), averaged. With K = 1 and the centre
+// survivor shaded with (1) using the normal field (2), averaged. With EDGE = 3 (walk) a sample
+// outside the triangle walks the mesh to the triangle its ray meets (include/walk.glsl) and is
+// shaded there. With K = 1 and the centre
 // pattern this is Phong shading with the chosen normal field, and with SPECAA = 1 (K = 1 only)
 // geometric specular antialiasing on that field (shade_specaa in include/specaa.glsl).
 //
@@ -23,14 +25,17 @@
 #include "include/footprint.glsl"
 #include "include/sample_pattern.glsl"
 #include "include/triangle_data.glsl"
+#include "include/walk.glsl"
 
 layout(constant_id = 0) const int SAMPLES = 1;   // K, 1..64
 layout(constant_id = 1) const int NORMALS = 1;   // 0 = linear, 1 = quadratic (2)
-layout(constant_id = 2) const int EDGE = 0;      // 0 = clip, 1 = enlarged, 2 = hybrid
+layout(constant_id = 2) const int EDGE = 0;      // 0 = clip, 1 = enlarged, 2 = hybrid, 3 = walk
 layout(constant_id = 3) const int FOOTPRINT = 0; // 0 = jacobian, 1 = exact
 layout(constant_id = 4) const int PATTERN = 0;   // 0 = spiral, 1 = rotated (per pixel)
 layout(constant_id = 5) const int BARY = 0;      // 0 = robust (signed), 1 = paper (side lengths)
 layout(constant_id = 6) const int SPECAA = 0;    // 1 = specaa on the centre (needs K = 1)
+layout(constant_id = 7) const int MAX_WALK = 0;  // --edge walk: the step cap, 1..64
+layout(constant_id = 8) const int WALK_FALLBACK = 1; // 0 = enlarged, 1 = extrapolate, 2 = drop
 
 #ifdef STORAGE_STAGE
 layout(location = 0) in vec3 v_position; // view space, from mesh.vert
@@ -93,9 +98,38 @@ vec3 centre_normal_at(vec2 s, mat3 to_object, mat3 normal_to_view, vec3 n, vec3 
     return normalize(normal_to_view * unit_normal(Nc, face));
 }
 
-// Whether the enlarged triangle's data are read: by the enlarged policy, and by hybrid where
-// samples can leave ABC (K > 1). What the pixel does not need is not fetched.
-const bool ENLARGED_FIELD = EDGE == 1 || (EDGE == 2 && SAMPLES > 1);
+// `--edge walk` for a sample outside ABC at plane point X (updated to where it is shaded),
+// coordinates c and ray d (include/walk.glsl), then the fallback where its walk ended early.
+// The unit normal of the triangle it is shaded on, in object space; false: dropped.
+bool walk_normal(uint index, inout vec3 X, vec3 c, vec3 d, float facing, vec3 eye,
+                 out vec3 Nx) {
+    uint t = index;
+    vec3 cw = c, Xw = X;
+    int end = walk_mesh(t, cw, Xw, d, facing, eye, push.bary_eps, MAX_WALK);
+    Nx = face;
+    if (end == WALK_INSIDE || WALK_FALLBACK == 1) {
+        vec3 n0 = triangles[t].n[0].xyz, n1 = triangles[t].n[1].xyz, n2 = triangles[t].n[2].xyz;
+        vec3 field = NORMALS == 1
+            ? quadratic_normal(cw, n0, n1, n2, triangles[t].m[0].xyz, triangles[t].m[1].xyz,
+                               triangles[t].m[2].xyz)
+            : linear_normal(cw, n0, n1, n2);
+        Nx = unit_normal(field, triangles[t].face.xyz);
+        X = Xw;
+        return true;
+    }
+    if (WALK_FALLBACK == 2) {
+        return false;
+    }
+    vec3 ce = to_enlarged(c);
+    Nx = field_enlarged(ce);
+    return inside(ce);
+}
+
+// Whether the enlarged triangle's data are read: by the enlarged policy, and by hybrid and
+// walk's enlarged fallback where samples can leave ABC (K > 1). What the pixel does not need
+// is not fetched.
+const bool ENLARGED_FIELD =
+    EDGE == 1 || (SAMPLES > 1 && (EDGE == 2 || (EDGE == 3 && WALK_FALLBACK == 0)));
 
 void main() {
     Object o = objects[push.object];
@@ -166,6 +200,9 @@ void main() {
         }
     }
     float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
+    // The side the pixel sees its triangle from: a walk ends at a neighbour seen from the
+    // other side.
+    float facing = dot(face, d0) < 0.0 ? -1.0 : 1.0;
 
     vec3 sum = vec3(0.0);
     int count = 0;
@@ -174,17 +211,22 @@ void main() {
     for (int i = 0; i < (SAMPLES == 1 ? 0 : SAMPLES); ++i) {
         vec2 off = clamp_offset(push.radius * disk_sample(i, SAMPLES, rotation), clamp_sv);
         vec3 X, c;
+        vec3 d = to_object * screen_ray(s0 + off);
         if (FOOTPRINT == 0) {
             X = P0 + dP * off;
             c = c0 + dc * off;
         } else {
-            if (!backproject_ray(to_object * screen_ray(s0 + off), A, face, X)) {
+            if (!backproject_ray(d, A, face, X)) {
                 continue;
             }
             c = signed_barycentric(X, A, B, C, n);
         }
         vec3 Nx;
-        if (!normal_at(X, c, n, Nx)) {
+        if (EDGE == 3 && !inside_robust(c, push.bary_eps)) {
+            if (!walk_normal(index, X, c, d, facing, eye, Nx)) {
+                continue;
+            }
+        } else if (!normal_at(X, c, n, Nx)) {
             continue;
         }
         sum += shade(to_view * X, normalize(normal_to_view * unit_normal(Nx, face)), o);

@@ -12,6 +12,7 @@ layout(local_size_x = 64) in;
 struct Corners {
     vec4 p[3]; // object-space positions
     vec4 n[3]; // object-space vertex normals (not necessarily unit)
+    uvec4 adj; // neighbours (engine/src/method/walk.rs, adjacency), copied as they are
 };
 
 layout(set = 0, binding = 0, std430) readonly buffer Inputs {
@@ -60,5 +61,6 @@ void main() {
     t.me[1] = vec4(midpoint_normal(Ne1, Ne2, face), 0.0);
     t.me[2] = vec4(midpoint_normal(Ne2, Ne0, face), 0.0);
     t.face = vec4(face, 0.0);
+    t.adj = c.adj;
     records[i] = t;
 }

@@ -632,6 +632,10 @@ fn centre_ray(r: &Renderer) -> Outcome {
 
 // ---- the per-pixel loop ------------------------------------------------------------------
 
+fn walk_degenerate_scene(r: &Renderer) -> Outcome {
+    sweep_case(r, sweeps::walking, "degenerate neighbours", 2e-3)
+}
+
 fn empty_footprint_scene(r: &Renderer) -> Outcome {
     sweep_case(r, sweeps::triangle_size, "1e-1 px", 2e-3)
 }
@@ -836,6 +840,15 @@ pub const GUARDS: &[Guard] = &[
         checks: &[Check {
             what: "sweep: triangle size 0.1 px",
             run: empty_footprint_scene,
+        }],
+    },
+    Guard {
+        name: "WALK_DEGENERATE",
+        place: "include/walk.glsl, walk_mesh",
+        extreme: "a walk enters a zero-area neighbour: its coordinates are 0/0",
+        checks: &[Check {
+            what: "sweep: walking, a zero-area triangle in every quad",
+            run: walk_degenerate_scene,
         }],
     },
 ];

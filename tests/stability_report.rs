@@ -18,6 +18,7 @@ fn main() {
     sweeps::normals(r, &mut rows);
     sweeps::shading(r, &mut rows);
     sweeps::clip_planes(r, &mut rows);
+    sweeps::walking(r, &mut rows);
     let clamp = sweeps::anisotropy_clamp_cost(r);
     let bary = sweeps::barycentric_forms();
     let device = r.gpu().name.clone();

@@ -755,3 +755,80 @@ pub fn barycentric_forms() -> Vec<BaryRow> {
     }
     rows
 }
+
+/// Meshes that stress walking (`--edge walk`), each seen at a grazing 80 degrees so that
+/// footprints cross many triangles: zero-area neighbours (a collinear triangle in every quad
+/// of a flat dyadic grid, exact in f32, under a varying normal field), inconsistent winding
+/// (every other triangle of a ripple reversed), and seams (a ripple with every triangle's
+/// vertices its own).
+pub fn walking(r: &Renderer, rows: &mut Vec<Row>) {
+    let grazing = camera(
+        DVec3::new(0.0, 0.35, 1.9),
+        DVec3::new(0.0, 0.0, -0.2),
+        DVec3::Y,
+        0.01,
+        100.0,
+    );
+    let lights = vec![light(DVec3::new(0.2, 1.0, -0.6))];
+    // A flat grid of 16 x 16 quads on y = 0 with corners at multiples of 1/8: each quad
+    // [a, b, c, d] as [a, b, c], [a, m, d], [m, c, d] and the zero-area [a, c, m], m the
+    // midpoint of a and c (exact in f32, so the cross product is exactly 0 there too).
+    let n = 16usize;
+    let mut degenerate = Mesh::default();
+    let normal = |p: DVec3| DVec3::new(0.35 * p.x, 1.0, 0.35 * p.z).normalize();
+    let push = |m: &mut Mesh, p: DVec3| {
+        m.positions.push(p);
+        m.normals.push(normal(p));
+        m.position_ids.push(m.position_ids.len() as u32);
+        (m.positions.len() - 1) as u32
+    };
+    let at = |i: usize, j: usize| DVec3::new(i as f64 / 8.0 - 1.0, 0.0, j as f64 / 8.0 - 1.0);
+    let mut grid = vec![0u32; (n + 1) * (n + 1)];
+    for j in 0..=n {
+        for i in 0..=n {
+            grid[j * (n + 1) + i] = push(&mut degenerate, at(i, j));
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let v = |i: usize, j: usize| grid[j * (n + 1) + i];
+            let (a, b, c, d) = (v(i, j + 1), v(i + 1, j + 1), v(i + 1, j), v(i, j));
+            let m = push(&mut degenerate, (at(i, j + 1) + at(i + 1, j)) * 0.5);
+            degenerate
+                .indices
+                .extend([[a, b, c], [a, m, d], [m, c, d], [a, c, m]]);
+        }
+    }
+    let mut winding = ripple_with(1.0, 12, 0.02);
+    for (k, t) in winding.indices.iter_mut().enumerate() {
+        if k % 2 == 1 {
+            t.swap(1, 2);
+        }
+    }
+    let ripple = ripple_with(1.0, 12, 0.02);
+    let mut seams = Mesh::default();
+    for t in &ripple.indices {
+        let mut tri = [0u32; 3];
+        for (k, &i) in t.iter().enumerate() {
+            seams.positions.push(ripple.positions[i as usize]);
+            seams.normals.push(ripple.normals[i as usize]);
+            seams.position_ids.push(ripple.position_ids[i as usize]);
+            tri[k] = (seams.positions.len() - 1) as u32;
+        }
+        seams.indices.push(tri);
+    }
+    for (case, mesh) in [
+        ("degenerate neighbours", degenerate),
+        ("inconsistent winding", winding),
+        ("seams", seams),
+    ] {
+        let s = one_object_scene(
+            mesh,
+            grazing.clone(),
+            lights.clone(),
+            material(200.0),
+            DMat4::IDENTITY,
+        );
+        run_case(r, "walking", case, &s, (64, 64), rows);
+    }
+}

@@ -63,7 +63,9 @@ pub mod vk;
 pub use ash;
 pub use error::{EngineError, Result};
 pub use gpu_allocator;
-pub use options::{Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage};
+pub use options::{
+    Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage, WalkFallback,
+};
 pub use render::prepare::{prepare, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};
 pub use scene::Scene;

@@ -31,7 +31,23 @@ choice!(
         /// The paper literally: field, coordinates and test on the enlarged triangle.
         Enlarged = "enlarged",
         /// Field (2) inside ABC, the enlarged field outside it, rejected outside A'B'C'.
-        Hybrid = "hybrid"
+        Hybrid = "hybrid",
+        /// A sample outside ABC walks the mesh: across the edge it leaves through, its ray
+        /// meets the neighbour's plane, until it lies inside a triangle, shaded with that
+        /// triangle's field (2). Where a walk ends early, `--walk-fallback` decides.
+        Walk = "walk"
+    }
+);
+choice!(
+    /// What a walking sample gets where its walk ends early (a boundary, the step cap, a
+    /// neighbour facing away, a ray parallel to a plane, a degenerate neighbour).
+    WalkFallback {
+        /// The start triangle's enlarged field (the hybrid policy), rejected outside A'B'C'.
+        Enlarged = "enlarged",
+        /// Field (2) of the last triangle reached, evaluated beyond its edges.
+        Extrapolate = "extrapolate",
+        /// The sample is rejected.
+        Drop = "drop"
     }
 );
 choice!(
@@ -57,6 +73,9 @@ choice!(
         Storage = "storage"
     }
 );
+
+/// Largest walk step cap (`--max-walk`).
+pub const MAX_WALK: u32 = 64;
 
 /// Largest supported sample count K.
 pub const MAX_SAMPLES: u32 = 64;
@@ -96,6 +115,10 @@ pub struct ShadingOptions {
     /// The longest ratio of the footprint ellipse's axes; beyond it the major axis is
     /// shortened (grazing views). `f64::INFINITY` turns the clamp off.
     pub max_anisotropy: f64,
+    /// `--edge walk`: the most edge crossings of one sample, 1..=MAX_WALK.
+    pub max_walk: u32,
+    /// `--edge walk`: where a walk ends early.
+    pub walk_fallback: WalkFallback,
     /// Geometric specular AA: variance scale sigma^2 and clamp kappa.
     pub specaa_sigma2: f64,
     pub specaa_kappa: f64,
@@ -126,6 +149,8 @@ impl ShadingOptions {
             bary_eps: 1e-5,
             max_subdiv: 4,
             max_anisotropy: 64.0,
+            max_walk: 16,
+            walk_fallback: WalkFallback::Drop,
             specaa_sigma2: 1.0 / (2.0 * std::f64::consts::PI),
             specaa_kappa: 0.18,
         }
@@ -158,12 +183,15 @@ impl ShadingOptions {
     }
 
     /// Whether the shader evaluates the enlarged triangle's field: the enlarged policy always,
-    /// hybrid where samples can leave the triangle (K > 1); clip, and one sample at the centre
-    /// with hybrid, never.
+    /// hybrid and walk with the enlarged fallback where samples can leave the triangle (K > 1);
+    /// clip, walk with the other fallbacks, and one sample at the centre, never.
     pub fn uses_enlarged_field(&self) -> bool {
         self.uses_footprint_pipeline()
             && (self.edge == Edge::Enlarged
-                || (self.edge == Edge::Hybrid && self.effective_samples() > 1))
+                || (self.effective_samples() > 1
+                    && (self.edge == Edge::Hybrid
+                        || (self.edge == Edge::Walk
+                            && self.walk_fallback == WalkFallback::Enlarged))))
     }
 
     /// Whether the subdivision rule applies. The rule exists for the enlarged field (it splits
@@ -233,6 +261,19 @@ impl ShadingOptions {
             return Err(EngineError::Options(format!(
                 "--max-anisotropy {} is out of range; it must be at least 1",
                 self.max_anisotropy
+            )));
+        }
+        if self.edge == Edge::Walk && self.bary == Bary::Paper {
+            return Err(EngineError::Options(
+                "--edge walk needs --bary robust: a walk crosses the edge of the most negative \
+                 signed coordinate, and the paper's side-length coordinates are unsigned"
+                    .into(),
+            ));
+        }
+        if !(1..=MAX_WALK).contains(&self.max_walk) {
+            return Err(EngineError::Options(format!(
+                "--max-walk {} is out of range; a walk takes 1 to {MAX_WALK} edge crossings",
+                self.max_walk
             )));
         }
         if self.max_subdiv > 8 {

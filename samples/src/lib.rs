@@ -59,9 +59,20 @@ pub struct ShadingArgs {
     /// axis, 1..=8 (default 4).
     #[arg(long)]
     pub samples: Option<u32>,
-    /// Edge policy: clip, enlarged or hybrid.
+    /// Edge policy: clip, enlarged, hybrid or walk (a sample outside its triangle walks the
+    /// mesh to the triangle its ray meets and is shaded there).
     #[arg(long, default_value = "hybrid")]
     pub edge: String,
+    /// --edge walk: the most edge crossings of one sample, 1..=64 (on wavy-grazing at K = 16
+    /// no walk needs more than 9, `cpu --edge walk`).
+    #[arg(long, default_value_t = 16)]
+    pub max_walk: u32,
+    /// --edge walk: where a walk ends early (a boundary, the cap, a silhouette): enlarged (the
+    /// start triangle's enlarged field), extrapolate (the last triangle's field beyond its
+    /// edges) or drop (the sample is rejected; the default, the most accurate on
+    /// wavy-grazing in `make bench`).
+    #[arg(long, default_value = "drop")]
+    pub walk_fallback: String,
     /// Footprint: jacobian (first-order ellipse) or exact (per-sample back-projection).
     #[arg(long, default_value = "jacobian")]
     pub footprint: String,
@@ -123,6 +134,8 @@ impl ShadingArgs {
             o.specaa_kappa = v;
         }
         o.edge = self.edge.parse::<Edge>()?;
+        o.max_walk = self.max_walk;
+        o.walk_fallback = self.walk_fallback.parse::<anisophong::WalkFallback>()?;
         o.footprint = self.footprint.parse::<Footprint>()?;
         o.pattern = self.pattern.parse::<Pattern>()?;
         o.bary = self.bary.parse::<Bary>()?;

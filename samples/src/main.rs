@@ -90,6 +90,10 @@ enum Command {
     Cpu {
         #[command(flatten)]
         image: ImageArgs,
+        /// Write statistics as JSON: the options, the time, and with --edge walk what the
+        /// walks did (samples walked, crossings, and the ends by cause).
+        #[arg(long)]
+        stats: Option<PathBuf>,
     },
     /// Ground truth: a supersampled f64 CPU render (N samples per pixel over a box or disk
     /// pixel filter, each a ray that finds its own triangle).
@@ -351,10 +355,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 anyhow::bail!("the validation layer reported {} error(s)", counts.errors());
             }
         }
-        Command::Cpu { image } => {
+        Command::Cpu { image, stats } => {
             let opts = image.shading.options()?;
             let path = resolve_scene(&image.scene)?;
-            for p in [&image.out, &image.exr].into_iter().flatten() {
+            for p in [&image.out, &image.exr, &stats].into_iter().flatten() {
                 check_writable(p)?;
             }
             let scene = Scene::load(&path)?;
@@ -372,14 +376,47 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if let Some(p) = &image.exr {
                 write_exr(&frame, p)?;
             }
+            let seconds = start.elapsed().as_secs_f64();
             println!(
-                "{}: CPU reference {} {}x{} in {:.2} s",
+                "{}: CPU reference {} {}x{} in {seconds:.2} s",
                 path.display(),
                 opts.mode,
                 img.width,
                 img.height,
-                start.elapsed().as_secs_f64()
             );
+            let w = &img.walk;
+            if opts.edge == anisophong::Edge::Walk && w.samples > 0 {
+                println!(
+                    "walk: {} of {} samples walked ({:.1}%), {:.2} crossings each (max {}); \
+                     {} fell back: boundary {}, cap {}, facing {}, miss {}, degenerate {}, fold {}",
+                    w.walked,
+                    w.samples,
+                    100.0 * w.walked as f64 / w.samples as f64,
+                    w.steps as f64 / w.walked.max(1) as f64,
+                    w.max_steps,
+                    w.fell_back(),
+                    w.boundary,
+                    w.cap,
+                    w.facing,
+                    w.miss,
+                    w.degenerate,
+                    w.fold
+                );
+            }
+            if let Some(p) = &stats {
+                let walk = (opts.edge == anisophong::Edge::Walk).then_some(w);
+                write_json(
+                    &serde_json::json!({
+                        "scene": path.display().to_string(),
+                        "options": opts,
+                        "width": img.width,
+                        "height": img.height,
+                        "seconds": seconds,
+                        "walk": walk,
+                    }),
+                    p,
+                )?;
+            }
         }
     }
     Ok(())

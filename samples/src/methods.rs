@@ -1,6 +1,6 @@
 //! The methods the benchmark measures, as typed values: a family (one colour in the plots), an
 //! option within it (one marker), the parameter along its curve, and what else is drawn of it.
-use anisophong::{Edge, Mode, Normals, ShadingOptions, Stage};
+use anisophong::{Edge, Mode, Normals, ShadingOptions, Stage, WalkFallback};
 
 /// A method family: one colour in every plot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -168,6 +168,32 @@ pub fn all() -> Vec<Method> {
             v.push(match (edge, k) {
                 (Edge::Hybrid, 4) | (Edge::Clip, 16) => m.temporal(false),
                 (Edge::Hybrid, 16 | 64) => m.temporal(true),
+                _ => m,
+            });
+        }
+    }
+    for fallback in WalkFallback::ALL {
+        // (K = 1 is the pixel centre, inside its triangle: hybrid K = 1.)
+        let ks: &[u32] = if *fallback == WalkFallback::Drop {
+            &[2, 4, 8, 16, 32, 64]
+        } else {
+            &[4, 16, 64]
+        };
+        for &k in ks {
+            let mut o = ShadingOptions::new(Mode::Aniso);
+            o.samples = k;
+            o.edge = Edge::Walk;
+            o.walk_fallback = *fallback;
+            let option = format!("walk {fallback}");
+            let m = method(
+                Family::Aniso,
+                &option,
+                format!("aniso walk K={k} {fallback}"),
+                k,
+                o,
+            );
+            v.push(match (*fallback, k) {
+                (WalkFallback::Drop, 16 | 64) => m.temporal(true),
                 _ => m,
             });
         }

@@ -46,13 +46,16 @@ fn quick_benchmark_has_a_row_per_method() {
         "aniso clip K=16",
         "aniso enlarged K=64",
         "aniso hybrid K=16 storage",
+        "aniso walk K=16 drop",
+        "aniso walk K=64 enlarged",
+        "aniso walk K=4 extrapolate",
     ] {
         assert!(
             methods.contains(&expected),
             "no row for {expected}: {methods:?}"
         );
     }
-    assert_eq!(rows.len(), 37);
+    assert_eq!(rows.len(), 49);
     for r in &rows {
         assert_eq!(r.len(), header.len(), "{r:?}");
         let rmse: f64 = r[column("rmse")].parse().unwrap();

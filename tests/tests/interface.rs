@@ -10,7 +10,7 @@ use anisophong::render::interface::{
     SpecConstants, VertexConstants,
 };
 use anisophong::render::shaders::LIBRARY;
-use anisophong::{Bary, Edge, Footprint, Normals, Pattern};
+use anisophong::{Bary, Edge, Footprint, Normals, Pattern, WalkFallback};
 
 fn source(name: &str) -> &'static str {
     LIBRARY
@@ -97,7 +97,8 @@ where
 #[test]
 fn option_codes_match_the_shader_comments() {
     check_codes::<Normals>("NORMALS", codes::normals, 2);
-    check_codes::<Edge>("EDGE", codes::edge, 3);
+    check_codes::<Edge>("EDGE", codes::edge, 4);
+    check_codes::<WalkFallback>("WALK_FALLBACK", codes::walk_fallback, 3);
     check_codes::<Footprint>("FOOTPRINT", codes::footprint, 2);
     check_codes::<Pattern>("PATTERN", codes::pattern, 2);
     check_codes::<Bary>("BARY", codes::bary, 2);

@@ -169,3 +169,12 @@ fn anisotropy_clamp_cost() {
     assert!(tight != off, "clamp 4: {tight}, none: {off}");
     assert!(default <= off * 1.1, "clamp 64: {default}, none: {off}");
 }
+
+#[test]
+fn walking_sweep() {
+    let h = Harness::new();
+    let mut rows = Vec::new();
+    sweeps::walking(h.renderer(), &mut rows);
+    check(&rows, |_| Some(2e-3));
+    assert!(rows.iter().all(|r| r.covered > 500), "{rows:?}");
+}

@@ -2,7 +2,9 @@
 //! vertex (`--stage geometry`) and none at all, the fragment stage reading the per-triangle
 //! record by gl_PrimitiveID (`--stage storage`), give the same image to 1e-5 in every mode and
 //! option, with the validation layer on.
-use anisophong::{Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage};
+use anisophong::{
+    Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage, WalkFallback,
+};
 use anisophong_tests::{scenes_dir, Harness};
 
 fn both_stages_agree(
@@ -52,12 +54,23 @@ fn both_stages_give_the_same_image_in_every_mode_and_option() {
                 (16, Pattern::Rotated, Bary::Paper, Normals::Linear),
                 (4, Pattern::Rotated, Bary::Robust, Normals::Linear),
             ] {
+                // Walking needs the signed coordinates (robust).
+                let bary = if *edge == Edge::Walk {
+                    Bary::Robust
+                } else {
+                    bary
+                };
                 let mut o = ShadingOptions::new(Mode::Aniso);
                 (o.edge, o.footprint, o.samples, o.pattern, o.bary, o.normals) =
                     (*edge, *footprint, k, pattern, bary, normals);
                 cases.push(o);
             }
         }
+    }
+    for fallback in WalkFallback::ALL {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        (o.edge, o.walk_fallback, o.max_walk) = (Edge::Walk, *fallback, 3);
+        cases.push(o);
     }
     let mut worst = 0.0f32;
     for o in &cases {

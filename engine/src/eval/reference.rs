@@ -7,8 +7,9 @@ use glam::{DMat3, DVec2, DVec3};
 
 use crate::error::Result;
 use crate::method::footprint::Screen;
-use crate::method::pixel::{shade_pixel, PreparedTriangle, ShadeContext};
+use crate::method::pixel::{shade_pixel, OnMesh, PreparedTriangle, ShadeContext};
 use crate::method::shading::{shade, specaa_material, ViewLight};
+use crate::method::walk::{self, Triangles, WalkMesh, WalkStats};
 use crate::options::{Mode, Normals, ShadingOptions};
 use crate::render::prepare::PreparedScene;
 
@@ -249,6 +250,29 @@ pub struct ReferenceImage {
     /// triangle: where it is below the rasteriser's sub-pixel precision (1/256 px on many
     /// GPUs), the GPU may give the pixel to the neighbour. 0 where a vertex is behind the eye.
     pub edge_distance_px: Vec<f32>,
+    /// What the walks did (`--edge walk`; zero otherwise).
+    pub walk: WalkStats,
+}
+
+impl Triangles for Vec<SceneTriangle> {
+    fn triangle(&self, i: u32) -> &PreparedTriangle {
+        &self[i as usize].prepared
+    }
+}
+
+/// The neighbours of every triangle of `scene`, in the order of [`scene_triangles`] (that of
+/// the GPU scene's records): each object's mesh welded by position, never across objects.
+pub fn scene_adjacency(scene: &PreparedScene) -> Vec<[u32; 3]> {
+    let mut out = Vec::with_capacity(scene.triangle_count());
+    for o in &scene.objects {
+        let first = out.len() as u32;
+        out.extend(
+            walk::adjacency(&o.mesh.positions, &o.mesh.indices)
+                .into_iter()
+                .map(|a| a.map(|n| if n == walk::NONE { n } else { first + n })),
+        );
+    }
+    out
 }
 
 /// View-space triangles of a prepared scene.
@@ -278,6 +302,7 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
     opts.validate()?;
     let (w, h) = (scene.width, scene.height);
     let tris = scene_triangles(scene);
+    let adjacency = scene_adjacency(scene);
     let bvh = Bvh::build(&tris);
     let lights = scene.view_lights();
     let screen = Screen::of(&scene.camera, w, h);
@@ -291,17 +316,28 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
         height: h,
         radiance: vec![[0.0; 4]; (w * h) as usize],
         edge_distance_px: vec![0.0; (w * h) as usize],
+        walk: WalkStats::default(),
     };
     let chunk = rows_per * w as usize;
-    std::thread::scope(|s| {
+    let walks = std::thread::scope(|s| {
+        let mut handles = Vec::new();
         for ((t, rad), edge) in out
             .radiance
             .chunks_mut(chunk)
             .enumerate()
             .zip(out.edge_distance_px.chunks_mut(chunk))
         {
-            let (tris, bvh, lights) = (&tris, &bvh, &lights);
-            s.spawn(move || {
+            let (tris, bvh, lights, adjacency) = (&tris, &bvh, &lights, &adjacency);
+            handles.push(s.spawn(move || {
+                let mesh = WalkMesh {
+                    triangles: tris,
+                    adjacency,
+                };
+                let mut on = OnMesh {
+                    mesh: &mesh,
+                    index: 0,
+                    stats: WalkStats::default(),
+                };
                 for (k, px) in rad.iter_mut().enumerate() {
                     let idx = t * chunk + k;
                     let (x, y) = ((idx % w as usize) as u32, (idx / w as usize) as u32);
@@ -318,13 +354,22 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
                         lights,
                         screen,
                     };
-                    let color = shade_reference_pixel(tri, c, (x, y), opts, &ctx);
+                    on.index = ti;
+                    let color = shade_reference_pixel(tri, c, (x, y), opts, &ctx, &mut on);
                     *px = [color.x as f32, color.y as f32, color.z as f32, 1.0];
                     edge[k] = edge_distance_px(&tri.prepared.p, c, &screen, x, y) as f32;
                 }
-            });
+                on.stats
+            }));
         }
+        let mut walks = WalkStats::default();
+        for h in handles {
+            // A panicking thread is a bug in this module: pass the panic on.
+            walks.merge(&h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+        }
+        walks
     });
+    out.walk = walks;
     Ok(out)
 }
 
@@ -334,6 +379,7 @@ fn shade_reference_pixel(
     pixel: (u32, u32),
     opts: &ShadingOptions,
     ctx: &ShadeContext<'_>,
+    on: &mut OnMesh<'_>,
 ) -> DVec3 {
     let p = tri.prepared.p;
     match opts.mode {
@@ -377,7 +423,7 @@ fn shade_reference_pixel(
                 ctx.lights,
             )
         }
-        _ => shade_pixel(&tri.prepared, c, pixel, opts, ctx),
+        _ => shade_pixel(&tri.prepared, c, pixel, opts, ctx, Some(on)),
     }
 }
 

@@ -264,6 +264,7 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
         height: h,
         radiance: rows.into_iter().flatten().collect(),
         edge_distance_px: Vec::new(),
+        walk: Default::default(),
     })
 }
 

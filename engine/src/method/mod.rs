@@ -6,6 +6,7 @@
 //! - [`pattern`]: sample placement in the disk
 //! - [`pixel`]: the per-pixel algorithm that puts them together
 //! - [`shading`]: formula (1), Blinn-Phong, and the specaa lobe (shaders/include/shading.glsl)
+//! - [`walk`]: walking the mesh to the triangle a sample lands on (shaders/include/walk.glsl)
 pub mod barycentric;
 pub mod enlarged_triangle;
 pub mod footprint;
@@ -13,3 +14,4 @@ pub mod normal_field;
 pub mod pattern;
 pub mod pixel;
 pub mod shading;
+pub mod walk;

@@ -10,8 +10,9 @@ use super::footprint::{
 };
 use super::normal_field::{unit_normal, QuadraticField};
 use super::pattern::{disk_sample, pixel_rotation};
+use super::walk::{self, WalkMesh, WalkStats};
 use crate::method::shading::{shade, ViewLight};
-use crate::options::{Bary, Edge, Footprint, Normals, Pattern, ShadingOptions};
+use crate::options::{Bary, Edge, Footprint, Normals, Pattern, ShadingOptions, WalkFallback};
 use crate::scene::Material;
 
 /// A triangle in view space with everything the geometry stage would emit.
@@ -98,14 +99,47 @@ pub struct ShadeContext<'a> {
     pub screen: Screen,
 }
 
+/// The triangle a pixel's centre hit, and the mesh it belongs to, for `--edge walk`; the
+/// walks' counts accumulate in `stats`.
+pub struct OnMesh<'a> {
+    pub mesh: &'a WalkMesh<'a>,
+    pub index: u32,
+    pub stats: WalkStats,
+}
+
+/// `--edge walk` for one sample outside its triangle at plane point `p`, coordinates `c`, ray
+/// `d`: the walk, then the fallback where it ended early. `Some((N, point))` (N not normalised,
+/// with the face normal it falls back to) if the sample survives.
+fn walk_normal(
+    tri: &PreparedTriangle,
+    on: &mut OnMesh<'_>,
+    (p, c, d): (DVec3, DVec3, DVec3),
+    facing: f64,
+    o: &ShadingOptions,
+) -> Option<(DVec3, DVec3, DVec3)> {
+    let w = walk::walk(on.mesh, on.index, c, p, d, facing, o.bary_eps, o.max_walk);
+    on.stats.add(&w);
+    if w.end.is_none() || o.walk_fallback == WalkFallback::Extrapolate {
+        let t = on.mesh.triangles.triangle(w.triangle);
+        return Some((t.field(&t.field, w.c, o.normals), t.face, w.p));
+    }
+    if o.walk_fallback == WalkFallback::Drop {
+        return None;
+    }
+    let ce = to_enlarged(c);
+    barycentric::inside_robust(ce, o.bary_eps)
+        .then(|| (tri.field(&tri.field_e, ce, o.normals), tri.face, p))
+}
+
 /// The colour of pixel (x, y) whose centre s0 = (x + 0.5, y + 0.5) hits `tri` at signed
-/// coordinates `c0`.
+/// coordinates `c0`; `on` is where `tri` lies in its mesh (needed by `--edge walk` only).
 pub fn shade_pixel(
     tri: &PreparedTriangle,
     c0: DVec3,
     pixel: (u32, u32),
     o: &ShadingOptions,
     ctx: &ShadeContext<'_>,
+    mut on: Option<&mut OnMesh<'_>>,
 ) -> DVec3 {
     let k = o.effective_samples();
     let s0 = DVec2::new(pixel.0 as f64 + 0.5, pixel.1 as f64 + 0.5);
@@ -123,6 +157,13 @@ pub fn shade_pixel(
     } else {
         0.0
     };
+    // The side the pixel sees its triangle from: a walk ends at a neighbour seen from the
+    // other side.
+    let facing = if tri.face.dot(ctx.screen.ray(s0)) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
     let mut sum = DVec3::ZERO;
     let mut count = 0u32;
     // K = 1 is the pixel centre: no test, straight to the centre's shading (as the shader).
@@ -139,12 +180,22 @@ pub fn shade_pixel(
                 None => continue,
             }
         };
-        let Some(n) = tri.normal_at(p, cs, o) else {
+        if let Some(on) = on.as_deref_mut() {
+            on.stats.samples += 1;
+        }
+        let walked = match on.as_deref_mut() {
+            Some(on) if o.edge == Edge::Walk && !barycentric::inside_robust(cs, o.bary_eps) => {
+                let d = ctx.screen.ray(s0 + off);
+                walk_normal(tri, on, (p, cs, d), facing, o)
+            }
+            _ => tri.normal_at(p, cs, o).map(|n| (n, tri.face, p)),
+        };
+        let Some((n, face, p)) = walked else {
             continue;
         };
         sum += shade(
             p,
-            unit_normal(n, tri.face),
+            unit_normal(n, face),
             ctx.material,
             ctx.ambient,
             ctx.lights,

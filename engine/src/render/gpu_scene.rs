@@ -1,7 +1,8 @@
 //! A prepared scene uploaded once: every object's vertices in one vertex buffer and its
 //! triangles in one index buffer, the draw of each object, and the footprint pipeline's
 //! per-triangle records (object space), computed at upload by a compute pass
-//! (shaders/triangle_setup.comp) and bound as the scene set. Camera, lights and the
+//! (shaders/triangle_setup.comp) and bound as the scene set, with each triangle's neighbours
+//! (welded by position, built here on the CPU) for `--edge walk`. Camera, lights and the
 //! per-object matrices change per frame and live in the renderer's per-frame buffers.
 use std::sync::Arc;
 
@@ -12,6 +13,7 @@ use gpu_allocator::MemoryLocation;
 use super::interface::{self, GpuCorners, GpuTriangle, GpuVertex};
 use super::prepare::PreparedScene;
 use crate::error::Result;
+use crate::method::walk;
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::{memory_barrier, Commands};
 use crate::vk::descriptors::DescriptorSet;
@@ -63,10 +65,19 @@ impl GpuScene {
             let vertex_offset = vertices.len() as i32;
             let first_index = indices.len() as u32;
             let first_triangle = corners.len() as u32;
-            for t in &m.indices {
+            let adjacency = walk::adjacency(&m.positions, &m.indices);
+            for (t, a) in m.indices.iter().zip(&adjacency) {
+                let global = |n: u32| {
+                    if n == walk::NONE {
+                        n
+                    } else {
+                        first_triangle + n
+                    }
+                };
                 corners.push(GpuCorners {
                     p: t.map(|i| m.positions[i as usize].as_vec3().extend(0.0)),
                     n: t.map(|i| m.normals[i as usize].as_vec3().extend(0.0)),
+                    adjacency: [global(a[0]), global(a[1]), global(a[2]), 0],
                 });
             }
             vertices.extend(m.positions.iter().zip(&m.normals).map(|(p, n)| GpuVertex {

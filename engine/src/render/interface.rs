@@ -53,6 +53,9 @@ pub struct GpuObject {
 pub struct GpuCorners {
     pub p: [Vec4; 3],
     pub n: [Vec4; 3],
+    /// The neighbours across the edges opposite A, B and C (`method::walk::adjacency`, the
+    /// scene's triangle indices; `walk::NONE` where there is none), and 0.
+    pub adjacency: [u32; 4],
 }
 
 /// The per-triangle record of the footprint pipeline (`Triangle` in
@@ -67,6 +70,7 @@ pub struct GpuTriangle {
     pub ne: [Vec4; 3],
     pub me: [Vec4; 3],
     pub face: Vec4,
+    pub adjacency: [u32; 4],
 }
 
 /// Components per vertex that the geometry stage emits (shaders/enlarged_triangle.geom):
@@ -188,7 +192,7 @@ pub trait SpecConstants: Copy {
 /// The values of an option as the shaders spell them: `EDGE == 1` is enlarged. One table per
 /// option, checked against the comments of the GLSL declarations by the interface test.
 pub mod codes {
-    use crate::options::{Bary, Edge, Footprint, Normals, Pattern};
+    use crate::options::{Bary, Edge, Footprint, Normals, Pattern, WalkFallback};
 
     pub fn normals(n: Normals) -> u32 {
         match n {
@@ -201,6 +205,14 @@ pub mod codes {
             Edge::Clip => 0,
             Edge::Enlarged => 1,
             Edge::Hybrid => 2,
+            Edge::Walk => 3,
+        }
+    }
+    pub fn walk_fallback(f: WalkFallback) -> u32 {
+        match f {
+            WalkFallback::Enlarged => 0,
+            WalkFallback::Extrapolate => 1,
+            WalkFallback::Drop => 2,
         }
     }
     pub fn footprint(f: Footprint) -> u32 {
@@ -241,6 +253,10 @@ pub struct FootprintConstants {
     pub bary: u32,
     /// 1: geometric specular AA on the centre (K = 1 only).
     pub specaa: u32,
+    /// `--edge walk`: the step cap (0 for the other policies).
+    pub max_walk: u32,
+    /// `codes::walk_fallback`.
+    pub walk_fallback: u32,
 }
 
 impl SpecConstants for FootprintConstants {
@@ -253,6 +269,8 @@ impl SpecConstants for FootprintConstants {
         (4, "PATTERN"),
         (5, "BARY"),
         (6, "SPECAA"),
+        (7, "MAX_WALK"),
+        (8, "WALK_FALLBACK"),
     ];
 }
 

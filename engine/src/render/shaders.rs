@@ -24,6 +24,10 @@ const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/triangle_setup.comp"),
     ),
     (
+        "include/walk.glsl",
+        include_str!("../../../shaders/include/walk.glsl"),
+    ),
+    (
         "include/triangle_data.glsl",
         include_str!("../../../shaders/include/triangle_data.glsl"),
     ),

@@ -9,7 +9,7 @@ use super::interface::{
 };
 use super::shaders::LIBRARY;
 use crate::error::Result;
-use crate::options::{Mode, Normals, ShadingOptions, Stage};
+use crate::options::{Edge, Mode, Normals, ShadingOptions, Stage};
 use crate::vk::pipeline::{PipelineDesc, StageDesc};
 
 /// The pipeline a technique draws with.
@@ -55,6 +55,12 @@ impl Technique {
                     pattern: codes::pattern(o.pattern),
                     bary: codes::bary(o.bary),
                     specaa: (o.mode == Mode::Specaa) as u32,
+                    max_walk: if o.edge == Edge::Walk { o.max_walk } else { 0 },
+                    walk_fallback: if o.edge == Edge::Walk {
+                        codes::walk_fallback(o.walk_fallback)
+                    } else {
+                        0
+                    },
                 },
                 o.stage,
             )

@@ -38,6 +38,13 @@ struct Args {
     /// Pick the device whose name contains this.
     #[arg(long)]
     device: Option<String>,
+    /// Only the methods whose label contains one of these (comma-separated), for a quick
+    /// comparison; writes under out/bench-only and leaves BENCHMARKS.md alone.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
+    /// Only these scenes (comma-separated names of the full run's scenes).
+    #[arg(long, value_delimiter = ',')]
+    scenes: Vec<String>,
 }
 
 pub struct SceneSpec {
@@ -162,6 +169,8 @@ fn main() -> anyhow::Result<()> {
     let out_dir = args.out_dir.clone().unwrap_or_else(|| {
         PathBuf::from(if args.quick {
             "out/bench-quick"
+        } else if !args.only.is_empty() || !args.scenes.is_empty() {
+            "out/bench-only"
         } else {
             "docs"
         })
@@ -208,8 +217,22 @@ fn main() -> anyhow::Result<()> {
     })?);
     let device = renderer.gpu().name.clone();
     let driver = renderer.gpu().driver.clone();
-    let all = methods::all();
-    let subdiv = pipeline_subdiv(&all);
+    let all: Vec<Method> = methods::all()
+        .into_iter()
+        .filter(|m| args.only.is_empty() || args.only.iter().any(|o| m.label.contains(o.as_str())))
+        .collect();
+    let scenes: Vec<SceneSpec> = scenes
+        .into_iter()
+        .filter(|s| args.scenes.is_empty() || args.scenes.iter().any(|n| n == s.name))
+        .collect();
+    if all.is_empty() || scenes.is_empty() {
+        anyhow::bail!(
+            "--only {:?} --scenes {:?} select nothing",
+            args.only,
+            args.scenes
+        );
+    }
+    let subdiv = pipeline_subdiv(&methods::all());
     let mut rows: Vec<Row> = Vec::new();
     let started = std::time::Instant::now();
 
@@ -422,7 +445,7 @@ fn main() -> anyhow::Result<()> {
         &device,
         ("interior RMSE", |r| r.metrics.interior_rmse),
     )?;
-    if !args.quick {
+    if !args.quick && args.only.is_empty() && args.scenes.is_empty() {
         let command = "make bench";
         tables::update_benchmarks(
             &args.benchmarks,
