@@ -223,6 +223,7 @@ shininess = 800.0
     // Pixels whose whole disk lies on the surface.
     let mask: Vec<bool> = truth.radiance.iter().map(|p| p[3] == 1.0).collect();
     assert!(count(&mask) > 1000, "{}", count(&mask));
+    let mut limits = Vec::new();
     for edge in Edge::ALL {
         let mut errors = Vec::new();
         for k in [1, 2, 4, 8, 16, 32, 64] {
@@ -239,6 +240,7 @@ shininess = 800.0
         );
         let first = errors[0].1;
         let last = errors[errors.len() - 1].1;
+        limits.push((*edge, last));
         // Clip drops every sample outside the pixel's own triangle, so where footprints cross
         // edges it estimates the average over part of the disk and stalls (printed above,
         // reported in BENCHMARKS.md); the enlarged field is what makes the method converge.
@@ -257,6 +259,14 @@ shininess = 800.0
             );
         }
     }
+    // Walking shades every sample on the triangle its ray meets, as the truth does: at K = 64
+    // its error is at most a fifth of hybrid's, whose extrapolated field is not the surface.
+    let limit = |e: Edge| limits.iter().find(|l| l.0 == e).map_or(f64::NAN, |l| l.1);
+    let (walk, hybrid) = (limit(Edge::Walk), limit(Edge::Hybrid));
+    assert!(
+        walk <= 0.2 * hybrid,
+        "walk K=64 RMSE {walk} is more than 0.2x hybrid's {hybrid}"
+    );
 }
 
 #[test]
