@@ -26,6 +26,7 @@
 #include "include/sample_pattern.glsl"
 #include "include/triangle_data.glsl"
 #include "include/walk.glsl"
+#include "include/counters.glsl"
 
 layout(constant_id = 0) const int SAMPLES = 1;   // K, 1..64
 layout(constant_id = 1) const int NORMALS = 1;   // 0 = linear, 1 = quadratic (2)
@@ -36,6 +37,8 @@ layout(constant_id = 5) const int BARY = 0;      // 0 = robust (signed), 1 = pap
 layout(constant_id = 6) const int SPECAA = 0;    // 1 = specaa on the centre (needs K = 1)
 layout(constant_id = 7) const int MAX_WALK = 0;  // --edge walk: the step cap, 1..64
 layout(constant_id = 8) const int WALK_FALLBACK = 1; // 0 = enlarged, 1 = extrapolate, 2 = drop
+layout(constant_id = 9) const int MSAA = 1;      // --msaa N: rasterisation samples, 1..8
+layout(constant_id = 10) const int COVERAGE = 0; // 1 = footprint samples limited to coverage
 
 #ifdef STORAGE_STAGE
 layout(location = 0) in vec3 v_position; // view space, from mesh.vert
@@ -125,6 +128,39 @@ bool walk_normal(uint index, inout vec3 X, vec3 c, vec3 d, float facing, vec3 ey
     return inside(ce);
 }
 
+// Vulkan's standard sample locations (the specification's table of them) for 2, 4 and 8
+// samples, in pixels from the pixel's top-left corner (y down, as gl_FragCoord).
+const vec2 LOCATIONS_2[2] = vec2[2](vec2(0.75, 0.75), vec2(0.25, 0.25));
+const vec2 LOCATIONS_4[4] = vec2[4](vec2(0.375, 0.125), vec2(0.875, 0.375), vec2(0.125, 0.625),
+                                    vec2(0.625, 0.875));
+const vec2 LOCATIONS_8[8] = vec2[8](vec2(0.5625, 0.3125), vec2(0.4375, 0.6875),
+                                    vec2(0.8125, 0.5625), vec2(0.3125, 0.1875),
+                                    vec2(0.1875, 0.8125), vec2(0.0625, 0.4375),
+                                    vec2(0.6875, 0.9375), vec2(0.9375, 0.0625));
+
+vec2 sample_location(int i) {
+    return MSAA == 2 ? LOCATIONS_2[i] : (MSAA == 4 ? LOCATIONS_4[i] : LOCATIONS_8[i]);
+}
+
+// With --msaa and COVERAGE = 1: whether the footprint sample at screen offset `off` from the
+// pixel centre lies in the part of the pixel this fragment covers, i.e. whether the nearest
+// rasterisation sample is in gl_SampleMaskIn. Without, every footprint sample counts.
+bool covered(vec2 off) {
+    if (COVERAGE == 0 || MSAA == 1) {
+        return true;
+    }
+    int nearest = 0;
+    float best = 1e30;
+    for (int i = 0; i < MSAA; ++i) {
+        vec2 e = off - (sample_location(i) - 0.5);
+        if (dot(e, e) < best) {
+            best = dot(e, e);
+            nearest = i;
+        }
+    }
+    return (gl_SampleMaskIn[0] & (1 << nearest)) != 0;
+}
+
 // Whether the enlarged triangle's data are read: by the enlarged policy, and by hybrid and
 // walk's enlarged fallback where samples can leave ABC (K > 1). What the pixel does not need
 // is not fetched.
@@ -132,6 +168,7 @@ const bool ENLARGED_FIELD =
     EDGE == 1 || (SAMPLES > 1 && (EDGE == 2 || (EDGE == 3 && WALK_FALLBACK == 0)));
 
 void main() {
+    count_fragment();
     Object o = objects[push.object];
 #ifdef STORAGE_STAGE
     uint index = push.first_triangle + uint(gl_PrimitiveID);
@@ -210,6 +247,9 @@ void main() {
     // flip on rounding), straight to the centre's shading below.
     for (int i = 0; i < (SAMPLES == 1 ? 0 : SAMPLES); ++i) {
         vec2 off = clamp_offset(push.radius * disk_sample(i, SAMPLES, rotation), clamp_sv);
+        if (!covered(off)) {
+            continue;
+        }
         vec3 X, c;
         vec3 d = to_object * screen_ray(s0 + off);
         if (FOOTPRINT == 0) {

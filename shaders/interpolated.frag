@@ -9,6 +9,7 @@
 #include "include/shading.glsl"
 #include "include/specaa.glsl"
 #include "include/normal_field.glsl"
+#include "include/counters.glsl"
 
 layout(constant_id = 0) const uint MODE = 0; // 0 = gouraud, 1 = phong, 2 = specaa
 
@@ -25,6 +26,7 @@ layout(location = 2) INTERPOLATION in vec3 v_color;
 layout(location = 0) out vec4 out_radiance;
 
 void main() {
+    count_fragment();
     Object o = objects[push.object];
     vec3 c;
     if (MODE == 0u) {

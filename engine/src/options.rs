@@ -12,8 +12,10 @@ choice!(
         Aniso = "aniso",
         /// Render at s x s the size (s = --samples) and box-downsample on the GPU.
         Ssaa = "ssaa",
-        /// 4x MSAA with sample-rate shading (Phong, linear normals).
-        Msaa4 = "msaa4",
+        /// 4 rasterisation samples, each one shaded (sample-rate shading; Phong, linear
+        /// normals): the expensive peer. Coverage antialiasing with one shading per pixel is
+        /// `--msaa N` with any pixel-rate mode.
+        SampleShading = "sample-shading",
         /// Geometric specular antialiasing: one sample, the lobe widened by the normal's
         /// screen-space variance with its energy kept (Phong, linear or quadratic normals).
         Specaa = "specaa"
@@ -74,6 +76,9 @@ choice!(
     }
 );
 
+/// The `--msaa` sample counts a device may offer.
+pub const MSAA_COUNTS: [u32; 4] = [1, 2, 4, 8];
+
 /// Largest walk step cap (`--max-walk`).
 pub const MAX_WALK: u32 = 64;
 
@@ -115,6 +120,13 @@ pub struct ShadingOptions {
     /// The longest ratio of the footprint ellipse's axes; beyond it the major axis is
     /// shortened (grazing views). `f64::INFINITY` turns the clamp off.
     pub max_anisotropy: f64,
+    /// `--msaa N`: colour and depth kept at N samples (1, 2, 4, 8), the fragment stage run
+    /// once per pixel per covering triangle, the samples averaged (coverage antialiasing).
+    pub msaa: u32,
+    /// With `--msaa`, whether the footprint's samples are limited to the part of the pixel
+    /// the fragment covers (`gl_SampleMaskIn`). On by default: `make bench` measured it
+    /// better on teapot and bunny (BENCHMARKS.md).
+    pub footprint_coverage: bool,
     /// `--edge walk`: the most edge crossings of one sample, 1..=MAX_WALK.
     pub max_walk: u32,
     /// `--edge walk`: where a walk ends early.
@@ -149,6 +161,8 @@ impl ShadingOptions {
             bary_eps: 1e-5,
             max_subdiv: 4,
             max_anisotropy: 64.0,
+            msaa: 1,
+            footprint_coverage: true,
             max_walk: 16,
             walk_fallback: WalkFallback::Drop,
             specaa_sigma2: 1.0 / (2.0 * std::f64::consts::PI),
@@ -217,7 +231,20 @@ impl ShadingOptions {
                 self.mode, self.normals
             )));
         }
-        if self.mode == Mode::Msaa4 && self.normals == Normals::Quadratic {
+        if !MSAA_COUNTS.contains(&self.msaa) {
+            return Err(EngineError::Options(format!(
+                "--msaa {} is not a sample count; it must be 1, 2, 4 or 8",
+                self.msaa
+            )));
+        }
+        if self.msaa > 1 && matches!(self.mode, Mode::Ssaa | Mode::SampleShading) {
+            return Err(EngineError::Options(format!(
+                "--msaa applies to the pixel-rate modes (gouraud, phong, aniso, specaa), not to \
+                 --mode {}, which has its own samples",
+                self.mode
+            )));
+        }
+        if self.mode == Mode::SampleShading && self.normals == Normals::Quadratic {
             return Err(EngineError::Options(format!(
                 "--mode {} supports linear normals only",
                 self.mode

@@ -73,6 +73,16 @@ pub struct ShadingArgs {
     /// wavy-grazing in `make bench`).
     #[arg(long, default_value = "drop")]
     pub walk_fallback: String,
+    /// Coverage antialiasing: colour and depth kept at N samples (1, 2, 4 or 8, as the device
+    /// supports), the fragment stage run once per pixel per covering triangle, the samples
+    /// averaged (the EXR's alpha is the coverage). For gouraud, phong, aniso and specaa.
+    #[arg(long, default_value_t = 1)]
+    pub msaa: u32,
+    /// With --msaa: limit the footprint's samples to the part of the pixel the fragment
+    /// covers (the nearest rasterisation sample in gl_SampleMaskIn): true (default, measured
+    /// better in `make bench`) or false (the whole footprint).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub footprint_coverage: bool,
     /// Footprint: jacobian (first-order ellipse) or exact (per-sample back-projection).
     #[arg(long, default_value = "jacobian")]
     pub footprint: String,
@@ -135,6 +145,8 @@ impl ShadingArgs {
         }
         o.edge = self.edge.parse::<Edge>()?;
         o.max_walk = self.max_walk;
+        o.msaa = self.msaa;
+        o.footprint_coverage = self.footprint_coverage;
         o.walk_fallback = self.walk_fallback.parse::<anisophong::WalkFallback>()?;
         o.footprint = self.footprint.parse::<Footprint>()?;
         o.pattern = self.pattern.parse::<Pattern>()?;

@@ -11,16 +11,19 @@ pub enum Family {
     SampleShading,
     Specaa,
     Aniso,
+    /// `--msaa 4`: coverage antialiasing, one shading per pixel per triangle.
+    Msaa,
 }
 
 impl Family {
-    pub const ALL: [Family; 6] = [
+    pub const ALL: [Family; 7] = [
         Family::Gouraud,
         Family::Phong,
         Family::Ssaa,
         Family::SampleShading,
         Family::Specaa,
         Family::Aniso,
+        Family::Msaa,
     ];
 
     pub fn name(self) -> &'static str {
@@ -28,9 +31,10 @@ impl Family {
             Family::Gouraud => "gouraud",
             Family::Phong => "phong",
             Family::Ssaa => "ssaa",
-            Family::SampleShading => "msaa4 sample shading",
+            Family::SampleShading => "sample shading 4x",
             Family::Specaa => "specaa",
             Family::Aniso => "aniso",
+            Family::Msaa => "msaa 4x coverage",
         }
     }
 
@@ -43,6 +47,7 @@ impl Family {
             Family::SampleShading => (204, 121, 167),
             Family::Specaa => (230, 159, 0),
             Family::Aniso => (213, 94, 0),
+            Family::Msaa => (86, 180, 233),
         }
     }
 }
@@ -126,9 +131,9 @@ pub fn all() -> Vec<Method> {
         method(
             Family::SampleShading,
             "",
-            "msaa4 sample shading".into(),
+            "sample shading 4x".into(),
             4,
-            ShadingOptions::new(Mode::Msaa4),
+            ShadingOptions::new(Mode::SampleShading),
         )
         .temporal(false),
     );
@@ -210,5 +215,56 @@ pub fn all() -> Vec<Method> {
             o,
         ));
     }
+    // --msaa 4: coverage at 4 samples, shading once per pixel per triangle.
+    let msaa = |o: &mut ShadingOptions| o.msaa = 4;
+    let mut phong = ShadingOptions::new(Mode::Phong);
+    msaa(&mut phong);
+    v.push(method(
+        Family::Msaa,
+        "phong",
+        "msaa4 phong".into(),
+        1,
+        phong,
+    ));
+    let mut specaa = ShadingOptions::new(Mode::Specaa);
+    msaa(&mut specaa);
+    v.push(method(
+        Family::Msaa,
+        "specaa tk21",
+        "msaa4 specaa tk21".into(),
+        1,
+        specaa,
+    ));
+    let mut hybrid = ShadingOptions::new(Mode::Aniso);
+    msaa(&mut hybrid);
+    v.push(method(
+        Family::Msaa,
+        "aniso hybrid",
+        "msaa4 aniso hybrid K=16".into(),
+        16,
+        hybrid,
+    ));
+    for k in [1, 4, 16, 64] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        (o.samples, o.edge) = (k, Edge::Walk);
+        msaa(&mut o);
+        v.push(method(
+            Family::Msaa,
+            "aniso walk",
+            format!("msaa4 aniso walk K={k}"),
+            k,
+            o,
+        ));
+    }
+    let mut whole = ShadingOptions::new(Mode::Aniso);
+    (whole.samples, whole.edge, whole.footprint_coverage) = (16, Edge::Walk, false);
+    msaa(&mut whole);
+    v.push(method(
+        Family::Msaa,
+        "aniso walk whole footprint",
+        "msaa4 aniso walk K=16 whole footprint".into(),
+        16,
+        whole,
+    ));
     v
 }

@@ -37,7 +37,7 @@ fn quick_benchmark_has_a_row_per_method() {
         "phong quadratic",
         "ssaa 2x2 (quadratic)",
         "ssaa 8x8 (quadratic)",
-        "msaa4 sample shading",
+        "sample shading 4x",
         "specaa tk21",
         "specaa filament",
         "specaa tk21 quadratic",
@@ -49,13 +49,16 @@ fn quick_benchmark_has_a_row_per_method() {
         "aniso walk K=16 drop",
         "aniso walk K=64 enlarged",
         "aniso walk K=4 extrapolate",
+        "msaa4 phong",
+        "msaa4 aniso walk K=16",
+        "msaa4 aniso walk K=16 whole footprint",
     ] {
         assert!(
             methods.contains(&expected),
             "no row for {expected}: {methods:?}"
         );
     }
-    assert_eq!(rows.len(), 49);
+    assert_eq!(rows.len(), 57);
     for r in &rows {
         assert_eq!(r.len(), header.len(), "{r:?}");
         let rmse: f64 = r[column("rmse")].parse().unwrap();

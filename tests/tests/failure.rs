@@ -36,7 +36,8 @@ fn injected_allocation_failures_leak_nothing() {
         (Mode::Aniso, "radiance output"),
         (Mode::Phong, "depth target"),
         (Mode::Ssaa, "supersampled target"),
-        (Mode::Msaa4, "multisampled target"),
+        (Mode::SampleShading, "multisampled target"),
+        (Mode::Phong, "counters"),
         (Mode::Aniso, "readback"),
     ] {
         let o = ShadingOptions::new(mode);

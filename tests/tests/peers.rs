@@ -132,7 +132,7 @@ shininess = 100.0
         Mode::Gouraud,
         Mode::Phong,
         Mode::Ssaa,
-        Mode::Msaa4,
+        Mode::SampleShading,
         Mode::Specaa,
         Mode::Aniso,
     ] {

@@ -21,6 +21,8 @@ use crate::vk::query::Queries;
 pub struct FrameData {
     frame: Buffer,
     objects: Buffer,
+    /// The fragment counter (shaders/include/counters.glsl), zeroed per frame.
+    counters: Buffer,
     capacity: usize,
     pub(crate) set: DescriptorSet,
 }
@@ -43,13 +45,30 @@ impl FrameData {
             vk::BufferUsageFlags::STORAGE_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
-        let set = interface::frame_set(gpu, &frame, &objects)?;
+        let counters = Buffer::new(
+            gpu,
+            "counters",
+            16,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let set = interface::frame_set(gpu, &frame, &objects, &counters)?;
         Ok(FrameData {
             frame,
             objects,
+            counters,
             capacity,
             set,
         })
+    }
+
+    /// The fragments the last frame counted (shaders compiled with `COUNT_FRAGMENTS`; 0
+    /// otherwise). The caller makes sure the frame is done.
+    pub(crate) fn counted_fragments(&self) -> u64 {
+        self.counters
+            .mapped()
+            .and_then(|b| b.get(..4))
+            .map_or(0, |b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as u64)
     }
 
     pub(crate) fn fits(&self, objects: usize) -> bool {
@@ -66,6 +85,7 @@ impl FrameData {
     ) -> Result<()> {
         self.frame
             .write(&[interface::frame(scene, camera, width, height)])?;
+        self.counters.write(&[0u32; 4])?;
         self.objects.write(&interface::objects(scene, camera))
     }
 }

@@ -257,6 +257,10 @@ pub struct FootprintConstants {
     pub max_walk: u32,
     /// `codes::walk_fallback`.
     pub walk_fallback: u32,
+    /// `--msaa N`: the rasterisation samples (1 without).
+    pub msaa: u32,
+    /// 1: footprint samples limited to the fragment's coverage (with `--msaa`).
+    pub coverage: u32,
 }
 
 impl SpecConstants for FootprintConstants {
@@ -271,6 +275,8 @@ impl SpecConstants for FootprintConstants {
         (6, "SPECAA"),
         (7, "MAX_WALK"),
         (8, "WALK_FALLBACK"),
+        (9, "MSAA"),
+        (10, "COVERAGE"),
     ];
 }
 
@@ -326,7 +332,12 @@ pub fn scene_set(gpu: &Arc<Gpu>, triangles: &Buffer) -> Result<DescriptorSet> {
 
 /// The frame set every graphics stage binds: binding 0 `Frame` (uniform), binding 1
 /// `Objects` (storage), as shaders/include/frame.glsl declares them.
-pub fn frame_set(gpu: &Arc<Gpu>, frame: &Buffer, objects: &Buffer) -> Result<DescriptorSet> {
+pub fn frame_set(
+    gpu: &Arc<Gpu>,
+    frame: &Buffer,
+    objects: &Buffer,
+    counters: &Buffer,
+) -> Result<DescriptorSet> {
     let mut stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
     if gpu.features.geometry_shader {
         stages |= vk::ShaderStageFlags::GEOMETRY;
@@ -334,6 +345,7 @@ pub fn frame_set(gpu: &Arc<Gpu>, frame: &Buffer, objects: &Buffer) -> Result<Des
     let buffers = [
         (vk::DescriptorType::UNIFORM_BUFFER, frame),
         (vk::DescriptorType::STORAGE_BUFFER, objects),
+        (vk::DescriptorType::STORAGE_BUFFER, counters),
     ];
     DescriptorSet::buffers(gpu, 0, &buffers, stages)
 }

@@ -90,6 +90,11 @@ pub struct RenderStats {
     pub setup: SetupStats,
     /// Every frame of the sequence, the warm-up frame first.
     pub frames: Vec<FrameRecord>,
+    /// Fragment-shader invocations of the last frame as the shaders count them themselves
+    /// (a renderer made with the `COUNT_FRAGMENTS` define; helper invocations do not count):
+    /// the number to compare where a driver's pipeline statistic counts otherwise (lavapipe
+    /// counts every covered sample under MSAA).
+    pub counted_fragments: Option<u64>,
 }
 
 /// How many frames to render: one untimed warm-up, then `frames` timed.
@@ -361,6 +366,19 @@ impl Renderer {
                 needed_by: format!("mode {} with {} normals", t.mode(), t.normals()),
             });
         }
+        if !self.gpu.features.fragment_stores
+            && self
+                .desc
+                .shader_defines
+                .iter()
+                .any(|d| d == "COUNT_FRAGMENTS")
+        {
+            return Err(EngineError::MissingFeature {
+                device: self.gpu.name.clone(),
+                feature: "fragment stores and atomics",
+                needed_by: "the fragment counter (COUNT_FRAGMENTS)".into(),
+            });
+        }
         if t.sample_shading() {
             let both =
                 limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts;
@@ -368,8 +386,25 @@ impl Renderer {
                 return Err(EngineError::MissingFeature {
                     device: self.gpu.name.clone(),
                     feature: "4x MSAA with sample-rate shading",
-                    needed_by: "mode msaa4".into(),
+                    needed_by: "mode sample-shading".into(),
                 });
+            }
+        } else if t.samples != vk::SampleCountFlags::TYPE_1 {
+            let both =
+                limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts;
+            if !both.contains(t.samples) {
+                let offered: Vec<String> = crate::options::MSAA_COUNTS
+                    .iter()
+                    .filter(|&&n| both.contains(vk::SampleCountFlags::from_raw(n)))
+                    .map(|n| n.to_string())
+                    .collect();
+                return Err(EngineError::Options(format!(
+                    "--msaa {} is not supported by '{}' for colour and depth together; it \
+                     supports {}",
+                    t.samples.as_raw(),
+                    self.gpu.name,
+                    offered.join(", ")
+                )));
             }
         }
         let vertices: usize = scene.objects.iter().map(|o| o.mesh.positions.len()).sum();
@@ -463,7 +498,7 @@ impl Renderer {
         let result = self.run_frames(s, scene, t, plan);
         // Whatever happened, nothing this call submitted is left running.
         let drained = self.drain(s);
-        let (radiance, times, records, pipeline) = result?;
+        let (radiance, times, records, (pipeline, counted_fragments)) = result?;
         drained?;
         let (w, h) = (prepared.width, prepared.height);
         Ok((
@@ -482,6 +517,7 @@ impl Renderer {
                 pipeline,
                 setup: s.setup,
                 frames: records,
+                counted_fragments,
             },
         ))
     }
@@ -511,7 +547,7 @@ impl Renderer {
         Vec<[f32; 4]>,
         Vec<f64>,
         Vec<FrameRecord>,
-        Option<PipelineStats>,
+        (Option<PipelineStats>, Option<u64>),
     )> {
         let prepared = scene.scene();
         let key = TargetKey {
@@ -586,6 +622,12 @@ impl Renderer {
             finish_slot(s, (last_slot + j) % n, &mut times)?;
         }
         let pipeline_stats = s.slots[last_slot].queries.read_stats()?;
+        let counted = self
+            .desc
+            .shader_defines
+            .iter()
+            .any(|d| d == "COUNT_FRAGMENTS")
+            .then(|| s.slots[last_slot].data.counted_fragments());
         let targets = s
             .targets
             .as_ref()
@@ -602,7 +644,7 @@ impl Renderer {
                 })
             })
             .collect();
-        Ok((radiance, times, records, pipeline_stats))
+        Ok((radiance, times, records, (pipeline_stats, counted)))
     }
 
     /// Record one frame of the renderer's own: barriers, the draw (timed), SSAA's

@@ -24,6 +24,10 @@ const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/triangle_setup.comp"),
     ),
     (
+        "include/counters.glsl",
+        include_str!("../../../shaders/include/counters.glsl"),
+    ),
+    (
         "include/walk.glsl",
         include_str!("../../../shaders/include/walk.glsl"),
     ),

@@ -16,7 +16,7 @@ use crate::vk::pipeline::{PipelineDesc, StageDesc};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Pipeline {
     /// mesh.vert + interpolated.frag: Gouraud, Phong with linear normals, specaa (linear),
-    /// msaa4 (per sample).
+    /// sample-shading (per sample).
     Interpolated {
         mode: InterpolatedMode,
         per_sample: bool,
@@ -37,7 +37,7 @@ pub struct Technique {
     pub push: PushConstants,
     /// Render-target scale per axis (SSAA's factor, else 1).
     pub scale: u32,
-    /// Rasterisation samples of its own targets (4 for msaa4).
+    /// Rasterisation samples of its own targets (`--msaa N`; 4 for sample-shading).
     pub samples: vk::SampleCountFlags,
 }
 
@@ -61,6 +61,8 @@ impl Technique {
                     } else {
                         0
                     },
+                    msaa: o.msaa,
+                    coverage: (o.footprint_coverage && o.msaa > 1) as u32,
                 },
                 o.stage,
             )
@@ -71,7 +73,7 @@ impl Technique {
                     Mode::Specaa => InterpolatedMode::Specaa,
                     _ => InterpolatedMode::Phong,
                 },
-                per_sample: o.mode == Mode::Msaa4,
+                per_sample: o.mode == Mode::SampleShading,
             }
         };
         Ok(Technique {
@@ -88,10 +90,10 @@ impl Technique {
                 _pad: 0,
             },
             scale: o.scale(),
-            samples: if o.mode == Mode::Msaa4 {
+            samples: if o.mode == Mode::SampleShading {
                 vk::SampleCountFlags::TYPE_4
             } else {
-                vk::SampleCountFlags::TYPE_1
+                vk::SampleCountFlags::from_raw(o.msaa)
             },
         })
     }
@@ -122,7 +124,7 @@ impl Technique {
             .then_some(super::interface::GEOMETRY_STAGE_COMPONENTS)
     }
 
-    /// Whether it shades every sample (the msaa4 peer).
+    /// Whether it shades every sample (the sample-shading peer).
     pub fn sample_shading(&self) -> bool {
         matches!(
             self.pipeline,

@@ -25,6 +25,8 @@ pub struct Features {
     pub geometry_shader: bool,
     pub pipeline_statistics: bool,
     pub sample_rate_shading: bool,
+    /// Stores and atomics in fragment shaders (the fragment counter of `COUNT_FRAGMENTS`).
+    pub fragment_stores: bool,
     /// Relaxed interface matching between stages (Vulkan 1.3 maintenance4).
     pub maintenance4: bool,
     /// Timestamps are valid on the graphics queue (timestampValidBits > 0).
@@ -108,6 +110,7 @@ impl Gpu {
                 geometry_shader: base.geometry_shader == vk::TRUE,
                 pipeline_statistics: base.pipeline_statistics_query == vk::TRUE,
                 sample_rate_shading: base.sample_rate_shading == vk::TRUE,
+                fragment_stores: base.fragment_stores_and_atomics == vk::TRUE,
                 timestamps: families[family].timestamp_valid_bits > 0,
             };
             candidates.push((pd, props, name, family as u32, features));
@@ -147,7 +150,8 @@ impl Gpu {
         let base = vk::PhysicalDeviceFeatures::default()
             .geometry_shader(features.geometry_shader)
             .pipeline_statistics_query(features.pipeline_statistics)
-            .sample_rate_shading(features.sample_rate_shading);
+            .sample_rate_shading(features.sample_rate_shading)
+            .fragment_stores_and_atomics(features.fragment_stores);
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
             .synchronization2(true)
