@@ -2,7 +2,7 @@
 # Both first install what is missing (`make deps`).
 SHELL := /bin/bash
 CARGO ?= cargo
-DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev glslang-dev spirv-tools fonts-dejavu-core
+DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev glslang-dev spirv-tools fonts-dejavu-core xvfb xauth
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/anisophong
 

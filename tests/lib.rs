@@ -44,6 +44,7 @@ impl Harness {
         let gpu = Gpu::new(&GpuDesc {
             validation: true,
             device: None,
+            display: None,
         })
         .unwrap_or_else(|e| panic!("{e}"));
         let counts = gpu.validation_counts();

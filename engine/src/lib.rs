@@ -36,7 +36,7 @@
 //! opts.samples = 16;
 //! let technique = Technique::new(&opts)?; // validated once
 //! let prepared = prepare(&scene, &opts, Some((160, 120)))?; // subdivision pre-pass, size
-//! let renderer = Renderer::new(Gpu::new(&GpuDesc { validation: true, device: None })?);
+//! let renderer = Renderer::new(Gpu::new(&GpuDesc { validation: true, ..Default::default() })?);
 //! let uploaded = renderer.upload(&prepared)?; // the scene on the GPU, once
 //! // A warm-up frame and 30 timed frames, the camera turning 45 degrees, two in flight.
 //! let plan = FramePlan::orbit(30, 45.0);

@@ -4,6 +4,7 @@ pub mod labels;
 pub mod measure;
 pub mod methods;
 pub mod profile;
+pub mod viewer;
 
 use std::path::{Path, PathBuf};
 

@@ -63,6 +63,53 @@ enum Command {
         #[arg(long)]
         validation: bool,
     },
+    /// Open a window and present the scene live (winit, a Vulkan swapchain). Keys: drag to
+    /// orbit, wheel to zoom, M next mode, K / J double / halve K (or s), E next edge policy,
+    /// G geometry / storage stage, A toggle --msaa 4, Esc quit. The title shows the mode, its
+    /// options and the GPU ms from timestamps.
+    View {
+        /// Scene file, or the name of a shipped scene (samples/scenes/NAME.toml).
+        scene: String,
+        /// Window width (the scene's by default).
+        #[arg(long)]
+        width: Option<u32>,
+        /// Window height (the scene's by default).
+        #[arg(long)]
+        height: Option<u32>,
+        #[command(flatten)]
+        shading: ShadingArgs,
+        /// Presentation: fifo (default, vsync), mailbox or immediate, where the device offers
+        /// it.
+        #[arg(long, default_value = "fifo")]
+        present: String,
+        /// Present N frames and exit (no person needed).
+        #[arg(long)]
+        frames: Option<usize>,
+        /// With --frames N: turn the camera by DEG over the frames as `render --orbit` does
+        /// (frame i of N at DEG * i / N).
+        #[arg(long, default_value_t = 0.0)]
+        orbit: f64,
+        /// Save the last presented frame, read back from the swapchain image, as a PNG.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        /// Write validation counts and frame times as JSON.
+        #[arg(long)]
+        stats: Option<PathBuf>,
+        /// Ask the window for a new size after a frame: FRAME:WIDTHxHEIGHT (scripts, tests).
+        #[arg(long)]
+        resize_at: Option<String>,
+        /// Press these keys, one before each frame from the first (scripts, tests), e.g.
+        /// "mmak".
+        #[arg(long, default_value = "")]
+        keys: String,
+        /// Pick the device whose name contains this.
+        #[arg(long)]
+        device: Option<String>,
+        /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1); any message
+        /// makes the viewer exit with an error.
+        #[arg(long)]
+        validation: bool,
+    },
     /// Time every mode and sample count on one warm GPU scene (GPU timestamps and pipeline
     /// statistics): DIR/profile.csv, DIR/profile.json and DIR/profile.png.
     Profile {
@@ -150,6 +197,66 @@ fn size(image: &ImageArgs, scene: &Scene) -> (u32, u32) {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::View {
+            scene,
+            width,
+            height,
+            shading,
+            present,
+            frames,
+            orbit,
+            screenshot,
+            stats,
+            resize_at,
+            keys,
+            device,
+            validation,
+        } => {
+            if !orbit.is_finite() {
+                anyhow::bail!("--orbit {orbit} must be a finite number of degrees");
+            }
+            if let Some(n) = frames {
+                if !(1..=1_000_000).contains(&n) {
+                    anyhow::bail!("--frames {n} is out of range; it must be from 1 to 1000000");
+                }
+            }
+            let options = shading.options()?;
+            let path = resolve_scene(&scene)?;
+            for p in [&screenshot, &stats].into_iter().flatten() {
+                check_writable(p)?;
+            }
+            // The scene is read here first, so that a bad file gets the sentence `render`
+            // gives, before any window opens.
+            let loaded = Scene::load(&path)?;
+            let size = (
+                width.unwrap_or(loaded.width),
+                height.unwrap_or(loaded.height),
+            );
+            if size.0 == 0 || size.1 == 0 || size.0 > 16384 || size.1 > 16384 {
+                anyhow::bail!(
+                    "window size {}x{} is out of range; each side must be from 1 to 16384",
+                    size.0,
+                    size.1
+                );
+            }
+            anisophong_samples::viewer::run(anisophong_samples::viewer::ViewConfig {
+                scene: path,
+                options,
+                size,
+                present: anisophong_samples::viewer::present_mode(&present)?,
+                frames,
+                orbit_deg: orbit,
+                screenshot,
+                stats,
+                resize_at: resize_at
+                    .as_deref()
+                    .map(anisophong_samples::viewer::resize_at)
+                    .transpose()?,
+                keys,
+                validation,
+                device,
+            })?;
+        }
         Command::Render {
             image,
             stats,
@@ -171,7 +278,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let scene = Scene::load(&path)?;
             let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
-            let gpu = Gpu::new(&GpuDesc { validation, device })?;
+            let gpu = Gpu::new(&GpuDesc {
+                validation,
+                device,
+                display: None,
+            })?;
             let counts = gpu.validation_counts();
             let renderer = Renderer::new(gpu);
             let technique = Technique::new(&opts)?;
@@ -324,7 +435,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             check_writable(&out.join("profile.csv"))?;
             let s = Scene::load(&path)?;
             let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
-            let gpu = Gpu::new(&GpuDesc { validation, device })?;
+            let gpu = Gpu::new(&GpuDesc {
+                validation,
+                device,
+                display: None,
+            })?;
             let counts = gpu.validation_counts();
             let renderer = Renderer::new(gpu);
             eprintln!(

@@ -34,7 +34,7 @@ impl Family {
             Family::SampleShading => "sample shading 4x",
             Family::Specaa => "specaa",
             Family::Aniso => "aniso",
-            Family::Msaa => "msaa 4x coverage",
+            Family::Msaa => "msaa4",
         }
     }
 
@@ -261,7 +261,7 @@ pub fn all() -> Vec<Method> {
     msaa(&mut whole);
     v.push(method(
         Family::Msaa,
-        "aniso walk whole footprint",
+        "walk whole footprint",
         "msaa4 aniso walk K=16 whole footprint".into(),
         16,
         whole,

@@ -17,6 +17,9 @@ pub struct GpuDesc {
     pub validation: bool,
     /// Pick the first device whose name contains this substring (case-insensitive).
     pub device: Option<String>,
+    /// The display of the windows to present to (the viewer); `None`: headless. With it the
+    /// instance gets the surface extensions and the device VK_KHR_swapchain.
+    pub display: Option<raw_window_handle::RawDisplayHandle>,
 }
 
 /// Optional device features, and whether the chosen device has them.
@@ -45,6 +48,8 @@ pub struct Gpu {
     pub features: Features,
     pub name: String,
     pub driver: String,
+    /// VK_KHR_swapchain is enabled (a display was given and the device has it).
+    pub presentation: bool,
     debug_utils: Option<debug_utils::Device>,
     allocator: ManuallyDrop<Mutex<Allocator>>,
     // Dropped after `Gpu::drop` has destroyed the device (fields drop after the body).
@@ -65,7 +70,7 @@ impl Gpu {
     pub fn new(desc: &GpuDesc) -> Result<Arc<Gpu>> {
         let validation = desc.validation
             || std::env::var("ANISOPHONG_VALIDATION").is_ok_and(|v| v == "1" || v == "true");
-        let instance = Instance::new(validation)?;
+        let instance = Instance::new(validation, desc.display)?;
         let raw = &instance.raw;
         // SAFETY: plain queries on a live instance.
         let physicals = unsafe { raw.enumerate_physical_devices() }
@@ -156,8 +161,21 @@ impl Gpu {
             .dynamic_rendering(true)
             .synchronization2(true)
             .maintenance4(features.maintenance4);
+        // SAFETY: plain enumeration on a live physical device.
+        let device_exts = unsafe { raw.enumerate_device_extension_properties(physical) }
+            .map_err(EngineError::vk("vkEnumerateDeviceExtensionProperties"))?;
+        let presentation = desc.display.is_some()
+            && device_exts
+                .iter()
+                .any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::swapchain::NAME));
+        let device_ext_names = if presentation {
+            vec![ash::khr::swapchain::NAME.as_ptr()]
+        } else {
+            vec![]
+        };
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .enabled_extension_names(&device_ext_names)
             .enabled_features(&base)
             .push_next(&mut f13);
         // SAFETY: the features requested were reported supported above; pointers are locals.
@@ -191,6 +209,7 @@ impl Gpu {
             features,
             name,
             driver,
+            presentation,
             debug_utils,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             instance,

@@ -73,7 +73,12 @@ unsafe extern "system" fn debug_callback(
 }
 
 impl Instance {
-    pub fn new(validation: bool) -> Result<Instance> {
+    /// An instance with validation (or not) and the window system's surface extensions for
+    /// `display` (presentation; `None`: headless).
+    pub fn new(
+        validation: bool,
+        display: Option<raw_window_handle::RawDisplayHandle>,
+    ) -> Result<Instance> {
         // SAFETY: loading libvulkan.so.1 runs its initialisers; the loader is a well-behaved
         // system library.
         let entry =
@@ -107,11 +112,34 @@ impl Instance {
         } else {
             vec![]
         };
-        let ext_names = if has_debug_utils {
+        let mut ext_names = if has_debug_utils {
             vec![debug_utils::NAME.as_ptr()]
         } else {
             vec![]
         };
+        if let Some(display) = display {
+            let surface = ash_window::enumerate_required_extensions(display).map_err(|_| {
+                EngineError::NoDevice(
+                    "this window system has no Vulkan surface extension (ash-window knows \
+                     none for its display)"
+                        .into(),
+                )
+            })?;
+            for &name in surface {
+                // SAFETY: ash-window's names are static NUL-terminated strings.
+                let wanted = unsafe { CStr::from_ptr(name) };
+                if !exts
+                    .iter()
+                    .any(|e| e.extension_name_as_c_str().ok() == Some(wanted))
+                {
+                    return Err(EngineError::NoDevice(format!(
+                        "the Vulkan loader lacks {}, which a window on this display needs",
+                        wanted.to_string_lossy()
+                    )));
+                }
+            }
+            ext_names.extend_from_slice(surface);
+        }
         let counts = Arc::new(ValidationCounts::default());
         let counts_ptr = Arc::into_raw(counts.clone());
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()

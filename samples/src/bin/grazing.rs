@@ -34,6 +34,7 @@ fn main() -> anyhow::Result<()> {
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
         device: args.device,
+        display: None,
     })?);
     let mut phong = ShadingOptions::new(Mode::Phong);
     phong.normals = Normals::Quadratic;

@@ -58,6 +58,7 @@ fn main() -> anyhow::Result<()> {
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
         device: args.device.clone(),
+        display: None,
     })?);
     let scenes = [
         ("wavy-grazing", (320, 160)),

@@ -214,6 +214,7 @@ fn main() -> anyhow::Result<()> {
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
         device: args.device.clone(),
+        display: None,
     })?);
     let device = renderer.gpu().name.clone();
     let driver = renderer.gpu().driver.clone();

@@ -1,0 +1,207 @@
+//! The viewer under Xvfb on lavapipe (`make deps` installs xvfb): a 30-frame scripted run's
+//! screenshot equals the headless render of the same view, a resize during a run causes no
+//! validation message, and a scene that fails to load gives `render`'s sentence. Every run
+//! has the validation layer on, and the viewer exits non-zero on any validation message.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("anisophong-viewer-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Run the viewer with `args` under its own virtual X server.
+fn view(args: &[&str]) -> Output {
+    let found = Command::new("sh")
+        .args(["-c", "command -v xvfb-run"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        found,
+        "xvfb-run is missing: run `make deps` (it installs xvfb)"
+    );
+    Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1024x768x24"])
+        .arg(env!("CARGO_BIN_EXE_anisophong"))
+        .arg("view")
+        .args(args)
+        .arg("--validation")
+        .output()
+        .unwrap()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn a_scripted_runs_screenshot_equals_the_headless_render() {
+    let d = dir("screenshot");
+    let (shot, stats, headless) = (d.join("shot.png"), d.join("stats.json"), d.join("h.png"));
+    let size = ["--width", "160", "--height", "120"];
+    let mut args = vec![
+        "teapot",
+        "--mode",
+        "aniso",
+        "--samples",
+        "4",
+        "--frames",
+        "30",
+    ];
+    args.extend(["--orbit", "40"]);
+    args.extend(size);
+    args.extend([
+        "--screenshot",
+        shot.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    let out = view(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let s = json(&stats);
+    assert_eq!(s["frames"], 30, "{s}");
+    assert_eq!(s["validation"]["enabled"], true);
+    assert_eq!(s["validation"]["errors"], 0);
+    assert_eq!(s["validation"]["warnings"], 0);
+    assert!(s["gpu_ms"].as_array().is_some_and(|t| !t.is_empty()), "{s}");
+    // The same view headless: render's last frame of a 30-frame orbit of 40 degrees.
+    let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
+        .args(["render", "teapot", "--mode", "aniso", "--samples", "4"])
+        .args(["--frames", "30", "--orbit", "40"])
+        .args(size)
+        .arg("--out")
+        .arg(&headless)
+        .arg("--validation")
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let a = image::open(&shot).unwrap().to_rgb8();
+    let b = image::open(&headless).unwrap().to_rgb8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    let total: f64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| (*x as f64 - *y as f64).abs())
+        .sum();
+    let mean = total / a.as_raw().len() as f64;
+    println!("screenshot against headless: mean |difference| {mean:.3} / 255");
+    assert!(mean <= 2.0, "mean difference {mean} / 255");
+    // Not a blank image: the teapot covers a good part of it.
+    let lit = a.pixels().filter(|p| p.0.iter().any(|&c| c > 20)).count();
+    assert!(lit > 2000, "{lit} lit pixels");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_resize_during_a_run_causes_no_validation_message() {
+    let d = dir("resize");
+    let stats = d.join("stats.json");
+    let out = view(&[
+        "far-sphere",
+        "--mode",
+        "aniso",
+        "--msaa",
+        "4",
+        "--width",
+        "96",
+        "--height",
+        "80",
+        "--frames",
+        "24",
+        "--resize-at",
+        "8:140x100",
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let s = json(&stats);
+    assert_eq!(s["validation"]["errors"], 0, "{s}");
+    assert_eq!(s["validation"]["warnings"], 0, "{s}");
+    assert!(
+        s["swapchains"].as_u64().unwrap_or(0) >= 2,
+        "no new swapchain: {s}"
+    );
+    assert_eq!(s["final_size"], serde_json::json!([140, 100]), "{s}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_scene_that_fails_to_load_gives_renders_sentence() {
+    let d = dir("bad");
+    let bad = d.join("bad.toml");
+    std::fs::write(&bad, "[camera]\neye = [0.0, 1.0]\n").unwrap();
+    let viewer = view(&[bad.to_str().unwrap()]);
+    let render = Command::new(env!("CARGO_BIN_EXE_anisophong"))
+        .arg("render")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert!(!viewer.status.success() && !render.status.success());
+    let (v, r) = (
+        String::from_utf8_lossy(&viewer.stderr).trim().to_string(),
+        String::from_utf8_lossy(&render.stderr).trim().to_string(),
+    );
+    assert_eq!(v, r);
+    assert_eq!(v.lines().count(), 1, "{v}");
+    assert!(v.contains("bad.toml"), "{v}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn every_key_switches_without_a_validation_message() {
+    let d = dir("keys");
+    let stats = d.join("stats.json");
+    // Through every mode (M) with --msaa toggled (A), K up and down, every edge policy (E)
+    // and both stages (G), one key per frame.
+    let keys = "mammmmmmaakkjeeeegg";
+    let out = view(&[
+        "far-sphere",
+        "--width",
+        "64",
+        "--height",
+        "64",
+        "--frames",
+        "22",
+        "--keys",
+        keys,
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = json(&stats);
+    assert_eq!(s["frames"], 22, "{s}");
+    let titles: Vec<&str> = s["titles"]
+        .as_array()
+        .map(|t| t.iter().filter_map(|x| x.as_str()).collect())
+        .unwrap_or_default();
+    assert_eq!(titles.len(), keys.len(), "{s}");
+    for shown in [
+        "gouraud",
+        "phong",
+        "aniso",
+        "ssaa",
+        "sample-shading",
+        "specaa",
+        "msaa 4",
+        "walk",
+        "storage",
+        "K=32",
+    ] {
+        assert!(
+            titles.iter().any(|t| t.contains(shown)),
+            "{shown} never shown: {titles:?}"
+        );
+    }
+    assert_eq!(s["validation"]["errors"], 0, "{s}");
+    assert_eq!(s["validation"]["warnings"], 0, "{s}");
+    let _ = std::fs::remove_dir_all(&d);
+}
