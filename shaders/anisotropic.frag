@@ -27,6 +27,7 @@
 #include "include/triangle_data.glsl"
 #include "include/walk.glsl"
 #include "include/counters.glsl"
+#include "include/adaptive.glsl"
 
 layout(constant_id = 0) const int SAMPLES = 1;   // K, 1..64
 layout(constant_id = 1) const int NORMALS = 1;   // 0 = linear, 1 = quadratic (2)
@@ -39,6 +40,7 @@ layout(constant_id = 7) const int MAX_WALK = 0;  // --edge walk: the step cap, 1
 layout(constant_id = 8) const int WALK_FALLBACK = 1; // 0 = enlarged, 1 = extrapolate, 2 = drop
 layout(constant_id = 9) const int MSAA = 1;      // --msaa N: rasterisation samples, 1..8
 layout(constant_id = 10) const int COVERAGE = 0; // 1 = footprint samples limited to coverage
+layout(constant_id = 11) const int ADAPTIVE = 0; // 1 = auto: K per pixel, up to SAMPLES
 
 #ifdef STORAGE_STAGE
 layout(location = 0) in vec3 v_position; // view space, from mesh.vert
@@ -161,6 +163,12 @@ bool covered(vec2 off) {
     return (gl_SampleMaskIn[0] & (1 << nearest)) != 0;
 }
 
+// The policy's field at the pixel centre's coordinates c (inside or outside ABC), for the
+// centre's shading and the adaptive estimate.
+vec3 centre_field(vec3 c) {
+    return EDGE == 1 ? field_enlarged(to_enlarged(c)) : field_original(c);
+}
+
 // Whether the enlarged triangle's data are read: by the enlarged policy, and by hybrid and
 // walk's enlarged fallback where samples can leave ABC (K > 1). What the pixel does not need
 // is not fetched.
@@ -232,9 +240,23 @@ void main() {
         vec3 ddy = to_object * vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
         dP = plane_jacobian_ray(d0, ddx, ddy, -(to_view * P0).z, face);
         clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
-        if (FOOTPRINT == 0) {
+        if (FOOTPRINT == 0 || ADAPTIVE == 1) {
             dc = barycentric_jacobian(dP, A, B, C, n);
         }
+    }
+    // --samples auto: how far the normal turns over the footprint (the policy's field at the
+    // ends of the ellipse's axes, first order), how much (1) can vary for that, and so K.
+    int k = SAMPLES;
+    if (ADAPTIVE == 1 && SAMPLES > 1) {
+        vec3 Nc = normalize(normal_to_view * unit_normal(centre_field(c0), face));
+        float delta = 0.0;
+        for (int j = 0; j < 4; ++j) {
+            vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
+            vec3 c = c0 + dc * clamp_offset(push.radius * axis, clamp_sv);
+            vec3 N = normalize(normal_to_view * unit_normal(centre_field(c), face));
+            delta = max(delta, acos(clamp(dot(N, Nc), -1.0, 1.0)));
+        }
+        k = adaptive_samples(shading_range(to_view * P0, Nc, delta, o), push.tolerance, SAMPLES);
     }
     float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
     // The side the pixel sees its triangle from: a walk ends at a neighbour seen from the
@@ -245,8 +267,8 @@ void main() {
     int count = 0;
     // K = 1 is the pixel centre, inside the triangle by rasterisation: no test (it would only
     // flip on rounding), straight to the centre's shading below.
-    for (int i = 0; i < (SAMPLES == 1 ? 0 : SAMPLES); ++i) {
-        vec2 off = clamp_offset(push.radius * disk_sample(i, SAMPLES, rotation), clamp_sv);
+    for (int i = 0; i < (k == 1 ? 0 : k); ++i) {
+        vec2 off = clamp_offset(push.radius * disk_sample(i, k, rotation), clamp_sv);
         if (!covered(off)) {
             continue;
         }
@@ -278,9 +300,9 @@ void main() {
     // without the test.
     if (count == 0 && SPECAA == 0) {
 #else
-    if (SAMPLES == 1 && SPECAA == 0) {
+    if (k == 1 && SPECAA == 0) {
 #endif
-        vec3 Nc = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
+        vec3 Nc = centre_field(c0);
         sum = shade(to_view * P0, normalize(normal_to_view * unit_normal(Nc, face)), o);
         count = 1;
     }
@@ -299,4 +321,8 @@ void main() {
         count = 1;
     }
     out_radiance = vec4(sum / float(count), 1.0);
+#ifdef K_MAP
+    // The k-map render (`--k-map`, the adaptive stats): the pixel's sample count instead.
+    out_radiance = vec4(float(k), 0.0, 0.0, 1.0);
+#endif
 }

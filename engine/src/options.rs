@@ -79,6 +79,9 @@ choice!(
 /// The `--msaa` sample counts a device may offer.
 pub const MSAA_COUNTS: [u32; 4] = [1, 2, 4, 8];
 
+/// The default `--tolerance` of `--samples auto` (chosen by measurement, BENCHMARKS.md).
+pub const DEFAULT_TOLERANCE: f64 = 0.03;
+
 /// Largest walk step cap (`--max-walk`).
 pub const MAX_WALK: u32 = 64;
 
@@ -104,7 +107,14 @@ pub fn specaa_preset(name: &str) -> Result<(f64, f64)> {
 pub struct ShadingOptions {
     pub mode: Mode,
     pub normals: Normals,
+    /// K (aniso; with `adaptive`, the most samples a pixel may take), or s (ssaa).
     pub samples: u32,
+    /// `--samples auto`: each pixel takes the K its footprint needs, a power of two up to
+    /// `samples`, chosen from the centre's data (method/adaptive.rs).
+    pub adaptive: bool,
+    /// `--tolerance T` of `--samples auto`: the estimated error allowed, in radiance units
+    /// (the shading's range over the footprint divided by K).
+    pub tolerance: f64,
     pub edge: Edge,
     pub footprint: Footprint,
     pub pattern: Pattern,
@@ -150,6 +160,8 @@ impl ShadingOptions {
                 Mode::Ssaa => 4,
                 _ => 1,
             },
+            adaptive: false,
+            tolerance: DEFAULT_TOLERANCE,
             // Hybrid: the exact field (2) inside the triangle, the enlarged field where the
             // footprint pokes out; it converges where clip does not (BENCHMARKS.md).
             edge: Edge::Hybrid,
@@ -296,6 +308,18 @@ impl ShadingOptions {
                  signed coordinate, and the paper's side-length coordinates are unsigned"
                     .into(),
             ));
+        }
+        if self.adaptive && self.mode != Mode::Aniso {
+            return Err(EngineError::Options(format!(
+                "--samples auto applies to --mode aniso, not to --mode {}",
+                self.mode
+            )));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(EngineError::Options(format!(
+                "--tolerance {} must be a finite number > 0 (radiance units)",
+                self.tolerance
+            )));
         }
         if !(1..=MAX_WALK).contains(&self.max_walk) {
             return Err(EngineError::Options(format!(

@@ -1,5 +1,6 @@
 //! Shared set-up of the command line and the samples: finding shipped scenes and the shading
 //! options every command takes.
+pub mod kmap;
 pub mod labels;
 pub mod measure;
 pub mod methods;
@@ -56,10 +57,18 @@ pub struct ShadingArgs {
     /// for aniso, linear for phong.
     #[arg(long)]
     pub normals: Option<String>,
-    /// aniso: footprint samples per pixel K, 1..=64 (default 16); ssaa: the factor s per
-    /// axis, 1..=8 (default 4).
+    /// aniso: footprint samples per pixel K, 1..=64 (default 16), or `auto` (each pixel takes
+    /// the K its footprint needs, up to --max-samples); ssaa: the factor s per axis, 1..=8
+    /// (default 4).
     #[arg(long)]
-    pub samples: Option<u32>,
+    pub samples: Option<String>,
+    /// --samples auto: the most samples a pixel may take, 1..=64 (K is a power of two).
+    #[arg(long, default_value_t = 64)]
+    pub max_samples: u32,
+    /// --samples auto: the estimated error allowed per pixel, in radiance units (the
+    /// shading's range over the footprint divided by K; default 0.03).
+    #[arg(long)]
+    pub tolerance: Option<f64>,
     /// Edge policy: clip, enlarged, hybrid or walk (a sample outside its triangle walks the
     /// mesh to the triangle its ray meets and is shaded there).
     #[arg(long, default_value = "hybrid")]
@@ -129,8 +138,20 @@ impl ShadingArgs {
         if let Some(n) = &self.normals {
             o.normals = n.parse::<Normals>()?;
         }
-        if let Some(k) = self.samples {
-            o.samples = k;
+        match self.samples.as_deref() {
+            Some("auto") => {
+                o.adaptive = true;
+                o.samples = self.max_samples;
+            }
+            Some(k) => {
+                o.samples = k.parse().map_err(|_| {
+                    EngineError::Options(format!("--samples '{k}' is neither a count nor 'auto'"))
+                })?;
+            }
+            None => {}
+        }
+        if let Some(t) = self.tolerance {
+            o.tolerance = t;
         }
         if let Some(m) = self.max_anisotropy {
             o.max_anisotropy = m;

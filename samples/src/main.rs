@@ -48,6 +48,10 @@ enum Command {
         /// Write statistics (device, timings, counters, validation) as JSON.
         #[arg(long)]
         stats: Option<PathBuf>,
+        /// With --samples auto: write each pixel's sample count as a heat map with a colour
+        /// bar (a render of the last frame's view with the shaders writing K).
+        #[arg(long)]
+        k_map: Option<PathBuf>,
         /// Timed frames after one warm-up frame.
         #[arg(long, default_value_t = 1)]
         frames: usize,
@@ -260,6 +264,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Render {
             image,
             stats,
+            k_map,
             frames,
             orbit,
             device,
@@ -270,8 +275,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let opts = image.shading.options()?;
             let path = resolve_scene(&image.scene)?;
-            for p in [&image.out, &image.exr, &stats].into_iter().flatten() {
+            for p in [&image.out, &image.exr, &stats, &k_map]
+                .into_iter()
+                .flatten()
+            {
                 check_writable(p)?;
+            }
+            if k_map.is_some() && !opts.adaptive {
+                anyhow::bail!("--k-map needs --samples auto (a fixed K is the same everywhere)");
             }
             if !(1..=10_000).contains(&frames) {
                 anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 10000");
@@ -311,8 +322,35 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 t.map_or(0, |t| t.frames),
                 render_stats.pipeline.map_or("n/a".into(), |p| p.fragment_shader_invocations.to_string()),
             );
+            // What --samples auto chose: a render of the last frame's view with the shaders
+            // writing K (compiled with K_MAP).
+            let adaptive = if opts.adaptive && (stats.is_some() || k_map.is_some()) {
+                let writing_k = Renderer::with_desc(
+                    renderer.gpu().clone(),
+                    anisophong::render::RendererDesc {
+                        shader_defines: vec!["K_MAP".into()],
+                        ..Default::default()
+                    },
+                );
+                let up = writing_k.upload(&prepared)?;
+                let (kframe, _) =
+                    writing_k.render_frames(&up, &technique, &FramePlan::orbit(1, orbit))?;
+                let s = anisophong_samples::kmap::stats(&kframe, opts.samples, opts.tolerance);
+                if let Some(p) = &k_map {
+                    anisophong_samples::labels::register_font()?;
+                    anisophong_samples::kmap::write(&kframe, opts.samples, &s, p)?;
+                }
+                println!(
+                    "adaptive: mean K {:.2}, most {}, histogram {:?}",
+                    s.mean_samples, s.max_samples, s.histogram
+                );
+                Some(s)
+            } else {
+                None
+            };
             if let Some(p) = &stats {
                 let json = serde_json::json!({
+                    "adaptive": adaptive,
                     "scene": path.display().to_string(),
                     "device": render_stats.device,
                     "driver": render_stats.driver,

@@ -39,6 +39,14 @@ impl WarmScene {
         &self.scene
     }
 
+    /// The scene prepared for `m` (the mesh its upload holds).
+    pub fn prepared_for(
+        &self,
+        m: &Method,
+    ) -> anisophong::Result<std::sync::Arc<anisophong::PreparedScene>> {
+        prepare(&self.scene, &m.opts, Some(self.size))
+    }
+
     /// The upload for `m`'s mesh, made on first use.
     pub fn for_method(&mut self, renderer: &Renderer, m: &Method) -> anisophong::Result<&GpuScene> {
         let depth = mesh_depth(m);
@@ -73,6 +81,8 @@ pub struct Measurement {
     pub stats: RenderStats,
     /// Pixels the image covers (alpha > 0).
     pub covered_pixels: usize,
+    /// With `--samples auto`: the K each pixel took (a render with the shaders writing K).
+    pub k_map: Option<Frame>,
 }
 
 impl Measurement {
@@ -91,6 +101,14 @@ impl Measurement {
             .map_or(0, |p| p.fragment_shader_invocations)
     }
 
+    /// K per pixel: fixed, or with `--samples auto` the k-map's mean over covered pixels.
+    pub fn mean_samples(&self, m: &Method) -> f64 {
+        match &self.k_map {
+            Some(k) => crate::kmap::stats(k, m.opts.samples, m.opts.tolerance).mean_samples,
+            None => m.opts.samples as f64,
+        }
+    }
+
     /// Shading evaluations per covered pixel: per fragment invocation (for aniso an upper
     /// bound, K per fragment: rejected samples are not shaded), or per vertex for Gouraud.
     pub fn evaluations_per_pixel(&self, m: &Method, covered: usize) -> f64 {
@@ -98,7 +116,7 @@ impl Measurement {
         let invocations = self.fragment_invocations() as f64;
         match m.opts.mode {
             Mode::Gouraud => 3.0 * self.stats.triangles as f64 / covered,
-            Mode::Aniso => invocations * m.opts.samples as f64 / covered,
+            Mode::Aniso => invocations * self.mean_samples(m) / covered,
             _ => invocations / covered,
         }
     }
@@ -115,10 +133,28 @@ pub fn measure(
     let uploaded = warm.for_method(renderer, m)?;
     let (frame, stats) = renderer.render_frames(uploaded, &technique, &FramePlan::still(frames))?;
     let covered_pixels = frame.radiance.iter().filter(|p| p[3] > 0.0).count();
+    let k_map = if m.opts.adaptive {
+        let writing_k = Renderer::with_desc(
+            renderer.gpu().clone(),
+            anisophong::render::RendererDesc {
+                shader_defines: vec!["K_MAP".into()],
+                ..Default::default()
+            },
+        );
+        let up = writing_k.upload(&warm.prepared_for(m)?)?;
+        Some(
+            writing_k
+                .render_frames(&up, &technique, &FramePlan::still(1))?
+                .0,
+        )
+    } else {
+        None
+    };
     Ok(Measurement {
         frame,
         stats,
         covered_pixels,
+        k_map,
     })
 }
 

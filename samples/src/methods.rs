@@ -215,6 +215,18 @@ pub fn all() -> Vec<Method> {
             o,
         ));
     }
+    // --samples auto at three tolerances (each pixel takes the K it needs, up to 64).
+    for tolerance in [0.01, 0.03, 0.1] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        (o.adaptive, o.samples, o.tolerance) = (true, 64, tolerance);
+        v.push(method(
+            Family::Aniso,
+            "hybrid auto",
+            format!("aniso hybrid auto T={tolerance}"),
+            64,
+            o,
+        ));
+    }
     // --msaa 4: coverage at 4 samples, shading once per pixel per triangle.
     let msaa = |o: &mut ShadingOptions| o.msaa = 4;
     let mut phong = ShadingOptions::new(Mode::Phong);

@@ -58,7 +58,7 @@ fn quick_benchmark_has_a_row_per_method() {
             "no row for {expected}: {methods:?}"
         );
     }
-    assert_eq!(rows.len(), 57);
+    assert_eq!(rows.len(), 60);
     for r in &rows {
         assert_eq!(r.len(), header.len(), "{r:?}");
         let rmse: f64 = r[column("rmse")].parse().unwrap();

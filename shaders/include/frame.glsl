@@ -40,7 +40,7 @@ layout(push_constant) uniform Push {
     float specaa_kappa;  // geometric specular AA: clamp
     float max_anisotropy; // footprint: longest allowed major/minor axis ratio
     uint first_triangle; // the draw's first triangle in the scene's per-triangle records
-    uint pad;
+    float tolerance;     // --samples auto: the estimated error allowed, radiance units
 } push;
 
 // View-space direction of the ray through screen point `s` (pixels, y down; the eye is at the

@@ -7,7 +7,7 @@ use glam::{DMat3, DVec2, DVec3};
 
 use crate::error::Result;
 use crate::method::footprint::Screen;
-use crate::method::pixel::{shade_pixel, OnMesh, PreparedTriangle, ShadeContext};
+use crate::method::pixel::{pixel_samples, shade_pixel, OnMesh, PreparedTriangle, ShadeContext};
 use crate::method::shading::{shade, specaa_material, ViewLight};
 use crate::method::walk::{self, Triangles, WalkMesh, WalkStats};
 use crate::options::{Mode, Normals, ShadingOptions};
@@ -252,6 +252,8 @@ pub struct ReferenceImage {
     pub edge_distance_px: Vec<f32>,
     /// What the walks did (`--edge walk`; zero otherwise).
     pub walk: WalkStats,
+    /// Each pixel's sample count (`--samples auto`: the K it chose; 0 where uncovered).
+    pub samples: Vec<u32>,
 }
 
 impl Triangles for Vec<SceneTriangle> {
@@ -317,15 +319,17 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
         radiance: vec![[0.0; 4]; (w * h) as usize],
         edge_distance_px: vec![0.0; (w * h) as usize],
         walk: WalkStats::default(),
+        samples: vec![0; (w * h) as usize],
     };
     let chunk = rows_per * w as usize;
     let walks = std::thread::scope(|s| {
         let mut handles = Vec::new();
-        for ((t, rad), edge) in out
+        for (((t, rad), edge), ks) in out
             .radiance
             .chunks_mut(chunk)
             .enumerate()
             .zip(out.edge_distance_px.chunks_mut(chunk))
+            .zip(out.samples.chunks_mut(chunk))
         {
             let (tris, bvh, lights, adjacency) = (&tris, &bvh, &lights, &adjacency);
             handles.push(s.spawn(move || {
@@ -358,6 +362,11 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
                     let color = shade_reference_pixel(tri, c, (x, y), opts, &ctx, &mut on);
                     *px = [color.x as f32, color.y as f32, color.z as f32, 1.0];
                     edge[k] = edge_distance_px(&tri.prepared.p, c, &screen, x, y) as f32;
+                    ks[k] = if opts.mode == Mode::Aniso {
+                        pixel_samples(&tri.prepared, c, (x, y), opts, &ctx)
+                    } else {
+                        1
+                    };
                 }
                 on.stats
             }));

@@ -265,6 +265,7 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
         radiance: rows.into_iter().flatten().collect(),
         edge_distance_px: Vec::new(),
         walk: Default::default(),
+        samples: Vec::new(),
     })
 }
 

@@ -6,7 +6,9 @@
 //! - [`pattern`]: sample placement in the disk
 //! - [`pixel`]: the per-pixel algorithm that puts them together
 //! - [`shading`]: formula (1), Blinn-Phong, and the specaa lobe (shaders/include/shading.glsl)
+//! - [`adaptive`]: the sample count of `--samples auto` (shaders/include/adaptive.glsl)
 //! - [`walk`]: walking the mesh to the triangle a sample lands on (shaders/include/walk.glsl)
+pub mod adaptive;
 pub mod barycentric;
 pub mod enlarged_triangle;
 pub mod footprint;

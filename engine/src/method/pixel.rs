@@ -3,6 +3,7 @@
 //! shaders/anisotropic.frag, decision for decision.
 use glam::{DVec2, DVec3};
 
+use super::adaptive;
 use super::barycentric;
 use super::enlarged_triangle::{enlarged_normals, enlarged_triangle, to_enlarged};
 use super::footprint::{
@@ -99,6 +100,54 @@ pub struct ShadeContext<'a> {
     pub screen: Screen,
 }
 
+/// `--samples auto`: K from how far the normal turns over the footprint (the policy's field at
+/// the ends of the ellipse's axes, first order) and how much (1) can vary for that; as the
+/// shader.
+fn adaptive_k(
+    tri: &PreparedTriangle,
+    (c0, p0): (DVec3, DVec3),
+    (dc, clamp): ([DVec3; 2], (f64, DVec2)),
+    o: &ShadingOptions,
+    ctx: &ShadeContext<'_>,
+) -> u32 {
+    let nc = unit_normal(tri.centre_normal(c0, o), tri.face);
+    let mut delta: f64 = 0.0;
+    for axis in [DVec2::X, -DVec2::X, DVec2::Y, -DVec2::Y] {
+        let off = clamp_offset(axis * o.radius, clamp);
+        let c = c0 + dc[0] * off.x + dc[1] * off.y;
+        let n = unit_normal(tri.centre_normal(c, o), tri.face);
+        delta = delta.max(n.dot(nc).clamp(-1.0, 1.0).acos());
+    }
+    let range = adaptive::shading_range(p0, nc, delta, ctx.material, ctx.lights);
+    adaptive::adaptive_samples(range, o.tolerance, o.effective_samples())
+}
+
+/// The sample count pixel (x, y) takes: K, or with `--samples auto` the K it chooses.
+pub fn pixel_samples(
+    tri: &PreparedTriangle,
+    c0: DVec3,
+    pixel: (u32, u32),
+    o: &ShadingOptions,
+    ctx: &ShadeContext<'_>,
+) -> u32 {
+    let k = o.effective_samples();
+    if !(o.adaptive && k > 1) {
+        return k;
+    }
+    let s0 = DVec2::new(pixel.0 as f64 + 0.5, pixel.1 as f64 + 0.5);
+    let [a, b, c] = tri.p;
+    let p0 = a * c0.x + b * c0.y + c * c0.z;
+    let dp = plane_jacobian(&ctx.screen, s0, p0, tri.face);
+    let clamp = anisotropy_clamp(dp, o.max_anisotropy);
+    adaptive_k(
+        tri,
+        (c0, p0),
+        (barycentric_jacobian(dp, a, b, c), clamp),
+        o,
+        ctx,
+    )
+}
+
 /// The triangle a pixel's centre hit, and the mesh it belongs to, for `--edge walk`; the
 /// walks' counts accumulate in `stats`.
 pub struct OnMesh<'a> {
@@ -151,6 +200,11 @@ pub fn shade_pixel(
         (dp, barycentric_jacobian(dp, a, b, c), clamp)
     } else {
         ([DVec3::ZERO; 2], [DVec3::ZERO; 2], (1.0, DVec2::X))
+    };
+    let k = if o.adaptive && k > 1 {
+        adaptive_k(tri, (c0, p0), (dc, clamp), o, ctx)
+    } else {
+        k
     };
     let rotation = if o.pattern == Pattern::Rotated {
         pixel_rotation(pixel.0, pixel.1)

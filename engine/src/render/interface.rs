@@ -148,7 +148,8 @@ pub struct PushConstants {
     pub max_anisotropy: f32,
     /// The draw's first triangle in the scene's per-triangle records.
     pub first_triangle: u32,
-    pub _pad: u32,
+    /// `--samples auto`: the estimated error allowed (radiance units).
+    pub tolerance: f32,
 }
 
 impl PushConstants {
@@ -261,6 +262,8 @@ pub struct FootprintConstants {
     pub msaa: u32,
     /// 1: footprint samples limited to the fragment's coverage (with `--msaa`).
     pub coverage: u32,
+    /// 1: `--samples auto`, K chosen per pixel up to `samples`.
+    pub adaptive: u32,
 }
 
 impl SpecConstants for FootprintConstants {
@@ -277,6 +280,7 @@ impl SpecConstants for FootprintConstants {
         (8, "WALK_FALLBACK"),
         (9, "MSAA"),
         (10, "COVERAGE"),
+        (11, "ADAPTIVE"),
     ];
 }
 

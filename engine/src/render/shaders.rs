@@ -24,6 +24,10 @@ const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/triangle_setup.comp"),
     ),
     (
+        "include/adaptive.glsl",
+        include_str!("../../../shaders/include/adaptive.glsl"),
+    ),
+    (
         "include/counters.glsl",
         include_str!("../../../shaders/include/counters.glsl"),
     ),

@@ -63,6 +63,7 @@ impl Technique {
                     },
                     msaa: o.msaa,
                     coverage: (o.footprint_coverage && o.msaa > 1) as u32,
+                    adaptive: (o.adaptive && o.mode == Mode::Aniso) as u32,
                 },
                 o.stage,
             )
@@ -87,7 +88,7 @@ impl Technique {
                 specaa_kappa: o.specaa_kappa as f32,
                 max_anisotropy: o.max_anisotropy as f32,
                 first_triangle: 0,
-                _pad: 0,
+                tolerance: o.tolerance as f32,
             },
             scale: o.scale(),
             samples: if o.mode == Mode::SampleShading {

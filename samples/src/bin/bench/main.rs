@@ -290,6 +290,15 @@ fn main() -> anyhow::Result<()> {
         let mut warm = WarmScene::new(scene.clone(), spec.size);
         for m in &all {
             let measured = measure(&renderer, &mut warm, m, frames)?;
+            if let Some(k) = &measured.k_map {
+                let s = anisophong_samples::kmap::stats(k, m.opts.samples, m.opts.tolerance);
+                anisophong_samples::kmap::write(
+                    k,
+                    m.opts.samples,
+                    &s,
+                    &out_dir.join(format!("kmap-{}-{}.png", spec.name, m.opts.tolerance)),
+                )?;
+            }
             let (truth, disk_truth, truth_mesh) = truths.of(m);
             let frame = measured.frame.clone();
             let metrics = compare(&frame, truth);

@@ -1,0 +1,112 @@
+//! The adaptive sample count (`--samples auto`), in f64; the twin of
+//! shaders/include/adaptive.glsl. From the pixel centre's data: how far the normal turns over
+//! the footprint, how much shading (1) can vary for that, and the smallest power of two K
+//! whose estimated error (that range over K) is within the tolerance.
+use std::f64::consts::PI;
+
+use glam::DVec3;
+
+use super::shading::ViewLight;
+use crate::scene::Material;
+
+/// The range of max(cos t, 0)^p for t in [theta - delta, theta + delta] clipped to [0, pi]
+/// (0 where cos <= 0, so p = 0 is a constant 1 in front of the surface).
+pub fn lobe_range(theta: f64, delta: f64, p: f64) -> f64 {
+    let lo = (theta - delta).max(0.0).cos();
+    let hi = (theta + delta).min(PI).cos();
+    let f = |c: f64| if c > 0.0 { c.powf(p) } else { 0.0 };
+    f(lo) - f(hi)
+}
+
+/// How far formula (1) can vary (the largest channel) at view-space point `p` for unit
+/// normals within `delta` radians of `n`: the diffuse and specular lobes' ranges per light.
+pub fn shading_range(p: DVec3, n: DVec3, delta: f64, m: &Material, lights: &[ViewLight]) -> f64 {
+    let v = (-p).normalize_or_zero();
+    let mut range = 0.0;
+    for l in lights {
+        let (dir, intensity) = match *l {
+            ViewLight::Directional { dir, intensity } => (dir, intensity),
+            ViewLight::Point { pos, intensity } => ((pos - p).normalize_or_zero(), intensity),
+        };
+        let theta_l = n.dot(dir).clamp(-1.0, 1.0).acos();
+        range += (m.kd * intensity).max_element() * lobe_range(theta_l, delta, 1.0);
+        let lv = dir + v;
+        if theta_l - delta < 0.5 * PI && lv.length_squared() > 1e-12 {
+            let theta_h = n.dot(lv.normalize()).clamp(-1.0, 1.0).acos();
+            range += (m.ks * intensity).max_element() * lobe_range(theta_h, delta, m.shininess);
+        }
+    }
+    range
+}
+
+/// The smallest power of two K in 1..=max_k with range / K within `tolerance`.
+pub fn adaptive_samples(range: f64, tolerance: f64, max_k: u32) -> u32 {
+    if range.is_nan() {
+        return max_k;
+    }
+    let mut k = 1;
+    while k < max_k && k as f64 * tolerance < range {
+        k *= 2;
+    }
+    k.min(max_k)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn material(ks: f64, n: f64) -> Material {
+        Material {
+            ka: DVec3::splat(0.1),
+            kd: DVec3::splat(0.5),
+            ks: DVec3::splat(ks),
+            shininess: n,
+        }
+    }
+
+    #[test]
+    fn a_normal_that_does_not_turn_needs_one_sample() {
+        let lights = [ViewLight::Directional {
+            dir: DVec3::new(0.3, 0.9, 0.3).normalize(),
+            intensity: DVec3::ONE,
+        }];
+        let r = shading_range(
+            DVec3::new(0.0, 0.0, -3.0),
+            DVec3::Y,
+            0.0,
+            &material(0.8, 200.0),
+            &lights,
+        );
+        assert_eq!(r, 0.0);
+        assert_eq!(adaptive_samples(r, 1e-3, 64), 1);
+    }
+
+    #[test]
+    fn a_highlight_in_the_cone_needs_more_samples_than_none() {
+        // The half vector 2 degrees off the centre normal; the cone 3 degrees wide.
+        let p = DVec3::new(0.0, 0.0, -3.0);
+        let n = DVec3::Z;
+        let h_off = 2f64.to_radians();
+        let l = DVec3::new(2.0 * h_off.sin(), 0.0, 1.0).normalize();
+        let lights = [ViewLight::Directional {
+            dir: l,
+            intensity: DVec3::ONE,
+        }];
+        let near = shading_range(p, n, 3f64.to_radians(), &material(0.8, 800.0), &lights);
+        let none = shading_range(p, n, 3f64.to_radians(), &material(0.0, 800.0), &lights);
+        assert!(near > 0.5, "{near}");
+        assert!(none < 0.01, "{none}");
+        assert!(adaptive_samples(near, 0.02, 64) > adaptive_samples(none, 0.02, 64));
+        assert_eq!(adaptive_samples(near, 0.02, 16), 16);
+    }
+
+    #[test]
+    fn the_lobe_range_is_that_of_the_clipped_cosine_power() {
+        assert!((lobe_range(0.3, 0.1, 1.0) - (0.2f64.cos() - 0.4f64.cos())).abs() < 1e-15);
+        // Straddling the horizon: the part behind counts as 0.
+        assert!((lobe_range(1.5, 0.2, 1.0) - 1.3f64.cos()).abs() < 1e-15);
+        // p = 0: constant in front, no 0^0.
+        assert_eq!(lobe_range(0.5, 0.1, 0.0), 0.0);
+        assert!(adaptive_samples(f64::NAN, 0.1, 32) == 32);
+    }
+}

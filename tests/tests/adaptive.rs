@@ -1,0 +1,176 @@
+//! `--samples auto`: each pixel takes the K its footprint needs. A flat plane of one normal
+//! under diffuse light takes K = 1 everywhere; on a grazing rippled plane auto's error is at
+//! most 1.05x K = 16's with at most 16/3 samples per pixel on average; the GPU's choice of K
+//! (the shaders compiled with K_MAP write it) is the f64 twin's, and so is the image, for
+//! every edge policy, footprint and stage; it runs with --msaa. Validation on throughout.
+use anisophong::eval::metrics::compare;
+use anisophong::eval::reference;
+use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
+use anisophong::render::RendererDesc;
+use anisophong::{
+    prepare, Edge, Footprint, FrameCount, Mode, Renderer, Scene, ShadingOptions, Stage,
+};
+use anisophong_tests::{scene, scenes_dir, Harness};
+
+fn auto() -> ShadingOptions {
+    let mut o = ShadingOptions::new(Mode::Aniso);
+    o.adaptive = true;
+    o.samples = 64;
+    o
+}
+
+/// The K each pixel took on the GPU (0 where nothing is drawn).
+fn k_map(h: &Harness, s: &Scene, o: &ShadingOptions, size: (u32, u32)) -> Vec<u32> {
+    let writing_k = Renderer::with_desc(
+        h.renderer().gpu().clone(),
+        RendererDesc {
+            shader_defines: vec!["K_MAP".into()],
+            ..Default::default()
+        },
+    );
+    let p = prepare(s, o, Some(size)).unwrap();
+    let (f, _) = writing_k.render(&p, o, FrameCount(1)).unwrap();
+    f.radiance
+        .iter()
+        .map(|p| if p[3] > 0.0 { p[0].round() as u32 } else { 0 })
+        .collect()
+}
+
+fn plane(amplitude: f64, ks: f64) -> Scene {
+    scene(&format!(
+        r#"
+[camera]
+eye = [0.0, 0.6, 2.4]
+target = [0.0, 0.0, -0.5]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 45.0
+[ambient]
+intensity = [0.1, 0.1, 0.1]
+[[lights]]
+type = "directional"
+direction = [0.2, 1.0, 0.3]
+intensity = [0.8, 0.8, 0.8]
+[[objects]]
+mesh = "builtin:wavy-plane"
+params = {{ segments = 24, size = 2.0, amplitude = {amplitude}, waves = 4.0 }}
+[objects.material]
+ka = [0.5, 0.5, 0.5]
+kd = [0.5, 0.6, 0.7]
+ks = [{ks}, {ks}, {ks}]
+shininess = 300.0
+"#
+    ))
+}
+
+#[test]
+fn a_flat_diffuse_plane_takes_one_sample_everywhere() {
+    let h = Harness::new();
+    let flat = k_map(&h, &plane(0.0, 0.0), &auto(), (64, 48));
+    let covered: Vec<u32> = flat.iter().copied().filter(|&k| k > 0).collect();
+    assert!(covered.len() > 1000, "{}", covered.len());
+    assert!(
+        covered.iter().all(|&k| k == 1),
+        "{:?}",
+        covered.iter().max()
+    );
+    // Not vacuous: the same plane rippled, with a highlight, takes more somewhere.
+    let rippled = k_map(&h, &plane(0.04, 0.8), &auto(), (64, 48));
+    assert!(rippled.iter().any(|&k| k > 4), "{:?}", rippled.iter().max());
+}
+
+#[test]
+fn on_the_grazing_wavy_plane_auto_matches_k16_with_a_third_of_the_samples() {
+    // The shipped wavy-grazing scene (115,200 triangles, shininess 800) at the bench's size,
+    // against a box-filtered truth (64 rays per pixel) with the surface's exact normals.
+    let h = Harness::new();
+    let s = Scene::load(&scenes_dir().join("wavy-grazing.toml")).unwrap();
+    let size = (320, 160);
+    let mut fixed = ShadingOptions::new(Mode::Aniso);
+    fixed.samples = 16;
+    let prepared = prepare(&s, &fixed, Some(size)).unwrap();
+    let opts = TruthOptions {
+        spp: 64,
+        filter: Filter::Box,
+        normals: TruthNormals::Analytic,
+        ..Default::default()
+    };
+    let truth = truth::render(&prepared, &opts, false).unwrap();
+    let (f16, _, _) = h.render(&s, &fixed, size);
+    let (fa, _, _) = h.render(&s, &auto(), size);
+    let (e16, ea) = (
+        compare(&f16, &truth_frame(&truth)).rmse,
+        compare(&fa, &truth_frame(&truth)).rmse,
+    );
+    let ks: Vec<u32> = k_map(&h, &s, &auto(), size)
+        .into_iter()
+        .filter(|&k| k > 0)
+        .collect();
+    let mean = ks.iter().sum::<u32>() as f64 / ks.len() as f64;
+    println!(
+        "K=16 RMSE {e16:.5}; auto RMSE {ea:.5} with mean K {mean:.2} over {} pixels",
+        ks.len()
+    );
+    assert!(ks.len() > 5000);
+    assert!(ea <= 1.05 * e16, "auto {ea} against K=16 {e16}");
+    assert!(mean <= 16.0 / 3.0, "mean K {mean}");
+}
+
+fn truth_frame(img: &reference::ReferenceImage) -> anisophong::Frame {
+    anisophong::Frame {
+        width: img.width,
+        height: img.height,
+        radiance: img.radiance.clone(),
+    }
+}
+
+#[test]
+fn the_gpu_chooses_the_twins_k_and_shades_the_twins_image() {
+    let h = Harness::new();
+    let s = plane(0.04, 0.8);
+    let size = (80, 60);
+    let mut cases = Vec::new();
+    for edge in Edge::ALL {
+        for footprint in Footprint::ALL {
+            let mut o = auto();
+            (o.edge, o.footprint) = (*edge, *footprint);
+            cases.push(o);
+        }
+    }
+    let mut storage = auto();
+    storage.stage = Stage::Storage;
+    cases.push(storage);
+    for o in &cases {
+        let (f, _, prepared) = h.render(&s, o, size);
+        let r = reference::render(&prepared, o).unwrap();
+        let gpu_k = k_map(&h, &s, o, size);
+        let (mut same, mut covered, mut worst) = (0, 0, 0.0f32);
+        for (i, &k) in gpu_k.iter().enumerate() {
+            if k == 0 || r.radiance[i][3] == 0.0 || r.edge_distance_px[i] <= 0.02 {
+                continue;
+            }
+            covered += 1;
+            if k != r.samples[i] {
+                continue;
+            }
+            same += 1;
+            for c in 0..3 {
+                worst = worst.max((f.radiance[i][c] - r.radiance[i][c]).abs());
+            }
+        }
+        let label = format!("{} {} {}", o.edge, o.footprint, o.stage);
+        println!(
+            "{label}: K as the twin's in {same} of {covered} pixels, max |GPU - CPU| {worst:.1e}"
+        );
+        assert!(covered > 1000, "{label}: {covered}");
+        assert!(
+            same as f64 >= 0.99 * covered as f64,
+            "{label}: {same} of {covered}"
+        );
+        assert!(worst < 2e-3, "{label}: {worst}");
+    }
+    // With --msaa 4 (validation checks the run; fully covered pixels as without MSAA).
+    let mut m = auto();
+    m.msaa = 4;
+    let (fm, _, _) = h.render(&s, &m, size);
+    assert!(fm.radiance.iter().filter(|p| p[3] > 0.0).count() > 1000);
+}
