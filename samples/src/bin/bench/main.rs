@@ -42,7 +42,8 @@ struct Args {
     /// comparison; writes under out/bench-only and leaves BENCHMARKS.md alone.
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
-    /// Only these scenes (comma-separated names of the full run's scenes).
+    /// Only these scenes (comma-separated names of the full run's scenes, or suzanne and spot,
+    /// which the full run leaves out).
     #[arg(long, value_delimiter = ',')]
     scenes: Vec<String>,
 }
@@ -222,9 +223,30 @@ fn main() -> anyhow::Result<()> {
         .into_iter()
         .filter(|m| args.only.is_empty() || args.only.iter().any(|o| m.label.contains(o.as_str())))
         .collect();
+    // Real meshes outside the full run, measured when named (--scenes suzanne,spot).
+    let extras = [
+        SceneSpec {
+            name: "suzanne",
+            size: (256, 256),
+            temporal: false,
+        },
+        SceneSpec {
+            name: "spot",
+            size: (256, 256),
+            temporal: false,
+        },
+    ];
     let scenes: Vec<SceneSpec> = scenes
         .into_iter()
-        .filter(|s| args.scenes.is_empty() || args.scenes.iter().any(|n| n == s.name))
+        .chain(extras)
+        .filter(|s| {
+            let extra = matches!(s.name, "suzanne" | "spot");
+            if args.scenes.is_empty() {
+                !extra
+            } else {
+                args.scenes.iter().any(|n| n == s.name)
+            }
+        })
         .collect();
     if all.is_empty() || scenes.is_empty() {
         anyhow::bail!(
