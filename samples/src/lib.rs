@@ -47,6 +47,21 @@ pub fn resolve_scene(scene: &str) -> Result<PathBuf, EngineError> {
     )))
 }
 
+/// Fail where the validation layer said anything (a warning or an error): the bench's and
+/// the viewer's end-of-run check.
+pub fn fail_on_validation_messages(
+    counts: &anisophong::vk::instance::ValidationCounts,
+) -> anyhow::Result<()> {
+    if counts.warnings() + counts.errors() > 0 {
+        anyhow::bail!(
+            "the validation layer reported {} warning(s) and {} error(s) (see the log)",
+            counts.warnings(),
+            counts.errors()
+        );
+    }
+    Ok(())
+}
+
 /// Shading options shared by `render` and `reference`.
 #[derive(Args, Clone, Debug)]
 pub struct ShadingArgs {

@@ -39,14 +39,6 @@ impl WarmScene {
         &self.scene
     }
 
-    /// The scene prepared for `m` (the mesh its upload holds).
-    pub fn prepared_for(
-        &self,
-        m: &Method,
-    ) -> anisophong::Result<std::sync::Arc<anisophong::PreparedScene>> {
-        prepare(&self.scene, &m.opts, Some(self.size))
-    }
-
     /// The upload for `m`'s mesh, made on first use.
     pub fn for_method(&mut self, renderer: &Renderer, m: &Method) -> anisophong::Result<&GpuScene> {
         let depth = mesh_depth(m);
@@ -141,7 +133,7 @@ pub fn measure(
                 ..Default::default()
             },
         );
-        let up = writing_k.upload(&warm.prepared_for(m)?)?;
+        let up = writing_k.upload(uploaded.scene())?;
         Some(
             writing_k
                 .render_frames(&up, &technique, &FramePlan::still(1))?

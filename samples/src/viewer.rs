@@ -965,14 +965,7 @@ impl Viewer {
         if let Some(path) = &config.stats {
             anisophong::output::write_json(&self.stats, path)?;
         }
-        if counts.warnings() + counts.errors() > 0 {
-            anyhow::bail!(
-                "the validation layer reported {} warning(s) and {} error(s) (see the log)",
-                counts.warnings(),
-                counts.errors()
-            );
-        }
-        Ok(())
+        crate::fail_on_validation_messages(&counts)
     }
 }
 

@@ -7,7 +7,7 @@ use glam::{DMat3, DVec2, DVec3};
 
 use crate::error::Result;
 use crate::method::footprint::Screen;
-use crate::method::pixel::{pixel_samples, shade_pixel, OnMesh, PreparedTriangle, ShadeContext};
+use crate::method::pixel::{shade_pixel, OnMesh, PreparedTriangle, ShadeContext};
 use crate::method::shading::{shade, specaa_material, ViewLight};
 use crate::method::walk::{self, Triangles, WalkMesh, WalkStats};
 use crate::options::{Mode, Normals, ShadingOptions};
@@ -359,14 +359,11 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
                         screen,
                     };
                     on.index = ti;
-                    let color = shade_reference_pixel(tri, c, (x, y), opts, &ctx, &mut on);
+                    let (color, samples) =
+                        shade_reference_pixel(tri, c, (x, y), opts, &ctx, &mut on);
                     *px = [color.x as f32, color.y as f32, color.z as f32, 1.0];
                     edge[k] = edge_distance_px(&tri.prepared.p, c, &screen, x, y) as f32;
-                    ks[k] = if opts.mode == Mode::Aniso {
-                        pixel_samples(&tri.prepared, c, (x, y), opts, &ctx)
-                    } else {
-                        1
-                    };
+                    ks[k] = samples;
                 }
                 on.stats
             }));
@@ -389,9 +386,9 @@ fn shade_reference_pixel(
     opts: &ShadingOptions,
     ctx: &ShadeContext<'_>,
     on: &mut OnMesh<'_>,
-) -> DVec3 {
+) -> (DVec3, u32) {
     let p = tri.prepared.p;
-    match opts.mode {
+    let colour = match opts.mode {
         Mode::Gouraud => {
             let col: [DVec3; 3] = std::array::from_fn(|i| {
                 shade(p[i], tri.normals[i], ctx.material, ctx.ambient, ctx.lights)
@@ -432,8 +429,10 @@ fn shade_reference_pixel(
                 ctx.lights,
             )
         }
-        _ => shade_pixel(&tri.prepared, c, pixel, opts, ctx, Some(on)),
-    }
+        _ => return shade_pixel(&tri.prepared, c, pixel, opts, ctx, Some(on)),
+    };
+    // One sample at the pixel centre.
+    (colour, 1)
 }
 
 /// The unit normal specaa shades with at coordinates `c`: the linear field, or the footprint

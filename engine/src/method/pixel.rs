@@ -122,32 +122,6 @@ fn adaptive_k(
     adaptive::adaptive_samples(range, o.tolerance, o.effective_samples())
 }
 
-/// The sample count pixel (x, y) takes: K, or with `--samples auto` the K it chooses.
-pub fn pixel_samples(
-    tri: &PreparedTriangle,
-    c0: DVec3,
-    pixel: (u32, u32),
-    o: &ShadingOptions,
-    ctx: &ShadeContext<'_>,
-) -> u32 {
-    let k = o.effective_samples();
-    if !(o.adaptive && k > 1) {
-        return k;
-    }
-    let s0 = DVec2::new(pixel.0 as f64 + 0.5, pixel.1 as f64 + 0.5);
-    let [a, b, c] = tri.p;
-    let p0 = a * c0.x + b * c0.y + c * c0.z;
-    let dp = plane_jacobian(&ctx.screen, s0, p0, tri.face);
-    let clamp = anisotropy_clamp(dp, o.max_anisotropy);
-    adaptive_k(
-        tri,
-        (c0, p0),
-        (barycentric_jacobian(dp, a, b, c), clamp),
-        o,
-        ctx,
-    )
-}
-
 /// The triangle a pixel's centre hit, and the mesh it belongs to, for `--edge walk`; the
 /// walks' counts accumulate in `stats`.
 pub struct OnMesh<'a> {
@@ -181,7 +155,8 @@ fn walk_normal(
 }
 
 /// The colour of pixel (x, y) whose centre s0 = (x + 0.5, y + 0.5) hits `tri` at signed
-/// coordinates `c0`; `on` is where `tri` lies in its mesh (needed by `--edge walk` only).
+/// coordinates `c0`, and the sample count it took (K, or with `--samples auto` the K it
+/// chose); `on` is where `tri` lies in its mesh (needed by `--edge walk` only).
 pub fn shade_pixel(
     tri: &PreparedTriangle,
     c0: DVec3,
@@ -189,7 +164,7 @@ pub fn shade_pixel(
     o: &ShadingOptions,
     ctx: &ShadeContext<'_>,
     mut on: Option<&mut OnMesh<'_>>,
-) -> DVec3 {
+) -> (DVec3, u32) {
     let k = o.effective_samples();
     let s0 = DVec2::new(pixel.0 as f64 + 0.5, pixel.1 as f64 + 0.5);
     let [a, b, c] = tri.p;
@@ -258,13 +233,14 @@ pub fn shade_pixel(
     }
     if count == 0 {
         let n = tri.centre_normal(c0, o);
-        return shade(
+        let centre = shade(
             p0,
             unit_normal(n, tri.face),
             ctx.material,
             ctx.ambient,
             ctx.lights,
         );
+        return (centre, k);
     }
-    sum / count as f64
+    (sum / count as f64, k)
 }

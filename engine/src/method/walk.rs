@@ -160,20 +160,6 @@ impl WalkStats {
     }
 }
 
-/// The exit-edge choice: no edge yet, or edge `i` more negative than the one chosen.
-trait ExitChoice {
-    fn is_none_or_worse(&self, c: &DVec3, i: usize) -> bool;
-}
-
-impl ExitChoice for Option<usize> {
-    fn is_none_or_worse(&self, c: &DVec3, i: usize) -> bool {
-        match *self {
-            None => true,
-            Some(e) => c[i] < c[e],
-        }
-    }
-}
-
 /// The mesh a walk runs on.
 pub struct WalkMesh<'a> {
     pub triangles: &'a dyn Triangles,
@@ -217,7 +203,7 @@ pub fn walk(
         for (i, &n) in adj.iter().enumerate() {
             if from != NONE && n == from {
                 entry = Some(i);
-            } else if outside(w.c[i]) && exit.is_none_or_worse(&w.c, i) {
+            } else if outside(w.c[i]) && exit.map_or(true, |e| w.c[i] < w.c[e]) {
                 exit = Some(i);
             }
         }

@@ -492,12 +492,5 @@ fn main() -> anyhow::Result<()> {
     );
     let counts = renderer.gpu().validation_counts();
     drop(renderer);
-    if counts.warnings() + counts.errors() > 0 {
-        anyhow::bail!(
-            "the validation layer reported {} warning(s) and {} error(s) (see the log)",
-            counts.warnings(),
-            counts.errors()
-        );
-    }
-    Ok(())
+    anisophong_samples::fail_on_validation_messages(&counts)
 }
