@@ -113,12 +113,11 @@ bool walk_normal(uint index, inout vec3 X, vec3 c, vec3 d, float facing, vec3 ey
     int end = walk_mesh(t, cw, Xw, d, facing, eye, push.bary_eps, MAX_WALK);
     Nx = face;
     if (end == WALK_INSIDE || WALK_FALLBACK == 1) {
-        vec3 n0 = triangles[t].n[0].xyz, n1 = triangles[t].n[1].xyz, n2 = triangles[t].n[2].xyz;
+        vec3 n0 = tri_n(t, 0), n1 = tri_n(t, 1), n2 = tri_n(t, 2);
         vec3 field = NORMALS == 1
-            ? quadratic_normal(cw, n0, n1, n2, triangles[t].m[0].xyz, triangles[t].m[1].xyz,
-                               triangles[t].m[2].xyz)
+            ? quadratic_normal(cw, n0, n1, n2, tri_m(t, 0), tri_m(t, 1), tri_m(t, 2))
             : linear_normal(cw, n0, n1, n2);
-        Nx = unit_normal(field, triangles[t].face.xyz);
+        Nx = unit_normal(field, tri_face(t));
         X = Xw;
         return true;
     }
@@ -177,7 +176,7 @@ const bool ENLARGED_FIELD =
 
 void main() {
     count_fragment();
-    Object o = objects[push.object];
+    Object o = draw_object;
 #ifdef STORAGE_STAGE
     uint index = push.first_triangle + uint(gl_PrimitiveID);
     vec3 interpolated = v_position;
@@ -190,45 +189,31 @@ void main() {
     mat3 to_view = mat3(o.model_view);
     mat3 normal_to_view = mat3(o.normal_matrix);
     for (int i = 0; i < 3; ++i) {
-        P[i] = triangles[index].p[i].xyz - eye;
-        N[i] = triangles[index].n[i].xyz;
+        P[i] = tri_p(index, i) - eye;
+        N[i] = tri_n(index, i);
         if (NORMALS == 1) {
-            M[i] = triangles[index].m[i].xyz;
+            M[i] = tri_m(index, i);
         }
         if (ENLARGED_FIELD) {
 #ifdef STORAGE_STAGE
-            Pe[i] = triangles[index].pe[i].xyz - eye;
-            Ne[i] = triangles[index].ne[i].xyz;
+            Pe[i] = tri_pe(index, i) - eye;
+            Ne[i] = tri_ne(index, i);
 #else
             Pe[i] = g_Pe[i] - eye;
             Ne[i] = g_Ne[i];
 #endif
             if (NORMALS == 1) {
-                Me[i] = triangles[index].me[i].xyz;
+                Me[i] = tri_me(index, i);
             }
         }
     }
-    face = triangles[index].face.xyz;
+    face = tri_face(index);
     vec3 A = P[0], B = P[1], C = P[2];
     vec3 n = cross(B - A, C - A);
     vec2 s0 = gl_FragCoord.xy;
     vec3 d0 = to_object * screen_ray(s0);
-    // The fallback coordinates of the centre where its ray cannot be used (CENTRE_RAY): those
-    // of the rasteriser's interpolated position, computed only then.
-    vec3 fallback = vec3(1.0 / 3.0);
-    vec3 unused;
-    if (!backproject_ray(d0, A, face, unused) || !(dot(n, n) > 1e-36)) {
-        fallback = signed_barycentric(to_object * interpolated, A, B, C, n);
-#ifndef NO_GUARD_CENTRE_RAY
-        // Guard (CENTRE_RAY, continued): a triangle without a plane in f32 (|n|^2 below
-        // 1e-36) has no coordinates (0/0 above); the centroid's (1/3, 1/3, 1/3) stand in.
-        if (!(dot(n, n) > 1e-36)) {
-            fallback = vec3(1.0 / 3.0);
-        }
-#endif
-    }
     vec3 P0;
-    vec3 c0 = centre_point(d0, A, B, C, n, face, fallback, P0);
+    vec3 c0 = centre_point(d0, A, B, C, n, face, to_object * interpolated, P0);
 
     mat2x3 dP = mat2x3(0.0);
     mat2x3 dc = mat2x3(0.0);

@@ -4,9 +4,14 @@
 // as flat per-vertex attributes, the enlarged triangle A'B'C' of formula (4) and its adjusted
 // normals of formula (5), plus the triangle's index, by which the fragment stage fetches the
 // rest of its record (include/triangle_data.glsl), and the interpolated view-space position:
-// 22 components per vertex. The record is computed once per GPU scene (triangle_setup.comp).
+// 22 components per vertex. Where the fragment stage does not read the enlarged triangle
+// (ENLARGED = 0: K = 1 with the hybrid or clip policy, walking without the enlarged
+// fallback) it is neither fetched nor emitted: 4 components. The record is computed once per
+// GPU scene (triangle_setup.comp).
 #include "include/frame.glsl"
 #include "include/triangle_data.glsl"
+
+layout(constant_id = 0) const int ENLARGED = 1; // 1 = emit A'B'C' and its normals
 
 layout(triangles) in;
 layout(triangle_strip, max_vertices = 3) out;
@@ -20,13 +25,19 @@ layout(location = 5) flat out vec3 g_Ne[3];  // N_A', N_B', N_C'        (5), obj
 
 void main() {
     uint index = push.first_triangle + uint(gl_PrimitiveIDIn);
-    Triangle t = triangles[index];
+    vec3 Pe[3], Ne[3];
+    if (ENLARGED == 1) {
+        Pe = vec3[3](tri_pe(index, 0), tri_pe(index, 1), tri_pe(index, 2));
+        Ne = vec3[3](tri_ne(index, 0), tri_ne(index, 1), tri_ne(index, 2));
+    }
     for (int i = 0; i < 3; ++i) {
         gl_Position = gl_in[i].gl_Position;
         g_position = v_position[i];
         g_triangle = index;
-        g_Pe = vec3[3](t.pe[0].xyz, t.pe[1].xyz, t.pe[2].xyz);
-        g_Ne = vec3[3](t.ne[0].xyz, t.ne[1].xyz, t.ne[2].xyz);
+        if (ENLARGED == 1) {
+            g_Pe = Pe;
+            g_Ne = Ne;
+        }
         EmitVertex();
     }
     EndPrimitive();

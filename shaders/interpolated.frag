@@ -27,7 +27,7 @@ layout(location = 0) out vec4 out_radiance;
 
 void main() {
     count_fragment();
-    Object o = objects[push.object];
+    Object o = draw_object;
     vec3 c;
     if (MODE == 0u) {
         c = v_color;

@@ -12,7 +12,7 @@ layout(location = 1) out vec3 v_normal;   // view space, unit
 layout(location = 2) out vec3 v_color;    // Gouraud only
 
 void main() {
-    Object o = objects[push.object];
+    Object o = draw_object;
     vec4 p = o.model_view * vec4(in_position, 1.0);
     v_position = p.xyz;
     v_normal = normalize(mat3(o.normal_matrix) * in_normal);

@@ -35,9 +35,11 @@ void main() {
     vec3 NA = normalize(c.n[0].xyz), NB = normalize(c.n[1].xyz), NC = normalize(c.n[2].xyz);
     vec3 face = face_normal(A, B, C, NA + NB + NC, NA);
     Triangle t;
-    t.p[0] = vec4(A, 0.0);
-    t.p[1] = vec4(B, 0.0);
-    t.p[2] = vec4(C, 0.0);
+    // The face normal rides in the corners' w as well: the drawing stages fetch A, B, C and
+    // the face in three texels (include/triangle_data.glsl, tri_face).
+    t.p[0] = vec4(A, face.x);
+    t.p[1] = vec4(B, face.y);
+    t.p[2] = vec4(C, face.z);
     t.n[0] = vec4(NA, 0.0);
     t.n[1] = vec4(NB, 0.0);
     t.n[2] = vec4(NC, 0.0);

@@ -587,13 +587,14 @@ fn major_axis(r: &Renderer) -> Outcome {
 
 fn centre_ray(r: &Renderer) -> Outcome {
     // A triangle on the plane y = -1, the centre's ray ordinary, parallel (n.d = 0) and 1e-9
-    // rad off parallel; the rasteriser's coordinates given as (0.2, 0.3, 0.5).
+    // rad off parallel; the rasteriser's interpolated position given as a point just off the
+    // plane (as f32 interpolation leaves it), inside the triangle.
     let (a, b, c) = (
         Vec3::new(-1.0, -1.0, -3.0),
         Vec3::new(1.0, -1.0, -3.0),
         Vec3::new(0.0, -1.0, -5.0),
     );
-    let interpolated = Vec3::new(0.2, 0.3, 0.5);
+    let interpolated = Vec3::new(0.1, -1.0 + 1e-6, -3.5);
     let rays = [
         Vec3::new(0.1, -0.4, -1.0),
         Vec3::new(0.2, 0.0, -1.0),

@@ -39,9 +39,10 @@ bool backproject_ray(vec3 d, vec3 A, vec3 nh, out vec3 P) {
 
 // The pixel centre's plane point P0 and its barycentric coordinates (returned) over ABC
 // (n = (B - A) x (C - A), nh the unit face normal), from the centre's ray d: exact in view
-// space, where the rasteriser's f32 interpolation of the barycentrics `interpolated` loses up
-// to a third of a coordinate on a long sliver clipped by the frustum (measured: the `sliver`
-// sweep at aspect 1e7, 0.09 off the f64 twin).
+// space, where the rasteriser's f32 interpolation of the position `interpolated` (same space
+// as A, B, C) loses up to a third of a coordinate on a long sliver clipped by the frustum
+// (measured: the `sliver` sweep at aspect 1e7, 0.09 off the f64 twin). The coordinates are
+// computed once, of whichever point is used: on llvmpipe both sides of a branch run.
 vec3 centre_point(vec3 d, vec3 A, vec3 B, vec3 C, vec3 n, vec3 nh, vec3 interpolated,
                   out vec3 P0) {
     bool hit = backproject_ray(d, A, nh, P0);
@@ -49,13 +50,22 @@ vec3 centre_point(vec3 d, vec3 A, vec3 B, vec3 C, vec3 n, vec3 nh, vec3 interpol
     // Guard (CENTRE_RAY): the centre's ray can miss the plane usably (the plane seen within
     // 1e-7 rad of edge-on, where PARALLEL_RAY drops it, and P0 would be the eye), or the
     // triangle has no plane in f32 (|n|^2 below 1e-36, as in ZERO_AREA: the coordinates
-    // would be 0/0); then the rasteriser's interpolated coordinates place the centre.
-    if (!hit || !(dot(n, n) > 1e-36)) {
-        P0 = interpolated.x * A + interpolated.y * B + interpolated.z * C;
-        return interpolated;
+    // would be 0/0); then the rasteriser's interpolated position places the centre (its
+    // coordinates, and its projection on the plane), or for a triangle without a plane the
+    // centroid (1/3, 1/3, 1/3).
+    bool planar = dot(n, n) > 1e-36;
+    bool usable = hit && planar;
+    vec3 c = signed_barycentric(usable ? P0 : interpolated, A, B, C, n);
+    if (!planar) {
+        c = vec3(1.0 / 3.0);
     }
-#endif
+    if (!usable) {
+        P0 = c.x * A + c.y * B + c.z * C;
+    }
+    return c;
+#else
     return signed_barycentric(P0, A, B, C, n);
+#endif
 }
 
 // Exact back-projection of screen point s (pixels).

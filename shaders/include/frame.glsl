@@ -28,12 +28,14 @@ struct Object {
     vec4 ks_shininess;  // rgb = ks, a = shininess n
 };
 
-layout(set = 0, binding = 1, std430) readonly buffer Objects {
-    Object objects[];
+// The drawn object's record: a dynamic uniform buffer, each draw bound at its object's offset
+// (a uniform load at a constant offset; on llvmpipe a storage-buffer load runs lane by lane).
+layout(set = 0, binding = 1, std140) uniform ObjectRecord {
+    Object draw_object;
 };
 
 layout(push_constant) uniform Push {
-    uint object;
+    uint object;         // the draw's object (its record is bound as draw_object)
     float radius;        // footprint disk radius, pixels
     float bary_eps;      // epsilon of the inside test (3)
     float specaa_sigma2; // geometric specular AA: variance scale

@@ -1,13 +1,18 @@
 // The per-triangle record of the footprint pipeline, in object space, computed once per GPU
 // scene by triangle_setup.comp (formulas (2), (4), (5), the face normal, and the neighbours
 // welded by position on the CPU), and read by the geometry stage or, with no geometry stage,
-// by the fragment stage. Mirrors
-// engine/src/render/interface.rs (GpuTriangle).
+// by the fragment stage. Mirrors engine/src/render/interface.rs (GpuTriangle).
+//
+// The compute pass writes it as a storage buffer of `Triangle`; the drawing stages read it as
+// a uniform texel buffer of RGBA32_UINT texels, TRIANGLE_TEXELS per triangle, through the
+// accessors below (the bits as written: uintBitsToFloat is exact). On llvmpipe a
+// storage-buffer load with an index that varies per lane runs lane by lane with a branch and
+// a bounds check per component; a texel fetch is one gather per component.
 #ifndef TRIANGLE_DATA_GLSL
 #define TRIANGLE_DATA_GLSL
 
 struct Triangle {
-    vec4 p[3];  // A, B, C
+    vec4 p[3];  // A, B, C; their w the face normal's x, y, z (fetched with the corners)
     vec4 n[3];  // unit vertex normals N_A, N_B, N_C
     vec4 m[3];  // midpoint normals of (2): N_AB, N_BC, N_CA
     vec4 pe[3]; // the enlarged triangle A', B', C' of (4)
@@ -21,9 +26,34 @@ struct Triangle {
 const uint NO_NEIGHBOUR = 0xffffffffu;
 
 #ifndef TRIANGLE_DATA_OUTPUT
-layout(set = 1, binding = 0, std430) readonly buffer Triangles {
-    Triangle triangles[];
-};
+// Texels per record and each field's first texel (the order of `Triangle`).
+const int TRIANGLE_TEXELS = 20;
+const int TEXEL_P = 0, TEXEL_N = 3, TEXEL_M = 6, TEXEL_PE = 9, TEXEL_NE = 12, TEXEL_ME = 15,
+          TEXEL_FACE = 18, TEXEL_ADJ = 19;
+
+layout(set = 1, binding = 0) uniform usamplerBuffer triangle_records;
+
+vec4 record_vec4(uint t, int texel) {
+    return uintBitsToFloat(texelFetch(triangle_records, int(t) * TRIANGLE_TEXELS + texel));
+}
+vec3 record_vec3(uint t, int texel) {
+    return record_vec4(t, texel).xyz;
+}
+vec3 tri_p(uint t, int i) { return record_vec3(t, TEXEL_P + i); }
+vec3 tri_n(uint t, int i) { return record_vec3(t, TEXEL_N + i); }
+vec3 tri_m(uint t, int i) { return record_vec3(t, TEXEL_M + i); }
+vec3 tri_pe(uint t, int i) { return record_vec3(t, TEXEL_PE + i); }
+vec3 tri_ne(uint t, int i) { return record_vec3(t, TEXEL_NE + i); }
+vec3 tri_me(uint t, int i) { return record_vec3(t, TEXEL_ME + i); }
+// The face normal from the corners' texels (the same fetches as tri_p's; TEXEL_FACE holds it
+// too, for the record's other readers).
+vec3 tri_face(uint t) {
+    return vec3(record_vec4(t, TEXEL_P).w, record_vec4(t, TEXEL_P + 1).w,
+                record_vec4(t, TEXEL_P + 2).w);
+}
+uvec3 tri_adj(uint t) {
+    return texelFetch(triangle_records, int(t) * TRIANGLE_TEXELS + TEXEL_ADJ).xyz;
+}
 #endif
 
 #endif

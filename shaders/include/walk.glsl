@@ -31,7 +31,7 @@ int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, 
               float eps, int max_walk) {
     uint from = NO_NEIGHBOUR;
     for (int steps = 0;; ++steps) {
-        uvec3 adj = triangles[tri].adj.xyz;
+        uvec3 adj = tri_adj(tri);
         int exit = -1;
         int entry = -1;
         for (int i = 0; i < 3; ++i) {
@@ -57,13 +57,13 @@ int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, 
         if (next == NO_NEIGHBOUR) {
             return WALK_BOUNDARY;
         }
-        vec3 nface = triangles[next].face.xyz;
+        vec3 nface = tri_face(next);
         if (!(dot(nface, d) * facing > 0.0)) {
             return WALK_FACING;
         }
-        vec3 A = triangles[next].p[0].xyz - eye;
-        vec3 B = triangles[next].p[1].xyz - eye;
-        vec3 C = triangles[next].p[2].xyz - eye;
+        vec3 A = tri_p(next, 0) - eye;
+        vec3 B = tri_p(next, 1) - eye;
+        vec3 C = tri_p(next, 2) - eye;
         vec3 Xn;
         if (!backproject_ray(d, A, nface, Xn)) {
             return WALK_MISS;

@@ -6,8 +6,8 @@
 use std::str::FromStr;
 
 use anisophong::render::interface::{
-    codes, FootprintConstants, InterpolatedConstants, InterpolatedMode, PushConstants,
-    SpecConstants, VertexConstants,
+    codes, FootprintConstants, GeometryConstants, InterpolatedConstants, InterpolatedMode,
+    PushConstants, SpecConstants, VertexConstants,
 };
 use anisophong::render::shaders::LIBRARY;
 use anisophong::{Bary, Edge, Footprint, Normals, Pattern, WalkFallback};
@@ -58,6 +58,7 @@ fn check<S: SpecConstants>() {
 #[test]
 fn specialization_constants_match_the_shaders() {
     check::<FootprintConstants>();
+    check::<GeometryConstants>();
     check::<InterpolatedConstants>();
     check::<VertexConstants>();
 }

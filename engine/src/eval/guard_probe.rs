@@ -41,7 +41,8 @@ pub enum Function {
     Jacobian = 7,
     /// anisotropy_clamp(mat2x3(a1, a2), max = a3.x) -> r0.xyz = (s, v)
     Clamp = 8,
-    /// centre_point(d = a1, A = a2, B = a3, C = a4, nh = a5, interpolated = a6) -> r0.xyz =
+    /// centre_point(d = a1, A = a2, B = a3, C = a4, nh = a5, the interpolated position = a6)
+    /// -> r0.xyz =
     /// the centre's barycentric coordinates, r1.xyz = its plane point
     Centre = 9,
 }

@@ -20,7 +20,10 @@ use crate::vk::query::Queries;
 /// The per-frame buffers of one frame and the descriptor set that binds them.
 pub struct FrameData {
     frame: Buffer,
+    /// The per-object records, `object_stride` bytes apart (each draw binds its own by a
+    /// dynamic offset).
     objects: Buffer,
+    pub(crate) object_stride: u32,
     /// The fragment counter (shaders/include/counters.glsl), zeroed per frame.
     counters: Buffer,
     capacity: usize,
@@ -31,6 +34,7 @@ impl FrameData {
     /// Buffers for a scene of up to `objects` objects.
     pub(crate) fn new(gpu: &Arc<Gpu>, objects: usize) -> Result<FrameData> {
         let capacity = objects.max(1);
+        let stride = interface::object_stride(gpu);
         let frame = Buffer::new(
             gpu,
             "frame",
@@ -41,8 +45,8 @@ impl FrameData {
         let objects = Buffer::new(
             gpu,
             "objects",
-            (capacity * std::mem::size_of::<GpuObject>()) as u64,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            ((capacity - 1) * stride + std::mem::size_of::<GpuObject>()) as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
         let counters = Buffer::new(
@@ -56,6 +60,7 @@ impl FrameData {
         Ok(FrameData {
             frame,
             objects,
+            object_stride: stride as u32,
             counters,
             capacity,
             set,
@@ -86,7 +91,10 @@ impl FrameData {
         self.frame
             .write(&[interface::frame(scene, camera, width, height)])?;
         self.counters.write(&[0u32; 4])?;
-        self.objects.write(&interface::objects(scene, camera))
+        self.objects.write_strided(
+            &interface::objects(scene, camera),
+            self.object_stride as usize,
+        )
     }
 }
 

@@ -1,7 +1,8 @@
 //! A prepared scene uploaded once: every object's vertices in one vertex buffer and its
 //! triangles in one index buffer, the draw of each object, and the footprint pipeline's
 //! per-triangle records (object space), computed at upload by a compute pass
-//! (shaders/triangle_setup.comp) and bound as the scene set, with each triangle's neighbours
+//! (shaders/triangle_setup.comp) and bound as the scene set (a uniform texel buffer: on
+//! llvmpipe a storage-buffer load runs lane by lane, a texel fetch is one gather), with each triangle's neighbours
 //! (welded by position, built here on the CPU) for `--edge walk`. Camera, lights and the
 //! per-object matrices change per frame and live in the renderer's per-frame buffers.
 use std::sync::Arc;
@@ -12,9 +13,9 @@ use gpu_allocator::MemoryLocation;
 
 use super::interface::{self, GpuCorners, GpuTriangle, GpuVertex};
 use super::prepare::PreparedScene;
-use crate::error::Result;
+use crate::error::{EngineError, Result};
 use crate::method::walk;
-use crate::vk::buffer::Buffer;
+use crate::vk::buffer::{Buffer, BufferView};
 use crate::vk::commands::{memory_barrier, Commands};
 use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
@@ -36,9 +37,10 @@ pub struct GpuScene {
     pub(crate) vertices: Buffer,
     pub(crate) indices: Buffer,
     pub(crate) draws: Vec<Draw>,
-    /// The set (set 1) that binds the per-triangle records, and the records (kept alive for
-    /// it).
+    /// The set (set 1) that binds the per-triangle records, and the records' texel view and
+    /// buffer (kept alive for it, dropped after it in this order).
     pub(crate) set: DescriptorSet,
+    _records_view: BufferView,
     _triangles: Buffer,
     scene: Arc<PreparedScene>,
     /// CPU milliseconds the upload took, the per-triangle pass included.
@@ -100,15 +102,21 @@ impl GpuScene {
         )?;
         let indices =
             Buffer::with_data(gpu, "indices", &indices, vk::BufferUsageFlags::INDEX_BUFFER)?;
+        records_fit(
+            corners.len(),
+            gpu.properties.limits.max_texel_buffer_elements,
+        )?;
         let setup_start = std::time::Instant::now();
         let triangles = triangle_setup(gpu, &corners, setup_pipeline)?;
         let triangle_setup_ms = setup_start.elapsed().as_secs_f64() * 1e3;
-        let set = interface::scene_set(gpu, &triangles)?;
+        let view = BufferView::new(gpu, &triangles, vk::Format::R32G32B32A32_UINT)?;
+        let set = interface::scene_set(gpu, &view)?;
         Ok(GpuScene {
             vertices,
             indices,
             draws,
             set,
+            _records_view: view,
             _triangles: triangles,
             scene: scene.clone(),
             upload_ms: start.elapsed().as_secs_f64() * 1e3,
@@ -124,6 +132,21 @@ impl GpuScene {
     pub fn triangles(&self) -> usize {
         self.scene.triangle_count()
     }
+}
+
+/// Whether `triangles` records fit one texel buffer of at most `limit` texels (the device's
+/// maxTexelBufferElements: 134,217,728 on llvmpipe, 6.7 million triangles; the Vulkan minimum
+/// 65,536 would be 3,276). The sentence names both numbers and what to do.
+fn records_fit(triangles: usize, limit: u32) -> Result<()> {
+    let texels = triangles.max(1) as u64 * interface::TRIANGLE_TEXELS as u64;
+    if texels > limit as u64 {
+        return Err(EngineError::Scene(format!(
+            "the scene's {triangles} triangles (after subdivision) need {texels} texels of \
+             per-triangle records, more than this device's maxTexelBufferElements ({limit}); \
+             use fewer triangles or --max-subdiv 0"
+        )));
+    }
+    Ok(())
 }
 
 /// Run shaders/triangle_setup.comp over every triangle's corners; returns the records.
@@ -143,7 +166,7 @@ fn triangle_setup(
         gpu,
         "triangle records",
         (count * std::mem::size_of::<GpuTriangle>()) as u64,
-        storage,
+        storage | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
         MemoryLocation::GpuOnly,
     )?;
     let set = DescriptorSet::storage_buffers(gpu, 0, &[&input, &records])?;
@@ -178,9 +201,28 @@ fn triangle_setup(
             vk::PipelineStageFlags2::COMPUTE_SHADER,
             vk::AccessFlags2::SHADER_STORAGE_WRITE,
         ),
-        (readers, vk::AccessFlags2::SHADER_STORAGE_READ),
+        (readers, vk::AccessFlags2::SHADER_SAMPLED_READ),
     );
     commands.end()?;
     commands.submit_and_wait()?;
     Ok(records)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_beyond_the_texel_limit_are_refused_in_one_sentence() {
+        let per = interface::TRIANGLE_TEXELS as u32;
+        assert!(records_fit(3_276, 65_536).is_ok());
+        assert!(records_fit(65_536 / per as usize, 65_536).is_ok());
+        let e = records_fit(65_536 / per as usize + 1, 65_536)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("3277 triangles") && e.contains("(65536)"), "{e}");
+        // An empty scene still binds one record.
+        assert!(records_fit(0, per).is_ok());
+        assert!(records_fit(0, per - 1).is_err());
+    }
 }

@@ -8,9 +8,10 @@ use ash::vk;
 use glam::{DMat3, DMat4, Mat4, Vec4};
 
 use crate::error::Result;
+use crate::options::{Edge, WalkFallback};
 use crate::render::prepare::PreparedScene;
 use crate::scene::{Camera, LightKind, MAX_LIGHTS};
-use crate::vk::buffer::Buffer;
+use crate::vk::buffer::{Buffer, BufferView};
 use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::Specialization;
@@ -33,7 +34,7 @@ pub struct GpuFrame {
     pub lights: [GpuLight; MAX_LIGHTS],
 }
 
-/// std430 `Object` record.
+/// `Object` record (std140, one per draw through a dynamic uniform buffer).
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpuObject {
@@ -59,7 +60,8 @@ pub struct GpuCorners {
 }
 
 /// The per-triangle record of the footprint pipeline (`Triangle` in
-/// shaders/include/triangle_data.glsl), written on the GPU by triangle_setup.comp.
+/// shaders/include/triangle_data.glsl), written on the GPU by triangle_setup.comp and read
+/// as `TRIANGLE_TEXELS` texels of a uniform texel buffer.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpuTriangle {
@@ -73,9 +75,17 @@ pub struct GpuTriangle {
     pub adjacency: [u32; 4],
 }
 
-/// Components per vertex that the geometry stage emits (shaders/enlarged_triangle.geom):
-/// the view-space position (3), the triangle's index (1), A'B'C' (9) and its normals (9).
+/// 16-byte texels per triangle record (the `TRIANGLE_TEXELS` of triangle_data.glsl).
+pub const TRIANGLE_TEXELS: usize = std::mem::size_of::<GpuTriangle>() / 16;
+
+/// Components per vertex that the geometry stage emits (shaders/enlarged_triangle.geom)
+/// where the fragment stage reads the enlarged triangle: the view-space position (3), the
+/// triangle's index (1), A'B'C' (9) and its normals (9).
 pub const GEOMETRY_STAGE_COMPONENTS: u32 = 22;
+
+/// What it emits where the fragment stage does not read the enlarged triangle (K = 1 with
+/// the hybrid or clip policy, walking that drops or extrapolates): position and index.
+pub const GEOMETRY_STAGE_COMPONENTS_LEAN: u32 = 4;
 
 /// Interleaved vertex: position, normal (object space).
 #[repr(C)]
@@ -284,6 +294,31 @@ impl SpecConstants for FootprintConstants {
     ];
 }
 
+impl FootprintConstants {
+    /// Whether anisotropic.frag reads the enlarged triangle A'B'C' and its normals (its
+    /// ENLARGED_FIELD): the enlarged policy, and hybrid, and walking's enlarged fallback,
+    /// where samples can leave ABC (K > 1).
+    pub fn reads_enlarged_field(&self) -> bool {
+        let edge = |e| self.edge == codes::edge(e);
+        let fallback_enlarged = self.walk_fallback == codes::walk_fallback(WalkFallback::Enlarged);
+        edge(Edge::Enlarged)
+            || (self.samples > 1 && (edge(Edge::Hybrid) || (edge(Edge::Walk) && fallback_enlarged)))
+    }
+}
+
+/// Specialization constants of shaders/enlarged_triangle.geom.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct GeometryConstants {
+    /// 1: emit the enlarged triangle and its normals (the fragment stage reads them).
+    pub enlarged: u32,
+}
+
+impl SpecConstants for GeometryConstants {
+    const SHADER: &'static str = "enlarged_triangle.geom";
+    const IDS: &'static [(u32, &'static str)] = &[(0, "ENLARGED")];
+}
+
 /// What shaders/interpolated.frag shades.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(u32)]
@@ -319,23 +354,21 @@ impl SpecConstants for VertexConstants {
     const IDS: &'static [(u32, &'static str)] = &[(0, "GOURAUD")];
 }
 
-/// The scene set (set 1): binding 0 the per-triangle records `Triangles` (storage), as
-/// shaders/include/triangle_data.glsl declares them.
-pub fn scene_set(gpu: &Arc<Gpu>, triangles: &Buffer) -> Result<DescriptorSet> {
+/// The scene set (set 1): binding 0 the per-triangle records, a uniform texel buffer of
+/// RGBA32_UINT texels (`TRIANGLE_TEXELS` per triangle), as shaders/include/triangle_data.glsl
+/// reads them.
+pub fn scene_set(gpu: &Arc<Gpu>, records: &BufferView) -> Result<DescriptorSet> {
     let mut stages = vk::ShaderStageFlags::FRAGMENT;
     if gpu.features.geometry_shader {
         stages |= vk::ShaderStageFlags::GEOMETRY;
     }
-    DescriptorSet::buffers(
-        gpu,
-        0,
-        &[(vk::DescriptorType::STORAGE_BUFFER, triangles)],
-        stages,
-    )
+    DescriptorSet::texel_buffer(gpu, records, stages)
 }
 
-/// The frame set every graphics stage binds: binding 0 `Frame` (uniform), binding 1
-/// `Objects` (storage), as shaders/include/frame.glsl declares them.
+/// The frame set every graphics stage binds: binding 0 `Frame` (uniform), binding 1 the
+/// drawn object's `Object` (a dynamic uniform buffer: one record, its offset given per draw),
+/// binding 2 the fragment counter (storage), as shaders/include/frame.glsl and
+/// include/counters.glsl declare them.
 pub fn frame_set(
     gpu: &Arc<Gpu>,
     frame: &Buffer,
@@ -346,10 +379,20 @@ pub fn frame_set(
     if gpu.features.geometry_shader {
         stages |= vk::ShaderStageFlags::GEOMETRY;
     }
+    let whole = vk::WHOLE_SIZE;
+    let object = std::mem::size_of::<GpuObject>() as vk::DeviceSize;
     let buffers = [
-        (vk::DescriptorType::UNIFORM_BUFFER, frame),
-        (vk::DescriptorType::STORAGE_BUFFER, objects),
-        (vk::DescriptorType::STORAGE_BUFFER, counters),
+        (vk::DescriptorType::UNIFORM_BUFFER, frame, whole),
+        (vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, objects, object),
+        (vk::DescriptorType::STORAGE_BUFFER, counters, whole),
     ];
     DescriptorSet::buffers(gpu, 0, &buffers, stages)
+}
+
+/// The byte stride of the per-object records in the objects buffer: a record's size rounded
+/// up to the device's `minUniformBufferOffsetAlignment`, so that every record's offset can be
+/// a dynamic offset.
+pub fn object_stride(gpu: &Gpu) -> usize {
+    let align = (gpu.properties.limits.min_uniform_buffer_offset_alignment as usize).max(1);
+    std::mem::size_of::<GpuObject>().div_ceil(align) * align
 }

@@ -698,7 +698,7 @@ impl Renderer {
             samples: key.samples,
             resolve: multisampled.then_some(targets.output.view),
         };
-        record_draw(gpu, cmd, scene, t, pipeline, slot.data.set.set, &target);
+        record_draw(gpu, cmd, scene, t, pipeline, &slot.data, &target);
         gpu.end_label(cmd);
         queries.end_stats(cmd);
         queries.timestamp(cmd, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
@@ -822,21 +822,22 @@ impl Renderer {
                 [data.set.layout, scene.set.layout],
             )?
         };
-        record_draw(&self.gpu, cmd, scene, t, &pipeline, data.set.set, target);
+        record_draw(&self.gpu, cmd, scene, t, &pipeline, data, target);
         // The cache keeps the pipeline alive for as long as the renderer lives.
         Ok(())
     }
 }
 
 /// The draw pass: begin rendering (colour cleared to 0, depth to 1), bind, one indexed draw
-/// per object with its push constants, end rendering.
+/// per object with its object record (the frame set's dynamic offset) and push constants, end
+/// rendering.
 fn record_draw(
     gpu: &Gpu,
     cmd: vk::CommandBuffer,
     scene: &GpuScene,
     t: &Technique,
     pipeline: &Pipeline,
-    set: vk::DescriptorSet,
+    data: &FrameData,
     target: &DrawTarget,
 ) {
     let mut color_att = vk::RenderingAttachmentInfo::default()
@@ -896,13 +897,21 @@ fn record_draw(
             cmd,
             vk::PipelineBindPoint::GRAPHICS,
             pipeline.layout,
-            0,
-            &[set, scene.set.set],
+            1,
+            &[scene.set.set],
             &[],
         );
         d.cmd_bind_vertex_buffers(cmd, 0, &[scene.vertices.raw], &[0]);
         d.cmd_bind_index_buffer(cmd, scene.indices.raw, 0, vk::IndexType::UINT32);
         for (i, draw) in scene.draws.iter().enumerate() {
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                pipeline.layout,
+                0,
+                &[data.set.set],
+                &[i as u32 * data.object_stride],
+            );
             let push = interface::PushConstants {
                 object: i as u32,
                 first_triangle: draw.first_triangle,

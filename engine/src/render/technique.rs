@@ -4,8 +4,8 @@
 use ash::vk;
 
 use super::interface::{
-    codes, FootprintConstants, InterpolatedConstants, InterpolatedMode, PushConstants,
-    SpecConstants, VertexConstants,
+    codes, FootprintConstants, GeometryConstants, InterpolatedConstants, InterpolatedMode,
+    PushConstants, SpecConstants, VertexConstants,
 };
 use super::shaders::LIBRARY;
 use crate::error::Result;
@@ -119,10 +119,16 @@ impl Technique {
     }
 
     /// Components per vertex between the geometry and fragment stages (None: no geometry
-    /// stage).
+    /// stage): the enlarged triangle only where the fragment stage reads it.
     pub fn geometry_stage_components(&self) -> Option<u32> {
-        self.uses_geometry_stage()
-            .then_some(super::interface::GEOMETRY_STAGE_COMPONENTS)
+        match self.pipeline {
+            Pipeline::Footprint(c, Stage::Geometry) => Some(if c.reads_enlarged_field() {
+                super::interface::GEOMETRY_STAGE_COMPONENTS
+            } else {
+                super::interface::GEOMETRY_STAGE_COMPONENTS_LEAN
+            }),
+            _ => None,
+        }
     }
 
     /// Whether it shades every sample (the sample-shading peer).
@@ -153,7 +159,13 @@ impl Technique {
             Pipeline::Footprint(c, pipeline_stage) => {
                 let mut fragment = stage(FootprintConstants::SHADER, c.specialization());
                 let geometry = match pipeline_stage {
-                    Stage::Geometry => Some(stage("enlarged_triangle.geom", Default::default())),
+                    Stage::Geometry => Some(stage(
+                        GeometryConstants::SHADER,
+                        GeometryConstants {
+                            enlarged: c.reads_enlarged_field() as u32,
+                        }
+                        .specialization(),
+                    )),
                     Stage::Storage => {
                         fragment.defines.push("STORAGE_STAGE".into());
                         None

@@ -1,5 +1,6 @@
 //! Buffers and their memory (gpu-allocator). A `Buffer` destroys its handle, then frees its
-//! allocation, when dropped.
+//! allocation, when dropped. A `BufferView` (a typed view for texel-buffer descriptors) is
+//! dropped before the buffer it views.
 use std::sync::Arc;
 
 use ash::vk;
@@ -83,6 +84,32 @@ impl Buffer {
         Ok(buffer)
     }
 
+    /// Copy `data` into a mapped buffer at `stride` bytes per element (at least the element's
+    /// size; the gaps are left as they are): an array of dynamic uniform-buffer records, each
+    /// at an offset the device's alignment allows.
+    pub fn write_strided<T: Copy>(&mut self, data: &[T], stride: usize) -> Result<()> {
+        let size = std::mem::size_of::<T>();
+        let bytes = (data.len().max(1) - 1) * stride + size;
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .filter(|s| stride >= size && (data.is_empty() || s.len() >= bytes))
+            .ok_or_else(|| EngineError::Options("buffer is not mapped or too small".into()))?;
+        for (i, d) in data.iter().enumerate() {
+            // SAFETY: `T: Copy` is plain data; element i's `size` bytes at i * stride lie within
+            // the slice (checked above) and do not overlap `data`.
+            unsafe {
+                std::ptr::copy_nonoverlapping(
+                    d as *const T as *const u8,
+                    slice.as_mut_ptr().add(i * stride),
+                    size,
+                )
+            };
+        }
+        Ok(())
+    }
+
     /// Copy `data` into the start of a mapped buffer.
     pub fn write<T: Copy>(&mut self, data: &[T]) -> Result<()> {
         let bytes = std::mem::size_of_val(data);
@@ -116,5 +143,37 @@ impl Drop for Buffer {
                 log::warn!("freeing buffer memory failed: {e}");
             }
         }
+    }
+}
+
+/// A typed view of a whole buffer, for a texel-buffer descriptor.
+pub struct BufferView {
+    pub raw: vk::BufferView,
+    gpu: Arc<Gpu>,
+}
+
+impl BufferView {
+    /// A view of all of `buffer` as texels of `format` (the buffer was created with a
+    /// texel-buffer usage).
+    pub fn new(gpu: &Arc<Gpu>, buffer: &Buffer, format: vk::Format) -> Result<BufferView> {
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.raw)
+            .format(format)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        // SAFETY: valid create info for a live buffer.
+        let raw = unsafe { gpu.device.create_buffer_view(&info, None) }
+            .map_err(EngineError::vk("vkCreateBufferView"))?;
+        Ok(BufferView {
+            raw,
+            gpu: gpu.clone(),
+        })
+    }
+}
+
+impl Drop for BufferView {
+    fn drop(&mut self) {
+        // SAFETY: no pending command buffer uses the view (its owner outlives their frames).
+        unsafe { self.gpu.device.destroy_buffer_view(self.raw, None) };
     }
 }

@@ -1,12 +1,12 @@
 //! Descriptor sets. A `DescriptorSet` owns its layout, a pool sized for it and the one set;
-//! constructors build sets of buffers (each binding its own descriptor type) and a pair of
-//! storage images. Which buffers a shader expects is the renderer's business
+//! constructors build sets of buffers (each binding its own descriptor type and range), a
+//! texel buffer and a pair of storage images. Which buffers a shader expects is the renderer's business
 //! (`render::interface::frame_set`).
 use std::sync::Arc;
 
 use ash::vk;
 
-use super::buffer::Buffer;
+use super::buffer::{Buffer, BufferView};
 use super::device::Gpu;
 use crate::error::{EngineError, Result};
 
@@ -70,22 +70,24 @@ impl DescriptorSet {
         Ok(d)
     }
 
-    /// Buffers at bindings `first`, `first + 1`, ..., each of its descriptor type.
+    /// Buffers at bindings `first`, `first + 1`, ..., each of its descriptor type, seen
+    /// through `range` bytes from its start (`vk::WHOLE_SIZE`, or one record of a dynamic
+    /// uniform buffer, whose offset is given at bind time).
     pub fn buffers(
         gpu: &Arc<Gpu>,
         first: u32,
-        buffers: &[(vk::DescriptorType, &Buffer)],
+        buffers: &[(vk::DescriptorType, &Buffer, vk::DeviceSize)],
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
-        let types: Vec<_> = buffers.iter().map(|(ty, _)| *ty).collect();
+        let types: Vec<_> = buffers.iter().map(|(ty, _, _)| *ty).collect();
         let d = Self::with_bindings(gpu, first, &types, stages)?;
         let infos: Vec<_> = buffers
             .iter()
-            .map(|(_, b)| {
+            .map(|(_, b, range)| {
                 [vk::DescriptorBufferInfo {
                     buffer: b.raw,
                     offset: 0,
-                    range: vk::WHOLE_SIZE,
+                    range: *range,
                 }]
             })
             .collect();
@@ -115,9 +117,28 @@ impl DescriptorSet {
     ) -> Result<DescriptorSet> {
         let typed: Vec<_> = buffers
             .iter()
-            .map(|b| (vk::DescriptorType::STORAGE_BUFFER, *b))
+            .map(|b| (vk::DescriptorType::STORAGE_BUFFER, *b, vk::WHOLE_SIZE))
             .collect();
         Self::buffers(gpu, first, &typed, vk::ShaderStageFlags::COMPUTE)
+    }
+
+    /// One uniform texel buffer at binding 0, seen through `view`.
+    pub fn texel_buffer(
+        gpu: &Arc<Gpu>,
+        view: &BufferView,
+        stages: vk::ShaderStageFlags,
+    ) -> Result<DescriptorSet> {
+        let ty = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
+        let d = Self::with_bindings(gpu, 0, &[ty], stages)?;
+        let views = [view.raw];
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(d.set)
+            .dst_binding(0)
+            .descriptor_type(ty)
+            .texel_buffer_view(&views);
+        // SAFETY: the set is not in use; the view is live and its buffer has the texel usage.
+        unsafe { gpu.device.update_descriptor_sets(&[write], &[]) };
+        Ok(d)
     }
 
     /// Two storage images in GENERAL layout: binding 0 read, binding 1 written.
