@@ -74,6 +74,20 @@ bool inside(vec3 c) {
 // The edge policy: the inside test (3) and the normal at plane point X, whose signed
 // coordinates over ABC are c. False: the sample is rejected.
 bool normal_at(vec3 X, vec3 c, vec3 n, out vec3 Nx) {
+    if (EDGE == 2 && BARY == 0) {
+        // Hybrid: the original field inside ABC, the enlarged one outside, as below, but one
+        // evaluation of (2) on the chosen field's coefficients and coordinates (the same
+        // numbers): on llvmpipe both sides of a branch run.
+        bool in_abc = inside(c);
+        vec3 ce = to_enlarged(c);
+        bool outer = !in_abc;
+        vec3 cc = outer ? ce : c;
+        Nx = NORMALS == 1
+            ? quadratic_normal(cc, outer ? Ne[0] : N[0], outer ? Ne[1] : N[1], outer ? Ne[2] : N[2],
+                               outer ? Me[0] : M[0], outer ? Me[1] : M[1], outer ? Me[2] : M[2])
+            : linear_normal(cc, outer ? Ne[0] : N[0], outer ? Ne[1] : N[1], outer ? Ne[2] : N[2]);
+        return in_abc || inside(ce);
+    }
     Nx = face;
     if (EDGE != 1) {
         vec3 ca = BARY == 0 ? c : paper_barycentric(X, P[0], P[1], P[2], n);
