@@ -53,9 +53,12 @@ layout(location = 5) flat in vec3 g_Ne[3];
 
 layout(location = 0) out vec4 out_radiance;
 
-// The triangle in eye-relative object space, with its fields.
+// The triangle in eye-relative object space, with its fields: P[0] = A always, B and C
+// (P[1], P[2]) only for the paper's side-length coordinates (BARY = 1; every other
+// coordinate is plane_barycentric's, from A and the gradients g1, g2), n = (B - A) x (C - A)
+// only for those too.
 vec3 P[3], N[3], M[3], Pe[3], Ne[3], Me[3];
-vec3 face;
+vec3 face, g1, g2;
 
 vec3 field_original(vec3 c) {
     return NORMALS == 1 ? quadratic_normal(c, N[0], N[1], N[2], M[0], M[1], M[2])
@@ -108,10 +111,10 @@ bool normal_at(vec3 X, vec3 c, vec3 n, out vec3 Nx) {
 // the pixel's own invocation (on lavapipe a helper invocation's storage loads read zeros, so
 // derivatives of fetched data are wrong at triangle edges). Where the ray misses the plane the
 // centre's coordinates c0 stand in (that difference is then 0).
-vec3 centre_normal_at(vec2 s, mat3 to_object, mat3 normal_to_view, vec3 n, vec3 c0) {
+vec3 centre_normal_at(vec2 s, mat3 to_object, mat3 normal_to_view, vec3 c0) {
     vec3 X;
     vec3 c = backproject_ray(to_object * screen_ray(s), P[0], face, X)
-                 ? signed_barycentric(X, P[0], P[1], P[2], n)
+                 ? plane_barycentric(X, P[0], g1, g2)
                  : c0;
     vec3 Nc = EDGE == 1 ? field_enlarged(to_enlarged(c)) : field_original(c);
     return normalize(normal_to_view * unit_normal(Nc, face));
@@ -203,7 +206,9 @@ void main() {
     mat3 to_view = mat3(o.model_view);
     mat3 normal_to_view = mat3(o.normal_matrix);
     for (int i = 0; i < 3; ++i) {
-        P[i] = tri_p(index, i) - eye;
+        if (i == 0 || BARY == 1) {
+            P[i] = tri_p(index, i) - eye;
+        }
         N[i] = tri_n(index, i);
         if (NORMALS == 1) {
             M[i] = tri_m(index, i);
@@ -222,12 +227,14 @@ void main() {
         }
     }
     face = tri_face(index);
-    vec3 A = P[0], B = P[1], C = P[2];
-    vec3 n = cross(B - A, C - A);
+    g1 = tri_g(index, 0);
+    g2 = tri_g(index, 1);
+    vec3 A = P[0];
+    vec3 n = BARY == 1 ? cross(P[1] - A, P[2] - A) : vec3(0.0);
     vec2 s0 = gl_FragCoord.xy;
     vec3 d0 = to_object * screen_ray(s0);
     vec3 P0;
-    vec3 c0 = centre_point(d0, A, B, C, n, face, to_object * interpolated, P0);
+    vec3 c0 = centre_point(d0, A, g1, g2, tri_planar(index), face, to_object * interpolated, P0);
 
     mat2x3 dP = mat2x3(0.0);
     mat2x3 dc = mat2x3(0.0);
@@ -240,7 +247,7 @@ void main() {
         dP = plane_jacobian_ray(d0, ddx, ddy, -(to_view * P0).z, face);
         clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
         if (FOOTPRINT == 0 || ADAPTIVE == 1) {
-            dc = barycentric_jacobian(dP, A, B, C, n);
+            dc = barycentric_jacobian(dP, g1, g2);
         }
     }
     // --samples auto: how far the normal turns over the footprint (the policy's field at the
@@ -280,7 +287,7 @@ void main() {
             if (!backproject_ray(d, A, face, X)) {
                 continue;
             }
-            c = signed_barycentric(X, A, B, C, n);
+            c = plane_barycentric(X, A, g1, g2);
         }
         vec3 Nx;
         if (EDGE == 3 && !inside_robust(c, push.bary_eps)) {
@@ -310,10 +317,10 @@ void main() {
         // row and column (what dFdxFine and dFdyFine difference), then the widened lobe.
         vec2 qx = vec2(floor(s0.x * 0.5) * 2.0 + 0.5, s0.y);
         vec2 qy = vec2(s0.x, floor(s0.y * 0.5) * 2.0 + 0.5);
-        vec3 dx = centre_normal_at(qx + vec2(1.0, 0.0), to_object, normal_to_view, n, c0)
-                - centre_normal_at(qx, to_object, normal_to_view, n, c0);
-        vec3 dy = centre_normal_at(qy + vec2(0.0, 1.0), to_object, normal_to_view, n, c0)
-                - centre_normal_at(qy, to_object, normal_to_view, n, c0);
+        vec3 dx = centre_normal_at(qx + vec2(1.0, 0.0), to_object, normal_to_view, c0)
+                - centre_normal_at(qx, to_object, normal_to_view, c0);
+        vec3 dy = centre_normal_at(qy + vec2(0.0, 1.0), to_object, normal_to_view, c0)
+                - centre_normal_at(qy, to_object, normal_to_view, c0);
         vec3 Nc = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
         vec3 Nv = normalize(normal_to_view * unit_normal(Nc, face));
         sum = shade_specaa_variance(to_view * P0, Nv, o, dot(dx, dx) + dot(dy, dy));

@@ -35,12 +35,19 @@ void main() {
     vec3 NA = normalize(c.n[0].xyz), NB = normalize(c.n[1].xyz), NC = normalize(c.n[2].xyz);
     vec3 face = face_normal(A, B, C, NA + NB + NC, NA);
     Triangle t;
-    // The face normal rides in the corners' w as well: the drawing stages fetch A, B, C and
-    // the face in three texels (include/triangle_data.glsl, tri_face).
-    t.p[0] = vec4(A, face.x);
-    t.p[1] = vec4(B, face.y);
-    t.p[2] = vec4(C, face.z);
-    t.n[0] = vec4(NA, 0.0);
+    // The barycentric gradients (the plane's coordinates as dot products): c_i is linear in
+    // X with gradient n x (P_k - P_j) / |n|^2. No guard: a triangle without a plane gets 0/0
+    // or rounding noise, as the coordinates would; n[0].w says which triangles have a plane,
+    // and the face normal rides in the w's (the drawing stages fetch A, the gradients and
+    // the face in three texels).
+    vec3 n = cross(B - A, C - A);
+    float n2 = dot(n, n);
+    t.a = vec4(A, face.x);
+    t.g[0] = vec4(cross(n, A - C) / n2, face.y);
+    t.g[1] = vec4(cross(n, B - A) / n2, face.z);
+    t.bc[0] = vec4(B, 0.0);
+    t.bc[1] = vec4(C, 0.0);
+    t.n[0] = vec4(NA, n2 > 1e-36 ? 1.0 : 0.0);
     t.n[1] = vec4(NB, 0.0);
     t.n[2] = vec4(NC, 0.0);
     // Formula (2): midpoint normals of ABC.
@@ -63,6 +70,10 @@ void main() {
     t.me[1] = vec4(midpoint_normal(Ne1, Ne2, face), 0.0);
     t.me[2] = vec4(midpoint_normal(Ne2, Ne0, face), 0.0);
     t.face = vec4(face, 0.0);
-    t.adj = c.adj;
+    // WALK_DEGENERATE's test (include/walk.glsl): corners collinear to f32's precision, |n|
+    // below 1e-5 |B - A| |C - A| (the sine of the angle at A; the cross product's rounding
+    // alone is about 1e-7 of that).
+    bool degenerate = !(n2 > 1e-10 * dot(B - A, B - A) * dot(C - A, C - A));
+    t.adj = uvec4(c.adj.xyz, degenerate ? 1u : 0u);
     records[i] = t;
 }

@@ -14,6 +14,17 @@ vec3 signed_barycentric(vec3 P, vec3 A, vec3 B, vec3 C, vec3 n) {
                 dot(n, cross(A - P, B - P))) * inv;
 }
 
+// The same coordinates from the plane's barycentric gradients g1, g2 (the per-triangle
+// record's, triangle_setup.comp): c1 = g1.(X - A), c2 = g2.(X - A), c0 = 1 - c1 - c2; two dot
+// products. c0 so derived is off by rounding of 1 (about 1e-7) near the edge BC, far inside
+// the inside test's epsilon (1e-5). A triangle without a plane has NaN or noise gradients
+// (its coordinates are 0/0), which the callers absorb as for signed_barycentric.
+vec3 plane_barycentric(vec3 X, vec3 A, vec3 g1, vec3 g2) {
+    vec3 d = X - A;
+    float c1 = dot(g1, d), c2 = dot(g2, d);
+    return vec3(1.0 - c1 - c2, c1, c2);
+}
+
 // The paper's "accelerated" form from side lengths only: for the sub-triangle (P, Pj, Pk) with
 // a = |P-Pj|, b = |P-Pk|, c = |Pj-Pk|, a^2 b^2 - (a^2 + b^2 - c^2)^2 / 4 = (2 area)^2, and
 // tau = 1 / (2 area(ABC))^2; the root of their product is the unsigned coordinate of vertex i.

@@ -37,34 +37,35 @@ bool backproject_ray(vec3 d, vec3 A, vec3 nh, out vec3 P) {
     return true;
 }
 
-// The pixel centre's plane point P0 and its barycentric coordinates (returned) over ABC
-// (n = (B - A) x (C - A), nh the unit face normal), from the centre's ray d: exact in view
-// space, where the rasteriser's f32 interpolation of the position `interpolated` (same space
-// as A, B, C) loses up to a third of a coordinate on a long sliver clipped by the frustum
-// (measured: the `sliver` sweep at aspect 1e7, 0.09 off the f64 twin). The coordinates are
-// computed once, of whichever point is used: on llvmpipe both sides of a branch run.
-vec3 centre_point(vec3 d, vec3 A, vec3 B, vec3 C, vec3 n, vec3 nh, vec3 interpolated,
+// The pixel centre's plane point P0 and its barycentric coordinates (returned) over ABC (A,
+// the gradients g1, g2 of plane_barycentric, `planar` whether the triangle has a plane in
+// f32, nh the unit face normal), from the centre's ray d: exact in view space, where the
+// rasteriser's f32 interpolation of the position `interpolated` (same space as A) loses up
+// to a third of a coordinate on a long sliver clipped by the frustum (measured: the `sliver`
+// sweep at aspect 1e7, 0.09 off the f64 twin). The coordinates are computed once, of
+// whichever point is used: on llvmpipe both sides of a branch run.
+vec3 centre_point(vec3 d, vec3 A, vec3 g1, vec3 g2, bool planar, vec3 nh, vec3 interpolated,
                   out vec3 P0) {
     bool hit = backproject_ray(d, A, nh, P0);
 #ifndef NO_GUARD_CENTRE_RAY
     // Guard (CENTRE_RAY): the centre's ray can miss the plane usably (the plane seen within
     // 1e-7 rad of edge-on, where PARALLEL_RAY drops it, and P0 would be the eye), or the
     // triangle has no plane in f32 (|n|^2 below 1e-36, as in ZERO_AREA: the coordinates
-    // would be 0/0); then the rasteriser's interpolated position places the centre (its
-    // coordinates, and its projection on the plane), or for a triangle without a plane the
-    // centroid (1/3, 1/3, 1/3).
-    bool planar = dot(n, n) > 1e-36;
+    // would be 0/0); then the rasteriser's interpolated position places the centre: its
+    // coordinates, and its projection on the plane (the point with those coordinates), or
+    // for a triangle without a plane the centroid's coordinates (1/3, 1/3, 1/3) at that
+    // position.
     bool usable = hit && planar;
-    vec3 c = signed_barycentric(usable ? P0 : interpolated, A, B, C, n);
+    vec3 c = plane_barycentric(usable ? P0 : interpolated, A, g1, g2);
     if (!planar) {
         c = vec3(1.0 / 3.0);
     }
     if (!usable) {
-        P0 = c.x * A + c.y * B + c.z * C;
+        P0 = planar ? interpolated - dot(interpolated - A, nh) * nh : interpolated;
     }
     return c;
 #else
-    return signed_barycentric(P0, A, B, C, n);
+    return plane_barycentric(P0, A, g1, g2);
 #endif
 }
 
@@ -97,17 +98,14 @@ mat2x3 plane_jacobian(vec3 d0, vec3 P0, vec3 nh) {
     return plane_jacobian_ray(d0, ddx, ddy, -P0.z, nh); // d0.z = -1: t = -P0.z
 }
 
-// The screen-space Jacobian of the barycentric coordinates (rows c1, c2, c3; columns x, y):
-// c_i is linear in P with gradient g_i = n x (Pk - Pj) / |n|^2, so dc/ds = G dP/ds. Only
-// two rows are independent (the three sum to 1): the 2x2 Jacobian of the design card.
-// As for signed_barycentric, |n|^2 = 0 gives NaN, and the samples it places are rejected.
-mat2x3 barycentric_jacobian(mat2x3 dP, vec3 A, vec3 B, vec3 C, vec3 n) {
-    float inv = 1.0 / dot(n, n);
-    vec3 g0 = cross(n, C - B) * inv;
-    vec3 g1 = cross(n, A - C) * inv;
-    vec3 g2 = cross(n, B - A) * inv;
-    return mat2x3(vec3(dot(g0, dP[0]), dot(g1, dP[0]), dot(g2, dP[0])),
-                  vec3(dot(g0, dP[1]), dot(g1, dP[1]), dot(g2, dP[1])));
+// The screen-space Jacobian of the barycentric coordinates (rows c0, c1, c2; columns x, y):
+// c_i is linear in P with gradient g_i (the record's g1, g2; g0 = -g1 - g2, as the three sum
+// to 1), so dc/ds = G dP/ds. Only two rows are independent: the 2x2 Jacobian of the design
+// card. A triangle without a plane has NaN gradients, and the samples they place are rejected.
+mat2x3 barycentric_jacobian(mat2x3 dP, vec3 g1, vec3 g2) {
+    vec2 d1 = vec2(dot(g1, dP[0]), dot(g1, dP[1]));
+    vec2 d2 = vec2(dot(g2, dP[0]), dot(g2, dP[1]));
+    return mat2x3(vec3(-d1.x - d2.x, d1.x, d2.x), vec3(-d1.y - d2.y, d1.y, d2.y));
 }
 
 // Clamp (ANISOTROPY): at grazing view the footprint's major axis grows without bound (its

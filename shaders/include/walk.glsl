@@ -61,25 +61,23 @@ int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, 
         if (!(dot(nface, d) * facing > 0.0)) {
             return WALK_FACING;
         }
-        vec3 A = tri_p(next, 0) - eye;
-        vec3 B = tri_p(next, 1) - eye;
-        vec3 C = tri_p(next, 2) - eye;
+        vec3 A = tri_a(next) - eye;
         vec3 Xn;
         if (!backproject_ray(d, A, nface, Xn)) {
             return WALK_MISS;
         }
-        vec3 n = cross(B - A, C - A);
 #ifndef NO_GUARD_WALK_DEGENERATE
         // Guard (WALK_DEGENERATE): a neighbour whose corners are collinear to f32's precision
         // (|n| below 1e-5 |B - A| |C - A|, the sine of its angle at A; the cross product's
-        // rounding alone is about 1e-7 of that) has no usable coordinates: they are 0/0 or
-        // rounding noise far outside, and the walk would wander off. It ends on the last
+        // rounding alone is about 1e-7 of that; tested once per triangle by
+        // triangle_setup.comp, the record's adj.w) has no usable coordinates: they are 0/0
+        // or rounding noise far outside, and the walk would wander off. It ends on the last
         // triangle with a plane, whose coordinates the extrapolate fallback still uses.
-        if (!(dot(n, n) > 1e-10 * dot(B - A, B - A) * dot(C - A, C - A))) {
+        if (tri_adj4(next).w != 0u) {
             return WALK_DEGENERATE;
         }
 #endif
-        c = signed_barycentric(Xn, A, B, C, n);
+        c = plane_barycentric(Xn, A, tri_g(next, 0), tri_g(next, 1));
         X = Xn;
         from = tri;
         tri = next;

@@ -135,8 +135,8 @@ impl GpuScene {
 }
 
 /// Whether `triangles` records fit one texel buffer of at most `limit` texels (the device's
-/// maxTexelBufferElements: 134,217,728 on llvmpipe, 6.7 million triangles; the Vulkan minimum
-/// 65,536 would be 3,276). The sentence names both numbers and what to do.
+/// maxTexelBufferElements: 134,217,728 on llvmpipe, 6.1 million triangles at 22 texels each;
+/// the Vulkan minimum 65,536 would be 2,978). The sentence names both numbers and what to do.
 fn records_fit(triangles: usize, limit: u32) -> Result<()> {
     let texels = triangles.max(1) as u64 * interface::TRIANGLE_TEXELS as u64;
     if texels > limit as u64 {
@@ -215,12 +215,13 @@ mod tests {
     #[test]
     fn records_beyond_the_texel_limit_are_refused_in_one_sentence() {
         let per = interface::TRIANGLE_TEXELS as u32;
-        assert!(records_fit(3_276, 65_536).is_ok());
-        assert!(records_fit(65_536 / per as usize, 65_536).is_ok());
-        let e = records_fit(65_536 / per as usize + 1, 65_536)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("3277 triangles") && e.contains("(65536)"), "{e}");
+        let most = (65_536 / per) as usize;
+        assert!(records_fit(most, 65_536).is_ok());
+        let e = records_fit(most + 1, 65_536).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("{} triangles", most + 1)) && e.contains("(65536)"),
+            "{e}"
+        );
         // An empty scene still binds one record.
         assert!(records_fit(0, per).is_ok());
         assert!(records_fit(0, per - 1).is_err());

@@ -65,13 +65,20 @@ pub struct GpuCorners {
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpuTriangle {
-    pub p: [Vec4; 3],
+    /// A; w the face normal's x.
+    pub a: Vec4,
+    /// The barycentric gradients of c1 and c2; w the face normal's y and z.
+    pub g: [Vec4; 2],
+    /// Unit vertex normals; n[0].w = 1 where the triangle has a plane in f32.
     pub n: [Vec4; 3],
     pub m: [Vec4; 3],
     pub pe: [Vec4; 3],
     pub ne: [Vec4; 3],
     pub me: [Vec4; 3],
+    /// B and C.
+    pub bc: [Vec4; 2],
     pub face: Vec4,
+    /// The neighbours; w = 1 where a walk cannot use the triangle's coordinates.
     pub adjacency: [u32; 4],
 }
 
