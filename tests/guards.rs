@@ -845,7 +845,7 @@ pub const GUARDS: &[Guard] = &[
     },
     Guard {
         name: "WALK_DEGENERATE",
-        place: "include/walk.glsl, walk_mesh",
+        place: "include/walk.glsl, walk_mesh (the test per triangle in triangle_setup.comp)",
         extreme: "a walk enters a zero-area neighbour: its coordinates are 0/0",
         checks: &[Check {
             what: "sweep: walking, a zero-area triangle in every quad",

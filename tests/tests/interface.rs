@@ -136,3 +136,48 @@ fn the_push_constant_block_has_the_rust_size() {
         .count();
     assert_eq!(4 * fields, std::mem::size_of::<PushConstants>());
 }
+
+/// The `const int NAME = V, ...;` integers of a GLSL source (a declaration may span lines).
+fn int_constants(text: &str) -> Vec<(String, usize)> {
+    text.match_indices("const int ")
+        .filter_map(|(i, m)| {
+            let rest = &text[i + m.len()..];
+            Some(&rest[..rest.find(';')?])
+        })
+        .flat_map(|decl| decl.split(','))
+        .filter_map(|part| {
+            let (name, value) = part.split_once('=')?;
+            Some((name.trim().to_string(), value.trim().parse().ok()?))
+        })
+        .collect()
+}
+
+#[test]
+fn the_triangle_records_texels_are_the_rust_layout() {
+    use anisophong::render::interface::{GpuTriangle, TRIANGLE_TEXELS};
+    use std::mem::offset_of;
+    let glsl = int_constants(source("include/triangle_data.glsl"));
+    let get = |name: &str| {
+        glsl.iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+            .unwrap_or_else(|| panic!("triangle_data.glsl: no {name} in {glsl:?}"))
+    };
+    assert_eq!(get("TRIANGLE_TEXELS"), TRIANGLE_TEXELS);
+    assert_eq!(std::mem::size_of::<GpuTriangle>(), 16 * TRIANGLE_TEXELS);
+    let fields = [
+        ("TEXEL_A", offset_of!(GpuTriangle, a)),
+        ("TEXEL_G", offset_of!(GpuTriangle, g)),
+        ("TEXEL_N", offset_of!(GpuTriangle, n)),
+        ("TEXEL_M", offset_of!(GpuTriangle, m)),
+        ("TEXEL_PE", offset_of!(GpuTriangle, pe)),
+        ("TEXEL_NE", offset_of!(GpuTriangle, ne)),
+        ("TEXEL_ME", offset_of!(GpuTriangle, me)),
+        ("TEXEL_BC", offset_of!(GpuTriangle, bc)),
+        ("TEXEL_FACE", offset_of!(GpuTriangle, face)),
+        ("TEXEL_ADJ", offset_of!(GpuTriangle, adjacency)),
+    ];
+    for (name, offset) in fields {
+        assert_eq!(16 * get(name), offset, "{name}");
+    }
+}
