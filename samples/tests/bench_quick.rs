@@ -1,4 +1,5 @@
-//! `bench --quick` (what `make bench-quick` runs) writes a CSV with a row per method.
+//! `bench --quick` (what `make bench-quick` runs) writes a CSV with a row per method, and
+//! `bench --replot` redraws its plots from its JSON.
 use std::process::Command;
 
 #[test]
@@ -79,5 +80,30 @@ fn quick_benchmark_has_a_row_per_method() {
     ] {
         assert!(dir.join("out").join(f).exists(), "{f} missing");
     }
+    // --replot redraws the two plots from the JSON, measuring nothing.
+    let plot = dir.join("out/tradeoff.png");
+    std::fs::remove_file(&plot).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(["--replot", "--out-dir"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && stderr.contains("60 rows"),
+        "{stderr}"
+    );
+    assert!(plot.exists(), "--replot wrote no tradeoff.png");
+    // Without a run's JSON: one sentence naming the file, and a failure.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(["--replot", "--out-dir"])
+        .arg(&empty)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("empty/tradeoff.json"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }

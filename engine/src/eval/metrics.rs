@@ -1,9 +1,9 @@
 //! Error metrics of an image against a truth image, over covered pixels, and error heat maps.
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::render::Frame;
 
-#[derive(Clone, Copy, Debug, Default, Serialize)]
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct Metrics {
     /// Pixels covered by the truth or the image.
     pub covered_pixels: usize,

@@ -46,8 +46,52 @@ struct Args {
     /// which the full run leaves out).
     #[arg(long, value_delimiter = ',')]
     scenes: Vec<String>,
+    /// Redraw the plots (tradeoff.png, tradeoff-interior.png) from the out dir's
+    /// tradeoff.json, measuring nothing.
+    #[arg(long)]
+    replot: bool,
 }
 
+/// `--replot`: the plots again from a run's JSON.
+fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()> {
+    #[derive(serde::Deserialize)]
+    struct Run {
+        device: String,
+        rows: Vec<Row>,
+    }
+    let path = out_dir.join("tradeoff.json");
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let run: Run = serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: not a bench run's JSON: {e}", path.display()))?;
+    let scenes: Vec<&SceneSpec> = scenes
+        .iter()
+        .filter(|s| run.rows.iter().any(|r| r.scene == s.name))
+        .collect();
+    let scenes: Vec<SceneSpec> = scenes.into_iter().map(SceneSpec::clone).collect();
+    pictures::plot(
+        &out_dir.join("tradeoff.png"),
+        &run.rows,
+        &scenes,
+        &run.device,
+        ("RMSE", |r| r.metrics.rmse),
+    )?;
+    pictures::plot(
+        &out_dir.join("tradeoff-interior.png"),
+        &run.rows,
+        &scenes,
+        &run.device,
+        ("interior RMSE", |r| r.metrics.interior_rmse),
+    )?;
+    eprintln!(
+        "bench --replot: {} rows; wrote the plots in {}",
+        run.rows.len(),
+        out_dir.display()
+    );
+    Ok(())
+}
+
+#[derive(Clone)]
 pub struct SceneSpec {
     pub name: &'static str,
     pub size: (u32, u32),
@@ -55,7 +99,7 @@ pub struct SceneSpec {
     temporal: bool,
 }
 
-#[derive(Serialize, Clone)]
+#[derive(Serialize, serde::Deserialize, Clone)]
 pub struct Row {
     pub scene: String,
     pub family: String,
@@ -212,13 +256,6 @@ fn main() -> anyhow::Result<()> {
     let spp = if args.quick { 16 } else { 256 };
     let temporal_frames = if args.quick { 2 } else { 32 };
     let temporal_spp = if args.quick { 4 } else { 64 };
-    let renderer = Renderer::new(Gpu::new(&GpuDesc {
-        validation: false,
-        device: args.device.clone(),
-        display: None,
-    })?);
-    let device = renderer.gpu().name.clone();
-    let driver = renderer.gpu().driver.clone();
     let all: Vec<Method> = methods::all()
         .into_iter()
         .filter(|m| args.only.is_empty() || args.only.iter().any(|o| m.label.contains(o.as_str())))
@@ -255,6 +292,16 @@ fn main() -> anyhow::Result<()> {
             args.scenes
         );
     }
+    if args.replot {
+        return replot(&out_dir, &scenes);
+    }
+    let renderer = Renderer::new(Gpu::new(&GpuDesc {
+        validation: false,
+        device: args.device.clone(),
+        display: None,
+    })?);
+    let device = renderer.gpu().name.clone();
+    let driver = renderer.gpu().driver.clone();
     let subdiv = pipeline_subdiv(&methods::all());
     let mut rows: Vec<Row> = Vec::new();
     let started = std::time::Instant::now();

@@ -260,22 +260,13 @@ pub fn plot(
                     };
                     let line = color.stroke_width(if oi == 0 { 2 } else { 1 });
                     chart.draw_series(LineSeries::new(pts.clone(), line))?;
-                    // One marker per option: filled circle, filled triangle, cross, ring.
-                    match oi % 4 {
-                        0 => chart
-                            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?,
-                        1 => chart.draw_series(
-                            pts.iter()
-                                .map(|&p| TriangleMarker::new(p, 6, color.filled())),
-                        )?,
-                        2 => chart.draw_series(
-                            pts.iter().map(|&p| Cross::new(p, 5, color.stroke_width(2))),
-                        )?,
-                        _ => chart.draw_series(
-                            pts.iter()
-                                .map(|&p| Circle::new(p, 5, color.stroke_width(2))),
-                        )?,
-                    };
+                    // One marker per option (with_marker).
+                    macro_rules! on_chart {
+                        ($shape:expr) => {{
+                            chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + $shape))?;
+                        }};
+                    }
+                    with_marker!(oi, color, on_chart);
                     if !legend.iter().any(|(n, _, _)| *n == name) {
                         legend.push((name, color, oi));
                     }
@@ -299,12 +290,12 @@ pub fn plot(
                 color.stroke_width(2),
             ))?;
             let at = (x + 14, y);
-            match oi % 4 {
-                0 => legend_area.draw(&Circle::new(at, 4, color.filled()))?,
-                1 => legend_area.draw(&TriangleMarker::new(at, 6, color.filled()))?,
-                2 => legend_area.draw(&Cross::new(at, 5, color.stroke_width(2)))?,
-                _ => legend_area.draw(&Circle::new(at, 5, color.stroke_width(2)))?,
+            macro_rules! on_legend {
+                ($shape:expr) => {{
+                    legend_area.draw(&(EmptyElement::at(at) + $shape))?;
+                }};
             }
+            with_marker!(*oi, *color, on_legend);
             legend_area.draw(&Text::new(name.clone(), (x + 36, y - 8), font.clone()))?;
         }
         let y = 40 + 22 * legend.len() as i32;
@@ -326,3 +317,31 @@ pub fn plot(
     write_rgb_png(&img, path)?;
     Ok(())
 }
+
+/// Apply `$draw` (a macro taking one element in pixel offsets from the point) to the marker
+/// of a family's `$option`-th option: filled circle, filled triangle, cross, ring, filled
+/// square, diamond, hollow square, plus (then round again; aniso has eight options).
+macro_rules! with_marker {
+    ($option:expr, $color:expr, $draw:ident) => {{
+        let color: RGBColor = $color;
+        let thin = color.stroke_width(2);
+        match $option % 8 {
+            0 => $draw!(Circle::new((0, 0), 4, color.filled())),
+            1 => $draw!(TriangleMarker::new((0, 0), 6, color.filled())),
+            2 => $draw!(Cross::new((0, 0), 5, thin)),
+            3 => $draw!(Circle::new((0, 0), 5, thin)),
+            4 => $draw!(Rectangle::new([(-4, -4), (4, 4)], color.filled())),
+            5 => $draw!(PathElement::new(
+                vec![(0, -6), (6, 0), (0, 6), (-6, 0), (0, -6)],
+                thin
+            )),
+            6 => $draw!(Rectangle::new([(-4, -4), (4, 4)], thin)),
+            // A plus in one stroke: across, back to the centre, down.
+            _ => $draw!(PathElement::new(
+                vec![(-5, 0), (5, 0), (0, 0), (0, -5), (0, 5)],
+                thin
+            )),
+        }
+    }};
+}
+use with_marker;
