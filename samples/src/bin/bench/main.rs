@@ -52,6 +52,26 @@ struct Args {
     replot: bool,
 }
 
+/// The two plots of a run: whole-image and interior RMSE against GPU time.
+fn write_plots(
+    out_dir: &std::path::Path,
+    rows: &[Row],
+    scenes: &[SceneSpec],
+    device: &str,
+) -> anyhow::Result<()> {
+    let plots: [(&str, pictures::Metric); 2] = [
+        ("tradeoff.png", ("RMSE", |r| r.metrics.rmse)),
+        (
+            "tradeoff-interior.png",
+            ("interior RMSE", |r| r.metrics.interior_rmse),
+        ),
+    ];
+    for (file, metric) in plots {
+        pictures::plot(&out_dir.join(file), rows, scenes, device, metric)?;
+    }
+    Ok(())
+}
+
 /// `--replot`: the plots again from a run's JSON.
 fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()> {
     #[derive(serde::Deserialize)]
@@ -64,25 +84,12 @@ fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()>
         std::fs::read_to_string(&path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let run: Run = serde_json::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{}: not a bench run's JSON: {e}", path.display()))?;
-    let scenes: Vec<&SceneSpec> = scenes
+    let scenes: Vec<SceneSpec> = scenes
         .iter()
         .filter(|s| run.rows.iter().any(|r| r.scene == s.name))
+        .cloned()
         .collect();
-    let scenes: Vec<SceneSpec> = scenes.into_iter().map(SceneSpec::clone).collect();
-    pictures::plot(
-        &out_dir.join("tradeoff.png"),
-        &run.rows,
-        &scenes,
-        &run.device,
-        ("RMSE", |r| r.metrics.rmse),
-    )?;
-    pictures::plot(
-        &out_dir.join("tradeoff-interior.png"),
-        &run.rows,
-        &scenes,
-        &run.device,
-        ("interior RMSE", |r| r.metrics.interior_rmse),
-    )?;
+    write_plots(out_dir, &run.rows, &scenes, &run.device)?;
     eprintln!(
         "bench --replot: {} rows; wrote the plots in {}",
         run.rows.len(),
@@ -510,20 +517,7 @@ fn main() -> anyhow::Result<()> {
         &serde_json::json!({ "device": device, "driver": driver, "frames": frames, "truth_spp": spp, "rows": rows }),
         &out_dir.join("tradeoff.json"),
     )?;
-    pictures::plot(
-        &out_dir.join("tradeoff.png"),
-        &rows,
-        &scenes,
-        &device,
-        ("RMSE", |r| r.metrics.rmse),
-    )?;
-    pictures::plot(
-        &out_dir.join("tradeoff-interior.png"),
-        &rows,
-        &scenes,
-        &device,
-        ("interior RMSE", |r| r.metrics.interior_rmse),
-    )?;
+    write_plots(&out_dir, &rows, &scenes, &device)?;
     if !args.quick && args.only.is_empty() && args.scenes.is_empty() {
         let command = "make bench";
         tables::update_benchmarks(
