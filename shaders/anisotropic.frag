@@ -40,7 +40,7 @@ layout(constant_id = 7) const int MAX_WALK = 0;  // --edge walk: the step cap, 1
 layout(constant_id = 8) const int WALK_FALLBACK = 1; // 0 = enlarged, 1 = extrapolate, 2 = drop
 layout(constant_id = 9) const int MSAA = 1;      // --msaa N: rasterisation samples, 1..8
 layout(constant_id = 10) const int COVERAGE = 0; // 1 = footprint samples limited to coverage
-layout(constant_id = 11) const int ADAPTIVE = 0; // 1 = auto: K per pixel, up to SAMPLES
+layout(constant_id = 11) const int ADAPTIVE = 0; // auto: 1 = estimate, 2 = two-stage
 
 #ifdef STORAGE_STAGE
 layout(location = 0) in vec3 v_position; // view space, from mesh.vert
@@ -271,10 +271,31 @@ void main() {
 
     vec3 sum = vec3(0.0);
     int count = 0;
+    // --samples auto, two-stage (ADAPTIVE = 2): the first FIRST_STAGE samples (their own
+    // spiral), then, from their spread (the largest channel's max - min over those that
+    // survive), K2 more on a spiral of K2 where K2 > FIRST_STAGE; every sample averaged.
+    // `total` is the loop's length (one more than the first stage until the decision at its
+    // end), `stage_k` the current stage's spiral.
+    const int FIRST_STAGE = SAMPLES < 4 ? SAMPLES : 4;
+    int total = ADAPTIVE == 2 ? FIRST_STAGE + 1 : k;
+    int stage_k = ADAPTIVE == 2 ? FIRST_STAGE : k;
+    vec3 lo = vec3(1e30), hi = vec3(-1e30);
     // K = 1 is the pixel centre, inside the triangle by rasterisation: no test (it would only
     // flip on rounding), straight to the centre's shading below.
-    for (int i = 0; i < (k == 1 ? 0 : k); ++i) {
-        vec2 off = clamp_offset(push.radius * disk_sample(i, k, rotation), clamp_sv);
+    for (int i = 0; i < (k == 1 ? 0 : total); ++i) {
+        if (ADAPTIVE == 2 && i == FIRST_STAGE) {
+            vec3 spread = count > 1 ? hi - lo : vec3(0.0);
+            int k2 = adaptive_samples(max(spread.r, max(spread.g, spread.b)), push.tolerance,
+                                      SAMPLES);
+            if (k2 <= FIRST_STAGE) {
+                total = FIRST_STAGE;
+                break;
+            }
+            stage_k = k2;
+            total = FIRST_STAGE + k2;
+        }
+        int j = ADAPTIVE == 2 && i >= FIRST_STAGE ? i - FIRST_STAGE : i;
+        vec2 off = clamp_offset(push.radius * disk_sample(j, stage_k, rotation), clamp_sv);
         if (!covered(off)) {
             continue;
         }
@@ -297,8 +318,17 @@ void main() {
         } else if (!normal_at(X, c, n, Nx)) {
             continue;
         }
-        sum += shade(to_view * X, normalize(normal_to_view * unit_normal(Nx, face)), o);
+        vec3 radiance = shade(to_view * X, normalize(normal_to_view * unit_normal(Nx, face)), o);
+        sum += radiance;
         count += 1;
+        if (ADAPTIVE == 2 && i < FIRST_STAGE) {
+            lo = min(lo, radiance);
+            hi = max(hi, radiance);
+        }
+    }
+    if (ADAPTIVE == 2) {
+        // The samples the pixel took (its K in the k-map and the stats).
+        k = k == 1 ? 1 : total;
     }
 #ifndef NO_GUARD_EMPTY_FOOTPRINT
     // Guard (EMPTY_FOOTPRINT): no sample survived (a sliver, a grazing footprint) and the

@@ -64,7 +64,7 @@ pub use ash;
 pub use error::{EngineError, Result};
 pub use gpu_allocator;
 pub use options::{
-    Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage, WalkFallback,
+    Adaptive, Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage, WalkFallback,
 };
 pub use render::prepare::{prepare, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};

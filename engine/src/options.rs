@@ -53,6 +53,18 @@ choice!(
     }
 );
 choice!(
+    /// How `--samples auto` chooses a pixel's sample count.
+    Adaptive {
+        /// From the centre's data before any sample: the normal field's turn over the
+        /// footprint and the lobes' range over that cone (method/adaptive.rs).
+        Estimate = "estimate",
+        /// Four samples first; their spread (the largest channel's max - min) decides how
+        /// many more, K2 = the smallest power of two with spread / K2 within the tolerance
+        /// (none where K2 <= 4); all the samples are averaged.
+        TwoStage = "two-stage"
+    }
+);
+choice!(
     /// How a footprint sample finds its plane point.
     Footprint { Jacobian = "jacobian", Exact = "exact" }
 );
@@ -112,6 +124,8 @@ pub struct ShadingOptions {
     /// `--samples auto`: each pixel takes the K its footprint needs, a power of two up to
     /// `samples`, chosen from the centre's data (method/adaptive.rs).
     pub adaptive: bool,
+    /// `--adaptive`: how `--samples auto` chooses (the estimate, or two stages of samples).
+    pub adaptive_mode: Adaptive,
     /// `--tolerance T` of `--samples auto`: the estimated error allowed, in radiance units
     /// (the shading's range over the footprint divided by K).
     pub tolerance: f64,
@@ -161,6 +175,7 @@ impl ShadingOptions {
                 _ => 1,
             },
             adaptive: false,
+            adaptive_mode: Adaptive::Estimate,
             tolerance: DEFAULT_TOLERANCE,
             // Hybrid: the exact field (2) inside the triangle, the enlarged field where the
             // footprint pokes out; it converges where clip does not (BENCHMARKS.md).

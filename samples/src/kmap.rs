@@ -17,15 +17,23 @@ pub struct AdaptiveStats {
     pub tolerance: f64,
     pub mean_samples: f64,
     pub max_samples: u32,
-    /// Covered pixels per K = 1, 2, 4, ..., up to the most allowed.
+    /// Covered pixels per bucket K = 1, 2, 4, ..., up to the most allowed: a bucket counts
+    /// the pixels whose K is above the previous bucket's and at most its own (the two-stage
+    /// variant's 4 + K2 falls between), the last also those above it.
     pub histogram: Vec<(u32, u64)>,
 }
 
-/// K of a k-map pixel: the red channel, the nearest power of two (MSAA's resolve can average
-/// two triangles' counts at an edge).
+/// K of a k-map pixel: the red channel, rounded (MSAA's resolve can average two triangles'
+/// counts at an edge), at least 1. The two-stage variant takes up to 4 more than the most
+/// allowed.
 fn pixel_k(v: f32, max_k: u32) -> u32 {
-    let k = v.max(1.0).log2().round() as u32;
-    (1u32 << k.min(6)).min(max_k.max(1))
+    (v.max(1.0).round() as u32).min(max_k.max(1) + 4)
+}
+
+/// The histogram bucket of K (the smallest power of two at least K, at most the last).
+fn bucket(k: u32, max_k: u32) -> u32 {
+    let last = 1u32 << (31 - max_k.max(1).leading_zeros());
+    k.next_power_of_two().min(last)
 }
 
 pub fn stats(kmap: &Frame, max_k: u32, tolerance: f64) -> AdaptiveStats {
@@ -36,7 +44,7 @@ pub fn stats(kmap: &Frame, max_k: u32, tolerance: f64) -> AdaptiveStats {
     let (mut sum, mut n, mut most) = (0.0, 0u64, 0u32);
     for p in kmap.radiance.iter().filter(|p| p[3] > 0.0) {
         let k = pixel_k(p[0], max_k);
-        if let Some(h) = histogram.iter_mut().find(|h| h.0 == k) {
+        if let Some(h) = histogram.iter_mut().find(|h| h.0 == bucket(k, max_k)) {
             h.1 += 1;
         }
         sum += k as f64;
@@ -65,7 +73,7 @@ pub fn write(kmap: &Frame, max_k: u32, s: &AdaptiveStats, path: &Path) -> anyhow
         for x in 0..w {
             let p = kmap.radiance[(y * w + x) as usize];
             if p[3] > 0.0 {
-                img.put_pixel(x, y, Rgb(colour(pixel_k(p[0], max_k))));
+                img.put_pixel(x, y, Rgb(colour(pixel_k(p[0], max_k).min(max_k.max(1)))));
             }
         }
     }

@@ -84,6 +84,11 @@ pub struct ShadingArgs {
     /// shading's range over the footprint divided by K; default 0.03).
     #[arg(long)]
     pub tolerance: Option<f64>,
+    /// --samples auto: how K is chosen: estimate (from the centre's data, before any sample;
+    /// the default) or two-stage (4 samples, then more where their spread exceeds the
+    /// tolerance: 4 + K2 in all, K2 up to --max-samples).
+    #[arg(long)]
+    pub adaptive: Option<String>,
     /// Edge policy: clip, enlarged, hybrid or walk (a sample outside its triangle walks the
     /// mesh to the triangle its ray meets and is shaded there).
     #[arg(long, default_value = "hybrid")]
@@ -167,6 +172,14 @@ impl ShadingArgs {
         }
         if let Some(t) = self.tolerance {
             o.tolerance = t;
+        }
+        if let Some(a) = &self.adaptive {
+            if !o.adaptive {
+                return Err(EngineError::Options(format!(
+                    "--adaptive {a} chooses how --samples auto picks K; give --samples auto"
+                )));
+            }
+            o.adaptive_mode = a.parse::<anisophong::Adaptive>()?;
         }
         if let Some(m) = self.max_anisotropy {
             o.max_anisotropy = m;

@@ -89,6 +89,26 @@ impl Method {
 }
 
 /// Every method of the benchmark, in table order.
+/// Methods measured only when `bench --only` names them (outside the full run and its
+/// tables): `--samples auto --adaptive two-stage` at the full run's three tolerances.
+pub fn extras() -> Vec<Method> {
+    [0.01, 0.03, 0.1]
+        .into_iter()
+        .map(|tolerance| {
+            let mut o = ShadingOptions::new(Mode::Aniso);
+            (o.adaptive, o.samples, o.tolerance) = (true, 64, tolerance);
+            o.adaptive_mode = anisophong::Adaptive::TwoStage;
+            method(
+                Family::Aniso,
+                "hybrid auto two-stage",
+                format!("aniso hybrid auto two-stage T={tolerance}"),
+                64,
+                o,
+            )
+        })
+        .collect()
+}
+
 pub fn all() -> Vec<Method> {
     let mut v = vec![method(
         Family::Gouraud,

@@ -8,7 +8,7 @@ use anisophong::eval::reference;
 use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::render::RendererDesc;
 use anisophong::{
-    prepare, Edge, Footprint, FrameCount, Mode, Renderer, Scene, ShadingOptions, Stage,
+    prepare, Adaptive, Edge, Footprint, FrameCount, Mode, Renderer, Scene, ShadingOptions, Stage,
 };
 use anisophong_tests::{scene, scenes_dir, Harness};
 
@@ -113,6 +113,26 @@ fn on_the_grazing_wavy_plane_auto_matches_k16_with_a_third_of_the_samples() {
     assert!(ks.len() > 5000);
     assert!(ea <= 1.05 * e16, "auto {ea} against K=16 {e16}");
     assert!(mean <= 16.0 / 3.0, "mean K {mean}");
+    // The two-stage variant: 4 samples, then more where their spread asks for it.
+    let two = two_stage();
+    let (ft, _, _) = h.render(&s, &two, size);
+    let et = compare(&ft, &truth_frame(&truth)).rmse;
+    let kt: Vec<u32> = k_map(&h, &s, &two, size)
+        .into_iter()
+        .filter(|&k| k > 0)
+        .collect();
+    let mean_t = kt.iter().sum::<u32>() as f64 / kt.len() as f64;
+    println!("two-stage RMSE {et:.5} with mean K {mean_t:.2}");
+    // Measured: 1.06x K = 16's error with 4.34 samples, against the estimate's 0.99x with
+    // 5.07; four samples miss narrow highlights, so the variant is held to 1.1x.
+    assert!(et <= 1.1 * e16, "two-stage {et} against K=16 {e16}");
+    assert!(mean_t <= 16.0 / 3.0, "two-stage mean K {mean_t}");
+}
+
+fn two_stage() -> ShadingOptions {
+    let mut o = auto();
+    o.adaptive_mode = Adaptive::TwoStage;
+    o
 }
 
 fn truth_frame(img: &reference::ReferenceImage) -> anisophong::Frame {
@@ -139,6 +159,19 @@ fn the_gpu_chooses_the_twins_k_and_shades_the_twins_image() {
     let mut storage = auto();
     storage.stage = Stage::Storage;
     cases.push(storage);
+    // The two-stage variant: K from the first stage's shading, in f32 on the GPU and f64 in
+    // the twin.
+    for (edge, footprint, stage) in [
+        (Edge::Hybrid, Footprint::Jacobian, Stage::Geometry),
+        (Edge::Walk, Footprint::Jacobian, Stage::Geometry),
+        (Edge::Enlarged, Footprint::Exact, Stage::Storage),
+    ] {
+        let mut o = two_stage();
+        (o.edge, o.footprint, o.stage) = (edge, footprint, stage);
+        // A tolerance at which this plane's first stages ask for more.
+        o.tolerance = 0.005;
+        cases.push(o);
+    }
     for o in &cases {
         let (f, _, prepared) = h.render(&s, o, size);
         let r = reference::render(&prepared, o).unwrap();
@@ -157,7 +190,7 @@ fn the_gpu_chooses_the_twins_k_and_shades_the_twins_image() {
                 worst = worst.max((f.radiance[i][c] - r.radiance[i][c]).abs());
             }
         }
-        let label = format!("{} {} {}", o.edge, o.footprint, o.stage);
+        let label = format!("{} {} {} {}", o.adaptive_mode, o.edge, o.footprint, o.stage);
         println!(
             "{label}: K as the twin's in {same} of {covered} pixels, max |GPU - CPU| {worst:.1e}"
         );
@@ -167,6 +200,10 @@ fn the_gpu_chooses_the_twins_k_and_shades_the_twins_image() {
             "{label}: {same} of {covered}"
         );
         assert!(worst < 2e-3, "{label}: {worst}");
+        if o.adaptive_mode == Adaptive::TwoStage {
+            // The second stage ran somewhere (4 + K2 samples).
+            assert!(gpu_k.iter().any(|&k| k > 4), "{label}: no second stage");
+        }
     }
     // With --msaa 4 (validation checks the run; fully covered pixels as without MSAA).
     let mut m = auto();

@@ -13,7 +13,9 @@ use super::normal_field::{unit_normal, QuadraticField};
 use super::pattern::{disk_sample, pixel_rotation};
 use super::walk::{self, WalkMesh, WalkStats};
 use crate::method::shading::{shade, ViewLight};
-use crate::options::{Bary, Edge, Footprint, Normals, Pattern, ShadingOptions, WalkFallback};
+use crate::options::{
+    Adaptive, Bary, Edge, Footprint, Normals, Pattern, ShadingOptions, WalkFallback,
+};
 use crate::scene::Material;
 
 /// A triangle in view space with everything the geometry stage would emit.
@@ -176,7 +178,8 @@ pub fn shade_pixel(
     } else {
         ([DVec3::ZERO; 2], [DVec3::ZERO; 2], (1.0, DVec2::X))
     };
-    let k = if o.adaptive && k > 1 {
+    let two_stage = o.adaptive && o.adaptive_mode == Adaptive::TwoStage;
+    let k = if o.adaptive && !two_stage && k > 1 {
         adaptive_k(tri, (c0, p0), (dc, clamp), o, ctx)
     } else {
         k
@@ -195,9 +198,34 @@ pub fn shade_pixel(
     };
     let mut sum = DVec3::ZERO;
     let mut count = 0u32;
+    // --samples auto, two-stage: the first stage's samples on their own spiral, then from
+    // their spread K2 more on a spiral of K2 where K2 exceeds the first stage (as the shader).
+    let first_stage = k.min(4);
+    let (mut total, mut stage_k) = if two_stage {
+        (first_stage + 1, first_stage)
+    } else {
+        (k, k)
+    };
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     // K = 1 is the pixel centre: no test, straight to the centre's shading (as the shader).
-    for i in 0..if k == 1 { 0 } else { k } {
-        let off = clamp_offset(disk_sample(i, k, rotation) * o.radius, clamp);
+    let mut i = 0;
+    while i < if k == 1 { 0 } else { total } {
+        if two_stage && i == first_stage {
+            let spread = if count > 1 { hi - lo } else { DVec3::ZERO };
+            let k2 = adaptive::adaptive_samples(spread.max_element(), o.tolerance, k);
+            if k2 <= first_stage {
+                total = first_stage;
+                break;
+            }
+            (stage_k, total) = (k2, first_stage + k2);
+        }
+        let j = if two_stage && i >= first_stage {
+            i - first_stage
+        } else {
+            i
+        };
+        i += 1;
+        let off = clamp_offset(disk_sample(j, stage_k, rotation) * o.radius, clamp);
         let (p, cs) = if o.footprint == Footprint::Jacobian {
             (
                 p0 + dp[0] * off.x + dp[1] * off.y,
@@ -222,15 +250,21 @@ pub fn shade_pixel(
         let Some((n, face, p)) = walked else {
             continue;
         };
-        sum += shade(
+        let radiance = shade(
             p,
             unit_normal(n, face),
             ctx.material,
             ctx.ambient,
             ctx.lights,
         );
+        sum += radiance;
         count += 1;
+        if two_stage && i <= first_stage {
+            (lo, hi) = (lo.min(radiance), hi.max(radiance));
+        }
     }
+    // The samples the pixel took.
+    let k = if two_stage && k > 1 { total } else { k };
     if count == 0 {
         let n = tri.centre_normal(c0, o);
         let centre = shade(

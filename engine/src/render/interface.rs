@@ -210,7 +210,15 @@ pub trait SpecConstants: Copy {
 /// The values of an option as the shaders spell them: `EDGE == 1` is enlarged. One table per
 /// option, checked against the comments of the GLSL declarations by the interface test.
 pub mod codes {
-    use crate::options::{Bary, Edge, Footprint, Normals, Pattern, WalkFallback};
+    use crate::options::{Adaptive, Bary, Edge, Footprint, Normals, Pattern, WalkFallback};
+
+    /// `--samples auto`'s ADAPTIVE (0 is a fixed K).
+    pub fn adaptive(a: Adaptive) -> u32 {
+        match a {
+            Adaptive::Estimate => 1,
+            Adaptive::TwoStage => 2,
+        }
+    }
 
     pub fn normals(n: Normals) -> u32 {
         match n {
@@ -279,7 +287,8 @@ pub struct FootprintConstants {
     pub msaa: u32,
     /// 1: footprint samples limited to the fragment's coverage (with `--msaa`).
     pub coverage: u32,
-    /// 1: `--samples auto`, K chosen per pixel up to `samples`.
+    /// `--samples auto`: 0 a fixed K, else `codes::adaptive` (K chosen per pixel up to
+    /// `samples`).
     pub adaptive: u32,
 }
 

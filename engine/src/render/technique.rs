@@ -63,7 +63,11 @@ impl Technique {
                     },
                     msaa: o.msaa,
                     coverage: (o.footprint_coverage && o.msaa > 1) as u32,
-                    adaptive: (o.adaptive && o.mode == Mode::Aniso) as u32,
+                    adaptive: if o.adaptive && o.mode == Mode::Aniso {
+                        codes::adaptive(o.adaptive_mode)
+                    } else {
+                        0
+                    },
                 },
                 o.stage,
             )

@@ -39,7 +39,8 @@ struct Args {
     #[arg(long)]
     device: Option<String>,
     /// Only the methods whose label contains one of these (comma-separated), for a quick
-    /// comparison; writes under out/bench-only and leaves BENCHMARKS.md alone.
+    /// comparison, the extras outside the full run included (`aniso hybrid auto two-stage`);
+    /// writes under out/bench-only and leaves BENCHMARKS.md alone.
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
     /// Only these scenes (comma-separated names of the full run's scenes, or suzanne and spot,
@@ -263,7 +264,16 @@ fn main() -> anyhow::Result<()> {
     let spp = if args.quick { 16 } else { 256 };
     let temporal_frames = if args.quick { 2 } else { 32 };
     let temporal_spp = if args.quick { 4 } else { 64 };
-    let all: Vec<Method> = methods::all()
+    // The extras (methods::extras) only where --only names them.
+    let candidates = if args.only.is_empty() {
+        methods::all()
+    } else {
+        methods::all()
+            .into_iter()
+            .chain(methods::extras())
+            .collect()
+    };
+    let all: Vec<Method> = candidates
         .into_iter()
         .filter(|m| args.only.is_empty() || args.only.iter().any(|o| m.label.contains(o.as_str())))
         .collect();
