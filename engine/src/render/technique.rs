@@ -229,3 +229,47 @@ impl Technique {
         self.options.normals
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::options::WalkFallback;
+
+    fn components(f: impl Fn(&mut ShadingOptions)) -> Option<u32> {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        f(&mut o);
+        Technique::new(&o).unwrap().geometry_stage_components()
+    }
+
+    #[test]
+    fn the_geometry_stage_emits_the_enlarged_triangle_only_where_it_is_read() {
+        use super::super::interface::{GEOMETRY_STAGE_COMPONENTS, GEOMETRY_STAGE_COMPONENTS_LEAN};
+        let (full, lean) = (
+            Some(GEOMETRY_STAGE_COMPONENTS),
+            Some(GEOMETRY_STAGE_COMPONENTS_LEAN),
+        );
+        // Hybrid reads it only where samples can leave ABC.
+        assert_eq!(components(|o| o.samples = 1), lean);
+        assert_eq!(components(|o| o.samples = 16), full);
+        // The enlarged policy reads it even at the centre.
+        assert_eq!(
+            components(|o| (o.samples, o.edge) = (1, Edge::Enlarged)),
+            full
+        );
+        assert_eq!(components(|o| (o.samples, o.edge) = (16, Edge::Clip)), lean);
+        // Walking reads it only for its enlarged fallback.
+        for (fallback, want) in [
+            (WalkFallback::Drop, lean),
+            (WalkFallback::Extrapolate, lean),
+            (WalkFallback::Enlarged, full),
+        ] {
+            assert_eq!(
+                components(|o| (o.edge, o.walk_fallback) = (Edge::Walk, fallback)),
+                want,
+                "{fallback}"
+            );
+        }
+        // No geometry stage at all.
+        assert_eq!(components(|o| o.stage = Stage::Storage), None);
+    }
+}
