@@ -76,10 +76,9 @@ void main() {
         vec3 A = a[2].xyz, B = a[3].xyz, C = a[4].xyz;
         vec3 P0;
         // The record's gradients and plane flag, as triangle_setup.comp computes them.
-        vec3 n = cross(B - A, C - A);
-        float n2 = dot(n, n);
-        r[0].xyz = centre_point(a[1].xyz, A, cross(n, A - C) / n2, cross(n, B - A) / n2,
-                                n2 > 1e-36, a[5].xyz, a[6].xyz, P0);
+        vec3 g1, g2;
+        float n2 = plane_gradients(A, B, C, g1, g2);
+        r[0].xyz = centre_point(a[1].xyz, A, g1, g2, n2 > 1e-36, a[5].xyz, a[6].xyz, P0);
         r[1].xyz = P0;
     }
     for (uint k = 0u; k < 4u; ++k) {

@@ -5,6 +5,7 @@
 // compute for every triangle of every frame. Mirrors engine/src/method/enlarged_triangle.rs.
 #define TRIANGLE_DATA_OUTPUT
 #include "include/normal_field.glsl"
+#include "include/barycentric.glsl"
 #include "include/triangle_data.glsl"
 
 layout(local_size_x = 64) in;
@@ -35,16 +36,14 @@ void main() {
     vec3 NA = normalize(c.n[0].xyz), NB = normalize(c.n[1].xyz), NC = normalize(c.n[2].xyz);
     vec3 face = face_normal(A, B, C, NA + NB + NC, NA);
     Triangle t;
-    // The barycentric gradients (the plane's coordinates as dot products): c_i is linear in
-    // X with gradient n x (P_k - P_j) / |n|^2. No guard: a triangle without a plane gets 0/0
-    // or rounding noise, as the coordinates would; n[0].w says which triangles have a plane,
-    // and the face normal rides in the w's (the drawing stages fetch A, the gradients and
-    // the face in three texels).
-    vec3 n = cross(B - A, C - A);
-    float n2 = dot(n, n);
+    // The barycentric gradients (the plane's coordinates as dot products, plane_gradients),
+    // n[0].w whether the triangle has a plane, and the face normal in the w's: the drawing
+    // stages fetch A, the gradients and the face in three texels.
+    vec3 g1, g2;
+    float n2 = plane_gradients(A, B, C, g1, g2);
     t.a = vec4(A, face.x);
-    t.g[0] = vec4(cross(n, A - C) / n2, face.y);
-    t.g[1] = vec4(cross(n, B - A) / n2, face.z);
+    t.g[0] = vec4(g1, face.y);
+    t.g[1] = vec4(g2, face.z);
     t.bc[0] = vec4(B, 0.0);
     t.bc[1] = vec4(C, 0.0);
     t.n[0] = vec4(NA, n2 > 1e-36 ? 1.0 : 0.0);
@@ -69,7 +68,6 @@ void main() {
     t.me[0] = vec4(midpoint_normal(Ne0, Ne1, face), 0.0);
     t.me[1] = vec4(midpoint_normal(Ne1, Ne2, face), 0.0);
     t.me[2] = vec4(midpoint_normal(Ne2, Ne0, face), 0.0);
-    t.face = vec4(face, 0.0);
     // WALK_DEGENERATE's test (include/walk.glsl): corners collinear to f32's precision, |n|
     // below 1e-5 |B - A| |C - A| (the sine of the angle at A; the cross product's rounding
     // alone is about 1e-7 of that).

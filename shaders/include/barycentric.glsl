@@ -19,6 +19,18 @@ vec3 signed_barycentric(vec3 P, vec3 A, vec3 B, vec3 C, vec3 n) {
 // products. c0 so derived is off by rounding of 1 (about 1e-7) near the edge BC, far inside
 // the inside test's epsilon (1e-5). A triangle without a plane has NaN or noise gradients
 // (its coordinates are 0/0), which the callers absorb as for signed_barycentric.
+// The gradients g1 = n x (A - C) / |n|^2 and g2 = n x (B - A) / |n|^2 of c1 and c2 over ABC
+// (n = (B - A) x (C - A)), for plane_barycentric; returns |n|^2. No guard: a triangle without
+// a plane gets 0/0 or rounding noise, as its coordinates would; the callers test |n|^2
+// (triangle_setup.comp keeps whether it exceeds ZERO_AREA's 1e-36).
+float plane_gradients(vec3 A, vec3 B, vec3 C, out vec3 g1, out vec3 g2) {
+    vec3 n = cross(B - A, C - A);
+    float n2 = dot(n, n);
+    g1 = cross(n, A - C) / n2;
+    g2 = cross(n, B - A) / n2;
+    return n2;
+}
+
 vec3 plane_barycentric(vec3 X, vec3 A, vec3 g1, vec3 g2) {
     vec3 d = X - A;
     float c1 = dot(g1, d), c2 = dot(g2, d);

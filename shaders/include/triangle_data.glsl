@@ -5,9 +5,10 @@
 //
 // The compute pass writes it as a storage buffer of `Triangle`; the drawing stages read it as
 // a uniform texel buffer of RGBA32_UINT texels, TRIANGLE_TEXELS per triangle, through the
-// accessors below (A, the gradients and the face in three fetches) (the bits as written: uintBitsToFloat is exact). On llvmpipe a
-// storage-buffer load with an index that varies per lane runs lane by lane with a branch and
-// a bounds check per component; a texel fetch is one gather per component.
+// accessors below (the bits as written: uintBitsToFloat is exact; A, the gradients and the
+// face normal are three fetches). On llvmpipe a storage-buffer load with an index that varies
+// per lane runs lane by lane with a branch and a bounds check per component; a texel fetch is
+// one gather per component.
 #ifndef TRIANGLE_DATA_GLSL
 #define TRIANGLE_DATA_GLSL
 
@@ -22,7 +23,6 @@ struct Triangle {
     vec4 ne[3]; // its adjusted normals N_A', N_B', N_C' of (5)
     vec4 me[3]; // their midpoint normals N_A'B', N_B'C', N_C'A' ((2) on A'B'C')
     vec4 bc[2]; // B, C
-    vec4 face;  // unit face normal, on the side of the vertex normals (also in the w's above)
     uvec4 adj;  // the neighbours across the edges opposite A, B, C (NO_NEIGHBOUR: none);
                 // w = 1 where a walk cannot use the triangle's coordinates (WALK_DEGENERATE)
 };
@@ -32,9 +32,9 @@ const uint NO_NEIGHBOUR = 0xffffffffu;
 
 #ifndef TRIANGLE_DATA_OUTPUT
 // Texels per record and each field's first texel (the order of `Triangle`).
-const int TRIANGLE_TEXELS = 22;
+const int TRIANGLE_TEXELS = 21;
 const int TEXEL_A = 0, TEXEL_G = 1, TEXEL_N = 3, TEXEL_M = 6, TEXEL_PE = 9, TEXEL_NE = 12,
-          TEXEL_ME = 15, TEXEL_BC = 18, TEXEL_FACE = 20, TEXEL_ADJ = 21;
+          TEXEL_ME = 15, TEXEL_BC = 18, TEXEL_ADJ = 20;
 
 layout(set = 1, binding = 0) uniform usamplerBuffer triangle_records;
 
@@ -53,8 +53,8 @@ vec3 tri_m(uint t, int i) { return record_vec3(t, TEXEL_M + i); }
 vec3 tri_pe(uint t, int i) { return record_vec3(t, TEXEL_PE + i); }
 vec3 tri_ne(uint t, int i) { return record_vec3(t, TEXEL_NE + i); }
 vec3 tri_me(uint t, int i) { return record_vec3(t, TEXEL_ME + i); }
-// The face normal from the w's of A's and the gradients' texels (the same fetches as tri_a's
-// and tri_g's; TEXEL_FACE holds it too, for the record's other readers).
+// The unit face normal (on the side of the vertex normals), from the w's of A's and the
+// gradients' texels: the same fetches as tri_a's and tri_g's.
 vec3 tri_face(uint t) {
     return vec3(record_vec4(t, TEXEL_A).w, record_vec4(t, TEXEL_G).w,
                 record_vec4(t, TEXEL_G + 1).w);

@@ -174,7 +174,6 @@ fn the_triangle_records_texels_are_the_rust_layout() {
         ("TEXEL_NE", offset_of!(GpuTriangle, ne)),
         ("TEXEL_ME", offset_of!(GpuTriangle, me)),
         ("TEXEL_BC", offset_of!(GpuTriangle, bc)),
-        ("TEXEL_FACE", offset_of!(GpuTriangle, face)),
         ("TEXEL_ADJ", offset_of!(GpuTriangle, adjacency)),
     ];
     for (name, offset) in fields {

@@ -135,8 +135,8 @@ impl GpuScene {
 }
 
 /// Whether `triangles` records fit one texel buffer of at most `limit` texels (the device's
-/// maxTexelBufferElements: 134,217,728 on llvmpipe, 6.1 million triangles at 22 texels each;
-/// the Vulkan minimum 65,536 would be 2,978). The sentence names both numbers and what to do.
+/// maxTexelBufferElements: 134,217,728 on llvmpipe, 6.4 million triangles at 21 texels each;
+/// the Vulkan minimum 65,536 would be 3,120). The sentence names both numbers and what to do.
 fn records_fit(triangles: usize, limit: u32) -> Result<()> {
     let texels = triangles.max(1) as u64 * interface::TRIANGLE_TEXELS as u64;
     if texels > limit as u64 {

@@ -77,7 +77,6 @@ pub struct GpuTriangle {
     pub me: [Vec4; 3],
     /// B and C.
     pub bc: [Vec4; 2],
-    pub face: Vec4,
     /// The neighbours; w = 1 where a walk cannot use the triangle's coordinates.
     pub adjacency: [u32; 4],
 }
