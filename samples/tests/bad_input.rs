@@ -252,6 +252,26 @@ fn bad_options() {
     );
     c.expect_error(&p, &["--mode", "fancy"], &[], &["unknown mode 'fancy'"]);
     c.expect_error(&p, &["--width", "0"], &[], &["--width 0"]);
+    // --adaptive chooses how --samples auto picks K: without auto, or unknown, refused.
+    c.expect_error(
+        &p,
+        &["--mode", "aniso", "--adaptive", "two-stage"],
+        &[],
+        &["--adaptive two-stage", "--samples auto"],
+    );
+    c.expect_error(
+        &p,
+        &[
+            "--mode",
+            "aniso",
+            "--samples",
+            "auto",
+            "--adaptive",
+            "bogus",
+        ],
+        &[],
+        &["unknown adaptive 'bogus'", "estimate, two-stage"],
+    );
 }
 
 #[test]
