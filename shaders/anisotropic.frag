@@ -10,7 +10,8 @@
 // The triangle comes from its per-triangle record (include/triangle_data.glsl, object space,
 // computed once per GPU scene): fetched by index, the enlarged triangle and its normals from
 // the geometry stage (`--stage geometry`) or from the record too (`--stage storage`, compiled
-// with STORAGE_STAGE: no geometry stage, the index from gl_PrimitiveID). Both stages compute
+// with STORAGE_STAGE: no geometry stage, the index from the triangle's provoking vertex,
+// engine/src/render/provoking.rs). Both stages compute
 // the same numbers from the same record, so they give the same image.
 //
 // The geometry is placed in eye-relative object space, X_rel = X_object - eye_object. The
@@ -44,6 +45,7 @@ layout(constant_id = 11) const int ADAPTIVE = 0; // auto: 1 = estimate, 2 = two-
 
 #ifdef STORAGE_STAGE
 layout(location = 0) in vec3 v_position; // view space, from mesh.vert
+layout(location = 3) flat in uint v_triangle; // the record's index, from the provoking vertex
 #else
 layout(location = 0) in vec3 g_position; // view space, from the geometry stage
 layout(location = 1) flat in uint g_triangle;
@@ -195,7 +197,7 @@ void main() {
     count_fragment();
     Object o = draw_object;
 #ifdef STORAGE_STAGE
-    uint index = push.first_triangle + uint(gl_PrimitiveID);
+    uint index = v_triangle;
     vec3 interpolated = v_position;
 #else
     uint index = g_triangle;

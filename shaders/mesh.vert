@@ -1,11 +1,18 @@
 #version 450
 // Object -> view space. For Gouraud (constant_id 0 = 1) the colour is shaded here, per vertex.
+// With STORAGE_STAGE the vertex also carries the index of the triangle it starts (its
+// provoking vertex, engine/src/render/provoking.rs), passed flat to the fragment stage: the
+// storage stage's record index without gl_PrimitiveID.
 #include "include/shading.glsl"
 
 layout(constant_id = 0) const uint GOURAUD = 0;
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
+#ifdef STORAGE_STAGE
+layout(location = 2) in uint in_triangle;
+layout(location = 3) flat out uint v_triangle;
+#endif
 
 layout(location = 0) out vec3 v_position; // view space
 layout(location = 1) out vec3 v_normal;   // view space, unit
@@ -18,4 +25,7 @@ void main() {
     v_normal = normalize(mat3(o.normal_matrix) * in_normal);
     v_color = GOURAUD == 1u ? shade(p.xyz, v_normal, o) : vec3(0.0);
     gl_Position = frame.proj * p;
+#ifdef STORAGE_STAGE
+    v_triangle = in_triangle;
+#endif
 }

@@ -82,8 +82,8 @@ choice!(
         /// A geometry stage emits the enlarged triangle and its normals per vertex (the design
         /// card's path).
         Geometry = "geometry",
-        /// No geometry stage: the fragment stage reads the per-triangle record by
-        /// gl_PrimitiveID (programmable pulling).
+        /// No geometry stage: the fragment stage reads the per-triangle record by the index
+        /// that the triangle's provoking vertex carries (programmable pulling).
         Storage = "storage"
     }
 );

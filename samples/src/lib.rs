@@ -124,7 +124,7 @@ pub struct ShadingArgs {
     pub radius: Option<f64>,
     /// The footprint pipeline's stage: geometry (a geometry stage emits the enlarged triangle
     /// per vertex) or storage (no geometry stage; the fragment stage reads the per-triangle
-    /// record by gl_PrimitiveID).
+    /// record by the index its provoking vertex carries).
     #[arg(long, default_value = "geometry")]
     pub stage: String,
     /// Barycentric form of the inside test: robust (signed) or paper (side lengths).

@@ -1,6 +1,7 @@
 //! The footprint pipeline's two stages, a geometry stage that emits the enlarged triangle per
 //! vertex (`--stage geometry`) and none at all, the fragment stage reading the per-triangle
-//! record by gl_PrimitiveID (`--stage storage`), give the same image to 1e-5 in every mode and
+//! record by the index its provoking vertex carries (`--stage storage`), give the same image to
+//! 1e-5 in every mode and
 //! option, with the validation layer on.
 use anisophong::{
     Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage, WalkFallback,
@@ -108,4 +109,34 @@ fn storage_stage_is_refused_where_there_is_no_footprint_pipeline() {
         e.contains("--stage storage") && e.contains("footprint pipeline"),
         "{e}"
     );
+}
+
+/// Three objects in one scene: the storage stage's vertices carry scene-wide triangle indices
+/// (each object's records start at its own first triangle), so the second and third objects
+/// read their own records, as the geometry stage's `first_triangle + gl_PrimitiveIDIn` does.
+#[test]
+fn both_stages_agree_on_a_scene_of_several_objects() {
+    // A third object after the sphere and the teapot: a plane under them.
+    let text = format!(
+        "{}{}",
+        anisophong_tests::SPHERE_AND_TEAPOT,
+        r#"
+[[objects]]
+mesh = "builtin:plane"
+translate = [0.0, -0.6, 0.0]
+[objects.material]
+ka = [0.1, 0.1, 0.1]
+kd = [0.6, 0.5, 0.4]
+ks = [0.3, 0.3, 0.3]
+shininess = 10.0
+"#
+    );
+    let h = Harness::new();
+    let s = anisophong_tests::scene(&text);
+    for (k, edge) in [(1, Edge::Hybrid), (16, Edge::Hybrid), (16, Edge::Walk)] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        (o.samples, o.edge) = (k, edge);
+        let d = both_stages_agree(&h, &s, &o, (96, 64));
+        assert!(d <= 1e-5, "K={k} {edge}: the stages differ by {d}");
+    }
 }

@@ -11,8 +11,9 @@ use ash::vk;
 
 use gpu_allocator::MemoryLocation;
 
-use super::interface::{self, GpuCorners, GpuTriangle, GpuVertex};
+use super::interface::{self, GpuCorners, GpuStorageVertex, GpuTriangle, GpuVertex};
 use super::prepare::PreparedScene;
+use super::provoking;
 use crate::error::{EngineError, Result};
 use crate::method::walk;
 use crate::vk::buffer::{Buffer, BufferView};
@@ -37,6 +38,11 @@ pub struct GpuScene {
     pub(crate) vertices: Buffer,
     pub(crate) indices: Buffer,
     pub(crate) draws: Vec<Draw>,
+    /// The storage stage's stream (render::provoking): every triangle starts with its own
+    /// vertex, which carries the triangle's index; with its draws.
+    pub(crate) storage_vertices: Buffer,
+    pub(crate) storage_indices: Buffer,
+    pub(crate) storage_draws: Vec<Draw>,
     /// The set (set 1) that binds the per-triangle records, and the records' texel view and
     /// buffer (kept alive for it, dropped after it in this order).
     pub(crate) set: DescriptorSet,
@@ -62,6 +68,9 @@ impl GpuScene {
         let mut indices: Vec<u32> = Vec::new();
         let mut corners = Vec::new();
         let mut draws = Vec::new();
+        let mut storage_vertices = Vec::new();
+        let mut storage_indices: Vec<u32> = Vec::new();
+        let mut storage_draws = Vec::new();
         for obj in &scene.objects {
             let m = &obj.mesh;
             let vertex_offset = vertices.len() as i32;
@@ -93,6 +102,25 @@ impl GpuScene {
                 index_count: (m.indices.len() * 3) as u32,
                 vertex_offset,
             });
+            let stream = provoking::provoking_stream(m.positions.len(), &m.indices);
+            storage_draws.push(Draw {
+                first_index: storage_indices.len() as u32,
+                first_triangle,
+                index_count: (stream.indices.len() * 3) as u32,
+                vertex_offset: storage_vertices.len() as i32,
+            });
+            storage_vertices.extend(stream.source.iter().zip(&stream.triangle).map(|(&v, &t)| {
+                GpuStorageVertex {
+                    position: m.positions[v as usize].as_vec3().to_array(),
+                    normal: m.normals[v as usize].as_vec3().to_array(),
+                    triangle: if t == provoking::NONE {
+                        t
+                    } else {
+                        first_triangle + t
+                    },
+                }
+            }));
+            storage_indices.extend(stream.indices.iter().flatten());
         }
         let vertices = Buffer::with_data(
             gpu,
@@ -102,6 +130,18 @@ impl GpuScene {
         )?;
         let indices =
             Buffer::with_data(gpu, "indices", &indices, vk::BufferUsageFlags::INDEX_BUFFER)?;
+        let storage_vertices = Buffer::with_data(
+            gpu,
+            "storage-stage vertices",
+            &storage_vertices,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+        )?;
+        let storage_indices = Buffer::with_data(
+            gpu,
+            "storage-stage indices",
+            &storage_indices,
+            vk::BufferUsageFlags::INDEX_BUFFER,
+        )?;
         records_fit(
             corners.len(),
             gpu.properties.limits.max_texel_buffer_elements,
@@ -115,6 +155,9 @@ impl GpuScene {
             vertices,
             indices,
             draws,
+            storage_vertices,
+            storage_indices,
+            storage_draws,
             set,
             _records_view: view,
             _triangles: triangles,

@@ -101,6 +101,17 @@ pub struct GpuVertex {
     pub normal: [f32; 3],
 }
 
+/// The storage stage's vertex (render::provoking): position, normal and the index of the
+/// triangle whose provoking (first) vertex it is, which mesh.vert passes flat to the fragment
+/// stage (its record's index without gl_PrimitiveID).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct GpuStorageVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub triangle: u32,
+}
+
 /// The frame block for a render target of `width` x `height` (the scene's size times the
 /// supersampling factor), seen from `camera`.
 pub fn frame(scene: &PreparedScene, camera: &Camera, width: u32, height: u32) -> GpuFrame {

@@ -10,6 +10,7 @@ pub mod frames;
 pub mod gpu_scene;
 pub mod interface;
 pub mod prepare;
+pub mod provoking;
 pub mod shaders;
 pub mod subdivide;
 pub mod targets;
@@ -901,9 +902,19 @@ fn record_draw(
             &[scene.set.set],
             &[],
         );
-        d.cmd_bind_vertex_buffers(cmd, 0, &[scene.vertices.raw], &[0]);
-        d.cmd_bind_index_buffer(cmd, scene.indices.raw, 0, vk::IndexType::UINT32);
-        for (i, draw) in scene.draws.iter().enumerate() {
+        // The storage stage draws the stream whose vertices carry their triangle's index.
+        let (vertices, indices, draws) = if t.pulls_triangle_index() {
+            (
+                &scene.storage_vertices,
+                &scene.storage_indices,
+                &scene.storage_draws,
+            )
+        } else {
+            (&scene.vertices, &scene.indices, &scene.draws)
+        };
+        d.cmd_bind_vertex_buffers(cmd, 0, &[vertices.raw], &[0]);
+        d.cmd_bind_index_buffer(cmd, indices.raw, 0, vk::IndexType::UINT32);
+        for (i, draw) in draws.iter().enumerate() {
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,

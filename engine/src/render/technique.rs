@@ -22,8 +22,8 @@ pub enum Pipeline {
         per_sample: bool,
     },
     /// mesh.vert + enlarged_triangle.geom + anisotropic.frag (`Stage::Geometry`), or
-    /// mesh.vert + anisotropic.frag reading the per-triangle record by gl_PrimitiveID
-    /// (`Stage::Storage`): the method, and Phong, SSAA and specaa with the quadratic field
+    /// mesh.vert + anisotropic.frag reading the per-triangle record by the index its
+    /// provoking vertex carries (`Stage::Storage`, render::provoking): the method, and Phong, SSAA and specaa with the quadratic field
     /// (one sample at the centre).
     Footprint(FootprintConstants, Stage),
 }
@@ -162,6 +162,10 @@ impl Technique {
         let (name, vertex, geometry, fragment) = match self.pipeline {
             Pipeline::Footprint(c, pipeline_stage) => {
                 let mut fragment = stage(FootprintConstants::SHADER, c.specialization());
+                let mut vertex = stage(
+                    VertexConstants::SHADER,
+                    VertexConstants { gouraud: 0 }.specialization(),
+                );
                 let geometry = match pipeline_stage {
                     Stage::Geometry => Some(stage(
                         GeometryConstants::SHADER,
@@ -172,6 +176,7 @@ impl Technique {
                     )),
                     Stage::Storage => {
                         fragment.defines.push("STORAGE_STAGE".into());
+                        vertex.defines.push("STORAGE_STAGE".into());
                         None
                     }
                 };
@@ -180,10 +185,7 @@ impl Technique {
                         "{} footprint pipeline ({pipeline_stage} stage)",
                         self.options.mode
                     ),
-                    stage(
-                        VertexConstants::SHADER,
-                        VertexConstants { gouraud: 0 }.specialization(),
-                    ),
+                    vertex,
                     geometry,
                     fragment,
                 )
@@ -221,7 +223,15 @@ impl Technique {
             samples,
             sample_shading: self.sample_shading(),
             push_size: std::mem::size_of::<PushConstants>() as u32,
+            triangle_attribute: self.pulls_triangle_index(),
         }
+    }
+
+    /// Whether it draws the storage stage's stream (render::provoking), whose vertices carry
+    /// the index of the triangle they start: the storage stage, which has no geometry stage
+    /// to pass the index on.
+    pub fn pulls_triangle_index(&self) -> bool {
+        matches!(self.pipeline, Pipeline::Footprint(_, Stage::Storage))
     }
 
     /// The normals it shades with.

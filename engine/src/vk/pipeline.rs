@@ -55,6 +55,9 @@ pub struct PipelineDesc {
     pub sample_shading: bool,
     /// Bytes of the push-constant block every graphics stage sees.
     pub push_size: u32,
+    /// The vertices carry a third attribute, a uint at location 2 (the storage stage's
+    /// triangle index, render::provoking): 28-byte vertices instead of 24.
+    pub triangle_attribute: bool,
 }
 
 pub struct Pipeline {
@@ -132,26 +135,25 @@ impl Pipeline {
 
         let bindings = [vk::VertexInputBindingDescription {
             binding: 0,
-            stride: 24,
+            stride: if desc.triangle_attribute { 28 } else { 24 },
             input_rate: vk::VertexInputRate::VERTEX,
         }];
-        let attributes = [
-            vk::VertexInputAttributeDescription {
-                location: 0,
+        let attribute =
+            |location: u32, format: vk::Format, offset: u32| vk::VertexInputAttributeDescription {
+                location,
                 binding: 0,
-                format: vk::Format::R32G32B32_SFLOAT,
-                offset: 0,
-            },
-            vk::VertexInputAttributeDescription {
-                location: 1,
-                binding: 0,
-                format: vk::Format::R32G32B32_SFLOAT,
-                offset: 12,
-            },
+                format,
+                offset,
+            };
+        let all_attributes = [
+            attribute(0, vk::Format::R32G32B32_SFLOAT, 0),
+            attribute(1, vk::Format::R32G32B32_SFLOAT, 12),
+            attribute(2, vk::Format::R32_UINT, 24),
         ];
+        let attributes = &all_attributes[..if desc.triangle_attribute { 3 } else { 2 }];
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
-            .vertex_attribute_descriptions(&attributes);
+            .vertex_attribute_descriptions(attributes);
         let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
             .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
         let viewport = vk::PipelineViewportStateCreateInfo::default()
