@@ -150,6 +150,25 @@ pub fn measure(
     })
 }
 
+/// Time `frames` frames (after one warm-up) of `m` on its warm upload, and nothing else (no
+/// k-map): (median, min, max) GPU ms, for the benchmark's further timing rounds.
+pub fn measure_time(
+    renderer: &Renderer,
+    warm: &mut WarmScene,
+    m: &Method,
+    frames: usize,
+) -> anisophong::Result<(f64, f64, f64)> {
+    let technique = Technique::new(&m.opts)?;
+    let uploaded = warm.for_method(renderer, m)?;
+    let (_, stats) = renderer.render_frames(uploaded, &technique, &FramePlan::still(frames))?;
+    Ok(stats
+        .gpu_ms
+        .as_ref()
+        .map_or((f64::NAN, f64::NAN, f64::NAN), |t| {
+            (t.median_ms, t.min_ms, t.max_ms)
+        }))
+}
+
 /// A scene loaded from a path or a shipped scene's name.
 pub fn load_scene(name: &str) -> Result<Scene, EngineError> {
     Scene::load(&crate::resolve_scene(name)?)

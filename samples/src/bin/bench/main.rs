@@ -2,7 +2,8 @@
 //! method and sample count, the error against the ground truth (the analytic normal where the
 //! scene has one, the quadratic field otherwise; 256 jittered samples per pixel over the pixel
 //! square, rendered on the mesh the method draws: as loaded, or after the subdivision
-//! pre-pass for the footprint pipeline), the GPU time (median of timed frames after warm-up,
+//! pre-pass for the footprint pipeline), the GPU time (the median over interleaved rounds of
+//! the median of timed frames after warm-up,
 //! timestamps), fragment invocations and shading evaluations per covered pixel, and temporal
 //! stability. Writes CSV, JSON, plots, labelled contact sheets and flicker strips, and the
 //! tables of BENCHMARKS.md.
@@ -15,7 +16,7 @@ use anisophong::eval::metrics::{compare, Metrics};
 use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::output::{to_rgb8, write_json};
 use anisophong::{Frame, FrameCount, Gpu, GpuDesc, Renderer, Scene};
-use anisophong_samples::measure::{measure, WarmScene};
+use anisophong_samples::measure::{measure, measure_time, WarmScene};
 use anisophong_samples::methods::{self, Method};
 use clap::Parser;
 use pictures::Panel;
@@ -51,6 +52,12 @@ struct Args {
     /// tradeoff.json, measuring nothing.
     #[arg(long)]
     replot: bool,
+    /// Timing rounds per scene (default 3; 1 with --quick): every method of a scene is timed
+    /// once per round, the rounds one after another, and its GPU time is the median of its
+    /// rounds' medians, so that a slow spell of this shared machine lands on one round of
+    /// every method, not on all of one method's frames.
+    #[arg(long)]
+    rounds: Option<usize>,
 }
 
 /// The two plots of a run: whole-image and interior RMSE against GPU time.
@@ -126,7 +133,11 @@ pub struct Row {
     pub gpu_ms_median: f64,
     pub gpu_ms_min: f64,
     pub gpu_ms_max: f64,
+    /// Timed frames per round.
     pub frames: usize,
+    /// Timing rounds (the median is over the rounds' medians; min and max over all frames).
+    #[serde(default = "one")]
+    pub rounds: usize,
     pub fragment_invocations_per_covered_pixel: f64,
     pub shading_evaluations_per_covered_pixel: f64,
     #[serde(flatten)]
@@ -143,6 +154,10 @@ pub struct Row {
     pub loaded_interior_rmse: f64,
     /// Mean excess frame-to-frame change over the truth's, for temporal scenes.
     pub excess_flicker: Option<f64>,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Row {
@@ -260,7 +275,14 @@ fn main() -> anyhow::Result<()> {
             },
         ]
     };
-    let frames = if args.quick { 2 } else { 20 };
+    let rounds = args.rounds.unwrap_or(if args.quick { 1 } else { 3 }).max(1);
+    // 24 timed frames per method in all (three rounds of 8), as many as one run of 20 did,
+    // give or take.
+    let frames = if args.quick {
+        2
+    } else {
+        24usize.div_ceil(rounds).max(2)
+    };
     let spp = if args.quick { 16 } else { 256 };
     let temporal_frames = if args.quick { 2 } else { 32 };
     let temporal_spp = if args.quick { 4 } else { 64 };
@@ -407,6 +429,7 @@ fn main() -> anyhow::Result<()> {
                 gpu_ms_min: min,
                 gpu_ms_max: max,
                 frames: measured.stats.gpu_ms.as_ref().map_or(0, |t| t.frames),
+                rounds: 1,
                 fragment_invocations_per_covered_pixel: measured.fragment_invocations() as f64
                     / metrics.covered_pixels.max(1) as f64,
                 shading_evaluations_per_covered_pixel: measured
@@ -428,7 +451,37 @@ fn main() -> anyhow::Result<()> {
                 truth_mesh
             );
         }
-        let scene_rows = &rows[rows.len() - all.len()..];
+        // The other timing rounds, interleaved over the scene's methods.
+        let first = rows.len() - all.len();
+        let mut medians: Vec<Vec<f64>> = rows[first..]
+            .iter()
+            .map(|r| vec![r.gpu_ms_median])
+            .collect();
+        for _ in 1..rounds {
+            for (i, m) in all.iter().enumerate() {
+                let (median, min, max) = measure_time(&renderer, &mut warm, m, frames)?;
+                medians[i].push(median);
+                let r = &mut rows[first + i];
+                (r.gpu_ms_min, r.gpu_ms_max) = (r.gpu_ms_min.min(min), r.gpu_ms_max.max(max));
+            }
+        }
+        if rounds > 1 {
+            for (r, mut t) in rows[first..].iter_mut().zip(medians) {
+                t.sort_by(f64::total_cmp);
+                (r.gpu_ms_median, r.rounds) = (t[t.len() / 2], t.len());
+                eprintln!(
+                    "  {:<28} {:>9.3} ms  (median of {} rounds: {})",
+                    r.method,
+                    r.gpu_ms_median,
+                    t.len(),
+                    t.iter()
+                        .map(|x| format!("{x:.2}"))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                );
+            }
+        }
+        let scene_rows = &rows[first..];
         let panels: Vec<(Panel<'_>, &Frame)> = all
             .iter()
             .zip(&images)
@@ -524,7 +577,7 @@ fn main() -> anyhow::Result<()> {
 
     tables::write_csv(&out_dir.join("tradeoff.csv"), &rows)?;
     write_json(
-        &serde_json::json!({ "device": device, "driver": driver, "frames": frames, "truth_spp": spp, "rows": rows }),
+        &serde_json::json!({ "device": device, "driver": driver, "frames": frames, "rounds": rounds, "truth_spp": spp, "rows": rows }),
         &out_dir.join("tradeoff.json"),
     )?;
     write_plots(&out_dir, &rows, &scenes, &device)?;
@@ -532,7 +585,15 @@ fn main() -> anyhow::Result<()> {
         let command = "make bench";
         tables::update_benchmarks(
             &args.benchmarks,
-            &tables::tables(&rows, &scenes, &device, &driver, frames, spp, command),
+            &tables::tables(
+                &rows,
+                &scenes,
+                &device,
+                &driver,
+                (rounds, frames),
+                spp,
+                command,
+            ),
         )?;
     }
     eprintln!(
