@@ -540,13 +540,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let w = &img.walk;
             if opts.edge == anisophong::Edge::Walk && w.samples > 0 {
                 println!(
-                    "walk: {} of {} samples walked ({:.1}%), {:.2} crossings each (max {}); \
-                     {} fell back: boundary {}, cap {}, facing {}, miss {}, degenerate {}, fold {}",
+                    "walk: {} of {} samples walked ({:.1}%), {:.2} crossings each (max {}), {} \
+                     past a silhouette to the surface behind; {} fell back: boundary {}, cap {}, \
+                     facing {}, miss {}, degenerate {}, fold {}",
                     w.walked,
                     w.samples,
                     100.0 * w.walked as f64 / w.samples as f64,
                     w.steps as f64 / w.walked.max(1) as f64,
                     w.max_steps,
+                    w.passed_over,
                     w.fell_back(),
                     w.boundary,
                     w.cap,

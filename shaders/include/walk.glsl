@@ -1,6 +1,7 @@
 // Walking the mesh (`--edge walk`): a footprint sample outside its pixel's triangle crosses
 // the edge it leaves through (its most negative signed coordinate) into the neighbour, where
-// its ray meets the neighbour's plane, until it lies inside a triangle or the walk ends early.
+// its ray meets the neighbour's plane, until it lies inside a triangle or the walk ends early;
+// past a silhouette it follows the ray's track to the surface behind (walk_pass_over).
 // Mirrors engine/src/method/walk.rs, decision for decision. Positions are eye-relative object
 // space (anisotropic.frag): rays start at the origin.
 #ifndef WALK_GLSL
@@ -20,6 +21,63 @@ const int WALK_FOLD = 6;
 
 // How far outside its entry edge a sample may lie and still count as on it (walk.rs, TIE).
 const float WALK_TIE = 1e-4;
+
+// Whether a triangle's corners are collinear to f32's precision (triangle_setup.comp's test,
+// the record's adj.w): the guard WALK_DEGENERATE below.
+bool walk_degenerate(uint t) {
+#ifndef NO_GUARD_WALK_DEGENERATE
+    return tri_adj4(t).w != 0u;
+#else
+    return false;
+#endif
+}
+
+// Past a silhouette (walk.rs, pass_over): the neighbour `tri` faces away, the ray passes over
+// a crest and meets, if anything, the surface behind it. The ray is followed along its track
+// on the mesh: in each triangle the coordinates of the ray's points t d projected on the
+// plane are affine in t, c(t) = c(0) + t (c(d) - c(0)), and the track leaves through the
+// edge (not the one it came in by) whose coordinate falls to 0 first. The first triangle on
+// the track that faces the eye as the start did and that the ray meets inside is where the
+// sample lies: true, with tri, c and X there. False (the walk ends at the silhouette) at a
+// boundary, a degenerate triangle, the step cap, or a track that does not leave a triangle.
+bool walk_pass_over(uint from, inout uint tri, inout int steps, out vec3 c, out vec3 X, vec3 d,
+                    float facing, vec3 eye, float eps, int max_walk) {
+    for (;;) {
+        if (walk_degenerate(tri)) {
+            return false;
+        }
+        vec3 face = tri_face(tri);
+        vec3 A = tri_a(tri) - eye;
+        vec3 g1 = tri_g(tri, 0), g2 = tri_g(tri, 1);
+        if (dot(face, d) * facing > 0.0 && backproject_ray(d, A, face, X)) {
+            c = plane_barycentric(X, A, g1, g2);
+            if (inside_robust(c, eps)) {
+                return true;
+            }
+        }
+        if (steps >= max_walk) {
+            return false;
+        }
+        vec3 c0 = plane_barycentric(vec3(0.0), A, g1, g2);
+        vec3 cd = plane_barycentric(d, A, g1, g2) - c0;
+        uvec3 adj = tri_adj(tri);
+        int exit = -1;
+        float te = 0.0;
+        for (int i = 0; i < 3; ++i) {
+            float ti = -c0[i] / cd[i];
+            if (adj[i] != from && cd[i] < 0.0 && (exit < 0 || ti < te)) {
+                exit = i;
+                te = ti;
+            }
+        }
+        if (exit < 0 || adj[exit] == NO_NEIGHBOUR) {
+            return false;
+        }
+        from = tri;
+        tri = adj[exit];
+        steps += 1;
+    }
+}
 
 // Walk the sample with ray direction d from triangle `tri`, where its coordinates are c and
 // its plane point X; `facing` is the sign of the start triangle's face normal against the
@@ -59,6 +117,16 @@ int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, 
         }
         vec3 nface = tri_face(next);
         if (!(dot(nface, d) * facing > 0.0)) {
+            // The ray passes over a silhouette: follow it to the surface behind, or end here.
+            uint over = next;
+            int over_steps = steps + 1;
+            vec3 co, Xo;
+            if (walk_pass_over(tri, over, over_steps, co, Xo, d, facing, eye, eps, max_walk)) {
+                tri = over;
+                c = co;
+                X = Xo;
+                return WALK_INSIDE;
+            }
             return WALK_FACING;
         }
         vec3 A = tri_a(next) - eye;
@@ -66,17 +134,15 @@ int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, 
         if (!backproject_ray(d, A, nface, Xn)) {
             return WALK_MISS;
         }
-#ifndef NO_GUARD_WALK_DEGENERATE
         // Guard (WALK_DEGENERATE): a neighbour whose corners are collinear to f32's precision
         // (|n| below 1e-5 |B - A| |C - A|, the sine of its angle at A; the cross product's
         // rounding alone is about 1e-7 of that; tested once per triangle by
         // triangle_setup.comp, the record's adj.w) has no usable coordinates: they are 0/0
         // or rounding noise far outside, and the walk would wander off. It ends on the last
         // triangle with a plane, whose coordinates the extrapolate fallback still uses.
-        if (tri_adj4(next).w != 0u) {
+        if (walk_degenerate(next)) {
             return WALK_DEGENERATE;
         }
-#endif
         c = plane_barycentric(Xn, A, tri_g(next, 0), tri_g(next, 1));
         X = Xn;
         from = tri;

@@ -3,7 +3,7 @@
 use anisophong::eval::reference;
 use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::{Edge, Footprint, Mode, Normals, Pattern, Scene, ShadingOptions};
-use anisophong_tests::{count, interior_mask, max_diff, rmse, scene, Harness};
+use anisophong_tests::{count, interior_mask, max_diff, rmse, scene, scenes_dir, Harness};
 
 fn sphere_scene(shininess: f64, point_light: bool) -> Scene {
     let point = if point_light {
@@ -387,4 +387,33 @@ shininess = 30.0
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The wavy plane at its grazing view: many footprint samples pass over a crest and walk on
+/// to the wave behind it (walk.rs, pass_over; walk.glsl, walk_pass_over). The GPU and its
+/// f64 twin agree where the twin's walks passed over crests by the thousand.
+#[test]
+fn gpu_walks_past_crests_as_the_cpu_twin_does() {
+    let h = Harness::new();
+    let s = Scene::load(&scenes_dir().join("wavy-grazing.toml")).unwrap();
+    let o = aniso(16, Edge::Walk, Footprint::Jacobian);
+    let (f, _, prepared) = h.render(&s, &o, (160, 80));
+    let r = reference::render(&prepared, &o).unwrap();
+    assert!(
+        r.walk.passed_over > 2000,
+        "{} samples passed over a crest",
+        r.walk.passed_over
+    );
+    let mut mask = interior_mask(&r, 1);
+    for (m, e) in mask.iter_mut().zip(&r.edge_distance_px) {
+        *m &= *e > 0.02;
+    }
+    let (d, at) = max_diff(&f, &r, &mask);
+    println!(
+        "wavy-grazing walk K=16: {} samples past a crest; max |GPU - CPU| = {d:.2e} at {at} over {} pixels",
+        r.walk.passed_over,
+        count(&mask)
+    );
+    assert!(count(&mask) > 5000);
+    assert!(d < 2e-3, "{d} at pixel {at}");
 }

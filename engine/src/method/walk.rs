@@ -2,6 +2,8 @@
 //! for decision. A footprint sample outside its pixel's triangle crosses the edge it leaves
 //! through (its most negative barycentric coordinate) into the neighbour, where its ray meets
 //! the neighbour's plane; it goes on until it lies inside a triangle, or the walk ends early.
+//! Where the neighbour faces away (the ray passes over a crest), the ray is followed along its
+//! track on the mesh to the surface behind ([`pass_over`]).
 use std::collections::HashMap;
 
 use glam::DVec3;
@@ -101,6 +103,8 @@ pub struct Walked {
     pub p: DVec3,
     pub steps: u32,
     pub end: Option<WalkEnd>,
+    /// It passed over a silhouette to get there ([`pass_over`]).
+    pub passed_over: bool,
 }
 
 /// What the walks of a render did (`--edge walk`): the f64 twin counts them.
@@ -112,6 +116,8 @@ pub struct WalkStats {
     pub walked: u64,
     /// Of those, the ones that ended inside a triangle.
     pub arrived: u64,
+    /// Of the arrivals, those that passed over a silhouette to get there.
+    pub passed_over: u64,
     /// Edge crossings, summed over the walks, and the most in one.
     pub steps: u64,
     pub max_steps: u32,
@@ -129,6 +135,7 @@ impl WalkStats {
         self.walked += 1;
         self.steps += w.steps as u64;
         self.max_steps = self.max_steps.max(w.steps);
+        self.passed_over += w.passed_over as u64;
         match w.end {
             None => self.arrived += 1,
             Some(WalkEnd::Boundary) => self.boundary += 1,
@@ -144,6 +151,7 @@ impl WalkStats {
         self.samples += o.samples;
         self.walked += o.walked;
         self.arrived += o.arrived;
+        self.passed_over += o.passed_over;
         self.steps += o.steps;
         self.max_steps = self.max_steps.max(o.max_steps);
         self.boundary += o.boundary;
@@ -191,6 +199,7 @@ pub fn walk(
         p,
         steps: 0,
         end: None,
+        passed_over: false,
     };
     let mut from = NONE;
     loop {
@@ -232,7 +241,10 @@ pub fn walk(
         let t = mesh.triangles.triangle(next);
         let nd = t.face.dot(d);
         if nd * facing <= 0.0 || nd.is_nan() {
-            return ended(w, WalkEnd::Facing);
+            // The ray passes over a silhouette: follow it to the surface behind, or end here.
+            let args = (w.triangle, next, w.steps + 1);
+            return pass_over(mesh, args, d, facing, eps, max_walk)
+                .unwrap_or_else(|| ended(w, WalkEnd::Facing));
         }
         // As backproject (footprint.rs): a ray within 1e-7 rad of the plane, or meeting it
         // behind the eye or beyond 1e30, does not usably meet it.
@@ -246,9 +258,7 @@ pub fn walk(
         // Guard (WALK_DEGENERATE, as in walk.glsl): a neighbour whose corners are collinear to
         // f32's precision (|n| below 1e-5 |B - A| |C - A|) has no usable coordinates; the walk
         // ends on the last triangle with a plane, whose coordinates extrapolate still uses.
-        let (e1, e2) = (t.p[1] - t.p[0], t.p[2] - t.p[0]);
-        let n2 = t.n.length_squared();
-        if n2.is_nan() || n2 <= 1e-10 * e1.length_squared() * e2.length_squared() {
+        if degenerate(t) {
             return ended(w, WalkEnd::Degenerate);
         }
         let q = d * dist;
@@ -259,7 +269,85 @@ pub fn walk(
             p: q,
             steps: w.steps + 1,
             end: None,
+            passed_over: false,
         };
+    }
+}
+
+/// Guard (WALK_DEGENERATE, as in walk.glsl): corners collinear to f32's precision (|n| below
+/// 1e-5 |B - A| |C - A|, the sine of the angle at A): no usable coordinates.
+fn degenerate(t: &PreparedTriangle) -> bool {
+    let (e1, e2) = (t.p[1] - t.p[0], t.p[2] - t.p[0]);
+    let n2 = t.n.length_squared();
+    n2.is_nan() || n2 <= 1e-10 * e1.length_squared() * e2.length_squared()
+}
+
+/// A walk whose next triangle faces away: the sample's ray passes over a silhouette (a crest
+/// of the surface) and meets, if anything, the surface behind it, which the walk by ray and
+/// plane cannot reach (in the triangle beyond the crest the ray meets the plane in front of
+/// the crest: a fold). Instead the ray is followed along its track on the mesh: in each
+/// triangle the coordinates of the ray's points t d, projected on the plane, are affine in t,
+/// c(t) = c(0) + t (c(d) - c(0)), and the track leaves through the edge (not the one it came
+/// in by) whose coordinate falls to 0 first. The first triangle on the track that faces the
+/// eye as the start triangle does and that the ray meets inside (the inside test's `eps`) is
+/// where the sample lies. `(from, first, steps)`: the triangle it left, the one facing away
+/// that it enters, and the crossings so far. None (the walk ends at the silhouette, as
+/// before) where the track reaches a boundary, a degenerate triangle or the step cap, or
+/// does not leave a triangle.
+fn pass_over(
+    mesh: &WalkMesh<'_>,
+    (mut from, mut tri, mut steps): (u32, u32, u32),
+    d: DVec3,
+    facing: f64,
+    eps: f64,
+    max_walk: u32,
+) -> Option<Walked> {
+    loop {
+        let t = mesh.triangles.triangle(tri);
+        if degenerate(t) {
+            return None;
+        }
+        let [a, b, c] = t.p;
+        let nd = t.face.dot(d);
+        // The ray meets the plane usably (as in walk) and inside: arrived.
+        if nd * facing > 0.0 && nd.abs() >= 1e-7 * d.length() {
+            let dist = t.face.dot(a) / nd;
+            if dist > 0.0 && dist <= 1e30 {
+                let q = d * dist;
+                let cq = barycentric::signed(q, a, b, c);
+                if barycentric::inside_robust(cq, eps) {
+                    return Some(Walked {
+                        triangle: tri,
+                        c: cq,
+                        p: q,
+                        steps,
+                        end: None,
+                        passed_over: true,
+                    });
+                }
+            }
+        }
+        if steps >= max_walk {
+            return None;
+        }
+        let c0 = barycentric::signed(DVec3::ZERO, a, b, c);
+        let cd = barycentric::signed(d, a, b, c) - c0;
+        let adj = mesh.adjacency[tri as usize];
+        // The exit: the first coordinate to fall to 0 as t grows (NaN never exits).
+        let mut exit: Option<(usize, f64)> = None;
+        for i in 0..3 {
+            if adj[i] != from && cd[i] < 0.0 {
+                let ti = -c0[i] / cd[i];
+                if exit.map_or(true, |(_, te)| ti < te) {
+                    exit = Some((i, ti));
+                }
+            }
+        }
+        let next = adj[exit?.0];
+        if next == NONE {
+            return None;
+        }
+        (from, tri, steps) = (tri, next, steps + 1);
     }
 }
 
@@ -308,6 +396,19 @@ mod tests {
         let dist = t.face.dot(t.p[0]) / t.face.dot(d);
         let q = d * dist;
         Some((q, barycentric::signed(q, t.p[0], t.p[1], t.p[2]))).filter(|_| dist > 0.0)
+    }
+
+    /// The triangle a ray meets first, by brute force.
+    fn cast(tris: &[PreparedTriangle], d: DVec3) -> Option<u32> {
+        let mut best: Option<(f64, u32)> = None;
+        for (i, t) in tris.iter().enumerate() {
+            if let Some((q, c)) = hit(t, d) {
+                if barycentric::inside_robust(c, 1e-12) && best.is_none_or(|b| q.length() < b.0) {
+                    best = Some((q.length(), i as u32));
+                }
+            }
+        }
+        best.map(|b| b.1)
     }
 
     #[test]
@@ -422,19 +523,7 @@ mod tests {
             triangles: &tris,
             adjacency: &adj,
         };
-        // The nearest front hit of a ray, by brute force.
-        let cast = |d: DVec3| -> Option<u32> {
-            let mut best: Option<(f64, u32)> = None;
-            for (i, t) in tris.iter().enumerate() {
-                if let Some((q, c)) = hit(t, d) {
-                    if barycentric::inside_robust(c, 1e-12) && best.is_none_or(|b| q.length() < b.0)
-                    {
-                        best = Some((q.length(), i as u32));
-                    }
-                }
-            }
-            best.map(|b| b.1)
-        };
+        let cast = |d: DVec3| cast(&tris, d);
         let (mut checked, mut walked, mut missed) = (0, 0, 0);
         for start in (0..tris.len() as u32).step_by(7) {
             let t0 = &tris[start as usize];
@@ -512,6 +601,94 @@ mod tests {
                 assert_eq!(again.triangle, w.triangle, "deterministic");
             }
         }
+    }
+
+    /// Waves seen at a grazing angle (the wavy-grazing scene's shape): the crests hide the
+    /// troughs, and a sample whose ray passes over a crest meets the next wave. Every walk
+    /// that arrives ends on the triangle a brute-force ray cast finds (or on a tie), the
+    /// walks past a crest included; a walk that cannot pass ends at the silhouette.
+    #[test]
+    fn a_ray_past_a_crest_lands_on_the_wave_behind_it() {
+        // x across, z into the screen (-2 to -8), y = -1 + 0.12 sin(2 pi z / 0.8), in view space.
+        let (nx, nz) = (6, 240);
+        let height = |z: f64| -1.0 + 0.12 * (z * std::f64::consts::TAU / 0.8).sin();
+        let mut pos = Vec::new();
+        for j in 0..=nz {
+            for i in 0..=nx {
+                let x = (i as f64 / nx as f64 - 0.5) * 2.0;
+                let z = -2.0 - 6.0 * j as f64 / nz as f64;
+                pos.push(DVec3::new(x, height(z), z));
+            }
+        }
+        let v = |i: usize, j: usize| (j * (nx + 1) + i) as u32;
+        let mut idx = Vec::new();
+        for j in 0..nz {
+            for i in 0..nx {
+                idx.push([v(i, j), v(i + 1, j + 1), v(i + 1, j)]);
+                idx.push([v(i, j), v(i, j + 1), v(i + 1, j + 1)]);
+            }
+        }
+        let slope =
+            |z: f64| 0.12 * (std::f64::consts::TAU / 0.8) * (z * std::f64::consts::TAU / 0.8).cos();
+        let tris = prepared(&pos, &idx, |p| {
+            DVec3::new(0.0, 1.0, -slope(p.z)).normalize()
+        });
+        let adj = adjacency(&pos, &idx);
+        let mesh = WalkMesh {
+            triangles: &tris,
+            adjacency: &adj,
+        };
+        let cast = |d: DVec3| cast(&tris, d);
+        let (mut arrived, mut passed, mut ended, mut hidden) = (0, 0, 0, 0);
+        for r in 0..60 {
+            // Pixel centres down the screen, from near the horizon towards the viewer.
+            let d0 = DVec3::new(0.13, -0.16 - 0.004 * r as f64, -1.0).normalize();
+            let Some(start) = cast(d0) else { continue };
+            let t0 = &tris[start as usize];
+            let facing = t0.face.dot(d0).signum();
+            for k in 0..12 {
+                // Samples below and (most) above the centre, where a crest can come between.
+                let d = (d0 + DVec3::new(0.0, 0.0015 * (k as f64 - 3.5), 0.0)).normalize();
+                let Some((q, c)) = hit(t0, d) else { continue };
+                let w = walk(&mesh, start, c, q, d, facing, 1e-12, 64);
+                match (w.end, cast(d)) {
+                    (None, Some(found)) => {
+                        arrived += 1;
+                        let t = &tris[found as usize];
+                        let cf = barycentric::signed(w.p, t.p[0], t.p[1], t.p[2]);
+                        // The same triangle, or a tie on the edge or vertex the two share.
+                        let same = found == w.triangle
+                            || (cf.min_element() > -1e-9 && w.c.min_element() > -1e-9);
+                        if w.passed_over {
+                            passed += 1;
+                            assert!(
+                                same,
+                                "row {r} sample {k}: past a crest to {} vs cast {found}",
+                                w.triangle
+                            );
+                        } else if !same {
+                            // Walked towards the eye, onto the surface a nearer crest hides.
+                            hidden += 1;
+                        }
+                    }
+                    (Some(_), _) => ended += 1,
+                    (None, None) => panic!("row {r} sample {k}: arrived where no ray hits"),
+                }
+            }
+        }
+        eprintln!(
+            "{arrived} arrived ({passed} past a crest, {hidden} hidden), {ended} ended early"
+        );
+        assert!(
+            arrived > 300 && passed > 40 && ended * 20 < arrived,
+            "{arrived} arrived ({passed} past a crest), {ended} ended early"
+        );
+        // The limit the walk keeps: an occluder between the eye and the triangle it reaches
+        // towards the eye is not seen (a ray cast would); here a few percent of the walks.
+        assert!(
+            hidden * 10 < arrived,
+            "{hidden} of {arrived} behind a nearer crest"
+        );
     }
 
     #[test]
