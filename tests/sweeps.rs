@@ -87,6 +87,14 @@ pub fn modes() -> Vec<(String, ShadingOptions, bool)> {
             v.push((format!("aniso {edge} {fp}"), o, true));
         }
     }
+    // Walking's other fallbacks (the default, enlarged, is above): drop, and extrapolate, which
+    // shades the last triangle's coordinates and so depends on where a walk ended.
+    for fallback in [anisophong::WalkFallback::Drop, anisophong::WalkFallback::Extrapolate] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        o.samples = 16;
+        (o.edge, o.walk_fallback) = (Edge::Walk, fallback);
+        v.push((format!("aniso walk jacobian {fallback}"), o, true));
+    }
     // The storage stage (no geometry stage) on the default policy, the enlarged one with the
     // exact footprint, and Phong with the quadratic field.
     for (edge, fp) in [

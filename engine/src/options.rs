@@ -191,7 +191,7 @@ impl ShadingOptions {
             msaa: 1,
             footprint_coverage: true,
             max_walk: 16,
-            walk_fallback: WalkFallback::Drop,
+            walk_fallback: WalkFallback::Enlarged,
             specaa_sigma2: 1.0 / (2.0 * std::f64::consts::PI),
             specaa_kappa: 0.18,
         }

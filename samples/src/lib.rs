@@ -97,11 +97,11 @@ pub struct ShadingArgs {
     /// no walk needs more than 9, `cpu --edge walk`).
     #[arg(long, default_value_t = 16)]
     pub max_walk: u32,
-    /// --edge walk: where a walk ends early (a boundary, the cap, a silhouette): enlarged (the
-    /// start triangle's enlarged field), extrapolate (the last triangle's field beyond its
-    /// edges) or drop (the sample is rejected; the default, the most accurate on
-    /// wavy-grazing in `make bench`).
-    #[arg(long, default_value = "drop")]
+    /// --edge walk: where a walk ends early (a boundary, the cap, a silhouette no track
+    /// passes): enlarged (the start triangle's enlarged field; the default, the one fallback
+    /// never worse than hybrid on the shipped real meshes in `make bench`), extrapolate (the
+    /// last triangle's field beyond its edges) or drop (the sample is rejected).
+    #[arg(long, default_value = "enlarged")]
     pub walk_fallback: String,
     /// Coverage antialiasing: colour and depth kept at N samples (1, 2, 4 or 8, as the device
     /// supports), the fragment stage run once per pixel per covering triangle, the samples

@@ -199,7 +199,8 @@ pub fn all() -> Vec<Method> {
     }
     for fallback in WalkFallback::ALL {
         // (K = 1 is the pixel centre, inside its triangle: hybrid K = 1.)
-        let ks: &[u32] = if *fallback == WalkFallback::Drop {
+        let default = ShadingOptions::new(Mode::Aniso).walk_fallback;
+        let ks: &[u32] = if *fallback == default {
             &[2, 4, 8, 16, 32, 64]
         } else {
             &[4, 16, 64]
@@ -217,9 +218,10 @@ pub fn all() -> Vec<Method> {
                 k,
                 o,
             );
-            v.push(match (*fallback, k) {
-                (WalkFallback::Drop, 16 | 64) => m.temporal(true),
-                _ => m,
+            v.push(if *fallback == default && matches!(k, 16 | 64) {
+                m.temporal(true)
+            } else {
+                m
             });
         }
     }
