@@ -89,7 +89,10 @@ pub fn modes() -> Vec<(String, ShadingOptions, bool)> {
     }
     // Walking's other fallbacks (the default, enlarged, is above): drop, and extrapolate, which
     // shades the last triangle's coordinates and so depends on where a walk ended.
-    for fallback in [anisophong::WalkFallback::Drop, anisophong::WalkFallback::Extrapolate] {
+    for fallback in [
+        anisophong::WalkFallback::Drop,
+        anisophong::WalkFallback::Extrapolate,
+    ] {
         let mut o = ShadingOptions::new(Mode::Aniso);
         o.samples = 16;
         (o.edge, o.walk_fallback) = (Edge::Walk, fallback);
