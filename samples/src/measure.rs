@@ -79,12 +79,7 @@ pub struct Measurement {
 
 impl Measurement {
     pub fn gpu_ms(&self) -> (f64, f64, f64) {
-        self.stats
-            .gpu_ms
-            .as_ref()
-            .map_or((f64::NAN, f64::NAN, f64::NAN), |t| {
-                (t.median_ms, t.min_ms, t.max_ms)
-            })
+        gpu_ms(&self.stats)
     }
 
     pub fn fragment_invocations(&self) -> u64 {
@@ -161,12 +156,17 @@ pub fn measure_time(
     let technique = Technique::new(&m.opts)?;
     let uploaded = warm.for_method(renderer, m)?;
     let (_, stats) = renderer.render_frames(uploaded, &technique, &FramePlan::still(frames))?;
-    Ok(stats
+    Ok(gpu_ms(&stats))
+}
+
+/// (median, min, max) GPU ms of a render's timed frames (NaN where it has no timestamps).
+fn gpu_ms(stats: &RenderStats) -> (f64, f64, f64) {
+    stats
         .gpu_ms
         .as_ref()
         .map_or((f64::NAN, f64::NAN, f64::NAN), |t| {
             (t.median_ms, t.min_ms, t.max_ms)
-        }))
+        })
 }
 
 /// A scene loaded from a path or a shipped scene's name.

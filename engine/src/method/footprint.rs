@@ -38,7 +38,12 @@ impl Screen {
 /// `nh`. Guards as in the shader: a ray (nearly) parallel to the plane, or one that meets it
 /// behind the eye or beyond 1e30, gives `None` (the sample is dropped).
 pub fn backproject(screen: &Screen, s: DVec2, a: DVec3, nh: DVec3) -> Option<DVec3> {
-    let d = screen.ray(s);
+    backproject_ray(screen.ray(s), a, nh)
+}
+
+/// The same for a ray from the eye (the origin) with direction `d` (footprint.glsl's
+/// backproject_ray): PARALLEL_RAY below 1e-7 rad, RAY_RANGE behind the eye or beyond 1e30.
+pub fn backproject_ray(d: DVec3, a: DVec3, nh: DVec3) -> Option<DVec3> {
     let nd = nh.dot(d);
     if nd.abs() < 1e-7 * d.length() {
         return None;

@@ -9,6 +9,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use super::barycentric;
+use super::footprint::backproject_ray;
 use super::pixel::PreparedTriangle;
 
 /// No neighbour across an edge: a boundary, a degenerate edge, or a non-manifold edge (three
@@ -248,20 +249,15 @@ pub fn walk(
         }
         // As backproject (footprint.rs): a ray within 1e-7 rad of the plane, or meeting it
         // behind the eye or beyond 1e30, does not usably meet it.
-        if nd.abs() < 1e-7 * d.length() {
+        let Some(q) = backproject_ray(d, t.p[0], t.face) else {
             return ended(w, WalkEnd::Miss);
-        }
-        let dist = t.face.dot(t.p[0]) / nd;
-        if dist.is_nan() || dist <= 0.0 || dist > 1e30 {
-            return ended(w, WalkEnd::Miss);
-        }
+        };
         // Guard (WALK_DEGENERATE, as in walk.glsl): a neighbour whose corners are collinear to
         // f32's precision (|n| below 1e-5 |B - A| |C - A|) has no usable coordinates; the walk
         // ends on the last triangle with a plane, whose coordinates extrapolate still uses.
         if degenerate(t) {
             return ended(w, WalkEnd::Degenerate);
         }
-        let q = d * dist;
         from = w.triangle;
         w = Walked {
             triangle: next,
@@ -308,23 +304,20 @@ fn pass_over(
             return None;
         }
         let [a, b, c] = t.p;
-        let nd = t.face.dot(d);
-        // The ray meets the plane usably (as in walk) and inside: arrived.
-        if nd * facing > 0.0 && nd.abs() >= 1e-7 * d.length() {
-            let dist = t.face.dot(a) / nd;
-            if dist > 0.0 && dist <= 1e30 {
-                let q = d * dist;
-                let cq = barycentric::signed(q, a, b, c);
-                if barycentric::inside_robust(cq, eps) {
-                    return Some(Walked {
-                        triangle: tri,
-                        c: cq,
-                        p: q,
-                        steps,
-                        end: None,
-                        passed_over: true,
-                    });
-                }
+        // Facing the eye as the start does, and the ray meets the plane usably (as in walk)
+        // and inside: arrived.
+        let front = t.face.dot(d) * facing > 0.0;
+        if let Some(q) = backproject_ray(d, a, t.face).filter(|_| front) {
+            let cq = barycentric::signed(q, a, b, c);
+            if barycentric::inside_robust(cq, eps) {
+                return Some(Walked {
+                    triangle: tri,
+                    c: cq,
+                    p: q,
+                    steps,
+                    end: None,
+                    passed_over: true,
+                });
             }
         }
         if steps >= max_walk {

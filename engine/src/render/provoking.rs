@@ -1,7 +1,8 @@
 //! The storage stage's triangle index without gl_PrimitiveID. The fragment stage of
 //! `--stage storage` fetches its triangle's record by index; reading gl_PrimitiveID for it
 //! costs llvmpipe a pass of its own that writes the ID into every primitive's vertex data
-//! (measured on bunny at K = 1: 31 ms a frame with it, 20 without, Phong 16). Instead every
+//! (libc realloc and memmove, about an eighth of a bunny frame at K = 1; BENCHMARKS.md has
+//! the before/after). Instead every
 //! triangle is drawn with a first vertex that no other triangle starts with, and that vertex
 //! carries the triangle's index: a flat attribute takes the first (provoking) vertex's value,
 //! so the fragment stage reads its index as a plain varying.
