@@ -187,11 +187,19 @@ vec3 centre_field(vec3 c) {
     return EDGE == 1 ? field_enlarged(to_enlarged(c)) : field_original(c);
 }
 
-// Whether the enlarged triangle's data are read: by the enlarged policy, and by hybrid and
-// walk's enlarged fallback where samples can leave ABC (K > 1). What the pixel does not need
-// is not fetched.
-const bool ENLARGED_FIELD =
-    EDGE == 1 || (SAMPLES > 1 && (EDGE == 2 || (EDGE == 3 && WALK_FALLBACK == 0)));
+// The enlarged triangle's vertex i and its field's coefficients, into Pe, Ne and Me.
+void load_enlarged(uint index, int i, vec3 eye) {
+#ifdef STORAGE_STAGE
+    Pe[i] = tri_pe(index, i) - eye;
+    Ne[i] = tri_ne(index, i);
+#else
+    Pe[i] = g_Pe[i] - eye;
+    Ne[i] = g_Ne[i];
+#endif
+    if (NORMALS == 1) {
+        Me[i] = tri_me(index, i);
+    }
+}
 
 void main() {
     count_fragment();
@@ -215,17 +223,8 @@ void main() {
         if (NORMALS == 1) {
             M[i] = tri_m(index, i);
         }
-        if (ENLARGED_FIELD) {
-#ifdef STORAGE_STAGE
-            Pe[i] = tri_pe(index, i) - eye;
-            Ne[i] = tri_ne(index, i);
-#else
-            Pe[i] = g_Pe[i] - eye;
-            Ne[i] = g_Ne[i];
-#endif
-            if (NORMALS == 1) {
-                Me[i] = tri_me(index, i);
-            }
+        if (EDGE == 1) {
+            load_enlarged(index, i, eye);
         }
     }
     face = tri_face(index);
@@ -256,15 +255,29 @@ void main() {
     // ends of the ellipse's axes, first order), how much (1) can vary for that, and so K.
     int k = SAMPLES;
     if (ADAPTIVE == 1 && SAMPLES > 1) {
-        vec3 Nc = normalize(normal_to_view * unit_normal(centre_field(c0), face));
-        float delta = 0.0;
+        // The angles in object space: the model-view transform is a similarity, so a normal
+        // turns by the same angle in view space. The largest angle is the smallest cosine,
+        // which shading_range takes as it is (no acos).
+        vec3 No = unit_normal(centre_field(c0), face);
+        float cos_delta = 1.0;
         for (int j = 0; j < 4; ++j) {
             vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
             vec3 c = c0 + dc * clamp_offset(push.radius * axis, clamp_sv);
-            vec3 N = normalize(normal_to_view * unit_normal(centre_field(c), face));
-            delta = max(delta, acos(clamp(dot(N, Nc), -1.0, 1.0)));
+            cos_delta = min(cos_delta, dot(unit_normal(centre_field(c), face), No));
         }
-        k = adaptive_samples(shading_range(to_view * P0, Nc, delta, o), push.tolerance, SAMPLES);
+        vec3 Nc = normalize(normal_to_view * No);
+        k = adaptive_samples(shading_range(to_view * P0, Nc, cos_delta, o), push.tolerance,
+                             SAMPLES);
+    }
+    // The enlarged field for the samples of hybrid and walk's enlarged fallback, only where
+    // the pixel takes more than one: a loop run once or not at all, since llvmpipe skips a
+    // loop that no pixel of a block enters (both sides of a branch run).
+    if (EDGE == 2 || (EDGE == 3 && WALK_FALLBACK == 0)) {
+        for (int once = 0; once < (k > 1 ? 1 : 0); ++once) {
+            for (int i = 0; i < 3; ++i) {
+                load_enlarged(index, i, eye);
+            }
+        }
     }
     float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
     // The side the pixel sees its triangle from: a walk ends at a neighbour seen from the

@@ -92,7 +92,7 @@ choice!(
 pub const MSAA_COUNTS: [u32; 4] = [1, 2, 4, 8];
 
 /// The default `--tolerance` of `--samples auto` (chosen by measurement, BENCHMARKS.md).
-pub const DEFAULT_TOLERANCE: f64 = 0.03;
+pub const DEFAULT_TOLERANCE: f64 = 0.04;
 
 /// Largest walk step cap (`--max-walk`).
 pub const MAX_WALK: u32 = 64;

@@ -81,7 +81,7 @@ pub struct ShadingArgs {
     #[arg(long, default_value_t = 64)]
     pub max_samples: u32,
     /// --samples auto: the estimated error allowed per pixel, in radiance units (the
-    /// shading's range over the footprint divided by K; default 0.03).
+    /// shading's range over the footprint divided by K; default 0.04).
     #[arg(long)]
     pub tolerance: Option<f64>,
     /// --samples auto: how K is chosen: estimate (from the centre's data, before any sample;

@@ -92,7 +92,7 @@ impl Method {
 /// Methods measured only when `bench --only` names them (outside the full run and its
 /// tables): `--samples auto --adaptive two-stage` at the full run's three tolerances.
 pub fn extras() -> Vec<Method> {
-    [0.01, 0.03, 0.1]
+    [0.01, 0.04, 0.1]
         .into_iter()
         .map(|tolerance| {
             let mut o = ShadingOptions::new(Mode::Aniso);
@@ -238,7 +238,7 @@ pub fn all() -> Vec<Method> {
         ));
     }
     // --samples auto at three tolerances (each pixel takes the K it needs, up to 64).
-    for tolerance in [0.01, 0.03, 0.1] {
+    for tolerance in [0.01, 0.04, 0.1] {
         let mut o = ShadingOptions::new(Mode::Aniso);
         (o.adaptive, o.samples, o.tolerance) = (true, 64, tolerance);
         v.push(method(

@@ -123,8 +123,9 @@ fn on_the_grazing_wavy_plane_auto_matches_k16_with_a_third_of_the_samples() {
         .collect();
     let mean_t = kt.iter().sum::<u32>() as f64 / kt.len() as f64;
     println!("two-stage RMSE {et:.5} with mean K {mean_t:.2}");
-    // Measured: 1.06x K = 16's error with 4.34 samples, against the estimate's 0.99x with
-    // 5.07; four samples miss narrow highlights, so the variant is held to 1.1x.
+    // Measured (default tolerance 0.04): 1.07x K = 16's error with 4.26 samples, against the
+    // estimate's 0.99x with 3.47; four samples miss narrow highlights, so the variant is held
+    // to 1.1x.
     assert!(et <= 1.1 * e16, "two-stage {et} against K=16 {e16}");
     assert!(mean_t <= 16.0 / 3.0, "two-stage mean K {mean_t}");
 }

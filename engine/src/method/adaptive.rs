@@ -2,38 +2,57 @@
 //! shaders/include/adaptive.glsl. From the pixel centre's data: how far the normal turns over
 //! the footprint, how much shading (1) can vary for that, and the smallest power of two K
 //! whose estimated error (that range over K) is within the tolerance.
-use std::f64::consts::PI;
-
 use glam::DVec3;
 
 use super::shading::ViewLight;
 use crate::scene::Material;
 
-/// The range of max(cos t, 0)^p for t in [theta - delta, theta + delta] clipped to [0, pi]
-/// (0 where cos <= 0, so p = 0 is a constant 1 in front of the surface).
-pub fn lobe_range(theta: f64, delta: f64, p: f64) -> f64 {
-    let lo = (theta - delta).max(0.0).cos();
-    let hi = (theta + delta).min(PI).cos();
+/// The cosines of the ends of [theta - delta, theta + delta] clipped to [0, pi], from
+/// x = cos theta and (cos delta, sin delta): cos(theta -+ delta) = x cos delta +- sin theta
+/// sin delta, 1 where theta <= delta and -1 where theta + delta >= pi. The shader's form (no
+/// acos or cos).
+pub fn cone_ends(x: f64, (cd, sd): (f64, f64)) -> (f64, f64) {
+    let st = (1.0 - x * x).max(0.0).sqrt();
+    let lo = if x >= cd { 1.0 } else { x * cd + st * sd };
+    let hi = if x <= -cd { -1.0 } else { x * cd - st * sd };
+    (lo, hi)
+}
+
+/// The range of max(cos t, 0)^p for t between a cone's ends (their cosines, from
+/// [`cone_ends`]); 0 where cos <= 0, so p = 0 is a constant 1 in front of the surface.
+pub fn lobe_range((lo, hi): (f64, f64), p: f64) -> f64 {
     let f = |c: f64| if c > 0.0 { c.powf(p) } else { 0.0 };
     f(lo) - f(hi)
 }
 
 /// How far formula (1) can vary (the largest channel) at view-space point `p` for unit
-/// normals within `delta` radians of `n`: the diffuse and specular lobes' ranges per light.
-pub fn shading_range(p: DVec3, n: DVec3, delta: f64, m: &Material, lights: &[ViewLight]) -> f64 {
+/// normals within the angle delta of `n`, given as `cos_delta` (the smallest cosine between
+/// `n` and the normals at the ends of the footprint's axes): the diffuse and specular lobes'
+/// ranges per light.
+pub fn shading_range(
+    p: DVec3,
+    n: DVec3,
+    cos_delta: f64,
+    m: &Material,
+    lights: &[ViewLight],
+) -> f64 {
     let v = (-p).normalize_or_zero();
+    let cd = cos_delta.clamp(-1.0, 1.0);
+    let cone = (cd, (1.0 - cd * cd).sqrt());
     let mut range = 0.0;
     for l in lights {
         let (dir, intensity) = match *l {
             ViewLight::Directional { dir, intensity } => (dir, intensity),
             ViewLight::Point { pos, intensity } => ((pos - p).normalize_or_zero(), intensity),
         };
-        let theta_l = n.dot(dir).clamp(-1.0, 1.0).acos();
-        range += (m.kd * intensity).max_element() * lobe_range(theta_l, delta, 1.0);
+        let ends_l = cone_ends(n.dot(dir).clamp(-1.0, 1.0), cone);
+        range += (m.kd * intensity).max_element() * lobe_range(ends_l, 1.0);
         let lv = dir + v;
-        if theta_l - delta < 0.5 * PI && lv.length_squared() > 1e-12 {
-            let theta_h = n.dot(lv.normalize()).clamp(-1.0, 1.0).acos();
-            range += (m.ks * intensity).max_element() * lobe_range(theta_h, delta, m.shininess);
+        // No highlight where the light is behind the whole cone (the nearer end's cosine is
+        // not positive), or opposite the eye.
+        if ends_l.0 > 0.0 && lv.length_squared() > 1e-12 {
+            let ends_h = cone_ends(n.dot(lv.normalize()).clamp(-1.0, 1.0), cone);
+            range += (m.ks * intensity).max_element() * lobe_range(ends_h, m.shininess);
         }
     }
     range
@@ -54,6 +73,7 @@ pub fn adaptive_samples(range: f64, tolerance: f64, max_k: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     fn material(ks: f64, n: f64) -> Material {
         Material {
@@ -73,7 +93,7 @@ mod tests {
         let r = shading_range(
             DVec3::new(0.0, 0.0, -3.0),
             DVec3::Y,
-            0.0,
+            1.0,
             &material(0.8, 200.0),
             &lights,
         );
@@ -92,8 +112,9 @@ mod tests {
             dir: l,
             intensity: DVec3::ONE,
         }];
-        let near = shading_range(p, n, 3f64.to_radians(), &material(0.8, 800.0), &lights);
-        let none = shading_range(p, n, 3f64.to_radians(), &material(0.0, 800.0), &lights);
+        let cone = 3f64.to_radians().cos();
+        let near = shading_range(p, n, cone, &material(0.8, 800.0), &lights);
+        let none = shading_range(p, n, cone, &material(0.0, 800.0), &lights);
         assert!(near > 0.5, "{near}");
         assert!(none < 0.01, "{none}");
         assert!(adaptive_samples(near, 0.02, 64) > adaptive_samples(none, 0.02, 64));
@@ -102,11 +123,31 @@ mod tests {
 
     #[test]
     fn the_lobe_range_is_that_of_the_clipped_cosine_power() {
-        assert!((lobe_range(0.3, 0.1, 1.0) - (0.2f64.cos() - 0.4f64.cos())).abs() < 1e-15);
+        let ends = |theta: f64, delta: f64| cone_ends(theta.cos(), (delta.cos(), delta.sin()));
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-15;
+        assert!(close(
+            lobe_range(ends(0.3, 0.1), 1.0),
+            0.2f64.cos() - 0.4f64.cos()
+        ));
+        // The cone's ends as cos(theta -+ delta), clipped to [0, pi], over a grid of angles.
+        for i in 0..=40 {
+            for j in 0..=20 {
+                let (theta, delta) = (i as f64 * PI / 40.0, j as f64 * PI / 20.0);
+                let (lo, hi) = ends(theta, delta);
+                assert!(
+                    (lo - (theta - delta).max(0.0).cos()).abs() < 1e-12,
+                    "{theta} {delta}"
+                );
+                assert!(
+                    (hi - (theta + delta).min(PI).cos()).abs() < 1e-12,
+                    "{theta} {delta}"
+                );
+            }
+        }
         // Straddling the horizon: the part behind counts as 0.
-        assert!((lobe_range(1.5, 0.2, 1.0) - 1.3f64.cos()).abs() < 1e-15);
+        assert!(close(lobe_range(ends(1.5, 0.2), 1.0), 1.3f64.cos()));
         // p = 0: constant in front, no 0^0.
-        assert_eq!(lobe_range(0.5, 0.1, 0.0), 0.0);
+        assert_eq!(lobe_range(ends(0.5, 0.1), 0.0), 0.0);
         assert!(adaptive_samples(f64::NAN, 0.1, 32) == 32);
     }
 }

@@ -113,14 +113,15 @@ fn adaptive_k(
     ctx: &ShadeContext<'_>,
 ) -> u32 {
     let nc = unit_normal(tri.centre_normal(c0, o), tri.face);
-    let mut delta: f64 = 0.0;
+    // The largest angle as the smallest cosine (as the shader, which needs no acos).
+    let mut cos_delta: f64 = 1.0;
     for axis in [DVec2::X, -DVec2::X, DVec2::Y, -DVec2::Y] {
         let off = clamp_offset(axis * o.radius, clamp);
         let c = c0 + dc[0] * off.x + dc[1] * off.y;
         let n = unit_normal(tri.centre_normal(c, o), tri.face);
-        delta = delta.max(n.dot(nc).clamp(-1.0, 1.0).acos());
+        cos_delta = cos_delta.min(n.dot(nc));
     }
-    let range = adaptive::shading_range(p0, nc, delta, ctx.material, ctx.lights);
+    let range = adaptive::shading_range(p0, nc, cos_delta, ctx.material, ctx.lights);
     adaptive::adaptive_samples(range, o.tolerance, o.effective_samples())
 }
 
