@@ -99,8 +99,9 @@ pub struct ShadingArgs {
     pub max_walk: u32,
     /// --edge walk: where a walk ends early (a boundary, the cap, a silhouette no track
     /// passes): enlarged (the start triangle's enlarged field; the default, the one fallback
-    /// never worse than hybrid on the shipped real meshes in `make bench`), extrapolate (the
-    /// last triangle's field beyond its edges) or drop (the sample is rejected).
+    /// never worse than hybrid on the shipped real meshes at K = 16 and 64 in `make bench`),
+    /// extrapolate (the last triangle's field beyond its edges) or drop (the sample is
+    /// rejected).
     #[arg(long, default_value = "enlarged")]
     pub walk_fallback: String,
     /// Coverage antialiasing: colour and depth kept at N samples (1, 2, 4 or 8, as the device

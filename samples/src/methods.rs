@@ -90,9 +90,11 @@ impl Method {
 
 /// Every method of the benchmark, in table order.
 /// Methods measured only when `bench --only` names them (outside the full run and its
-/// tables): `--samples auto --adaptive two-stage` at the full run's three tolerances.
+/// tables): `--samples auto --adaptive two-stage` at the full run's three tolerances, and
+/// hybrid without the subdivision pre-pass (`--max-subdiv 0`; its truth is the loaded mesh's,
+/// as the other rows' `loaded_rmse`).
 pub fn extras() -> Vec<Method> {
-    [0.01, 0.04, 0.1]
+    let mut v: Vec<Method> = [0.01, 0.04, 0.1]
         .into_iter()
         .map(|tolerance| {
             let mut o = ShadingOptions::new(Mode::Aniso);
@@ -106,7 +108,19 @@ pub fn extras() -> Vec<Method> {
                 o,
             )
         })
-        .collect()
+        .collect();
+    for k in [4, 16, 64] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        (o.samples, o.max_subdiv) = (k, 0);
+        v.push(method(
+            Family::Aniso,
+            "hybrid unsubdivided",
+            format!("aniso hybrid K={k} unsubdivided"),
+            k,
+            o,
+        ));
+    }
+    v
 }
 
 pub fn all() -> Vec<Method> {
