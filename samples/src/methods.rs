@@ -90,9 +90,9 @@ impl Method {
 
 /// Every method of the benchmark, in table order.
 /// Methods measured only when `bench --only` names them (outside the full run and its
-/// tables): `--samples auto --adaptive two-stage` at the full run's three tolerances, and
+/// tables): `--samples auto --adaptive two-stage` at the full run's three tolerances,
 /// hybrid without the subdivision pre-pass (`--max-subdiv 0`; its truth is the loaded mesh's,
-/// as the other rows' `loaded_rmse`).
+/// as the other rows' `loaded_rmse`), and `--msaa 4` hybrid and walking at K = 2 and 4.
 pub fn extras() -> Vec<Method> {
     let mut v: Vec<Method> = [0.01, 0.04, 0.1]
         .into_iter()
@@ -119,6 +119,21 @@ pub fn extras() -> Vec<Method> {
             k,
             o,
         ));
+    }
+    // Walking against hybrid with coverage antialiasing at the small K the full run leaves
+    // out (its msaa4 rows: hybrid at K = 16, walking at 1, 4, 16 and 64).
+    for (edge, ks) in [(Edge::Hybrid, &[2u32, 4][..]), (Edge::Walk, &[2][..])] {
+        for &k in ks {
+            let mut o = ShadingOptions::new(Mode::Aniso);
+            (o.samples, o.edge, o.msaa) = (k, edge, 4);
+            v.push(method(
+                Family::Msaa,
+                &format!("aniso {edge}"),
+                format!("msaa4 aniso {edge} K={k}"),
+                k,
+                o,
+            ));
+        }
     }
     v
 }
