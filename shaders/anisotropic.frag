@@ -237,113 +237,114 @@ void main() {
     vec3 P0;
     vec3 c0 = centre_point(d0, A, g1, g2, tri_planar(index), face, to_object * interpolated, P0);
 
-    mat2x3 dP = mat2x3(0.0);
-    mat2x3 dc = mat2x3(0.0);
-    vec3 clamp_sv = vec3(1.0, 1.0, 0.0);
+    // The footprint's samples, where K > 1 (a specialization constant: at K = 1 none of this
+    // is compiled, and the pixel centre is shaded below).
+    int k = SAMPLES;
+    vec3 sum = vec3(0.0);
+    int count = 0;
     if (SAMPLES > 1) {
         // dP/ds at the centre: the view-space ray's screen derivatives mapped into object
         // space; t is the centre's distance along d0 (view space d0.z = -1, so t = -P0view.z).
         vec3 ddx = to_object * vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
         vec3 ddy = to_object * vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
-        dP = plane_jacobian_ray(d0, ddx, ddy, -(to_view * P0).z, face);
-        clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
+        mat2x3 dP = plane_jacobian_ray(d0, ddx, ddy, -(to_view * P0).z, face);
+        vec3 clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
+        mat2x3 dc = mat2x3(0.0);
         if (FOOTPRINT == 0 || ADAPTIVE == 1) {
             dc = barycentric_jacobian(dP, g1, g2);
         }
-    }
-    // --samples auto: how far the normal turns over the footprint (the policy's field at the
-    // ends of the ellipse's axes, first order), how much (1) can vary for that, and so K.
-    int k = SAMPLES;
-    if (ADAPTIVE == 1 && SAMPLES > 1) {
-        // The angles in object space: the model-view transform is a similarity, so a normal
-        // turns by the same angle in view space. The largest angle is the smallest cosine,
-        // which shading_range takes as it is (no acos).
-        vec3 No = unit_normal(centre_field(c0), face);
-        float cos_delta = 1.0;
-        for (int j = 0; j < 4; ++j) {
-            vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
-            vec3 c = c0 + dc * clamp_offset(push.radius * axis, clamp_sv);
-            cos_delta = min(cos_delta, dot(unit_normal(centre_field(c), face), No));
+        // --samples auto: how far the normal turns over the footprint (the policy's field at the
+        // ends of the ellipse's axes, first order), how much (1) can vary for that, and so K.
+        if (ADAPTIVE == 1) {
+            // The angles in object space: the model-view transform is a similarity, so a normal
+            // turns by the same angle in view space. The largest angle is the smallest cosine,
+            // which shading_range takes as it is (no acos).
+            vec3 No = unit_normal(centre_field(c0), face);
+            float cos_delta = 1.0;
+            for (int j = 0; j < 4; ++j) {
+                vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
+                vec3 c = c0 + dc * clamp_offset(push.radius * axis, clamp_sv);
+                cos_delta = min(cos_delta, dot(unit_normal(centre_field(c), face), No));
+            }
+            vec3 Nc = normalize(normal_to_view * No);
+            k = adaptive_samples(shading_range(to_view * P0, Nc, cos_delta, o), push.tolerance,
+                                 SAMPLES);
         }
-        vec3 Nc = normalize(normal_to_view * No);
-        k = adaptive_samples(shading_range(to_view * P0, Nc, cos_delta, o), push.tolerance,
-                             SAMPLES);
-    }
-    // The enlarged field for the samples of hybrid and walk's enlarged fallback, only where
-    // the pixel takes more than one: a loop run once or not at all, since llvmpipe skips a
-    // loop that no pixel of a block enters (both sides of a branch run).
-    if (EDGE == 2 || (EDGE == 3 && WALK_FALLBACK == 0)) {
-        for (int once = 0; once < (k > 1 ? 1 : 0); ++once) {
-            for (int i = 0; i < 3; ++i) {
-                load_enlarged(index, i, eye);
+        // The enlarged field for the samples of hybrid and walk's enlarged fallback, only where
+        // the pixel takes more than one: a loop run once or not at all, since llvmpipe skips a
+        // loop that no pixel of a block enters (both sides of a branch run).
+        if (EDGE == 2 || (EDGE == 3 && WALK_FALLBACK == 0)) {
+            for (int once = 0; once < (k > 1 ? 1 : 0); ++once) {
+                for (int i = 0; i < 3; ++i) {
+                    load_enlarged(index, i, eye);
+                }
             }
         }
-    }
-    float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
-    // The side the pixel sees its triangle from: a walk ends at a neighbour seen from the
-    // other side.
-    float facing = dot(face, d0) < 0.0 ? -1.0 : 1.0;
+        float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
+        // The side the pixel sees its triangle from: a walk ends at a neighbour seen from the
+        // other side.
+        float facing = dot(face, d0) < 0.0 ? -1.0 : 1.0;
 
-    vec3 sum = vec3(0.0);
-    int count = 0;
-    // --samples auto, two-stage (ADAPTIVE = 2): the first FIRST_STAGE samples (their own
-    // spiral), then, from their spread (the largest channel's max - min over those that
-    // survive), K2 more on a spiral of K2 where K2 > FIRST_STAGE; every sample averaged.
-    // `total` is the loop's length (one more than the first stage until the decision at its
-    // end), `stage_k` the current stage's spiral.
-    const int FIRST_STAGE = SAMPLES < 4 ? SAMPLES : 4;
-    int total = ADAPTIVE == 2 ? FIRST_STAGE + 1 : k;
-    int stage_k = ADAPTIVE == 2 ? FIRST_STAGE : k;
-    vec3 lo = vec3(1e30), hi = vec3(-1e30);
-    // K = 1 is the pixel centre, inside the triangle by rasterisation: no test (it would only
-    // flip on rounding), straight to the centre's shading below.
-    for (int i = 0; i < (k == 1 ? 0 : total); ++i) {
-        if (ADAPTIVE == 2 && i == FIRST_STAGE) {
-            vec3 spread = count > 1 ? hi - lo : vec3(0.0);
-            int k2 = adaptive_samples(max(spread.r, max(spread.g, spread.b)), push.tolerance,
-                                      SAMPLES);
-            if (k2 <= FIRST_STAGE) {
-                total = FIRST_STAGE;
-                break;
+        // --samples auto, two-stage (ADAPTIVE = 2): the first FIRST_STAGE samples (their own
+        // spiral), then, from their spread (the largest channel's max - min over those that
+        // survive), K2 more on a spiral of K2 where K2 > FIRST_STAGE; every sample averaged.
+        // `total` is the loop's length (one more than the first stage until the decision at its
+        // end), `stage_k` the current stage's spiral.
+        const int FIRST_STAGE = SAMPLES < 4 ? SAMPLES : 4;
+        int total = ADAPTIVE == 2 ? FIRST_STAGE + 1 : k;
+        int stage_k = ADAPTIVE == 2 ? FIRST_STAGE : k;
+        vec3 lo = vec3(1e30), hi = vec3(-1e30);
+        // K = 1 is the pixel centre, inside the triangle by rasterisation: no test (it would only
+        // flip on rounding), straight to the centre's shading below.
+        for (int i = 0; i < (k == 1 ? 0 : total); ++i) {
+            if (ADAPTIVE == 2 && i == FIRST_STAGE) {
+                vec3 spread = count > 1 ? hi - lo : vec3(0.0);
+                int k2 = adaptive_samples(max(spread.r, max(spread.g, spread.b)), push.tolerance,
+                                          SAMPLES);
+                if (k2 <= FIRST_STAGE) {
+                    total = FIRST_STAGE;
+                    break;
+                }
+                stage_k = k2;
+                total = FIRST_STAGE + k2;
             }
-            stage_k = k2;
-            total = FIRST_STAGE + k2;
-        }
-        int j = ADAPTIVE == 2 && i >= FIRST_STAGE ? i - FIRST_STAGE : i;
-        vec2 off = clamp_offset(push.radius * disk_sample(j, stage_k, rotation), clamp_sv);
-        if (!covered(off)) {
-            continue;
-        }
-        vec3 X, c;
-        vec3 d = to_object * screen_ray(s0 + off);
-        if (FOOTPRINT == 0) {
-            X = P0 + dP * off;
-            c = c0 + dc * off;
-        } else {
-            if (!backproject_ray(d, A, face, X)) {
+            int j = ADAPTIVE == 2 && i >= FIRST_STAGE ? i - FIRST_STAGE : i;
+            vec2 off = clamp_offset(push.radius * disk_sample(j, stage_k, rotation), clamp_sv);
+            if (!covered(off)) {
                 continue;
             }
-            c = plane_barycentric(X, A, g1, g2);
-        }
-        vec3 Nx;
-        if (EDGE == 3 && !inside_robust(c, push.bary_eps)) {
-            if (!walk_normal(index, X, c, d, facing, eye, Nx)) {
+            vec3 X, c;
+            vec3 d = to_object * screen_ray(s0 + off);
+            if (FOOTPRINT == 0) {
+                X = P0 + dP * off;
+                c = c0 + dc * off;
+            } else {
+                if (!backproject_ray(d, A, face, X)) {
+                    continue;
+                }
+                c = plane_barycentric(X, A, g1, g2);
+            }
+            vec3 Nx;
+            if (EDGE == 3 && !inside_robust(c, push.bary_eps)) {
+                if (!walk_normal(index, X, c, d, facing, eye, Nx)) {
+                    continue;
+                }
+            } else if (!normal_at(X, c, n, Nx)) {
                 continue;
             }
-        } else if (!normal_at(X, c, n, Nx)) {
-            continue;
+            vec3 Nv = normalize(normal_to_view * unit_normal(Nx, face));
+            vec3 radiance = shade(to_view * X, Nv, o);
+            sum += radiance;
+            count += 1;
+            if (ADAPTIVE == 2 && i < FIRST_STAGE) {
+                lo = min(lo, radiance);
+                hi = max(hi, radiance);
+            }
         }
-        vec3 radiance = shade(to_view * X, normalize(normal_to_view * unit_normal(Nx, face)), o);
-        sum += radiance;
-        count += 1;
-        if (ADAPTIVE == 2 && i < FIRST_STAGE) {
-            lo = min(lo, radiance);
-            hi = max(hi, radiance);
+        if (ADAPTIVE == 2) {
+            // The samples the pixel took (its K in the k-map and the stats).
+            k = k == 1 ? 1 : total;
         }
-    }
-    if (ADAPTIVE == 2) {
-        // The samples the pixel took (its K in the k-map and the stats).
-        k = k == 1 ? 1 : total;
     }
 #ifndef NO_GUARD_EMPTY_FOOTPRINT
     // Guard (EMPTY_FOOTPRINT): no sample survived (a sliver, a grazing footprint) and the
