@@ -237,8 +237,9 @@ void main() {
     vec3 P0;
     vec3 c0 = centre_point(d0, A, g1, g2, tri_planar(index), face, to_object * interpolated, P0);
 
-    // The footprint's samples, where K > 1 (a specialization constant: at K = 1 none of this
-    // is compiled, and the pixel centre is shaded below).
+    // The footprint's samples, where K > 1 (a specialization constant; with the K > 1 code
+    // outside this branch, llvmpipe still paid for it at K = 1). At K = 1 the pixel centre is
+    // shaded below.
     int k = SAMPLES;
     vec3 sum = vec3(0.0);
     int count = 0;

@@ -1,7 +1,7 @@
 //! Where walking gains or loses against hybrid, split by the truth's coverage: the f64 twin's
 //! renders of `--edge hybrid` and `--edge walk` at K samples against the bench's cached box
-//! truth (256 spp, the quadratic field, on the subdivided mesh the two draw), summed squared
-//! error per category: pixels the truth covers only in part (the silhouette, where it mixes
+//! truth (256 spp, `measure::box_truth_options`, on the subdivided mesh the two draw), summed
+//! squared error per category: pixels the truth covers only in part (the silhouette, where it mixes
 //! the background in), fully covered pixels within 2 px of a silhouette, and the interior.
 //!
 //! `cargo run --release -p anisophong-samples --example coverage_split -- SCENE WIDTH HEIGHT K`
@@ -10,8 +10,9 @@ use std::path::Path;
 
 use anisophong::eval::metrics::silhouette_band;
 use anisophong::eval::reference;
-use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
+use anisophong::eval::truth;
 use anisophong::{prepare, Edge, Mode, Scene, ShadingOptions};
+use anisophong_samples::measure::box_truth_options;
 use anyhow::{bail, Context};
 
 fn main() -> anyhow::Result<()> {
@@ -27,12 +28,7 @@ fn main() -> anyhow::Result<()> {
     let scene = Scene::load(&anisophong_samples::resolve_scene(name)?)?;
     let mut opts = ShadingOptions::new(Mode::Aniso);
     opts.samples = k;
-    let topts = TruthOptions {
-        spp: 256,
-        filter: Filter::Box,
-        normals: TruthNormals::Quadratic,
-        ..Default::default()
-    };
+    let topts = box_truth_options(&scene, 256);
     let tp = truth::prepare_mesh(&scene, opts.max_subdiv, size)?;
     let (t, _) = truth::cached(&tp, &topts, Path::new("out/cache"), true)?;
     let band = silhouette_band(&t, 2);

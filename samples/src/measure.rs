@@ -1,6 +1,7 @@
 //! Measurement shared by the benchmark and `anisophong profile`: warm GPU scenes (one upload
 //! per mesh a method draws: as loaded, or subdivided for the footprint pipeline) and one
 //! method's frames on them, timed with GPU timestamps and pipeline statistics.
+use anisophong::eval::truth::{Filter, TruthNormals, TruthOptions};
 use anisophong::render::{FramePlan, GpuScene, Technique};
 use anisophong::{prepare, EngineError, Frame, Mode, RenderStats, Renderer, Scene};
 
@@ -14,6 +15,23 @@ pub struct WarmScene {
     /// the upload of the mesh as loaded.
     keys: Vec<(u32, usize)>,
     uploads: Vec<GpuScene>,
+}
+
+/// The benchmark's truth of a scene: `spp` jittered samples per pixel over the pixel square,
+/// with the analytic surface normal where every mesh of the scene has one and the quadratic
+/// field (2) otherwise.
+pub fn box_truth_options(scene: &Scene, spp: u32) -> TruthOptions {
+    let analytic = scene.objects.iter().all(|o| o.mesh.has_surface());
+    TruthOptions {
+        spp,
+        filter: Filter::Box,
+        normals: if analytic {
+            TruthNormals::Analytic
+        } else {
+            TruthNormals::Quadratic
+        },
+        ..Default::default()
+    }
 }
 
 /// The subdivision depth a method's mesh is prepared with (0: as loaded).

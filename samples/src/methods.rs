@@ -226,9 +226,9 @@ pub fn all() -> Vec<Method> {
             });
         }
     }
+    let default = ShadingOptions::new(Mode::Aniso).walk_fallback;
     for fallback in WalkFallback::ALL {
         // (K = 1 is the pixel centre, inside its triangle: hybrid K = 1.)
-        let default = ShadingOptions::new(Mode::Aniso).walk_fallback;
         let ks: &[u32] = if *fallback == default {
             &[2, 4, 8, 16, 32, 64]
         } else {

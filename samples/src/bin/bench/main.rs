@@ -13,7 +13,7 @@ mod tables;
 use std::path::PathBuf;
 
 use anisophong::eval::metrics::{compare, Metrics};
-use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
+use anisophong::eval::truth::{self, Filter, TruthOptions};
 use anisophong::output::{to_rgb8, write_json};
 use anisophong::{Frame, FrameCount, Gpu, GpuDesc, Renderer, Scene};
 use anisophong_samples::measure::{measure, measure_time, WarmScene};
@@ -347,17 +347,7 @@ fn main() -> anyhow::Result<()> {
 
     for spec in &scenes {
         let scene = Scene::load(&anisophong_samples::resolve_scene(spec.name)?)?;
-        let analytic = scene.objects.iter().all(|o| o.mesh.has_surface());
-        let topts = TruthOptions {
-            spp,
-            filter: Filter::Box,
-            normals: if analytic {
-                TruthNormals::Analytic
-            } else {
-                TruthNormals::Quadratic
-            },
-            ..Default::default()
-        };
+        let topts = anisophong_samples::measure::box_truth_options(&scene, spp);
         let dopts = TruthOptions {
             filter: Filter::Disk,
             ..topts.clone()
