@@ -49,8 +49,10 @@ layout(location = 3) flat in uint v_triangle; // the record's index, from the pr
 #else
 layout(location = 0) in vec3 g_position; // view space, from the geometry stage
 layout(location = 1) flat in uint g_triangle;
+#ifndef LEAN_INTERFACE // not declared where not read (enlarged_triangle.geom)
 layout(location = 2) flat in vec3 g_Pe[3];
 layout(location = 5) flat in vec3 g_Ne[3];
+#endif
 #endif
 
 layout(location = 0) out vec4 out_radiance;
@@ -189,7 +191,7 @@ vec3 centre_field(vec3 c) {
 
 // The enlarged triangle's vertex i and its field's coefficients, into Pe, Ne and Me.
 void load_enlarged(uint index, int i, vec3 eye) {
-#ifdef STORAGE_STAGE
+#if defined(STORAGE_STAGE) || defined(LEAN_INTERFACE)
     Pe[i] = tri_pe(index, i) - eye;
     Ne[i] = tri_ne(index, i);
 #else

@@ -6,8 +6,9 @@
 // rest of its record (include/triangle_data.glsl), and the interpolated view-space position:
 // 22 components per vertex. Where the fragment stage does not read the enlarged triangle
 // (ENLARGED = 0: K = 1 with the hybrid or clip policy, walking without the enlarged
-// fallback) it is neither fetched nor emitted: 4 components. The record is computed once per
-// GPU scene (triangle_setup.comp).
+// fallback) it is neither fetched nor emitted, nor declared (LEAN_INTERFACE, defined with
+// ENLARGED = 0 here and in anisotropic.frag: llvmpipe sizes its vertices by the declared
+// outputs): 4 components. The record is computed once per GPU scene (triangle_setup.comp).
 #include "include/frame.glsl"
 #include "include/triangle_data.glsl"
 
@@ -20,8 +21,10 @@ layout(location = 0) in vec3 v_position[];
 
 layout(location = 0) out vec3 g_position;    // view space (interpolated)
 layout(location = 1) flat out uint g_triangle; // index of the triangle's record
+#ifndef LEAN_INTERFACE
 layout(location = 2) flat out vec3 g_Pe[3];  // A', B', C'              (4), object space
 layout(location = 5) flat out vec3 g_Ne[3];  // N_A', N_B', N_C'        (5), object space
+#endif
 
 void main() {
     uint index = push.first_triangle + uint(gl_PrimitiveIDIn);
@@ -34,10 +37,12 @@ void main() {
         gl_Position = gl_in[i].gl_Position;
         g_position = v_position[i];
         g_triangle = index;
+#ifndef LEAN_INTERFACE
         if (ENLARGED == 1) {
             g_Pe = Pe;
             g_Ne = Ne;
         }
+#endif
         EmitVertex();
     }
     EndPrimitive();

@@ -167,13 +167,24 @@ impl Technique {
                     VertexConstants { gouraud: 0 }.specialization(),
                 );
                 let geometry = match pipeline_stage {
-                    Stage::Geometry => Some(stage(
-                        GeometryConstants::SHADER,
-                        GeometryConstants {
-                            enlarged: c.reads_enlarged_field() as u32,
+                    Stage::Geometry => {
+                        let mut geometry = stage(
+                            GeometryConstants::SHADER,
+                            GeometryConstants {
+                                enlarged: c.reads_enlarged_field() as u32,
+                            }
+                            .specialization(),
+                        );
+                        // Not only unwritten but undeclared: a specialization constant cannot remove an
+                        // interface variable, and llvmpipe sizes the geometry stage's vertices
+                        // and the rasteriser's set-up by the declared interface (wavy-grazing
+                        // K = 1: 2.24x Phong declared, 1.69-1.85x not).
+                        if !c.reads_enlarged_field() {
+                            geometry.defines.push("LEAN_INTERFACE".into());
+                            fragment.defines.push("LEAN_INTERFACE".into());
                         }
-                        .specialization(),
-                    )),
+                        Some(geometry)
+                    }
                     Stage::Storage => {
                         fragment.defines.push("STORAGE_STAGE".into());
                         vertex.defines.push("STORAGE_STAGE".into());
