@@ -1,5 +1,9 @@
 #version 450
 // Object -> view space. For Gouraud (constant_id 0 = 1) the colour is shaded here, per vertex.
+// The footprint pipeline's vertices (FOOTPRINT_PIPELINE) carry only the position (and the
+// storage stage's triangle index): its normals come from the per-triangle record, and
+// llvmpipe stores every declared output per vertex, read or not (K = 1 storage against Phong,
+// one in-process A/B of 7 rounds each: suzanne 1.61x -> 1.52x, wavy-grazing 1.49x -> 1.25x).
 // With STORAGE_STAGE the vertex also carries the index of the triangle it starts (its
 // provoking vertex, engine/src/render/provoking.rs), passed flat to the fragment stage: the
 // storage stage's record index without gl_PrimitiveID.
@@ -8,22 +12,28 @@
 layout(constant_id = 0) const uint GOURAUD = 0;
 
 layout(location = 0) in vec3 in_position;
+#ifndef FOOTPRINT_PIPELINE
 layout(location = 1) in vec3 in_normal;
+#endif
 #ifdef STORAGE_STAGE
 layout(location = 2) in uint in_triangle;
 layout(location = 3) flat out uint v_triangle;
 #endif
 
 layout(location = 0) out vec3 v_position; // view space
+#ifndef FOOTPRINT_PIPELINE
 layout(location = 1) out vec3 v_normal;   // view space, unit
 layout(location = 2) out vec3 v_color;    // Gouraud only
+#endif
 
 void main() {
     Object o = draw_object;
     vec4 p = o.model_view * vec4(in_position, 1.0);
     v_position = p.xyz;
+#ifndef FOOTPRINT_PIPELINE
     v_normal = normalize(mat3(o.normal_matrix) * in_normal);
     v_color = GOURAUD == 1u ? shade(p.xyz, v_normal, o) : vec3(0.0);
+#endif
     gl_Position = frame.proj * p;
 #ifdef STORAGE_STAGE
     v_triangle = in_triangle;

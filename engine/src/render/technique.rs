@@ -166,6 +166,7 @@ impl Technique {
                     VertexConstants::SHADER,
                     VertexConstants { gouraud: 0 }.specialization(),
                 );
+                vertex.defines.push("FOOTPRINT_PIPELINE".into());
                 let geometry = match pipeline_stage {
                     Stage::Geometry => {
                         let mut geometry = stage(
@@ -235,6 +236,7 @@ impl Technique {
             sample_shading: self.sample_shading(),
             push_size: std::mem::size_of::<PushConstants>() as u32,
             triangle_attribute: self.pulls_triangle_index(),
+            normal_attribute: !self.uses_footprint_pipeline(),
         }
     }
 

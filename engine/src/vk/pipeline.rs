@@ -58,6 +58,9 @@ pub struct PipelineDesc {
     /// The vertices carry a third attribute, a uint at location 2 (the storage stage's
     /// triangle index, render::provoking): 28-byte vertices instead of 24.
     pub triangle_attribute: bool,
+    /// The vertex stage reads the normal at location 1 (not the footprint pipeline's, which
+    /// takes its normals from the per-triangle record); the stride stays that of the buffer.
+    pub normal_attribute: bool,
 }
 
 pub struct Pipeline {
@@ -150,10 +153,14 @@ impl Pipeline {
             attribute(1, vk::Format::R32G32B32_SFLOAT, 12),
             attribute(2, vk::Format::R32_UINT, 24),
         ];
-        let attributes = &all_attributes[..if desc.triangle_attribute { 3 } else { 2 }];
+        let attributes: Vec<_> = all_attributes[..if desc.triangle_attribute { 3 } else { 2 }]
+            .iter()
+            .filter(|a| a.location != 1 || desc.normal_attribute)
+            .copied()
+            .collect();
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
-            .vertex_attribute_descriptions(attributes);
+            .vertex_attribute_descriptions(&attributes);
         let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
             .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
         let viewport = vk::PipelineViewportStateCreateInfo::default()
