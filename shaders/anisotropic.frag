@@ -43,11 +43,13 @@ layout(constant_id = 9) const int MSAA = 1;      // --msaa N: rasterisation samp
 layout(constant_id = 10) const int COVERAGE = 0; // 1 = footprint samples limited to coverage
 layout(constant_id = 11) const int ADAPTIVE = 0; // auto: 1 = estimate, 2 = two-stage
 
+// No interpolated position: where the centre's ray cannot place the centre (CENTRE_RAY) the
+// rasteriser's point comes from gl_FragCoord's depth (rasterised_position), one division
+// per fragment instead of a varying in every vertex and triangle set-up (wavy-grazing K = 1
+// against Phong, in-process A/B, 9 rounds: geometry 1.75x -> 1.70x and 1.83x -> 1.40x).
 #ifdef STORAGE_STAGE
-layout(location = 0) in vec3 v_position; // view space, from mesh.vert
 layout(location = 3) flat in uint v_triangle; // the record's index, from the provoking vertex
 #else
-layout(location = 0) in vec3 g_position; // view space, from the geometry stage
 layout(location = 1) flat in uint g_triangle;
 #ifndef LEAN_INTERFACE // not declared where not read (enlarged_triangle.geom)
 layout(location = 2) flat in vec3 g_Pe[3];
@@ -208,11 +210,10 @@ void main() {
     Object o = draw_object;
 #ifdef STORAGE_STAGE
     uint index = v_triangle;
-    vec3 interpolated = v_position;
 #else
     uint index = g_triangle;
-    vec3 interpolated = g_position;
 #endif
+    vec3 interpolated = rasterised_position(gl_FragCoord);
     mat3 to_object = mat3(o.view_to_object);
     vec3 eye = o.view_to_object[3].xyz;
     mat3 to_view = mat3(o.model_view);

@@ -3,12 +3,13 @@
 // original triangle (rasterising the 7x enlarged one would overdraw its neighbours) carrying,
 // as flat per-vertex attributes, the enlarged triangle A'B'C' of formula (4) and its adjusted
 // normals of formula (5), plus the triangle's index, by which the fragment stage fetches the
-// rest of its record (include/triangle_data.glsl), and the interpolated view-space position:
-// 22 components per vertex. Where the fragment stage does not read the enlarged triangle
-// (ENLARGED = 0: K = 1 with the hybrid or clip policy, walking without the enlarged
-// fallback) it is neither fetched nor emitted, nor declared (LEAN_INTERFACE, defined with
-// ENLARGED = 0 here and in anisotropic.frag: llvmpipe sizes its vertices by the declared
-// outputs): 4 components. The record is computed once per GPU scene (triangle_setup.comp).
+// rest of its record (include/triangle_data.glsl): 19 components per vertex (no position:
+// the fragment stage takes the rasteriser's from gl_FragCoord). Where the fragment stage does
+// not read the enlarged triangle (ENLARGED = 0: K = 1 with the hybrid or clip policy, walking
+// without the enlarged fallback) it is neither fetched nor emitted, nor declared
+// (LEAN_INTERFACE, defined with ENLARGED = 0 here and in anisotropic.frag: llvmpipe sizes its
+// vertices by the declared outputs): 1 component. The record is computed once per GPU scene
+// (triangle_setup.comp).
 #include "include/frame.glsl"
 #include "include/triangle_data.glsl"
 
@@ -17,9 +18,6 @@ layout(constant_id = 0) const int ENLARGED = 1; // 1 = emit A'B'C' and its norma
 layout(triangles) in;
 layout(triangle_strip, max_vertices = 3) out;
 
-layout(location = 0) in vec3 v_position[];
-
-layout(location = 0) out vec3 g_position;    // view space (interpolated)
 layout(location = 1) flat out uint g_triangle; // index of the triangle's record
 #ifndef LEAN_INTERFACE
 layout(location = 2) flat out vec3 g_Pe[3];  // A', B', C'              (4), object space
@@ -35,7 +33,6 @@ void main() {
     }
     for (int i = 0; i < 3; ++i) {
         gl_Position = gl_in[i].gl_Position;
-        g_position = v_position[i];
         g_triangle = index;
 #ifndef LEAN_INTERFACE
         if (ENLARGED == 1) {

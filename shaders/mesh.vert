@@ -1,7 +1,8 @@
 #version 450
 // Object -> view space. For Gouraud (constant_id 0 = 1) the colour is shaded here, per vertex.
-// The footprint pipeline's vertices (FOOTPRINT_PIPELINE) carry only the position (and the
-// storage stage's triangle index): its normals come from the per-triangle record, and
+// The footprint pipeline's vertices (FOOTPRINT_PIPELINE) carry only gl_Position (and the
+// storage stage's triangle index): its normals come from the per-triangle record, its
+// fragments' positions from gl_FragCoord (anisotropic.frag), and
 // llvmpipe stores every declared output per vertex, read or not (K = 1 storage against Phong,
 // one in-process A/B of 7 rounds each: suzanne 1.61x -> 1.52x, wavy-grazing 1.49x -> 1.25x).
 // With STORAGE_STAGE the vertex also carries the index of the triangle it starts (its
@@ -20,8 +21,8 @@ layout(location = 2) in uint in_triangle;
 layout(location = 3) flat out uint v_triangle;
 #endif
 
-layout(location = 0) out vec3 v_position; // view space
 #ifndef FOOTPRINT_PIPELINE
+layout(location = 0) out vec3 v_position; // view space
 layout(location = 1) out vec3 v_normal;   // view space, unit
 layout(location = 2) out vec3 v_color;    // Gouraud only
 #endif
@@ -29,8 +30,8 @@ layout(location = 2) out vec3 v_color;    // Gouraud only
 void main() {
     Object o = draw_object;
     vec4 p = o.model_view * vec4(in_position, 1.0);
-    v_position = p.xyz;
 #ifndef FOOTPRINT_PIPELINE
+    v_position = p.xyz;
     v_normal = normalize(mat3(o.normal_matrix) * in_normal);
     v_color = GOURAUD == 1u ? shade(p.xyz, v_normal, o) : vec3(0.0);
 #endif

@@ -52,4 +52,13 @@ vec3 screen_ray(vec2 s) {
     return vec3(ndc.x * frame.screen.z, -ndc.y * frame.screen.w, -1.0);
 }
 
+// The view-space point the rasteriser interpolated at a fragment, from its window position
+// and depth (gl_FragCoord): the view ray through it, scaled to its depth. With z_clip =
+// proj[2][2] z + proj[3][2] and w_clip = -z, z = -proj[3][2] / (z_ndc + proj[2][2]); the
+// denominator vanishes only at z = infinity, beyond any far plane a fragment passes.
+vec3 rasterised_position(vec4 frag) {
+    float z = -frame.proj[3][2] / (frag.z + frame.proj[2][2]);
+    return screen_ray(frag.xy) * -z;
+}
+
 #endif

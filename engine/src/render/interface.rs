@@ -85,13 +85,13 @@ pub struct GpuTriangle {
 pub const TRIANGLE_TEXELS: usize = std::mem::size_of::<GpuTriangle>() / 16;
 
 /// Components per vertex that the geometry stage emits (shaders/enlarged_triangle.geom)
-/// where the fragment stage reads the enlarged triangle: the view-space position (3), the
-/// triangle's index (1), A'B'C' (9) and its normals (9).
-pub const GEOMETRY_STAGE_COMPONENTS: u32 = 22;
+/// where the fragment stage reads the enlarged triangle: the triangle's index (1), A'B'C' (9)
+/// and its normals (9). No position: the fragment stage takes it from gl_FragCoord.
+pub const GEOMETRY_STAGE_COMPONENTS: u32 = 19;
 
 /// What it emits where the fragment stage does not read the enlarged triangle (K = 1 with
-/// the hybrid or clip policy, walking that drops or extrapolates): position and index.
-pub const GEOMETRY_STAGE_COMPONENTS_LEAN: u32 = 4;
+/// the hybrid or clip policy, walking that drops or extrapolates): the index.
+pub const GEOMETRY_STAGE_COMPONENTS_LEAN: u32 = 1;
 
 /// Interleaved vertex: position, normal (object space).
 #[repr(C)]
