@@ -42,6 +42,7 @@ layout(constant_id = 8) const int WALK_FALLBACK = 1; // 0 = enlarged, 1 = extrap
 layout(constant_id = 9) const int MSAA = 1;      // --msaa N: rasterisation samples, 1..8
 layout(constant_id = 10) const int COVERAGE = 0; // 1 = footprint samples limited to coverage
 layout(constant_id = 11) const int ADAPTIVE = 0; // auto: 1 = estimate, 2 = two-stage
+layout(constant_id = 12) const int WALK_SILHOUETTE = 0; // 0 = crest, 1 = fallback
 
 // No interpolated position: where the centre's ray cannot place the centre (CENTRE_RAY) the
 // rasteriser's point comes from gl_FragCoord's depth (rasterised_position), one division
@@ -135,7 +136,16 @@ bool walk_normal(uint index, inout vec3 X, vec3 c, vec3 d, float facing, vec3 ey
     vec3 cw = c, Xw = X;
     int end = walk_mesh(t, cw, Xw, d, facing, eye, push.bary_eps, MAX_WALK);
     Nx = face;
-    if (end == WALK_INSIDE || WALK_FALLBACK == 1) {
+    // Past a silhouette (WALK_SILHOUETTE = 0, the crest): the last triangle's field at its point
+    // nearest the sample, where the ray grazes the surface. The coordinates sum to 1, so the
+    // clamped ones sum to at least 1 (no vanishing denominator; NaN coordinates of a triangle
+    // without a plane give a NaN field, which unit_normal takes as the face's).
+    bool crest = end == WALK_FACING && WALK_SILHOUETTE == 0;
+    if (crest) {
+        cw = max(cw, vec3(0.0));
+        cw /= cw.x + cw.y + cw.z;
+    }
+    if (end == WALK_INSIDE || WALK_FALLBACK == 1 || crest) {
         vec3 n0 = tri_n(t, 0), n1 = tri_n(t, 1), n2 = tri_n(t, 2);
         vec3 field = NORMALS == 1
             ? quadratic_normal(cw, n0, n1, n2, tri_m(t, 0), tri_m(t, 1), tri_m(t, 2))

@@ -98,6 +98,11 @@ pub fn modes() -> Vec<(String, ShadingOptions, bool)> {
         (o.edge, o.walk_fallback) = (Edge::Walk, fallback);
         v.push((format!("aniso walk jacobian {fallback}"), o, true));
     }
+    // Walking with a silhouette's rays given to the fallback rather than the crest.
+    let mut o = ShadingOptions::new(Mode::Aniso);
+    o.samples = 16;
+    (o.edge, o.walk_silhouette) = (Edge::Walk, anisophong::WalkSilhouette::Fallback);
+    v.push(("aniso walk jacobian silhouette fallback".into(), o, true));
     // The storage stage (no geometry stage) on the default policy, the enlarged one with the
     // exact footprint, and Phong with the quadratic field.
     for (edge, fp) in [

@@ -65,6 +65,7 @@ pub use error::{EngineError, Result};
 pub use gpu_allocator;
 pub use options::{
     Adaptive, Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage, WalkFallback,
+    WalkSilhouette,
 };
 pub use render::prepare::{prepare, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};

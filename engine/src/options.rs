@@ -53,6 +53,18 @@ choice!(
     }
 );
 choice!(
+    /// What a walking sample gets where its ray passes over a silhouette (the neighbour faces
+    /// away and no track behind the crest reaches a surface that faces the eye).
+    WalkSilhouette {
+        /// The crest: field (2) of the last triangle that faces the eye, at the point of it
+        /// nearest the sample (its coordinates clamped to the triangle), seen along the
+        /// sample's own ray. The ray grazes the surface there.
+        Crest = "crest",
+        /// `--walk-fallback`, as for the other early ends.
+        Fallback = "fallback"
+    }
+);
+choice!(
     /// How `--samples auto` chooses a pixel's sample count.
     Adaptive {
         /// From the centre's data before any sample: the normal field's turn over the
@@ -155,6 +167,8 @@ pub struct ShadingOptions {
     pub max_walk: u32,
     /// `--edge walk`: where a walk ends early.
     pub walk_fallback: WalkFallback,
+    /// `--edge walk`: where a ray passes over a silhouette.
+    pub walk_silhouette: WalkSilhouette,
     /// Geometric specular AA: variance scale sigma^2 and clamp kappa.
     pub specaa_sigma2: f64,
     pub specaa_kappa: f64,
@@ -192,6 +206,9 @@ impl ShadingOptions {
             footprint_coverage: true,
             max_walk: 16,
             walk_fallback: WalkFallback::Enlarged,
+            // The crest: better than the fallback in the pixels the truth covers in part, on
+            // every shipped real mesh at K = 2 (the twin, coverage_split; BENCHMARKS.md).
+            walk_silhouette: WalkSilhouette::Crest,
             specaa_sigma2: 1.0 / (2.0 * std::f64::consts::PI),
             specaa_kappa: 0.18,
         }

@@ -104,6 +104,11 @@ pub struct ShadingArgs {
     /// rejected).
     #[arg(long, default_value = "enlarged")]
     pub walk_fallback: String,
+    /// --edge walk: where a sample's ray passes over a silhouette: crest (the default; the
+    /// last triangle facing the eye, at its point nearest the sample: the ray grazes the
+    /// surface there) or fallback (--walk-fallback, as before).
+    #[arg(long, default_value = "crest")]
+    pub walk_silhouette: String,
     /// Coverage antialiasing: colour and depth kept at N samples (1, 2, 4 or 8, as the device
     /// supports), the fragment stage run once per pixel per covering triangle, the samples
     /// averaged (the EXR's alpha is the coverage). For gouraud, phong, aniso and specaa.
@@ -199,6 +204,7 @@ impl ShadingArgs {
         o.msaa = self.msaa;
         o.footprint_coverage = self.footprint_coverage;
         o.walk_fallback = self.walk_fallback.parse::<anisophong::WalkFallback>()?;
+        o.walk_silhouette = self.walk_silhouette.parse::<anisophong::WalkSilhouette>()?;
         o.footprint = self.footprint.parse::<Footprint>()?;
         o.pattern = self.pattern.parse::<Pattern>()?;
         o.bary = self.bary.parse::<Bary>()?;

@@ -92,7 +92,8 @@ impl Method {
 /// Methods measured only when `bench --only` names them (outside the full run and its
 /// tables): `--samples auto --adaptive two-stage` at the full run's three tolerances,
 /// hybrid without the subdivision pre-pass (`--max-subdiv 0`; its truth is the loaded mesh's,
-/// as the other rows' `loaded_rmse`), and `--msaa 4` hybrid and walking at K = 2 and 4.
+/// as the other rows' `loaded_rmse`), `--msaa 4` hybrid and walking at K = 2 and 4, and
+/// walking with `--walk-silhouette fallback` at K = 2, 4 and 16.
 pub fn extras() -> Vec<Method> {
     let mut v: Vec<Method> = [0.01, 0.04, 0.1]
         .into_iter()
@@ -134,6 +135,20 @@ pub fn extras() -> Vec<Method> {
                 o,
             ));
         }
+    }
+    // Walking with the rays that pass over a silhouette given to the fallback (as before the
+    // crest), at the K where the crest decided against hybrid (2) and beyond.
+    for k in [2, 4, 16] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        (o.samples, o.edge) = (k, Edge::Walk);
+        o.walk_silhouette = anisophong::WalkSilhouette::Fallback;
+        v.push(method(
+            Family::Aniso,
+            "walk silhouette-fallback",
+            format!("aniso walk K={k} {} silhouette-fallback", o.walk_fallback),
+            k,
+            o,
+        ));
     }
     v
 }

@@ -115,6 +115,17 @@ int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, 
         if (next == NO_NEIGHBOUR) {
             return WALK_BOUNDARY;
         }
+        // Guard (WALK_DEGENERATE): a neighbour whose corners are collinear to f32's precision
+        // (|n| below 1e-5 |B - A| |C - A|, the sine of its angle at A; the cross product's
+        // rounding alone is about 1e-7 of that; tested once per triangle by
+        // triangle_setup.comp, the record's adj.w) has no usable coordinates: they are 0/0
+        // or rounding noise far outside, and the walk would wander off. Its face normal is
+        // noise too, so this comes before the facing test (a NaN face reads as a silhouette).
+        // The walk ends on the last triangle with a plane, whose coordinates the extrapolate
+        // fallback still uses.
+        if (walk_degenerate(next)) {
+            return WALK_DEGENERATE;
+        }
         vec3 nface = tri_face(next);
         if (!(dot(nface, d) * facing > 0.0)) {
             // The ray passes over a silhouette: follow it to the surface behind, or end here.
@@ -133,15 +144,6 @@ int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, 
         vec3 Xn;
         if (!backproject_ray(d, A, nface, Xn)) {
             return WALK_MISS;
-        }
-        // Guard (WALK_DEGENERATE): a neighbour whose corners are collinear to f32's precision
-        // (|n| below 1e-5 |B - A| |C - A|, the sine of its angle at A; the cross product's
-        // rounding alone is about 1e-7 of that; tested once per triangle by
-        // triangle_setup.comp, the record's adj.w) has no usable coordinates: they are 0/0
-        // or rounding noise far outside, and the walk would wander off. It ends on the last
-        // triangle with a plane, whose coordinates the extrapolate fallback still uses.
-        if (walk_degenerate(next)) {
-            return WALK_DEGENERATE;
         }
         c = plane_barycentric(Xn, A, tri_g(next, 0), tri_g(next, 1));
         X = Xn;

@@ -417,3 +417,43 @@ fn gpu_walks_past_crests_as_the_cpu_twin_does() {
     assert!(count(&mask) > 5000);
     assert!(d < 2e-3, "{d} at pixel {at}");
 }
+
+/// A sample whose ray passes over a silhouette (`--walk-silhouette crest`, the default) is
+/// shaded at the crest, the last triangle facing the eye at its point nearest the sample; with
+/// `fallback` it gets `--walk-fallback`. On the teapot the two differ in silhouette pixels, and
+/// there the GPU shades as its f64 twin does with each.
+#[test]
+fn a_ray_past_a_silhouette_is_shaded_at_the_crest_as_the_twin_does() {
+    use anisophong::WalkSilhouette;
+    let h = Harness::new();
+    let s = Scene::load(&scenes_dir().join("teapot.toml")).unwrap();
+    let mut renders = Vec::new();
+    for silhouette in [WalkSilhouette::Crest, WalkSilhouette::Fallback] {
+        let mut o = aniso(4, Edge::Walk, Footprint::Jacobian);
+        o.walk_silhouette = silhouette;
+        let (f, _, prepared) = h.render(&s, &o, (160, 120));
+        let r = reference::render(&prepared, &o).unwrap();
+        assert!(
+            r.walk.facing > 50,
+            "{} walks ended at a silhouette",
+            r.walk.facing
+        );
+        renders.push((f, r));
+    }
+    let changed: Vec<bool> = (renders[0].1.radiance.iter().zip(&renders[1].1.radiance))
+        .map(|(a, b)| (0..3).any(|c| (a[c] - b[c]).abs() > 1e-3))
+        .collect();
+    println!(
+        "teapot walk K=4: crest and fallback differ in {} pixels",
+        count(&changed)
+    );
+    assert!(
+        count(&changed) > 20,
+        "the crest changed {} pixels",
+        count(&changed)
+    );
+    for (f, r) in &renders {
+        let (d, at) = max_diff(f, r, &changed);
+        assert!(d < 2e-3, "|GPU - CPU| = {d} at pixel {at}");
+    }
+}

@@ -10,7 +10,7 @@ use anisophong::render::interface::{
     PushConstants, SpecConstants, VertexConstants,
 };
 use anisophong::render::shaders::LIBRARY;
-use anisophong::{Bary, Edge, Footprint, Normals, Pattern, WalkFallback};
+use anisophong::{Bary, Edge, Footprint, Normals, Pattern, WalkFallback, WalkSilhouette};
 
 fn source(name: &str) -> &'static str {
     LIBRARY
@@ -100,6 +100,7 @@ fn option_codes_match_the_shader_comments() {
     check_codes::<Normals>("NORMALS", codes::normals, 2);
     check_codes::<Edge>("EDGE", codes::edge, 4);
     check_codes::<WalkFallback>("WALK_FALLBACK", codes::walk_fallback, 3);
+    check_codes::<WalkSilhouette>("WALK_SILHOUETTE", codes::walk_silhouette, 2);
     check_codes::<Footprint>("FOOTPRINT", codes::footprint, 2);
     check_codes::<Pattern>("PATTERN", codes::pattern, 2);
     check_codes::<Bary>("BARY", codes::bary, 2);

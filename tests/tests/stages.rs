@@ -71,6 +71,8 @@ fn both_stages_give_the_same_image_in_every_mode_and_option() {
     for fallback in WalkFallback::ALL {
         let mut o = ShadingOptions::new(Mode::Aniso);
         (o.edge, o.walk_fallback, o.max_walk) = (Edge::Walk, *fallback, 3);
+        cases.push(o.clone());
+        o.walk_silhouette = anisophong::WalkSilhouette::Fallback;
         cases.push(o);
     }
     let mut worst = 0.0f32;

@@ -14,7 +14,7 @@ use super::pattern::{disk_sample, pixel_rotation};
 use super::walk::{self, WalkMesh, WalkStats};
 use crate::method::shading::{shade, ViewLight};
 use crate::options::{
-    Adaptive, Bary, Edge, Footprint, Normals, Pattern, ShadingOptions, WalkFallback,
+    Adaptive, Bary, Edge, Footprint, Normals, Pattern, ShadingOptions, WalkFallback, WalkSilhouette,
 };
 use crate::scene::Material;
 
@@ -145,6 +145,16 @@ fn walk_normal(
 ) -> Option<(DVec3, DVec3, DVec3)> {
     let w = walk::walk(on.mesh, on.index, c, p, d, facing, o.bary_eps, o.max_walk);
     on.stats.add(&w);
+    if w.end == Some(walk::WalkEnd::Facing) && o.walk_silhouette == WalkSilhouette::Crest {
+        // The ray passes over a silhouette: shaded at the crest, the last triangle's point
+        // nearest the sample, where the ray grazes the surface. The coordinates sum to 1, so
+        // the clamped ones sum to at least 1 (no vanishing denominator; NaN coordinates of a
+        // triangle without a plane give a NaN field, which unit_normal takes as the face's).
+        let t = on.mesh.triangles.triangle(w.triangle);
+        let clamped = w.c.max(DVec3::ZERO);
+        let crest = clamped / (clamped.x + clamped.y + clamped.z);
+        return Some((t.field(&t.field, crest, o.normals), t.face, w.p));
+    }
     if w.end.is_none() || o.walk_fallback == WalkFallback::Extrapolate {
         let t = on.mesh.triangles.triangle(w.triangle);
         return Some((t.field(&t.field, w.c, o.normals), t.face, w.p));

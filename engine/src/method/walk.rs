@@ -240,6 +240,13 @@ pub fn walk(
             return ended(w, WalkEnd::Boundary);
         }
         let t = mesh.triangles.triangle(next);
+        // Guard (WALK_DEGENERATE, as in walk.glsl): a neighbour whose corners are collinear to
+        // f32's precision (|n| below 1e-5 |B - A| |C - A|) has no usable coordinates; the walk
+        // ends on the last triangle with a plane, whose coordinates extrapolate still uses.
+        // Tested before the facing test: its face normal is noise too.
+        if degenerate(t) {
+            return ended(w, WalkEnd::Degenerate);
+        }
         let nd = t.face.dot(d);
         if nd * facing <= 0.0 || nd.is_nan() {
             // The ray passes over a silhouette: follow it to the surface behind, or end here.
@@ -252,12 +259,6 @@ pub fn walk(
         let Some(q) = backproject_ray(d, t.p[0], t.face) else {
             return ended(w, WalkEnd::Miss);
         };
-        // Guard (WALK_DEGENERATE, as in walk.glsl): a neighbour whose corners are collinear to
-        // f32's precision (|n| below 1e-5 |B - A| |C - A|) has no usable coordinates; the walk
-        // ends on the last triangle with a plane, whose coordinates extrapolate still uses.
-        if degenerate(t) {
-            return ended(w, WalkEnd::Degenerate);
-        }
         from = w.triangle;
         w = Walked {
             triangle: next,

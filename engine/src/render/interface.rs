@@ -220,7 +220,9 @@ pub trait SpecConstants: Copy {
 /// The values of an option as the shaders spell them: `EDGE == 1` is enlarged. One table per
 /// option, checked against the comments of the GLSL declarations by the interface test.
 pub mod codes {
-    use crate::options::{Adaptive, Bary, Edge, Footprint, Normals, Pattern, WalkFallback};
+    use crate::options::{
+        Adaptive, Bary, Edge, Footprint, Normals, Pattern, WalkFallback, WalkSilhouette,
+    };
 
     /// `--samples auto`'s ADAPTIVE (0 is a fixed K).
     pub fn adaptive(a: Adaptive) -> u32 {
@@ -249,6 +251,12 @@ pub mod codes {
             WalkFallback::Enlarged => 0,
             WalkFallback::Extrapolate => 1,
             WalkFallback::Drop => 2,
+        }
+    }
+    pub fn walk_silhouette(s: WalkSilhouette) -> u32 {
+        match s {
+            WalkSilhouette::Crest => 0,
+            WalkSilhouette::Fallback => 1,
         }
     }
     pub fn footprint(f: Footprint) -> u32 {
@@ -300,6 +308,8 @@ pub struct FootprintConstants {
     /// `--samples auto`: 0 a fixed K, else `codes::adaptive` (K chosen per pixel up to
     /// `samples`).
     pub adaptive: u32,
+    /// `codes::walk_silhouette`.
+    pub walk_silhouette: u32,
 }
 
 impl SpecConstants for FootprintConstants {
@@ -317,6 +327,7 @@ impl SpecConstants for FootprintConstants {
         (9, "MSAA"),
         (10, "COVERAGE"),
         (11, "ADAPTIVE"),
+        (12, "WALK_SILHOUETTE"),
     ];
 }
 

@@ -61,6 +61,11 @@ impl Technique {
                     } else {
                         0
                     },
+                    walk_silhouette: if o.edge == Edge::Walk {
+                        codes::walk_silhouette(o.walk_silhouette)
+                    } else {
+                        0
+                    },
                     msaa: o.msaa,
                     coverage: (o.footprint_coverage && o.msaa > 1) as u32,
                     adaptive: if o.adaptive && o.mode == Mode::Aniso {
