@@ -2,9 +2,9 @@
 // Object -> view space. For Gouraud (constant_id 0 = 1) the colour is shaded here, per vertex.
 // The footprint pipeline's vertices (FOOTPRINT_PIPELINE) carry only gl_Position (and the
 // storage stage's triangle index): its normals come from the per-triangle record, its
-// fragments' positions from gl_FragCoord (anisotropic.frag), and
-// llvmpipe stores every declared output per vertex, read or not (K = 1 storage against Phong,
-// one in-process A/B of 7 rounds each: suzanne 1.61x -> 1.52x, wavy-grazing 1.49x -> 1.25x).
+// fragments' positions from gl_FragCoord (anisotropic.frag), and llvmpipe stores every
+// declared output per vertex, read or not (K = 1 storage against Phong, one in-process A/B of
+// 7 rounds each: suzanne 1.61x -> 1.52x, wavy-grazing 1.49x -> 1.25x).
 // With STORAGE_STAGE the vertex also carries the index of the triangle it starts (its
 // provoking vertex, engine/src/render/provoking.rs), passed flat to the fragment stage: the
 // storage stage's record index without gl_PrimitiveID.

@@ -145,19 +145,20 @@ fn walk_normal(
 ) -> Option<(DVec3, DVec3, DVec3)> {
     let w = walk::walk(on.mesh, on.index, c, p, d, facing, o.bary_eps, o.max_walk);
     on.stats.add(&w);
-    if w.end == Some(walk::WalkEnd::Facing) && o.walk_silhouette == WalkSilhouette::Crest {
-        // The ray passes over a silhouette: shaded at the crest, the last triangle's point
-        // nearest the sample, where the ray grazes the surface. The coordinates sum to 1, so
-        // the clamped ones sum to at least 1 (no vanishing denominator; NaN coordinates of a
-        // triangle without a plane give a NaN field, which unit_normal takes as the face's).
+    // Past a silhouette (the crest): the last triangle's field at its point nearest the
+    // sample, where the ray grazes the surface. The coordinates sum to 1, so the clamped ones
+    // sum to at least 1 (no vanishing denominator; NaN coordinates of a triangle without a
+    // plane give a NaN field, which unit_normal takes as the face's).
+    let crest = w.end == Some(walk::WalkEnd::Facing) && o.walk_silhouette == WalkSilhouette::Crest;
+    if w.end.is_none() || o.walk_fallback == WalkFallback::Extrapolate || crest {
         let t = on.mesh.triangles.triangle(w.triangle);
-        let clamped = w.c.max(DVec3::ZERO);
-        let crest = clamped / (clamped.x + clamped.y + clamped.z);
-        return Some((t.field(&t.field, crest, o.normals), t.face, w.p));
-    }
-    if w.end.is_none() || o.walk_fallback == WalkFallback::Extrapolate {
-        let t = on.mesh.triangles.triangle(w.triangle);
-        return Some((t.field(&t.field, w.c, o.normals), t.face, w.p));
+        let c = if crest {
+            let clamped = w.c.max(DVec3::ZERO);
+            clamped / (clamped.x + clamped.y + clamped.z)
+        } else {
+            w.c
+        };
+        return Some((t.field(&t.field, c, o.normals), t.face, w.p));
     }
     if o.walk_fallback == WalkFallback::Drop {
         return None;
