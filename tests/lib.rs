@@ -92,6 +92,14 @@ impl Harness {
         }
     }
 
+    /// A harness whose renderer is made with `desc`.
+    pub fn with_desc(desc: anisophong::render::RendererDesc) -> Harness {
+        let mut h = Harness::new();
+        let gpu = h.renderer().gpu().clone();
+        h.renderer = Some(Renderer::with_desc(gpu, desc));
+        h
+    }
+
     pub fn renderer(&self) -> &Renderer {
         self.renderer.as_ref().expect("renderer alive")
     }

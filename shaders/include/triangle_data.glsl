@@ -36,10 +36,120 @@ const int TRIANGLE_TEXELS = 21;
 const int TEXEL_A = 0, TEXEL_G = 1, TEXEL_N = 3, TEXEL_M = 6, TEXEL_PE = 9, TEXEL_NE = 12,
           TEXEL_ME = 15, TEXEL_BC = 18, TEXEL_ADJ = 20;
 
+#ifdef RECORD_CHUNKS
+// A scene whose records outgrow one texel buffer has them in RECORD_CHUNKS buffers (at most
+// 16) of 2^RECORD_CHUNK_SHIFT triangles each (engine/src/render/gpu_scene.rs, RecordChunks),
+// at bindings 0, 1, ...: the chunk is the index's high bits. The index varies per lane (walks
+// cross into any chunk), and indexing an array of texel buffers per lane needs a
+// descriptor-indexing feature that llvmpipe lacks, so each chunk is a binding of its own and
+// a branch picks it. Without the define (one chunk) the shaders are as they were.
+layout(set = 1, binding = 0) uniform usamplerBuffer triangle_records;
+#if RECORD_CHUNKS > 1
+layout(set = 1, binding = 1) uniform usamplerBuffer triangle_records_1;
+#endif
+#if RECORD_CHUNKS > 2
+layout(set = 1, binding = 2) uniform usamplerBuffer triangle_records_2;
+#endif
+#if RECORD_CHUNKS > 3
+layout(set = 1, binding = 3) uniform usamplerBuffer triangle_records_3;
+#endif
+#if RECORD_CHUNKS > 4
+layout(set = 1, binding = 4) uniform usamplerBuffer triangle_records_4;
+#endif
+#if RECORD_CHUNKS > 5
+layout(set = 1, binding = 5) uniform usamplerBuffer triangle_records_5;
+#endif
+#if RECORD_CHUNKS > 6
+layout(set = 1, binding = 6) uniform usamplerBuffer triangle_records_6;
+#endif
+#if RECORD_CHUNKS > 7
+layout(set = 1, binding = 7) uniform usamplerBuffer triangle_records_7;
+#endif
+#if RECORD_CHUNKS > 8
+layout(set = 1, binding = 8) uniform usamplerBuffer triangle_records_8;
+#endif
+#if RECORD_CHUNKS > 9
+layout(set = 1, binding = 9) uniform usamplerBuffer triangle_records_9;
+#endif
+#if RECORD_CHUNKS > 10
+layout(set = 1, binding = 10) uniform usamplerBuffer triangle_records_10;
+#endif
+#if RECORD_CHUNKS > 11
+layout(set = 1, binding = 11) uniform usamplerBuffer triangle_records_11;
+#endif
+#if RECORD_CHUNKS > 12
+layout(set = 1, binding = 12) uniform usamplerBuffer triangle_records_12;
+#endif
+#if RECORD_CHUNKS > 13
+layout(set = 1, binding = 13) uniform usamplerBuffer triangle_records_13;
+#endif
+#if RECORD_CHUNKS > 14
+layout(set = 1, binding = 14) uniform usamplerBuffer triangle_records_14;
+#endif
+#if RECORD_CHUNKS > 15
+layout(set = 1, binding = 15) uniform usamplerBuffer triangle_records_15;
+#endif
+
+uvec4 record_texel(uint t, int texel) {
+    uint chunk = t >> RECORD_CHUNK_SHIFT;
+    int i = int(t & ((1u << RECORD_CHUNK_SHIFT) - 1u)) * TRIANGLE_TEXELS + texel;
+#if RECORD_CHUNKS > 1
+    if (chunk == 1u) return texelFetch(triangle_records_1, i);
+#endif
+#if RECORD_CHUNKS > 2
+    if (chunk == 2u) return texelFetch(triangle_records_2, i);
+#endif
+#if RECORD_CHUNKS > 3
+    if (chunk == 3u) return texelFetch(triangle_records_3, i);
+#endif
+#if RECORD_CHUNKS > 4
+    if (chunk == 4u) return texelFetch(triangle_records_4, i);
+#endif
+#if RECORD_CHUNKS > 5
+    if (chunk == 5u) return texelFetch(triangle_records_5, i);
+#endif
+#if RECORD_CHUNKS > 6
+    if (chunk == 6u) return texelFetch(triangle_records_6, i);
+#endif
+#if RECORD_CHUNKS > 7
+    if (chunk == 7u) return texelFetch(triangle_records_7, i);
+#endif
+#if RECORD_CHUNKS > 8
+    if (chunk == 8u) return texelFetch(triangle_records_8, i);
+#endif
+#if RECORD_CHUNKS > 9
+    if (chunk == 9u) return texelFetch(triangle_records_9, i);
+#endif
+#if RECORD_CHUNKS > 10
+    if (chunk == 10u) return texelFetch(triangle_records_10, i);
+#endif
+#if RECORD_CHUNKS > 11
+    if (chunk == 11u) return texelFetch(triangle_records_11, i);
+#endif
+#if RECORD_CHUNKS > 12
+    if (chunk == 12u) return texelFetch(triangle_records_12, i);
+#endif
+#if RECORD_CHUNKS > 13
+    if (chunk == 13u) return texelFetch(triangle_records_13, i);
+#endif
+#if RECORD_CHUNKS > 14
+    if (chunk == 14u) return texelFetch(triangle_records_14, i);
+#endif
+#if RECORD_CHUNKS > 15
+    if (chunk == 15u) return texelFetch(triangle_records_15, i);
+#endif
+    return texelFetch(triangle_records, i);
+}
+#else
 layout(set = 1, binding = 0) uniform usamplerBuffer triangle_records;
 
+uvec4 record_texel(uint t, int texel) {
+    return texelFetch(triangle_records, int(t) * TRIANGLE_TEXELS + texel);
+}
+#endif
+
 vec4 record_vec4(uint t, int texel) {
-    return uintBitsToFloat(texelFetch(triangle_records, int(t) * TRIANGLE_TEXELS + texel));
+    return uintBitsToFloat(record_texel(t, texel));
 }
 vec3 record_vec3(uint t, int texel) {
     return record_vec4(t, texel).xyz;
@@ -62,7 +172,7 @@ vec3 tri_face(uint t) {
 // Whether the triangle has a plane in f32 (n[0].w).
 bool tri_planar(uint t) { return record_vec4(t, TEXEL_N).w > 0.5; }
 uvec4 tri_adj4(uint t) {
-    return texelFetch(triangle_records, int(t) * TRIANGLE_TEXELS + TEXEL_ADJ);
+    return record_texel(t, TEXEL_ADJ);
 }
 uvec3 tri_adj(uint t) { return tri_adj4(t).xyz; }
 #endif

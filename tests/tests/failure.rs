@@ -113,13 +113,13 @@ fn oversized_requests_fail_before_gpu_work() {
         .to_string()
         .contains("1 to 64"));
     // A mesh over the memory budget: the check itself, with a small heap.
-    let e = anisophong::render::check_memory(3 << 30, 4 << 30, "a 4 GiB device")
+    let e = anisophong::render::check_memory(5 << 30, 4 << 30, "a 4 GiB device")
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("a 4 GiB device") && e.contains("3072 MiB"),
+        e.contains("a 4 GiB device") && e.contains("5120 MiB"),
         "{e}"
     );
-    assert!(anisophong::render::check_memory(1 << 30, 4 << 30, "x").is_ok());
+    assert!(anisophong::render::check_memory(4 << 30, 4 << 30, "x").is_ok());
     drop(gpu);
 }

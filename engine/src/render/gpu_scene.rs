@@ -43,11 +43,13 @@ pub struct GpuScene {
     pub(crate) storage_vertices: Buffer,
     pub(crate) storage_indices: Buffer,
     pub(crate) storage_draws: Vec<Draw>,
-    /// The set (set 1) that binds the per-triangle records, and the records' texel view and
-    /// buffer (kept alive for it, dropped after it in this order).
+    /// The set (set 1) that binds the per-triangle records, and the records' texel views and
+    /// buffers, one per chunk (kept alive for it, dropped after it in this order).
     pub(crate) set: DescriptorSet,
-    _records_view: BufferView,
-    _triangles: Buffer,
+    /// How the records are split.
+    pub(crate) chunks: RecordChunks,
+    _records_views: Vec<BufferView>,
+    _triangles: Vec<Buffer>,
     scene: Arc<PreparedScene>,
     /// CPU milliseconds the upload took, the per-triangle pass included.
     pub upload_ms: f64,
@@ -61,6 +63,7 @@ impl GpuScene {
     pub(crate) fn upload(
         gpu: &Arc<Gpu>,
         scene: &Arc<PreparedScene>,
+        max_chunk: Option<u32>,
         setup_pipeline: &dyn Fn(vk::DescriptorSetLayout) -> Result<Arc<Pipeline>>,
     ) -> Result<GpuScene> {
         let start = std::time::Instant::now();
@@ -142,15 +145,15 @@ impl GpuScene {
             &storage_indices,
             vk::BufferUsageFlags::INDEX_BUFFER,
         )?;
-        records_fit(
-            corners.len(),
-            gpu.properties.limits.max_texel_buffer_elements,
-        )?;
+        let chunks = RecordChunks::for_device(gpu, corners.len(), max_chunk)?;
         let setup_start = std::time::Instant::now();
-        let triangles = triangle_setup(gpu, &corners, setup_pipeline)?;
+        let triangles = triangle_setup(gpu, &corners, chunks, setup_pipeline)?;
         let triangle_setup_ms = setup_start.elapsed().as_secs_f64() * 1e3;
-        let view = BufferView::new(gpu, &triangles, vk::Format::R32G32B32A32_UINT)?;
-        let set = interface::scene_set(gpu, &view)?;
+        let views = triangles
+            .iter()
+            .map(|b| BufferView::new(gpu, b, vk::Format::R32G32B32A32_UINT))
+            .collect::<Result<Vec<_>>>()?;
+        let set = interface::scene_set(gpu, &views)?;
         Ok(GpuScene {
             vertices,
             indices,
@@ -159,7 +162,8 @@ impl GpuScene {
             storage_indices,
             storage_draws,
             set,
-            _records_view: view,
+            chunks,
+            _records_views: views,
             _triangles: triangles,
             scene: scene.clone(),
             upload_ms: start.elapsed().as_secs_f64() * 1e3,
@@ -177,59 +181,186 @@ impl GpuScene {
     }
 }
 
-/// Whether `triangles` records fit one texel buffer of at most `limit` texels (the device's
-/// maxTexelBufferElements: 134,217,728 on llvmpipe, 6.4 million triangles at 21 texels each;
-/// the Vulkan minimum 65,536 would be 3,120). The sentence names both numbers and what to do.
-fn records_fit(triangles: usize, limit: u32) -> Result<()> {
-    let texels = triangles.max(1) as u64 * interface::TRIANGLE_TEXELS as u64;
-    if texels > limit as u64 {
-        return Err(EngineError::Scene(format!(
-            "the scene's {triangles} triangles (after subdivision) need {texels} texels of \
-             per-triangle records, more than this device's maxTexelBufferElements ({limit}); \
-             use fewer triangles or --max-subdiv 0"
-        )));
-    }
-    Ok(())
+/// How a scene's per-triangle records are split, so that no descriptor range exceeds a device
+/// limit. A chunk holds `1 << shift` triangles (a power of two: the shaders find a record's
+/// chunk by a shift) in a buffer of its own, read through one uniform texel buffer view
+/// (`maxTexelBufferElements`, and one buffer and allocation: `maxBufferSize`,
+/// `maxMemoryAllocationSize`); the set-up pass writes a chunk in dispatches of
+/// `1 << dispatch_shift` triangles, each through two storage-buffer ranges
+/// (`maxStorageBufferRange`: 2^18 records of 336 bytes at the Vulkan minimum of 128 MiB). On
+/// llvmpipe a chunk holds 2^22 triangles (its 2 GiB allocations bind first): one chunk, and the
+/// shaders exactly as before, up to 4.2 million triangles. More chunks are separate bindings
+/// (at most `MAX_RECORD_CHUNKS`) chosen by a branch in include/triangle_data.glsl, which needs
+/// no descriptor-indexing feature (llvmpipe has none).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct RecordChunks {
+    /// Number of chunks (1 to `MAX_RECORD_CHUNKS`).
+    pub count: u32,
+    /// log2 of the triangles per chunk.
+    pub shift: u32,
+    /// log2 of the triangles per dispatch of the set-up pass (at most `shift`).
+    pub dispatch_shift: u32,
 }
 
-/// Run shaders/triangle_setup.comp over every triangle's corners; returns the records.
+/// The most chunks a scene's records may take (the bindings triangle_data.glsl declares; the
+/// Vulkan minimum of maxPerStageDescriptorSampledImages is 16).
+pub const MAX_RECORD_CHUNKS: u32 = 16;
+
+/// Bytes of one triangle's corners (the set-up pass's input).
+const CORNER_BYTES: u64 = std::mem::size_of::<GpuCorners>() as u64;
+/// Bytes of one triangle's record.
+const RECORD_BYTES: u64 = std::mem::size_of::<GpuTriangle>() as u64;
+
+/// The largest power of two at most `n`, as its log2 (None for 0).
+fn floor_log2(n: u64) -> Option<u32> {
+    (n > 0).then(|| 63 - n.leading_zeros())
+}
+
+impl RecordChunks {
+    /// The split for devices with these limits: `max_storage` (bytes of one storage-buffer
+    /// range), `max_texels` (of one texel view), `max_buffer` (bytes of one buffer or
+    /// allocation); `cap`: at most that many triangles per chunk, written in dispatches of a
+    /// quarter of a chunk (tests split small scenes with it). None where not even one record
+    /// fits.
+    pub fn for_limits(
+        triangles: usize,
+        max_storage: u64,
+        max_texels: u64,
+        max_buffer: u64,
+        cap: Option<u32>,
+    ) -> Option<RecordChunks> {
+        let per_range = max_storage / RECORD_BYTES.max(CORNER_BYTES);
+        let by_view =
+            (max_buffer / RECORD_BYTES).min(max_texels / interface::TRIANGLE_TEXELS as u64);
+        let shift = floor_log2(by_view.min(cap.map_or(u64::MAX, u64::from)).min(1 << 31))?;
+        // Capped (tests), a chunk is written in four dispatches where it can be, so that a
+        // small scene takes both splits.
+        let dispatch_cap = cap.map_or(u64::MAX, |_| (1u64 << shift) / 4).max(1);
+        let dispatch_shift = floor_log2(per_range.min(dispatch_cap))?.min(shift);
+        let count = (triangles.max(1) as u64).div_ceil(1 << shift);
+        Some(RecordChunks {
+            count: count.min(u32::MAX as u64) as u32,
+            shift,
+            dispatch_shift,
+        })
+    }
+
+    /// The split of `triangles` records for `gpu`'s limits (`cap` as in
+    /// [`RecordChunks::for_limits`]), refused in one sentence where a chunk cannot hold one
+    /// record or the records need more than `MAX_RECORD_CHUNKS` chunks.
+    pub fn for_device(gpu: &Gpu, triangles: usize, cap: Option<u32>) -> Result<RecordChunks> {
+        let l = &gpu.properties.limits;
+        let b = &gpu.buffer_limits;
+        let max_buffer = b.max_buffer.min(b.max_allocation);
+        let chunks = Self::for_limits(
+            triangles,
+            l.max_storage_buffer_range as u64,
+            l.max_texel_buffer_elements as u64,
+            max_buffer,
+            cap,
+        )
+        .ok_or_else(|| {
+            EngineError::Scene(format!(
+                "'{}' cannot hold one per-triangle record ({RECORD_BYTES} bytes) in a storage \
+                 buffer range of {} bytes, a texel buffer of {} texels and a buffer of {} bytes",
+                gpu.name, l.max_storage_buffer_range, l.max_texel_buffer_elements, max_buffer
+            ))
+        })?;
+        let most = MAX_RECORD_CHUNKS.min(l.max_per_stage_descriptor_sampled_images);
+        if chunks.count > most {
+            return Err(EngineError::Scene(format!(
+                "the scene's {triangles} triangles need {} chunks of per-triangle records \
+                 ({} triangles each, by the limits of '{}'), more than the {most} the engine \
+                 binds; use fewer triangles or --max-subdiv 0",
+                chunks.count,
+                chunks.per_chunk(),
+                gpu.name
+            )));
+        }
+        Ok(chunks)
+    }
+
+    /// Triangles per chunk.
+    pub fn per_chunk(&self) -> usize {
+        1 << self.shift
+    }
+
+    /// The shader defines that read the records of this split (include/triangle_data.glsl):
+    /// none for one chunk.
+    pub fn defines(&self) -> Vec<String> {
+        if self.count <= 1 {
+            return Vec::new();
+        }
+        vec![
+            format!("RECORD_CHUNKS={}", self.count),
+            format!("RECORD_CHUNK_SHIFT={}", self.shift),
+        ]
+    }
+}
+
+/// Run shaders/triangle_setup.comp over every triangle's corners, chunk by chunk, each in
+/// dispatches whose storage ranges fit the device's; returns the records, a buffer per chunk.
 fn triangle_setup(
     gpu: &Arc<Gpu>,
     corners: &[GpuCorners],
+    chunks: RecordChunks,
     setup_pipeline: &dyn Fn(vk::DescriptorSetLayout) -> Result<Arc<Pipeline>>,
-) -> Result<Buffer> {
-    let count = corners.len().max(1);
+) -> Result<Vec<Buffer>> {
     let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-    let input = if corners.is_empty() {
-        Buffer::with_data(gpu, "triangle corners", &[GpuCorners::default()], storage)?
+    let empty = [GpuCorners::default()];
+    let parts: Vec<&[GpuCorners]> = if corners.is_empty() {
+        // An empty scene still binds one record.
+        vec![&empty]
     } else {
-        Buffer::with_data(gpu, "triangle corners", corners, storage)?
+        corners.chunks(chunks.per_chunk()).collect()
     };
-    let records = Buffer::new(
-        gpu,
-        "triangle records",
-        (count * std::mem::size_of::<GpuTriangle>()) as u64,
-        storage | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
-        MemoryLocation::GpuOnly,
-    )?;
-    let set = DescriptorSet::storage_buffers(gpu, 0, &[&input, &records])?;
-    let pipeline = setup_pipeline(set.layout)?;
+    let per_dispatch = 1usize << chunks.dispatch_shift;
+    let mut inputs = Vec::with_capacity(parts.len());
+    let mut records = Vec::with_capacity(parts.len());
+    // (set, triangles) of every dispatch.
+    let mut dispatches = Vec::new();
+    for part in &parts {
+        let input = Buffer::with_data(gpu, "triangle corners", part, storage)?;
+        let output = Buffer::new(
+            gpu,
+            "triangle records",
+            part.len() as u64 * RECORD_BYTES,
+            storage | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+            MemoryLocation::GpuOnly,
+        )?;
+        for first in (0..part.len()).step_by(per_dispatch) {
+            let n = per_dispatch.min(part.len() - first) as u64;
+            // The offsets are multiples of 2^dispatch_shift (at least 2^18) records, far
+            // beyond any minStorageBufferOffsetAlignment (at most 256 bytes).
+            let ranges = [
+                (&input, first as u64 * CORNER_BYTES, n * CORNER_BYTES),
+                (&output, first as u64 * RECORD_BYTES, n * RECORD_BYTES),
+            ];
+            let set = DescriptorSet::storage_ranges(gpu, &ranges)?;
+            let count = if corners.is_empty() { 0 } else { n as u32 };
+            dispatches.push((set, count));
+        }
+        inputs.push(input);
+        records.push(output);
+    }
+    let pipeline = setup_pipeline(dispatches[0].0.layout)?;
     let commands = Commands::new(gpu, "triangle setup")?;
     commands.begin()?;
     let cmd = commands.cmd;
-    pipeline.bind_compute(cmd, set.set);
-    let n = corners.len() as u32;
-    // SAFETY: `cmd` is recording; the pipeline, the set and its buffers live until the fence
-    // wait below.
-    unsafe {
-        gpu.device.cmd_push_constants(
-            cmd,
-            pipeline.layout,
-            vk::ShaderStageFlags::COMPUTE,
-            0,
-            &n.to_ne_bytes(),
-        );
-        gpu.device.cmd_dispatch(cmd, n.div_ceil(64).max(1), 1, 1);
+    for (set, n) in &dispatches {
+        pipeline.bind_compute(cmd, set.set);
+        // SAFETY: `cmd` is recording; the pipeline, the sets and their buffers live until the
+        // fence wait below.
+        unsafe {
+            gpu.device.cmd_push_constants(
+                cmd,
+                pipeline.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                &n.to_ne_bytes(),
+            );
+            gpu.device.cmd_dispatch(cmd, n.div_ceil(64).max(1), 1, 1);
+        }
     }
     // The draws that read the records are submitted later on the same queue: the barrier's
     // second scope covers them.
@@ -248,6 +379,9 @@ fn triangle_setup(
     );
     commands.end()?;
     commands.submit_and_wait()?;
+    // The corners are no longer needed (the sets that bind them first).
+    drop(dispatches);
+    drop(inputs);
     Ok(records)
 }
 
@@ -256,17 +390,57 @@ mod tests {
     use super::*;
 
     #[test]
-    fn records_beyond_the_texel_limit_are_refused_in_one_sentence() {
-        let per = interface::TRIANGLE_TEXELS as u32;
-        let most = (65_536 / per) as usize;
-        assert!(records_fit(most, 65_536).is_ok());
-        let e = records_fit(most + 1, 65_536).unwrap_err().to_string();
-        assert!(
-            e.contains(&format!("{} triangles", most + 1)) && e.contains("(65536)"),
-            "{e}"
+    fn record_chunks_fit_every_limit_as_powers_of_two() {
+        let split = |t, storage, texels, buffer, cap| {
+            RecordChunks::for_limits(t, storage, texels, buffer, cap)
+                .map(|c| (c.count, c.shift, c.dispatch_shift))
+        };
+        // llvmpipe: a 128 MiB storage range, 2^27 texels, 2 GiB allocations: chunks of 2^22
+        // (6,391,320 records of 336 bytes fit 2 GiB), dispatches of 2^18 (399,457 fit the
+        // range); the 2M-triangle grid is one chunk, 5M two.
+        assert_eq!(
+            split(2_097_152, 1 << 27, 1 << 27, 1 << 31, None),
+            Some((1, 22, 18))
         );
-        // An empty scene still binds one record.
-        assert!(records_fit(0, per).is_ok());
-        assert!(records_fit(0, per - 1).is_err());
+        assert_eq!(
+            split(5_000_000, 1 << 27, 1 << 27, 1 << 31, None),
+            Some((2, 22, 18))
+        );
+        // The Vulkan minimum texel count (65,536): 3,120 records, chunks of 2^11 and the
+        // dispatches no larger than a chunk.
+        assert_eq!(
+            split(10_000, 1 << 27, 65_536, 1 << 31, None),
+            Some((5, 11, 11))
+        );
+        // A cap (the tests' small chunks) binds where it is lower; an empty scene is one chunk.
+        assert_eq!(
+            split(200, 1 << 27, 1 << 27, 1 << 31, Some(100)),
+            Some((4, 6, 4))
+        );
+        assert_eq!(split(0, 1 << 27, 1 << 27, 1 << 31, None), Some((1, 22, 18)));
+        // Not one record fits a view, or a storage range: no split.
+        let per = interface::TRIANGLE_TEXELS as u64;
+        assert_eq!(split(1, 1 << 27, per - 1, 1 << 31, None), None);
+        assert_eq!(split(1, RECORD_BYTES - 1, 1 << 27, 1 << 31, None), None);
+        assert_eq!(split(1, 1 << 27, 1 << 27, RECORD_BYTES - 1, None), None);
+        // Defines only where the records are split.
+        let one = RecordChunks {
+            count: 1,
+            shift: 22,
+            dispatch_shift: 18,
+        };
+        assert!(one.defines().is_empty());
+        let three = RecordChunks {
+            count: 3,
+            shift: 18,
+            dispatch_shift: 18,
+        };
+        assert_eq!(
+            three.defines(),
+            vec![
+                "RECORD_CHUNKS=3".to_string(),
+                "RECORD_CHUNK_SHIFT=18".into()
+            ]
+        );
     }
 }

@@ -391,15 +391,15 @@ impl SpecConstants for VertexConstants {
     const IDS: &'static [(u32, &'static str)] = &[(0, "GOURAUD")];
 }
 
-/// The scene set (set 1): binding 0 the per-triangle records, a uniform texel buffer of
-/// RGBA32_UINT texels (`TRIANGLE_TEXELS` per triangle), as shaders/include/triangle_data.glsl
-/// reads them.
-pub fn scene_set(gpu: &Arc<Gpu>, records: &BufferView) -> Result<DescriptorSet> {
+/// The scene set (set 1): the per-triangle records, uniform texel buffers of RGBA32_UINT
+/// texels (`TRIANGLE_TEXELS` per triangle), binding k the k-th chunk of records
+/// (`gpu_scene::RecordChunks`), as shaders/include/triangle_data.glsl reads them.
+pub fn scene_set(gpu: &Arc<Gpu>, records: &[BufferView]) -> Result<DescriptorSet> {
     let mut stages = vk::ShaderStageFlags::FRAGMENT;
     if gpu.features.geometry_shader {
         stages |= vk::ShaderStageFlags::GEOMETRY;
     }
-    DescriptorSet::texel_buffer(gpu, records, stages)
+    DescriptorSet::texel_buffers(gpu, records, stages)
 }
 
 /// The frame set every graphics stage binds: binding 0 `Frame` (uniform), binding 1 the

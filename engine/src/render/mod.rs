@@ -32,7 +32,7 @@ use crate::vk::pipeline::{Pipeline, PipelineDesc};
 use crate::vk::query::PipelineStats;
 pub use frames::FrameData;
 use frames::{InFlight, Retired, Slot};
-pub use gpu_scene::GpuScene;
+pub use gpu_scene::{GpuScene, RecordChunks};
 use prepare::PreparedScene;
 use targets::{TargetKey, Targets};
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT};
@@ -144,6 +144,10 @@ pub struct RendererDesc {
     /// Preprocessor definitions added to every shader this renderer compiles (tests compile
     /// guards out with `NO_GUARD_<NAME>`; see `tests/tests/guards.rs`).
     pub shader_defines: Vec<String>,
+    /// At most this many triangles per chunk of per-triangle records (a power of two is
+    /// taken); `None`: as many as the device's limits allow. Tests split small scenes with it
+    /// to check that a split scene renders as one that is not.
+    pub max_records_per_chunk: Option<u32>,
 }
 
 impl Default for RendererDesc {
@@ -151,6 +155,7 @@ impl Default for RendererDesc {
         RendererDesc {
             frames_in_flight: 2,
             shader_defines: Vec::new(),
+            max_records_per_chunk: None,
         }
     }
 }
@@ -234,18 +239,34 @@ const DEPTH_WRITE: Access = (
     vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
 );
 
-/// A render needs `bytes` of device memory: refuse it, before any GPU work, when that is more
-/// than half of the largest heap (`heap` bytes) of `device`.
+/// A render needs at most `bytes` of device memory (an upper bound: `upload_bytes` and the
+/// targets): refuse it, before any GPU work, when that is more than the largest heap (`heap`
+/// bytes) of `device` holds. Descriptor limits never refuse a scene: its records are split
+/// (`RecordChunks`).
 pub fn check_memory(bytes: u64, heap: u64, device: &str) -> Result<()> {
-    if bytes > heap / 2 {
+    if bytes > heap {
         return Err(EngineError::Options(format!(
-            "the scene's meshes and render targets need {} MiB, more than half of the largest \
-             memory heap ({} MiB) of '{device}'",
+            "the scene's meshes and render targets need up to {} MiB, more than the largest \
+             memory heap ({} MiB) of '{device}' holds",
             bytes >> 20,
             heap >> 20
         )));
     }
     Ok(())
+}
+
+/// An upper bound of the device memory an upload of `vertices` and `triangles` takes: the
+/// vertex and index buffers, the storage stage's stream (at most three 28-byte vertices and
+/// 12 bytes of indices per triangle), the set-up pass's corners (freed after it) and the
+/// per-triangle records.
+pub fn upload_bytes(vertices: u64, triangles: u64) -> u64 {
+    let per_vertex = std::mem::size_of::<interface::GpuVertex>() as u64;
+    let per_triangle = 12
+        + 3 * std::mem::size_of::<interface::GpuStorageVertex>() as u64
+        + 12
+        + std::mem::size_of::<interface::GpuCorners>() as u64
+        + std::mem::size_of::<interface::GpuTriangle>() as u64;
+    vertices * per_vertex + triangles * per_triangle
 }
 
 /// Wait for slot `k`'s frame, if it has one: mark it completed and, unless it was the
@@ -335,7 +356,8 @@ impl Renderer {
 
     /// Upload a prepared scene once; draw it as often as wanted.
     pub fn upload(&self, scene: &Arc<PreparedScene>) -> Result<GpuScene> {
-        let uploaded = GpuScene::upload(&self.gpu, scene, &|layout| {
+        let cap = self.desc.max_records_per_chunk;
+        let uploaded = GpuScene::upload(&self.gpu, scene, cap, &|layout| {
             let mut s = self.lock();
             self.compute_pipeline(&mut s, "triangle_setup.comp", layout)
         })?;
@@ -408,8 +430,10 @@ impl Renderer {
                 )));
             }
         }
+        let triangles = scene.triangle_count();
+        RecordChunks::for_device(&self.gpu, triangles, self.desc.max_records_per_chunk)?;
         let vertices: usize = scene.objects.iter().map(|o| o.mesh.positions.len()).sum();
-        let mesh_bytes = vertices as u64 * 24 + scene.triangle_count() as u64 * 12;
+        let mesh_bytes = upload_bytes(vertices as u64, triangles as u64);
         let samples = t.samples.as_raw() as u64;
         let target_bytes = rw * rh * (16 + 4) * samples;
         check_memory(mesh_bytes + target_bytes, self.largest_heap, &self.gpu.name)?;
@@ -425,14 +449,18 @@ impl Renderer {
         formats: (vk::Format, vk::Format),
         samples: vk::SampleCountFlags,
         set_layouts: [vk::DescriptorSetLayout; 2],
+        chunks: RecordChunks,
     ) -> Result<Arc<Pipeline>> {
-        let desc = t.pipeline_desc(formats, samples, &self.desc.shader_defines);
+        // A scene whose records are split reads them through an array (its own variant).
+        let mut defines = self.desc.shader_defines.clone();
+        defines.extend(chunks.defines());
+        let desc = t.pipeline_desc(formats, samples, &defines);
         if let Some(p) = s.pipelines.get(&desc) {
             return Ok(p.clone());
         }
         let start = Instant::now();
-        // Every frame set (and every scene set) has the same layout, so a pipeline made with
-        // one binds them all.
+        // Every frame set has the same layout, and so has every scene set of one split of the
+        // records (whose defines are in the key), so a pipeline made with one binds them all.
         let p = Arc::new(Pipeline::new(&self.gpu, &desc, &set_layouts)?);
         s.setup.pipelines_built += 1;
         s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
@@ -582,7 +610,8 @@ impl Renderer {
                 s.slots[k].data = FrameData::new(&self.gpu, objects)?;
             }
             let layouts = [s.slots[k].data.set.layout, scene.set.layout];
-            let pipeline = self.pipeline(s, t, (COLOR_FORMAT, DEPTH_FORMAT), t.samples, layouts)?;
+            let formats = (COLOR_FORMAT, DEPTH_FORMAT);
+            let pipeline = self.pipeline(s, t, formats, t.samples, layouts, scene.chunks)?;
             let downsample = match &s.targets {
                 Some(tg) if tg.downsample.is_some() => {
                     let layout = tg.downsample.as_ref().map(|d| d.layout);
@@ -821,6 +850,7 @@ impl Renderer {
                 (target.color_format, target.depth_format),
                 target.samples,
                 [data.set.layout, scene.set.layout],
+                scene.chunks,
             )?
         };
         record_draw(&self.gpu, cmd, scene, t, &pipeline, data, target);

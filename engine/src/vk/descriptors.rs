@@ -18,22 +18,22 @@ pub struct DescriptorSet {
 }
 
 impl DescriptorSet {
-    /// A layout with one descriptor per binding (binding first + i = `types[i]`), a pool for
-    /// one set of it, and the set.
+    /// A layout with a descriptor array per binding (binding first + i = `types[i]`: its
+    /// type and count), a pool for one set of it, and the set.
     fn with_bindings(
         gpu: &Arc<Gpu>,
         first: u32,
-        types: &[vk::DescriptorType],
+        types: &[(vk::DescriptorType, u32)],
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
         let bindings: Vec<_> = types
             .iter()
             .enumerate()
-            .map(|(i, &ty)| {
+            .map(|(i, &(ty, count))| {
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(first + i as u32)
                     .descriptor_type(ty)
-                    .descriptor_count(1)
+                    .descriptor_count(count)
                     .stage_flags(stages)
             })
             .collect();
@@ -49,9 +49,9 @@ impl DescriptorSet {
         };
         let sizes: Vec<_> = types
             .iter()
-            .map(|&ty| vk::DescriptorPoolSize {
+            .map(|&(ty, descriptor_count)| vk::DescriptorPoolSize {
                 ty,
-                descriptor_count: 1,
+                descriptor_count,
             })
             .collect();
         let pool_info = vk::DescriptorPoolCreateInfo::default()
@@ -80,7 +80,8 @@ impl DescriptorSet {
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
         let types: Vec<_> = buffers.iter().map(|(ty, _, _)| *ty).collect();
-        let d = Self::with_bindings(gpu, first, &types, stages)?;
+        let counted: Vec<_> = types.iter().map(|&ty| (ty, 1)).collect();
+        let d = Self::with_bindings(gpu, first, &counted, stages)?;
         let infos: Vec<_> = buffers
             .iter()
             .map(|(_, b, range)| {
@@ -108,6 +109,43 @@ impl DescriptorSet {
         Ok(d)
     }
 
+    /// Storage-buffer ranges (buffer, offset, bytes) for a compute shader at bindings 0, 1, ...
+    /// (offsets aligned to minStorageBufferOffsetAlignment, ranges within
+    /// maxStorageBufferRange: the caller's).
+    pub fn storage_ranges(
+        gpu: &Arc<Gpu>,
+        ranges: &[(&Buffer, vk::DeviceSize, vk::DeviceSize)],
+    ) -> Result<DescriptorSet> {
+        let ty = vk::DescriptorType::STORAGE_BUFFER;
+        let counted: Vec<_> = ranges.iter().map(|_| (ty, 1)).collect();
+        let d = Self::with_bindings(gpu, 0, &counted, vk::ShaderStageFlags::COMPUTE)?;
+        let infos: Vec<_> = ranges
+            .iter()
+            .map(|(b, offset, range)| {
+                [vk::DescriptorBufferInfo {
+                    buffer: b.raw,
+                    offset: *offset,
+                    range: *range,
+                }]
+            })
+            .collect();
+        let writes: Vec<_> = infos
+            .iter()
+            .enumerate()
+            .map(|(i, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(i as u32)
+                    .descriptor_type(ty)
+                    .buffer_info(info)
+            })
+            .collect();
+        // SAFETY: the set is not in use; the buffers are live storage buffers and the ranges
+        // lie within them.
+        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
+        Ok(d)
+    }
+
     /// Storage buffers for a compute shader at bindings `first`, `first + 1`, ... (the guard
     /// probe's, after the frame set's two bindings that its includes declare).
     pub fn storage_buffers(
@@ -122,22 +160,30 @@ impl DescriptorSet {
         Self::buffers(gpu, first, &typed, vk::ShaderStageFlags::COMPUTE)
     }
 
-    /// One uniform texel buffer at binding 0, seen through `view`.
-    pub fn texel_buffer(
+    /// Uniform texel buffers at bindings 0, 1, ..., one per view.
+    pub fn texel_buffers(
         gpu: &Arc<Gpu>,
-        view: &BufferView,
+        views: &[BufferView],
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
         let ty = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
-        let d = Self::with_bindings(gpu, 0, &[ty], stages)?;
-        let views = [view.raw];
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(d.set)
-            .dst_binding(0)
-            .descriptor_type(ty)
-            .texel_buffer_view(&views);
-        // SAFETY: the set is not in use; the view is live and its buffer has the texel usage.
-        unsafe { gpu.device.update_descriptor_sets(&[write], &[]) };
+        let counted: Vec<_> = views.iter().map(|_| (ty, 1)).collect();
+        let d = Self::with_bindings(gpu, 0, &counted, stages)?;
+        let raw: Vec<[vk::BufferView; 1]> = views.iter().map(|v| [v.raw]).collect();
+        let writes: Vec<_> = raw
+            .iter()
+            .enumerate()
+            .map(|(i, view)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(i as u32)
+                    .descriptor_type(ty)
+                    .texel_buffer_view(view)
+            })
+            .collect();
+        // SAFETY: the set is not in use; the views are live and their buffers have the texel
+        // usage.
+        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
         Ok(d)
     }
 
@@ -148,7 +194,7 @@ impl DescriptorSet {
         write: vk::ImageView,
     ) -> Result<DescriptorSet> {
         let ty = vk::DescriptorType::STORAGE_IMAGE;
-        let d = Self::with_bindings(gpu, 0, &[ty, ty], vk::ShaderStageFlags::COMPUTE)?;
+        let d = Self::with_bindings(gpu, 0, &[(ty, 1), (ty, 1)], vk::ShaderStageFlags::COMPUTE)?;
         let infos = [read, write].map(|view| {
             [vk::DescriptorImageInfo {
                 sampler: vk::Sampler::null(),

@@ -36,6 +36,66 @@ pub struct Features {
     pub timestamps: bool,
 }
 
+/// The features `ANISOPHONG_MASK_FEATURES` can mask, by the names it takes.
+pub const MASKABLE_FEATURES: &[&str] = &[
+    "geometryShader",
+    "pipelineStatisticsQuery",
+    "timestamps",
+    "sampleRateShading",
+    "fragmentStoresAndAtomics",
+];
+
+impl Features {
+    /// These features less the ones named in `mask`, a comma-separated list of
+    /// [`MASKABLE_FEATURES`] (the value of `ANISOPHONG_MASK_FEATURES`, which makes the engine
+    /// treat them as absent: how devices without them are tested on one that has them).
+    pub fn masked(mut self, mask: &str) -> Result<Features> {
+        for name in mask.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+            match name {
+                "geometryShader" => self.geometry_shader = false,
+                "pipelineStatisticsQuery" => self.pipeline_statistics = false,
+                "timestamps" => self.timestamps = false,
+                "sampleRateShading" => self.sample_rate_shading = false,
+                "fragmentStoresAndAtomics" => self.fragment_stores = false,
+                _ => {
+                    return Err(EngineError::Options(format!(
+                        "ANISOPHONG_MASK_FEATURES names '{name}', which is not a feature it can \
+                         mask; it takes {}",
+                        MASKABLE_FEATURES.join(", ")
+                    )))
+                }
+            }
+        }
+        Ok(self)
+    }
+
+    /// The masked features' names (for the stats and `anisophong devices`).
+    pub fn absent(&self) -> Vec<&'static str> {
+        let have = [
+            self.geometry_shader,
+            self.pipeline_statistics,
+            self.timestamps,
+            self.sample_rate_shading,
+            self.fragment_stores,
+        ];
+        MASKABLE_FEATURES
+            .iter()
+            .zip(have)
+            .filter(|(_, h)| !h)
+            .map(|(n, _)| *n)
+            .collect()
+    }
+}
+
+/// Limits beyond `VkPhysicalDeviceLimits` that the engine sizes its buffers by.
+#[derive(Clone, Copy, Debug)]
+pub struct BufferLimits {
+    /// The largest single allocation (Vulkan 1.1 maxMemoryAllocationSize).
+    pub max_allocation: u64,
+    /// The largest buffer (Vulkan 1.3 maxBufferSize).
+    pub max_buffer: u64,
+}
+
 pub struct Gpu {
     pub device: ash::Device,
     pub physical: vk::PhysicalDevice,
@@ -46,6 +106,10 @@ pub struct Gpu {
     pub queue_family: u32,
     pub properties: vk::PhysicalDeviceProperties,
     pub features: Features,
+    /// The allocation and buffer size limits.
+    pub buffer_limits: BufferLimits,
+    /// The features `ANISOPHONG_MASK_FEATURES` took away (empty without it).
+    pub masked: Vec<&'static str>,
     pub name: String,
     pub driver: String,
     /// VK_KHR_swapchain is enabled (a display was given and the device has it).
@@ -118,6 +182,10 @@ impl Gpu {
                 fragment_stores: base.fragment_stores_and_atomics == vk::TRUE,
                 timestamps: families[family].timestamp_valid_bits > 0,
             };
+            let features = match std::env::var("ANISOPHONG_MASK_FEATURES") {
+                Ok(mask) => features.masked(&mask)?,
+                Err(_) => features,
+            };
             candidates.push((pd, props, name, family as u32, features));
         }
         candidates.sort_by_key(|c| device_type_rank(c.1.device_type));
@@ -136,9 +204,26 @@ impl Gpu {
         };
 
         let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver_props);
-        // SAFETY: `props2` chains only a struct that lives across the call.
+        let mut p11 = vk::PhysicalDeviceVulkan11Properties::default();
+        let mut p13 = vk::PhysicalDeviceVulkan13Properties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default()
+            .push_next(&mut driver_props)
+            .push_next(&mut p11)
+            .push_next(&mut p13);
+        // SAFETY: `props2` chains only structs that live across the call.
         unsafe { raw.get_physical_device_properties2(physical, &mut props2) };
+        let buffer_limits = BufferLimits {
+            max_allocation: p11.max_memory_allocation_size,
+            max_buffer: p13.max_buffer_size,
+        };
+        let masked = features.absent();
+        let masked: Vec<&'static str> = match std::env::var("ANISOPHONG_MASK_FEATURES") {
+            Ok(mask) => masked
+                .into_iter()
+                .filter(|n| mask.split(',').any(|m| m.trim() == *n))
+                .collect(),
+            Err(_) => Vec::new(),
+        };
         let cstr = |s: Result<&CStr, _>| s.map(|s| s.to_string_lossy().into_owned());
         let driver = format!(
             "{} {}",
@@ -207,6 +292,8 @@ impl Gpu {
             queue_family,
             properties,
             features,
+            buffer_limits,
+            masked,
             name,
             driver,
             presentation,

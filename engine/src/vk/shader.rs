@@ -30,7 +30,8 @@ fn spirv_cache() -> &'static SpirvCache {
     CACHE.get_or_init(Default::default)
 }
 
-/// Compile one embedded shader to SPIR-V words, with `defines` as `#define NAME 1` (cached).
+/// Compile one embedded shader to SPIR-V words, with `defines` as `#define NAME 1` (or
+/// `NAME=VALUE`: `#define NAME VALUE`), cached.
 pub fn compile(library: ShaderLibrary, name: &str, defines: &[&str]) -> Result<Vec<u32>> {
     let key = (
         name.to_string(),
@@ -72,7 +73,11 @@ fn compile_uncached(library: ShaderLibrary, name: &str, defines: &[&str]) -> Res
     options.set_optimization_level(shaderc::OptimizationLevel::Performance);
     options.set_generate_debug_info();
     for d in defines {
-        options.add_macro_definition(d, Some("1"));
+        // `NAME` is `#define NAME 1`; `NAME=VALUE` gives the value.
+        match d.split_once('=') {
+            Some((name, value)) => options.add_macro_definition(name, Some(value)),
+            None => options.add_macro_definition(d, Some("1")),
+        }
     }
     options.set_include_callback(|requested, _ty, _from, _depth| {
         let path = format!("include/{}", requested.trim_start_matches("include/"));
