@@ -6,7 +6,7 @@ DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev gl
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/anisophong
 
-.PHONY: deps build demo grazing bench bench-quick stability stages test fmt clippy
+.PHONY: deps build demo grazing bench bench-quick stability stages large test fmt clippy
 
 deps:
 	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -43,6 +43,10 @@ bench-quick: build
 # The footprint pipeline's two stages against Phong, on every shipped scene and a dense grid.
 stages: build
 	$(CARGO) run --release -q -p anisophong-samples --bin stages
+
+# Scenes past one descriptor range (600k and 2M triangles): docs/large-scenes.md.
+large: build
+	bash docs/large-scenes.sh
 
 # The numerical-stability report: docs/stability.md and docs/stability-bary.png.
 stability: build

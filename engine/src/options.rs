@@ -311,10 +311,19 @@ impl ShadingOptions {
             }
         }
         if !(1..=MAX_SAMPLES).contains(&self.samples) {
-            return Err(EngineError::Options(format!(
-                "--samples {} is out of range; K must be from 1 to {MAX_SAMPLES}",
-                self.samples
-            )));
+            // With --samples auto the count is the cap --max-samples gave.
+            return Err(EngineError::Options(if self.adaptive {
+                format!(
+                    "--max-samples {} is out of range; with --samples auto it must be from 1 to \
+                     {MAX_SAMPLES}",
+                    self.samples
+                )
+            } else {
+                format!(
+                    "--samples {} is out of range; K must be from 1 to {MAX_SAMPLES}",
+                    self.samples
+                )
+            }));
         }
         if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= 64.0) {
             return Err(EngineError::Options(format!(

@@ -11,7 +11,7 @@ use std::path::Path;
 use anisophong::eval::metrics::silhouette_band;
 use anisophong::eval::reference;
 use anisophong::eval::truth;
-use anisophong::{prepare, Edge, Mode, Scene, ShadingOptions};
+use anisophong::{prepare, Edge, Mode, ShadingOptions};
 use anisophong_samples::measure::box_truth_options;
 use anyhow::{bail, Context};
 
@@ -25,7 +25,7 @@ fn main() -> anyhow::Result<()> {
         h.parse().context("HEIGHT must be a whole number")?,
     );
     let k: u32 = k.parse().context("K must be a whole number")?;
-    let scene = Scene::load(&anisophong_samples::resolve_scene(name)?)?;
+    let scene = anisophong_samples::load_scene(name)?;
     let mut opts = ShadingOptions::new(Mode::Aniso);
     opts.samples = k;
     let topts = box_truth_options(&scene, 256);

@@ -63,6 +63,12 @@ pub fn stats(kmap: &Frame, max_k: u32, tolerance: f64) -> AdaptiveStats {
 /// Write the k-map as a PNG: log2 K on the heat scale (black = 1), background white, a colour
 /// bar with its K under the image, and the mean.
 pub fn write(kmap: &Frame, max_k: u32, s: &AdaptiveStats, path: &Path) -> anyhow::Result<()> {
+    anisophong::output::write_rgb_png(&image(kmap, max_k, s)?, path)?;
+    Ok(())
+}
+
+/// The heat map of [`write`] as an image.
+pub fn image(kmap: &Frame, max_k: u32, s: &AdaptiveStats) -> anyhow::Result<RgbImage> {
     let (w, h) = (kmap.width, kmap.height);
     let bar_h = 44;
     let width = w.max(260);
@@ -95,6 +101,5 @@ pub fn write(kmap: &Frame, max_k: u32, s: &AdaptiveStats, path: &Path) -> anyhow
         11.0,
     ));
     draw_labels(&mut img, &labels)?;
-    anisophong::output::write_rgb_png(&img, path)?;
-    Ok(())
+    Ok(img)
 }

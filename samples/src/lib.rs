@@ -9,42 +9,118 @@ pub mod viewer;
 
 use std::path::{Path, PathBuf};
 
-use anisophong::{Bary, Edge, EngineError, Footprint, Mode, Normals, Pattern, ShadingOptions};
+use anisophong::scene::input::InputLimits;
+use anisophong::scene::MeshFiles;
+use anisophong::{
+    Bary, Edge, EngineError, Footprint, Mode, Normals, Pattern, Scene, ShadingOptions,
+};
 use clap::Args;
 
-/// Folder of the shipped scenes.
+/// The folder of the shipped scenes in the source tree this binary was built from (it may be
+/// gone: a copied or installed binary uses `ANISOPHONG_SCENES` or its embedded copies).
 pub fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
 }
 
-/// SCENE is a path to a .toml file, or the name of a shipped scene (`samples/scenes/NAME.toml`).
-pub fn resolve_scene(scene: &str) -> Result<PathBuf, EngineError> {
+/// The shipped scenes, embedded in the binary (name, TOML): a copied or installed binary renders
+/// them from any folder.
+pub const EMBEDDED_SCENES: &[(&str, &str)] = &[
+    ("bunny", include_str!("../scenes/bunny.toml")),
+    ("dense-grid", include_str!("../scenes/dense-grid.toml")),
+    ("far-sphere", include_str!("../scenes/far-sphere.toml")),
+    ("spot", include_str!("../scenes/spot.toml")),
+    ("suzanne", include_str!("../scenes/suzanne.toml")),
+    ("teapot", include_str!("../scenes/teapot.toml")),
+    ("wavy-grazing", include_str!("../scenes/wavy-grazing.toml")),
+];
+
+/// The meshes the shipped scenes name (`../models/NAME.obj`), embedded likewise.
+pub const EMBEDDED_MODELS: &[(&str, &str)] = &[
+    ("spot.obj", include_str!("../models/spot.obj")),
+    (
+        "stanford-bunny.obj",
+        include_str!("../models/stanford-bunny.obj"),
+    ),
+    ("suzanne.obj", include_str!("../models/suzanne.obj")),
+    ("teapot.obj", include_str!("../models/teapot.obj")),
+];
+
+/// Where a scene comes from.
+#[derive(Clone, Debug)]
+pub enum SceneSource {
+    /// A scene file (a path given, or a shipped scene found in a folder).
+    File(PathBuf),
+    /// A shipped scene embedded in the binary, by name.
+    Embedded(&'static str),
+}
+
+impl SceneSource {
+    /// Load it, its files within `limits`.
+    pub fn load(&self, limits: &InputLimits) -> Result<Scene, EngineError> {
+        match self {
+            SceneSource::File(p) => Scene::load_with(p, limits),
+            SceneSource::Embedded(name) => {
+                let (_, text) = EMBEDDED_SCENES
+                    .iter()
+                    .find(|(n, _)| n == name)
+                    .ok_or_else(|| EngineError::Scene(format!("{name}: no embedded scene")))?;
+                let path = PathBuf::from(format!("{name}.toml (embedded)"));
+                let meshes = MeshFiles::Embedded(EMBEDDED_MODELS);
+                Scene::parse_from(text, &path, Path::new("embedded/scenes"), &meshes)
+            }
+        }
+    }
+
+    /// How messages and reports name it.
+    pub fn display(&self) -> String {
+        match self {
+            SceneSource::File(p) => p.display().to_string(),
+            SceneSource::Embedded(name) => format!("{name} (embedded)"),
+        }
+    }
+}
+
+/// SCENE is a path to a .toml file, or the name of a shipped scene, found in this order:
+/// `$ANISOPHONG_SCENES/NAME.toml`, then `scenes/NAME.toml` beside the executable (an installed
+/// copy's), then the copy embedded in the binary (`samples/scenes/NAME.toml` and its models as
+/// they were when it was built: a copied binary renders them from any folder).
+pub fn resolve_scene(scene: &str) -> Result<SceneSource, EngineError> {
     let p = PathBuf::from(scene);
     if p.exists() {
-        return Ok(p);
+        return Ok(SceneSource::File(p));
     }
-    let shipped = scenes_dir().join(format!("{scene}.toml"));
-    if !scene.contains('/') && !scene.ends_with(".toml") && shipped.exists() {
-        return Ok(shipped);
+    let is_name = !scene.contains('/') && !scene.ends_with(".toml") && !scene.is_empty();
+    if is_name {
+        let mut dirs: Vec<PathBuf> = Vec::new();
+        if let Some(d) = std::env::var_os("ANISOPHONG_SCENES").filter(|d| !d.is_empty()) {
+            dirs.push(d.into());
+        }
+        if let Some(exe_dir) = std::env::current_exe()
+            .ok()
+            .and_then(|e| e.parent().map(PathBuf::from))
+        {
+            dirs.push(exe_dir.join("scenes"));
+        }
+        for d in dirs {
+            let f = d.join(format!("{scene}.toml"));
+            if f.is_file() {
+                return Ok(SceneSource::File(f));
+            }
+        }
+        if let Some((name, _)) = EMBEDDED_SCENES.iter().find(|(n, _)| *n == scene) {
+            return Ok(SceneSource::Embedded(name));
+        }
     }
-    let names: Vec<String> = std::fs::read_dir(scenes_dir())
-        .map(|d| {
-            let mut v: Vec<String> = d
-                .filter_map(|e| e.ok())
-                .filter_map(|e| {
-                    e.path()
-                        .file_stem()
-                        .map(|s| s.to_string_lossy().into_owned())
-                })
-                .collect();
-            v.sort();
-            v
-        })
-        .unwrap_or_default();
+    let names: Vec<&str> = EMBEDDED_SCENES.iter().map(|(n, _)| *n).collect();
     Err(EngineError::Scene(format!(
         "{scene}: no such scene file, nor a shipped scene (shipped: {})",
         names.join(", ")
     )))
+}
+
+/// A shipped scene (or a scene file) loaded with the default input limits.
+pub fn load_scene(scene: &str) -> Result<Scene, EngineError> {
+    resolve_scene(scene)?.load(&InputLimits::default())
 }
 
 /// Fail where the validation layer said anything (a warning or an error): the bench's and
@@ -129,10 +205,11 @@ pub struct ShadingArgs {
     #[arg(long)]
     pub radius: Option<f64>,
     /// The footprint pipeline's stage: geometry (a geometry stage emits the enlarged triangle
-    /// per vertex) or storage (no geometry stage; the fragment stage reads the per-triangle
-    /// record by the index its provoking vertex carries).
-    #[arg(long, default_value = "geometry")]
-    pub stage: String,
+    /// per vertex; the default where the device has geometry shaders) or storage (no geometry
+    /// stage; the fragment stage reads the per-triangle record by the index its provoking
+    /// vertex carries; the default where the device has none). Both give the same image.
+    #[arg(long)]
+    pub stage: Option<String>,
     /// Barycentric form of the inside test: robust (signed) or paper (side lengths).
     #[arg(long, default_value = "robust")]
     pub bary: String,
@@ -208,7 +285,9 @@ impl ShadingArgs {
         o.footprint = self.footprint.parse::<Footprint>()?;
         o.pattern = self.pattern.parse::<Pattern>()?;
         o.bary = self.bary.parse::<Bary>()?;
-        o.stage = self.stage.parse::<anisophong::Stage>()?;
+        if let Some(stage) = &self.stage {
+            o.stage = stage.parse::<anisophong::Stage>()?;
+        }
         if let Some(r) = self.radius {
             o.radius = r;
         }
@@ -218,5 +297,58 @@ impl ShadingArgs {
         o.max_subdiv = self.max_subdiv;
         o.validate()?;
         Ok(o)
+    }
+}
+
+/// Fit the footprint pipeline's stage to the device: without geometry shaders it runs on the
+/// storage stage (the same image), unless `--stage geometry` was asked for (`given`), which is
+/// refused in one sentence. Returns a note for the stats where the stage was changed.
+pub fn fit_stage(
+    o: &mut ShadingOptions,
+    given: bool,
+    gpu: &anisophong::Gpu,
+) -> Result<Option<String>, EngineError> {
+    if !o.uses_footprint_pipeline() || o.stage != anisophong::Stage::Geometry {
+        return Ok(None);
+    }
+    if gpu.features.geometry_shader {
+        return Ok(None);
+    }
+    if given {
+        return Err(EngineError::Options(format!(
+            "--stage geometry needs geometry shaders, which '{}' lacks; use --stage storage \
+             (the same image without a geometry stage)",
+            gpu.name
+        )));
+    }
+    o.stage = anisophong::Stage::Storage;
+    Ok(Some(format!(
+        "'{}' has no geometry shaders: the footprint pipeline runs on the storage stage",
+        gpu.name
+    )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_shipped_scene_and_model_is_embedded_and_loads_from_memory() {
+        let mut on_disk: Vec<String> = std::fs::read_dir(scenes_dir())
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+            .collect();
+        on_disk.sort();
+        let embedded: Vec<&str> = EMBEDDED_SCENES.iter().map(|(n, _)| *n).collect();
+        assert_eq!(on_disk, embedded);
+        for (name, _) in EMBEDDED_SCENES {
+            let s = SceneSource::Embedded(name)
+                .load(&InputLimits::default())
+                .unwrap_or_else(|e| panic!("{e}"));
+            let from_disk = Scene::load(&scenes_dir().join(format!("{name}.toml"))).unwrap();
+            assert_eq!(s.triangle_count(), from_disk.triangle_count(), "{name}");
+        }
     }
 }

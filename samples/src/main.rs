@@ -2,8 +2,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anisophong::output::{check_writable, write_exr, write_json, write_png};
+use anisophong::output::{check_distinct, check_writable, Outputs};
 use anisophong::render::{FramePlan, Technique};
+use anisophong::scene::input::InputLimits;
 use anisophong::{prepare, Gpu, GpuDesc, Renderer, Scene};
 use anisophong_samples::{resolve_scene, ShadingArgs};
 use clap::{Parser, Subcommand};
@@ -17,6 +18,9 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The largest mesh file read, in MiB (default 4096); a scene file is capped at 16 MiB.
+    #[arg(long, global = true)]
+    max_mesh_mib: Option<u64>,
 }
 
 #[derive(clap::Args)]
@@ -41,6 +45,13 @@ struct ImageArgs {
 
 #[derive(Subcommand)]
 enum Command {
+    /// List every Vulkan device with the features and limits the engine uses, and what each
+    /// mode needs of them.
+    Devices {
+        /// Also write the list as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Render a scene on the GPU.
     Render {
         #[command(flatten)]
@@ -199,8 +210,97 @@ fn size(image: &ImageArgs, scene: &Scene) -> (u32, u32) {
     )
 }
 
+/// Every output of a command, named by its flag, checked before any work: each writable, and
+/// no file named twice.
+fn check_outputs(outputs: &[(&str, &Option<PathBuf>)]) -> anyhow::Result<()> {
+    let given: Vec<(&str, &std::path::Path)> = outputs
+        .iter()
+        .filter_map(|(flag, p)| p.as_deref().map(|p| (*flag, p)))
+        .collect();
+    for (_, p) in &given {
+        check_writable(p)?;
+    }
+    check_distinct(&given)?;
+    Ok(())
+}
+
+fn validation_on(flag: bool) -> bool {
+    flag || std::env::var("ANISOPHONG_VALIDATION").is_ok_and(|v| v == "1" || v == "true")
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
+    let limits = match cli.max_mesh_mib {
+        Some(0) => anyhow::bail!("--max-mesh-mib 0 is out of range; it must be at least 1"),
+        Some(mib) => InputLimits {
+            mesh_bytes: mib.saturating_mul(1 << 20),
+            ..Default::default()
+        },
+        None => InputLimits::default(),
+    };
     match cli.command {
+        Command::Devices { json } => {
+            check_outputs(&[("--json", &json)])?;
+            let reports = anisophong::vk::survey::survey()?;
+            if reports.is_empty() {
+                println!("no Vulkan device found (run `make deps` for lavapipe)");
+            }
+            for r in &reports {
+                println!(
+                    "{} ({}, Vulkan {}, {}){}",
+                    r.name,
+                    r.device_type,
+                    r.api_version,
+                    r.driver,
+                    r.unusable_because
+                        .as_ref()
+                        .map_or(String::new(), |w| format!(": NOT usable, {w}"))
+                );
+                let yes = |b: bool| if b { "yes" } else { "no" };
+                println!(
+                    "  geometryShader {}, pipelineStatisticsQuery {}, sampleRateShading {}, \
+                     fragmentStoresAndAtomics {}, timestamps {} ({} valid bits, {} ns per tick)",
+                    yes(r.geometry_shader),
+                    yes(r.pipeline_statistics_query),
+                    yes(r.sample_rate_shading),
+                    yes(r.fragment_stores_and_atomics),
+                    yes(r.timestamp_valid_bits > 0),
+                    r.timestamp_valid_bits,
+                    r.timestamp_period_ns
+                );
+                let counts: Vec<String> =
+                    r.msaa_sample_counts.iter().map(|n| n.to_string()).collect();
+                println!(
+                    "  sample counts {}; maxStorageBufferRange {} MiB, maxTexelBufferElements {}, \
+                     maxMemoryAllocationSize {} MiB, maxBufferSize {} MiB, largest heap {} MiB, \
+                     images up to {} px",
+                    counts.join(", "),
+                    r.max_storage_buffer_range >> 20,
+                    r.max_texel_buffer_elements,
+                    r.max_memory_allocation_size >> 20,
+                    r.max_buffer_size >> 20,
+                    r.largest_heap_bytes >> 20,
+                    r.max_image_dimension_2d
+                );
+                println!(
+                    "  per-triangle records: {} triangles per chunk, at most {} triangles",
+                    r.triangles_per_record_chunk, r.max_scene_triangles
+                );
+                if !r.masked.is_empty() {
+                    println!(
+                        "  treated as absent (ANISOPHONG_MASK_FEATURES): {}",
+                        r.masked.join(", ")
+                    );
+                }
+                for (mode, can) in &r.modes {
+                    println!("  {mode}: {can}");
+                }
+            }
+            if let Some(p) = &json {
+                let mut o = Outputs::new();
+                o.json(&reports, p)?;
+                o.commit()?;
+            }
+        }
         Command::View {
             scene,
             width,
@@ -225,13 +325,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
             }
             let options = shading.options()?;
-            let path = resolve_scene(&scene)?;
-            for p in [&screenshot, &stats].into_iter().flatten() {
-                check_writable(p)?;
-            }
+            let source = resolve_scene(&scene)?;
+            check_outputs(&[("--screenshot", &screenshot), ("--stats", &stats)])?;
             // The scene is read here first, so that a bad file gets the sentence `render`
             // gives, before any window opens.
-            let loaded = Scene::load(&path)?;
+            let loaded = source.load(&limits)?;
             let size = (
                 width.unwrap_or(loaded.width),
                 height.unwrap_or(loaded.height),
@@ -244,7 +342,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
             anisophong_samples::viewer::run(anisophong_samples::viewer::ViewConfig {
-                scene: path,
+                scene: loaded,
+                stage_given: shading.stage.is_some(),
                 options,
                 size,
                 present: anisophong_samples::viewer::present_mode(&present)?,
@@ -273,44 +372,55 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if !orbit.is_finite() {
                 anyhow::bail!("--orbit {orbit} must be a finite number of degrees");
             }
-            let opts = image.shading.options()?;
-            let path = resolve_scene(&image.scene)?;
-            for p in [&image.out, &image.exr, &stats, &k_map]
-                .into_iter()
-                .flatten()
-            {
-                check_writable(p)?;
-            }
+            let mut opts = image.shading.options()?;
+            let source = resolve_scene(&image.scene)?;
+            check_outputs(&[
+                ("--out", &image.out),
+                ("--exr", &image.exr),
+                ("--stats", &stats),
+                ("--k-map", &k_map),
+            ])?;
             if k_map.is_some() && !opts.adaptive {
                 anyhow::bail!("--k-map needs --samples auto (a fixed K is the same everywhere)");
             }
             if !(1..=10_000).contains(&frames) {
                 anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 10000");
             }
-            let scene = Scene::load(&path)?;
-            let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
+            let scene = source.load(&limits)?;
             let gpu = Gpu::new(&GpuDesc {
                 validation,
                 device,
                 display: None,
             })?;
+            // What the device leaves out, said in the stats.
+            let mut notes: Vec<String> = Vec::new();
+            notes.extend(anisophong_samples::fit_stage(
+                &mut opts,
+                image.shading.stage.is_some(),
+                &gpu,
+            )?);
+            let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
             let counts = gpu.validation_counts();
+            let masked = gpu.masked.clone();
             let renderer = Renderer::new(gpu);
             let technique = Technique::new(&opts)?;
             renderer.check(&prepared, &technique)?;
             let uploaded = renderer.upload(&prepared)?;
             let (frame, render_stats) =
                 renderer.render_frames(&uploaded, &technique, &FramePlan::orbit(frames, orbit))?;
+            // Every output is staged and renamed into place only when the whole render,
+            // validation included, has succeeded.
+            let mut outputs = Outputs::new();
             if let Some(p) = &image.out {
-                write_png(&frame, p)?;
+                outputs.png(&frame, p)?;
             }
             if let Some(p) = &image.exr {
-                write_exr(&frame, p)?;
+                outputs.exr(&frame, p)?;
             }
             let t = render_stats.gpu_ms.as_ref();
             println!(
                 "{}: {} {}x{} on '{}': {} triangles, GPU ms median {} (min {}, max {}, {} frames), {} fragment invocations",
-                path.display(),
+                source.display(),
                 opts.mode,
                 render_stats.width,
                 render_stats.height,
@@ -322,6 +432,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 t.map_or(0, |t| t.frames),
                 render_stats.pipeline.map_or("n/a".into(), |p| p.fragment_shader_invocations.to_string()),
             );
+            for n in &notes {
+                eprintln!("note: {n}");
+            }
             // What --samples auto chose: a render of the last frame's view with the shaders
             // writing K (compiled with K_MAP).
             let adaptive = if opts.adaptive && (stats.is_some() || k_map.is_some()) {
@@ -338,7 +451,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 let s = anisophong_samples::kmap::stats(&kframe, opts.samples, opts.tolerance);
                 if let Some(p) = &k_map {
                     anisophong_samples::labels::register_font()?;
-                    anisophong_samples::kmap::write(&kframe, opts.samples, &s, p)?;
+                    let img = anisophong_samples::kmap::image(&kframe, opts.samples, &s)?;
+                    outputs.rgb_png(&img, p)?;
                 }
                 println!(
                     "adaptive: mean K {:.2}, most {}, histogram {:?}",
@@ -349,9 +463,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 None
             };
             if let Some(p) = &stats {
-                let json = serde_json::json!({
+                let mut json = serde_json::json!({
                     "adaptive": adaptive,
-                    "scene": path.display().to_string(),
+                    "scene": source.display(),
                     "device": render_stats.device,
                     "driver": render_stats.driver,
                     "mode": opts.mode,
@@ -359,26 +473,52 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     "width": render_stats.width,
                     "height": render_stats.height,
                     "triangles": render_stats.triangles,
+                    "record_chunks": uploaded.record_chunks().count,
                     "subdivision": prepared.subdiv,
-                    "gpu_ms": render_stats.gpu_ms,
                     "orbit_deg": orbit,
-                    "stage": opts.stage,
+                    "stage": opts.uses_footprint_pipeline().then_some(opts.stage),
                     "geometry_stage_components": technique.geometry_stage_components(),
                     "triangle_setup_ms": uploaded.triangle_setup_ms,
                     "setup": render_stats.setup,
                     "frames": render_stats.frames,
-                    "pipeline_statistics": render_stats.pipeline,
-                    "fragment_shader_invocations": render_stats.pipeline.map(|p| p.fragment_shader_invocations),
-                    "primitives": render_stats.pipeline.map(|p| p.input_assembly_primitives),
-                    "validation": { "enabled": validation || std::env::var("ANISOPHONG_VALIDATION").is_ok_and(|v| v == "1" || v == "true"),
+                    "masked_features": masked,
+                    "validation": { "enabled": validation_on(validation),
                                     "warnings": counts.warnings(), "errors": counts.errors() },
                 });
-                write_json(&json, p)?;
+                // Where the device has no timestamps or pipeline statistics, their fields are
+                // left out and a note says why.
+                match &render_stats.gpu_ms {
+                    Some(t) => json["gpu_ms"] = serde_json::json!(t),
+                    None => notes.push(format!(
+                        "'{}' has no timestamps on its graphics queue: gpu_ms is left out",
+                        render_stats.device
+                    )),
+                }
+                match render_stats.pipeline {
+                    Some(p) => {
+                        json["pipeline_statistics"] = serde_json::json!(p);
+                        json["fragment_shader_invocations"] =
+                            serde_json::json!(p.fragment_shader_invocations);
+                        json["primitives"] = serde_json::json!(p.input_assembly_primitives);
+                    }
+                    None => notes.push(format!(
+                        "'{}' has no pipeline statistics queries: pipeline_statistics, \
+                         fragment_shader_invocations and primitives are left out",
+                        render_stats.device
+                    )),
+                }
+                json["notes"] = serde_json::json!(notes);
+                outputs.json(&json, p)?;
             }
+            drop(uploaded);
             drop(renderer);
             if counts.errors() > 0 {
-                anyhow::bail!("the validation layer reported {} error(s)", counts.errors());
+                anyhow::bail!(
+                    "the validation layer reported {} error(s); no output was written",
+                    counts.errors()
+                );
             }
+            outputs.commit()?;
         }
         Command::Reference {
             scene,
@@ -395,10 +535,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             stats,
         } => {
-            let path = resolve_scene(&scene)?;
-            for p in [&out, &exr, &stats].into_iter().flatten() {
-                check_writable(p)?;
-            }
+            let source = resolve_scene(&scene)?;
+            check_outputs(&[("--out", &out), ("--exr", &exr), ("--stats", &stats)])?;
             let mut o = anisophong::eval::truth::TruthOptions {
                 spp,
                 filter: filter.parse()?,
@@ -410,7 +548,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if let Some(r) = radius {
                 o.radius = r;
             }
-            let s = Scene::load(&path)?;
+            let s = source.load(&limits)?;
             let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
             // The truth sees the scene's own triangles, or those of the subdivision pre-pass
             // (the footprint pipeline's mesh) with --max-subdiv D.
@@ -423,15 +561,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 height: img.height,
                 radiance: img.radiance,
             };
+            let mut outputs = Outputs::new();
             if let Some(p) = &out {
-                write_png(&frame, p)?;
+                outputs.png(&frame, p)?;
             }
             if let Some(p) = &exr {
-                write_exr(&frame, p)?;
+                outputs.exr(&frame, p)?;
             }
             println!(
                 "{}: truth ({} normals, {} filter, {} spp, {} triangles) {}x{} in {:.2} s",
-                path.display(),
+                source.display(),
                 o.normals,
                 o.filter,
                 o.spp,
@@ -442,7 +581,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             if let Some(p) = &stats {
                 let json = serde_json::json!({
-                    "scene": path.display().to_string(),
+                    "scene": source.display(),
                     "truth": o,
                     "samples_per_pixel": o.spp,
                     "width": frame.width,
@@ -451,8 +590,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     "subdivision": prepared.subdiv,
                     "cpu_seconds": start.elapsed().as_secs_f64(),
                 });
-                write_json(&json, p)?;
+                outputs.json(&json, p)?;
             }
+            outputs.commit()?;
         }
         Command::Profile {
             scene,
@@ -466,12 +606,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if !(1..=1000).contains(&frames) {
                 anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 1000");
             }
-            let path = resolve_scene(&scene)?;
+            let source = resolve_scene(&scene)?;
             std::fs::create_dir_all(&out).map_err(|e| {
                 anyhow::anyhow!("{}: cannot create the output folder: {e}", out.display())
             })?;
             check_writable(&out.join("profile.csv"))?;
-            let s = Scene::load(&path)?;
+            let s = source.load(&limits)?;
             let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
             let gpu = Gpu::new(&GpuDesc {
                 validation,
@@ -482,7 +622,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let renderer = Renderer::new(gpu);
             eprintln!(
                 "profile: {} at {}x{} on '{}' ({}), {frames} timed frames per configuration",
-                path.display(),
+                source.display(),
                 size.0,
                 size.1,
                 renderer.gpu().name,
@@ -495,7 +635,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let setup = renderer.setup_stats();
             println!(
                 "{}: {} configurations on '{}'; {} scene uploads, {} pipelines built; wrote {}/profile.{{csv,json,png}}",
-                path.display(),
+                source.display(),
                 rows.len(),
                 renderer.gpu().name,
                 setup.scene_uploads,
@@ -510,11 +650,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Cpu { image, stats } => {
             let opts = image.shading.options()?;
-            let path = resolve_scene(&image.scene)?;
-            for p in [&image.out, &image.exr, &stats].into_iter().flatten() {
-                check_writable(p)?;
-            }
-            let scene = Scene::load(&path)?;
+            let source = resolve_scene(&image.scene)?;
+            check_outputs(&[
+                ("--out", &image.out),
+                ("--exr", &image.exr),
+                ("--stats", &stats),
+            ])?;
+            let scene = source.load(&limits)?;
             let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
             let start = std::time::Instant::now();
             let img = anisophong::eval::reference::render(&prepared, &opts)?;
@@ -523,16 +665,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 height: img.height,
                 radiance: img.radiance,
             };
+            let mut outputs = Outputs::new();
             if let Some(p) = &image.out {
-                write_png(&frame, p)?;
+                outputs.png(&frame, p)?;
             }
             if let Some(p) = &image.exr {
-                write_exr(&frame, p)?;
+                outputs.exr(&frame, p)?;
             }
             let seconds = start.elapsed().as_secs_f64();
             println!(
                 "{}: CPU reference {} {}x{} in {seconds:.2} s",
-                path.display(),
+                source.display(),
                 opts.mode,
                 img.width,
                 img.height,
@@ -560,9 +703,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             if let Some(p) = &stats {
                 let walk = (opts.edge == anisophong::Edge::Walk).then_some(w);
-                write_json(
+                outputs.json(
                     &serde_json::json!({
-                        "scene": path.display().to_string(),
+                        "scene": source.display(),
                         "options": opts,
                         "width": img.width,
                         "height": img.height,
@@ -572,6 +715,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     p,
                 )?;
             }
+            outputs.commit()?;
         }
     }
     Ok(())

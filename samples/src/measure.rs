@@ -189,5 +189,5 @@ fn gpu_ms(stats: &RenderStats) -> (f64, f64, f64) {
 
 /// A scene loaded from a path or a shipped scene's name.
 pub fn load_scene(name: &str) -> Result<Scene, EngineError> {
-    Scene::load(&crate::resolve_scene(name)?)
+    crate::load_scene(name)
 }

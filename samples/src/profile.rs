@@ -47,7 +47,18 @@ pub fn run(
     let all = methods::all();
     let started = std::time::Instant::now();
     let mut rows = Vec::new();
+    let mut noted = false;
     for (i, m) in all.iter().enumerate() {
+        // Without geometry shaders, the footprint pipeline's rows run on the storage stage
+        // (the same image), said once.
+        let mut m = m.clone();
+        if let Some(note) = crate::fit_stage(&mut m.opts, false, renderer.gpu())? {
+            if !noted {
+                eprintln!("note: {note}");
+                noted = true;
+            }
+        }
+        let m = &m;
         let r = measure(renderer, warm, m, frames)?;
         let (median, min, max) = r.gpu_ms();
         let stats = &r.stats;

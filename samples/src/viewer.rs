@@ -35,7 +35,10 @@ G: geometry / storage stage; A: toggle --msaa 4; Esc: quit";
 
 /// What the viewer was asked to do.
 pub struct ViewConfig {
-    pub scene: PathBuf,
+    /// The scene, loaded (so that a bad file fails before any window opens).
+    pub scene: Scene,
+    /// Whether `--stage` was given (else the stage follows the device: `fit_stage`).
+    pub stage_given: bool,
     pub options: ShadingOptions,
     pub size: (u32, u32),
     pub present: vk::PresentModeKHR,
@@ -189,15 +192,31 @@ struct App {
     error: Option<anyhow::Error>,
 }
 
+/// winit's OS errors read "os error at SOURCE_FILE:LINE: what"; a user needs only the what.
+fn without_source_location(message: &str) -> &str {
+    match message.strip_prefix("os error at ") {
+        Some(rest) => rest.split_once(": ").map_or(rest, |(_, what)| what),
+        None => message,
+    }
+}
+
 /// Run the viewer until the window closes or `--frames` are presented.
 pub fn run(config: ViewConfig) -> anyhow::Result<()> {
     // The scene is read before any window opens: a bad file gets the same sentence as
     // `render`.
-    let scene = Scene::load(&config.scene)?;
+    let scene = config.scene.clone();
     config.options.validate()?;
+    let unset = |v: &str| std::env::var_os(v).map_or(true, |x| x.is_empty());
+    if unset("DISPLAY") && unset("WAYLAND_DISPLAY") && unset("WAYLAND_SOCKET") {
+        anyhow::bail!(
+            "cannot open a window: no display (DISPLAY is not set); run on a desktop or under \
+             xvfb-run"
+        );
+    }
     let event_loop = EventLoop::new().map_err(|e| {
         anyhow::anyhow!(
-            "cannot open a window: {e} (no display? set DISPLAY, or run under xvfb-run)"
+            "cannot open a window: {} (no display? set DISPLAY, or run under xvfb-run)",
+            without_source_location(&e.to_string())
         )
     })?;
     event_loop.set_control_flow(ControlFlow::Poll);
@@ -347,7 +366,11 @@ impl Viewer {
             );
         }
         let renderer = Renderer::new(gpu.clone());
-        let (technique, ssaa) = draw_technique(&config.options)?;
+        let mut options = config.options.clone();
+        if let Some(note) = crate::fit_stage(&mut options, config.stage_given, &gpu)? {
+            log::warn!("{note}");
+        }
+        let (technique, ssaa) = draw_technique(&options)?;
         let mut slots = Vec::new();
         let mut v = Viewer {
             slots: Vec::new(),
@@ -358,7 +381,7 @@ impl Viewer {
             scenes: Vec::new(),
             technique,
             ssaa,
-            options: config.options.clone(),
+            options,
             renderer,
             gpu: gpu.clone(),
             window,
@@ -1026,4 +1049,17 @@ fn save_screenshot(
         .ok_or_else(|| anyhow::anyhow!("screenshot of the wrong size"))?;
     anisophong::output::write_rgb_png(&img, path)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn winit_errors_lose_their_source_location() {
+        let m = "os error at /root/.cargo/registry/src/winit-0.30.13/src/platform_impl/linux/mod.rs:765: neither WAYLAND_DISPLAY nor DISPLAY is set.";
+        assert_eq!(
+            super::without_source_location(m),
+            "neither WAYLAND_DISPLAY nor DISPLAY is set."
+        );
+        assert_eq!(super::without_source_location("plain"), "plain");
+    }
 }

@@ -176,6 +176,11 @@ impl GpuScene {
         &self.scene
     }
 
+    /// How its per-triangle records are split.
+    pub fn record_chunks(&self) -> RecordChunks {
+        self.chunks
+    }
+
     pub fn triangles(&self) -> usize {
         self.scene.triangle_count()
     }

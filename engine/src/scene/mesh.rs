@@ -63,9 +63,13 @@ impl Mesh {
     /// between faces; `vn` normals are used (renormalised) where every face vertex has one,
     /// otherwise all normals are computed with [`Mesh::compute_normals`].
     pub fn load_obj(path: &Path) -> Result<Mesh> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            EngineError::Scene(format!("{}: cannot read mesh: {e}", path.display()))
-        })?;
+        Mesh::load_obj_with(path, super::input::DEFAULT_MESH_BYTES)
+    }
+
+    /// [`Mesh::load_obj`] of a regular file of at most `cap` bytes.
+    pub fn load_obj_with(path: &Path, cap: u64) -> Result<Mesh> {
+        let how = " (--max-mesh-mib raises it)";
+        let text = super::input::read_text(path, "mesh", cap, how)?;
         Mesh::parse_obj(&text, path)
     }
 
@@ -207,9 +211,31 @@ fn prescan_obj(path: &Path, text: &str) -> Result<()> {
         let Some(tag) = words.next() else { continue };
         match tag {
             "v" | "vn" | "vt" => {
+                // How many numbers each line may have: v x y z [w] or x y z r g b (vertex
+                // colours, as tobj reads them), vn x y z, vt u [v [w]].
+                let counts: &[usize] = match tag {
+                    "v" => &[3, 4, 6, 7],
+                    "vn" => &[3],
+                    _ => &[1, 2, 3],
+                };
+                let n = words.clone().count();
+                if !counts.contains(&n) {
+                    let want: Vec<String> = counts.iter().map(|c| c.to_string()).collect();
+                    return Err(err(
+                        ln,
+                        format!("'{tag}' has {n} numbers; it takes {}", want.join(" or ")),
+                    ));
+                }
                 for w in words.clone().take(if tag == "vt" { 2 } else { 3 }) {
                     match w.parse::<f64>() {
-                        Ok(x) if x.is_finite() => {}
+                        // tobj reads f32: a number finite in f64 but not in f32 is an inf.
+                        Ok(x) if x.is_finite() && (x as f32).is_finite() => {}
+                        Ok(x) if x.is_finite() => {
+                            return Err(err(
+                                ln,
+                                format!("'{w}' in '{tag}' is beyond f32's range (3.4e38)"),
+                            ))
+                        }
                         Ok(_) => {
                             return Err(err(ln, format!("non-finite number '{w}' in '{tag}'")))
                         }

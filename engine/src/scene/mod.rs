@@ -8,6 +8,7 @@ use glam::{DMat3, DMat4, DVec3};
 use serde::Deserialize;
 
 pub mod builtin;
+pub mod input;
 pub mod mesh;
 pub mod surface;
 
@@ -191,17 +192,73 @@ pub struct Scene {
     pub objects: Vec<Object>,
 }
 
+/// Where a scene's OBJ meshes come from.
+#[derive(Clone, Copy, Debug)]
+pub enum MeshFiles<'a> {
+    /// Files (regular files of at most `cap` bytes).
+    Disk { cap: u64 },
+    /// Texts by file name, e.g. `("teapot.obj", text)`: a binary's embedded models, found by
+    /// the file name of the path the scene gives.
+    Embedded(&'a [(&'a str, &'a str)]),
+}
+
+impl MeshFiles<'_> {
+    fn load(&self, path: &Path) -> Result<Mesh> {
+        match *self {
+            MeshFiles::Disk { cap } => Mesh::load_obj_with(path, cap),
+            MeshFiles::Embedded(texts) => {
+                let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                let (_, text) = texts.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+                    EngineError::Scene(format!(
+                        "{}: no such mesh among the embedded models",
+                        path.display()
+                    ))
+                })?;
+                Mesh::parse_obj(text, path)
+            }
+        }
+    }
+}
+
+/// Whether `x` is finite as the f32 the GPU receives.
+fn finite_f32(x: f64) -> bool {
+    (x as f32).is_finite()
+}
+
 impl Scene {
+    /// Load a scene file and its meshes with the default [`input::InputLimits`].
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            EngineError::Scene(format!("{}: cannot read scene file: {e}", path.display()))
-        })?;
+        Scene::load_with(path, &input::InputLimits::default())
+    }
+
+    /// Load a scene file and its meshes, each a regular file within `limits`.
+    pub fn load_with(path: &Path, limits: &input::InputLimits) -> Result<Scene> {
+        let text = input::read_text(path, "scene file", limits.scene_bytes, "")?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Scene::parse(&text, path, base)
+        Scene::parse_with(&text, path, base, limits)
     }
 
     /// Parse scene text; `path` names it in messages, `base` resolves mesh paths.
     pub fn parse(text: &str, path: &Path, base: &Path) -> Result<Scene> {
+        Scene::parse_with(text, path, base, &input::InputLimits::default())
+    }
+
+    /// [`Scene::parse`], reading meshes within `limits`.
+    pub fn parse_with(
+        text: &str,
+        path: &Path,
+        base: &Path,
+        limits: &input::InputLimits,
+    ) -> Result<Scene> {
+        let meshes = MeshFiles::Disk {
+            cap: limits.mesh_bytes,
+        };
+        Scene::parse_from(text, path, base, &meshes)
+    }
+
+    /// [`Scene::parse`] with the OBJ meshes taken from `meshes` (files, or texts embedded in a
+    /// binary).
+    pub fn parse_from(text: &str, path: &Path, base: &Path, meshes: &MeshFiles) -> Result<Scene> {
         let file = path.display().to_string();
         let raw: RawScene = toml::from_str(text).map_err(|e| {
             let msg = e.message().trim().replace('\n', " ");
@@ -215,18 +272,30 @@ impl Scene {
         })?;
         let key_err =
             |key: &str, why: String| EngineError::Scene(format!("{file}: key '{key}' {why}"));
+        // Every number reaches the GPU as f32: one finite in f64 but not in f32 (1e300) would
+        // be an inf there (a black image, or inf pixels), so it is refused here.
         let vec3 = |key: &str, v: [f64; 3]| -> Result<DVec3> {
-            if v.iter().all(|x| x.is_finite()) {
-                Ok(DVec3::from_array(v))
-            } else {
+            if !v.iter().all(|x| x.is_finite()) {
                 Err(key_err(key, format!("has a non-finite number: {v:?}")))
+            } else if !v.iter().all(|&x| finite_f32(x)) {
+                Err(key_err(
+                    key,
+                    format!("has a number beyond f32's range (3.4e38): {v:?}"),
+                ))
+            } else {
+                Ok(DVec3::from_array(v))
             }
         };
         let num = |key: &str, v: f64| -> Result<f64> {
-            if v.is_finite() {
-                Ok(v)
-            } else {
+            if !v.is_finite() {
                 Err(key_err(key, format!("is not a finite number: {v}")))
+            } else if !finite_f32(v) {
+                Err(key_err(
+                    key,
+                    format!("is beyond f32's range (3.4e38): {v:e}"),
+                ))
+            } else {
+                Ok(v)
             }
         };
         let non_negative = |key: &str, v: DVec3| -> Result<DVec3> {
@@ -400,14 +469,29 @@ impl Scene {
                             "applies only to builtin meshes".into(),
                         ));
                     }
-                    let mesh_path = base.join(&o.mesh);
-                    Mesh::load_obj(&mesh_path)?
+                    meshes.load(&base.join(&o.mesh))?
                 };
                 mesh.validate(&format!("{file}: objects[{i}].mesh '{}'", o.mesh))?;
                 let mesh = Arc::new(mesh);
                 cache.push((o.mesh.clone(), params_key, mesh.clone()));
                 mesh
             };
+            // The positions after the transform, as the GPU gets them (model-view aside: the
+            // camera is checked as f32 too): a scale or translation that takes one beyond f32.
+            if let Some(p) = mesh
+                .positions
+                .iter()
+                .map(|&p| transform.transform_point3(p))
+                .find(|p| !p.to_array().iter().all(|&x| finite_f32(x)))
+            {
+                return Err(key_err(
+                    &k("scale"),
+                    format!(
+                        "and 'translate' take the mesh beyond f32's range (3.4e38): a vertex \
+                         lands at {p:?}"
+                    ),
+                ));
+            }
             objects.push(Object {
                 name: o.mesh.clone(),
                 mesh,

@@ -8,6 +8,7 @@ pub mod instance;
 pub mod pipeline;
 pub mod query;
 pub mod shader;
+pub mod survey;
 pub mod swapchain;
 
 /// Fault injection for tests (feature `fault-injection`): make the next GPU allocations whose

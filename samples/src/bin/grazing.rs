@@ -7,9 +7,7 @@
 use std::path::PathBuf;
 
 use anisophong::output::{check_writable, to_rgb8, write_rgb_png};
-use anisophong::{
-    prepare, FrameCount, Gpu, GpuDesc, Mode, Normals, Renderer, Scene, ShadingOptions,
-};
+use anisophong::{prepare, FrameCount, Gpu, GpuDesc, Mode, Normals, Renderer, ShadingOptions};
 use anisophong_samples::labels::{draw_labels, label};
 use clap::Parser;
 
@@ -30,7 +28,7 @@ fn main() -> anyhow::Result<()> {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let args = Args::parse();
     check_writable(&args.out)?;
-    let scene = Scene::load(&anisophong_samples::resolve_scene("wavy-grazing")?)?;
+    let scene = anisophong_samples::load_scene("wavy-grazing")?;
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
         device: args.device,

@@ -346,7 +346,7 @@ fn main() -> anyhow::Result<()> {
     let started = std::time::Instant::now();
 
     for spec in &scenes {
-        let scene = Scene::load(&anisophong_samples::resolve_scene(spec.name)?)?;
+        let scene = anisophong_samples::load_scene(spec.name)?;
         let topts = anisophong_samples::measure::box_truth_options(&scene, spp);
         let dopts = TruthOptions {
             filter: Filter::Disk,

@@ -1,0 +1,157 @@
+//! Reading input files (scenes, meshes) with bounds: only regular files are read (a FIFO
+//! would block forever, a device such as /dev/zero never ends), opened without blocking and
+//! checked on the open handle (so a file swapped for a FIFO after a check cannot hang the
+//! read), and never more than a size cap (a huge or growing file cannot grow memory without
+//! bound).
+use std::io::Read;
+use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+use std::path::Path;
+
+use crate::error::{EngineError, Result};
+
+/// The default cap of a scene file: 16 MiB (a scene is a page of TOML).
+pub const DEFAULT_SCENE_BYTES: u64 = 16 << 20;
+/// The default cap of a mesh file: 4 GiB.
+pub const DEFAULT_MESH_BYTES: u64 = 4 << 30;
+
+/// The largest input files read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InputLimits {
+    /// Bytes of a scene file.
+    pub scene_bytes: u64,
+    /// Bytes of one mesh file (`--max-mesh-mib` on the command line).
+    pub mesh_bytes: u64,
+}
+
+impl Default for InputLimits {
+    fn default() -> Self {
+        InputLimits {
+            scene_bytes: DEFAULT_SCENE_BYTES,
+            mesh_bytes: DEFAULT_MESH_BYTES,
+        }
+    }
+}
+
+/// A byte count for a sentence: MiB where that is exact, else bytes.
+fn bytes(n: u64) -> String {
+    if n >= 1 << 20 && n % (1 << 20) == 0 {
+        format!("{} MiB", n >> 20)
+    } else {
+        format!("{n} bytes")
+    }
+}
+
+/// Read `path` (`what`: "scene file", "mesh") as UTF-8 text of at most `cap` bytes; `how`
+/// says how to raise the cap. Every refusal is one sentence naming the file.
+pub fn read_text(path: &Path, what: &str, cap: u64, how: &str) -> Result<String> {
+    let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
+    // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer forever.
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+        .map_err(|e| fail(format!("cannot read {what}: {e}")))?;
+    let meta = file
+        .metadata()
+        .map_err(|e| fail(format!("cannot read {what}: {e}")))?;
+    let t = meta.file_type();
+    if !t.is_file() {
+        let kind = if t.is_dir() {
+            "a folder"
+        } else if t.is_fifo() {
+            "a FIFO"
+        } else if t.is_char_device() || t.is_block_device() {
+            "a device"
+        } else if t.is_socket() {
+            "a socket"
+        } else {
+            "not a regular file"
+        };
+        return Err(fail(format!(
+            "cannot read {what}: it is {kind}, and only regular files are read"
+        )));
+    }
+    if meta.len() > cap {
+        return Err(fail(format!(
+            "the {what} is {}, more than the cap of {} for a {what}{how}",
+            bytes(meta.len()),
+            bytes(cap)
+        )));
+    }
+    let mut data = Vec::with_capacity(meta.len() as usize);
+    // At most one byte past the cap: a file that grew while being read is refused too.
+    file.take(cap.saturating_add(1))
+        .read_to_end(&mut data)
+        .map_err(|e| fail(format!("cannot read {what}: {e}")))?;
+    if data.len() as u64 > cap {
+        return Err(fail(format!(
+            "the {what} grew past the cap of {} for a {what} while it was read{how}",
+            bytes(cap)
+        )));
+    }
+    String::from_utf8(data).map_err(|e| {
+        fail(format!(
+            "the {what} is not UTF-8 text (byte {} is not)",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn special_files_and_files_over_the_cap_are_refused_in_one_sentence() {
+        let dir = tempfile::tempdir().unwrap();
+        let ok = dir.path().join("s.toml");
+        std::fs::write(&ok, "width = 4\n").unwrap();
+        assert_eq!(
+            read_text(&ok, "scene file", 100, "").unwrap(),
+            "width = 4\n"
+        );
+        // Over the cap, with the way to raise it.
+        let e = read_text(&ok, "mesh", 4, " (raise it with --max-mesh-mib)").unwrap_err();
+        let e = e.to_string();
+        assert!(
+            e.contains("is 10 bytes, more than the cap of 4 bytes") && e.contains("--max-mesh-mib"),
+            "{e}"
+        );
+        // A folder, a device, a FIFO (which must not block).
+        let e = read_text(dir.path(), "scene file", 100, "")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("it is a folder"), "{e}");
+        let e = read_text(Path::new("/dev/zero"), "scene file", 100, "")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("/dev/zero: cannot read scene file: it is a device"),
+            "{e}"
+        );
+        let fifo = dir.path().join("fifo.obj");
+        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        // SAFETY: a valid NUL-terminated path.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+        let e = read_text(&fifo, "mesh", 100, "").unwrap_err().to_string();
+        assert!(e.contains("it is a FIFO"), "{e}");
+        // Not text.
+        let bin = dir.path().join("b.obj");
+        std::fs::write(&bin, [b'v', 0xff, 0xfe]).unwrap();
+        let e = read_text(&bin, "mesh", 100, "").unwrap_err().to_string();
+        assert!(e.contains("not UTF-8 text (byte 1"), "{e}");
+        // A sparse file far over the cap is refused from its size, without reading it.
+        let sparse = dir.path().join("sparse.obj");
+        std::fs::File::create(&sparse)
+            .unwrap()
+            .set_len(8 << 30)
+            .unwrap();
+        let e = read_text(&sparse, "mesh", DEFAULT_MESH_BYTES, "")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("is 8192 MiB, more than the cap of 4096 MiB"),
+            "{e}"
+        );
+    }
+}

@@ -1,0 +1,231 @@
+//! Every physical device, with the features and limits the engine uses and what each mode
+//! needs of them (`anisophong devices`). Reads properties only: no logical device is made.
+use ash::vk;
+use serde::Serialize;
+
+use super::device::{BufferLimits, Features};
+use super::instance::Instance;
+use crate::error::{EngineError, Result};
+use crate::render::RecordChunks;
+
+/// One physical device as the engine sees it.
+#[derive(Clone, Debug, Serialize)]
+pub struct DeviceReport {
+    pub name: String,
+    pub device_type: String,
+    pub api_version: String,
+    pub driver: String,
+    /// Whether the engine can use it (Vulkan 1.3, a graphics queue, dynamic rendering and
+    /// synchronization2), and if not, why.
+    pub usable: bool,
+    pub unusable_because: Option<String>,
+    pub geometry_shader: bool,
+    pub pipeline_statistics_query: bool,
+    pub sample_rate_shading: bool,
+    pub fragment_stores_and_atomics: bool,
+    /// timestampValidBits of the graphics queue family (0: no timestamps).
+    pub timestamp_valid_bits: u32,
+    pub timestamp_period_ns: f32,
+    /// Sample counts offered for colour and depth together.
+    pub msaa_sample_counts: Vec<u32>,
+    pub max_storage_buffer_range: u32,
+    pub max_texel_buffer_elements: u32,
+    pub max_memory_allocation_size: u64,
+    pub max_buffer_size: u64,
+    pub max_image_dimension_2d: u32,
+    pub largest_heap_bytes: u64,
+    /// Triangles per chunk of per-triangle records, and the most triangles a scene may have.
+    pub triangles_per_record_chunk: u64,
+    pub max_scene_triangles: u64,
+    /// Features `ANISOPHONG_MASK_FEATURES` makes the engine treat as absent.
+    pub masked: Vec<String>,
+    /// Per mode and option: "yes", or what is missing.
+    pub modes: Vec<(String, String)>,
+}
+
+fn version(v: u32) -> String {
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
+}
+
+/// What each mode and option needs, on a device with `f` and these sample counts.
+fn modes(f: &Features, samples: &[u32]) -> Vec<(String, String)> {
+    let need = |ok: bool, what: &str| {
+        if ok {
+            "yes".to_string()
+        } else {
+            format!("no: needs {what}")
+        }
+    };
+    let msaa: Vec<String> = samples
+        .iter()
+        .filter(|&&n| n > 1)
+        .map(|n| n.to_string())
+        .collect();
+    vec![
+        ("gouraud, phong, specaa, ssaa".into(), "yes".into()),
+        (
+            "aniso (and --normals quadratic), --stage geometry".into(),
+            need(f.geometry_shader, "geometryShader"),
+        ),
+        (
+            "aniso (and --normals quadratic), --stage storage".into(),
+            "yes (the default where there is no geometry shader)".into(),
+        ),
+        (
+            "sample-shading".into(),
+            need(
+                f.sample_rate_shading && samples.contains(&4),
+                "sampleRateShading and 4x MSAA",
+            ),
+        ),
+        (
+            "--msaa N".into(),
+            if msaa.is_empty() {
+                "no: no sample count above 1".into()
+            } else {
+                format!("N = {}", msaa.join(", "))
+            },
+        ),
+        (
+            "gpu_ms in --stats".into(),
+            need(f.timestamps, "timestamps on the graphics queue"),
+        ),
+        (
+            "pipeline_statistics in --stats".into(),
+            need(f.pipeline_statistics, "pipelineStatisticsQuery"),
+        ),
+        (
+            "the fragment counter (COUNT_FRAGMENTS)".into(),
+            need(f.fragment_stores, "fragmentStoresAndAtomics"),
+        ),
+    ]
+}
+
+/// Every physical device the Vulkan loader lists.
+pub fn survey() -> Result<Vec<DeviceReport>> {
+    let instance = Instance::new(false, None)?;
+    let raw = &instance.raw;
+    // SAFETY: plain queries on a live instance.
+    let physicals = unsafe { raw.enumerate_physical_devices() }
+        .map_err(EngineError::vk("vkEnumeratePhysicalDevices"))?;
+    let mask = std::env::var("ANISOPHONG_MASK_FEATURES").unwrap_or_default();
+    let mut reports = Vec::new();
+    for pd in physicals {
+        // SAFETY: `pd` was returned by this instance; every chained struct lives across its
+        // call.
+        let (props, f2base, f13, families, mem, driver, p11, p13) = unsafe {
+            let props = raw.get_physical_device_properties(pd);
+            let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+            let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+            raw.get_physical_device_features2(pd, &mut f2);
+            let base = f2.features;
+            let families = raw.get_physical_device_queue_family_properties(pd);
+            let mem = raw.get_physical_device_memory_properties(pd);
+            let mut driver = vk::PhysicalDeviceDriverProperties::default();
+            let mut p11 = vk::PhysicalDeviceVulkan11Properties::default();
+            let mut p13 = vk::PhysicalDeviceVulkan13Properties::default();
+            let mut p2 = vk::PhysicalDeviceProperties2::default()
+                .push_next(&mut driver)
+                .push_next(&mut p11)
+                .push_next(&mut p13);
+            raw.get_physical_device_properties2(pd, &mut p2);
+            (props, base, f13, families, mem, driver, p11, p13)
+        };
+        let name = props
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let graphics = families
+            .iter()
+            .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+        let bits = graphics.map_or(0, |g| families[g].timestamp_valid_bits);
+        let features = Features {
+            geometry_shader: f2base.geometry_shader == vk::TRUE,
+            pipeline_statistics: f2base.pipeline_statistics_query == vk::TRUE,
+            sample_rate_shading: f2base.sample_rate_shading == vk::TRUE,
+            fragment_stores: f2base.fragment_stores_and_atomics == vk::TRUE,
+            maintenance4: f13.maintenance4 == vk::TRUE,
+            timestamps: bits > 0,
+        };
+        let features = features.masked(&mask)?;
+        let unusable_because = if props.api_version < vk::API_VERSION_1_3 {
+            Some("no Vulkan 1.3".to_string())
+        } else if graphics.is_none() {
+            Some("no graphics queue".into())
+        } else if f13.dynamic_rendering == vk::FALSE || f13.synchronization2 == vk::FALSE {
+            Some("no dynamic rendering / synchronization2".into())
+        } else {
+            None
+        };
+        let l = &props.limits;
+        let both = l.framebuffer_color_sample_counts & l.framebuffer_depth_sample_counts;
+        let samples: Vec<u32> = [1u32, 2, 4, 8, 16, 32, 64]
+            .into_iter()
+            .filter(|&n| both.contains(vk::SampleCountFlags::from_raw(n)))
+            .collect();
+        let limits = BufferLimits {
+            max_allocation: p11.max_memory_allocation_size,
+            max_buffer: p13.max_buffer_size,
+        };
+        let chunks = RecordChunks::for_limits(
+            1,
+            l.max_storage_buffer_range as u64,
+            l.max_texel_buffer_elements as u64,
+            limits.max_buffer.min(limits.max_allocation),
+            None,
+        );
+        let per = chunks.map_or(0, |c| c.per_chunk() as u64);
+        let most = crate::render::gpu_scene::MAX_RECORD_CHUNKS
+            .min(l.max_per_stage_descriptor_sampled_images) as u64;
+        let cstr = |s: std::result::Result<&std::ffi::CStr, _>| {
+            s.map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        };
+        reports.push(DeviceReport {
+            device_type: format!("{:?}", props.device_type),
+            api_version: version(props.api_version),
+            driver: format!(
+                "{} {}",
+                cstr(driver.driver_name_as_c_str()),
+                cstr(driver.driver_info_as_c_str())
+            )
+            .trim()
+            .to_string(),
+            usable: unusable_because.is_none(),
+            unusable_because,
+            geometry_shader: features.geometry_shader,
+            pipeline_statistics_query: features.pipeline_statistics,
+            sample_rate_shading: features.sample_rate_shading,
+            fragment_stores_and_atomics: features.fragment_stores,
+            timestamp_valid_bits: if features.timestamps { bits } else { 0 },
+            timestamp_period_ns: l.timestamp_period,
+            max_storage_buffer_range: l.max_storage_buffer_range,
+            max_texel_buffer_elements: l.max_texel_buffer_elements,
+            max_memory_allocation_size: limits.max_allocation,
+            max_buffer_size: limits.max_buffer,
+            max_image_dimension_2d: l.max_image_dimension2_d,
+            largest_heap_bytes: mem.memory_heaps[..mem.memory_heap_count as usize]
+                .iter()
+                .map(|h| h.size)
+                .max()
+                .unwrap_or(0),
+            triangles_per_record_chunk: per,
+            max_scene_triangles: per * most,
+            masked: features
+                .absent()
+                .iter()
+                .map(|s| s.to_string())
+                .filter(|n| mask.split(',').any(|m| m.trim() == n))
+                .collect(),
+            modes: modes(&features, &samples),
+            msaa_sample_counts: samples,
+            name,
+        });
+    }
+    Ok(reports)
+}
