@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use anisophong::render::{FramePlan, RecordChunks, RendererDesc, Technique};
-use anisophong::{prepare, Edge, Gpu, GpuDesc, Mode, Renderer, Scene, ShadingOptions};
+use anisophong::{prepare, Edge, Gpu, GpuDesc, Mode, Renderer, ShadingOptions};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -19,7 +19,7 @@ fn main() -> anyhow::Result<()> {
         [w, h] => (w.parse()?, h.parse()?),
         _ => (160, 100),
     };
-    let scene = Scene::load(scene.as_ref())?;
+    let scene = anisophong_samples::load_scene(scene)?;
     let gpu = Gpu::new(&GpuDesc::default())?;
     let whole = Renderer::new(gpu.clone());
     let desc = RendererDesc {
