@@ -5,7 +5,7 @@
 //! existing output as it was. A symlinked output is resolved and its target replaced (the link
 //! stays); a FIFO, device node, socket, folder or read-only file is refused.
 use std::fs::Permissions;
-use std::os::unix::fs::{FileTypeExt, PermissionsExt};
+use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 
 use crate::error::{EngineError, Result};
@@ -38,18 +38,7 @@ pub fn resolve_output(path: &Path) -> Result<PathBuf> {
 
 /// What kind of non-regular file `m` is, for a sentence.
 fn kind(m: &std::fs::Metadata) -> &'static str {
-    let t = m.file_type();
-    if t.is_dir() {
-        "a folder"
-    } else if t.is_fifo() {
-        "a FIFO"
-    } else if t.is_char_device() || t.is_block_device() {
-        "a device node"
-    } else if t.is_socket() {
-        "a socket"
-    } else {
-        "not a regular file"
-    }
+    crate::scene::input::file_kind(&m.file_type())
 }
 
 /// The resolved target of an output and its folder, refused where the folder is missing or

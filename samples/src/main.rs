@@ -281,9 +281,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     r.largest_heap_bytes >> 20,
                     r.max_image_dimension_2d
                 );
+                // What the heap holds at the upload's bound per triangle (vertices aside).
+                let per_triangle = anisophong::render::upload_bytes(0, 1);
                 println!(
-                    "  per-triangle records: {} triangles per chunk, at most {} triangles",
-                    r.triangles_per_record_chunk, r.max_scene_triangles
+                    "  per-triangle records: {} triangles per chunk, at most {} triangles by the \
+                     descriptor limits; the largest heap holds about {} ({per_triangle} bytes \
+                     each at most)",
+                    r.triangles_per_record_chunk,
+                    r.max_scene_triangles,
+                    r.largest_heap_bytes / per_triangle
                 );
                 if !r.masked.is_empty() {
                     println!(

@@ -186,7 +186,10 @@ fn outputs_through_links_fifos_devices_and_twice_named_paths() {
     assert!(!d.path("f.png").exists());
     // A device node (as root, renaming over /dev/null would replace it).
     let e = error_line(&render(&d.0, "teapot", &["--out", "/dev/null"]));
-    assert!(e.contains("it is a device node"), "{e}");
+    assert!(
+        e.contains("/dev/null: cannot write output: it is a device"),
+        "{e}"
+    );
     // A read-only file is left as it is.
     std::fs::write(d.path("ro.png"), "old").unwrap();
     let mut perm = std::fs::metadata(d.path("ro.png")).unwrap().permissions();
@@ -270,23 +273,13 @@ fn a_device_without_geometry_shaders_timestamps_or_statistics_still_renders() {
         "ANISOPHONG_MASK_FEATURES",
         "geometryShader,pipelineStatisticsQuery,timestamps",
     )];
-    let args = [
-        "render",
-        "teapot",
-        "--mode",
-        "aniso",
-        "--samples",
-        "4",
-        "--width",
-        "48",
-        "--height",
-        "36",
-        "--stats",
-        "s.json",
-        "--exr",
-        "m.exr",
-        "--validation",
-    ];
+    let aniso = |extra: &[&'static str]| {
+        let mut a = vec!["render", "teapot", "--mode", "aniso", "--samples", "4"];
+        a.extend(SMALL);
+        a.extend(extra);
+        a
+    };
+    let args = aniso(&["--stats", "s.json", "--exr", "m.exr", "--validation"]);
     let out = anisophong(&args, &d.0, &mask);
     assert!(out.status.success(), "{out:?}");
     let stats: serde_json::Value =
@@ -301,20 +294,7 @@ fn a_device_without_geometry_shaders_timestamps_or_statistics_still_renders() {
     assert!(notes.contains("no pipeline statistics"), "{notes}");
     assert_eq!(stats["validation"]["errors"], 0);
     // The same image as the geometry stage on the full device.
-    let full = [
-        "render",
-        "teapot",
-        "--mode",
-        "aniso",
-        "--samples",
-        "4",
-        "--width",
-        "48",
-        "--height",
-        "36",
-        "--exr",
-        "g.exr",
-    ];
+    let full = aniso(&["--exr", "g.exr"]);
     assert!(anisophong(&full, &d.0, &[]).status.success());
     let a = anisophong::output::read_exr(&d.path("m.exr")).unwrap();
     let b = anisophong::output::read_exr(&d.path("g.exr")).unwrap();

@@ -32,6 +32,23 @@ impl Default for InputLimits {
     }
 }
 
+/// What kind of file that is not a regular one `t` is, for a sentence ("it is a FIFO").
+pub fn file_kind(t: &std::fs::FileType) -> &'static str {
+    if t.is_dir() {
+        "a folder"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_char_device() || t.is_block_device() {
+        "a device"
+    } else if t.is_socket() {
+        "a socket"
+    } else if t.is_file() {
+        "a regular file"
+    } else {
+        "not a regular file"
+    }
+}
+
 /// A byte count for a sentence: MiB where that is exact, else bytes.
 fn bytes(n: u64) -> String {
     if n >= 1 << 20 && n % (1 << 20) == 0 {
@@ -54,21 +71,10 @@ pub fn read_text(path: &Path, what: &str, cap: u64, how: &str) -> Result<String>
     let meta = file
         .metadata()
         .map_err(|e| fail(format!("cannot read {what}: {e}")))?;
-    let t = meta.file_type();
-    if !t.is_file() {
-        let kind = if t.is_dir() {
-            "a folder"
-        } else if t.is_fifo() {
-            "a FIFO"
-        } else if t.is_char_device() || t.is_block_device() {
-            "a device"
-        } else if t.is_socket() {
-            "a socket"
-        } else {
-            "not a regular file"
-        };
+    if !meta.is_file() {
         return Err(fail(format!(
-            "cannot read {what}: it is {kind}, and only regular files are read"
+            "cannot read {what}: it is {}, and only regular files are read",
+            file_kind(&meta.file_type())
         )));
     }
     if meta.len() > cap {

@@ -79,34 +79,11 @@ impl DescriptorSet {
         buffers: &[(vk::DescriptorType, &Buffer, vk::DeviceSize)],
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
-        let types: Vec<_> = buffers.iter().map(|(ty, _, _)| *ty).collect();
-        let counted: Vec<_> = types.iter().map(|&ty| (ty, 1)).collect();
-        let d = Self::with_bindings(gpu, first, &counted, stages)?;
-        let infos: Vec<_> = buffers
+        let ranges: Vec<_> = buffers
             .iter()
-            .map(|(_, b, range)| {
-                [vk::DescriptorBufferInfo {
-                    buffer: b.raw,
-                    offset: 0,
-                    range: *range,
-                }]
-            })
+            .map(|&(ty, b, range)| (ty, b, 0, range))
             .collect();
-        let writes: Vec<_> = infos
-            .iter()
-            .zip(&types)
-            .enumerate()
-            .map(|(i, (info, ty))| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(d.set)
-                    .dst_binding(first + i as u32)
-                    .descriptor_type(*ty)
-                    .buffer_info(info)
-            })
-            .collect();
-        // SAFETY: the set is not in use; the buffers are live and have the right usage.
-        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
-        Ok(d)
+        Self::buffer_ranges(gpu, first, &ranges, stages)
     }
 
     /// Storage-buffer ranges (buffer, offset, bytes) for a compute shader at bindings 0, 1, ...
@@ -117,31 +94,47 @@ impl DescriptorSet {
         ranges: &[(&Buffer, vk::DeviceSize, vk::DeviceSize)],
     ) -> Result<DescriptorSet> {
         let ty = vk::DescriptorType::STORAGE_BUFFER;
-        let counted: Vec<_> = ranges.iter().map(|_| (ty, 1)).collect();
-        let d = Self::with_bindings(gpu, 0, &counted, vk::ShaderStageFlags::COMPUTE)?;
-        let infos: Vec<_> = ranges
+        let typed: Vec<_> = ranges
             .iter()
-            .map(|(b, offset, range)| {
+            .map(|&(b, offset, range)| (ty, b, offset, range))
+            .collect();
+        Self::buffer_ranges(gpu, 0, &typed, vk::ShaderStageFlags::COMPUTE)
+    }
+
+    /// Buffers at bindings `first`, `first + 1`, ..., each of its type, seen through `range`
+    /// bytes from `offset`.
+    fn buffer_ranges(
+        gpu: &Arc<Gpu>,
+        first: u32,
+        buffers: &[(vk::DescriptorType, &Buffer, vk::DeviceSize, vk::DeviceSize)],
+        stages: vk::ShaderStageFlags,
+    ) -> Result<DescriptorSet> {
+        let counted: Vec<_> = buffers.iter().map(|&(ty, ..)| (ty, 1)).collect();
+        let d = Self::with_bindings(gpu, first, &counted, stages)?;
+        let infos: Vec<_> = buffers
+            .iter()
+            .map(|&(_, b, offset, range)| {
                 [vk::DescriptorBufferInfo {
                     buffer: b.raw,
-                    offset: *offset,
-                    range: *range,
+                    offset,
+                    range,
                 }]
             })
             .collect();
         let writes: Vec<_> = infos
             .iter()
+            .zip(buffers)
             .enumerate()
-            .map(|(i, info)| {
+            .map(|(i, (info, &(ty, ..)))| {
                 vk::WriteDescriptorSet::default()
                     .dst_set(d.set)
-                    .dst_binding(i as u32)
+                    .dst_binding(first + i as u32)
                     .descriptor_type(ty)
                     .buffer_info(info)
             })
             .collect();
-        // SAFETY: the set is not in use; the buffers are live storage buffers and the ranges
-        // lie within them.
+        // SAFETY: the set is not in use; the buffers are live, have the right usage, and the
+        // ranges lie within them.
         unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
         Ok(d)
     }

@@ -120,6 +120,36 @@ pub struct Gpu {
     pub instance: Instance,
 }
 
+/// The driver's name and info, and the buffer limits, of a physical device.
+pub(crate) fn driver_and_buffer_limits(
+    raw: &ash::Instance,
+    physical: vk::PhysicalDevice,
+) -> (String, BufferLimits) {
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut p11 = vk::PhysicalDeviceVulkan11Properties::default();
+    let mut p13 = vk::PhysicalDeviceVulkan13Properties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default()
+        .push_next(&mut driver)
+        .push_next(&mut p11)
+        .push_next(&mut p13);
+    // SAFETY: `props2` chains only structs that live across the call; `physical` belongs to
+    // `raw`.
+    unsafe { raw.get_physical_device_properties2(physical, &mut props2) };
+    let cstr = |s: Result<&CStr, _>| s.map(|s| s.to_string_lossy().into_owned());
+    let name = format!(
+        "{} {}",
+        cstr(driver.driver_name_as_c_str()).unwrap_or_default(),
+        cstr(driver.driver_info_as_c_str()).unwrap_or_default()
+    )
+    .trim()
+    .to_string();
+    let limits = BufferLimits {
+        max_allocation: p11.max_memory_allocation_size,
+        max_buffer: p13.max_buffer_size,
+    };
+    (name, limits)
+}
+
 fn device_type_rank(t: vk::PhysicalDeviceType) -> u32 {
     match t {
         vk::PhysicalDeviceType::DISCRETE_GPU => 0,
@@ -203,19 +233,7 @@ impl Gpu {
             }));
         };
 
-        let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
-        let mut p11 = vk::PhysicalDeviceVulkan11Properties::default();
-        let mut p13 = vk::PhysicalDeviceVulkan13Properties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default()
-            .push_next(&mut driver_props)
-            .push_next(&mut p11)
-            .push_next(&mut p13);
-        // SAFETY: `props2` chains only structs that live across the call.
-        unsafe { raw.get_physical_device_properties2(physical, &mut props2) };
-        let buffer_limits = BufferLimits {
-            max_allocation: p11.max_memory_allocation_size,
-            max_buffer: p13.max_buffer_size,
-        };
+        let (driver, buffer_limits) = driver_and_buffer_limits(raw, physical);
         let masked = features.absent();
         let masked: Vec<&'static str> = match std::env::var("ANISOPHONG_MASK_FEATURES") {
             Ok(mask) => masked
@@ -224,15 +242,6 @@ impl Gpu {
                 .collect(),
             Err(_) => Vec::new(),
         };
-        let cstr = |s: Result<&CStr, _>| s.map(|s| s.to_string_lossy().into_owned());
-        let driver = format!(
-            "{} {}",
-            cstr(driver_props.driver_name_as_c_str()).unwrap_or_default(),
-            cstr(driver_props.driver_info_as_c_str()).unwrap_or_default()
-        )
-        .trim()
-        .to_string();
-
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)

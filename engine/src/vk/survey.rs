@@ -3,7 +3,7 @@
 use ash::vk;
 use serde::Serialize;
 
-use super::device::{BufferLimits, Features};
+use super::device::{driver_and_buffer_limits, Features};
 use super::instance::Instance;
 use crate::error::{EngineError, Result};
 use crate::render::RecordChunks;
@@ -116,9 +116,8 @@ pub fn survey() -> Result<Vec<DeviceReport>> {
     let mask = std::env::var("ANISOPHONG_MASK_FEATURES").unwrap_or_default();
     let mut reports = Vec::new();
     for pd in physicals {
-        // SAFETY: `pd` was returned by this instance; every chained struct lives across its
-        // call.
-        let (props, f2base, f13, families, mem, driver, p11, p13) = unsafe {
+        // SAFETY: `pd` was returned by this instance; the chained struct lives across its call.
+        let (props, f2base, f13, families, mem) = unsafe {
             let props = raw.get_physical_device_properties(pd);
             let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
             let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
@@ -126,16 +125,9 @@ pub fn survey() -> Result<Vec<DeviceReport>> {
             let base = f2.features;
             let families = raw.get_physical_device_queue_family_properties(pd);
             let mem = raw.get_physical_device_memory_properties(pd);
-            let mut driver = vk::PhysicalDeviceDriverProperties::default();
-            let mut p11 = vk::PhysicalDeviceVulkan11Properties::default();
-            let mut p13 = vk::PhysicalDeviceVulkan13Properties::default();
-            let mut p2 = vk::PhysicalDeviceProperties2::default()
-                .push_next(&mut driver)
-                .push_next(&mut p11)
-                .push_next(&mut p13);
-            raw.get_physical_device_properties2(pd, &mut p2);
-            (props, base, f13, families, mem, driver, p11, p13)
+            (props, base, f13, families, mem)
         };
+        let (driver, limits) = driver_and_buffer_limits(raw, pd);
         let name = props
             .device_name_as_c_str()
             .map(|s| s.to_string_lossy().into_owned())
@@ -168,10 +160,6 @@ pub fn survey() -> Result<Vec<DeviceReport>> {
             .into_iter()
             .filter(|&n| both.contains(vk::SampleCountFlags::from_raw(n)))
             .collect();
-        let limits = BufferLimits {
-            max_allocation: p11.max_memory_allocation_size,
-            max_buffer: p13.max_buffer_size,
-        };
         let chunks = RecordChunks::for_limits(
             1,
             l.max_storage_buffer_range as u64,
@@ -182,20 +170,10 @@ pub fn survey() -> Result<Vec<DeviceReport>> {
         let per = chunks.map_or(0, |c| c.per_chunk() as u64);
         let most = crate::render::gpu_scene::MAX_RECORD_CHUNKS
             .min(l.max_per_stage_descriptor_sampled_images) as u64;
-        let cstr = |s: std::result::Result<&std::ffi::CStr, _>| {
-            s.map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        };
         reports.push(DeviceReport {
             device_type: format!("{:?}", props.device_type),
             api_version: version(props.api_version),
-            driver: format!(
-                "{} {}",
-                cstr(driver.driver_name_as_c_str()),
-                cstr(driver.driver_info_as_c_str())
-            )
-            .trim()
-            .to_string(),
+            driver,
             usable: unusable_because.is_none(),
             unusable_because,
             geometry_shader: features.geometry_shader,
