@@ -153,9 +153,10 @@ pub struct ShadingArgs {
     /// (default 4).
     #[arg(long)]
     pub samples: Option<String>,
-    /// --samples auto: the most samples a pixel may take, 1..=64 (K is a power of two).
-    #[arg(long, default_value_t = 64)]
-    pub max_samples: u32,
+    /// --samples auto: the most samples a pixel may take, 1..=64 (K is a power of two;
+    /// default 64).
+    #[arg(long)]
+    pub max_samples: Option<u32>,
     /// --samples auto: the estimated error allowed per pixel, in radiance units (the
     /// shading's range over the footprint divided by K; default 0.04).
     #[arg(long)]
@@ -165,42 +166,41 @@ pub struct ShadingArgs {
     /// tolerance: 4 + K2 in all, K2 up to --max-samples).
     #[arg(long)]
     pub adaptive: Option<String>,
-    /// Edge policy: clip, enlarged, hybrid or walk (a sample outside its triangle walks the
-    /// mesh to the triangle its ray meets and is shaded there).
-    #[arg(long, default_value = "hybrid")]
-    pub edge: String,
-    /// --edge walk: the most edge crossings of one sample, 1..=64 (on wavy-grazing at K = 16
-    /// no walk needs more than 9, `cpu --edge walk`).
-    #[arg(long, default_value_t = 16)]
-    pub max_walk: u32,
+    /// Edge policy: clip, enlarged, hybrid (the default) or walk (a sample outside its
+    /// triangle walks the mesh to the triangle its ray meets and is shaded there).
+    #[arg(long)]
+    pub edge: Option<String>,
+    /// --edge walk: the most edge crossings of one sample, 1..=64 (default 16).
+    #[arg(long)]
+    pub max_walk: Option<u32>,
     /// --edge walk: where a walk ends early (a boundary, the cap, a silhouette no track
-    /// passes): enlarged (the start triangle's enlarged field; the default, the one fallback
-    /// never worse than hybrid on the shipped real meshes at K = 16 and 64 in `make bench`),
-    /// extrapolate (the last triangle's field beyond its edges) or drop (the sample is
-    /// rejected).
-    #[arg(long, default_value = "enlarged")]
-    pub walk_fallback: String,
+    /// passes): enlarged (the start triangle's enlarged field; the default), extrapolate (the
+    /// last triangle's field beyond its edges) or drop (the sample is rejected).
+    #[arg(long)]
+    pub walk_fallback: Option<String>,
     /// --edge walk: where a sample's ray passes over a silhouette: crest (the default; the
     /// last triangle facing the eye, at its point nearest the sample: the ray grazes the
-    /// surface there) or fallback (--walk-fallback, as before).
-    #[arg(long, default_value = "crest")]
-    pub walk_silhouette: String,
+    /// surface there) or fallback (--walk-fallback).
+    #[arg(long)]
+    pub walk_silhouette: Option<String>,
     /// Coverage antialiasing: colour and depth kept at N samples (1, 2, 4 or 8, as the device
     /// supports), the fragment stage run once per pixel per covering triangle, the samples
-    /// averaged (the EXR's alpha is the coverage). For gouraud, phong, aniso and specaa.
-    #[arg(long, default_value_t = 1)]
-    pub msaa: u32,
-    /// With --msaa: limit the footprint's samples to the part of the pixel the fragment
-    /// covers (the nearest rasterisation sample in gl_SampleMaskIn): true (default, measured
-    /// better in `make bench`) or false (the whole footprint).
-    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
-    pub footprint_coverage: bool,
-    /// Footprint: jacobian (first-order ellipse) or exact (per-sample back-projection).
-    #[arg(long, default_value = "jacobian")]
-    pub footprint: String,
-    /// Sample pattern: spiral, or rotated (the spiral rotated per pixel).
-    #[arg(long, default_value = "spiral")]
-    pub pattern: String,
+    /// averaged (the EXR's alpha is the coverage). For gouraud, phong, aniso and specaa
+    /// (default 1).
+    #[arg(long)]
+    pub msaa: Option<u32>,
+    /// aniso with --msaa: limit the footprint's samples to the part of the pixel the fragment
+    /// covers (the nearest rasterisation sample in gl_SampleMaskIn): true (default) or false
+    /// (the whole footprint).
+    #[arg(long, action = clap::ArgAction::Set)]
+    pub footprint_coverage: Option<bool>,
+    /// Footprint: jacobian (first-order ellipse; the default) or exact (per-sample
+    /// back-projection).
+    #[arg(long)]
+    pub footprint: Option<String>,
+    /// Sample pattern: spiral (the default), or rotated (the spiral rotated per pixel).
+    #[arg(long)]
+    pub pattern: Option<String>,
     /// Footprint disk radius in pixels (default 1/sqrt(pi), the disk of the pixel's area).
     #[arg(long)]
     pub radius: Option<f64>,
@@ -210,9 +210,10 @@ pub struct ShadingArgs {
     /// vertex carries; the default where the device has none). Both give the same image.
     #[arg(long)]
     pub stage: Option<String>,
-    /// Barycentric form of the inside test: robust (signed) or paper (side lengths).
-    #[arg(long, default_value = "robust")]
-    pub bary: String,
+    /// Barycentric form of the inside test: robust (signed; the default) or paper (side
+    /// lengths).
+    #[arg(long)]
+    pub bary: Option<String>,
     /// Epsilon of the inside test.
     #[arg(long)]
     pub bary_eps: Option<f64>,
@@ -220,9 +221,10 @@ pub struct ShadingArgs {
     /// views, the major axis is shortened. `inf` turns the clamp off.
     #[arg(long)]
     pub max_anisotropy: Option<f64>,
-    /// Subdivision depth limit for the pre-pass (0 turns it off).
-    #[arg(long, default_value_t = 4)]
-    pub max_subdiv: u32,
+    /// Subdivision depth limit for the pre-pass of the footprint pipeline (0 turns it off;
+    /// default 4).
+    #[arg(long)]
+    pub max_subdiv: Option<u32>,
     /// specaa parameters as a named preset: tk21 (default), filament or godot.
     #[arg(long)]
     pub specaa_preset: Option<String>,
@@ -235,6 +237,9 @@ pub struct ShadingArgs {
 }
 
 impl ShadingArgs {
+    /// The options these flags give: `ShadingOptions::new(mode)` (the one place of every
+    /// default) with each given flag applied, validated, and refused in one sentence where a
+    /// flag does not apply to the mode (or to the options it depends on).
     pub fn options(&self) -> Result<ShadingOptions, EngineError> {
         let mode: Mode = self.mode.parse()?;
         let mut o = ShadingOptions::new(mode);
@@ -244,7 +249,7 @@ impl ShadingArgs {
         match self.samples.as_deref() {
             Some("auto") => {
                 o.adaptive = true;
-                o.samples = self.max_samples;
+                o.samples = self.max_samples.unwrap_or(anisophong::options::MAX_SAMPLES);
             }
             Some(k) => {
                 o.samples = k.parse().map_err(|_| {
@@ -276,15 +281,33 @@ impl ShadingArgs {
         if let Some(v) = self.specaa_kappa {
             o.specaa_kappa = v;
         }
-        o.edge = self.edge.parse::<Edge>()?;
-        o.max_walk = self.max_walk;
-        o.msaa = self.msaa;
-        o.footprint_coverage = self.footprint_coverage;
-        o.walk_fallback = self.walk_fallback.parse::<anisophong::WalkFallback>()?;
-        o.walk_silhouette = self.walk_silhouette.parse::<anisophong::WalkSilhouette>()?;
-        o.footprint = self.footprint.parse::<Footprint>()?;
-        o.pattern = self.pattern.parse::<Pattern>()?;
-        o.bary = self.bary.parse::<Bary>()?;
+        if let Some(e) = &self.edge {
+            o.edge = e.parse::<Edge>()?;
+        }
+        if let Some(n) = self.max_walk {
+            o.max_walk = n;
+        }
+        if let Some(n) = self.msaa {
+            o.msaa = n;
+        }
+        if let Some(c) = self.footprint_coverage {
+            o.footprint_coverage = c;
+        }
+        if let Some(f) = &self.walk_fallback {
+            o.walk_fallback = f.parse::<anisophong::WalkFallback>()?;
+        }
+        if let Some(w) = &self.walk_silhouette {
+            o.walk_silhouette = w.parse::<anisophong::WalkSilhouette>()?;
+        }
+        if let Some(f) = &self.footprint {
+            o.footprint = f.parse::<Footprint>()?;
+        }
+        if let Some(p) = &self.pattern {
+            o.pattern = p.parse::<Pattern>()?;
+        }
+        if let Some(b) = &self.bary {
+            o.bary = b.parse::<Bary>()?;
+        }
         if let Some(stage) = &self.stage {
             o.stage = stage.parse::<anisophong::Stage>()?;
         }
@@ -294,9 +317,142 @@ impl ShadingArgs {
         if let Some(e) = self.bary_eps {
             o.bary_eps = e;
         }
-        o.max_subdiv = self.max_subdiv;
+        if let Some(d) = self.max_subdiv {
+            o.max_subdiv = d;
+        }
         o.validate()?;
+        self.refuse_flags_that_do_not_apply(&o)?;
         Ok(o)
+    }
+
+    /// A flag given for a mode it does not apply to is refused, naming both (the options are
+    /// already valid, so `o` says which mode and pipeline the flags meet).
+    fn refuse_flags_that_do_not_apply(&self, o: &ShadingOptions) -> Result<(), EngineError> {
+        let aniso = o.mode == Mode::Aniso;
+        let footprint = o.uses_footprint_pipeline();
+        let walk = footprint && o.edge == Edge::Walk;
+        let footprint_modes = "aniso, or phong, ssaa and specaa with --normals quadratic";
+        let walk_modes = if footprint {
+            "--edge walk".to_string()
+        } else {
+            format!("--edge walk, in {footprint_modes}")
+        };
+        let walk_modes = walk_modes.as_str();
+        let rules: [(&str, bool, bool, &str); 19] = [
+            (
+                "--samples",
+                self.samples.is_some(),
+                aniso || o.mode == Mode::Ssaa,
+                "--mode aniso (K) and ssaa (s)",
+            ),
+            (
+                "--max-samples",
+                self.max_samples.is_some(),
+                aniso && o.adaptive,
+                "--mode aniso with --samples auto",
+            ),
+            (
+                "--tolerance",
+                self.tolerance.is_some(),
+                aniso && o.adaptive,
+                "--mode aniso with --samples auto",
+            ),
+            ("--edge", self.edge.is_some(), footprint, footprint_modes),
+            (
+                "--footprint",
+                self.footprint.is_some(),
+                footprint,
+                footprint_modes,
+            ),
+            (
+                "--pattern",
+                self.pattern.is_some(),
+                footprint,
+                footprint_modes,
+            ),
+            (
+                "--radius",
+                self.radius.is_some(),
+                footprint,
+                footprint_modes,
+            ),
+            ("--bary", self.bary.is_some(), footprint, footprint_modes),
+            (
+                "--bary-eps",
+                self.bary_eps.is_some(),
+                footprint,
+                footprint_modes,
+            ),
+            (
+                "--max-anisotropy",
+                self.max_anisotropy.is_some(),
+                footprint,
+                footprint_modes,
+            ),
+            (
+                "--max-subdiv",
+                self.max_subdiv.is_some(),
+                footprint,
+                footprint_modes,
+            ),
+            ("--max-walk", self.max_walk.is_some(), walk, walk_modes),
+            (
+                "--walk-fallback",
+                self.walk_fallback.is_some(),
+                walk,
+                walk_modes,
+            ),
+            (
+                "--walk-silhouette",
+                self.walk_silhouette.is_some(),
+                walk,
+                walk_modes,
+            ),
+            (
+                "--footprint-coverage",
+                self.footprint_coverage.is_some(),
+                aniso && o.msaa > 1,
+                "--mode aniso with --msaa 2, 4 or 8",
+            ),
+            (
+                "--specaa-preset",
+                self.specaa_preset.is_some(),
+                o.mode == Mode::Specaa,
+                "--mode specaa",
+            ),
+            (
+                "--specaa-sigma2",
+                self.specaa_sigma2.is_some(),
+                o.mode == Mode::Specaa,
+                "--mode specaa",
+            ),
+            (
+                "--specaa-kappa",
+                self.specaa_kappa.is_some(),
+                o.mode == Mode::Specaa,
+                "--mode specaa",
+            ),
+            ("--stage", self.stage.is_some(), footprint, footprint_modes),
+        ];
+        for (flag, given, applies, what) in rules {
+            if given && !applies {
+                // What of the options makes it not apply, where it is not the mode alone.
+                let with = if footprint && what == "--edge walk" {
+                    format!(" and --edge {}", o.edge)
+                } else if aniso && what.contains("auto") {
+                    " and a fixed K".to_string()
+                } else if aniso && what.contains("msaa") {
+                    " and --msaa 1".to_string()
+                } else {
+                    String::new()
+                };
+                return Err(EngineError::Options(format!(
+                    "{flag} does not apply to --mode {}{with}; it is for {what}",
+                    o.mode
+                )));
+            }
+        }
+        Ok(())
     }
 }
 

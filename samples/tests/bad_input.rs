@@ -251,6 +251,39 @@ fn bad_options() {
         &["--samples 65", "1 to 64"],
     );
     c.expect_error(&p, &["--mode", "fancy"], &[], &["unknown mode 'fancy'"]);
+    // A flag that does not apply to the mode is refused, naming both (issue 24).
+    for (args, needles) in [
+        (
+            &["--mode", "phong", "--samples", "16"][..],
+            &["--samples", "--mode phong"][..],
+        ),
+        (
+            &["--mode", "gouraud", "--edge", "walk"],
+            &["--edge", "--mode gouraud"],
+        ),
+        (
+            &["--mode", "ssaa", "--samples", "2", "--tolerance", "0.01"],
+            &["--tolerance", "--mode ssaa", "--samples auto"],
+        ),
+        (
+            &["--mode", "specaa", "--max-walk", "8"],
+            &["--max-walk", "--mode specaa"],
+        ),
+        (
+            &["--mode", "aniso", "--max-walk", "8"],
+            &["--max-walk", "--edge hybrid"],
+        ),
+        (
+            &["--mode", "aniso", "--tolerance", "0.1"],
+            &["--tolerance", "a fixed K"],
+        ),
+        (
+            &["--mode", "phong", "--footprint-coverage", "false"],
+            &["--footprint-coverage"],
+        ),
+    ] {
+        c.expect_error(&p, args, &[], needles);
+    }
     c.expect_error(&p, &["--width", "0"], &[], &["--width 0"]);
     // --adaptive chooses how --samples auto picks K: without auto, or unknown, refused.
     c.expect_error(
