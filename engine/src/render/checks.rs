@@ -1,0 +1,129 @@
+//! The checks a render passes before any GPU work: sizes against the device's limits, the
+//! features a technique needs, the split of the per-triangle records, and memory against the
+//! largest heap.
+use ash::vk;
+
+use super::prepare::PreparedScene;
+use super::{interface, RecordChunks, Renderer, Technique};
+use crate::error::{EngineError, Result};
+use crate::vk::device::Gpu;
+
+/// A render needs at most `bytes` of device memory (an upper bound: `upload_bytes` and the
+/// targets): refuse it, before any GPU work, when that is more than the largest heap (`heap`
+/// bytes) of `device` holds. Descriptor limits never refuse a scene: its records are split
+/// (`RecordChunks`).
+pub fn check_memory(bytes: u64, heap: u64, device: &str) -> Result<()> {
+    if bytes > heap {
+        return Err(EngineError::Options(format!(
+            "the scene's meshes and render targets need up to {} MiB, more than the largest \
+             memory heap ({} MiB) of '{device}' holds",
+            bytes >> 20,
+            heap >> 20
+        )));
+    }
+    Ok(())
+}
+
+/// An upper bound of the device memory an upload of `vertices` and `triangles` takes: the
+/// vertex and index buffers, the storage stage's stream (at most three 28-byte vertices and
+/// 12 bytes of indices per triangle), the set-up pass's corners (freed after it) and the
+/// per-triangle records.
+pub fn upload_bytes(vertices: u64, triangles: u64) -> u64 {
+    let per_vertex = std::mem::size_of::<interface::GpuVertex>() as u64;
+    let per_triangle = 12
+        + 3 * std::mem::size_of::<interface::GpuStorageVertex>() as u64
+        + 12
+        + std::mem::size_of::<interface::GpuCorners>() as u64
+        + std::mem::size_of::<interface::GpuTriangle>() as u64;
+    vertices * per_vertex + triangles * per_triangle
+}
+
+/// The size of the device's largest memory heap.
+pub(crate) fn largest_device_heap(gpu: &Gpu) -> u64 {
+    // SAFETY: plain query on a live physical device.
+    let mem = unsafe {
+        gpu.instance
+            .raw
+            .get_physical_device_memory_properties(gpu.physical)
+    };
+    mem.memory_heaps[..mem.memory_heap_count as usize]
+        .iter()
+        .map(|h| h.size)
+        .max()
+        .unwrap_or(0)
+}
+
+impl Renderer {
+    /// Check sizes and features before any GPU work.
+    pub fn check(&self, scene: &PreparedScene, t: &Technique) -> Result<()> {
+        let limits = &self.gpu.properties.limits;
+        let max = limits
+            .max_image_dimension2_d
+            .min(limits.max_framebuffer_width)
+            .min(limits.max_framebuffer_height);
+        let scale = t.scale as u64;
+        let (rw, rh) = (scene.width as u64 * scale, scene.height as u64 * scale);
+        if rw > max as u64 || rh > max as u64 {
+            return Err(EngineError::Options(format!(
+                "render size {rw}x{rh} exceeds the device limit of {max} pixels per side on '{}'",
+                self.gpu.name
+            )));
+        }
+        if t.uses_geometry_stage() && !self.gpu.features.geometry_shader {
+            return Err(EngineError::MissingFeature {
+                device: self.gpu.name.clone(),
+                feature: "geometry shaders",
+                needed_by: format!("mode {} with {} normals", t.mode(), t.normals()),
+            });
+        }
+        if !self.gpu.features.fragment_stores
+            && self
+                .desc
+                .shader_defines
+                .iter()
+                .any(|d| d == "COUNT_FRAGMENTS")
+        {
+            return Err(EngineError::MissingFeature {
+                device: self.gpu.name.clone(),
+                feature: "fragment stores and atomics",
+                needed_by: "the fragment counter (COUNT_FRAGMENTS)".into(),
+            });
+        }
+        if t.sample_shading() {
+            let both =
+                limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts;
+            if !both.contains(t.samples) || !self.gpu.features.sample_rate_shading {
+                return Err(EngineError::MissingFeature {
+                    device: self.gpu.name.clone(),
+                    feature: "4x MSAA with sample-rate shading",
+                    needed_by: "mode sample-shading".into(),
+                });
+            }
+        } else if t.samples != vk::SampleCountFlags::TYPE_1 {
+            let both =
+                limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts;
+            if !both.contains(t.samples) {
+                let offered: Vec<String> = crate::options::MSAA_COUNTS
+                    .iter()
+                    .filter(|&&n| both.contains(vk::SampleCountFlags::from_raw(n)))
+                    .map(|n| n.to_string())
+                    .collect();
+                return Err(EngineError::Options(format!(
+                    "--msaa {} is not supported by '{}' for colour and depth together; it \
+                     supports {}",
+                    t.samples.as_raw(),
+                    self.gpu.name,
+                    offered.join(", ")
+                )));
+            }
+        }
+        let triangles = scene.triangle_count();
+        RecordChunks::for_device(&self.gpu, triangles, self.desc.max_records_per_chunk)?;
+        let vertices: usize = scene.objects.iter().map(|o| o.mesh.positions.len()).sum();
+        let mesh_bytes = upload_bytes(vertices as u64, triangles as u64);
+        let samples = t.samples.as_raw() as u64;
+        let target_bytes = rw * rh * (16 + 4) * samples;
+        check_memory(mesh_bytes + target_bytes, self.largest_heap, &self.gpu.name)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,78 @@
+//! What a render reports: GPU times from timestamps, the renderer's set-up so far, each frame's
+//! CPU cost, and the statistics of a sequence.
+use serde::Serialize;
+
+use crate::vk::query::PipelineStats;
+
+/// GPU time of the method (the draw pass, plus SSAA's downsample) over the timed frames.
+#[derive(Clone, Debug, Serialize)]
+pub struct Timing {
+    pub median_ms: f64,
+    pub min_ms: f64,
+    pub max_ms: f64,
+    pub frames: usize,
+    /// Every timed frame's draw-pass time, in submission order.
+    pub samples_ms: Vec<f64>,
+}
+
+/// What the renderer has set up so far (cumulative over its life).
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct SetupStats {
+    pub scene_uploads: usize,
+    /// Graphics pipelines built (one per distinct technique and attachment set); the compute
+    /// passes' (per-triangle set-up, SSAA's downsample) are built once each and not counted.
+    pub pipelines_built: usize,
+    /// CPU milliseconds spent uploading scenes and building pipelines.
+    pub upload_ms: f64,
+    pub pipeline_ms: f64,
+}
+
+/// One frame of a sequence, seen from the CPU.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct FrameRecord {
+    /// Milliseconds to write its buffers, record and submit it.
+    pub cpu_ms: f64,
+    /// Live GPU memory allocations after its submit.
+    pub allocations: usize,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct RenderStats {
+    pub device: String,
+    pub driver: String,
+    pub width: u32,
+    pub height: u32,
+    pub triangles: usize,
+    /// GPU time of the method; `None` where the device has no timestamps.
+    pub gpu_ms: Option<Timing>,
+    pub pipeline: Option<PipelineStats>,
+    pub setup: SetupStats,
+    /// Every frame of the sequence, the warm-up frame first.
+    pub frames: Vec<FrameRecord>,
+    /// Fragment-shader invocations of the last frame as the shaders count them themselves
+    /// (a renderer made with the `COUNT_FRAGMENTS` define; helper invocations do not count):
+    /// the number to compare where a driver's pipeline statistic counts otherwise (lavapipe
+    /// counts every covered sample under MSAA).
+    pub counted_fragments: Option<u64>,
+}
+
+pub(crate) fn median_timing(times: Vec<f64>) -> Option<Timing> {
+    if times.is_empty() {
+        return None;
+    }
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    let median = if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    };
+    Some(Timing {
+        median_ms: median,
+        min_ms: sorted[0],
+        max_ms: sorted[n - 1],
+        frames: n,
+        samples_ms: times,
+    })
+}
