@@ -1,0 +1,85 @@
+//! The CPU f64 twin of a GPU mode (pixel centres, the same shading decisions): the oracle
+//! of the tests.
+use super::*;
+
+/// The flags of `anisophong cpu`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    image: ImageArgs,
+    /// Write statistics as JSON: the options, the time, and with --edge walk what the
+    /// walks did (samples walked, crossings, and the ends by cause).
+    #[arg(long)]
+    stats: Option<PathBuf>,
+}
+
+pub fn run(Args { image, stats }: Args, limits: &InputLimits) -> anyhow::Result<()> {
+    let opts = image.shading.options()?;
+    let source = resolve_scene(&image.scene)?;
+    check_outputs(&[
+        ("--out", &image.out),
+        ("--exr", &image.exr),
+        ("--stats", &stats),
+    ])?;
+    let scene = source.load(limits)?;
+    let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
+    let start = std::time::Instant::now();
+    let img = anisophong::eval::reference::render(&prepared, &opts)?;
+    let frame = anisophong::Frame {
+        width: img.width,
+        height: img.height,
+        radiance: img.radiance,
+    };
+    let mut outputs = Outputs::new();
+    if let Some(p) = &image.out {
+        outputs.png(&frame, p)?;
+    }
+    if let Some(p) = &image.exr {
+        outputs.exr(&frame, p)?;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    println!(
+        "{}: CPU reference {} {}x{} in {seconds:.2} s",
+        source.display(),
+        opts.mode,
+        img.width,
+        img.height,
+    );
+    let w = &img.walk;
+    if opts.edge == anisophong::Edge::Walk && w.samples > 0 {
+        println!(
+            "walk: {} of {} samples walked ({:.1}%), {:.2} crossings each (max {}), {} \
+             past a silhouette to the surface behind; {} fell back: boundary {}, cap {}, \
+             facing {}, miss {}, degenerate {}, fold {}",
+            w.walked,
+            w.samples,
+            100.0 * w.walked as f64 / w.samples as f64,
+            w.steps as f64 / w.walked.max(1) as f64,
+            w.max_steps,
+            w.passed_over,
+            w.fell_back(),
+            w.boundary,
+            w.cap,
+            w.facing,
+            w.miss,
+            w.degenerate,
+            w.fold
+        );
+    }
+    if let Some(p) = &stats {
+        let walk = (opts.edge == anisophong::Edge::Walk).then_some(w);
+        outputs.json(
+            &serde_json::json!({
+                "scene": source.display(),
+                "options": opts,
+                "width": img.width,
+                "height": img.height,
+                "seconds": seconds,
+                "walk": walk,
+            }),
+            p,
+        )?;
+    }
+    outputs.commit()?;
+    Ok(())
+}

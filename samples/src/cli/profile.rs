@@ -1,0 +1,83 @@
+//! Time every mode and sample count on one warm GPU scene (GPU timestamps and pipeline
+//! statistics): DIR/profile.csv, DIR/profile.json and DIR/profile.png.
+use super::*;
+
+/// The flags of `anisophong profile`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file, or the name of a shipped scene.
+    scene: String,
+    /// Pick the device whose name contains this.
+    #[arg(long)]
+    device: Option<String>,
+    /// Output folder.
+    #[arg(long, default_value = "out/profile")]
+    out: PathBuf,
+    /// Timed frames per configuration, after one warm-up frame.
+    #[arg(long, default_value_t = 10)]
+    frames: usize,
+    #[arg(long)]
+    width: Option<u32>,
+    #[arg(long)]
+    height: Option<u32>,
+    /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1).
+    #[arg(long)]
+    validation: bool,
+}
+
+pub fn run(
+    Args {
+        scene,
+        device,
+        out,
+        frames,
+        width,
+        height,
+        validation,
+    }: Args,
+    limits: &InputLimits,
+) -> anyhow::Result<()> {
+    if !(1..=1000).contains(&frames) {
+        anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 1000");
+    }
+    let source = resolve_scene(&scene)?;
+    std::fs::create_dir_all(&out)
+        .map_err(|e| anyhow::anyhow!("{}: cannot create the output folder: {e}", out.display()))?;
+    check_writable(&out.join("profile.csv"))?;
+    let s = source.load(limits)?;
+    let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
+    let gpu = Gpu::new(&GpuDesc {
+        validation,
+        device,
+        display: None,
+    })?;
+    let counts = gpu.validation_counts();
+    let renderer = Renderer::new(gpu);
+    eprintln!(
+        "profile: {} at {}x{} on '{}' ({}), {frames} timed frames per configuration",
+        source.display(),
+        size.0,
+        size.1,
+        renderer.gpu().name,
+        renderer.gpu().driver
+    );
+    anisophong_samples::labels::register_font()?;
+    let mut warm = anisophong_samples::measure::WarmScene::new(s, size);
+    let rows = anisophong_samples::profile::run(&renderer, &mut warm, &scene, frames, &out)?;
+    let setup = renderer.setup_stats();
+    println!(
+        "{}: {} configurations on '{}'; {} scene uploads, {} pipelines built; wrote {}/profile.{{csv,json,png}}",
+        source.display(),
+        rows.len(),
+        renderer.gpu().name,
+        setup.scene_uploads,
+        setup.pipelines_built,
+        out.display()
+    );
+    drop(warm);
+    drop(renderer);
+    if counts.errors() > 0 {
+        anyhow::bail!("the validation layer reported {} error(s)", counts.errors());
+    }
+    Ok(())
+}

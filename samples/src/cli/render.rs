@@ -1,0 +1,201 @@
+//! Render a scene on the GPU.
+use super::*;
+
+/// The flags of `anisophong render`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    image: ImageArgs,
+    /// Write statistics (device, timings, counters, validation) as JSON.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+    /// With --samples auto: write each pixel's sample count as a heat map with a colour
+    /// bar (a render of the last frame's view with the shaders writing K).
+    #[arg(long)]
+    k_map: Option<PathBuf>,
+    /// Timed frames after one warm-up frame.
+    #[arg(long, default_value_t = 1)]
+    frames: usize,
+    /// Turn the camera by DEG degrees over the timed frames, about the axis through the
+    /// target along `up` (counter-clockwise seen from above); frame i of N is at
+    /// DEG * i / N, and --out/--exr write the last.
+    #[arg(long, default_value_t = 0.0)]
+    orbit: f64,
+    /// Pick the device whose name contains this.
+    #[arg(long)]
+    device: Option<String>,
+    /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1).
+    #[arg(long)]
+    validation: bool,
+}
+
+pub fn run(
+    Args {
+        image,
+        stats,
+        k_map,
+        frames,
+        orbit,
+        device,
+        validation,
+    }: Args,
+    limits: &InputLimits,
+) -> anyhow::Result<()> {
+    if !orbit.is_finite() {
+        anyhow::bail!("--orbit {orbit} must be a finite number of degrees");
+    }
+    let mut opts = image.shading.options()?;
+    let source = resolve_scene(&image.scene)?;
+    check_outputs(&[
+        ("--out", &image.out),
+        ("--exr", &image.exr),
+        ("--stats", &stats),
+        ("--k-map", &k_map),
+    ])?;
+    if k_map.is_some() && !opts.adaptive {
+        anyhow::bail!("--k-map needs --samples auto (a fixed K is the same everywhere)");
+    }
+    if !(1..=10_000).contains(&frames) {
+        anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 10000");
+    }
+    let scene = source.load(limits)?;
+    let gpu = Gpu::new(&GpuDesc {
+        validation,
+        device,
+        display: None,
+    })?;
+    // What the device leaves out, said in the stats.
+    let mut notes: Vec<String> = Vec::new();
+    notes.extend(anisophong_samples::fit_stage(
+        &mut opts,
+        image.shading.stage.is_some(),
+        &gpu,
+    )?);
+    let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
+    let counts = gpu.validation_counts();
+    let masked = gpu.masked.clone();
+    let renderer = Renderer::new(gpu);
+    let technique = Technique::new(&opts)?;
+    renderer.check(&prepared, &technique)?;
+    let uploaded = renderer.upload(&prepared)?;
+    let (frame, render_stats) =
+        renderer.render_frames(&uploaded, &technique, &FramePlan::orbit(frames, orbit))?;
+    // Every output is staged and renamed into place only when the whole render,
+    // validation included, has succeeded.
+    let mut outputs = Outputs::new();
+    if let Some(p) = &image.out {
+        outputs.png(&frame, p)?;
+    }
+    if let Some(p) = &image.exr {
+        outputs.exr(&frame, p)?;
+    }
+    let t = render_stats.gpu_ms.as_ref();
+    println!(
+        "{}: {} {}x{} on '{}': {} triangles, GPU ms median {} (min {}, max {}, {} frames), {} fragment invocations",
+        source.display(),
+        opts.mode,
+        render_stats.width,
+        render_stats.height,
+        render_stats.device,
+        render_stats.triangles,
+        t.map_or("n/a".into(), |t| format!("{:.3}", t.median_ms)),
+        t.map_or("n/a".into(), |t| format!("{:.3}", t.min_ms)),
+        t.map_or("n/a".into(), |t| format!("{:.3}", t.max_ms)),
+        t.map_or(0, |t| t.frames),
+        render_stats.pipeline.map_or("n/a".into(), |p| p.fragment_shader_invocations.to_string()),
+    );
+    for n in &notes {
+        eprintln!("note: {n}");
+    }
+    // What --samples auto chose: a render of the last frame's view with the shaders
+    // writing K (compiled with K_MAP).
+    let adaptive = if opts.adaptive && (stats.is_some() || k_map.is_some()) {
+        let writing_k = Renderer::with_desc(
+            renderer.gpu().clone(),
+            anisophong::render::RendererDesc {
+                shader_defines: vec!["K_MAP".into()],
+                ..Default::default()
+            },
+        );
+        let up = writing_k.upload(&prepared)?;
+        let (kframe, _) = writing_k.render_frames(&up, &technique, &FramePlan::orbit(1, orbit))?;
+        let s = anisophong_samples::kmap::stats(&kframe, opts.samples, opts.tolerance);
+        if let Some(p) = &k_map {
+            anisophong_samples::labels::register_font()?;
+            let img = anisophong_samples::kmap::image(&kframe, opts.samples, &s)?;
+            outputs.rgb_png(&img, p)?;
+        }
+        println!(
+            "adaptive: mean K {:.2}, most {}, histogram {:?}",
+            s.mean_samples, s.max_samples, s.histogram
+        );
+        Some(s)
+    } else {
+        None
+    };
+    if let Some(p) = &stats {
+        let mut json = serde_json::json!({
+            "adaptive": adaptive,
+            "scene": source.display(),
+            "device": render_stats.device,
+            "driver": render_stats.driver,
+            "mode": opts.mode,
+            "options": opts,
+            "width": render_stats.width,
+            "height": render_stats.height,
+            "triangles": render_stats.triangles,
+            "record_chunks": uploaded.record_chunks().count,
+            "subdivision": prepared.subdiv,
+            "orbit_deg": orbit,
+            "stage": opts.uses_footprint_pipeline().then_some(opts.stage),
+            "geometry_stage_components": technique.geometry_stage_components(),
+            "triangle_setup_ms": uploaded.triangle_setup_ms,
+            "setup": render_stats.setup,
+            "frames": render_stats.frames,
+            "masked_features": masked,
+            "validation": { "enabled": validation_on(validation),
+                            "warnings": counts.warnings(), "errors": counts.errors() },
+        });
+        timings_or_notes(&mut json, &render_stats, &mut notes);
+        json["notes"] = serde_json::json!(notes);
+        outputs.json(&json, p)?;
+    }
+    drop(uploaded);
+    drop(renderer);
+    if counts.errors() > 0 {
+        anyhow::bail!(
+            "the validation layer reported {} error(s); no output was written",
+            counts.errors()
+        );
+    }
+    outputs.commit()?;
+    Ok(())
+}
+
+/// The stats' GPU times and pipeline statistics; where the device has no timestamps or
+/// statistics queries, their fields are left out and a note says why.
+fn timings_or_notes(
+    json: &mut serde_json::Value,
+    render_stats: &anisophong::RenderStats,
+    notes: &mut Vec<String>,
+) {
+    match &render_stats.gpu_ms {
+        Some(t) => json["gpu_ms"] = serde_json::json!(t),
+        None => notes.push(format!(
+            "'{}' has no timestamps on its graphics queue: gpu_ms is left out",
+            render_stats.device
+        )),
+    }
+    match render_stats.pipeline {
+        Some(p) => {
+            json["pipeline_statistics"] = serde_json::json!(p);
+            json["fragment_shader_invocations"] = serde_json::json!(p.fragment_shader_invocations);
+            json["primitives"] = serde_json::json!(p.input_assembly_primitives);
+        }
+        None => notes.push(format!(
+            "'{}' has no pipeline statistics queries: pipeline_statistics, \
+             fragment_shader_invocations and primitives are left out",
+            render_stats.device
+        )),
+    }
+}
