@@ -47,6 +47,9 @@ pub enum EngineError {
     /// A render option or size is out of range.
     #[error("{0}")]
     Options(String),
+    /// An invariant of the engine's own did not hold (a bug, not the caller's input).
+    #[error("internal error: {0}")]
+    Internal(String),
     /// A file could not be read or written.
     #[error("{path}: {message}")]
     Io { path: PathBuf, message: String },

@@ -1,7 +1,8 @@
-//! `anisophong view`: a window (winit) with a Vulkan swapchain (engine/src/vk/swapchain.rs),
-//! presenting the retained renderer's frames (`Renderer::record` into the viewer's command
-//! buffers), with live controls, and a scripted mode for tests (`--frames`, `--orbit`,
-//! `--screenshot`, `--stats`, `--resize-at`).
+//! `anisophong view`: a window (winit) presenting the retained renderer's frames through the
+//! engine's `Presenter` (engine/src/render/present.rs: the swapchain, its frames in flight,
+//! the draw by `Renderer::record`), with live controls (the app, input and the orbit camera
+//! live here), and a scripted mode for tests (`--frames`, `--orbit`, `--screenshot`,
+//! `--stats`, `--resize-at`).
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -9,14 +10,10 @@ use std::time::Instant;
 use anisophong::ash::vk;
 use anisophong::render::gpu_scene::GpuScene;
 use anisophong::render::technique::Technique;
-use anisophong::render::DrawTarget;
-use anisophong::render::FrameData;
+use anisophong::render::Presenter;
 use anisophong::scene::Camera;
-use anisophong::vk::commands::{image_barrier, Commands};
 use anisophong::vk::device::{Gpu, GpuDesc};
-use anisophong::vk::image::{Image, ImageDesc};
-use anisophong::vk::query::Queries;
-use anisophong::vk::swapchain::{Surface, Swapchain};
+use anisophong::vk::swapchain::Surface;
 use anisophong::{prepare, Edge, EngineError, Mode, Renderer, Scene, ShadingOptions, Stage};
 use glam::{DMat3, DVec3};
 use serde::Serialize;
@@ -108,23 +105,6 @@ pub fn resize_at(text: &str) -> Result<(usize, u32, u32), EngineError> {
     Ok((f, w, h))
 }
 
-/// One frame in flight: its commands, semaphores, per-frame buffers and timestamps.
-struct Slot {
-    commands: Commands,
-    acquired: vk::Semaphore,
-    data: FrameData,
-    queries: Queries,
-    pending: bool,
-}
-
-/// The viewer's attachments besides the swapchain image: depth, and the multisampled or
-/// supersampled colour image the mode draws into.
-struct Attachments {
-    key: (vk::Extent2D, vk::SampleCountFlags, u32, vk::Format),
-    depth: Image,
-    color: Option<Image>,
-}
-
 /// The orbit camera: yaw and pitch about the target, and a zoom factor on the distance.
 struct Orbit {
     base: Camera,
@@ -162,11 +142,8 @@ impl Orbit {
 
 struct Viewer {
     // Drop order: GPU objects first (fields drop in declaration order), the window last.
-    slots: Vec<Slot>,
-    done: Vec<vk::Semaphore>,
-    attachments: Option<Attachments>,
-    swapchain: Option<Swapchain>,
-    surface: Surface,
+    /// The swapchain and the frames presented to it (the engine's).
+    presenter: Presenter,
     scenes: Vec<(bool, GpuScene)>,
     /// The technique drawn: the options' own, or for ssaa the same shading at one sample
     /// (drawn at `ssaa` times the size and blitted down).
@@ -354,31 +331,22 @@ impl Viewer {
             device: config.device.clone(),
             display: Some(display),
         })?;
-        // SAFETY: the window lives in the viewer, which drops the surface first.
+        // SAFETY: the window lives in the viewer, which drops the presenter (and with it the
+        // surface) first.
         let surface = unsafe { Surface::new(&gpu, display, window.window_handle()?.as_raw())? };
-        let modes = surface.present_modes()?;
-        if !modes.contains(&config.present) {
-            anyhow::bail!(
-                "'{}' cannot present with {:?} to this window; it offers {:?}",
-                gpu.name,
-                config.present,
-                modes
-            );
-        }
         let renderer = Renderer::new(gpu.clone());
         let mut options = config.options.clone();
         if let Some(note) = crate::fit_stage(&mut options, config.stage_given, &gpu)? {
             log::warn!("{note}");
         }
         let (technique, ssaa) = draw_technique(&options)?;
-        let mut slots = Vec::new();
+        let size = window.inner_size();
+        let size = (size.width.max(1), size.height.max(1));
+        let first = upload(&renderer, &scene, &options, size)?;
+        let presenter = Presenter::new(&renderer, &first, surface, config.present, size, 2)?;
         let mut v = Viewer {
-            slots: Vec::new(),
-            done: Vec::new(),
-            attachments: None,
-            swapchain: None,
-            surface,
-            scenes: Vec::new(),
+            presenter,
+            scenes: vec![(options.subdivides(), first)],
             technique,
             ssaa,
             options,
@@ -407,25 +375,6 @@ impl Viewer {
             last_title: Instant::now(),
             message: String::new(),
         };
-        v.make_swapchain(config)?;
-        v.gpu_scene()?;
-        for i in 0..2 {
-            let data = v.renderer.frame_data(&v.scenes[0].1)?;
-            // SAFETY: plain semaphore creation.
-            let acquired = unsafe {
-                gpu.device
-                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-            }
-            .map_err(EngineError::vk("vkCreateSemaphore"))?;
-            slots.push(Slot {
-                commands: Commands::new(&gpu, &format!("viewer frame {i}"))?,
-                acquired,
-                data,
-                queries: Queries::new(&gpu, 2)?,
-                pending: false,
-            });
-        }
-        v.slots = slots;
         v.update_title(0.0);
         Ok(v)
     }
@@ -436,11 +385,10 @@ impl Viewer {
         let key = self.options.subdivides();
         if !self.scenes.iter().any(|(k, _)| *k == key) {
             let size = self
-                .swapchain
-                .as_ref()
-                .map_or((64, 64), |s| (s.extent.width, s.extent.height));
-            let prepared = prepare(&self.scene, &self.options, Some(size))?;
-            let uploaded = self.renderer.upload(&prepared)?;
+                .presenter
+                .extent()
+                .map_or((64, 64), |e| (e.width, e.height));
+            let uploaded = upload(&self.renderer, &self.scene, &self.options, size)?;
             self.scenes.push((key, uploaded));
         }
         let found = self.scenes.iter().find(|(k, _)| *k == key);
@@ -449,169 +397,50 @@ impl Viewer {
             .ok_or_else(|| anyhow::anyhow!("internal: no GPU scene"))
     }
 
-    /// Wait until no frame of the viewer runs on the GPU.
-    fn wait_idle(&mut self) -> anyhow::Result<()> {
-        for slot in &mut self.slots {
-            if slot.pending {
-                slot.commands.wait()?;
-                slot.pending = false;
-            }
-        }
-        Ok(())
-    }
-
-    /// Make the swapchain (again) for the window's current size; `false` while minimised.
-    fn make_swapchain(&mut self, config: &ViewConfig) -> anyhow::Result<bool> {
-        self.wait_idle()?;
-        let size = self.window.inner_size();
-        let new = Swapchain::new(
-            &self.gpu,
-            &self.surface,
-            (size.width, size.height),
-            config.present,
-            self.swapchain.as_ref(),
-        )?;
-        self.attachments = None;
-        // The old swapchain is retired by the new one and destroyed here, after the wait.
-        self.swapchain = new;
-        for s in self.done.drain(..) {
-            // SAFETY: no pending submit or present waits on it (the device is idle for us).
-            unsafe { self.gpu.device.destroy_semaphore(s, None) };
-        }
-        if let Some(sc) = &self.swapchain {
-            for _ in &sc.images {
-                // SAFETY: plain semaphore creation.
-                let s = unsafe {
-                    self.gpu
-                        .device
-                        .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-                }
-                .map_err(EngineError::vk("vkCreateSemaphore"))?;
-                self.done.push(s);
-            }
-            self.stats.swapchains += 1;
-            self.stats.final_size = (sc.extent.width, sc.extent.height);
-        }
-        Ok(self.swapchain.is_some())
-    }
-
-    /// Attachments for the technique at the swapchain's size.
-    fn attachments(&mut self) -> anyhow::Result<()> {
-        let Some((extent, format)) = self.swapchain.as_ref().map(|sc| (sc.extent, sc.format))
-        else {
-            return Ok(());
-        };
-        let key = (extent, self.technique.samples, self.ssaa, format);
-        if self.attachments.as_ref().is_some_and(|a| a.key == key) {
-            return Ok(());
-        }
-        self.wait_idle()?;
-        let sc = self
-            .swapchain
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("no swapchain"))?;
-        let s = self.ssaa;
-        let (w, h) = (sc.extent.width * s, sc.extent.height * s);
-        let mut depth = ImageDesc::depth_target(w, h);
-        depth.samples = self.technique.samples;
-        let depth = Image::new(&self.gpu, "viewer depth", depth)?;
-        let color = if s > 1 || self.technique.samples != vk::SampleCountFlags::TYPE_1 {
-            let mut d = ImageDesc::color_target(w, h, sc.format);
-            d.samples = self.technique.samples;
-            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-            Some(Image::new(&self.gpu, "viewer colour", d)?)
-        } else {
-            None
-        };
-        self.attachments = Some(Attachments { key, depth, color });
-        Ok(())
-    }
-
     /// Draw and present one frame; true when a scripted run is over.
     fn draw(&mut self, config: &ViewConfig) -> anyhow::Result<bool> {
-        if self.swapchain.is_none() && !self.make_swapchain(config)? {
+        let size = self.window.inner_size();
+        if self.presenter.extent().is_none() && !self.presenter.resize((size.width, size.height))? {
             return Ok(false); // minimised
         }
         if let Some(c) = config.keys.chars().nth(self.frame) {
             self.key(&c.to_lowercase().to_string())?;
         }
         let started = Instant::now();
-        let k = self.frame % self.slots.len();
-        if self.slots[k].pending {
-            self.slots[k].commands.wait()?;
-            self.slots[k].pending = false;
-            if let Some(ms) = self.slots[k].queries.read_ms()? {
-                self.stats.gpu_ms.push(ms[1]);
-            }
-        }
-        let Some(index) = self
-            .swapchain
-            .as_ref()
-            .map(|sc| sc.acquire(self.slots[k].acquired))
-            .transpose()?
-            .flatten()
-        else {
-            self.make_swapchain(config)?;
-            return Ok(false);
-        };
-        self.attachments()?;
-        let frames = config.frames;
-        let last = frames.is_some_and(|n| self.frame + 1 >= n);
+        let last = config.frames.is_some_and(|n| self.frame + 1 >= n);
         // Frame i (1-based) of a scripted orbit is at orbit * i / frames, as `render --orbit`.
-        let extra = match frames {
+        let extra = match config.frames {
             Some(n) if n > 0 => config.orbit_deg * (self.frame + 1) as f64 / n as f64,
             _ => 0.0,
         };
         let camera = self.orbit.camera(extra);
-        let readback = if last && config.screenshot.is_some() {
-            let sc = self
-                .swapchain
-                .as_ref()
-                .ok_or_else(|| anyhow::anyhow!("no swapchain"))?;
-            Some(anisophong::vk::buffer::Buffer::new(
-                &self.gpu,
-                "screenshot",
-                sc.extent.width as u64 * sc.extent.height as u64 * 4,
-                vk::BufferUsageFlags::TRANSFER_DST,
-                anisophong::gpu_allocator::MemoryLocation::GpuToCpu,
-            )?)
-        } else {
-            None
+        let key = self.options.subdivides();
+        let scene = &self
+            .scenes
+            .iter()
+            .find(|(k, _)| *k == key)
+            .ok_or_else(|| anyhow::anyhow!("internal: no GPU scene"))?
+            .1;
+        let shot = last && config.screenshot.is_some();
+        let Some(presented) = self.presenter.present(
+            &self.renderer,
+            scene,
+            &self.technique,
+            self.ssaa,
+            &camera,
+            shot,
+        )?
+        else {
+            return Ok(false);
         };
-        self.record(k, index, &camera, readback.as_ref())?;
-        let slot = &self.slots[k];
-        let waits = [slot.acquired];
-        let stages =
-            [vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER];
-        let cmds = [slot.commands.cmd];
-        let signals = [self.done[index as usize]];
-        let submit = [vk::SubmitInfo::default()
-            .wait_semaphores(&waits)
-            .wait_dst_stage_mask(&stages)
-            .command_buffers(&cmds)
-            .signal_semaphores(&signals)];
-        self.gpu.submit(&submit, slot.commands.fence)?;
-        self.slots[k].pending = true;
-        let stale = self
-            .swapchain
-            .as_ref()
-            .map(|sc| sc.present(index, self.done[index as usize]))
-            .transpose()?
-            .unwrap_or(true);
         self.stats
             .cpu_ms
             .push(started.elapsed().as_secs_f64() * 1e3);
+        self.stats.gpu_ms.extend(&presented.gpu_ms);
         self.frame += 1;
         self.stats.frames = self.frame;
-        if let Some(buffer) = readback {
-            self.slots[k].commands.wait()?;
-            self.slots[k].pending = false;
-            if let Some(ms) = self.slots[k].queries.read_ms()? {
-                self.stats.gpu_ms.push(ms[1]);
-            }
-            if let (Some(path), Some(sc)) = (&config.screenshot, &self.swapchain) {
-                save_screenshot(&buffer, sc, path)?;
-            }
+        if let (Some(img), Some(path)) = (&presented.screenshot, &config.screenshot) {
+            anisophong::output::write_rgb_png(img, path)?;
         }
         if let Some((at, w, h)) = config.resize_at {
             if self.frame == at {
@@ -620,283 +449,17 @@ impl Viewer {
         }
         let size = self.window.inner_size();
         let mismatch = self
-            .swapchain
-            .as_ref()
-            .is_some_and(|sc| sc.extent.width != size.width || sc.extent.height != size.height);
-        if stale || mismatch {
-            self.make_swapchain(config)?;
+            .presenter
+            .extent()
+            .is_some_and(|e| e.width != size.width || e.height != size.height);
+        if presented.stale || mismatch {
+            self.presenter.resize((size.width, size.height))?;
         }
         if self.last_title.elapsed().as_secs_f64() > 0.5 || self.frame == 1 {
             let ms = self.stats.gpu_ms.last().copied().unwrap_or(0.0);
             self.update_title(ms);
         }
         Ok(last)
-    }
-
-    /// Record frame `k` into swapchain image `index`.
-    fn record(
-        &mut self,
-        k: usize,
-        index: u32,
-        camera: &Camera,
-        readback: Option<&anisophong::vk::buffer::Buffer>,
-    ) -> anyhow::Result<()> {
-        let sc = self
-            .swapchain
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("no swapchain"))?;
-        let att = self
-            .attachments
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("no attachments"))?;
-        let image = sc.images[index as usize];
-        let view = sc.views[index as usize];
-        let extent = sc.extent;
-        let format = sc.format;
-        let s = self.ssaa;
-        let samples = self.technique.samples;
-        let key = self.options.subdivides();
-        let scene = &self
-            .scenes
-            .iter()
-            .find(|(kk, _)| *kk == key)
-            .ok_or_else(|| anyhow::anyhow!("internal: no GPU scene"))?
-            .1;
-        let slot = &mut self.slots[k];
-        let cmd = slot.commands.cmd;
-        let d = &self.gpu;
-        slot.commands.begin()?;
-        slot.queries.reset(cmd);
-        let color_write = (
-            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        );
-        let nothing = (
-            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags2::TRANSFER,
-            vk::AccessFlags2::empty(),
-            vk::ImageLayout::UNDEFINED,
-        );
-        // The swapchain image, and the viewer's own colour image if any, start undefined
-        // (cleared by the draw); the previous frame's use of them is ordered by the barriers'
-        // first scope (every earlier command on the queue).
-        image_barrier(
-            d,
-            cmd,
-            image,
-            vk::ImageAspectFlags::COLOR,
-            nothing,
-            color_write,
-        );
-        if let Some(c) = &att.color {
-            image_barrier(
-                d,
-                cmd,
-                c.raw,
-                vk::ImageAspectFlags::COLOR,
-                nothing,
-                color_write,
-            );
-        }
-        image_barrier(
-            d,
-            cmd,
-            att.depth.raw,
-            vk::ImageAspectFlags::DEPTH,
-            (
-                vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-                vk::ImageLayout::UNDEFINED,
-            ),
-            (
-                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
-                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-            ),
-        );
-        let target = if s > 1 {
-            // SSAA: draw s x s the size into the viewer's image, then blit it down.
-            let big = att
-                .color
-                .as_ref()
-                .ok_or_else(|| anyhow::anyhow!("no ssaa image"))?;
-            DrawTarget {
-                color: big.view,
-                color_format: format,
-                depth: att.depth.view,
-                depth_format: att.depth.desc.format,
-                extent: vk::Extent2D {
-                    width: extent.width * s,
-                    height: extent.height * s,
-                },
-                samples,
-                resolve: None,
-            }
-        } else if let Some(c) = &att.color {
-            DrawTarget {
-                color: c.view,
-                color_format: format,
-                depth: att.depth.view,
-                depth_format: att.depth.desc.format,
-                extent,
-                samples,
-                resolve: Some(view),
-            }
-        } else {
-            DrawTarget {
-                color: view,
-                color_format: format,
-                depth: att.depth.view,
-                depth_format: att.depth.desc.format,
-                extent,
-                samples,
-                resolve: None,
-            }
-        };
-        slot.queries
-            .timestamp(cmd, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
-        self.renderer
-            .record(cmd, scene, &self.technique, camera, &target, &mut slot.data)?;
-        slot.queries
-            .timestamp(cmd, 1, vk::PipelineStageFlags2::BOTTOM_OF_PIPE);
-        let mut layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
-        let mut after = (
-            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        );
-        if s > 1 {
-            let big = att
-                .color
-                .as_ref()
-                .ok_or_else(|| anyhow::anyhow!("no ssaa image"))?;
-            image_barrier(
-                d,
-                cmd,
-                big.raw,
-                vk::ImageAspectFlags::COLOR,
-                color_write,
-                (
-                    vk::PipelineStageFlags2::BLIT,
-                    vk::AccessFlags2::TRANSFER_READ,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                ),
-            );
-            image_barrier(
-                d,
-                cmd,
-                image,
-                vk::ImageAspectFlags::COLOR,
-                color_write,
-                (
-                    vk::PipelineStageFlags2::BLIT,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                ),
-            );
-            let sub = vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            };
-            let corner = |w: u32, h: u32| {
-                [
-                    vk::Offset3D::default(),
-                    vk::Offset3D {
-                        x: w as i32,
-                        y: h as i32,
-                        z: 1,
-                    },
-                ]
-            };
-            let region = [vk::ImageBlit {
-                src_subresource: sub,
-                src_offsets: corner(extent.width * s, extent.height * s),
-                dst_subresource: sub,
-                dst_offsets: corner(extent.width, extent.height),
-            }];
-            // SAFETY: `cmd` is recording outside rendering; both images are in the layouts
-            // named, and the format supports blits (swapchain colour formats do).
-            unsafe {
-                d.device.cmd_blit_image(
-                    cmd,
-                    big.raw,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    image,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &region,
-                    vk::Filter::LINEAR,
-                )
-            };
-            layout = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
-            after = (
-                vk::PipelineStageFlags2::BLIT,
-                vk::AccessFlags2::TRANSFER_WRITE,
-            );
-        }
-        if let Some(buffer) = readback {
-            image_barrier(
-                d,
-                cmd,
-                image,
-                vk::ImageAspectFlags::COLOR,
-                (after.0, after.1, layout),
-                (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_READ,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                ),
-            );
-            let copy = [vk::BufferImageCopy {
-                buffer_offset: 0,
-                buffer_row_length: 0,
-                buffer_image_height: 0,
-                image_subresource: vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                },
-                image_offset: vk::Offset3D::default(),
-                image_extent: vk::Extent3D {
-                    width: extent.width,
-                    height: extent.height,
-                    depth: 1,
-                },
-            }];
-            // SAFETY: recording outside rendering; the image is a copy source in the layout
-            // named; the buffer holds width x height x 4 bytes.
-            unsafe {
-                d.device.cmd_copy_image_to_buffer(
-                    cmd,
-                    image,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    buffer.raw,
-                    &copy,
-                )
-            };
-            layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
-            after = (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_READ,
-            );
-        }
-        image_barrier(
-            d,
-            cmd,
-            image,
-            vk::ImageAspectFlags::COLOR,
-            (after.0, after.1, layout),
-            (
-                vk::PipelineStageFlags2::BOTTOM_OF_PIPE,
-                vk::AccessFlags2::empty(),
-                vk::ImageLayout::PRESENT_SRC_KHR,
-            ),
-        );
-        slot.commands.end()?;
-        Ok(())
     }
 
     /// A key: change the mode or an option; an invalid combination keeps the old one and
@@ -981,7 +544,11 @@ impl Viewer {
 
     /// Wait for the GPU, write the stats, and fail on any validation message.
     fn finish(&mut self, config: &ViewConfig) -> anyhow::Result<()> {
-        self.wait_idle()?;
+        self.presenter.wait_idle()?;
+        self.stats.swapchains = self.presenter.swapchains;
+        if let Some(e) = self.presenter.extent() {
+            self.stats.final_size = (e.width, e.height);
+        }
         let counts = self.gpu.validation_counts();
         self.stats.validation.warnings = counts.warnings();
         self.stats.validation.errors = counts.errors();
@@ -989,23 +556,6 @@ impl Viewer {
             anisophong::output::write_json(&self.stats, path)?;
         }
         crate::fail_on_validation_messages(&counts)
-    }
-}
-
-impl Drop for Viewer {
-    fn drop(&mut self) {
-        // Whatever ended the run, nothing of the viewer's is left running on the GPU.
-        if self.wait_idle().is_err() {
-            log::error!("the viewer could not wait for its last frames");
-        }
-        for slot in &self.slots {
-            // SAFETY: the slot's last submit was waited for above.
-            unsafe { self.gpu.device.destroy_semaphore(slot.acquired, None) };
-        }
-        for &s in &self.done {
-            // SAFETY: as above; presents wait only on semaphores of finished submits.
-            unsafe { self.gpu.device.destroy_semaphore(s, None) };
-        }
     }
 }
 
@@ -1023,32 +573,16 @@ fn draw_technique(o: &ShadingOptions) -> anisophong::Result<(Technique, u32)> {
     Ok((Technique::new(o)?, 1))
 }
 
-/// Write the swapchain image read back into `buffer` as an sRGB PNG.
-fn save_screenshot(
-    buffer: &anisophong::vk::buffer::Buffer,
-    sc: &Swapchain,
-    path: &std::path::Path,
-) -> anyhow::Result<()> {
-    let bytes = buffer
-        .mapped()
-        .ok_or_else(|| anyhow::anyhow!("the screenshot buffer is not mapped"))?;
-    let (w, h) = (sc.extent.width, sc.extent.height);
-    let bgra = matches!(
-        sc.format,
-        vk::Format::B8G8R8A8_SRGB | vk::Format::B8G8R8A8_UNORM
-    );
-    let mut rgb = Vec::with_capacity((w * h * 3) as usize);
-    for px in bytes.chunks_exact(4).take((w * h) as usize) {
-        if bgra {
-            rgb.extend_from_slice(&[px[2], px[1], px[0]]);
-        } else {
-            rgb.extend_from_slice(&[px[0], px[1], px[2]]);
-        }
-    }
-    let img = image::RgbImage::from_raw(w, h, rgb)
-        .ok_or_else(|| anyhow::anyhow!("screenshot of the wrong size"))?;
-    anisophong::output::write_rgb_png(&img, path)?;
-    Ok(())
+/// Prepare and upload `scene` for `o` at `size` (the subdivision pre-pass where `o` reads the
+/// enlarged field).
+fn upload(
+    renderer: &Renderer,
+    scene: &Scene,
+    o: &ShadingOptions,
+    size: (u32, u32),
+) -> anyhow::Result<GpuScene> {
+    let prepared = prepare(scene, o, Some(size))?;
+    Ok(renderer.upload(&prepared)?)
 }
 
 #[cfg(test)]

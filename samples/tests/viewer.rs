@@ -205,3 +205,53 @@ fn every_key_switches_without_a_validation_message() {
     assert_eq!(s["validation"]["warnings"], 0, "{s}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// SSAA in the viewer (drawn at s x s the size, blitted down with a linear filter) presents
+/// the image `render --mode ssaa` writes at s = 2, where the blit is exactly SSAA's box: the
+/// difference is the 8-bit sRGB rounding of the large image before the average.
+#[test]
+fn the_viewers_ssaa_presents_the_image_render_writes() {
+    let d = dir("ssaa");
+    let (shot, headless) = (d.join("shot.png"), d.join("h.png"));
+    let common = [
+        "teapot",
+        "--mode",
+        "ssaa",
+        "--samples",
+        "2",
+        "--width",
+        "160",
+        "--height",
+        "120",
+    ];
+    let mut args = common.to_vec();
+    args.extend(["--frames", "3", "--screenshot", shot.to_str().unwrap()]);
+    let out = view(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
+        .arg("render")
+        .args(common)
+        .arg("--out")
+        .arg(&headless)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let a = image::open(&shot).unwrap().to_rgb8();
+    let b = image::open(&headless).unwrap().to_rgb8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    let diffs: Vec<f64> = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| (*x as f64 - *y as f64).abs())
+        .collect();
+    let mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
+    let worst = diffs.iter().copied().fold(0.0, f64::max);
+    println!("viewer ssaa against render ssaa: mean {mean:.3} / 255, worst {worst} / 255");
+    assert!(mean <= 0.5 && worst <= 8.0, "mean {mean}, worst {worst}");
+    let _ = std::fs::remove_dir_all(&d);
+}

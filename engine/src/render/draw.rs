@@ -9,7 +9,7 @@ use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
-use crate::vk::commands::{host_read_barrier, image_barrier};
+use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier};
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::Pipeline;
 
@@ -152,34 +152,12 @@ impl Renderer {
         queries.timestamp(cmd, 2, vk::PipelineStageFlags2::ALL_COMMANDS);
         if read_back {
             gpu.begin_label(cmd, "readback");
-            let region = [vk::BufferImageCopy {
-                buffer_offset: 0,
-                buffer_row_length: 0,
-                buffer_image_height: 0,
-                image_subresource: vk::ImageSubresourceLayers {
-                    aspect_mask: color,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                },
-                image_offset: vk::Offset3D::default(),
-                image_extent: vk::Extent3D {
-                    width: w,
-                    height: h,
-                    depth: 1,
-                },
-            }];
-            // SAFETY: the image is in TRANSFER_SRC layout and the buffer holds w*h*16 bytes;
-            // only the last frame of a sequence writes it.
-            unsafe {
-                gpu.device.cmd_copy_image_to_buffer(
-                    cmd,
-                    targets.output.raw,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    targets.readback.raw,
-                    &region,
-                )
+            let extent = vk::Extent2D {
+                width: w,
+                height: h,
             };
+            // Only the last frame of a sequence writes the readback buffer (w * h * 16 bytes).
+            copy_image_to_buffer(gpu, cmd, targets.output.raw, &targets.readback, extent);
             gpu.end_label(cmd);
             // Make the copy visible to the host.
             host_read_barrier(

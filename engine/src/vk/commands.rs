@@ -163,3 +163,42 @@ pub fn memory_barrier(
     // SAFETY: `cmd` is recording.
     unsafe { gpu.device.cmd_pipeline_barrier2(cmd, &dep) };
 }
+
+/// Copy the whole colour image `image` (mip 0, layer 0, `extent`), in TRANSFER_SRC_OPTIMAL
+/// layout, to the start of `buffer`, tightly packed (the caller sized it for the format).
+pub fn copy_image_to_buffer(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    buffer: &super::buffer::Buffer,
+    extent: vk::Extent2D,
+) {
+    let region = [vk::BufferImageCopy {
+        buffer_offset: 0,
+        buffer_row_length: 0,
+        buffer_image_height: 0,
+        image_subresource: vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        },
+        image_offset: vk::Offset3D::default(),
+        image_extent: vk::Extent3D {
+            width: extent.width,
+            height: extent.height,
+            depth: 1,
+        },
+    }];
+    // SAFETY: `cmd` is recording outside rendering; the image is a copy source in
+    // TRANSFER_SRC_OPTIMAL layout and the buffer holds the whole image (the caller's).
+    unsafe {
+        gpu.device.cmd_copy_image_to_buffer(
+            cmd,
+            image,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            buffer.raw,
+            &region,
+        )
+    };
+}

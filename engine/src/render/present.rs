@@ -1,0 +1,505 @@
+//! Presenting to a window: a [`Presenter`] owns the surface's swapchain (made again on a
+//! resize), the attachments a technique draws into at the swapchain's size, and its own frames
+//! in flight (command buffer, fence, acquire semaphore, per-frame buffers and timestamps each),
+//! and presents a GPU scene drawn by [`Renderer::record`]: straight into the swapchain image,
+//! through an MSAA resolve, or (SSAA) at s times the size and blitted down. A caller (the
+//! viewer) keeps only its window, input and camera.
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::{DrawTarget, FrameData, GpuScene, Renderer, Technique};
+use crate::error::{EngineError, Result};
+use crate::scene::Camera;
+use crate::vk::buffer::Buffer;
+use crate::vk::commands::{image_barrier, Commands};
+use crate::vk::device::Gpu;
+use crate::vk::image::{Image, ImageDesc};
+use crate::vk::query::Queries;
+use crate::vk::swapchain::{Surface, Swapchain};
+
+/// One frame in flight: its commands, acquire semaphore, per-frame buffers and timestamps.
+struct Slot {
+    commands: Commands,
+    acquired: vk::Semaphore,
+    data: FrameData,
+    queries: Queries,
+    pending: bool,
+}
+
+/// The attachments besides the swapchain image: depth, and the multisampled or supersampled
+/// colour image the technique draws into.
+struct Attachments {
+    key: (vk::Extent2D, vk::SampleCountFlags, u32, vk::Format),
+    depth: Image,
+    color: Option<Image>,
+}
+
+/// What presenting one frame gave.
+#[derive(Debug)]
+pub struct Presented {
+    /// GPU milliseconds of the draw of the frame this slot ran before (timestamps), and of
+    /// this frame where it was waited for (a screenshot).
+    pub gpu_ms: Vec<f64>,
+    /// The swapchain no longer fits the surface: call [`Presenter::resize`].
+    pub stale: bool,
+    /// With a screenshot asked for: the presented image, read back, as sRGB RGB8 rows from
+    /// the top.
+    pub screenshot: Option<image::RgbImage>,
+}
+
+/// A window's swapchain and the frames presented to it.
+pub struct Presenter {
+    // Drop order: what uses the swapchain first, the surface last.
+    slots: Vec<Slot>,
+    /// One "rendering done" semaphore per swapchain image (a present waits on it).
+    done: Vec<vk::Semaphore>,
+    attachments: Option<Attachments>,
+    swapchain: Option<Swapchain>,
+    surface: Surface,
+    mode: vk::PresentModeKHR,
+    frame: usize,
+    /// Swapchains made so far (the first and one per resize).
+    pub swapchains: usize,
+    gpu: Arc<Gpu>,
+}
+
+fn semaphore(gpu: &Gpu) -> Result<vk::Semaphore> {
+    // SAFETY: plain semaphore creation on a live device.
+    unsafe {
+        gpu.device
+            .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+    }
+    .map_err(EngineError::vk("vkCreateSemaphore"))
+}
+
+impl Presenter {
+    /// A presenter for `surface` with `mode` (refused where the surface does not offer it),
+    /// its swapchain made at `size`, and `frames_in_flight` frames whose buffers fit `scene`
+    /// (and every scene with as many objects).
+    pub fn new(
+        renderer: &Renderer,
+        scene: &GpuScene,
+        surface: Surface,
+        mode: vk::PresentModeKHR,
+        size: (u32, u32),
+        frames_in_flight: usize,
+    ) -> Result<Presenter> {
+        let gpu = renderer.gpu().clone();
+        let modes = surface.present_modes()?;
+        if !modes.contains(&mode) {
+            return Err(EngineError::Options(format!(
+                "'{}' cannot present with {mode:?} to this window; it offers {modes:?}",
+                gpu.name
+            )));
+        }
+        let mut p = Presenter {
+            slots: Vec::new(),
+            done: Vec::new(),
+            attachments: None,
+            swapchain: None,
+            surface,
+            mode,
+            frame: 0,
+            swapchains: 0,
+            gpu: gpu.clone(),
+        };
+        for i in 0..frames_in_flight.max(1) {
+            let data = renderer.frame_data(scene)?;
+            let acquired = semaphore(&gpu)?;
+            let commands = Commands::new(&gpu, &format!("presented frame {i}"));
+            let queries = Queries::new(&gpu, 2);
+            let (commands, queries) = match (commands, queries) {
+                (Ok(c), Ok(q)) => (c, q),
+                (Err(e), _) | (_, Err(e)) => {
+                    // SAFETY: the semaphore was never used.
+                    unsafe { gpu.device.destroy_semaphore(acquired, None) };
+                    return Err(e);
+                }
+            };
+            p.slots.push(Slot {
+                commands,
+                acquired,
+                data,
+                queries,
+                pending: false,
+            });
+        }
+        p.resize(size)?;
+        Ok(p)
+    }
+
+    /// The swapchain's size, while there is one (not while minimised).
+    pub fn extent(&self) -> Option<vk::Extent2D> {
+        self.swapchain.as_ref().map(|s| s.extent)
+    }
+
+    /// Wait until no frame of this presenter runs on the GPU.
+    pub fn wait_idle(&mut self) -> Result<()> {
+        for slot in &mut self.slots {
+            if slot.pending {
+                slot.commands.wait()?;
+                slot.pending = false;
+            }
+        }
+        Ok(())
+    }
+
+    /// Make the swapchain (again) for a window of `size`; `false` while minimised (no
+    /// swapchain: [`Presenter::present`] presents nothing).
+    pub fn resize(&mut self, size: (u32, u32)) -> Result<bool> {
+        self.wait_idle()?;
+        let new = Swapchain::new(
+            &self.gpu,
+            &self.surface,
+            size,
+            self.mode,
+            self.swapchain.as_ref(),
+        )?;
+        self.attachments = None;
+        // The old swapchain is retired by the new one and destroyed here, after the wait.
+        self.swapchain = new;
+        for s in self.done.drain(..) {
+            // SAFETY: no pending submit or present waits on it (our frames are done).
+            unsafe { self.gpu.device.destroy_semaphore(s, None) };
+        }
+        if let Some(sc) = &self.swapchain {
+            for _ in &sc.images {
+                self.done.push(semaphore(&self.gpu)?);
+            }
+            self.swapchains += 1;
+        }
+        Ok(self.swapchain.is_some())
+    }
+
+    /// Attachments for `t` (drawn at `ssaa` times the size) at the swapchain's size.
+    fn attachments(&mut self, t: &Technique, ssaa: u32) -> Result<()> {
+        let Some((extent, format)) = self.swapchain.as_ref().map(|sc| (sc.extent, sc.format))
+        else {
+            return Ok(());
+        };
+        let key = (extent, t.samples, ssaa, format);
+        if self.attachments.as_ref().is_some_and(|a| a.key == key) {
+            return Ok(());
+        }
+        self.wait_idle()?;
+        let (w, h) = (extent.width * ssaa, extent.height * ssaa);
+        let mut depth = ImageDesc::depth_target(w, h);
+        depth.samples = t.samples;
+        let depth = Image::new(&self.gpu, "presenter depth", depth)?;
+        let color = if ssaa > 1 || t.samples != vk::SampleCountFlags::TYPE_1 {
+            let mut d = ImageDesc::color_target(w, h, format);
+            d.samples = t.samples;
+            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+            Some(Image::new(&self.gpu, "presenter colour", d)?)
+        } else {
+            None
+        };
+        self.attachments = Some(Attachments { key, depth, color });
+        Ok(())
+    }
+
+    /// Draw `scene` with `t` seen from `camera` and present it; `ssaa` > 1 draws at that
+    /// many times the size and blits down (linear filter: SSAA's box at s = 2). With
+    /// `screenshot`, the presented image is read back. `None`: nothing was presented (no
+    /// swapchain while minimised, or it went out of date at acquire and was made again).
+    pub fn present(
+        &mut self,
+        renderer: &Renderer,
+        scene: &GpuScene,
+        t: &Technique,
+        ssaa: u32,
+        camera: &Camera,
+        screenshot: bool,
+    ) -> Result<Option<Presented>> {
+        let Some(size) = self.extent().map(|e| (e.width, e.height)) else {
+            return Ok(None);
+        };
+        let mut gpu_ms = Vec::new();
+        let k = self.frame % self.slots.len();
+        if self.slots[k].pending {
+            self.slots[k].commands.wait()?;
+            self.slots[k].pending = false;
+            if let Some(ms) = self.slots[k].queries.read_ms()? {
+                gpu_ms.push(ms[1]);
+            }
+        }
+        let acquired = self.slots[k].acquired;
+        let Some(index) = self
+            .swapchain
+            .as_ref()
+            .map(|sc| sc.acquire(acquired))
+            .transpose()?
+            .flatten()
+        else {
+            self.resize(size)?;
+            return Ok(None);
+        };
+        self.attachments(t, ssaa)?;
+        let readback = match (&self.swapchain, screenshot) {
+            (Some(sc), true) => Some(Buffer::new(
+                &self.gpu,
+                "screenshot",
+                sc.extent.width as u64 * sc.extent.height as u64 * 4,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                gpu_allocator::MemoryLocation::GpuToCpu,
+            )?),
+            _ => None,
+        };
+        self.record(
+            k,
+            index,
+            (renderer, scene, t, ssaa),
+            camera,
+            readback.as_ref(),
+        )?;
+        let slot = &self.slots[k];
+        let waits = [slot.acquired];
+        let stages =
+            [vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER];
+        let cmds = [slot.commands.cmd];
+        let signals = [self.done[index as usize]];
+        let submit = [vk::SubmitInfo::default()
+            .wait_semaphores(&waits)
+            .wait_dst_stage_mask(&stages)
+            .command_buffers(&cmds)
+            .signal_semaphores(&signals)];
+        self.gpu.submit(&submit, slot.commands.fence)?;
+        self.slots[k].pending = true;
+        let stale = self
+            .swapchain
+            .as_ref()
+            .map(|sc| sc.present(index, self.done[index as usize]))
+            .transpose()?
+            .unwrap_or(true);
+        self.frame += 1;
+        let screenshot = match readback {
+            Some(buffer) => {
+                self.slots[k].commands.wait()?;
+                self.slots[k].pending = false;
+                if let Some(ms) = self.slots[k].queries.read_ms()? {
+                    gpu_ms.push(ms[1]);
+                }
+                self.swapchain
+                    .as_ref()
+                    .map(|sc| screenshot_image(&buffer, sc))
+                    .transpose()?
+            }
+            None => None,
+        };
+        Ok(Some(Presented {
+            gpu_ms,
+            stale,
+            screenshot,
+        }))
+    }
+
+    /// Record frame `k` into swapchain image `index`: barriers, the draw (timed), SSAA's
+    /// blit, the screenshot's copy, the transition to present.
+    fn record(
+        &mut self,
+        k: usize,
+        index: u32,
+        (renderer, scene, t, s): (&Renderer, &GpuScene, &Technique, u32),
+        camera: &Camera,
+        readback: Option<&Buffer>,
+    ) -> Result<()> {
+        let missing = |what: &str| EngineError::Internal(format!("the presenter has no {what}"));
+        let sc = self
+            .swapchain
+            .as_ref()
+            .ok_or_else(|| missing("swapchain"))?;
+        let att = self
+            .attachments
+            .as_ref()
+            .ok_or_else(|| missing("attachments"))?;
+        let image = sc.images[index as usize];
+        let view = sc.views[index as usize];
+        let (extent, format) = (sc.extent, sc.format);
+        let slot = &mut self.slots[k];
+        let cmd = slot.commands.cmd;
+        let d = &self.gpu;
+        slot.commands.begin()?;
+        slot.queries.reset(cmd);
+        let color = vk::ImageAspectFlags::COLOR;
+        // The swapchain image, and the presenter's own colour image if any, start undefined
+        // (cleared by the draw); the previous frame's use of them is ordered by the barriers'
+        // first scope (every earlier command on the queue).
+        image_barrier(d, cmd, image, color, NOTHING, COLOR_WRITE);
+        if let Some(c) = &att.color {
+            image_barrier(d, cmd, c.raw, color, NOTHING, COLOR_WRITE);
+        }
+        let depth = vk::ImageAspectFlags::DEPTH;
+        image_barrier(d, cmd, att.depth.raw, depth, EARLIER_DEPTH, DEPTH_WRITE);
+        let (target_view, resolve, draw_extent) = match &att.color {
+            // SSAA: draw s x s the size into the presenter's image, then blit it down.
+            Some(big) if s > 1 => (
+                big.view,
+                None,
+                vk::Extent2D {
+                    width: extent.width * s,
+                    height: extent.height * s,
+                },
+            ),
+            Some(c) => (c.view, Some(view), extent),
+            None => (view, None, extent),
+        };
+        let target = DrawTarget {
+            color: target_view,
+            color_format: format,
+            depth: att.depth.view,
+            depth_format: att.depth.desc.format,
+            extent: draw_extent,
+            samples: t.samples,
+            resolve,
+        };
+        slot.queries
+            .timestamp(cmd, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
+        renderer.record(cmd, scene, t, camera, &target, &mut slot.data)?;
+        slot.queries
+            .timestamp(cmd, 1, vk::PipelineStageFlags2::BOTTOM_OF_PIPE);
+        let mut last = (COLOR_WRITE.0, COLOR_WRITE.1, COLOR_WRITE.2);
+        if let (Some(big), true) = (&att.color, s > 1) {
+            image_barrier(d, cmd, big.raw, color, COLOR_WRITE, BLIT_SRC);
+            image_barrier(d, cmd, image, color, COLOR_WRITE, BLIT_DST);
+            let corner = |w: u32, h: u32| {
+                [
+                    vk::Offset3D::default(),
+                    vk::Offset3D {
+                        x: w as i32,
+                        y: h as i32,
+                        z: 1,
+                    },
+                ]
+            };
+            let region = [vk::ImageBlit {
+                src_subresource: color_layer(),
+                src_offsets: corner(extent.width * s, extent.height * s),
+                dst_subresource: color_layer(),
+                dst_offsets: corner(extent.width, extent.height),
+            }];
+            // SAFETY: `cmd` is recording outside rendering; both images are in the layouts
+            // named, and the format supports blits (swapchain colour formats do).
+            unsafe {
+                d.device.cmd_blit_image(
+                    cmd,
+                    big.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    image,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &region,
+                    vk::Filter::LINEAR,
+                )
+            };
+            last = BLIT_DST;
+        }
+        if let Some(buffer) = readback {
+            image_barrier(d, cmd, image, color, last, COPY_SRC);
+            crate::vk::commands::copy_image_to_buffer(d, cmd, image, buffer, extent);
+            last = COPY_SRC;
+        }
+        image_barrier(d, cmd, image, color, last, PRESENT);
+        slot.commands.end()
+    }
+}
+
+type Access = (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout);
+/// Whatever happened to an image before: nothing to wait for, contents discarded.
+const NOTHING: Access = (
+    vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT.as_raw()
+            | vk::PipelineStageFlags2::TRANSFER.as_raw(),
+    ),
+    vk::AccessFlags2::empty(),
+    vk::ImageLayout::UNDEFINED,
+);
+const COLOR_WRITE: Access = (
+    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+    vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+);
+/// The previous frame's depth writes, contents discarded.
+const EARLIER_DEPTH: Access = (
+    vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+    vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+    vk::ImageLayout::UNDEFINED,
+);
+const DEPTH_WRITE: Access = (
+    vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
+            | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
+    ),
+    vk::AccessFlags2::from_raw(
+        vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw()
+            | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw(),
+    ),
+    vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+);
+const BLIT_SRC: Access = (
+    vk::PipelineStageFlags2::BLIT,
+    vk::AccessFlags2::TRANSFER_READ,
+    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+);
+const BLIT_DST: Access = (
+    vk::PipelineStageFlags2::BLIT,
+    vk::AccessFlags2::TRANSFER_WRITE,
+    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+);
+const COPY_SRC: Access = (
+    vk::PipelineStageFlags2::COPY,
+    vk::AccessFlags2::TRANSFER_READ,
+    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+);
+const PRESENT: Access = (
+    vk::PipelineStageFlags2::BOTTOM_OF_PIPE,
+    vk::AccessFlags2::empty(),
+    vk::ImageLayout::PRESENT_SRC_KHR,
+);
+
+fn color_layer() -> vk::ImageSubresourceLayers {
+    vk::ImageSubresourceLayers {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        mip_level: 0,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
+
+/// The swapchain image read back into `buffer`, as RGB8 rows from the top.
+fn screenshot_image(buffer: &Buffer, sc: &Swapchain) -> Result<image::RgbImage> {
+    let bytes = buffer
+        .mapped()
+        .ok_or_else(|| EngineError::Internal("the screenshot buffer is not mapped".into()))?;
+    let (w, h) = (sc.extent.width, sc.extent.height);
+    let bgra = matches!(
+        sc.format,
+        vk::Format::B8G8R8A8_SRGB | vk::Format::B8G8R8A8_UNORM
+    );
+    let mut rgb = Vec::with_capacity((w * h * 3) as usize);
+    for px in bytes.chunks_exact(4).take((w * h) as usize) {
+        if bgra {
+            rgb.extend_from_slice(&[px[2], px[1], px[0]]);
+        } else {
+            rgb.extend_from_slice(&[px[0], px[1], px[2]]);
+        }
+    }
+    image::RgbImage::from_raw(w, h, rgb)
+        .ok_or_else(|| EngineError::Internal("a screenshot of the wrong size".into()))
+}
+
+impl Drop for Presenter {
+    fn drop(&mut self) {
+        // Whatever ended the run, nothing of the presenter's is left running on the GPU.
+        if self.wait_idle().is_err() {
+            log::error!("the presenter could not wait for its last frames");
+        }
+        for slot in &self.slots {
+            // SAFETY: the slot's last submit was waited for above.
+            unsafe { self.gpu.device.destroy_semaphore(slot.acquired, None) };
+        }
+        for &s in &self.done {
+            // SAFETY: as above; presents wait only on semaphores of finished submits.
+            unsafe { self.gpu.device.destroy_semaphore(s, None) };
+        }
+    }
+}
