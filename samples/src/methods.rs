@@ -153,7 +153,17 @@ pub fn extras() -> Vec<Method> {
     v
 }
 
+/// Every method of the benchmark's full run, in its order: the peers, the footprint method,
+/// and the methods with `--msaa 4`.
 pub fn all() -> Vec<Method> {
+    let mut v = peers();
+    v.extend(footprint_methods());
+    v.extend(msaa_methods());
+    v
+}
+
+/// Gouraud, Phong (both fields), SSAA, sample shading and specaa.
+fn peers() -> Vec<Method> {
     let mut v = vec![method(
         Family::Gouraud,
         "",
@@ -222,6 +232,13 @@ pub fn all() -> Vec<Method> {
             m
         });
     }
+    v
+}
+
+/// aniso: each edge policy and K, walking with each fallback, the storage stage, and
+/// `--samples auto` at three tolerances.
+fn footprint_methods() -> Vec<Method> {
+    let mut v = Vec::new();
     for edge in [Edge::Hybrid, Edge::Clip, Edge::Enlarged] {
         for k in [1, 2, 4, 8, 16, 32, 64] {
             let mut o = ShadingOptions::new(Mode::Aniso);
@@ -293,7 +310,12 @@ pub fn all() -> Vec<Method> {
             o,
         ));
     }
-    // --msaa 4: coverage at 4 samples, shading once per pixel per triangle.
+    v
+}
+
+/// `--msaa 4`: coverage at 4 samples, shading once per pixel per triangle.
+fn msaa_methods() -> Vec<Method> {
+    let mut v = Vec::new();
     let msaa = |o: &mut ShadingOptions| o.msaa = 4;
     let mut phong = ShadingOptions::new(Mode::Phong);
     msaa(&mut phong);

@@ -220,6 +220,243 @@ impl MeshFiles<'_> {
     }
 }
 
+/// The checks of one scene file's values: each refusal names the file and the key.
+struct Checker {
+    file: String,
+}
+
+impl Checker {
+    fn key_err(&self, key: &str, why: String) -> EngineError {
+        EngineError::Scene(format!("{}: key '{key}' {why}", self.file))
+    }
+
+    /// Three finite numbers, finite as f32 too: every number reaches the GPU as f32, and one
+    /// finite in f64 but not in f32 (1e300) would be an inf there (a black image, or inf
+    /// pixels), so it is refused here.
+    fn vec3(&self, key: &str, v: [f64; 3]) -> Result<DVec3> {
+        if !v.iter().all(|x| x.is_finite()) {
+            Err(self.key_err(key, format!("has a non-finite number: {v:?}")))
+        } else if !v.iter().all(|&x| finite_f32(x)) {
+            Err(self.key_err(
+                key,
+                format!("has a number beyond f32's range (3.4e38): {v:?}"),
+            ))
+        } else {
+            Ok(DVec3::from_array(v))
+        }
+    }
+
+    /// A finite number, finite as f32 too (as `vec3`).
+    fn num(&self, key: &str, v: f64) -> Result<f64> {
+        if !v.is_finite() {
+            Err(self.key_err(key, format!("is not a finite number: {v}")))
+        } else if !finite_f32(v) {
+            Err(self.key_err(key, format!("is beyond f32's range (3.4e38): {v:e}")))
+        } else {
+            Ok(v)
+        }
+    }
+
+    fn non_negative(&self, key: &str, v: DVec3) -> Result<DVec3> {
+        if v.min_element() >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.key_err(key, format!("must not be negative: {v:?}")))
+        }
+    }
+
+    /// The camera, each number checked.
+    fn camera(&self, c: RawCamera) -> Result<Camera> {
+        let eye = self.vec3("camera.eye", c.eye)?;
+        let target = self.vec3("camera.target", c.target)?;
+        let up = self.vec3("camera.up", c.up)?;
+        let fov = self.num("camera.fov_y_deg", c.fov_y_deg)?;
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(self.key_err(
+                "camera.fov_y_deg",
+                format!("must be in (0, 180), got {fov}"),
+            ));
+        }
+        let near = self.num("camera.near", c.near.unwrap_or(0.01))?;
+        let far = self.num("camera.far", c.far.unwrap_or(100.0))?;
+        if !(near > 0.0 && far > near) {
+            return Err(self.key_err(
+                "camera.near",
+                format!("and 'camera.far' must satisfy 0 < near < far, got {near} and {far}"),
+            ));
+        }
+        let forward = target - eye;
+        if forward.length() == 0.0 {
+            return Err(self.key_err("camera.target", "must differ from 'camera.eye'".into()));
+        }
+        if up.length() == 0.0 {
+            return Err(self.key_err("camera.up", "must not be zero-length".into()));
+        }
+        if forward.normalize().cross(up.normalize()).length() < 1e-9 {
+            return Err(self.key_err(
+                "camera.up",
+                "must not be parallel to the view direction".into(),
+            ));
+        }
+        let camera = Camera {
+            eye,
+            target,
+            up,
+            fov_y_deg: fov,
+            near,
+            far,
+        };
+
+        Ok(camera)
+    }
+
+    /// The lights (at most `MAX_LIGHTS`), each checked; directions normalised.
+    fn lights(&self, raw: &[RawLight]) -> Result<Vec<Light>> {
+        if raw.len() > MAX_LIGHTS {
+            return Err(self.key_err(
+                "lights",
+                format!("has {} entries; at most {MAX_LIGHTS}", raw.len()),
+            ));
+        }
+        let mut lights = Vec::new();
+        for (i, l) in raw.iter().enumerate() {
+            let k = |s: &str| format!("lights[{i}].{s}");
+            let intensity =
+                self.non_negative(&k("intensity"), self.vec3(&k("intensity"), l.intensity)?)?;
+            let kind = match l.kind.as_str() {
+                "directional" => {
+                    if l.position.is_some() {
+                        return Err(self
+                            .key_err(&k("position"), "is not used by a directional light".into()));
+                    }
+                    let d = self.vec3(
+                        &k("direction"),
+                        l.direction
+                            .ok_or_else(|| self.key_err(&k("direction"), "is missing".into()))?,
+                    )?;
+                    LightKind::Directional(d.try_normalize().ok_or_else(|| {
+                        self.key_err(&k("direction"), "must not be zero-length".into())
+                    })?)
+                }
+                "point" => {
+                    if l.direction.is_some() {
+                        return Err(
+                            self.key_err(&k("direction"), "is not used by a point light".into())
+                        );
+                    }
+                    LightKind::Point(
+                        self.vec3(
+                            &k("position"),
+                            l.position
+                                .ok_or_else(|| self.key_err(&k("position"), "is missing".into()))?,
+                        )?,
+                    )
+                }
+                other => {
+                    return Err(self.key_err(
+                        &k("type"),
+                        format!("must be \"directional\" or \"point\", got \"{other}\""),
+                    ))
+                }
+            };
+            lights.push(Light { kind, intensity });
+        }
+
+        Ok(lights)
+    }
+
+    /// The objects: their materials and transforms checked, their meshes built or read
+    /// (each file once), the positions after the transform checked as f32.
+    fn objects(&self, raw: &[RawObject], base: &Path, meshes: &MeshFiles) -> Result<Vec<Object>> {
+        let mut objects = Vec::new();
+        let mut cache: Vec<(String, String, Arc<Mesh>)> = Vec::new();
+        for (i, o) in raw.iter().enumerate() {
+            let k = |s: &str| format!("objects[{i}].{s}");
+            let m = &o.material;
+            let material = Material {
+                ka: self.non_negative(&k("material.ka"), self.vec3(&k("material.ka"), m.ka)?)?,
+                kd: self.non_negative(&k("material.kd"), self.vec3(&k("material.kd"), m.kd)?)?,
+                ks: self.non_negative(&k("material.ks"), self.vec3(&k("material.ks"), m.ks)?)?,
+                shininess: self.num(&k("material.shininess"), m.shininess)?,
+            };
+            if material.shininess < 0.0 {
+                return Err(self.key_err(
+                    &k("material.shininess"),
+                    format!("must not be negative, got {}", material.shininess),
+                ));
+            }
+            let translate = self.vec3(&k("translate"), o.translate.unwrap_or([0.0; 3]))?;
+            let rot = self.vec3(&k("rotate_deg"), o.rotate_deg.unwrap_or([0.0; 3]))?;
+            let scale = self.num(&k("scale"), o.scale.unwrap_or(1.0))?;
+            if scale <= 0.0 {
+                return Err(self.key_err(&k("scale"), format!("must be positive, got {scale}")));
+            }
+            let rotation = DMat3::from_rotation_z(rot.z.to_radians())
+                * DMat3::from_rotation_y(rot.y.to_radians())
+                * DMat3::from_rotation_x(rot.x.to_radians());
+            let transform = DMat4::from_translation(translate)
+                * DMat4::from_mat3(rotation)
+                * DMat4::from_scale(DVec3::splat(scale));
+
+            let params_key = format!("{:?}", o.params);
+            let mesh = if let Some((_, _, m)) = cache
+                .iter()
+                .find(|(n, p, _)| *n == o.mesh && *p == params_key)
+            {
+                m.clone()
+            } else {
+                let mesh = if let Some(name) = o.mesh.strip_prefix("builtin:") {
+                    builtin::build(
+                        name,
+                        &o.params.clone().unwrap_or_default(),
+                        &format!("{}: objects[{i}]", self.file),
+                    )?
+                } else {
+                    if o.params.is_some() {
+                        return Err(
+                            self.key_err(&k("params"), "applies only to builtin meshes".into())
+                        );
+                    }
+                    meshes.load(&base.join(&o.mesh))?
+                };
+                mesh.validate(&format!("{}: objects[{i}].mesh '{}'", self.file, o.mesh))?;
+                let mesh = Arc::new(mesh);
+                cache.push((o.mesh.clone(), params_key, mesh.clone()));
+                mesh
+            };
+            // The positions after the transform, as the GPU gets them (model-view aside: the
+            // camera is checked as f32 too): a scale or translation that takes one beyond f32.
+            if let Some(p) = mesh
+                .positions
+                .iter()
+                .map(|&p| transform.transform_point3(p))
+                .find(|p| !p.to_array().iter().all(|&x| finite_f32(x)))
+            {
+                return Err(self.key_err(
+                    &k("scale"),
+                    format!(
+                        "and 'translate' take the mesh beyond f32's range (3.4e38): a vertex \
+                         lands at {p:?}"
+                    ),
+                ));
+            }
+            objects.push(Object {
+                name: o.mesh.clone(),
+                mesh,
+                transform,
+                material,
+            });
+        }
+        if objects.is_empty() {
+            return Err(EngineError::Scene(format!(
+                "{}: the scene has no [[objects]]",
+                self.file
+            )));
+        }
+        Ok(objects)
+    }
+}
+
 /// Whether `x` is finite as the f32 the GPU receives.
 fn finite_f32(x: f64) -> bool {
     (x as f32).is_finite()
@@ -270,240 +507,27 @@ impl Scene {
                 None => EngineError::Scene(format!("{file}: {msg}")),
             }
         })?;
-        let key_err =
-            |key: &str, why: String| EngineError::Scene(format!("{file}: key '{key}' {why}"));
-        // Every number reaches the GPU as f32: one finite in f64 but not in f32 (1e300) would
-        // be an inf there (a black image, or inf pixels), so it is refused here.
-        let vec3 = |key: &str, v: [f64; 3]| -> Result<DVec3> {
-            if !v.iter().all(|x| x.is_finite()) {
-                Err(key_err(key, format!("has a non-finite number: {v:?}")))
-            } else if !v.iter().all(|&x| finite_f32(x)) {
-                Err(key_err(
-                    key,
-                    format!("has a number beyond f32's range (3.4e38): {v:?}"),
-                ))
-            } else {
-                Ok(DVec3::from_array(v))
-            }
-        };
-        let num = |key: &str, v: f64| -> Result<f64> {
-            if !v.is_finite() {
-                Err(key_err(key, format!("is not a finite number: {v}")))
-            } else if !finite_f32(v) {
-                Err(key_err(
-                    key,
-                    format!("is beyond f32's range (3.4e38): {v:e}"),
-                ))
-            } else {
-                Ok(v)
-            }
-        };
-        let non_negative = |key: &str, v: DVec3| -> Result<DVec3> {
-            if v.min_element() >= 0.0 {
-                Ok(v)
-            } else {
-                Err(key_err(key, format!("must not be negative: {v:?}")))
-            }
-        };
-
+        let check = Checker { file };
         let width = raw.width.unwrap_or(512);
         let height = raw.height.unwrap_or(512);
         for (key, v) in [("width", width), ("height", height)] {
             if v == 0 || v > MAX_IMAGE_SIDE {
-                return Err(key_err(
-                    key,
-                    format!("must be from 1 to {MAX_IMAGE_SIDE}, got {v}"),
-                ));
+                return Err(
+                    check.key_err(key, format!("must be from 1 to {MAX_IMAGE_SIDE}, got {v}"))
+                );
             }
         }
-
-        let c = raw.camera;
-        let eye = vec3("camera.eye", c.eye)?;
-        let target = vec3("camera.target", c.target)?;
-        let up = vec3("camera.up", c.up)?;
-        let fov = num("camera.fov_y_deg", c.fov_y_deg)?;
-        if !(fov > 0.0 && fov < 180.0) {
-            return Err(key_err(
-                "camera.fov_y_deg",
-                format!("must be in (0, 180), got {fov}"),
-            ));
-        }
-        let near = num("camera.near", c.near.unwrap_or(0.01))?;
-        let far = num("camera.far", c.far.unwrap_or(100.0))?;
-        if !(near > 0.0 && far > near) {
-            return Err(key_err(
-                "camera.near",
-                format!("and 'camera.far' must satisfy 0 < near < far, got {near} and {far}"),
-            ));
-        }
-        let forward = target - eye;
-        if forward.length() == 0.0 {
-            return Err(key_err(
-                "camera.target",
-                "must differ from 'camera.eye'".into(),
-            ));
-        }
-        if up.length() == 0.0 {
-            return Err(key_err("camera.up", "must not be zero-length".into()));
-        }
-        if forward.normalize().cross(up.normalize()).length() < 1e-9 {
-            return Err(key_err(
-                "camera.up",
-                "must not be parallel to the view direction".into(),
-            ));
-        }
-        let camera = Camera {
-            eye,
-            target,
-            up,
-            fov_y_deg: fov,
-            near,
-            far,
-        };
-
+        let camera = check.camera(raw.camera)?;
         let ambient = match raw.ambient {
-            Some(a) => non_negative("ambient.intensity", vec3("ambient.intensity", a.intensity)?)?,
+            Some(a) => check.non_negative(
+                "ambient.intensity",
+                check.vec3("ambient.intensity", a.intensity)?,
+            )?,
             None => DVec3::ZERO,
         };
 
-        if raw.lights.len() > MAX_LIGHTS {
-            return Err(key_err(
-                "lights",
-                format!("has {} entries; at most {MAX_LIGHTS}", raw.lights.len()),
-            ));
-        }
-        let mut lights = Vec::new();
-        for (i, l) in raw.lights.iter().enumerate() {
-            let k = |s: &str| format!("lights[{i}].{s}");
-            let intensity = non_negative(&k("intensity"), vec3(&k("intensity"), l.intensity)?)?;
-            let kind = match l.kind.as_str() {
-                "directional" => {
-                    if l.position.is_some() {
-                        return Err(key_err(
-                            &k("position"),
-                            "is not used by a directional light".into(),
-                        ));
-                    }
-                    let d = vec3(
-                        &k("direction"),
-                        l.direction
-                            .ok_or_else(|| key_err(&k("direction"), "is missing".into()))?,
-                    )?;
-                    LightKind::Directional(d.try_normalize().ok_or_else(|| {
-                        key_err(&k("direction"), "must not be zero-length".into())
-                    })?)
-                }
-                "point" => {
-                    if l.direction.is_some() {
-                        return Err(key_err(
-                            &k("direction"),
-                            "is not used by a point light".into(),
-                        ));
-                    }
-                    LightKind::Point(vec3(
-                        &k("position"),
-                        l.position
-                            .ok_or_else(|| key_err(&k("position"), "is missing".into()))?,
-                    )?)
-                }
-                other => {
-                    return Err(key_err(
-                        &k("type"),
-                        format!("must be \"directional\" or \"point\", got \"{other}\""),
-                    ))
-                }
-            };
-            lights.push(Light { kind, intensity });
-        }
-
-        let mut objects = Vec::new();
-        let mut cache: Vec<(String, String, Arc<Mesh>)> = Vec::new();
-        for (i, o) in raw.objects.iter().enumerate() {
-            let k = |s: &str| format!("objects[{i}].{s}");
-            let m = &o.material;
-            let material = Material {
-                ka: non_negative(&k("material.ka"), vec3(&k("material.ka"), m.ka)?)?,
-                kd: non_negative(&k("material.kd"), vec3(&k("material.kd"), m.kd)?)?,
-                ks: non_negative(&k("material.ks"), vec3(&k("material.ks"), m.ks)?)?,
-                shininess: num(&k("material.shininess"), m.shininess)?,
-            };
-            if material.shininess < 0.0 {
-                return Err(key_err(
-                    &k("material.shininess"),
-                    format!("must not be negative, got {}", material.shininess),
-                ));
-            }
-            let translate = vec3(&k("translate"), o.translate.unwrap_or([0.0; 3]))?;
-            let rot = vec3(&k("rotate_deg"), o.rotate_deg.unwrap_or([0.0; 3]))?;
-            let scale = num(&k("scale"), o.scale.unwrap_or(1.0))?;
-            if scale <= 0.0 {
-                return Err(key_err(
-                    &k("scale"),
-                    format!("must be positive, got {scale}"),
-                ));
-            }
-            let rotation = DMat3::from_rotation_z(rot.z.to_radians())
-                * DMat3::from_rotation_y(rot.y.to_radians())
-                * DMat3::from_rotation_x(rot.x.to_radians());
-            let transform = DMat4::from_translation(translate)
-                * DMat4::from_mat3(rotation)
-                * DMat4::from_scale(DVec3::splat(scale));
-
-            let params_key = format!("{:?}", o.params);
-            let mesh = if let Some((_, _, m)) = cache
-                .iter()
-                .find(|(n, p, _)| *n == o.mesh && *p == params_key)
-            {
-                m.clone()
-            } else {
-                let mesh = if let Some(name) = o.mesh.strip_prefix("builtin:") {
-                    builtin::build(
-                        name,
-                        &o.params.clone().unwrap_or_default(),
-                        &format!("{file}: objects[{i}]"),
-                    )?
-                } else {
-                    if o.params.is_some() {
-                        return Err(key_err(
-                            &k("params"),
-                            "applies only to builtin meshes".into(),
-                        ));
-                    }
-                    meshes.load(&base.join(&o.mesh))?
-                };
-                mesh.validate(&format!("{file}: objects[{i}].mesh '{}'", o.mesh))?;
-                let mesh = Arc::new(mesh);
-                cache.push((o.mesh.clone(), params_key, mesh.clone()));
-                mesh
-            };
-            // The positions after the transform, as the GPU gets them (model-view aside: the
-            // camera is checked as f32 too): a scale or translation that takes one beyond f32.
-            if let Some(p) = mesh
-                .positions
-                .iter()
-                .map(|&p| transform.transform_point3(p))
-                .find(|p| !p.to_array().iter().all(|&x| finite_f32(x)))
-            {
-                return Err(key_err(
-                    &k("scale"),
-                    format!(
-                        "and 'translate' take the mesh beyond f32's range (3.4e38): a vertex \
-                         lands at {p:?}"
-                    ),
-                ));
-            }
-            objects.push(Object {
-                name: o.mesh.clone(),
-                mesh,
-                transform,
-                material,
-            });
-        }
-        if objects.is_empty() {
-            return Err(EngineError::Scene(format!(
-                "{file}: the scene has no [[objects]]"
-            )));
-        }
+        let lights = check.lights(&raw.lights)?;
+        let objects = check.objects(&raw.objects, base, meshes)?;
         Ok(Scene {
             path: path.to_path_buf(),
             width,

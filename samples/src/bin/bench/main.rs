@@ -231,9 +231,20 @@ fn pipeline_subdiv(all: &[Method]) -> u32 {
         .map_or(0, |m| m.opts.max_subdiv)
 }
 
-fn main() -> anyhow::Result<()> {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let args = Args::parse();
+/// What one run measures: the scenes, the methods, and the frames, rounds and truth samples.
+struct Plan {
+    out_dir: PathBuf,
+    scenes: Vec<SceneSpec>,
+    all: Vec<Method>,
+    rounds: usize,
+    frames: usize,
+    spp: u32,
+    temporal_frames: u32,
+    temporal_spp: u32,
+}
+
+/// The plan of `args`: the full run, --quick, or the --only / --scenes selection.
+fn plan(args: &Args) -> anyhow::Result<Plan> {
     let out_dir = args.out_dir.clone().unwrap_or_else(|| {
         PathBuf::from(if args.quick {
             "out/bench-quick"
@@ -243,8 +254,6 @@ fn main() -> anyhow::Result<()> {
             "docs"
         })
     });
-    std::fs::create_dir_all(&out_dir)?;
-    anisophong_samples::labels::register_font()?;
     let scenes: Vec<SceneSpec> = if args.quick {
         vec![SceneSpec {
             name: "far-sphere",
@@ -331,8 +340,35 @@ fn main() -> anyhow::Result<()> {
             args.scenes
         );
     }
+    Ok(Plan {
+        out_dir,
+        scenes,
+        all,
+        rounds,
+        frames,
+        spp,
+        temporal_frames,
+        temporal_spp,
+    })
+}
+
+/// What every scene's measurement shares.
+struct Bench<'a> {
+    args: &'a Args,
+    plan: &'a Plan,
+    renderer: &'a Renderer,
+    /// The subdivision depth of the footprint pipeline's truth.
+    subdiv: u32,
+}
+
+fn main() -> anyhow::Result<()> {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let args = Args::parse();
+    let plan = plan(&args)?;
+    std::fs::create_dir_all(&plan.out_dir)?;
+    anisophong_samples::labels::register_font()?;
     if args.replot {
-        return replot(&out_dir, &scenes);
+        return replot(&plan.out_dir, &plan.scenes);
     }
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
@@ -341,25 +377,93 @@ fn main() -> anyhow::Result<()> {
     })?);
     let device = renderer.gpu().name.clone();
     let driver = renderer.gpu().driver.clone();
-    let subdiv = pipeline_subdiv(&methods::all());
+    let bench = Bench {
+        args: &args,
+        plan: &plan,
+        renderer: &renderer,
+        subdiv: pipeline_subdiv(&methods::all()),
+    };
     let mut rows: Vec<Row> = Vec::new();
     let started = std::time::Instant::now();
+    for spec in &plan.scenes {
+        bench.scene(spec, &mut rows)?;
+    }
+    let Plan {
+        out_dir,
+        scenes,
+        rounds,
+        frames,
+        spp,
+        ..
+    } = &plan;
+    let (rounds, frames, spp) = (*rounds, *frames, *spp);
+    tables::write_csv(&out_dir.join("tradeoff.csv"), &rows)?;
+    write_json(
+        &serde_json::json!({ "device": device, "driver": driver, "frames": frames, "rounds": rounds, "truth_spp": spp, "rows": rows }),
+        &out_dir.join("tradeoff.json"),
+    )?;
+    write_plots(out_dir, &rows, scenes, &device)?;
+    if !args.quick && args.only.is_empty() && args.scenes.is_empty() {
+        let command = "make bench";
+        tables::update_benchmarks(
+            &args.benchmarks,
+            &tables::tables(
+                &rows,
+                scenes,
+                &device,
+                &driver,
+                (rounds, frames),
+                spp,
+                command,
+            ),
+        )?;
+    }
+    eprintln!(
+        "bench: {} rows in {:.1} s; wrote {}",
+        rows.len(),
+        started.elapsed().as_secs_f64(),
+        out_dir.display()
+    );
+    let counts = renderer.gpu().validation_counts();
+    drop(renderer);
+    anisophong_samples::fail_on_validation_messages(&counts)
+}
 
-    for spec in &scenes {
+impl Bench<'_> {
+    /// Measure every method on one scene: its truths, each method's error and time (the first
+    /// round), the other timing rounds, the contact sheet, and the temporal slide.
+    fn scene(&self, spec: &SceneSpec, rows: &mut Vec<Row>) -> anyhow::Result<()> {
         let scene = anisophong_samples::load_scene(spec.name)?;
-        let topts = anisophong_samples::measure::box_truth_options(&scene, spp);
+        let (truths, topts) = self.truths(&scene, spec)?;
+        // One upload per mesh (as loaded, subdivided) for every method of the scene.
+        let mut warm = WarmScene::new(scene.clone(), spec.size);
+        let first = rows.len();
+        let images = self.measure_methods(spec, &truths, &topts, &mut warm, rows)?;
+        self.more_rounds(&mut warm, &mut rows[first..])?;
+        self.contact_sheet(spec, &truths, &topts, &images, &rows[first..])?;
+        if spec.temporal {
+            self.temporal(spec, &scene, &topts, &mut rows[first..])?;
+        }
+        Ok(())
+    }
+
+    /// The scene's truths (box and disk filter, on the mesh as loaded and subdivided where
+    /// that changes it), cached.
+    fn truths(&self, scene: &Scene, spec: &SceneSpec) -> anyhow::Result<(Truths, TruthOptions)> {
+        let (args, spp, subdiv) = (self.args, self.plan.spp, self.subdiv);
+        let topts = anisophong_samples::measure::box_truth_options(scene, spp);
         let dopts = TruthOptions {
             filter: Filter::Disk,
             ..topts.clone()
         };
         let render_truths = |depth: u32| -> anyhow::Result<(Frame, Frame, usize, bool)> {
-            let p = truth::prepare_mesh(&scene, depth, spec.size)?;
+            let p = truth::prepare_mesh(scene, depth, spec.size)?;
             let (b, cached) = truth::cached(&p, &topts, &args.cache, true)?;
             let (d, _) = truth::cached(&p, &dopts, &args.cache, true)?;
             Ok((b, d, p.triangle_count(), cached))
         };
         let (loaded, loaded_disk, loaded_tris, from_cache) = render_truths(0)?;
-        let subdivided_tris = truth::prepare_mesh(&scene, subdiv, spec.size)?.triangle_count();
+        let subdivided_tris = truth::prepare_mesh(scene, subdiv, spec.size)?.triangle_count();
         let subdivided = if subdivided_tris != loaded_tris {
             let (b, d, _, _) = render_truths(subdiv)?;
             Some((b, d))
@@ -382,12 +486,22 @@ fn main() -> anyhow::Result<()> {
             loaded_disk,
             subdivided,
         };
+        Ok((truths, topts))
+    }
 
+    /// Every method once: its image, error and first round of timing.
+    fn measure_methods(
+        &self,
+        spec: &SceneSpec,
+        truths: &Truths,
+        topts: &TruthOptions,
+        warm: &mut WarmScene,
+        rows: &mut Vec<Row>,
+    ) -> anyhow::Result<Vec<Frame>> {
+        let (renderer, out_dir, frames) = (self.renderer, &self.plan.out_dir, self.plan.frames);
         let mut images: Vec<Frame> = Vec::new();
-        // One upload per mesh (as loaded, subdivided) for every method of the scene.
-        let mut warm = WarmScene::new(scene.clone(), spec.size);
-        for m in &all {
-            let measured = measure(&renderer, &mut warm, m, frames)?;
+        for m in &self.plan.all {
+            let measured = measure(renderer, warm, m, frames)?;
             if let Some(k) = &measured.k_map {
                 let s = anisophong_samples::kmap::stats(k, m.opts.samples, m.opts.tolerance);
                 anisophong_samples::kmap::write(
@@ -441,22 +555,30 @@ fn main() -> anyhow::Result<()> {
                 truth_mesh
             );
         }
+        Ok(images)
+    }
+
+    /// The other timing rounds, interleaved over the scene's methods; each row's time becomes
+    /// the median of its rounds' medians.
+    fn more_rounds(&self, warm: &mut WarmScene, scene_rows: &mut [Row]) -> anyhow::Result<()> {
+        let (renderer, all, frames, rounds) = (
+            self.renderer,
+            &self.plan.all,
+            self.plan.frames,
+            self.plan.rounds,
+        );
         // The other timing rounds, interleaved over the scene's methods.
-        let first = rows.len() - all.len();
-        let mut medians: Vec<Vec<f64>> = rows[first..]
-            .iter()
-            .map(|r| vec![r.gpu_ms_median])
-            .collect();
+        let mut medians: Vec<Vec<f64>> = scene_rows.iter().map(|r| vec![r.gpu_ms_median]).collect();
         for _ in 1..rounds {
             for (i, m) in all.iter().enumerate() {
-                let (median, min, max) = measure_time(&renderer, &mut warm, m, frames)?;
+                let (median, min, max) = measure_time(renderer, warm, m, frames)?;
                 medians[i].push(median);
-                let r = &mut rows[first + i];
+                let r = &mut scene_rows[i];
                 (r.gpu_ms_min, r.gpu_ms_max) = (r.gpu_ms_min.min(min), r.gpu_ms_max.max(max));
             }
         }
         if rounds > 1 {
-            for (r, mut t) in rows[first..].iter_mut().zip(medians) {
+            for (r, mut t) in scene_rows.iter_mut().zip(medians) {
                 t.sort_by(f64::total_cmp);
                 (r.gpu_ms_median, r.rounds) = (t[t.len() / 2], t.len());
                 eprintln!(
@@ -471,10 +593,22 @@ fn main() -> anyhow::Result<()> {
                 );
             }
         }
-        let scene_rows = &rows[first..];
+        Ok(())
+    }
+
+    /// The labelled contact sheet of the scene's images against its truth.
+    fn contact_sheet(
+        &self,
+        spec: &SceneSpec,
+        truths: &Truths,
+        topts: &TruthOptions,
+        images: &[Frame],
+        scene_rows: &[Row],
+    ) -> anyhow::Result<()> {
+        let (all, out_dir, spp) = (&self.plan.all, &self.plan.out_dir, self.plan.spp);
         let panels: Vec<(Panel<'_>, &Frame)> = all
             .iter()
-            .zip(&images)
+            .zip(images)
             .zip(scene_rows)
             .map(|((m, f), r)| {
                 (
@@ -502,97 +636,78 @@ fn main() -> anyhow::Result<()> {
             &truths.loaded,
             &panels,
         )?;
+        Ok(())
+    }
 
-        if spec.temporal {
-            // At half the size, for a representative subset of the methods (32 frames each).
-            let tsize = ((spec.size.0 / 2).max(16), (spec.size.1 / 2).max(16));
-            let ts: Vec<Scene> = (0..temporal_frames)
-                .map(|t| slid(&scene, t, tsize.1))
-                .collect();
-            let tt = TruthOptions {
-                spp: temporal_spp,
-                ..topts.clone()
-            };
-            // The slide's truth on the loaded mesh (on the shipped temporal scenes the
-            // subdivision pre-pass changes nothing: the log line above says so).
-            let mut truth_frames = Vec::new();
-            for s in &ts {
-                let p = truth::prepare_mesh(s, 0, tsize)?;
-                truth_frames.push(truth::cached(&p, &tt, &args.cache, false)?.0);
+    /// The temporal slide: a representative subset of the methods over frames of a slow
+    /// camera slide, their excess flicker against the truth's, and the strip.
+    fn temporal(
+        &self,
+        spec: &SceneSpec,
+        scene: &Scene,
+        topts: &TruthOptions,
+        scene_rows: &mut [Row],
+    ) -> anyhow::Result<()> {
+        let (args, renderer, all, out_dir) =
+            (self.args, self.renderer, &self.plan.all, &self.plan.out_dir);
+        let (temporal_frames, temporal_spp) = (self.plan.temporal_frames, self.plan.temporal_spp);
+        // At half the size, for a representative subset of the methods (32 frames each).
+        let tsize = ((spec.size.0 / 2).max(16), (spec.size.1 / 2).max(16));
+        let ts: Vec<Scene> = (0..temporal_frames)
+            .map(|t| slid(scene, t, tsize.1))
+            .collect();
+        let tt = TruthOptions {
+            spp: temporal_spp,
+            ..topts.clone()
+        };
+        // The slide's truth on the loaded mesh (on the shipped temporal scenes the
+        // subdivision pre-pass changes nothing: the log line above says so).
+        let mut truth_frames = Vec::new();
+        for s in &ts {
+            let p = truth::prepare_mesh(s, 0, tsize)?;
+            truth_frames.push(truth::cached(&p, &tt, &args.cache, false)?.0);
+        }
+        let mut strip_rows: Vec<(String, Vec<Frame>)> =
+            vec![(format!("truth ({temporal_spp} spp)"), truth_frames.clone())];
+        for (mi, m) in all.iter().enumerate() {
+            if !m.temporal {
+                continue;
             }
-            let mut strip_rows: Vec<(String, Vec<Frame>)> =
-                vec![(format!("truth ({temporal_spp} spp)"), truth_frames.clone())];
-            let start_row = rows.len() - all.len();
-            for (mi, m) in all.iter().enumerate() {
-                if !m.temporal {
-                    continue;
-                }
-                let mut fr = Vec::new();
-                for s in &ts {
-                    let p = anisophong::prepare(s, &m.opts, Some(tsize))?;
-                    fr.push(renderer.render(&p, &m.opts, FrameCount(1))?.0);
-                }
-                let mut excess = 0.0;
-                let mut count = 0usize;
-                for t in 1..fr.len() {
-                    let dm = mean_abs_change(&fr[t], &fr[t - 1]);
-                    let dt = mean_abs_change(&truth_frames[t], &truth_frames[t - 1]);
-                    for (i, (a, b)) in dm.iter().zip(&dt).enumerate() {
-                        if truth_frames[t].radiance[i][3] > 0.0 || fr[t].radiance[i][3] > 0.0 {
-                            excess += (a - b).max(0.0);
-                            count += 1;
-                        }
+            let mut fr = Vec::new();
+            for s in &ts {
+                let p = anisophong::prepare(s, &m.opts, Some(tsize))?;
+                fr.push(renderer.render(&p, &m.opts, FrameCount(1))?.0);
+            }
+            let mut excess = 0.0;
+            let mut count = 0usize;
+            for t in 1..fr.len() {
+                let dm = mean_abs_change(&fr[t], &fr[t - 1]);
+                let dt = mean_abs_change(&truth_frames[t], &truth_frames[t - 1]);
+                for (i, (a, b)) in dm.iter().zip(&dt).enumerate() {
+                    if truth_frames[t].radiance[i][3] > 0.0 || fr[t].radiance[i][3] > 0.0 {
+                        excess += (a - b).max(0.0);
+                        count += 1;
                     }
                 }
-                let row = &mut rows[start_row + mi];
-                row.excess_flicker = Some(excess / count.max(1) as f64);
-                if m.strip {
-                    strip_rows.push((
-                        format!(
-                            "{}\n{} ms, flicker {:.4}",
-                            m.label,
-                            anisophong_samples::labels::plain_ms(row.gpu_ms_median),
-                            excess / count.max(1) as f64
-                        ),
-                        fr,
-                    ));
-                }
             }
-            pictures::flicker_strip(
-                &out_dir.join(format!("flicker-{}.png", spec.name)),
-                &strip_rows,
-            )?;
+            let row = &mut scene_rows[mi];
+            row.excess_flicker = Some(excess / count.max(1) as f64);
+            if m.strip {
+                strip_rows.push((
+                    format!(
+                        "{}\n{} ms, flicker {:.4}",
+                        m.label,
+                        anisophong_samples::labels::plain_ms(row.gpu_ms_median),
+                        excess / count.max(1) as f64
+                    ),
+                    fr,
+                ));
+            }
         }
-    }
-
-    tables::write_csv(&out_dir.join("tradeoff.csv"), &rows)?;
-    write_json(
-        &serde_json::json!({ "device": device, "driver": driver, "frames": frames, "rounds": rounds, "truth_spp": spp, "rows": rows }),
-        &out_dir.join("tradeoff.json"),
-    )?;
-    write_plots(&out_dir, &rows, &scenes, &device)?;
-    if !args.quick && args.only.is_empty() && args.scenes.is_empty() {
-        let command = "make bench";
-        tables::update_benchmarks(
-            &args.benchmarks,
-            &tables::tables(
-                &rows,
-                &scenes,
-                &device,
-                &driver,
-                (rounds, frames),
-                spp,
-                command,
-            ),
+        pictures::flicker_strip(
+            &out_dir.join(format!("flicker-{}.png", spec.name)),
+            &strip_rows,
         )?;
+        Ok(())
     }
-    eprintln!(
-        "bench: {} rows in {:.1} s; wrote {}",
-        rows.len(),
-        started.elapsed().as_secs_f64(),
-        out_dir.display()
-    );
-    let counts = renderer.gpu().validation_counts();
-    drop(renderer);
-    anisophong_samples::fail_on_validation_messages(&counts)
 }
