@@ -46,8 +46,8 @@ layout(constant_id = 12) const int WALK_SILHOUETTE = 0; // 0 = crest, 1 = fallba
 
 // No interpolated position: where the centre's ray cannot place the centre (CENTRE_RAY) the
 // rasteriser's point comes from gl_FragCoord's depth (rasterised_position), one division
-// per fragment instead of a varying in every vertex and triangle set-up (wavy-grazing K = 1
-// against Phong, in-process A/B, 9 rounds: geometry 1.75x -> 1.70x and 1.83x -> 1.40x).
+// per fragment instead of a varying in every vertex and triangle set-up (BENCHMARKS.md,
+// "The interface trimmed").
 #ifdef STORAGE_STAGE
 layout(location = 3) flat in uint v_triangle; // the record's index, from the provoking vertex
 #else

@@ -21,42 +21,7 @@ pub fn scenes_dir() -> PathBuf {
 }
 
 /// Two objects (a builtin sphere, the teapot) under two lights: a scene of several draws.
-pub const SPHERE_AND_TEAPOT: &str = r#"
-[camera]
-eye = [0.3, 1.2, 4.0]
-target = [0.0, 0.2, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 45.0
-[ambient]
-intensity = [0.1, 0.1, 0.1]
-[[lights]]
-type = "directional"
-direction = [0.3, 1.0, 0.5]
-intensity = [1.0, 0.9, 0.8]
-[[lights]]
-type = "point"
-position = [-3.0, 2.0, 3.0]
-intensity = [0.3, 0.4, 0.5]
-[[objects]]
-mesh = "builtin:sphere"
-translate = [-0.9, 0.0, 0.0]
-params = { segments = 24, size = 0.8 }
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.5, 0.6, 0.7]
-ks = [0.5, 0.5, 0.5]
-shininess = 40.0
-[[objects]]
-mesh = "teapot.obj"
-translate = [0.9, -0.3, 0.0]
-scale = 0.3
-rotate_deg = [0.0, 30.0, 0.0]
-[objects.material]
-ka = [0.1, 0.1, 0.1]
-kd = [0.7, 0.4, 0.3]
-ks = [0.4, 0.4, 0.4]
-shininess = 60.0
-"#;
+pub const SPHERE_AND_TEAPOT: &str = include_str!("scenes/sphere-and-teapot.toml");
 
 /// Parse a scene from TOML text; mesh paths resolve against samples/models.
 pub fn scene(text: &str) -> Scene {

@@ -160,8 +160,8 @@ pub struct ShadingOptions {
     /// once per pixel per covering triangle, the samples averaged (coverage antialiasing).
     pub msaa: u32,
     /// With `--msaa`, whether the footprint's samples are limited to the part of the pixel
-    /// the fragment covers (`gl_SampleMaskIn`). On by default: `make bench` measured it
-    /// better on teapot and bunny (BENCHMARKS.md).
+    /// the fragment covers (`gl_SampleMaskIn`). On by default: the more accurate of the two
+    /// where measured (BENCHMARKS.md).
     pub footprint_coverage: bool,
     /// `--edge walk`: the most edge crossings of one sample, 1..=MAX_WALK.
     pub max_walk: u32,

@@ -81,29 +81,7 @@ fn one_centre_sample_equals_phong_with_the_same_normals() {
 #[test]
 fn equal_vertex_normals_make_aniso_equal_phong() {
     let h = Harness::new();
-    let s = scene(
-        r#"
-[camera]
-eye = [0.0, 0.5, 2.5]
-target = [0.0, 0.0, -1.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 45.0
-[ambient]
-intensity = [0.1, 0.2, 0.3]
-[[lights]]
-type = "directional"
-direction = [0.2, 1.0, 0.3]
-intensity = [0.8, 0.8, 0.8]
-[[objects]]
-mesh = "builtin:wavy-plane"
-params = { segments = 12, size = 2.0, amplitude = 0.0 }
-[objects.material]
-ka = [0.5, 0.5, 0.5]
-kd = [0.5, 0.6, 0.7]
-ks = [0.0, 0.0, 0.0]
-shininess = 100.0
-"#,
-    );
+    let s = scene(include_str!("../scenes/flat-wavy-plane.toml"));
     let (fp, _, _) = h.render(&s, &ShadingOptions::new(Mode::Phong), (64, 48));
     for edge in Edge::ALL {
         for k in [1, 2, 4, 8, 16, 32, 64] {
@@ -120,42 +98,7 @@ shininess = 100.0
 #[test]
 fn gpu_aniso_agrees_with_the_cpu_reference() {
     let h = Harness::new();
-    let s = scene(
-        r#"
-[camera]
-eye = [0.0, 0.7, 2.6]
-target = [0.0, 0.0, -0.5]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 45.0
-[ambient]
-intensity = [0.1, 0.1, 0.1]
-[[lights]]
-type = "directional"
-direction = [0.2, 0.5, -1.0]
-intensity = [0.9, 0.9, 0.9]
-[[lights]]
-type = "point"
-position = [1.0, 2.0, 1.0]
-intensity = [0.3, 0.3, 0.3]
-[[objects]]
-mesh = "builtin:wavy-plane"
-params = { segments = 40, size = 2.0, amplitude = 0.03, waves = 6.0 }
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.3, 0.3, 0.35]
-ks = [0.7, 0.7, 0.7]
-shininess = 120.0
-[[objects]]
-mesh = "builtin:sphere"
-translate = [0.5, 0.4, -0.6]
-params = { segments = 12, size = 0.35 }
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.6, 0.3, 0.2]
-ks = [0.5, 0.5, 0.5]
-shininess = 60.0
-"#,
-    );
+    let s = scene(include_str!("../scenes/twin-check.toml"));
     for footprint in Footprint::ALL {
         for edge in Edge::ALL {
             for pattern in [Pattern::Spiral, Pattern::Rotated] {
@@ -184,30 +127,7 @@ shininess = 60.0
 #[test]
 fn converges_to_the_disk_truth_at_a_grazing_view() {
     let h = Harness::new();
-    let s = scene(
-        r#"
-[camera]
-eye = [0.0, 0.25, 2.0]
-target = [0.0, 0.0, -1.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 35.0
-near = 0.05
-[ambient]
-intensity = [0.05, 0.05, 0.05]
-[[lights]]
-type = "directional"
-direction = [0.0, 0.35, -1.0]
-intensity = [1.0, 1.0, 1.0]
-[[objects]]
-mesh = "builtin:wavy-plane"
-params = { segments = 16, size = 3.0, amplitude = 0.03, waves = 2.0 }
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.15, 0.15, 0.2]
-ks = [0.9, 0.9, 0.9]
-shininess = 800.0
-"#,
-    );
+    let s = scene(include_str!("../scenes/grazing-convergence.toml"));
     let size = (80, 48);
     let base = aniso(1, Edge::Hybrid, Footprint::Exact);
     let prepared = anisophong::prepare(&s, &base, Some(size)).unwrap();
@@ -272,29 +192,7 @@ shininess = 800.0
 #[test]
 fn subdivided_cube_is_split_and_renders_without_cracks() {
     let h = Harness::new();
-    let s = scene(
-        r#"
-[camera]
-eye = [1.6, 1.3, 2.2]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 40.0
-[ambient]
-intensity = [0.1, 0.1, 0.1]
-[[lights]]
-type = "directional"
-direction = [0.3, 1.0, 0.6]
-intensity = [0.9, 0.9, 0.9]
-[[objects]]
-mesh = "builtin:cube"
-params = { size = 0.5 }
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.6, 0.6, 0.6]
-ks = [0.4, 0.4, 0.4]
-shininess = 50.0
-"#,
-    );
+    let s = scene(include_str!("../scenes/subdivided-cube.toml"));
     let plain = ShadingOptions::new(Mode::Phong);
     let (fp, _, pp) = h.render(&s, &plain, (128, 128));
     let (fa, _, pa) = h.render(&s, &aniso(8, Edge::Hybrid, Footprint::Jacobian), (128, 128));
@@ -351,24 +249,7 @@ fn opposite_vertex_normals_render_without_nan() {
         "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 -1\nvn 0.0004472 0 -0.9999999\nf 1//1 2//2 3//3\n",
     )
     .unwrap();
-    let text = r#"
-[camera]
-eye = [0.0, 0.0, 3.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 50.0
-[[lights]]
-type = "directional"
-direction = [0.2, 0.3, 1.0]
-intensity = [1.0, 1.0, 1.0]
-[[objects]]
-mesh = "opposite.obj"
-[objects.material]
-ka = [0.1, 0.1, 0.1]
-kd = [0.6, 0.6, 0.6]
-ks = [0.5, 0.5, 0.5]
-shininess = 30.0
-"#;
+    let text = include_str!("../scenes/opposite-normals.toml");
     let s = Scene::parse(text, &dir.join("s.toml"), &dir).unwrap();
     let h = Harness::new();
     for max_subdiv in [0, 4] {

@@ -6,24 +6,7 @@ use anisophong::vk::fault::inject_allocation_failure;
 use anisophong::{prepare, EngineError, FrameCount, Mode, Renderer, ShadingOptions};
 use anisophong_tests::{scene, Harness};
 
-const SCENE: &str = r#"
-[camera]
-eye = [0.0, 1.0, 3.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 45.0
-[[lights]]
-type = "directional"
-direction = [0.3, 1.0, 0.5]
-intensity = [1.0, 1.0, 1.0]
-[[objects]]
-mesh = "builtin:sphere"
-[objects.material]
-ka = [0.1, 0.1, 0.1]
-kd = [0.6, 0.6, 0.6]
-ks = [0.5, 0.5, 0.5]
-shininess = 50.0
-"#;
+const SCENE: &str = include_str!("../scenes/failure.toml");
 
 #[test]
 fn injected_allocation_failures_leak_nothing() {

@@ -66,26 +66,7 @@ fn gouraud_matches_cpu_reference() {
 
 #[test]
 fn flat_triangle_shades_to_the_exact_constant_of_formula_1() {
-    let text = r#"
-[camera]
-eye = [0.0, 2.0, 2.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 50.0
-[ambient]
-intensity = [0.2, 0.3, 0.4]
-[[lights]]
-type = "directional"
-direction = [0.0, 1.0, 1.0]
-intensity = [0.9, 0.8, 0.7]
-[[objects]]
-mesh = "builtin:plane"
-[objects.material]
-ka = [0.5, 0.5, 0.5]
-kd = [0.6, 0.5, 0.4]
-ks = [0.0, 0.0, 0.0]
-shininess = 10.0
-"#;
+    let text = include_str!("../scenes/flat-triangle.toml");
     let h = Harness::new();
     let s = scene(text);
     let ndl = 1.0f64 / 2f64.sqrt();

@@ -9,27 +9,7 @@ use anisophong_tests::sweeps;
 use anisophong_tests::{scene, scenes_dir, Harness};
 use glam::{DMat4, DVec2, DVec3};
 
-const SPHERE: &str = r#"
-[camera]
-eye = [0.2, 0.9, 3.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 40.0
-[ambient]
-intensity = [0.1, 0.1, 0.1]
-[[lights]]
-type = "directional"
-direction = [0.4, 0.8, 0.6]
-intensity = [0.9, 0.9, 0.9]
-[[objects]]
-mesh = "builtin:sphere"
-params = { segments = 16, size = 0.8 }
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.5, 0.4, 0.3]
-ks = [0.6, 0.6, 0.6]
-shininess = 80.0
-"#;
+const SPHERE: &str = include_str!("../scenes/msaa-sphere.toml");
 
 fn modes() -> Vec<(String, ShadingOptions)> {
     let mut v = vec![

@@ -5,31 +5,7 @@ use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::{Frame, Mode, Normals, ShadingOptions};
 use anisophong_tests::{scene, Harness};
 
-const SPHERES: &str = r#"
-[camera]
-eye = [0.3, 0.8, 3.2]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 40.0
-[ambient]
-intensity = [0.1, 0.1, 0.1]
-[[lights]]
-type = "directional"
-direction = [0.4, 0.8, 0.6]
-intensity = [0.9, 0.9, 0.9]
-[[lights]]
-type = "point"
-position = [-2.0, 1.5, 2.5]
-intensity = [0.3, 0.3, 0.3]
-[[objects]]
-mesh = "builtin:sphere"
-params = { segments = 20, size = 0.9 }
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.5, 0.4, 0.3]
-ks = [0.6, 0.6, 0.6]
-shininess = 60.0
-"#;
+const SPHERES: &str = include_str!("../scenes/spheres.toml");
 
 fn truth_frame(img: anisophong::eval::reference::ReferenceImage) -> Frame {
     Frame {
@@ -89,29 +65,7 @@ fn ssaa_8_and_the_cpu_truth_at_the_same_positions_agree() {
 #[test]
 fn every_method_is_exact_where_the_normal_is_constant() {
     let h = Harness::new();
-    let s = scene(
-        r#"
-[camera]
-eye = [0.0, 1.2, 2.5]
-target = [0.0, 0.0, -0.5]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 45.0
-[ambient]
-intensity = [0.1, 0.2, 0.3]
-[[lights]]
-type = "directional"
-direction = [0.2, 1.0, 0.3]
-intensity = [0.8, 0.8, 0.8]
-[[objects]]
-mesh = "builtin:wavy-plane"
-params = { segments = 8, size = 1.0, amplitude = 0.0 }
-[objects.material]
-ka = [0.5, 0.5, 0.5]
-kd = [0.5, 0.6, 0.7]
-ks = [0.0, 0.0, 0.0]
-shininess = 100.0
-"#,
-    );
+    let s = scene(include_str!("../scenes/constant-normal.toml"));
     let t = TruthOptions {
         spp: 64,
         normals: TruthNormals::Analytic,

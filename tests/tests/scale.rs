@@ -89,29 +89,7 @@ fn a_scene_needing_more_chunks_than_bindings_is_refused_in_one_sentence() {
 #[test]
 fn a_600k_triangle_scene_renders_in_every_stage_and_walking() {
     let h = Harness::new();
-    let grid = scene(
-        r#"
-[camera]
-eye = [0.0, 1.2, 2.4]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 30.0
-[ambient]
-intensity = [0.05, 0.05, 0.05]
-[[lights]]
-type = "directional"
-direction = [0.3, 0.8, -0.5]
-intensity = [1.0, 1.0, 1.0]
-[[objects]]
-mesh = "builtin:wavy-plane"
-params = { size = 1.0, segments = 560, amplitude = 0.01, waves = 12.0 }
-[objects.material]
-ka = [0.1, 0.1, 0.1]
-kd = [0.5, 0.5, 0.55]
-ks = [0.6, 0.6, 0.6]
-shininess = 300.0
-"#,
-    );
+    let grid = scene(include_str!("../scenes/grid-600k.toml"));
     let mut phong = ShadingOptions::new(Mode::Phong);
     phong.samples = 1;
     let mut first_covered = None;

@@ -12,29 +12,7 @@ use anisophong_tests::{count, interior_mask, max_diff, scene, Harness};
 /// highlight breaks up into ripples smaller than a pixel: the case specaa is made for. (Where
 /// the ripples are resolved, amplitude 0.002 and 20 waves, specaa's widening blurs them and
 /// its RMSE is 1.3x Phong's: BENCHMARKS.md reports where it wins and loses.)
-const RIPPLED_GRID: &str = r#"
-[camera]
-eye = [0.0, 0.35, 2.0]
-target = [0.0, -0.3, -1.2]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 40.0
-near = 0.05
-far = 50.0
-[ambient]
-intensity = [0.05, 0.05, 0.05]
-[[lights]]
-type = "directional"
-direction = [-0.2, 0.35, -1.0]
-intensity = [1.0, 1.0, 1.0]
-[[objects]]
-mesh = "builtin:wavy-plane"
-params = { size = 3.0, segments = 240, amplitude = 0.004, waves = 30.0 }
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.2, 0.2, 0.2]
-ks = [0.8, 0.8, 0.8]
-shininess = 600.0
-"#;
+const RIPPLED_GRID: &str = include_str!("../scenes/rippled-grid.toml");
 
 fn specaa(normals: Normals) -> ShadingOptions {
     let mut o = ShadingOptions::new(Mode::Specaa);
@@ -151,29 +129,7 @@ fn specaa_on_a_flat_plane_is_phong() {
 #[test]
 fn specaa_matches_its_cpu_twin() {
     let h = Harness::new();
-    let s = scene(
-        r#"
-[camera]
-eye = [0.3, 0.8, 3.2]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 40.0
-[ambient]
-intensity = [0.1, 0.1, 0.1]
-[[lights]]
-type = "directional"
-direction = [0.4, 0.8, 0.6]
-intensity = [0.9, 0.9, 0.9]
-[[objects]]
-mesh = "builtin:sphere"
-params = { segments = 10, size = 0.9 }
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.5, 0.4, 0.3]
-ks = [0.6, 0.6, 0.6]
-shininess = 2000.0
-"#,
-    );
+    let s = scene(include_str!("../scenes/specaa-twin.toml"));
     for normals in [Normals::Linear, Normals::Quadratic] {
         let o = specaa(normals);
         let (f, _, prepared) = h.render(&s, &o, (64, 64));

@@ -122,16 +122,7 @@ fn both_stages_agree_on_a_scene_of_several_objects() {
     let text = format!(
         "{}{}",
         anisophong_tests::SPHERE_AND_TEAPOT,
-        r#"
-[[objects]]
-mesh = "builtin:plane"
-translate = [0.0, -0.6, 0.0]
-[objects.material]
-ka = [0.1, 0.1, 0.1]
-kd = [0.6, 0.5, 0.4]
-ks = [0.3, 0.3, 0.3]
-shininess = 10.0
-"#
+        include_str!("../scenes/extra-plane.toml")
     );
     let h = Harness::new();
     let s = anisophong_tests::scene(&text);

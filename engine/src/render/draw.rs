@@ -9,6 +9,9 @@ use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
+use crate::vk::access::{
+    COLOR_WRITE, COMPUTE_READ, COMPUTE_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME,
+};
 use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier};
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::Pipeline;
@@ -26,46 +29,6 @@ pub struct DrawTarget {
     pub samples: vk::SampleCountFlags,
     pub resolve: Option<vk::ImageView>,
 }
-
-type Access = (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout);
-/// Whatever an earlier frame did with a target (frames in flight share them): wait for all
-/// of its writes, discard the contents.
-const EARLIER_FRAME: Access = (
-    vk::PipelineStageFlags2::ALL_COMMANDS,
-    vk::AccessFlags2::MEMORY_WRITE,
-    vk::ImageLayout::UNDEFINED,
-);
-const COLOR_WRITE: Access = (
-    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-    vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-);
-const COPY_SRC: Access = (
-    vk::PipelineStageFlags2::COPY,
-    vk::AccessFlags2::TRANSFER_READ,
-    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-);
-const COMPUTE_READ: Access = (
-    vk::PipelineStageFlags2::COMPUTE_SHADER,
-    vk::AccessFlags2::SHADER_STORAGE_READ,
-    vk::ImageLayout::GENERAL,
-);
-const COMPUTE_WRITE: Access = (
-    vk::PipelineStageFlags2::COMPUTE_SHADER,
-    vk::AccessFlags2::SHADER_STORAGE_WRITE,
-    vk::ImageLayout::GENERAL,
-);
-const DEPTH_WRITE: Access = (
-    vk::PipelineStageFlags2::from_raw(
-        vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
-            | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
-    ),
-    vk::AccessFlags2::from_raw(
-        vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw()
-            | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw(),
-    ),
-    vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-);
 
 impl Renderer {
     /// Record one frame of the renderer's own: barriers, the draw (timed), SSAA's

@@ -11,6 +11,9 @@ use ash::vk;
 use super::{DrawTarget, FrameData, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
+use crate::vk::access::{
+    BLIT_DST, BLIT_SRC, COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_DEPTH, NOTHING, PRESENT,
+};
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::{image_barrier, Commands};
 use crate::vk::device::Gpu;
@@ -402,59 +405,6 @@ impl Presenter {
         slot.commands.end()
     }
 }
-
-type Access = (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout);
-/// Whatever happened to an image before: nothing to wait for, contents discarded.
-const NOTHING: Access = (
-    vk::PipelineStageFlags2::from_raw(
-        vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT.as_raw()
-            | vk::PipelineStageFlags2::TRANSFER.as_raw(),
-    ),
-    vk::AccessFlags2::empty(),
-    vk::ImageLayout::UNDEFINED,
-);
-const COLOR_WRITE: Access = (
-    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-    vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-);
-/// The previous frame's depth writes, contents discarded.
-const EARLIER_DEPTH: Access = (
-    vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-    vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-    vk::ImageLayout::UNDEFINED,
-);
-const DEPTH_WRITE: Access = (
-    vk::PipelineStageFlags2::from_raw(
-        vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
-            | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
-    ),
-    vk::AccessFlags2::from_raw(
-        vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw()
-            | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw(),
-    ),
-    vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-);
-const BLIT_SRC: Access = (
-    vk::PipelineStageFlags2::BLIT,
-    vk::AccessFlags2::TRANSFER_READ,
-    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-);
-const BLIT_DST: Access = (
-    vk::PipelineStageFlags2::BLIT,
-    vk::AccessFlags2::TRANSFER_WRITE,
-    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-);
-const COPY_SRC: Access = (
-    vk::PipelineStageFlags2::COPY,
-    vk::AccessFlags2::TRANSFER_READ,
-    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-);
-const PRESENT: Access = (
-    vk::PipelineStageFlags2::BOTTOM_OF_PIPE,
-    vk::AccessFlags2::empty(),
-    vk::ImageLayout::PRESENT_SRC_KHR,
-);
 
 fn color_layer() -> vk::ImageSubresourceLayers {
     vk::ImageSubresourceLayers {

@@ -184,7 +184,7 @@ impl Technique {
                         // Not only unwritten but undeclared: a specialization constant cannot
                         // remove an interface variable, and llvmpipe sizes the geometry stage's
                         // vertices and the rasteriser's set-up by the declared interface
-                        // (wavy-grazing K = 1: 2.24x Phong declared, 1.69-1.85x not).
+                        // (measured in BENCHMARKS.md, "The interface trimmed").
                         if !c.reads_enlarged_field() {
                             geometry.defines.push("LEAN_INTERFACE".into());
                             fragment.defines.push("LEAN_INTERFACE".into());

@@ -1,4 +1,5 @@
 //! Thin owners of Vulkan objects, one module per object family.
+pub mod access;
 pub mod buffer;
 pub mod commands;
 pub mod descriptors;
