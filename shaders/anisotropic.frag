@@ -19,6 +19,17 @@
 // is view space rotated and scaled: rays still start at the origin, planes, barycentric
 // coordinates and the footprint's ellipse are the same; view-space points are L X_rel (L the
 // 3x3 of model_view) and view-space normals are the normal matrix times the object's.
+//
+// Variants (engine/src/render/variant.rs, ShaderVariant::defines; everything else is a
+// specialization constant below):
+//   STORAGE_STAGE        no geometry stage: the record's index comes flat from the provoking
+//                        vertex (--stage storage)
+//   LEAN_INTERFACE       the enlarged triangle is neither declared nor read (the geometry
+//                        stage's ENLARGED = 0)
+//   RECORD_CHUNKS=N      the scene's records in N bindings of 2^RECORD_CHUNK_SHIFT triangles
+//   K_MAP                write each pixel's sample count K instead of its radiance
+//   COUNT_FRAGMENTS      count the fragment-shader runs (include/counters.glsl)
+//   NO_GUARD_<NAME>      a guard compiled out (tests/guards.rs only)
 #include "include/shading.glsl"
 #include "include/specaa.glsl"
 #include "include/normal_field.glsl"

@@ -7,7 +7,7 @@
 use std::f32::consts::PI;
 
 use anisophong::eval::guard_probe::{evaluate, Call, Function, Output};
-use anisophong::render::RendererDesc;
+use anisophong::render::{Instrumentation, RendererDesc};
 use anisophong::Renderer;
 use glam::{DMat2, DVec2, DVec3, Vec3};
 
@@ -47,7 +47,10 @@ pub fn run_without(r: &Renderer, removed: &[&str], check: &Check) -> Outcome {
     let without = Renderer::with_desc(
         r.gpu().clone(),
         RendererDesc {
-            shader_defines: removed.iter().map(|n| format!("NO_GUARD_{n}")).collect(),
+            instrumentation: Instrumentation {
+                removed_guards: removed.iter().map(|n| n.to_string()).collect(),
+                ..Default::default()
+            },
             ..Default::default()
         },
     );

@@ -142,7 +142,10 @@ pub fn measure(
         let writing_k = Renderer::with_desc(
             renderer.gpu().clone(),
             anisophong::render::RendererDesc {
-                shader_defines: vec!["K_MAP".into()],
+                instrumentation: anisophong::render::Instrumentation {
+                    sample_count_output: true,
+                    ..Default::default()
+                },
                 ..Default::default()
             },
         );

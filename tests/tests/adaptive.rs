@@ -6,7 +6,7 @@
 use anisophong::eval::metrics::compare;
 use anisophong::eval::reference;
 use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
-use anisophong::render::RendererDesc;
+use anisophong::render::{Instrumentation, RendererDesc};
 use anisophong::{
     prepare, Adaptive, Edge, Footprint, FrameCount, Mode, Renderer, Scene, ShadingOptions, Stage,
 };
@@ -24,7 +24,10 @@ fn k_map(h: &Harness, s: &Scene, o: &ShadingOptions, size: (u32, u32)) -> Vec<u3
     let writing_k = Renderer::with_desc(
         h.renderer().gpu().clone(),
         RendererDesc {
-            shader_defines: vec!["K_MAP".into()],
+            instrumentation: Instrumentation {
+                sample_count_output: true,
+                ..Default::default()
+            },
             ..Default::default()
         },
     );

@@ -181,3 +181,37 @@ fn the_triangle_records_texels_are_the_rust_layout() {
         assert_eq!(16 * get(name), offset, "{name}");
     }
 }
+
+/// Every name a shader tests with `#ifdef`, `#ifndef`, `#if` or `defined()` is one the typed
+/// variant sets (`render::variant::DEFINES`), an include guard (`*_GLSL`) or a guard's
+/// `NO_GUARD_<NAME>`: a define the Rust side cannot set is a dead variant.
+#[test]
+fn every_define_the_shaders_test_is_a_known_variant() {
+    let mut unknown = Vec::new();
+    let mut seen = 0;
+    for (name, text) in LIBRARY {
+        for line in text.lines().map(str::trim) {
+            let rest = ["#ifdef ", "#ifndef ", "#if "]
+                .iter()
+                .find_map(|p| line.strip_prefix(p));
+            let Some(rest) = rest else { continue };
+            let rest = rest
+                .replace("defined(", " ")
+                .replace(['(', ')', '!', '&', '|'], " ");
+            for word in rest.split_whitespace() {
+                if !word.chars().next().is_some_and(|c| c.is_ascii_uppercase()) {
+                    continue; // a number or an operator
+                }
+                seen += 1;
+                let known = anisophong::render::variant::DEFINES.contains(&word)
+                    || word.ends_with("_GLSL")
+                    || word.starts_with("NO_GUARD_");
+                if !known {
+                    unknown.push(format!("{name}: {word}"));
+                }
+            }
+        }
+    }
+    assert!(seen > 20, "only {seen} names found: is the scan right?");
+    assert!(unknown.is_empty(), "defines no variant sets: {unknown:?}");
+}

@@ -3,7 +3,7 @@
 //! analytic area; the fragment shader runs at most 1.5x as often as without (counted by the
 //! shaders themselves: lavapipe's pipeline statistic counts every covered sample); an
 //! unsupported count gets one sentence. Validation is on throughout (the harness).
-use anisophong::render::RendererDesc;
+use anisophong::render::{Instrumentation, RendererDesc};
 use anisophong::{prepare, Edge, FrameCount, Mode, Normals, Renderer, ShadingOptions};
 use anisophong_tests::sweeps;
 use anisophong_tests::{scene, scenes_dir, Harness};
@@ -173,7 +173,10 @@ fn msaa_shades_at_most_one_and_a_half_times_as_many_fragments() {
     let counting = Renderer::with_desc(
         h.renderer().gpu().clone(),
         RendererDesc {
-            shader_defines: vec!["COUNT_FRAGMENTS".into()],
+            instrumentation: Instrumentation {
+                count_fragments: true,
+                ..Default::default()
+            },
             ..Default::default()
         },
     );

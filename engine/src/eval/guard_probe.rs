@@ -2,7 +2,7 @@
 //! shaders' guarded functions (the same include files the pipelines use) on arguments chosen
 //! by the caller, at the extremes each guard handles. The guard tests (tests/guards.rs) and
 //! `make stability` use it to show that every guard holds, and that its check fails when the
-//! guard is compiled out (a renderer made with `RendererDesc::shader_defines` naming
+//! guard is compiled out (a renderer whose `Instrumentation::removed_guards` names it:
 //! `NO_GUARD_<NAME>`). Test-only: built with feature `fault-injection`.
 use std::sync::Arc;
 
@@ -11,7 +11,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::error::{EngineError, Result};
 use crate::render::shaders::LIBRARY;
-use crate::render::Renderer;
+use crate::render::{Renderer, ShaderVariant, StageKind};
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::{host_read_barrier, Commands};
 use crate::vk::descriptors::DescriptorSet;
@@ -95,12 +95,9 @@ pub fn evaluate(renderer: &Renderer, calls: &[Call]) -> Result<Vec<Output>> {
         MemoryLocation::GpuToCpu,
     )?;
     let set = DescriptorSet::storage_buffers(gpu, 2, &[&input, &output])?;
-    let defines: Vec<&str> = renderer
-        .desc()
-        .shader_defines
-        .iter()
-        .map(String::as_str)
-        .collect();
+    let variant = ShaderVariant::compute(&renderer.desc().instrumentation);
+    let defines = variant.defines(StageKind::Compute);
+    let defines: Vec<&str> = defines.iter().map(String::as_str).collect();
     let pipeline = Pipeline::compute(gpu, (LIBRARY, "guard_probe.comp", &defines), set.layout, 0)?;
     let commands = Commands::new(gpu, "guard probe")?;
     commands.begin()?;

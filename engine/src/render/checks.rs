@@ -76,17 +76,11 @@ impl Renderer {
                 needed_by: format!("mode {} with {} normals", t.mode(), t.normals()),
             });
         }
-        if !self.gpu.features.fragment_stores
-            && self
-                .desc
-                .shader_defines
-                .iter()
-                .any(|d| d == "COUNT_FRAGMENTS")
-        {
+        if !self.gpu.features.fragment_stores && self.desc.instrumentation.count_fragments {
             return Err(EngineError::MissingFeature {
                 device: self.gpu.name.clone(),
                 feature: "fragment stores and atomics",
-                needed_by: "the fragment counter (COUNT_FRAGMENTS)".into(),
+                needed_by: "the fragment counter (Instrumentation::count_fragments)".into(),
             });
         }
         if t.sample_shading() {

@@ -289,18 +289,6 @@ impl RecordChunks {
     pub fn per_chunk(&self) -> usize {
         1 << self.shift
     }
-
-    /// The shader defines that read the records of this split (include/triangle_data.glsl):
-    /// none for one chunk.
-    pub fn defines(&self) -> Vec<String> {
-        if self.count <= 1 {
-            return Vec::new();
-        }
-        vec![
-            format!("RECORD_CHUNKS={}", self.count),
-            format!("RECORD_CHUNK_SHIFT={}", self.shift),
-        ]
-    }
 }
 
 /// Run shaders/triangle_setup.comp over every triangle's corners, chunk by chunk, each in
@@ -428,24 +416,5 @@ mod tests {
         assert_eq!(split(1, 1 << 27, per - 1, 1 << 31, None), None);
         assert_eq!(split(1, RECORD_BYTES - 1, 1 << 27, 1 << 31, None), None);
         assert_eq!(split(1, 1 << 27, 1 << 27, RECORD_BYTES - 1, None), None);
-        // Defines only where the records are split.
-        let one = RecordChunks {
-            count: 1,
-            shift: 22,
-            dispatch_shift: 18,
-        };
-        assert!(one.defines().is_empty());
-        let three = RecordChunks {
-            count: 3,
-            shift: 18,
-            dispatch_shift: 18,
-        };
-        assert_eq!(
-            three.defines(),
-            vec![
-                "RECORD_CHUNKS=3".to_string(),
-                "RECORD_CHUNK_SHIFT=18".into()
-            ]
-        );
     }
 }

@@ -19,6 +19,7 @@ mod stats;
 pub mod subdivide;
 pub mod targets;
 pub mod technique;
+pub mod variant;
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -45,6 +46,7 @@ pub use stats::{FrameRecord, RenderStats, SetupStats, Timing};
 use targets::{TargetKey, Targets};
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT};
 pub use technique::Technique;
+pub use variant::{Instrumentation, ShaderVariant, StageKind};
 
 /// A rendered image: RGBA linear radiance, alpha = coverage, row 0 at the top.
 #[derive(Clone, Debug)]
@@ -97,9 +99,9 @@ impl FramePlan {
 pub struct RendererDesc {
     /// Frames recorded ahead of the GPU (at least 1; default 2).
     pub frames_in_flight: usize,
-    /// Preprocessor definitions added to every shader this renderer compiles (tests compile
-    /// guards out with `NO_GUARD_<NAME>`; see `tests/tests/guards.rs`).
-    pub shader_defines: Vec<String>,
+    /// What its shaders compute besides the image: each pixel's sample count instead of its
+    /// radiance, a fragment counter, guards compiled out (tests; `tests/tests/guards.rs`).
+    pub instrumentation: Instrumentation,
     /// At most this many triangles per chunk of per-triangle records (a power of two is
     /// taken); `None`: as many as the device's limits allow. Tests split small scenes with it
     /// to check that a split scene renders as one that is not.
@@ -110,7 +112,7 @@ impl Default for RendererDesc {
     fn default() -> Self {
         RendererDesc {
             frames_in_flight: 2,
-            shader_defines: Vec::new(),
+            instrumentation: Instrumentation::default(),
             max_records_per_chunk: None,
         }
     }
@@ -214,10 +216,8 @@ impl Renderer {
         set_layouts: [vk::DescriptorSetLayout; 2],
         chunks: RecordChunks,
     ) -> Result<Arc<Pipeline>> {
-        // A scene whose records are split reads them through an array (its own variant).
-        let mut defines = self.desc.shader_defines.clone();
-        defines.extend(chunks.defines());
-        let desc = t.pipeline_desc(formats, samples, &defines);
+        // A scene whose records are split reads them through its own variant.
+        let desc = t.pipeline_desc(formats, samples, &self.desc.instrumentation, chunks);
         if let Some(p) = s.pipelines.get(&desc) {
             return Ok(p.clone());
         }
@@ -243,12 +243,9 @@ impl Renderer {
             return Ok(p.clone());
         }
         let start = Instant::now();
-        let defines: Vec<&str> = self
-            .desc
-            .shader_defines
-            .iter()
-            .map(String::as_str)
-            .collect();
+        let variant = ShaderVariant::compute(&self.desc.instrumentation);
+        let defines = variant.defines(StageKind::Compute);
+        let defines: Vec<&str> = defines.iter().map(String::as_str).collect();
         let p = Arc::new(Pipeline::compute(
             &self.gpu,
             (shaders::LIBRARY, shader, &defines),
@@ -417,9 +414,8 @@ impl Renderer {
         let pipeline_stats = s.slots[last_slot].queries.read_stats()?;
         let counted = self
             .desc
-            .shader_defines
-            .iter()
-            .any(|d| d == "COUNT_FRAGMENTS")
+            .instrumentation
+            .count_fragments
             .then(|| s.slots[last_slot].data.counted_fragments());
         let targets = s
             .targets

@@ -8,6 +8,8 @@ use super::interface::{
     PushConstants, SpecConstants, VertexConstants,
 };
 use super::shaders::LIBRARY;
+use super::variant::{Instrumentation, ShaderVariant, StageKind};
+use super::RecordChunks;
 use crate::error::Result;
 use crate::options::{Edge, Mode, Normals, ShadingOptions, Stage};
 use crate::vk::pipeline::{PipelineDesc, StageDesc};
@@ -151,52 +153,66 @@ impl Technique {
         )
     }
 
+    /// Its shader variant (what changes the shaders' declarations), given the renderer's
+    /// instrumentation and the scene's split of its records.
+    pub fn variant(
+        &self,
+        instrumentation: &Instrumentation,
+        chunks: RecordChunks,
+    ) -> ShaderVariant {
+        let mut v = ShaderVariant::instrumented(instrumentation, chunks);
+        match self.pipeline {
+            Pipeline::Footprint(c, stage) => {
+                v.footprint_pipeline = true;
+                v.storage_stage = stage == Stage::Storage;
+                // Not only unwritten but undeclared: a specialization constant cannot remove
+                // an interface variable, and llvmpipe sizes the geometry stage's vertices and
+                // the rasteriser's set-up by the declared interface (measured in
+                // BENCHMARKS.md, "The interface trimmed").
+                v.lean_interface = stage == Stage::Geometry && !c.reads_enlarged_field();
+            }
+            Pipeline::Interpolated { per_sample, .. } => v.per_sample = per_sample,
+        }
+        v
+    }
+
     /// The pipeline description for colour and depth formats and a sample count, with the
-    /// extra preprocessor `defines` of every stage (a test's removed guards).
+    /// renderer's instrumentation and the scene's split of its records.
     pub fn pipeline_desc(
         &self,
         formats: (vk::Format, vk::Format),
         samples: vk::SampleCountFlags,
-        defines: &[String],
+        instrumentation: &Instrumentation,
+        chunks: RecordChunks,
     ) -> PipelineDesc {
-        let stage = |shader: &'static str, constants| {
+        let variant = self.variant(instrumentation, chunks);
+        let stage = |shader: &'static str, constants, kind| {
             let mut s = StageDesc::new(shader, constants);
-            s.defines = defines.to_vec();
+            s.defines = variant.defines(kind);
             s
         };
         let (name, vertex, geometry, fragment) = match self.pipeline {
             Pipeline::Footprint(c, pipeline_stage) => {
-                let mut fragment = stage(FootprintConstants::SHADER, c.specialization());
-                let mut vertex = stage(
+                let fragment = stage(
+                    FootprintConstants::SHADER,
+                    c.specialization(),
+                    StageKind::Fragment,
+                );
+                let vertex = stage(
                     VertexConstants::SHADER,
                     VertexConstants { gouraud: 0 }.specialization(),
+                    StageKind::Vertex,
                 );
-                vertex.defines.push("FOOTPRINT_PIPELINE".into());
-                let geometry = match pipeline_stage {
-                    Stage::Geometry => {
-                        let mut geometry = stage(
-                            GeometryConstants::SHADER,
-                            GeometryConstants {
-                                enlarged: c.reads_enlarged_field() as u32,
-                            }
-                            .specialization(),
-                        );
-                        // Not only unwritten but undeclared: a specialization constant cannot
-                        // remove an interface variable, and llvmpipe sizes the geometry stage's
-                        // vertices and the rasteriser's set-up by the declared interface
-                        // (measured in BENCHMARKS.md, "The interface trimmed").
-                        if !c.reads_enlarged_field() {
-                            geometry.defines.push("LEAN_INTERFACE".into());
-                            fragment.defines.push("LEAN_INTERFACE".into());
+                let geometry = (pipeline_stage == Stage::Geometry).then(|| {
+                    stage(
+                        GeometryConstants::SHADER,
+                        GeometryConstants {
+                            enlarged: c.reads_enlarged_field() as u32,
                         }
-                        Some(geometry)
-                    }
-                    Stage::Storage => {
-                        fragment.defines.push("STORAGE_STAGE".into());
-                        vertex.defines.push("STORAGE_STAGE".into());
-                        None
-                    }
-                };
+                        .specialization(),
+                        StageKind::Geometry,
+                    )
+                });
                 (
                     format!(
                         "{} footprint pipeline ({pipeline_stage} stage)",
@@ -207,14 +223,12 @@ impl Technique {
                     fragment,
                 )
             }
-            Pipeline::Interpolated { mode, per_sample } => {
-                let mut fragment = stage(
+            Pipeline::Interpolated { mode, .. } => {
+                let fragment = stage(
                     InterpolatedConstants::SHADER,
                     InterpolatedConstants { mode: mode as u32 }.specialization(),
+                    StageKind::Fragment,
                 );
-                if per_sample {
-                    fragment.defines.push("PER_SAMPLE".into());
-                }
                 (
                     format!("{} pipeline", self.options.mode),
                     stage(
@@ -223,6 +237,7 @@ impl Technique {
                             gouraud: (mode == InterpolatedMode::Gouraud) as u32,
                         }
                         .specialization(),
+                        StageKind::Vertex,
                     ),
                     None,
                     fragment,

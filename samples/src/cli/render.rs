@@ -113,7 +113,10 @@ pub fn run(
         let writing_k = Renderer::with_desc(
             renderer.gpu().clone(),
             anisophong::render::RendererDesc {
-                shader_defines: vec!["K_MAP".into()],
+                instrumentation: anisophong::render::Instrumentation {
+                    sample_count_output: true,
+                    ..Default::default()
+                },
                 ..Default::default()
             },
         );
