@@ -60,6 +60,21 @@ pub fn stats(kmap: &Frame, max_k: u32, tolerance: f64) -> AdaptiveStats {
     }
 }
 
+/// A renderer on `gpu` whose shaders write each pixel's sample count K instead of its radiance
+/// (what `--samples auto` chose: the k-map and the adaptive statistics).
+pub fn renderer(gpu: &std::sync::Arc<anisophong::Gpu>) -> anisophong::Renderer {
+    anisophong::Renderer::with_desc(
+        gpu.clone(),
+        anisophong::render::RendererDesc {
+            instrumentation: anisophong::render::Instrumentation {
+                sample_count_output: true,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+    )
+}
+
 /// Write the k-map as a PNG: log2 K on the heat scale (black = 1), background white, a colour
 /// bar with its K under the image, and the mean.
 pub fn write(kmap: &Frame, max_k: u32, s: &AdaptiveStats, path: &Path) -> anyhow::Result<()> {

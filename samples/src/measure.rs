@@ -139,16 +139,7 @@ pub fn measure(
     let (frame, stats) = renderer.render_frames(uploaded, &technique, &FramePlan::still(frames))?;
     let covered_pixels = frame.radiance.iter().filter(|p| p[3] > 0.0).count();
     let k_map = if m.opts.adaptive {
-        let writing_k = Renderer::with_desc(
-            renderer.gpu().clone(),
-            anisophong::render::RendererDesc {
-                instrumentation: anisophong::render::Instrumentation {
-                    sample_count_output: true,
-                    ..Default::default()
-                },
-                ..Default::default()
-            },
-        );
+        let writing_k = crate::kmap::renderer(renderer.gpu());
         let up = writing_k.upload(uploaded.scene())?;
         Some(
             writing_k

@@ -110,16 +110,7 @@ pub fn run(
     // What --samples auto chose: a render of the last frame's view with the shaders
     // writing K (compiled with K_MAP).
     let adaptive = if opts.adaptive && (stats.is_some() || k_map.is_some()) {
-        let writing_k = Renderer::with_desc(
-            renderer.gpu().clone(),
-            anisophong::render::RendererDesc {
-                instrumentation: anisophong::render::Instrumentation {
-                    sample_count_output: true,
-                    ..Default::default()
-                },
-                ..Default::default()
-            },
-        );
+        let writing_k = anisophong_samples::kmap::renderer(renderer.gpu());
         let up = writing_k.upload(&prepared)?;
         let (kframe, _) = writing_k.render_frames(&up, &technique, &FramePlan::orbit(1, orbit))?;
         let s = anisophong_samples::kmap::stats(&kframe, opts.samples, opts.tolerance);

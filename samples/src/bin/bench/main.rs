@@ -114,6 +114,16 @@ pub struct SceneSpec {
     temporal: bool,
 }
 
+impl SceneSpec {
+    fn new(name: &'static str, size: (u32, u32), temporal: bool) -> SceneSpec {
+        SceneSpec {
+            name,
+            size,
+            temporal,
+        }
+    }
+}
+
 #[derive(Serialize, serde::Deserialize, Clone)]
 pub struct Row {
     pub scene: String,
@@ -255,33 +265,13 @@ fn plan(args: &Args) -> anyhow::Result<Plan> {
         })
     });
     let scenes: Vec<SceneSpec> = if args.quick {
-        vec![SceneSpec {
-            name: "far-sphere",
-            size: (64, 64),
-            temporal: true,
-        }]
+        vec![SceneSpec::new("far-sphere", (64, 64), true)]
     } else {
         vec![
-            SceneSpec {
-                name: "wavy-grazing",
-                size: (320, 160),
-                temporal: true,
-            },
-            SceneSpec {
-                name: "far-sphere",
-                size: (128, 128),
-                temporal: true,
-            },
-            SceneSpec {
-                name: "teapot",
-                size: (320, 240),
-                temporal: false,
-            },
-            SceneSpec {
-                name: "bunny",
-                size: (256, 256),
-                temporal: false,
-            },
+            SceneSpec::new("wavy-grazing", (320, 160), true),
+            SceneSpec::new("far-sphere", (128, 128), true),
+            SceneSpec::new("teapot", (320, 240), false),
+            SceneSpec::new("bunny", (256, 256), false),
         ]
     };
     let rounds = args.rounds.unwrap_or(if args.quick { 1 } else { 3 }).max(1);
@@ -310,16 +300,8 @@ fn plan(args: &Args) -> anyhow::Result<Plan> {
         .collect();
     // Real meshes outside the full run, measured when named (--scenes suzanne,spot).
     let extras = [
-        SceneSpec {
-            name: "suzanne",
-            size: (256, 256),
-            temporal: false,
-        },
-        SceneSpec {
-            name: "spot",
-            size: (256, 256),
-            temporal: false,
-        },
+        SceneSpec::new("suzanne", (256, 256), false),
+        SceneSpec::new("spot", (256, 256), false),
     ];
     let scenes: Vec<SceneSpec> = scenes
         .into_iter()
