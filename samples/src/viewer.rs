@@ -161,6 +161,8 @@ struct Viewer {
     stats: ViewStats,
     last_title: Instant,
     message: String,
+    /// The last presented frame read back (`--screenshot`), written by `finish`.
+    screenshot: Option<image::RgbImage>,
 }
 
 struct App {
@@ -374,6 +376,7 @@ impl Viewer {
             },
             last_title: Instant::now(),
             message: String::new(),
+            screenshot: None,
         };
         v.update_title(0.0);
         Ok(v)
@@ -439,8 +442,9 @@ impl Viewer {
         self.stats.gpu_ms.extend(&presented.gpu_ms);
         self.frame += 1;
         self.stats.frames = self.frame;
-        if let (Some(img), Some(path)) = (&presented.screenshot, &config.screenshot) {
-            anisophong::output::write_rgb_png(img, path)?;
+        if presented.screenshot.is_some() {
+            // Written with the stats when the run has succeeded (`finish`).
+            self.screenshot = presented.screenshot;
         }
         if let Some((at, w, h)) = config.resize_at {
             if self.frame == at {
@@ -552,10 +556,17 @@ impl Viewer {
         let counts = self.gpu.validation_counts();
         self.stats.validation.warnings = counts.warnings();
         self.stats.validation.errors = counts.errors();
-        if let Some(path) = &config.stats {
-            anisophong::output::write_json(&self.stats, path)?;
+        // The outputs are staged and renamed into place only when the run has succeeded,
+        // validation included, as `render`'s are: a failed run leaves them as they were.
+        let mut outputs = anisophong::output::Outputs::new();
+        if let (Some(img), Some(path)) = (&self.screenshot, &config.screenshot) {
+            outputs.rgb_png(img, path)?;
         }
-        crate::fail_on_validation_messages(&counts)
+        if let Some(path) = &config.stats {
+            outputs.json(&self.stats, path)?;
+        }
+        crate::fail_on_validation_messages(&counts)?;
+        Ok(outputs.commit()?)
     }
 }
 
