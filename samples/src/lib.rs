@@ -236,6 +236,10 @@ pub struct ShadingArgs {
     pub specaa_kappa: Option<f64>,
 }
 
+/// Flags (name, given), whether they apply to the options, what they are for, and what of the
+/// options makes them not apply where the mode alone does not say it.
+type FlagGroup<'a> = (&'a [(&'a str, bool)], bool, &'a str, &'a str);
+
 impl ShadingArgs {
     /// The options these flags give: `ShadingOptions::new(mode)` (the one place of every
     /// default) with each given flag applied, validated, and refused in one sentence where a
@@ -330,122 +334,74 @@ impl ShadingArgs {
     fn refuse_flags_that_do_not_apply(&self, o: &ShadingOptions) -> Result<(), EngineError> {
         let aniso = o.mode == Mode::Aniso;
         let footprint = o.uses_footprint_pipeline();
-        let walk = footprint && o.edge == Edge::Walk;
         let footprint_modes = "aniso, or phong, ssaa and specaa with --normals quadratic";
-        let walk_modes = if footprint {
-            "--edge walk".to_string()
-        } else {
-            format!("--edge walk, in {footprint_modes}")
-        };
-        let walk_modes = walk_modes.as_str();
-        let rules: [(&str, bool, bool, &str); 19] = [
+        let walk_modes = format!("--edge walk, in {footprint_modes}");
+        let edge = format!(" and --edge {}", o.edge);
+        let groups: [FlagGroup; 6] = [
             (
-                "--samples",
-                self.samples.is_some(),
+                &[("--samples", self.samples.is_some())],
                 aniso || o.mode == Mode::Ssaa,
                 "--mode aniso (K) and ssaa (s)",
+                "",
             ),
             (
-                "--max-samples",
-                self.max_samples.is_some(),
+                &[
+                    ("--max-samples", self.max_samples.is_some()),
+                    ("--tolerance", self.tolerance.is_some()),
+                ],
                 aniso && o.adaptive,
                 "--mode aniso with --samples auto",
+                if aniso { " and a fixed K" } else { "" },
             ),
             (
-                "--tolerance",
-                self.tolerance.is_some(),
-                aniso && o.adaptive,
-                "--mode aniso with --samples auto",
-            ),
-            ("--edge", self.edge.is_some(), footprint, footprint_modes),
-            (
-                "--footprint",
-                self.footprint.is_some(),
+                &[
+                    ("--edge", self.edge.is_some()),
+                    ("--footprint", self.footprint.is_some()),
+                    ("--pattern", self.pattern.is_some()),
+                    ("--radius", self.radius.is_some()),
+                    ("--bary", self.bary.is_some()),
+                    ("--bary-eps", self.bary_eps.is_some()),
+                    ("--max-anisotropy", self.max_anisotropy.is_some()),
+                    ("--max-subdiv", self.max_subdiv.is_some()),
+                    ("--stage", self.stage.is_some()),
+                ],
                 footprint,
                 footprint_modes,
+                "",
             ),
             (
-                "--pattern",
-                self.pattern.is_some(),
-                footprint,
-                footprint_modes,
+                &[
+                    ("--max-walk", self.max_walk.is_some()),
+                    ("--walk-fallback", self.walk_fallback.is_some()),
+                    ("--walk-silhouette", self.walk_silhouette.is_some()),
+                ],
+                footprint && o.edge == Edge::Walk,
+                if footprint {
+                    "--edge walk"
+                } else {
+                    &walk_modes
+                },
+                if footprint { &edge } else { "" },
             ),
             (
-                "--radius",
-                self.radius.is_some(),
-                footprint,
-                footprint_modes,
-            ),
-            ("--bary", self.bary.is_some(), footprint, footprint_modes),
-            (
-                "--bary-eps",
-                self.bary_eps.is_some(),
-                footprint,
-                footprint_modes,
-            ),
-            (
-                "--max-anisotropy",
-                self.max_anisotropy.is_some(),
-                footprint,
-                footprint_modes,
-            ),
-            (
-                "--max-subdiv",
-                self.max_subdiv.is_some(),
-                footprint,
-                footprint_modes,
-            ),
-            ("--max-walk", self.max_walk.is_some(), walk, walk_modes),
-            (
-                "--walk-fallback",
-                self.walk_fallback.is_some(),
-                walk,
-                walk_modes,
-            ),
-            (
-                "--walk-silhouette",
-                self.walk_silhouette.is_some(),
-                walk,
-                walk_modes,
-            ),
-            (
-                "--footprint-coverage",
-                self.footprint_coverage.is_some(),
+                &[("--footprint-coverage", self.footprint_coverage.is_some())],
                 aniso && o.msaa > 1,
                 "--mode aniso with --msaa 2, 4 or 8",
+                if aniso { " and --msaa 1" } else { "" },
             ),
             (
-                "--specaa-preset",
-                self.specaa_preset.is_some(),
+                &[
+                    ("--specaa-preset", self.specaa_preset.is_some()),
+                    ("--specaa-sigma2", self.specaa_sigma2.is_some()),
+                    ("--specaa-kappa", self.specaa_kappa.is_some()),
+                ],
                 o.mode == Mode::Specaa,
                 "--mode specaa",
+                "",
             ),
-            (
-                "--specaa-sigma2",
-                self.specaa_sigma2.is_some(),
-                o.mode == Mode::Specaa,
-                "--mode specaa",
-            ),
-            (
-                "--specaa-kappa",
-                self.specaa_kappa.is_some(),
-                o.mode == Mode::Specaa,
-                "--mode specaa",
-            ),
-            ("--stage", self.stage.is_some(), footprint, footprint_modes),
         ];
-        for (flag, given, applies, what) in rules {
-            if given && !applies {
-                // What of the options makes it not apply, where it is not the mode alone.
-                let with = if footprint && what == "--edge walk" {
-                    format!(" and --edge {}", o.edge)
-                } else if aniso && what.contains("auto") {
-                    " and a fixed K".to_string()
-                } else if aniso && what.contains("msaa") {
-                    " and --msaa 1".to_string()
-                } else {
-                    String::new()
-                };
+        for (flags, applies, what, with) in groups {
+            if let Some((flag, _)) = flags.iter().find(|(_, given)| *given && !applies) {
                 return Err(EngineError::Options(format!(
                     "{flag} does not apply to --mode {}{with}; it is for {what}",
                     o.mode

@@ -192,11 +192,11 @@ impl GpuScene {
 /// (`maxTexelBufferElements`, and one buffer and allocation: `maxBufferSize`,
 /// `maxMemoryAllocationSize`); the set-up pass writes a chunk in dispatches of
 /// `1 << dispatch_shift` triangles, each through two storage-buffer ranges
-/// (`maxStorageBufferRange`: 2^18 records of 336 bytes at the Vulkan minimum of 128 MiB). On
-/// llvmpipe a chunk holds 2^22 triangles (its 2 GiB allocations bind first): one chunk, and the
-/// shaders exactly as before, up to 4.2 million triangles. More chunks are separate bindings
-/// (at most `MAX_RECORD_CHUNKS`) chosen by a branch in include/triangle_data.glsl, which needs
-/// no descriptor-indexing feature (llvmpipe has none).
+/// (`maxStorageBufferRange`). A scene of one chunk compiles the shaders without a define, as a
+/// scene always did; more chunks are separate bindings (at most `MAX_RECORD_CHUNKS`) chosen by a
+/// branch in include/triangle_data.glsl, which needs no descriptor-indexing feature (llvmpipe
+/// has none). `anisophong devices` prints each device's chunk; the split's cost is in
+/// BENCHMARKS.md ("Scenes past one descriptor range").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct RecordChunks {
     /// Number of chunks (1 to `MAX_RECORD_CHUNKS`).

@@ -107,19 +107,12 @@ impl Presenter {
             swapchains: 0,
             gpu: gpu.clone(),
         };
+        // Built into `p`, whose drop frees what was made if a later step fails.
         for i in 0..frames_in_flight.max(1) {
             let data = renderer.frame_data(scene)?;
+            let commands = Commands::new(&gpu, &format!("presented frame {i}"))?;
+            let queries = Queries::new(&gpu, 2)?;
             let acquired = semaphore(&gpu)?;
-            let commands = Commands::new(&gpu, &format!("presented frame {i}"));
-            let queries = Queries::new(&gpu, 2);
-            let (commands, queries) = match (commands, queries) {
-                (Ok(c), Ok(q)) => (c, q),
-                (Err(e), _) | (_, Err(e)) => {
-                    // SAFETY: the semaphore was never used.
-                    unsafe { gpu.device.destroy_semaphore(acquired, None) };
-                    return Err(e);
-                }
-            };
             p.slots.push(Slot {
                 commands,
                 acquired,

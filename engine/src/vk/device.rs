@@ -45,45 +45,86 @@ pub const MASKABLE_FEATURES: &[&str] = &[
     "fragmentStoresAndAtomics",
 ];
 
+/// The features `ANISOPHONG_MASK_FEATURES` names (a comma-separated list of
+/// [`MASKABLE_FEATURES`]), which the engine then treats as absent: how devices without them
+/// are tested on one that has them. Empty without the variable; a name it cannot mask gets one
+/// sentence.
+pub fn feature_mask() -> Result<Vec<&'static str>> {
+    let Ok(mask) = std::env::var("ANISOPHONG_MASK_FEATURES") else {
+        return Ok(Vec::new());
+    };
+    mask.split(',')
+        .map(str::trim)
+        .filter(|n| !n.is_empty())
+        .map(|name| {
+            MASKABLE_FEATURES
+                .iter()
+                .find(|m| **m == name)
+                .copied()
+                .ok_or_else(|| {
+                    EngineError::Options(format!(
+                        "ANISOPHONG_MASK_FEATURES names '{name}', which is not a feature it can \
+                         mask; it takes {}",
+                        MASKABLE_FEATURES.join(", ")
+                    ))
+                })
+        })
+        .collect()
+}
+
 impl Features {
-    /// These features less the ones named in `mask`, a comma-separated list of
-    /// [`MASKABLE_FEATURES`] (the value of `ANISOPHONG_MASK_FEATURES`, which makes the engine
-    /// treat them as absent: how devices without them are tested on one that has them).
-    pub fn masked(mut self, mask: &str) -> Result<Features> {
-        for name in mask.split(',').map(str::trim).filter(|n| !n.is_empty()) {
-            match name {
+    /// These features less the ones named in `mask` (names of [`MASKABLE_FEATURES`]).
+    pub fn without(mut self, mask: &[&str]) -> Features {
+        for name in mask {
+            match *name {
                 "geometryShader" => self.geometry_shader = false,
                 "pipelineStatisticsQuery" => self.pipeline_statistics = false,
                 "timestamps" => self.timestamps = false,
                 "sampleRateShading" => self.sample_rate_shading = false,
                 "fragmentStoresAndAtomics" => self.fragment_stores = false,
-                _ => {
-                    return Err(EngineError::Options(format!(
-                        "ANISOPHONG_MASK_FEATURES names '{name}', which is not a feature it can \
-                         mask; it takes {}",
-                        MASKABLE_FEATURES.join(", ")
-                    )))
-                }
+                _ => {}
             }
         }
-        Ok(self)
+        self
     }
+}
 
-    /// The masked features' names (for the stats and `anisophong devices`).
-    pub fn absent(&self) -> Vec<&'static str> {
-        let have = [
-            self.geometry_shader,
-            self.pipeline_statistics,
-            self.timestamps,
-            self.sample_rate_shading,
-            self.fragment_stores,
-        ];
-        MASKABLE_FEATURES
-            .iter()
-            .zip(have)
-            .filter(|(_, h)| !h)
-            .map(|(n, _)| *n)
-            .collect()
+/// What a physical device offers the engine: its features, its first graphics queue family
+/// and that family's timestamp bits, and whether it has dynamic rendering and
+/// synchronization2 (which the engine requires).
+pub(crate) struct Offered {
+    pub features: Features,
+    pub graphics_family: Option<usize>,
+    pub timestamp_bits: u32,
+    pub dynamic_rendering: bool,
+}
+
+/// Read what `pd` offers.
+pub(crate) fn offered(raw: &ash::Instance, pd: vk::PhysicalDevice) -> Offered {
+    // SAFETY: `pd` belongs to `raw`; `f2` chains only a struct that lives across the call.
+    let (families, base, f13) = unsafe {
+        let families = raw.get_physical_device_queue_family_properties(pd);
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+        raw.get_physical_device_features2(pd, &mut f2);
+        (families, f2.features, f13)
+    };
+    let graphics_family = families
+        .iter()
+        .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+    let timestamp_bits = graphics_family.map_or(0, |g| families[g].timestamp_valid_bits);
+    Offered {
+        features: Features {
+            maintenance4: f13.maintenance4 == vk::TRUE,
+            geometry_shader: base.geometry_shader == vk::TRUE,
+            pipeline_statistics: base.pipeline_statistics_query == vk::TRUE,
+            sample_rate_shading: base.sample_rate_shading == vk::TRUE,
+            fragment_stores: base.fragment_stores_and_atomics == vk::TRUE,
+            timestamps: timestamp_bits > 0,
+        },
+        graphics_family,
+        timestamp_bits,
+        dynamic_rendering: f13.dynamic_rendering == vk::TRUE && f13.synchronization2 == vk::TRUE,
     }
 }
 
@@ -169,6 +210,7 @@ impl Gpu {
         // SAFETY: plain queries on a live instance.
         let physicals = unsafe { raw.enumerate_physical_devices() }
             .map_err(EngineError::vk("vkEnumeratePhysicalDevices"))?;
+        let mask = feature_mask()?;
         let mut candidates = Vec::new();
         for pd in physicals {
             // SAFETY: `pd` was returned by this instance.
@@ -186,36 +228,15 @@ impl Gpu {
                     continue;
                 }
             }
-            // SAFETY: as above.
-            let families = unsafe { raw.get_physical_device_queue_family_properties(pd) };
-            let Some(family) = families
-                .iter()
-                .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
-            else {
+            let offer = offered(raw, pd);
+            let Some(family) = offer.graphics_family else {
                 continue;
             };
-            let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-            let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
-            // SAFETY: `f2` chains only a struct that lives across the call.
-            unsafe { raw.get_physical_device_features2(pd, &mut f2) };
-            let base = f2.features;
-            if f13.dynamic_rendering == vk::FALSE || f13.synchronization2 == vk::FALSE {
+            if !offer.dynamic_rendering {
                 log::info!("skipping '{name}': no dynamic rendering / synchronization2");
                 continue;
             }
-            let maintenance4 = f13.maintenance4 == vk::TRUE;
-            let features = Features {
-                maintenance4,
-                geometry_shader: base.geometry_shader == vk::TRUE,
-                pipeline_statistics: base.pipeline_statistics_query == vk::TRUE,
-                sample_rate_shading: base.sample_rate_shading == vk::TRUE,
-                fragment_stores: base.fragment_stores_and_atomics == vk::TRUE,
-                timestamps: families[family].timestamp_valid_bits > 0,
-            };
-            let features = match std::env::var("ANISOPHONG_MASK_FEATURES") {
-                Ok(mask) => features.masked(&mask)?,
-                Err(_) => features,
-            };
+            let features = offer.features.without(&mask);
             candidates.push((pd, props, name, family as u32, features));
         }
         candidates.sort_by_key(|c| device_type_rank(c.1.device_type));
@@ -234,14 +255,6 @@ impl Gpu {
         };
 
         let (driver, buffer_limits) = driver_and_buffer_limits(raw, physical);
-        let masked = features.absent();
-        let masked: Vec<&'static str> = match std::env::var("ANISOPHONG_MASK_FEATURES") {
-            Ok(mask) => masked
-                .into_iter()
-                .filter(|n| mask.split(',').any(|m| m.trim() == *n))
-                .collect(),
-            Err(_) => Vec::new(),
-        };
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
@@ -302,7 +315,7 @@ impl Gpu {
             properties,
             features,
             buffer_limits,
-            masked,
+            masked: mask,
             name,
             driver,
             presentation,

@@ -3,7 +3,7 @@
 use ash::vk;
 use serde::Serialize;
 
-use super::device::{driver_and_buffer_limits, Features};
+use super::device::{driver_and_buffer_limits, feature_mask, offered, Features};
 use super::instance::Instance;
 use crate::error::{EngineError, Result};
 use crate::render::RecordChunks;
@@ -113,43 +113,29 @@ pub fn survey() -> Result<Vec<DeviceReport>> {
     // SAFETY: plain queries on a live instance.
     let physicals = unsafe { raw.enumerate_physical_devices() }
         .map_err(EngineError::vk("vkEnumeratePhysicalDevices"))?;
-    let mask = std::env::var("ANISOPHONG_MASK_FEATURES").unwrap_or_default();
+    let mask = feature_mask()?;
     let mut reports = Vec::new();
     for pd in physicals {
-        // SAFETY: `pd` was returned by this instance; the chained struct lives across its call.
-        let (props, f2base, f13, families, mem) = unsafe {
-            let props = raw.get_physical_device_properties(pd);
-            let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-            let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
-            raw.get_physical_device_features2(pd, &mut f2);
-            let base = f2.features;
-            let families = raw.get_physical_device_queue_family_properties(pd);
-            let mem = raw.get_physical_device_memory_properties(pd);
-            (props, base, f13, families, mem)
+        // SAFETY: `pd` was returned by this instance.
+        let (props, mem) = unsafe {
+            (
+                raw.get_physical_device_properties(pd),
+                raw.get_physical_device_memory_properties(pd),
+            )
         };
+        let offer = offered(raw, pd);
         let (driver, limits) = driver_and_buffer_limits(raw, pd);
         let name = props
             .device_name_as_c_str()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let graphics = families
-            .iter()
-            .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
-        let bits = graphics.map_or(0, |g| families[g].timestamp_valid_bits);
-        let features = Features {
-            geometry_shader: f2base.geometry_shader == vk::TRUE,
-            pipeline_statistics: f2base.pipeline_statistics_query == vk::TRUE,
-            sample_rate_shading: f2base.sample_rate_shading == vk::TRUE,
-            fragment_stores: f2base.fragment_stores_and_atomics == vk::TRUE,
-            maintenance4: f13.maintenance4 == vk::TRUE,
-            timestamps: bits > 0,
-        };
-        let features = features.masked(&mask)?;
+        let features = offer.features.without(&mask);
+        let bits = offer.timestamp_bits;
         let unusable_because = if props.api_version < vk::API_VERSION_1_3 {
             Some("no Vulkan 1.3".to_string())
-        } else if graphics.is_none() {
+        } else if offer.graphics_family.is_none() {
             Some("no graphics queue".into())
-        } else if f13.dynamic_rendering == vk::FALSE || f13.synchronization2 == vk::FALSE {
+        } else if !offer.dynamic_rendering {
             Some("no dynamic rendering / synchronization2".into())
         } else {
             None
@@ -194,12 +180,7 @@ pub fn survey() -> Result<Vec<DeviceReport>> {
                 .unwrap_or(0),
             triangles_per_record_chunk: per,
             max_scene_triangles: per * most,
-            masked: features
-                .absent()
-                .iter()
-                .map(|s| s.to_string())
-                .filter(|n| mask.split(',').any(|m| m.trim() == n))
-                .collect(),
+            masked: mask.iter().map(|s| s.to_string()).collect(),
             modes: modes(&features, &samples),
             msaa_sample_counts: samples,
             name,
