@@ -62,6 +62,8 @@ pub mod vk;
 /// The Vulkan bindings and allocator the API speaks (so that a caller uses the same versions).
 pub use ash;
 pub use error::{EngineError, Result};
+/// The maths types of the API (scenes are f64 `DVec3`/`DMat4`).
+pub use glam;
 pub use gpu_allocator;
 pub use options::{
     Adaptive, Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage, WalkFallback,
@@ -69,5 +71,5 @@ pub use options::{
 };
 pub use render::prepare::{prepare, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};
-pub use scene::Scene;
+pub use scene::{Camera, Scene, SceneBuilder};
 pub use vk::device::{Gpu, GpuDesc};

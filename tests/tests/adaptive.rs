@@ -6,11 +6,13 @@
 use anisophong::eval::metrics::compare;
 use anisophong::eval::reference;
 use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
+use anisophong::glam::DVec3;
 use anisophong::render::{Instrumentation, RendererDesc};
+use anisophong::scene::{builtin::BuiltinParams, Material, ObjectDesc, SceneBuilder};
 use anisophong::{
     prepare, Adaptive, Edge, Footprint, FrameCount, Mode, Renderer, Scene, ShadingOptions, Stage,
 };
-use anisophong_tests::{scene, scenes_dir, Harness};
+use anisophong_tests::{scenes_dir, Harness};
 
 fn auto() -> ShadingOptions {
     let mut o = ShadingOptions::new(Mode::Aniso);
@@ -40,29 +42,26 @@ fn k_map(h: &Harness, s: &Scene, o: &ShadingOptions, size: (u32, u32)) -> Vec<u3
 }
 
 fn plane(amplitude: f64, ks: f64) -> Scene {
-    scene(&format!(
-        r#"
-[camera]
-eye = [0.0, 0.6, 2.4]
-target = [0.0, 0.0, -0.5]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 45.0
-[ambient]
-intensity = [0.1, 0.1, 0.1]
-[[lights]]
-type = "directional"
-direction = [0.2, 1.0, 0.3]
-intensity = [0.8, 0.8, 0.8]
-[[objects]]
-mesh = "builtin:wavy-plane"
-params = {{ segments = 24, size = 2.0, amplitude = {amplitude}, waves = 4.0 }}
-[objects.material]
-ka = [0.5, 0.5, 0.5]
-kd = [0.5, 0.6, 0.7]
-ks = [{ks}, {ks}, {ks}]
-shininess = 300.0
-"#
-    ))
+    let params = BuiltinParams {
+        segments: Some(24),
+        size: Some(2.0),
+        amplitude: Some(amplitude),
+        waves: Some(4.0),
+        ..Default::default()
+    };
+    let material = Material {
+        ka: DVec3::splat(0.5),
+        kd: DVec3::new(0.5, 0.6, 0.7),
+        ks: DVec3::splat(ks),
+        shininess: 300.0,
+    };
+    SceneBuilder::new("wavy plane")
+        .camera([0.0, 0.6, 2.4], [0.0, 0.0, -0.5], [0.0, 1.0, 0.0], 45.0)
+        .ambient([0.1; 3])
+        .directional([0.2, 1.0, 0.3], [0.8; 3])
+        .object(ObjectDesc::builtin("wavy-plane", params, material))
+        .build()
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]

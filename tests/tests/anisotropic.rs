@@ -2,39 +2,33 @@
 //! and converging to a 4096-sample disk truth; the subdivision pre-pass on a cube.
 use anisophong::eval::reference;
 use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
+use anisophong::glam::DVec3;
+use anisophong::scene::{builtin::BuiltinParams, Material, ObjectDesc, SceneBuilder};
 use anisophong::{Edge, Footprint, Mode, Normals, Pattern, Scene, ShadingOptions};
 use anisophong_tests::{count, interior_mask, max_diff, rmse, scene, scenes_dir, Harness};
 
 fn sphere_scene(shininess: f64, point_light: bool) -> Scene {
-    let point = if point_light {
-        "[[lights]]\ntype = \"point\"\nposition = [-2.0, 1.5, 2.5]\nintensity = [0.4, 0.3, 0.3]\n"
-    } else {
-        ""
+    let material = Material {
+        ka: DVec3::splat(0.2),
+        kd: DVec3::new(0.5, 0.4, 0.3),
+        ks: DVec3::splat(0.6),
+        shininess,
     };
-    scene(&format!(
-        r#"
-[camera]
-eye = [0.2, 0.6, 3.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 40.0
-[ambient]
-intensity = [0.1, 0.1, 0.1]
-[[lights]]
-type = "directional"
-direction = [0.4, 0.8, 0.6]
-intensity = [0.9, 0.9, 0.9]
-{point}
-[[objects]]
-mesh = "builtin:sphere"
-params = {{ segments = 16, size = 1.0 }}
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.5, 0.4, 0.3]
-ks = [0.6, 0.6, 0.6]
-shininess = {shininess}
-"#
-    ))
+    let mut b = SceneBuilder::new("sphere")
+        .camera([0.2, 0.6, 3.0], [0.0; 3], [0.0, 1.0, 0.0], 40.0)
+        .ambient([0.1; 3])
+        .directional([0.4, 0.8, 0.6], [0.9; 3]);
+    if point_light {
+        b = b.point([-2.0, 1.5, 2.5], [0.4, 0.3, 0.3]);
+    }
+    let params = BuiltinParams {
+        segments: Some(16),
+        size: Some(1.0),
+        ..Default::default()
+    };
+    b.object(ObjectDesc::builtin("sphere", params, material))
+        .build()
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn aniso(k: u32, edge: Edge, footprint: Footprint) -> ShadingOptions {

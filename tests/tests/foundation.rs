@@ -1,6 +1,7 @@
 //! The foundation: Gouraud and Phong on the GPU agree with the f64 CPU reference, flat
 //! shading is exact, and every shipped scene and builtin renders, all with validation on.
 use anisophong::eval::reference;
+use anisophong::scene::{builtin::BuiltinParams, Material, ObjectDesc, SceneBuilder};
 use anisophong::{prepare, Mode, Scene, ShadingOptions};
 use anisophong_tests::{
     count, interior_mask, max_diff, scene, scenes_dir, Harness, SPHERE_AND_TEAPOT,
@@ -132,27 +133,16 @@ fn shipped_scenes_render() {
 fn builtin_meshes_render() {
     let h = Harness::new();
     for name in anisophong::scene::builtin::NAMES {
-        let text = format!(
-            r#"
-[camera]
-eye = [0.5, 2.5, 3.5]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 45.0
-[[lights]]
-type = "directional"
-direction = [0.3, 1.0, 0.5]
-intensity = [1.0, 1.0, 1.0]
-[[objects]]
-mesh = "builtin:{name}"
-[objects.material]
-ka = [0.1, 0.1, 0.1]
-kd = [0.6, 0.6, 0.6]
-ks = [0.3, 0.3, 0.3]
-shininess = 50.0
-"#
-        );
-        let s = scene(&text);
+        let s = SceneBuilder::new(name)
+            .camera([0.5, 2.5, 3.5], [0.0; 3], [0.0, 1.0, 0.0], 45.0)
+            .directional([0.3, 1.0, 0.5], [1.0; 3])
+            .object(ObjectDesc::builtin(
+                name,
+                BuiltinParams::default(),
+                Material::grey(0.6, 0.3, 50.0),
+            ))
+            .build()
+            .unwrap_or_else(|e| panic!("{e}"));
         for mode in [Mode::Phong, Mode::Aniso] {
             let opts = ShadingOptions::new(mode);
             let (frame, _, prepared) = h.render(&s, &opts, (64, 48));
@@ -188,4 +178,31 @@ fn stats_report_timings_and_counters() {
     let p = stats.pipeline.expect("pipeline statistics");
     assert_eq!(p.input_assembly_primitives as usize, stats.triangles);
     assert!(p.fragment_shader_invocations > 500);
+}
+
+#[test]
+fn a_scene_built_in_code_equals_the_same_scene_file() {
+    let built = SceneBuilder::new("one sphere")
+        .size(64, 48)
+        .camera([0.0, 1.0, 3.0], [0.0; 3], [0.0, 1.0, 0.0], 45.0)
+        .ambient([0.1; 3])
+        .directional([0.3, 1.0, 0.5], [1.0; 3])
+        .object(ObjectDesc::builtin(
+            "sphere",
+            BuiltinParams::default(),
+            Material::grey(0.6, 0.3, 50.0),
+        ))
+        .build()
+        .unwrap();
+    let file = scene(include_str!("../scenes/one-sphere.toml"));
+    assert_eq!((built.width, built.height), (file.width, file.height));
+    assert_eq!(format!("{:?}", built.camera), format!("{:?}", file.camera));
+    assert_eq!(format!("{:?}", built.lights), format!("{:?}", file.lights));
+    assert_eq!(built.ambient, file.ambient);
+    assert_eq!(built.objects.len(), 1);
+    let (b, f) = (&built.objects[0], &file.objects[0]);
+    assert_eq!(b.transform, f.transform);
+    assert_eq!(format!("{:?}", b.material), format!("{:?}", f.material));
+    assert_eq!(b.mesh.positions, f.mesh.positions);
+    assert_eq!(b.mesh.indices, f.mesh.indices);
 }

@@ -7,12 +7,14 @@ use std::sync::Arc;
 use glam::{DMat3, DMat4, DVec3};
 use serde::Deserialize;
 
+pub mod builder;
 pub mod builtin;
 pub mod input;
 pub mod mesh;
 pub mod surface;
 
 use crate::error::{EngineError, Result};
+pub use builder::{ObjectDesc, SceneBuilder};
 use builtin::BuiltinParams;
 use mesh::Mesh;
 
@@ -29,7 +31,7 @@ struct RawScene {
     objects: Vec<RawObject>,
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCamera {
     eye: [f64; 3],
@@ -46,7 +48,7 @@ struct RawAmbient {
     intensity: [f64; 3],
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawLight {
     #[serde(rename = "type")]
@@ -65,6 +67,10 @@ struct RawObject {
     scale: Option<f64>,
     params: Option<BuiltinParams>,
     material: RawMaterial,
+    /// A mesh a [`SceneBuilder`] caller made itself (never in a file): used as it is, checked
+    /// as a file's mesh is.
+    #[serde(skip)]
+    given: Option<Arc<Mesh>>,
 }
 
 #[derive(Deserialize)]
@@ -399,7 +405,10 @@ impl Checker {
                 * DMat4::from_scale(DVec3::splat(scale));
 
             let params_key = format!("{:?}", o.params);
-            let mesh = if let Some((_, _, m)) = cache
+            let mesh = if let Some(given) = &o.given {
+                given.validate(&format!("{}: objects[{i}].mesh '{}'", self.file, o.mesh))?;
+                given.clone()
+            } else if let Some((_, _, m)) = cache
                 .iter()
                 .find(|(n, p, _)| *n == o.mesh && *p == params_key)
             {
@@ -449,11 +458,45 @@ impl Checker {
         }
         if objects.is_empty() {
             return Err(EngineError::Scene(format!(
-                "{}: the scene has no [[objects]]",
+                "{}: the scene has no objects ([[objects]] in a file)",
                 self.file
             )));
         }
         Ok(objects)
+    }
+
+    /// The whole scene, each value checked: what a scene file and a [`SceneBuilder`] both
+    /// become.
+    fn scene(&self, raw: RawScene, path: &Path, base: &Path, meshes: &MeshFiles) -> Result<Scene> {
+        let width = raw.width.unwrap_or(512);
+        let height = raw.height.unwrap_or(512);
+        for (key, v) in [("width", width), ("height", height)] {
+            if v == 0 || v > MAX_IMAGE_SIDE {
+                return Err(
+                    self.key_err(key, format!("must be from 1 to {MAX_IMAGE_SIDE}, got {v}"))
+                );
+            }
+        }
+        let camera = self.camera(raw.camera)?;
+        let ambient = match raw.ambient {
+            Some(a) => self.non_negative(
+                "ambient.intensity",
+                self.vec3("ambient.intensity", a.intensity)?,
+            )?,
+            None => DVec3::ZERO,
+        };
+
+        let lights = self.lights(&raw.lights)?;
+        let objects = self.objects(&raw.objects, base, meshes)?;
+        Ok(Scene {
+            path: path.to_path_buf(),
+            width,
+            height,
+            camera,
+            ambient,
+            lights,
+            objects,
+        })
     }
 }
 
@@ -507,36 +550,7 @@ impl Scene {
                 None => EngineError::Scene(format!("{file}: {msg}")),
             }
         })?;
-        let check = Checker { file };
-        let width = raw.width.unwrap_or(512);
-        let height = raw.height.unwrap_or(512);
-        for (key, v) in [("width", width), ("height", height)] {
-            if v == 0 || v > MAX_IMAGE_SIDE {
-                return Err(
-                    check.key_err(key, format!("must be from 1 to {MAX_IMAGE_SIDE}, got {v}"))
-                );
-            }
-        }
-        let camera = check.camera(raw.camera)?;
-        let ambient = match raw.ambient {
-            Some(a) => check.non_negative(
-                "ambient.intensity",
-                check.vec3("ambient.intensity", a.intensity)?,
-            )?,
-            None => DVec3::ZERO,
-        };
-
-        let lights = check.lights(&raw.lights)?;
-        let objects = check.objects(&raw.objects, base, meshes)?;
-        Ok(Scene {
-            path: path.to_path_buf(),
-            width,
-            height,
-            camera,
-            ambient,
-            lights,
-            objects,
-        })
+        Checker { file }.scene(raw, path, base, meshes)
     }
 
     pub fn triangle_count(&self) -> usize {

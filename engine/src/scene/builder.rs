@@ -1,0 +1,359 @@
+//! Scenes built in code, checked exactly as a scene file is: the same limits (at most
+//! [`MAX_LIGHTS`](super::MAX_LIGHTS) lights, image sides up to
+//! [`MAX_IMAGE_SIDE`](super::MAX_IMAGE_SIDE)), finite numbers that stay finite as f32, a usable
+//! camera, meshes checked as OBJ files are. A refusal is one sentence naming the scene and the
+//! field, as the loader names the file and the key.
+//!
+//! ```no_run
+//! use anisophong::scene::{builtin::BuiltinParams, Material, ObjectDesc, SceneBuilder};
+//! let scene = SceneBuilder::new("a sphere")
+//!     .camera([0.0, 1.0, 3.0], [0.0; 3], [0.0, 1.0, 0.0], 45.0)
+//!     .directional([0.3, 1.0, 0.5], [1.0; 3])
+//!     .object(ObjectDesc::builtin("sphere", BuiltinParams::default(), Material::grey(0.6, 0.3, 50.0)))
+//!     .build()?;
+//! # Ok::<(), anisophong::EngineError>(())
+//! ```
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::builtin::BuiltinParams;
+use super::mesh::Mesh;
+use super::{
+    Checker, Material, MeshFiles, RawAmbient, RawCamera, RawLight, RawMaterial, RawObject,
+    RawScene, Scene,
+};
+use crate::error::{EngineError, Result};
+use crate::scene::input::InputLimits;
+
+/// Where an object's mesh comes from.
+#[derive(Clone, Debug)]
+pub enum MeshSource {
+    /// A procedural mesh ([`super::builtin::NAMES`]) with its parameters.
+    Builtin {
+        /// One of [`super::builtin::NAMES`].
+        name: String,
+        /// Its tessellation and shape.
+        params: BuiltinParams,
+    },
+    /// An OBJ file, read within the builder's [`InputLimits`] (relative paths from the
+    /// working directory).
+    Obj(PathBuf),
+    /// A mesh the caller made; checked as a file's mesh is.
+    Mesh(Arc<Mesh>),
+}
+
+/// One object of a [`SceneBuilder`]: a mesh, its placement and its material.
+#[derive(Clone, Debug)]
+pub struct ObjectDesc {
+    /// The mesh.
+    pub mesh: MeshSource,
+    /// Translation (world units), applied last.
+    pub translate: [f64; 3],
+    /// Rotations about x, then y, then z, in degrees.
+    pub rotate_deg: [f64; 3],
+    /// Uniform scale, applied first; positive.
+    pub scale: f64,
+    /// The Phong material.
+    pub material: Material,
+}
+
+impl ObjectDesc {
+    fn with(mesh: MeshSource, material: Material) -> ObjectDesc {
+        ObjectDesc {
+            mesh,
+            translate: [0.0; 3],
+            rotate_deg: [0.0; 3],
+            scale: 1.0,
+            material,
+        }
+    }
+
+    /// A builtin mesh (`name` one of [`super::builtin::NAMES`]).
+    pub fn builtin(name: &str, params: BuiltinParams, material: Material) -> ObjectDesc {
+        let name = name.to_string();
+        ObjectDesc::with(MeshSource::Builtin { name, params }, material)
+    }
+
+    /// An OBJ file.
+    pub fn obj(path: impl Into<PathBuf>, material: Material) -> ObjectDesc {
+        ObjectDesc::with(MeshSource::Obj(path.into()), material)
+    }
+
+    /// A mesh made in code.
+    pub fn mesh(mesh: Arc<Mesh>, material: Material) -> ObjectDesc {
+        ObjectDesc::with(MeshSource::Mesh(mesh), material)
+    }
+
+    /// Moved by `t`.
+    pub fn translate(mut self, t: [f64; 3]) -> ObjectDesc {
+        self.translate = t;
+        self
+    }
+
+    /// Rotated by `deg` (x, then y, then z).
+    pub fn rotate_deg(mut self, deg: [f64; 3]) -> ObjectDesc {
+        self.rotate_deg = deg;
+        self
+    }
+
+    /// Scaled by `s`.
+    pub fn scale(mut self, s: f64) -> ObjectDesc {
+        self.scale = s;
+        self
+    }
+}
+
+impl Material {
+    /// A grey material: ambient 0.1, diffuse `kd`, specular `ks`, exponent `shininess`.
+    pub fn grey(kd: f64, ks: f64, shininess: f64) -> Material {
+        use glam::DVec3;
+        Material {
+            ka: DVec3::splat(0.1),
+            kd: DVec3::splat(kd),
+            ks: DVec3::splat(ks),
+            shininess,
+        }
+    }
+}
+
+/// A scene described in code; [`SceneBuilder::build`] checks it as [`Scene::load`] checks a
+/// file and returns the same [`Scene`].
+#[derive(Clone, Debug)]
+pub struct SceneBuilder {
+    name: String,
+    width: Option<u32>,
+    height: Option<u32>,
+    camera: Option<RawCamera>,
+    near_far: (Option<f64>, Option<f64>),
+    ambient: Option<[f64; 3]>,
+    lights: Vec<RawLight>,
+    objects: Vec<ObjectDesc>,
+    limits: InputLimits,
+}
+
+impl SceneBuilder {
+    /// An empty scene; `name` names it in messages (and becomes [`Scene::path`]).
+    pub fn new(name: &str) -> SceneBuilder {
+        SceneBuilder {
+            name: name.to_string(),
+            width: None,
+            height: None,
+            camera: None,
+            near_far: (None, None),
+            ambient: None,
+            lights: Vec::new(),
+            objects: Vec::new(),
+            limits: InputLimits::default(),
+        }
+    }
+
+    /// The image size a renderer uses by default (512 x 512 when not set).
+    pub fn size(mut self, width: u32, height: u32) -> SceneBuilder {
+        (self.width, self.height) = (Some(width), Some(height));
+        self
+    }
+
+    /// The camera (required): eye, target, up, vertical field of view in degrees.
+    pub fn camera(mut self, eye: [f64; 3], target: [f64; 3], up: [f64; 3], fov_y_deg: f64) -> Self {
+        self.camera = Some(RawCamera {
+            eye,
+            target,
+            up,
+            fov_y_deg,
+            near: None,
+            far: None,
+        });
+        self
+    }
+
+    /// The depth range (0.01 to 100 when not set).
+    pub fn near_far(mut self, near: f64, far: f64) -> SceneBuilder {
+        self.near_far = (Some(near), Some(far));
+        self
+    }
+
+    /// Ambient light intensity (none when not set).
+    pub fn ambient(mut self, intensity: [f64; 3]) -> SceneBuilder {
+        self.ambient = Some(intensity);
+        self
+    }
+
+    /// A directional light; `direction` points from the surface towards the light.
+    pub fn directional(mut self, direction: [f64; 3], intensity: [f64; 3]) -> SceneBuilder {
+        self.lights.push(RawLight {
+            kind: "directional".into(),
+            direction: Some(direction),
+            position: None,
+            intensity,
+        });
+        self
+    }
+
+    /// A point light (no falloff).
+    pub fn point(mut self, position: [f64; 3], intensity: [f64; 3]) -> SceneBuilder {
+        self.lights.push(RawLight {
+            kind: "point".into(),
+            direction: None,
+            position: Some(position),
+            intensity,
+        });
+        self
+    }
+
+    /// An object.
+    pub fn object(mut self, object: ObjectDesc) -> SceneBuilder {
+        self.objects.push(object);
+        self
+    }
+
+    /// The caps on OBJ files read by [`MeshSource::Obj`] (the loader's defaults when not set).
+    pub fn limits(mut self, limits: InputLimits) -> SceneBuilder {
+        self.limits = limits;
+        self
+    }
+
+    /// The scene, every value checked as a scene file's are.
+    pub fn build(self) -> Result<Scene> {
+        let file = format!("scene '{}'", self.name);
+        let camera = self.camera.ok_or_else(|| {
+            EngineError::Scene(format!(
+                "{file}: has no camera (SceneBuilder::camera is required)"
+            ))
+        })?;
+        let objects = self.objects.into_iter().map(raw_object).collect();
+        let raw = RawScene {
+            width: self.width,
+            height: self.height,
+            camera: RawCamera {
+                near: self.near_far.0,
+                far: self.near_far.1,
+                ..camera
+            },
+            ambient: self.ambient.map(|intensity| RawAmbient { intensity }),
+            lights: self.lights,
+            objects,
+        };
+        let meshes = MeshFiles::Disk {
+            cap: self.limits.mesh_bytes,
+        };
+        let path = PathBuf::from(&self.name);
+        Checker { file }.scene(raw, &path, Path::new(""), &meshes)
+    }
+}
+
+/// The form a scene file's object takes, so that the file's checks are the builder's.
+fn raw_object(o: ObjectDesc) -> RawObject {
+    let (mesh, params, given) = match o.mesh {
+        MeshSource::Builtin { name, params } => (format!("builtin:{name}"), Some(params), None),
+        MeshSource::Obj(path) => (path.display().to_string(), None, None),
+        MeshSource::Mesh(m) => ("(mesh made in code)".to_string(), None, Some(m)),
+    };
+    let m = o.material;
+    RawObject {
+        mesh,
+        translate: Some(o.translate),
+        rotate_deg: Some(o.rotate_deg),
+        scale: Some(o.scale),
+        params,
+        material: RawMaterial {
+            ka: m.ka.to_array(),
+            kd: m.kd.to_array(),
+            ks: m.ks.to_array(),
+            shininess: m.shininess,
+        },
+        given,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_sphere() -> SceneBuilder {
+        SceneBuilder::new("test")
+            .camera([0.0, 1.0, 3.0], [0.0; 3], [0.0, 1.0, 0.0], 45.0)
+            .directional([0.3, 1.0, 0.5], [1.0; 3])
+            .object(ObjectDesc::builtin(
+                "sphere",
+                BuiltinParams::default(),
+                Material::grey(0.6, 0.3, 50.0),
+            ))
+    }
+
+    fn refusal(b: SceneBuilder) -> String {
+        b.build().expect_err("must be refused").to_string()
+    }
+
+    #[test]
+    fn more_lights_than_the_shaders_hold_are_refused_in_one_sentence() {
+        let mut b = one_sphere();
+        for _ in 0..super::super::MAX_LIGHTS {
+            b = b.point([0.0, 2.0, 0.0], [0.1; 3]);
+        }
+        let e = refusal(b);
+        assert_eq!(e, "scene 'test': key 'lights' has 17 entries; at most 16");
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let e = refusal(one_sphere().ambient([f64::NAN, 0.0, 0.0]));
+        assert!(
+            e.contains("'ambient.intensity' has a non-finite number"),
+            "{e}"
+        );
+        let e = refusal(one_sphere().camera([0.0; 3], [0.0; 3], [0.0, 1.0, 0.0], 45.0));
+        assert!(e.contains("'camera.target' must differ"), "{e}");
+        let e = refusal(one_sphere().object(ObjectDesc::builtin(
+            "sphere",
+            BuiltinParams::default(),
+            Material::grey(0.5, 0.5, -1.0),
+        )));
+        assert!(
+            e.contains("'objects[1].material.shininess' must not be negative"),
+            "{e}"
+        );
+        let e = refusal(one_sphere().size(0, 10));
+        assert!(e.contains("'width' must be from 1"), "{e}");
+        let e = refusal(SceneBuilder::new("x").object(ObjectDesc::builtin(
+            "cube",
+            BuiltinParams::default(),
+            Material::grey(0.5, 0.5, 1.0),
+        )));
+        assert_eq!(
+            e,
+            "scene 'x': has no camera (SceneBuilder::camera is required)"
+        );
+        let e = refusal(
+            one_sphere().object(
+                ObjectDesc::builtin(
+                    "cube",
+                    BuiltinParams::default(),
+                    Material::grey(0.5, 0.5, 1.0),
+                )
+                .scale(1e39),
+            ),
+        );
+        assert!(e.contains("'objects[1].scale'"), "{e}");
+    }
+
+    #[test]
+    fn a_mesh_made_in_code_is_checked_as_a_file_mesh_is() {
+        let mut mesh = (*one_sphere().build().unwrap().objects[0].mesh).clone();
+        mesh.positions[0].x = f64::INFINITY;
+        let e = refusal(one_sphere().object(ObjectDesc::mesh(
+            Arc::new(mesh),
+            Material::grey(0.5, 0.5, 1.0),
+        )));
+        assert!(
+            e.contains("objects[1].mesh '(mesh made in code)': vertex 0 has a non-finite"),
+            "{e}"
+        );
+        let empty = refusal(SceneBuilder::new("e").camera(
+            [0.0, 1.0, 3.0],
+            [0.0; 3],
+            [0.0, 1.0, 0.0],
+            45.0,
+        ));
+        assert!(empty.contains("has no objects"), "{empty}");
+    }
+}
