@@ -145,10 +145,8 @@ struct Viewer {
     /// The swapchain and the frames presented to it (the engine's).
     presenter: Presenter,
     scenes: Vec<(bool, GpuScene)>,
-    /// The technique drawn: the options' own, or for ssaa the same shading at one sample
-    /// (drawn at `ssaa` times the size and blitted down).
+    /// The technique drawn (the options').
     technique: Technique,
-    ssaa: u32,
     options: ShadingOptions,
     renderer: Renderer,
     gpu: Arc<Gpu>,
@@ -341,7 +339,7 @@ impl Viewer {
         if let Some(note) = crate::fit_stage(&mut options, config.stage_given, &gpu)? {
             log::warn!("{note}");
         }
-        let (technique, ssaa) = draw_technique(&options)?;
+        let technique = Technique::new(&options)?;
         let size = window.inner_size();
         let size = (size.width.max(1), size.height.max(1));
         let first = upload(&renderer, &scene, &options, size)?;
@@ -350,7 +348,6 @@ impl Viewer {
             presenter,
             scenes: vec![(options.subdivides(), first)],
             technique,
-            ssaa,
             options,
             renderer,
             gpu: gpu.clone(),
@@ -425,14 +422,9 @@ impl Viewer {
             .ok_or_else(|| anyhow::anyhow!("internal: no GPU scene"))?
             .1;
         let shot = last && config.screenshot.is_some();
-        let Some(presented) = self.presenter.present(
-            &self.renderer,
-            scene,
-            &self.technique,
-            self.ssaa,
-            &camera,
-            shot,
-        )?
+        let Some(presented) =
+            self.presenter
+                .present(&self.renderer, scene, &self.technique, &camera, shot)?
         else {
             return Ok(false);
         };
@@ -503,15 +495,12 @@ impl Viewer {
             "a" => o.msaa = if o.msaa > 1 { 1 } else { 4 },
             _ => return Ok(()),
         }
-        match draw_technique(&o).and_then(|(t, s)| {
-            self.renderer
-                .check(self.scenes[0].1.scene(), &t)
-                .map(|_| (t, s))
-        }) {
-            Ok((t, s)) => {
+        match Technique::new(&o)
+            .and_then(|t| self.renderer.check(self.scenes[0].1.scene(), &t).map(|_| t))
+        {
+            Ok(t) => {
                 self.options = o;
                 self.technique = t;
-                self.ssaa = s;
                 self.gpu_scene()?;
                 self.message.clear();
             }
@@ -568,20 +557,6 @@ impl Viewer {
         crate::fail_on_validation_messages(&counts)?;
         Ok(outputs.commit()?)
     }
-}
-
-/// The technique the viewer draws for `o`, and the supersampling factor: ssaa is drawn as
-/// Phong with the same normal field at s x s the size, then blitted down with a linear
-/// filter (exactly SSAA's box for s = 2; for larger s an approximation of it).
-fn draw_technique(o: &ShadingOptions) -> anisophong::Result<(Technique, u32)> {
-    if o.mode == Mode::Ssaa {
-        o.validate()?;
-        let mut p = o.clone();
-        p.mode = Mode::Phong;
-        p.samples = 1;
-        return Ok((Technique::new(&p)?, o.samples));
-    }
-    Ok((Technique::new(o)?, 1))
 }
 
 /// Prepare and upload `scene` for `o` at `size` (the subdivision pre-pass where `o` reads the

@@ -32,6 +32,30 @@ fn view(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// Render `render_args` headless into `headless` and compare it with the screenshot `shot`:
+/// the mean and the largest channel difference, in 8-bit steps.
+fn mean_and_worst_difference(shot: &Path, render_args: &[&[&str]], headless: &Path) -> (f64, f64) {
+    let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
+        .arg("render")
+        .args(render_args.concat())
+        .arg("--out")
+        .arg(headless)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let a = image::open(shot).unwrap().to_rgb8();
+    let b = image::open(headless).unwrap().to_rgb8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    let diffs: Vec<f64> = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| (*x as f64 - *y as f64).abs())
+        .collect();
+    let mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
+    (mean, diffs.iter().copied().fold(0.0, f64::max))
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -41,7 +65,7 @@ fn a_scripted_runs_screenshot_equals_the_headless_render() {
     let d = dir("screenshot");
     let (shot, stats, headless) = (d.join("shot.png"), d.join("stats.json"), d.join("h.png"));
     let size = ["--width", "160", "--height", "120"];
-    let mut args = vec![
+    let render = [
         "teapot",
         "--mode",
         "aniso",
@@ -50,8 +74,7 @@ fn a_scripted_runs_screenshot_equals_the_headless_render() {
         "--frames",
         "30",
     ];
-    args.extend(["--orbit", "40"]);
-    args.extend(size);
+    let mut args = [&render[..], &["--orbit", "40"], &size].concat();
     args.extend([
         "--screenshot",
         shot.to_str().unwrap(),
@@ -68,29 +91,12 @@ fn a_scripted_runs_screenshot_equals_the_headless_render() {
     assert_eq!(s["validation"]["warnings"], 0);
     assert!(s["gpu_ms"].as_array().is_some_and(|t| !t.is_empty()), "{s}");
     // The same view headless: render's last frame of a 30-frame orbit of 40 degrees.
-    let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
-        .args(["render", "teapot", "--mode", "aniso", "--samples", "4"])
-        .args(["--frames", "30", "--orbit", "40"])
-        .args(size)
-        .arg("--out")
-        .arg(&headless)
-        .arg("--validation")
-        .output()
-        .unwrap();
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let a = image::open(&shot).unwrap().to_rgb8();
-    let b = image::open(&headless).unwrap().to_rgb8();
-    assert_eq!(a.dimensions(), b.dimensions());
-    let total: f64 = a
-        .as_raw()
-        .iter()
-        .zip(b.as_raw())
-        .map(|(x, y)| (*x as f64 - *y as f64).abs())
-        .sum();
-    let mean = total / a.as_raw().len() as f64;
+    let orbit = ["--orbit", "40", "--validation"];
+    let (mean, _) = mean_and_worst_difference(&shot, &[&render[..], &orbit, &size], &headless);
     println!("screenshot against headless: mean |difference| {mean:.3} / 255");
     assert!(mean <= 2.0, "mean difference {mean} / 255");
     // Not a blank image: the teapot covers a good part of it.
+    let a = image::open(&shot).unwrap().to_rgb8();
     let lit = a.pixels().filter(|p| p.0.iter().any(|&c| c > 20)).count();
     assert!(lit > 2000, "{lit} lit pixels");
     let _ = std::fs::remove_dir_all(&d);
@@ -206,52 +212,33 @@ fn every_key_switches_without_a_validation_message() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// SSAA in the viewer (drawn at s x s the size, blitted down with a linear filter) presents
-/// the image `render --mode ssaa` writes at s = 2, where the blit is exactly SSAA's box: the
-/// difference is the 8-bit sRGB rounding of the large image before the average.
+/// SSAA in the viewer (the renderer's own supersampled draw and box average, blitted into the
+/// swapchain image, which encodes it as sRGB) presents the image `render --mode ssaa` writes,
+/// at s = 2 and at s = 3 (where a linear blit down would not be the box): the difference is
+/// at most the rounding of the one sRGB encoding to 8 bits.
 #[test]
 fn the_viewers_ssaa_presents_the_image_render_writes() {
     let d = dir("ssaa");
-    let (shot, headless) = (d.join("shot.png"), d.join("h.png"));
-    let common = [
-        "teapot",
-        "--mode",
-        "ssaa",
-        "--samples",
-        "2",
-        "--width",
-        "160",
-        "--height",
-        "120",
-    ];
-    let mut args = common.to_vec();
-    args.extend(["--frames", "3", "--screenshot", shot.to_str().unwrap()]);
-    let out = view(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
-        .arg("render")
-        .args(common)
-        .arg("--out")
-        .arg(&headless)
-        .output()
-        .unwrap();
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let a = image::open(&shot).unwrap().to_rgb8();
-    let b = image::open(&headless).unwrap().to_rgb8();
-    assert_eq!(a.dimensions(), b.dimensions());
-    let diffs: Vec<f64> = a
-        .as_raw()
-        .iter()
-        .zip(b.as_raw())
-        .map(|(x, y)| (*x as f64 - *y as f64).abs())
-        .collect();
-    let mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
-    let worst = diffs.iter().copied().fold(0.0, f64::max);
-    println!("viewer ssaa against render ssaa: mean {mean:.3} / 255, worst {worst} / 255");
-    assert!(mean <= 0.5 && worst <= 8.0, "mean {mean}, worst {worst}");
+    for s in ["2", "3"] {
+        let (shot, headless) = (d.join(format!("shot{s}.png")), d.join(format!("h{s}.png")));
+        let common = ["teapot", "--mode", "ssaa", "--samples", s];
+        let size = ["--width", "160", "--height", "120"];
+        let mut args = [&common[..], &size].concat();
+        args.extend(["--frames", "3", "--screenshot", shot.to_str().unwrap()]);
+        let out = view(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (mean, worst) = mean_and_worst_difference(&shot, &[&common[..], &size], &headless);
+        println!(
+            "s = {s}: viewer ssaa against render ssaa: mean {mean:.4} / 255, worst {worst} / 255"
+        );
+        assert!(
+            mean <= 0.05 && worst <= 1.0,
+            "s = {s}: mean {mean}, worst {worst}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&d);
 }

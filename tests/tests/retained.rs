@@ -4,8 +4,9 @@
 //! command buffer and images. All with the validation layer on.
 use anisophong::ash::vk;
 use anisophong::render::{DrawTarget, FramePlan, Technique, COLOR_FORMAT, DEPTH_FORMAT};
+use anisophong::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME};
 use anisophong::vk::buffer::Buffer;
-use anisophong::vk::commands::{host_read_barrier, image_barrier, Commands};
+use anisophong::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier, Commands};
 use anisophong::vk::image::{Image, ImageDesc};
 use anisophong::{prepare, Frame, FrameCount, Mode, Renderer, Scene, ShadingOptions};
 use anisophong_tests::{scene, scenes_dir, Harness};
@@ -127,6 +128,9 @@ fn two_threads_render_at_once() {
     // Harness::drop asserts that the validation layer said nothing.
 }
 
+/// Every mode recorded into a caller's command buffer and images gives the image
+/// `Renderer::render` gives, bit for bit: one sample, MSAA (resolved into the caller's
+/// image) and SSAA at s = 3 (the renderer's own large images, averaged and blitted in).
 #[test]
 fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     let h = Harness::new();
@@ -134,20 +138,29 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     let gpu = r.gpu().clone();
     let s = teapot();
     let (w, hh) = (80u32, 60u32);
+    let mut msaa = ShadingOptions::new(Mode::Aniso);
+    msaa.msaa = 4;
+    let mut ssaa = ShadingOptions::new(Mode::Ssaa);
+    ssaa.samples = 3;
     for o in [
         ShadingOptions::new(Mode::Phong),
         ShadingOptions::new(Mode::Aniso),
+        msaa,
+        ssaa,
     ] {
         let prepared = prepare(&s, &o, Some((w, hh))).unwrap();
         let uploaded = r.upload(&prepared).unwrap();
         let t = Technique::new(&o).unwrap();
-        let color = Image::new(
-            &gpu,
-            "caller colour",
-            ImageDesc::color_target(w, hh, COLOR_FORMAT),
-        )
-        .unwrap();
-        let depth = Image::new(&gpu, "caller depth", ImageDesc::depth_target(w, hh)).unwrap();
+        let mut desc = ImageDesc::color_target(w, hh, COLOR_FORMAT);
+        desc.usage |= vk::ImageUsageFlags::TRANSFER_DST;
+        let color = Image::new(&gpu, "caller colour", desc).unwrap();
+        let mut desc = ImageDesc::color_target(w, hh, COLOR_FORMAT);
+        desc.samples = t.samples;
+        let multi = (t.samples != vk::SampleCountFlags::TYPE_1)
+            .then(|| Image::new(&gpu, "caller multisampled colour", desc).unwrap());
+        let mut desc = ImageDesc::depth_target(w, hh);
+        desc.samples = t.samples;
+        let depth = Image::new(&gpu, "caller depth", desc).unwrap();
         let readback = Buffer::new(
             &gpu,
             "caller readback",
@@ -160,46 +173,17 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
         let commands = Commands::new(&gpu, "caller commands").unwrap();
         let cmd = commands.cmd;
         commands.begin().unwrap();
-        let undefined = (
-            vk::PipelineStageFlags2::TOP_OF_PIPE,
-            vk::AccessFlags2::NONE,
-            vk::ImageLayout::UNDEFINED,
-        );
-        let color_write = (
-            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        );
-        let depth_write = (
-            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
-                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-        );
-        let copy_src = (
-            vk::PipelineStageFlags2::COPY,
-            vk::AccessFlags2::TRANSFER_READ,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        );
-        image_barrier(
-            &gpu,
-            cmd,
-            color.raw,
-            vk::ImageAspectFlags::COLOR,
-            undefined,
-            color_write,
-        );
-        image_barrier(
-            &gpu,
-            cmd,
-            depth.raw,
-            vk::ImageAspectFlags::DEPTH,
-            undefined,
-            depth_write,
-        );
+        let colour = vk::ImageAspectFlags::COLOR;
+        image_barrier(&gpu, cmd, color.raw, colour, EARLIER_FRAME, COLOR_WRITE);
+        if let Some(m) = &multi {
+            image_barrier(&gpu, cmd, m.raw, colour, EARLIER_FRAME, COLOR_WRITE);
+        }
+        let aspect = vk::ImageAspectFlags::DEPTH;
+        image_barrier(&gpu, cmd, depth.raw, aspect, EARLIER_FRAME, DEPTH_WRITE);
+        let drawn = multi.as_ref().unwrap_or(&color);
         let target = DrawTarget {
-            color: color.view,
+            color: drawn.view,
+            color_image: drawn.raw,
             color_format: COLOR_FORMAT,
             depth: depth.view,
             depth_format: DEPTH_FORMAT,
@@ -207,41 +191,14 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
                 width: w,
                 height: hh,
             },
-            samples: vk::SampleCountFlags::TYPE_1,
-            resolve: None,
+            samples: t.samples,
+            resolve: multi.is_some().then_some(color.view),
         };
         r.record(cmd, &uploaded, &t, &prepared.camera, &target, &mut data)
             .unwrap();
-        image_barrier(
-            &gpu,
-            cmd,
-            color.raw,
-            vk::ImageAspectFlags::COLOR,
-            color_write,
-            copy_src,
-        );
-        let region = [vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D {
-                width: w,
-                height: hh,
-                depth: 1,
-            })];
-        // SAFETY: the image is in TRANSFER_SRC layout and the buffer holds w*h*16 bytes.
-        unsafe {
-            gpu.device.cmd_copy_image_to_buffer(
-                cmd,
-                color.raw,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                readback.raw,
-                &region,
-            )
-        };
+        image_barrier(&gpu, cmd, color.raw, colour, COLOR_WRITE, COPY_SRC);
+        let extent = target.extent;
+        copy_image_to_buffer(&gpu, cmd, color.raw, &readback, extent);
         host_read_barrier(
             &gpu,
             cmd,
@@ -263,8 +220,8 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
         assert!(mine.iter().filter(|p| p[3] > 0.0).count() > 500);
         assert_eq!(
             mine, theirs.radiance,
-            "{}: the caller's draw differs",
-            o.mode
+            "{} (msaa {}): the caller's draw differs",
+            o.mode, o.msaa
         );
     }
 }

@@ -102,13 +102,7 @@ pub fn evaluate(renderer: &Renderer, calls: &[Call]) -> Result<Vec<Output>> {
     let commands = Commands::new(gpu, "guard probe")?;
     commands.begin()?;
     let cmd = commands.cmd;
-    pipeline.bind_compute(cmd, set.set);
-    // SAFETY: `cmd` is recording; the pipeline, the set and its buffers live until the fence
-    // wait in `submit_and_wait`.
-    unsafe {
-        gpu.device
-            .cmd_dispatch(cmd, (calls.len() as u32).div_ceil(64), 1, 1)
-    };
+    pipeline.dispatch(cmd, set.set, &[], [(calls.len() as u32).div_ceil(64), 1, 1]);
     host_read_barrier(
         gpu,
         cmd,

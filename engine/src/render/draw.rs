@@ -5,14 +5,16 @@
 use ash::vk;
 
 use super::frames::{FrameData, Slot};
-use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
+use super::targets::{SsaaTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
 use crate::vk::access::{
-    COLOR_WRITE, COMPUTE_READ, COMPUTE_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME,
+    BLIT_DST, BLIT_SRC, COLOR_WRITE, COMPUTE_READ, COMPUTE_WRITE, COPY_SRC, DEPTH_WRITE,
+    EARLIER_FRAME,
 };
 use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier};
+use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::Pipeline;
 
@@ -22,6 +24,8 @@ use crate::vk::pipeline::Pipeline;
 #[derive(Clone, Copy, Debug)]
 pub struct DrawTarget {
     pub color: vk::ImageView,
+    /// The image of `color` (SSAA blits its average into it).
+    pub color_image: vk::Image,
     pub color_format: vk::Format,
     pub depth: vk::ImageView,
     pub depth_format: vk::Format,
@@ -72,6 +76,7 @@ impl Renderer {
         gpu.begin_label(cmd, &format!("draw ({})", t.mode()));
         let target = DrawTarget {
             color: draw_image.view,
+            color_image: draw_image.raw,
             color_format: COLOR_FORMAT,
             depth: targets.depth.view,
             depth_format: DEPTH_FORMAT,
@@ -89,26 +94,9 @@ impl Renderer {
         if let (Some(large), Some(set), Some(down)) =
             (&targets.draw, &targets.downsample, downsample)
         {
-            gpu.begin_label(cmd, "downsample");
-            image_barrier(gpu, cmd, large.raw, color, COLOR_WRITE, COMPUTE_READ);
             let out = targets.output.raw;
-            image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COMPUTE_WRITE);
-            down.bind_compute(cmd, set.set);
-            // SAFETY: both images are in GENERAL layout for storage access; the set and the
-            // pipeline live until the frame's fence is waited on.
-            unsafe {
-                gpu.device.cmd_push_constants(
-                    cmd,
-                    down.layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    &key.scale.to_ne_bytes(),
-                );
-                gpu.device
-                    .cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), 1);
-            }
+            downsample_into(gpu, cmd, down, set, (large.raw, out), (w, h, key.scale));
             image_barrier(gpu, cmd, out, color, COMPUTE_WRITE, COPY_SRC);
-            gpu.end_label(cmd);
         } else {
             image_barrier(gpu, cmd, targets.output.raw, color, COLOR_WRITE, COPY_SRC);
         }
@@ -141,10 +129,17 @@ impl Renderer {
     }
 
     /// Record the draw of `scene` with `t`, seen from `camera`, into the caller's command
-    /// buffer `cmd` (recording) and attachments `target`. The caller owns synchronisation:
-    /// `data` must not be in use by a pending frame, and `scene` and `data` must outlive the
-    /// submission. Supersampling (which draws into a larger target of its own and
-    /// downsamples) is not a single draw; render it at s times the size instead.
+    /// buffer `cmd` (recording, outside rendering) and attachments `target`, every mode
+    /// included. SSAA draws at s times the size into images of its own kept in `data`,
+    /// averages them into a 1x image (the box filter of [`Renderer::render`], so the same
+    /// image) and blits that into `target.color_image` (which needs TRANSFER_DST usage); the
+    /// colour image is left in COLOR_ATTACHMENT_OPTIMAL as every mode leaves it.
+    ///
+    /// The contract, which the caller keeps: `data` is in use by no pending frame (one
+    /// [`FrameData`] per frame in flight); `scene`, `data` and the attachments outlive the
+    /// submission (a [`GpuScene`] and a [`FrameData`] are freed when dropped, not deferred);
+    /// the attachments are in the layouts [`DrawTarget`] names. The recorded commands clear
+    /// colour and depth.
     pub fn record(
         &self,
         cmd: vk::CommandBuffer,
@@ -154,13 +149,6 @@ impl Renderer {
         target: &DrawTarget,
         data: &mut FrameData,
     ) -> Result<()> {
-        if t.scale != 1 {
-            return Err(EngineError::Options(
-                "ssaa draws into its own larger target and downsamples; record the draw of \
-                 its technique at s times the size, or use Renderer::render_frames"
-                    .into(),
-            ));
-        }
         self.check(scene.scene(), t)?;
         if !data.fits(scene.scene().objects.len()) {
             return Err(EngineError::Options(format!(
@@ -169,26 +157,142 @@ impl Renderer {
                 scene.scene().objects.len()
             )));
         }
-        data.write(
-            scene.scene(),
-            camera,
-            (target.extent.width, target.extent.height),
-        )?;
-        let pipeline = {
-            let mut s = self.lock();
-            self.pipeline(
-                &mut s,
-                t,
-                (target.color_format, target.depth_format),
-                target.samples,
-                [data.set.layout, scene.set.layout],
-                scene.chunks,
-            )?
+        let (w, h, s) = (target.extent.width, target.extent.height, t.scale);
+        if s > 1 && (target.samples != vk::SampleCountFlags::TYPE_1 || target.resolve.is_some()) {
+            return Err(EngineError::Options(
+                "ssaa draws into images of its own: give it a single-sampled target without \
+                 a resolve"
+                    .into(),
+            ));
+        }
+        data.write(scene.scene(), camera, (w * s, h * s))?;
+        if s > 1 && !data.ssaa.as_ref().is_some_and(|x| x.key == (w, h, s)) {
+            // The frame's previous SSAA images: free now, as `data` is in no pending frame.
+            data.ssaa = Some(SsaaTargets::new(&self.gpu, (w, h, s))?);
+        }
+        let ssaa = data.ssaa.as_ref().filter(|_| s > 1);
+        let (pipeline, downsample) = {
+            let mut st = self.lock();
+            let formats = match ssaa {
+                Some(_) => (COLOR_FORMAT, DEPTH_FORMAT),
+                None => (target.color_format, target.depth_format),
+            };
+            let layouts = [data.set.layout, scene.set.layout];
+            let pipeline =
+                self.pipeline(&mut st, t, formats, target.samples, layouts, scene.chunks)?;
+            let downsample = match ssaa {
+                Some(x) => Some(self.compute_pipeline(&mut st, "downsample.comp", x.set.layout)?),
+                None => None,
+            };
+            (pipeline, downsample)
         };
-        record_draw(&self.gpu, cmd, scene, t, &pipeline, data, target);
-        // The cache keeps the pipeline alive for as long as the renderer lives.
+        // The caches keep the pipelines alive for as long as the renderer lives.
+        let (Some(x), Some(down)) = (ssaa, downsample) else {
+            record_draw(&self.gpu, cmd, scene, t, &pipeline, data, target);
+            return Ok(());
+        };
+        let gpu = &self.gpu;
+        let color = vk::ImageAspectFlags::COLOR;
+        // This frame data's previous frame has finished (the contract): its images' contents
+        // are discarded.
+        image_barrier(gpu, cmd, x.large.raw, color, EARLIER_FRAME, COLOR_WRITE);
+        let depth = vk::ImageAspectFlags::DEPTH;
+        image_barrier(gpu, cmd, x.depth.raw, depth, EARLIER_FRAME, DEPTH_WRITE);
+        let large = DrawTarget {
+            color: x.large.view,
+            color_image: x.large.raw,
+            color_format: COLOR_FORMAT,
+            depth: x.depth.view,
+            depth_format: DEPTH_FORMAT,
+            extent: vk::Extent2D {
+                width: w * s,
+                height: h * s,
+            },
+            samples: vk::SampleCountFlags::TYPE_1,
+            resolve: None,
+        };
+        record_draw(gpu, cmd, scene, t, &pipeline, data, &large);
+        downsample_into(
+            gpu,
+            cmd,
+            &down,
+            &x.set,
+            (x.large.raw, x.output.raw),
+            (w, h, s),
+        );
+        image_barrier(gpu, cmd, x.output.raw, color, COMPUTE_WRITE, BLIT_SRC);
+        image_barrier(gpu, cmd, target.color_image, color, COLOR_WRITE, BLIT_DST);
+        blit_same_size(gpu, cmd, (x.output.raw, target.color_image), target.extent);
+        image_barrier(gpu, cmd, target.color_image, color, BLIT_DST, COLOR_WRITE);
         Ok(())
     }
+}
+
+/// SSAA's downsample (shaders/downsample.comp): wait for the draw into `large`, average its
+/// s x s blocks into `out` (`w` x `h`), left in GENERAL layout for the compute writes.
+fn downsample_into(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    down: &Pipeline,
+    set: &DescriptorSet,
+    (large, out): (vk::Image, vk::Image),
+    (w, h, s): (u32, u32, u32),
+) {
+    gpu.begin_label(cmd, "downsample");
+    let color = vk::ImageAspectFlags::COLOR;
+    image_barrier(gpu, cmd, large, color, COLOR_WRITE, COMPUTE_READ);
+    image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COMPUTE_WRITE);
+    down.dispatch(
+        cmd,
+        set.set,
+        &s.to_ne_bytes(),
+        [w.div_ceil(8), h.div_ceil(8), 1],
+    );
+    gpu.end_label(cmd);
+}
+
+/// Copy `src` into `dst`, both `extent` and in TRANSFER_SRC / TRANSFER_DST layouts, through a
+/// blit: one texel to one (nearest), converting the format (e.g. f32 radiance to the sRGB
+/// encoding of a swapchain image).
+fn blit_same_size(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    (src, dst): (vk::Image, vk::Image),
+    extent: vk::Extent2D,
+) {
+    let layer = vk::ImageSubresourceLayers {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        mip_level: 0,
+        base_array_layer: 0,
+        layer_count: 1,
+    };
+    let corners = [
+        vk::Offset3D::default(),
+        vk::Offset3D {
+            x: extent.width as i32,
+            y: extent.height as i32,
+            z: 1,
+        },
+    ];
+    let region = [vk::ImageBlit {
+        src_subresource: layer,
+        src_offsets: corners,
+        dst_subresource: layer,
+        dst_offsets: corners,
+    }];
+    // SAFETY: `cmd` is recording outside rendering; both images are live, in the layouts
+    // named, and of formats that support blits (f32 colour and swapchain formats do).
+    unsafe {
+        gpu.device.cmd_blit_image(
+            cmd,
+            src,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            dst,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &region,
+            vk::Filter::NEAREST,
+        )
+    };
 }
 
 /// The draw pass: begin rendering (colour cleared to 0, depth to 1), bind, one indexed draw

@@ -9,6 +9,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::interface::{self, GpuFrame, GpuObject};
 use super::prepare::PreparedScene;
+use super::targets::SsaaTargets;
 use crate::error::Result;
 use crate::scene::Camera;
 use crate::vk::buffer::Buffer;
@@ -28,6 +29,9 @@ pub struct FrameData {
     counters: Buffer,
     capacity: usize,
     pub(crate) set: DescriptorSet,
+    /// SSAA's own images when [`Renderer::record`](super::Renderer::record) draws SSAA into a
+    /// caller's target (made on first use, again when the size or the factor changes).
+    pub(crate) ssaa: Option<SsaaTargets>,
 }
 
 impl FrameData {
@@ -64,6 +68,7 @@ impl FrameData {
             counters,
             capacity,
             set,
+            ssaa: None,
         })
     }
 

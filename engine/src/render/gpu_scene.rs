@@ -341,19 +341,12 @@ fn triangle_setup(
     commands.begin()?;
     let cmd = commands.cmd;
     for (set, n) in &dispatches {
-        pipeline.bind_compute(cmd, set.set);
-        // SAFETY: `cmd` is recording; the pipeline, the sets and their buffers live until the
-        // fence wait below.
-        unsafe {
-            gpu.device.cmd_push_constants(
-                cmd,
-                pipeline.layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                &n.to_ne_bytes(),
-            );
-            gpu.device.cmd_dispatch(cmd, n.div_ceil(64).max(1), 1, 1);
-        }
+        pipeline.dispatch(
+            cmd,
+            set.set,
+            &n.to_ne_bytes(),
+            [n.div_ceil(64).max(1), 1, 1],
+        );
     }
     // The draws that read the records are submitted later on the same queue: the barrier's
     // second scope covers them.

@@ -2,8 +2,9 @@
 //! resize), the attachments a technique draws into at the swapchain's size, and its own frames
 //! in flight (command buffer, fence, acquire semaphore, per-frame buffers and timestamps each),
 //! and presents a GPU scene drawn by [`Renderer::record`]: straight into the swapchain image,
-//! through an MSAA resolve, or (SSAA) at s times the size and blitted down. A caller (the
-//! viewer) keeps only its window, input and camera.
+//! through an MSAA resolve, or (SSAA) by the renderer's own supersampled draw and average,
+//! the image [`Renderer::render`] gives. A caller (the viewer) keeps only its window, input
+//! and camera.
 use std::sync::Arc;
 
 use ash::vk;
@@ -11,9 +12,7 @@ use ash::vk;
 use super::{DrawTarget, FrameData, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
-use crate::vk::access::{
-    BLIT_DST, BLIT_SRC, COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_DEPTH, NOTHING, PRESENT,
-};
+use crate::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_DEPTH, NOTHING, PRESENT};
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::{image_barrier, Commands};
 use crate::vk::device::Gpu;
@@ -30,10 +29,10 @@ struct Slot {
     pending: bool,
 }
 
-/// The attachments besides the swapchain image: depth, and the multisampled or supersampled
-/// colour image the technique draws into.
+/// The attachments besides the swapchain image: depth, and the multisampled colour image an
+/// MSAA technique draws into.
 struct Attachments {
-    key: (vk::Extent2D, vk::SampleCountFlags, u32, vk::Format),
+    key: (vk::Extent2D, vk::SampleCountFlags, vk::Format),
     depth: Image,
     color: Option<Image>,
 }
@@ -168,25 +167,25 @@ impl Presenter {
         Ok(self.swapchain.is_some())
     }
 
-    /// Attachments for `t` (drawn at `ssaa` times the size) at the swapchain's size.
-    fn attachments(&mut self, t: &Technique, ssaa: u32) -> Result<()> {
+    /// Attachments for `t` at the swapchain's size.
+    fn attachments(&mut self, t: &Technique) -> Result<()> {
         let Some((extent, format)) = self.swapchain.as_ref().map(|sc| (sc.extent, sc.format))
         else {
             return Ok(());
         };
-        let key = (extent, t.samples, ssaa, format);
+        let key = (extent, t.samples, format);
         if self.attachments.as_ref().is_some_and(|a| a.key == key) {
             return Ok(());
         }
         self.wait_idle()?;
-        let (w, h) = (extent.width * ssaa, extent.height * ssaa);
+        let (w, h) = (extent.width, extent.height);
         let mut depth = ImageDesc::depth_target(w, h);
         depth.samples = t.samples;
         let depth = Image::new(&self.gpu, "presenter depth", depth)?;
-        let color = if ssaa > 1 || t.samples != vk::SampleCountFlags::TYPE_1 {
+        let color = if t.samples != vk::SampleCountFlags::TYPE_1 {
             let mut d = ImageDesc::color_target(w, h, format);
             d.samples = t.samples;
-            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
             Some(Image::new(&self.gpu, "presenter colour", d)?)
         } else {
             None
@@ -195,16 +194,13 @@ impl Presenter {
         Ok(())
     }
 
-    /// Draw `scene` with `t` seen from `camera` and present it; `ssaa` > 1 draws at that
-    /// many times the size and blits down (linear filter: SSAA's box at s = 2). With
-    /// `screenshot`, the presented image is read back. `None`: nothing was presented (no
+    /// Draw `scene` with `t` seen from `camera` and present it. With `screenshot`, the presented image is read back. `None`: nothing was presented (no
     /// swapchain while minimised, or it went out of date at acquire and was made again).
     pub fn present(
         &mut self,
         renderer: &Renderer,
         scene: &GpuScene,
         t: &Technique,
-        ssaa: u32,
         camera: &Camera,
         screenshot: bool,
     ) -> Result<Option<Presented>> {
@@ -231,7 +227,7 @@ impl Presenter {
             self.resize(size)?;
             return Ok(None);
         };
-        self.attachments(t, ssaa)?;
+        self.attachments(t)?;
         let readback = match (&self.swapchain, screenshot) {
             (Some(sc), true) => Some(Buffer::new(
                 &self.gpu,
@@ -242,13 +238,7 @@ impl Presenter {
             )?),
             _ => None,
         };
-        self.record(
-            k,
-            index,
-            (renderer, scene, t, ssaa),
-            camera,
-            readback.as_ref(),
-        )?;
+        self.record(k, index, (renderer, scene, t), camera, readback.as_ref())?;
         let slot = &self.slots[k];
         let waits = [slot.acquired];
         let stages =
@@ -290,13 +280,13 @@ impl Presenter {
         }))
     }
 
-    /// Record frame `k` into swapchain image `index`: barriers, the draw (timed), SSAA's
-    /// blit, the screenshot's copy, the transition to present.
+    /// Record frame `k` into swapchain image `index`: barriers, the draw (timed), the
+    /// screenshot's copy, the transition to present.
     fn record(
         &mut self,
         k: usize,
         index: u32,
-        (renderer, scene, t, s): (&Renderer, &GpuScene, &Technique, u32),
+        (renderer, scene, t): (&Renderer, &GpuScene, &Technique),
         camera: &Camera,
         readback: Option<&Buffer>,
     ) -> Result<()> {
@@ -327,25 +317,17 @@ impl Presenter {
         }
         let depth = vk::ImageAspectFlags::DEPTH;
         image_barrier(d, cmd, att.depth.raw, depth, EARLIER_DEPTH, DEPTH_WRITE);
-        let (target_view, resolve, draw_extent) = match &att.color {
-            // SSAA: draw s x s the size into the presenter's image, then blit it down.
-            Some(big) if s > 1 => (
-                big.view,
-                None,
-                vk::Extent2D {
-                    width: extent.width * s,
-                    height: extent.height * s,
-                },
-            ),
-            Some(c) => (c.view, Some(view), extent),
-            None => (view, None, extent),
+        let (target_view, target_image, resolve) = match &att.color {
+            Some(c) => (c.view, c.raw, Some(view)),
+            None => (view, image, None),
         };
         let target = DrawTarget {
             color: target_view,
+            color_image: target_image,
             color_format: format,
             depth: att.depth.view,
             depth_format: att.depth.desc.format,
-            extent: draw_extent,
+            extent,
             samples: t.samples,
             resolve,
         };
@@ -354,41 +336,7 @@ impl Presenter {
         renderer.record(cmd, scene, t, camera, &target, &mut slot.data)?;
         slot.queries
             .timestamp(cmd, 1, vk::PipelineStageFlags2::BOTTOM_OF_PIPE);
-        let mut last = (COLOR_WRITE.0, COLOR_WRITE.1, COLOR_WRITE.2);
-        if let (Some(big), true) = (&att.color, s > 1) {
-            image_barrier(d, cmd, big.raw, color, COLOR_WRITE, BLIT_SRC);
-            image_barrier(d, cmd, image, color, COLOR_WRITE, BLIT_DST);
-            let corner = |w: u32, h: u32| {
-                [
-                    vk::Offset3D::default(),
-                    vk::Offset3D {
-                        x: w as i32,
-                        y: h as i32,
-                        z: 1,
-                    },
-                ]
-            };
-            let region = [vk::ImageBlit {
-                src_subresource: color_layer(),
-                src_offsets: corner(extent.width * s, extent.height * s),
-                dst_subresource: color_layer(),
-                dst_offsets: corner(extent.width, extent.height),
-            }];
-            // SAFETY: `cmd` is recording outside rendering; both images are in the layouts
-            // named, and the format supports blits (swapchain colour formats do).
-            unsafe {
-                d.device.cmd_blit_image(
-                    cmd,
-                    big.raw,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    image,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &region,
-                    vk::Filter::LINEAR,
-                )
-            };
-            last = BLIT_DST;
-        }
+        let mut last = COLOR_WRITE;
         if let Some(buffer) = readback {
             image_barrier(d, cmd, image, color, last, COPY_SRC);
             crate::vk::commands::copy_image_to_buffer(d, cmd, image, buffer, extent);
@@ -396,15 +344,6 @@ impl Presenter {
         }
         image_barrier(d, cmd, image, color, last, PRESENT);
         slot.commands.end()
-    }
-}
-
-fn color_layer() -> vk::ImageSubresourceLayers {
-    vk::ImageSubresourceLayers {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        mip_level: 0,
-        base_array_layer: 0,
-        layer_count: 1,
     }
 }
 

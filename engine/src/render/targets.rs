@@ -49,10 +49,7 @@ impl Targets {
         depth_desc.samples = key.samples;
         let depth = Image::new(gpu, "depth target", depth_desc)?;
         let (draw, downsample) = if s > 1 {
-            let mut d = ImageDesc::color_target(w * s, h * s, COLOR_FORMAT);
-            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
-            let large = Image::new(gpu, "supersampled target", d)?;
-            let set = DescriptorSet::storage_image_pair(gpu, large.view, output.view)?;
+            let (large, set) = supersampled(gpu, (w, h, s), &output)?;
             (Some(large), Some(set))
         } else if key.samples != vk::SampleCountFlags::TYPE_1 {
             let mut d = ImageDesc::color_target(w, h, COLOR_FORMAT);
@@ -81,5 +78,49 @@ impl Targets {
 
     pub fn draw_image(&self) -> &Image {
         self.draw.as_ref().unwrap_or(&self.output)
+    }
+}
+
+/// SSAA's large colour image at s times `w` x `h`, and the downsample's set reading it and
+/// writing `output` (made with STORAGE usage).
+fn supersampled(
+    gpu: &Arc<Gpu>,
+    (w, h, s): (u32, u32, u32),
+    output: &Image,
+) -> Result<(Image, DescriptorSet)> {
+    let mut d = ImageDesc::color_target(w * s, h * s, COLOR_FORMAT);
+    d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
+    let large = Image::new(gpu, "supersampled target", d)?;
+    let set = DescriptorSet::storage_image_pair(gpu, large.view, output.view)?;
+    Ok((large, set))
+}
+
+/// SSAA's own images for a frame that [`Renderer::record`](super::Renderer::record) draws
+/// into a caller's target: the large image and its depth at s times the size, the 1x average
+/// the downsample writes (then blitted into the caller's image), and the downsample's set.
+/// Kept in the frame's [`FrameData`](super::FrameData), so they are used by one frame at a time.
+pub struct SsaaTargets {
+    /// (width, height, s) of the caller's target and the factor.
+    pub key: (u32, u32, u32),
+    pub large: Image,
+    pub depth: Image,
+    pub output: Image,
+    pub set: DescriptorSet,
+}
+
+impl SsaaTargets {
+    pub fn new(gpu: &Arc<Gpu>, (w, h, s): (u32, u32, u32)) -> Result<SsaaTargets> {
+        let mut out_desc = ImageDesc::color_target(w, h, COLOR_FORMAT);
+        out_desc.usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
+        let output = Image::new(gpu, "ssaa average", out_desc)?;
+        let depth = Image::new(gpu, "ssaa depth", ImageDesc::depth_target(w * s, h * s))?;
+        let (large, set) = supersampled(gpu, (w, h, s), &output)?;
+        Ok(SsaaTargets {
+            key: (w, h, s),
+            large,
+            depth,
+            output,
+            set,
+        })
     }
 }

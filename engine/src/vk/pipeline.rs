@@ -214,11 +214,19 @@ impl Pipeline {
 }
 
 impl Pipeline {
-    /// Bind this compute pipeline and its one descriptor set on `cmd`.
-    pub fn bind_compute(&self, cmd: vk::CommandBuffer, set: vk::DescriptorSet) {
+    /// Bind this compute pipeline and its one descriptor set on `cmd`, push `push` (its
+    /// push-constant block; empty for none) and dispatch `groups` workgroups.
+    pub fn dispatch(
+        &self,
+        cmd: vk::CommandBuffer,
+        set: vk::DescriptorSet,
+        push: &[u8],
+        groups: [u32; 3],
+    ) {
         let d = &self.gpu.device;
-        // SAFETY: `cmd` is recording; the caller keeps the pipeline and the set alive until
-        // the submit's fence wait.
+        // SAFETY: `cmd` is recording outside rendering; the caller keeps the pipeline, the set
+        // and what it binds alive until the submit's fence wait; `push` is within the block
+        // the layout declares (the callers' blocks are 4 bytes or none).
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw);
             d.cmd_bind_descriptor_sets(
@@ -229,6 +237,10 @@ impl Pipeline {
                 &[set],
                 &[],
             );
+            if !push.is_empty() {
+                d.cmd_push_constants(cmd, self.layout, vk::ShaderStageFlags::COMPUTE, 0, push);
+            }
+            d.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
         }
     }
 }
