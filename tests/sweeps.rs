@@ -404,6 +404,12 @@ pub fn triangle_size(r: &Renderer, rows: &mut Vec<Row>) {
         ];
         triangle([a, b, c], n.map(|v| v.normalize()))
     };
+    // One triangle under the axis camera and one light, run as the sweep's case `label`.
+    let flat = |rows: &mut Vec<Row>, sweep: &'static str, label: &str, m| {
+        let lights = vec![light(DVec3::new(0.2, 0.3, 1.0))];
+        let s = one_object_scene(m, cam.clone(), lights, material(100.0), DMat4::IDENTITY);
+        run_case(r, sweep, label, &s, (64, 64), rows);
+    };
     // The centre of pixel (32, 32): the image centre is a pixel corner; y is up in the world.
     let centre = DVec3::new(0.5 * px, -0.5 * px, 0.0);
     // Each triangle contains that pixel centre, so that even the smallest covers a pixel when
@@ -416,21 +422,7 @@ pub fn triangle_size(r: &Renderer, rows: &mut Vec<Row>) {
             centre + DVec3::new(h * 0.5, -h * 0.4, 0.0),
             centre + DVec3::new(0.1 * h, h * 0.6, 0.0),
         );
-        let s = one_object_scene(
-            m,
-            cam.clone(),
-            vec![light(DVec3::new(0.2, 0.3, 1.0))],
-            material(100.0),
-            DMat4::IDENTITY,
-        );
-        run_case(
-            r,
-            "triangle size",
-            &format!("{size:e} px"),
-            &s,
-            (64, 64),
-            rows,
-        );
+        flat(rows, "triangle size", &format!("{size:e} px"), m);
     }
     // Slivers 0.2 px high and 0.2 aspect px long, straddling the row of pixel centres through
     // `centre` (they cover it over the middle third of their length, clipped to the image).
@@ -442,21 +434,7 @@ pub fn triangle_size(r: &Renderer, rows: &mut Vec<Row>) {
             centre + DVec3::new(w * 0.5, -h / 3.0, 0.0),
             centre + DVec3::new(0.0, 2.0 * h / 3.0, 0.0),
         );
-        let s = one_object_scene(
-            m,
-            cam.clone(),
-            vec![light(DVec3::new(0.2, 0.3, 1.0))],
-            material(100.0),
-            DMat4::IDENTITY,
-        );
-        run_case(
-            r,
-            "sliver",
-            &format!("aspect {aspect:e}"),
-            &s,
-            (64, 64),
-            rows,
-        );
+        flat(rows, "sliver", &format!("aspect {aspect:e}"), m);
     }
 }
 

@@ -136,14 +136,8 @@ pub fn host_read_barrier(
     src_stage: vk::PipelineStageFlags2,
     src_access: vk::AccessFlags2,
 ) {
-    let host = [vk::MemoryBarrier2::default()
-        .src_stage_mask(src_stage)
-        .src_access_mask(src_access)
-        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-        .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-    let dep = vk::DependencyInfo::default().memory_barriers(&host);
-    // SAFETY: `cmd` is recording.
-    unsafe { gpu.device.cmd_pipeline_barrier2(cmd, &dep) };
+    let host = (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ);
+    memory_barrier(gpu, cmd, (src_stage, src_access), host);
 }
 
 /// A global memory barrier: writes by `src` made visible to `dst`, in this command buffer and

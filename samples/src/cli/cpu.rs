@@ -7,22 +7,12 @@ use super::*;
 pub struct Args {
     #[command(flatten)]
     image: ImageArgs,
-    /// Write statistics as JSON: the options, the time, and with --edge walk what the
-    /// walks did (samples walked, crossings, and the ends by cause).
-    #[arg(long)]
-    stats: Option<PathBuf>,
 }
 
-pub fn run(Args { image, stats }: Args, limits: &InputLimits) -> anyhow::Result<()> {
-    let opts = image.shading.options()?;
-    let source = resolve_scene(&image.scene)?;
-    check_outputs(&[
-        ("--out", &image.out),
-        ("--exr", &image.exr),
-        ("--stats", &stats),
-    ])?;
+pub fn run(Args { image }: Args, limits: &InputLimits) -> anyhow::Result<()> {
+    let (opts, source) = image.begin(&[])?;
     let scene = source.load(limits)?;
-    let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
+    let prepared = prepare(&scene, &opts, Some(image.size(&scene)))?;
     let start = std::time::Instant::now();
     let img = anisophong::eval::reference::render(&prepared, &opts)?;
     let frame = anisophong::Frame {
@@ -31,12 +21,7 @@ pub fn run(Args { image, stats }: Args, limits: &InputLimits) -> anyhow::Result<
         radiance: img.radiance,
     };
     let mut outputs = Outputs::new();
-    if let Some(p) = &image.out {
-        outputs.png(&frame, p)?;
-    }
-    if let Some(p) = &image.exr {
-        outputs.exr(&frame, p)?;
-    }
+    image.stage_images(&frame, &mut outputs)?;
     let seconds = start.elapsed().as_secs_f64();
     println!(
         "{}: CPU reference {} {}x{} in {seconds:.2} s",
@@ -66,7 +51,7 @@ pub fn run(Args { image, stats }: Args, limits: &InputLimits) -> anyhow::Result<
             w.fold
         );
     }
-    if let Some(p) = &stats {
+    if let Some(p) = &image.stats {
         let walk = (opts.edge == anisophong::Edge::Walk).then_some(w);
         outputs.json(
             &serde_json::json!({

@@ -12,8 +12,8 @@ use std::path::PathBuf;
 use anisophong::output::{check_distinct, check_writable, Outputs};
 use anisophong::render::{FramePlan, Technique};
 use anisophong::scene::input::InputLimits;
-use anisophong::{prepare, Gpu, GpuDesc, Renderer, Scene};
-use anisophong_samples::{resolve_scene, ShadingArgs};
+use anisophong::{prepare, Frame, Gpu, GpuDesc, Renderer, Scene, ShadingOptions};
+use anisophong_samples::{resolve_scene, SceneSource, ShadingArgs};
 
 #[derive(clap::Args)]
 pub struct ImageArgs {
@@ -31,19 +31,93 @@ pub struct ImageArgs {
     /// Write the linear radiance as OpenEXR float.
     #[arg(long)]
     exr: Option<PathBuf>,
+    /// Write statistics as JSON: the options and what the run measured (render: device,
+    /// GPU timings, counters, validation; cpu: the time and, with --edge walk, what the
+    /// walks did).
+    #[arg(long)]
+    stats: Option<PathBuf>,
     #[command(flatten)]
     shading: ShadingArgs,
 }
 
-fn size(image: &ImageArgs, scene: &Scene) -> (u32, u32) {
-    (
-        image.width.unwrap_or(scene.width),
-        image.height.unwrap_or(scene.height),
-    )
+/// The flags of the commands that use the GPU: which device, and the validation layer.
+#[derive(clap::Args)]
+pub struct DeviceArgs {
+    /// Pick the device whose name contains this.
+    #[arg(long)]
+    device: Option<String>,
+    /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1); an error it
+    /// reports makes the command fail (in `view`, any message).
+    #[arg(long)]
+    validation: bool,
+}
+
+impl DeviceArgs {
+    /// The headless GPU these flags ask for.
+    fn gpu(&self) -> anisophong::Result<std::sync::Arc<Gpu>> {
+        Gpu::new(&GpuDesc {
+            validation: self.validation,
+            device: self.device.clone(),
+            display: None,
+        })
+    }
+
+    /// Whether the validation layer is on (the flag or the environment).
+    fn validation_on(&self) -> bool {
+        self.validation
+            || std::env::var("ANISOPHONG_VALIDATION").is_ok_and(|v| v == "1" || v == "true")
+    }
+}
+
+impl ImageArgs {
+    /// The shading options and where the scene is, after every output (the image's, the
+    /// stats and `more`) has been checked: nothing is loaded or drawn for a run that could not write.
+    fn begin(
+        &self,
+        more: &[(&str, &Option<PathBuf>)],
+    ) -> anyhow::Result<(ShadingOptions, SceneSource)> {
+        let opts = self.shading.options()?;
+        let source = resolve_scene(&self.scene)?;
+        let mut outputs = vec![
+            ("--out", &self.out),
+            ("--exr", &self.exr),
+            ("--stats", &self.stats),
+        ];
+        outputs.extend_from_slice(more);
+        check_outputs(&outputs)?;
+        Ok((opts, source))
+    }
+
+    /// The image size: the flags', else the scene's.
+    fn size(&self, scene: &Scene) -> (u32, u32) {
+        (
+            self.width.unwrap_or(scene.width),
+            self.height.unwrap_or(scene.height),
+        )
+    }
+
+    /// Stage `frame` as the PNG and the EXR asked for.
+    fn stage_images(&self, frame: &Frame, outputs: &mut Outputs) -> anisophong::Result<()> {
+        if let Some(p) = &self.out {
+            outputs.png(frame, p)?;
+        }
+        if let Some(p) = &self.exr {
+            outputs.exr(frame, p)?;
+        }
+        Ok(())
+    }
 }
 
 /// Every output of a command, named by its flag, checked before any work: each writable, and
 /// no file named twice.
+/// A number of degrees for `--orbit`: finite.
+fn finite_degrees(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(d) if d.is_finite() => Ok(d),
+        _ => Err(format!("{s} is not a finite number of degrees")),
+    }
+}
+
 fn check_outputs(outputs: &[(&str, &Option<PathBuf>)]) -> anyhow::Result<()> {
     let given: Vec<(&str, &std::path::Path)> = outputs
         .iter()
@@ -54,8 +128,4 @@ fn check_outputs(outputs: &[(&str, &Option<PathBuf>)]) -> anyhow::Result<()> {
     }
     check_distinct(&given)?;
     Ok(())
-}
-
-fn validation_on(flag: bool) -> bool {
-    flag || std::env::var("ANISOPHONG_VALIDATION").is_ok_and(|v| v == "1" || v == "true")
 }

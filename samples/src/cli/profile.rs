@@ -7,9 +7,6 @@ use super::*;
 pub struct Args {
     /// Scene file, or the name of a shipped scene.
     scene: String,
-    /// Pick the device whose name contains this.
-    #[arg(long)]
-    device: Option<String>,
     /// Output folder.
     #[arg(long, default_value = "out/profile")]
     out: PathBuf,
@@ -20,20 +17,18 @@ pub struct Args {
     width: Option<u32>,
     #[arg(long)]
     height: Option<u32>,
-    /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1).
-    #[arg(long)]
-    validation: bool,
+    #[command(flatten)]
+    gpu: DeviceArgs,
 }
 
 pub fn run(
     Args {
         scene,
-        device,
         out,
         frames,
         width,
         height,
-        validation,
+        gpu: device,
     }: Args,
     limits: &InputLimits,
 ) -> anyhow::Result<()> {
@@ -46,11 +41,7 @@ pub fn run(
     check_writable(&out.join("profile.csv"))?;
     let s = source.load(limits)?;
     let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
-    let gpu = Gpu::new(&GpuDesc {
-        validation,
-        device,
-        display: None,
-    })?;
+    let gpu = device.gpu()?;
     let counts = gpu.validation_counts();
     let renderer = Renderer::new(gpu);
     eprintln!(

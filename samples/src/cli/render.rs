@@ -6,9 +6,6 @@ use super::*;
 pub struct Args {
     #[command(flatten)]
     image: ImageArgs,
-    /// Write statistics (device, timings, counters, validation) as JSON.
-    #[arg(long)]
-    stats: Option<PathBuf>,
     /// With --samples auto: write each pixel's sample count as a heat map with a colour
     /// bar (a render of the last frame's view with the shaders writing K).
     #[arg(long)]
@@ -19,39 +16,24 @@ pub struct Args {
     /// Turn the camera by DEG degrees over the timed frames, about the axis through the
     /// target along `up` (counter-clockwise seen from above); frame i of N is at
     /// DEG * i / N, and --out/--exr write the last.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = finite_degrees)]
     orbit: f64,
-    /// Pick the device whose name contains this.
-    #[arg(long)]
-    device: Option<String>,
-    /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1).
-    #[arg(long)]
-    validation: bool,
+    #[command(flatten)]
+    gpu: DeviceArgs,
 }
 
 pub fn run(
     Args {
         image,
-        stats,
         k_map,
         frames,
         orbit,
-        device,
-        validation,
+        gpu: device,
     }: Args,
     limits: &InputLimits,
 ) -> anyhow::Result<()> {
-    if !orbit.is_finite() {
-        anyhow::bail!("--orbit {orbit} must be a finite number of degrees");
-    }
-    let mut opts = image.shading.options()?;
-    let source = resolve_scene(&image.scene)?;
-    check_outputs(&[
-        ("--out", &image.out),
-        ("--exr", &image.exr),
-        ("--stats", &stats),
-        ("--k-map", &k_map),
-    ])?;
+    let (mut opts, source) = image.begin(&[("--k-map", &k_map)])?;
+    let stats = &image.stats;
     if k_map.is_some() && !opts.adaptive {
         anyhow::bail!("--k-map needs --samples auto (a fixed K is the same everywhere)");
     }
@@ -59,11 +41,7 @@ pub fn run(
         anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 10000");
     }
     let scene = source.load(limits)?;
-    let gpu = Gpu::new(&GpuDesc {
-        validation,
-        device,
-        display: None,
-    })?;
+    let gpu = device.gpu()?;
     // What the device leaves out, said in the stats.
     let mut notes: Vec<String> = Vec::new();
     notes.extend(anisophong_samples::fit_stage(
@@ -71,7 +49,7 @@ pub fn run(
         image.shading.stage.is_some(),
         &gpu,
     )?);
-    let prepared = prepare(&scene, &opts, Some(size(&image, &scene)))?;
+    let prepared = prepare(&scene, &opts, Some(image.size(&scene)))?;
     let counts = gpu.validation_counts();
     let masked = gpu.masked.clone();
     let renderer = Renderer::new(gpu);
@@ -83,12 +61,7 @@ pub fn run(
     // Every output is staged and renamed into place only when the whole render,
     // validation included, has succeeded.
     let mut outputs = Outputs::new();
-    if let Some(p) = &image.out {
-        outputs.png(&frame, p)?;
-    }
-    if let Some(p) = &image.exr {
-        outputs.exr(&frame, p)?;
-    }
+    image.stage_images(&frame, &mut outputs)?;
     let t = render_stats.gpu_ms.as_ref();
     println!(
         "{}: {} {}x{} on '{}': {} triangles, GPU ms median {} (min {}, max {}, {} frames), {} fragment invocations",
@@ -127,7 +100,7 @@ pub fn run(
     } else {
         None
     };
-    if let Some(p) = &stats {
+    if let Some(p) = stats {
         let mut json = serde_json::json!({
             "adaptive": adaptive,
             "scene": source.display(),
@@ -147,7 +120,7 @@ pub fn run(
             "setup": render_stats.setup,
             "frames": render_stats.frames,
             "masked_features": masked,
-            "validation": { "enabled": validation_on(validation),
+            "validation": { "enabled": device.validation_on(),
                             "warnings": counts.warnings(), "errors": counts.errors() },
         });
         timings_or_notes(&mut json, &render_stats, &mut notes);

@@ -26,7 +26,7 @@ pub struct Args {
     frames: Option<usize>,
     /// With --frames N: turn the camera by DEG over the frames as `render --orbit` does
     /// (frame i of N at DEG * i / N).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = finite_degrees)]
     orbit: f64,
     /// Save the last presented frame, read back from the swapchain image, as a PNG.
     #[arg(long)]
@@ -41,13 +41,8 @@ pub struct Args {
     /// "mmak".
     #[arg(long, default_value = "")]
     keys: String,
-    /// Pick the device whose name contains this.
-    #[arg(long)]
-    device: Option<String>,
-    /// Enable the Vulkan validation layer (also ANISOPHONG_VALIDATION=1); any message
-    /// makes the viewer exit with an error.
-    #[arg(long)]
-    validation: bool,
+    #[command(flatten)]
+    gpu: DeviceArgs,
 }
 
 pub fn run(
@@ -63,14 +58,10 @@ pub fn run(
         stats,
         resize_at,
         keys,
-        device,
-        validation,
+        gpu: device,
     }: Args,
     limits: &InputLimits,
 ) -> anyhow::Result<()> {
-    if !orbit.is_finite() {
-        anyhow::bail!("--orbit {orbit} must be a finite number of degrees");
-    }
     if let Some(n) = frames {
         if !(1..=1_000_000).contains(&n) {
             anyhow::bail!("--frames {n} is out of range; it must be from 1 to 1000000");
@@ -108,8 +99,8 @@ pub fn run(
             .map(anisophong_samples::viewer::resize_at)
             .transpose()?,
         keys,
-        validation,
-        device,
+        validation: device.validation,
+        device: device.device,
     })?;
     Ok(())
 }
