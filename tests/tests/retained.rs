@@ -3,12 +3,14 @@
 //! orbited camera; two threads rendering at once; a caller recording the draw into its own
 //! command buffer and images. All with the validation layer on.
 use anisophong::ash::vk;
-use anisophong::render::{DrawTarget, FramePlan, Technique, COLOR_FORMAT, DEPTH_FORMAT};
+use anisophong::render::{
+    DrawTarget, FrameData, FramePlan, GpuScene, Technique, COLOR_FORMAT, DEPTH_FORMAT,
+};
 use anisophong::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME};
 use anisophong::vk::buffer::Buffer;
 use anisophong::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier, Commands};
 use anisophong::vk::image::{Image, ImageDesc};
-use anisophong::{prepare, Frame, FrameCount, Mode, Renderer, Scene, ShadingOptions};
+use anisophong::{prepare, Camera, Frame, FrameCount, Mode, Renderer, Scene, ShadingOptions};
 use anisophong_tests::{scene, scenes_dir, Harness};
 
 fn teapot() -> Scene {
@@ -128,6 +130,102 @@ fn two_threads_render_at_once() {
     // Harness::drop asserts that the validation layer said nothing.
 }
 
+/// A caller's frame: its images (colour, the multisampled one for MSAA, depth), a readback
+/// buffer and a command buffer holding the transitions, the renderer's recorded draw and the
+/// copy of the colour image into the readback (recorded, not submitted).
+struct CallerFrame {
+    commands: Commands,
+    readback: Buffer,
+    images: Vec<Image>,
+    data: FrameData,
+}
+
+fn caller_frame(
+    r: &Renderer,
+    uploaded: &GpuScene,
+    t: &Technique,
+    camera: &Camera,
+    (w, hh): (u32, u32),
+) -> CallerFrame {
+    let gpu = r.gpu().clone();
+    let mut desc = ImageDesc::color_target(w, hh, COLOR_FORMAT);
+    desc.usage |= vk::ImageUsageFlags::TRANSFER_DST;
+    let color = Image::new(&gpu, "caller colour", desc).unwrap();
+    let mut desc = ImageDesc::color_target(w, hh, COLOR_FORMAT);
+    desc.samples = t.samples;
+    let multi = (t.samples != vk::SampleCountFlags::TYPE_1)
+        .then(|| Image::new(&gpu, "caller multisampled colour", desc).unwrap());
+    let mut desc = ImageDesc::depth_target(w, hh);
+    desc.samples = t.samples;
+    let depth = Image::new(&gpu, "caller depth", desc).unwrap();
+    let readback = Buffer::new(
+        &gpu,
+        "caller readback",
+        (w * hh * 16) as u64,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        anisophong::gpu_allocator::MemoryLocation::GpuToCpu,
+    )
+    .unwrap();
+    let mut data = r.frame_data(uploaded).unwrap();
+    let commands = Commands::new(&gpu, "caller commands").unwrap();
+    let cmd = commands.cmd;
+    commands.begin().unwrap();
+    let colour = vk::ImageAspectFlags::COLOR;
+    image_barrier(&gpu, cmd, color.raw, colour, EARLIER_FRAME, COLOR_WRITE);
+    if let Some(m) = &multi {
+        image_barrier(&gpu, cmd, m.raw, colour, EARLIER_FRAME, COLOR_WRITE);
+    }
+    let aspect = vk::ImageAspectFlags::DEPTH;
+    image_barrier(&gpu, cmd, depth.raw, aspect, EARLIER_FRAME, DEPTH_WRITE);
+    let drawn = multi.as_ref().unwrap_or(&color);
+    let target = DrawTarget {
+        color: drawn.view,
+        color_image: drawn.raw,
+        color_format: COLOR_FORMAT,
+        depth: depth.view,
+        depth_format: DEPTH_FORMAT,
+        extent: vk::Extent2D {
+            width: w,
+            height: hh,
+        },
+        samples: t.samples,
+        resolve: multi.is_some().then_some(color.view),
+    };
+    r.record(cmd, uploaded, t, camera, &target, &mut data)
+        .unwrap();
+    image_barrier(&gpu, cmd, color.raw, colour, COLOR_WRITE, COPY_SRC);
+    copy_image_to_buffer(&gpu, cmd, color.raw, &readback, target.extent);
+    host_read_barrier(
+        &gpu,
+        cmd,
+        vk::PipelineStageFlags2::COPY,
+        vk::AccessFlags2::TRANSFER_WRITE,
+    );
+    commands.end().unwrap();
+    let images = [Some(color), multi, Some(depth)]
+        .into_iter()
+        .flatten()
+        .collect();
+    CallerFrame {
+        commands,
+        readback,
+        images,
+        data,
+    }
+}
+
+/// The readback of a finished caller frame, as RGBA f32 pixels.
+fn pixels(readback: &Buffer) -> Vec<[f32; 4]> {
+    readback
+        .mapped()
+        .unwrap()
+        .chunks_exact(16)
+        .map(|px| {
+            std::array::from_fn(|c| f32::from_ne_bytes(px[4 * c..4 * c + 4].try_into().unwrap()))
+        })
+        .collect()
+}
+
 /// Every mode recorded into a caller's command buffer and images gives the image
 /// `Renderer::render` gives, bit for bit: one sample, MSAA (resolved into the caller's
 /// image) and SSAA at s = 3 (the renderer's own large images, averaged and blitted in).
@@ -135,9 +233,8 @@ fn two_threads_render_at_once() {
 fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     let h = Harness::new();
     let r = h.renderer();
-    let gpu = r.gpu().clone();
     let s = teapot();
-    let (w, hh) = (80u32, 60u32);
+    let size = (80u32, 60u32);
     let mut msaa = ShadingOptions::new(Mode::Aniso);
     msaa.msaa = 4;
     let mut ssaa = ShadingOptions::new(Mode::Ssaa);
@@ -148,74 +245,12 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
         msaa,
         ssaa,
     ] {
-        let prepared = prepare(&s, &o, Some((w, hh))).unwrap();
+        let prepared = prepare(&s, &o, Some(size)).unwrap();
         let uploaded = r.upload(&prepared).unwrap();
         let t = Technique::new(&o).unwrap();
-        let mut desc = ImageDesc::color_target(w, hh, COLOR_FORMAT);
-        desc.usage |= vk::ImageUsageFlags::TRANSFER_DST;
-        let color = Image::new(&gpu, "caller colour", desc).unwrap();
-        let mut desc = ImageDesc::color_target(w, hh, COLOR_FORMAT);
-        desc.samples = t.samples;
-        let multi = (t.samples != vk::SampleCountFlags::TYPE_1)
-            .then(|| Image::new(&gpu, "caller multisampled colour", desc).unwrap());
-        let mut desc = ImageDesc::depth_target(w, hh);
-        desc.samples = t.samples;
-        let depth = Image::new(&gpu, "caller depth", desc).unwrap();
-        let readback = Buffer::new(
-            &gpu,
-            "caller readback",
-            (w * hh * 16) as u64,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            anisophong::gpu_allocator::MemoryLocation::GpuToCpu,
-        )
-        .unwrap();
-        let mut data = r.frame_data(&uploaded).unwrap();
-        let commands = Commands::new(&gpu, "caller commands").unwrap();
-        let cmd = commands.cmd;
-        commands.begin().unwrap();
-        let colour = vk::ImageAspectFlags::COLOR;
-        image_barrier(&gpu, cmd, color.raw, colour, EARLIER_FRAME, COLOR_WRITE);
-        if let Some(m) = &multi {
-            image_barrier(&gpu, cmd, m.raw, colour, EARLIER_FRAME, COLOR_WRITE);
-        }
-        let aspect = vk::ImageAspectFlags::DEPTH;
-        image_barrier(&gpu, cmd, depth.raw, aspect, EARLIER_FRAME, DEPTH_WRITE);
-        let drawn = multi.as_ref().unwrap_or(&color);
-        let target = DrawTarget {
-            color: drawn.view,
-            color_image: drawn.raw,
-            color_format: COLOR_FORMAT,
-            depth: depth.view,
-            depth_format: DEPTH_FORMAT,
-            extent: vk::Extent2D {
-                width: w,
-                height: hh,
-            },
-            samples: t.samples,
-            resolve: multi.is_some().then_some(color.view),
-        };
-        r.record(cmd, &uploaded, &t, &prepared.camera, &target, &mut data)
-            .unwrap();
-        image_barrier(&gpu, cmd, color.raw, colour, COLOR_WRITE, COPY_SRC);
-        let extent = target.extent;
-        copy_image_to_buffer(&gpu, cmd, color.raw, &readback, extent);
-        host_read_barrier(
-            &gpu,
-            cmd,
-            vk::PipelineStageFlags2::COPY,
-            vk::AccessFlags2::TRANSFER_WRITE,
-        );
-        commands.end().unwrap();
-        commands.submit_and_wait().unwrap();
-        let bytes = readback.mapped().unwrap();
-        let mine: Vec<[f32; 4]> = bytes
-            .chunks_exact(16)
-            .map(|px| {
-                std::array::from_fn(|c| {
-                    f32::from_ne_bytes(px[4 * c..4 * c + 4].try_into().unwrap())
-                })
-            })
-            .collect();
+        let frame = caller_frame(r, &uploaded, &t, &prepared.camera, size);
+        frame.commands.submit_and_wait().unwrap();
+        let mine = pixels(&frame.readback);
         let (theirs, _) = r.render(&prepared, &o, FrameCount(1)).unwrap();
         assert!(mine.iter().filter(|p| p[3] > 0.0).count() > 500);
         assert_eq!(
@@ -224,4 +259,75 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
             o.mode, o.msaa
         );
     }
+}
+
+/// Dropping the GPU scene, the frame data, the caller's images and the renderer itself while
+/// a frame that uses them is still pending is safe: the device destroys them once the frame
+/// has finished (deferred deletion). The frame waits on a gate the host opens only after the
+/// drops, so it is pending for certain; destroying any of them at once would be a validation
+/// error ("in use by a command buffer"), which fails the harness.
+#[test]
+fn dropping_gpu_objects_while_a_frame_runs_is_safe() {
+    let h = Harness::new();
+    let gpu = h.renderer().gpu().clone();
+    let r = Renderer::new(gpu.clone());
+    let o = ShadingOptions::new(Mode::Aniso);
+    let prepared = prepare(&teapot(), &o, Some((48, 36))).unwrap();
+    let uploaded = r.upload(&prepared).unwrap();
+    let t = Technique::new(&o).unwrap();
+    let CallerFrame {
+        commands,
+        readback,
+        images,
+        data,
+    } = caller_frame(&r, &uploaded, &t, &prepared.camera, (48, 36));
+    let cmd = commands.cmd;
+    // The gate: a timeline semaphore the frame waits for at value 1.
+    let mut kind =
+        vk::SemaphoreTypeCreateInfo::default().semaphore_type(vk::SemaphoreType::TIMELINE);
+    let info = vk::SemaphoreCreateInfo::default().push_next(&mut kind);
+    // SAFETY: a plain timeline semaphore on a live device, destroyed below after the wait.
+    let gate = unsafe { gpu.device.create_semaphore(&info, None) }.unwrap();
+    let (waits, values, stages, cmds) = (
+        [gate],
+        [1u64],
+        [vk::PipelineStageFlags::ALL_COMMANDS],
+        [cmd],
+    );
+    let mut wait_values = vk::TimelineSemaphoreSubmitInfo::default().wait_semaphore_values(&values);
+    let submit = [vk::SubmitInfo::default()
+        .wait_semaphores(&waits)
+        .wait_dst_stage_mask(&stages)
+        .command_buffers(&cmds)
+        .push_next(&mut wait_values)];
+    gpu.submit(&submit, commands.fence).unwrap();
+    let before = gpu.live_allocations();
+    drop((uploaded, data, images, r));
+    let (deferred, after_drops) = (gpu.deferred_destructions(), gpu.live_allocations());
+    // Open the gate (before any assertion: a panic with the frame blocked would hang).
+    let signal = vk::SemaphoreSignalInfo::default().semaphore(gate).value(1);
+    // SAFETY: the semaphore is live and 1 is above its value.
+    unsafe { gpu.device.signal_semaphore(&signal) }.unwrap();
+    commands.wait().unwrap();
+    gpu.collect_garbage();
+    let (left, after_frame) = (gpu.deferred_destructions(), gpu.live_allocations());
+    // SAFETY: the frame that waited on it has finished.
+    unsafe { gpu.device.destroy_semaphore(gate, None) };
+    println!(
+        "deferred {deferred} destructions; allocations {before} before the drops, \
+         {after_drops} after, {after_frame} after the frame"
+    );
+    assert!(deferred > 10, "{deferred} destructions deferred");
+    assert_eq!(
+        after_drops, before,
+        "memory freed while the frame was pending"
+    );
+    assert_eq!(left, 0, "destructions left after the frame finished");
+    assert!(
+        after_frame < before,
+        "{after_frame} allocations, {before} before"
+    );
+    // The frame drew with what had been dropped.
+    let covered = pixels(&readback).iter().filter(|p| p[3] > 0.0).count();
+    assert!(covered > 200, "{covered} covered pixels");
 }

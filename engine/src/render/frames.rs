@@ -1,7 +1,7 @@
 //! Frames in flight: each slot has its command buffer and fence, its per-frame buffers (the
 //! frame block and the per-object records, rewritten every frame) and its queries. A resource
-//! replaced while frames that used it may still run is retired, not destroyed, and freed once
-//! the last of those frames has finished (deferred deletion, as in Granite).
+//! replaced or dropped while frames that used it may still run is destroyed by the device
+//! once they have finished (`vk::deferred`).
 use std::sync::Arc;
 
 use ash::vk;
@@ -106,8 +106,6 @@ impl FrameData {
 /// A frame that was submitted and may still run.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct InFlight {
-    /// The renderer-wide frame number.
-    pub frame: u64,
     /// Its index within the sequence that submitted it (0 is the warm-up frame).
     pub index: usize,
 }
@@ -139,24 +137,5 @@ impl Slot {
             }
             None => Ok(None),
         }
-    }
-}
-
-/// Resources retired while frames may still use them.
-#[derive(Default)]
-pub(crate) struct Retired {
-    items: Vec<(u64, Box<dyn Send>)>,
-}
-
-impl Retired {
-    /// Keep `resource` until frame `last_use` has finished.
-    pub fn retire(&mut self, last_use: u64, resource: Box<dyn Send>) {
-        self.items.push((last_use, resource));
-    }
-
-    /// Free everything whose last frame is at or before `completed` (frames finish in
-    /// submission order on the one queue).
-    pub fn collect(&mut self, completed: u64) {
-        self.items.retain(|(last, _)| *last > completed);
     }
 }

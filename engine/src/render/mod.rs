@@ -37,7 +37,7 @@ use checks::largest_device_heap;
 pub use checks::{check_memory, upload_bytes};
 pub use draw::DrawTarget;
 pub use frames::FrameData;
-use frames::{InFlight, Retired, Slot};
+use frames::{InFlight, Slot};
 pub use gpu_scene::{GpuScene, RecordChunks};
 use prepare::PreparedScene;
 pub use present::{Presented, Presenter};
@@ -122,15 +122,10 @@ impl Default for RendererDesc {
 #[derive(Default)]
 struct State {
     slots: Vec<Slot>,
-    /// Frames submitted so far; frame numbers start at 1.
-    submitted: u64,
-    /// Every frame up to this one has finished.
-    completed: u64,
     targets: Option<Targets>,
     pipelines: HashMap<PipelineDesc, Arc<Pipeline>>,
     /// Compute passes' pipelines by shader name.
     compute: Vec<(&'static str, Arc<Pipeline>)>,
-    retired: Retired,
     setup: SetupStats,
 }
 
@@ -143,11 +138,10 @@ pub struct Renderer {
     state: Mutex<State>,
 }
 
-/// Wait for slot `k`'s frame, if it has one: mark it completed and, unless it was the
-/// warm-up frame, add its time (the draw plus SSAA's downsample, timestamps 0 to 2).
+/// Wait for slot `k`'s frame, if it has one, and unless it was the warm-up frame add its time
+/// (the draw plus SSAA's downsample, timestamps 0 to 2).
 fn finish_slot(s: &mut State, k: usize, times: &mut Vec<f64>) -> Result<()> {
     if let Some(done) = s.slots[k].wait()? {
-        s.completed = s.completed.max(done.frame);
         if done.index > 0 {
             if let Some(ms) = s.slots[k].queries.read_ms()? {
                 times.push(ms[2]);
@@ -311,17 +305,14 @@ impl Renderer {
         ))
     }
 
-    /// Wait for every slot's frame; free what was retired.
+    /// Wait for every slot's frame.
     fn drain(&self, s: &mut State) -> Result<()> {
         let mut first_error = None;
         for slot in &mut s.slots {
-            match slot.wait() {
-                Ok(Some(f)) => s.completed = s.completed.max(f.frame),
-                Ok(None) => {}
-                Err(e) => first_error = first_error.or(Some(e)),
+            if let Err(e) = slot.wait() {
+                first_error = first_error.or(Some(e));
             }
         }
-        s.retired.collect(s.completed);
         first_error.map_or(Ok(()), Err)
     }
 
@@ -346,10 +337,8 @@ impl Renderer {
             samples: t.samples,
         };
         if s.targets.as_ref().map(|x| x.key) != Some(key) {
-            // Targets of another size: retired until the frames that used them are done.
-            if let Some(old) = s.targets.take() {
-                s.retired.retire(s.submitted, Box::new(old));
-            }
+            // Targets of another size; the old ones, which frames in flight may still use, are
+            // destroyed by the device when those frames are done (deferred deletion).
             s.targets = Some(Targets::new(&self.gpu, key)?);
         }
         let objects = prepared.objects.len();
@@ -364,7 +353,6 @@ impl Renderer {
             }
             // The slot's previous frame: wait for it and take its time.
             finish_slot(s, k, &mut times)?;
-            s.retired.collect(s.completed);
             let start = Instant::now();
             if !s.slots[k].data.fits(objects) {
                 s.slots[k].data = FrameData::new(&self.gpu, objects)?;
@@ -395,11 +383,7 @@ impl Renderer {
                 i + 1 == total,
             )?;
             slot.commands.submit()?;
-            s.submitted += 1;
-            slot.pending = Some(InFlight {
-                frame: s.submitted,
-                index: i,
-            });
+            slot.pending = Some(InFlight { index: i });
             records.push(FrameRecord {
                 cpu_ms: start.elapsed().as_secs_f64() * 1e3,
                 allocations: self.gpu.live_allocations(),
@@ -434,12 +418,5 @@ impl Renderer {
             })
             .collect();
         Ok((radiance, times, records, (pipeline_stats, counted)))
-    }
-}
-
-impl Drop for Renderer {
-    fn drop(&mut self) {
-        // Frames a caller recorded with `record` may still use the cached pipelines.
-        self.gpu.wait_idle();
     }
 }

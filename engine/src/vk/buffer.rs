@@ -135,14 +135,17 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
-        // SAFETY: the owner waited for the GPU to finish with this buffer (renders end with a
-        // fence wait); the handle is destroyed before its memory is freed.
-        unsafe { self.gpu.device.destroy_buffer(self.raw, None) };
-        if let Some(a) = self.allocation.take() {
-            if let Err(e) = self.gpu.allocator().free(a) {
-                log::warn!("freeing buffer memory failed: {e}");
+        let (raw, allocation) = (self.raw, self.allocation.take());
+        self.gpu.destroy_later(move |gpu| {
+            // SAFETY: deferred until no submission that may use the buffer is pending; the
+            // handle is destroyed before its memory is freed.
+            unsafe { gpu.device.destroy_buffer(raw, None) };
+            if let Some(a) = allocation {
+                if let Err(e) = gpu.allocator().free(a) {
+                    log::warn!("freeing buffer memory failed: {e}");
+                }
             }
-        }
+        });
     }
 }
 
@@ -173,7 +176,9 @@ impl BufferView {
 
 impl Drop for BufferView {
     fn drop(&mut self) {
-        // SAFETY: no pending command buffer uses the view (its owner outlives their frames).
-        unsafe { self.gpu.device.destroy_buffer_view(self.raw, None) };
+        let raw = self.raw;
+        // SAFETY: deferred until no submission that may use the view is pending.
+        self.gpu
+            .destroy_later(move |gpu| unsafe { gpu.device.destroy_buffer_view(raw, None) });
     }
 }

@@ -94,14 +94,15 @@ impl Commands {
 
 impl Drop for Commands {
     fn drop(&mut self) {
-        // SAFETY: owners wait on the fence before dropping, so nothing is pending; destroying
+        let (fence, pool) = (self.fence, self.pool);
+        // SAFETY: deferred until the buffer's submission (if any) has finished; destroying
         // the pool frees its command buffer.
-        unsafe {
-            if self.fence != vk::Fence::null() {
-                self.gpu.device.destroy_fence(self.fence, None);
+        self.gpu.destroy_later(move |gpu| unsafe {
+            if fence != vk::Fence::null() {
+                gpu.device.destroy_fence(fence, None);
             }
-            self.gpu.device.destroy_command_pool(self.pool, None);
-        }
+            gpu.device.destroy_command_pool(pool, None);
+        });
     }
 }
 

@@ -214,14 +214,14 @@ impl DescriptorSet {
 
 impl Drop for DescriptorSet {
     fn drop(&mut self) {
-        // SAFETY: no pending command buffer uses the set; destroying the pool frees it.
-        unsafe {
-            if self.pool != vk::DescriptorPool::null() {
-                self.gpu.device.destroy_descriptor_pool(self.pool, None);
+        let (pool, layout) = (self.pool, self.layout);
+        // SAFETY: deferred until no submission that may use the set is pending; destroying
+        // the pool frees the set.
+        self.gpu.destroy_later(move |gpu| unsafe {
+            if pool != vk::DescriptorPool::null() {
+                gpu.device.destroy_descriptor_pool(pool, None);
             }
-            self.gpu
-                .device
-                .destroy_descriptor_set_layout(self.layout, None);
-        }
+            gpu.device.destroy_descriptor_set_layout(layout, None);
+        });
     }
 }

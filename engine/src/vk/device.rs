@@ -7,6 +7,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ash::{ext::debug_utils, vk};
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+use super::deferred::{Deferred, Destroy};
 use super::instance::{Instance, ValidationCounts};
 use crate::error::{EngineError, Result};
 
@@ -156,6 +157,8 @@ pub struct Gpu {
     /// VK_KHR_swapchain is enabled (a display was given and the device has it).
     pub presentation: bool,
     debug_utils: Option<debug_utils::Device>,
+    /// Destructions of dropped objects waiting for the submissions that may use them.
+    deferred: Deferred,
     allocator: ManuallyDrop<Mutex<Allocator>>,
     // Dropped after `Gpu::drop` has destroyed the device (fields drop after the body).
     pub instance: Instance,
@@ -264,6 +267,9 @@ impl Gpu {
             .pipeline_statistics_query(features.pipeline_statistics)
             .sample_rate_shading(features.sample_rate_shading)
             .fragment_stores_and_atomics(features.fragment_stores);
+        // Timeline semaphores (deferred deletion's clock) are a Vulkan 1.2 core feature that
+        // every 1.3 device offers.
+        let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
             .synchronization2(true)
@@ -284,12 +290,21 @@ impl Gpu {
             .queue_create_infos(&queue_info)
             .enabled_extension_names(&device_ext_names)
             .enabled_features(&base)
+            .push_next(&mut f12)
             .push_next(&mut f13);
         // SAFETY: the features requested were reported supported above; pointers are locals.
         let device = unsafe { raw.create_device(physical, &info, None) }
             .map_err(EngineError::vk("vkCreateDevice"))?;
         // SAFETY: family `queue_family`, index 0 was created with the device.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let deferred = match Deferred::new(&device) {
+            Ok(d) => d,
+            Err(e) => {
+                // SAFETY: nothing was made on the device yet.
+                unsafe { device.destroy_device(None) };
+                return Err(e);
+            }
+        };
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: raw.clone(),
             device: device.clone(),
@@ -320,6 +335,7 @@ impl Gpu {
             driver,
             presentation,
             debug_utils,
+            deferred,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             instance,
         }))
@@ -331,20 +347,72 @@ impl Gpu {
         self.allocator.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// Submit to the queue, holding its lock for the call.
+    /// Submit to the queue, holding its lock for the call. The submission also signals the
+    /// deferred-deletion timeline (a batch of its own in the same call, so that a wait on
+    /// `fence` covers it).
     pub fn submit(&self, submits: &[vk::SubmitInfo<'_>], fence: vk::Fence) -> Result<()> {
-        self.with_queue(|queue| {
-            // SAFETY: the queue lock is held, so no other thread uses the queue; the caller
-            // passes executable command buffers and an unsignalled fence (or null).
-            unsafe { self.device.queue_submit(queue, submits, fence) }
-                .map_err(EngineError::vk("vkQueueSubmit"))
-        })
+        let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner());
+        let value = self.deferred.next();
+        let values = [value];
+        let semaphores = [self.deferred.timeline];
+        let mut timeline =
+            vk::TimelineSemaphoreSubmitInfo::default().signal_semaphore_values(&values);
+        let mut all = submits.to_vec();
+        all.push(
+            vk::SubmitInfo::default()
+                .signal_semaphores(&semaphores)
+                .push_next(&mut timeline),
+        );
+        // SAFETY: the queue lock is held, so no other thread uses the queue; the caller
+        // passes executable command buffers and an unsignalled fence (or null); the added
+        // batch signals the timeline with a value greater than any before.
+        unsafe { self.device.queue_submit(*queue, &all, fence) }
+            .map_err(EngineError::vk("vkQueueSubmit"))?;
+        self.deferred.signalled(value);
+        drop(queue);
+        self.deferred.collect(self);
+        Ok(())
     }
 
-    /// Run `f` with the queue locked (for a caller's own submissions or presentation).
+    /// Run `f` with the queue locked (for a caller's own submissions or presentation); then
+    /// the timeline is signalled after whatever `f` submitted, so that objects those
+    /// submissions use are destroyed only when they have finished.
     pub fn with_queue<R>(&self, f: impl FnOnce(vk::Queue) -> R) -> R {
         let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner());
-        f(*queue)
+        let r = f(*queue);
+        let value = self.deferred.next();
+        let values = [value];
+        let semaphores = [self.deferred.timeline];
+        let mut timeline =
+            vk::TimelineSemaphoreSubmitInfo::default().signal_semaphore_values(&values);
+        let batch = [vk::SubmitInfo::default()
+            .signal_semaphores(&semaphores)
+            .push_next(&mut timeline)];
+        // SAFETY: as in `submit`; the batch has no commands, only the signal.
+        match unsafe { self.device.queue_submit(*queue, &batch, vk::Fence::null()) } {
+            Ok(()) => self.deferred.signalled(value),
+            // The device is lost: what waits is destroyed by the device's drop.
+            Err(e) => log::error!("signalling the deferred-deletion timeline failed: {e}"),
+        }
+        r
+    }
+
+    /// Destroy with `destroy` once every submission made so far has finished (at once when
+    /// none is pending). Owners of Vulkan objects call it from their `Drop`; the closure
+    /// holds raw handles only, never an `Arc<Gpu>`.
+    pub fn destroy_later(&self, destroy: impl FnOnce(&Gpu) + Send + 'static) {
+        self.deferred.later(self, Box::new(destroy) as Destroy);
+    }
+
+    /// Run the deferred destructions whose submissions have finished (each submission does
+    /// this too).
+    pub fn collect_garbage(&self) {
+        self.deferred.collect(self);
+    }
+
+    /// Destructions still waiting for submissions in flight.
+    pub fn deferred_destructions(&self) -> usize {
+        self.deferred.waiting()
     }
 
     /// Live GPU memory allocations (a leak check for tests).
@@ -400,6 +468,8 @@ impl Gpu {
 impl Drop for Gpu {
     fn drop(&mut self) {
         self.wait_idle();
+        // Nothing runs any more: what waited for submissions is destroyed now.
+        self.deferred.destroy_all(self);
         // SAFETY: every resource holds an Arc<Gpu>, so when this runs they are all gone; the
         // allocator is dropped (freeing its memory blocks) before the device is destroyed.
         unsafe {

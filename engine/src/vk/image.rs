@@ -130,18 +130,21 @@ impl Image {
 
 impl Drop for Image {
     fn drop(&mut self) {
-        // SAFETY: the GPU is done with the image (renders end with a fence wait); view, then
-        // image, then memory.
-        unsafe {
-            if self.view != vk::ImageView::null() {
-                self.gpu.device.destroy_image_view(self.view, None);
+        let (raw, view, allocation) = (self.raw, self.view, self.allocation.take());
+        self.gpu.destroy_later(move |gpu| {
+            // SAFETY: deferred until no submission that may use the image is pending; view,
+            // then image, then memory.
+            unsafe {
+                if view != vk::ImageView::null() {
+                    gpu.device.destroy_image_view(view, None);
+                }
+                gpu.device.destroy_image(raw, None);
             }
-            self.gpu.device.destroy_image(self.raw, None);
-        }
-        if let Some(a) = self.allocation.take() {
-            if let Err(e) = self.gpu.allocator().free(a) {
-                log::warn!("freeing image memory failed: {e}");
+            if let Some(a) = allocation {
+                if let Err(e) = gpu.allocator().free(a) {
+                    log::warn!("freeing image memory failed: {e}");
+                }
             }
-        }
+        });
     }
 }

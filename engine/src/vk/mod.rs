@@ -2,6 +2,7 @@
 pub mod access;
 pub mod buffer;
 pub mod commands;
+pub mod deferred;
 pub mod descriptors;
 pub mod device;
 pub mod image;

@@ -247,13 +247,14 @@ impl Pipeline {
 
 impl Drop for Pipeline {
     fn drop(&mut self) {
-        // SAFETY: no pending command buffer uses the pipeline.
-        unsafe {
-            if self.raw != vk::Pipeline::null() {
-                self.gpu.device.destroy_pipeline(self.raw, None);
+        let (raw, layout) = (self.raw, self.layout);
+        // SAFETY: deferred until no submission that may use the pipeline is pending.
+        self.gpu.destroy_later(move |gpu| unsafe {
+            if raw != vk::Pipeline::null() {
+                gpu.device.destroy_pipeline(raw, None);
             }
-            self.gpu.device.destroy_pipeline_layout(self.layout, None);
-        }
+            gpu.device.destroy_pipeline_layout(layout, None);
+        });
     }
 }
 

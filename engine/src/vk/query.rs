@@ -149,12 +149,13 @@ impl Queries {
 
 impl Drop for Queries {
     fn drop(&mut self) {
-        // SAFETY: no command buffer using the pools is pending.
-        unsafe {
-            self.gpu.device.destroy_query_pool(self.timestamps, None);
-            if let Some(s) = self.stats {
-                self.gpu.device.destroy_query_pool(s, None);
+        let (timestamps, stats) = (self.timestamps, self.stats);
+        // SAFETY: deferred until no submission that writes the pools is pending.
+        self.gpu.destroy_later(move |gpu| unsafe {
+            gpu.device.destroy_query_pool(timestamps, None);
+            if let Some(s) = stats {
+                gpu.device.destroy_query_pool(s, None);
             }
-        }
+        });
     }
 }
