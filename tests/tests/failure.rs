@@ -106,3 +106,75 @@ fn oversized_requests_fail_before_gpu_work() {
     assert!(anisophong::render::check_memory(4 << 30, 4 << 30, "x").is_ok());
     drop(gpu);
 }
+
+/// Inputs a library caller can get wrong after the scene's own checks are refused in one
+/// sentence before any GPU work: a technique drawing a scene not prepared for it (aniso reads
+/// the subdivided mesh, Phong's preparation has none), more lights than the shaders hold
+/// (added to a prepared scene in code), and per-frame inputs that do not fit the scene.
+#[test]
+fn a_scene_not_prepared_for_its_technique_or_past_the_light_limit_is_refused() {
+    use anisophong::render::{FrameInputs, ObjectState};
+    let h = Harness::new();
+    let s = scene(SCENE);
+    let (phong, aniso) = (
+        ShadingOptions::new(Mode::Phong),
+        ShadingOptions::new(Mode::Aniso),
+    );
+    assert!(aniso.subdivides() && !phong.subdivides());
+    let p = prepare(&s, &phong, Some((16, 16))).unwrap();
+    let e = h
+        .renderer()
+        .render(&p, &aniso, FrameCount(1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("prepared without the subdivision pre-pass"),
+        "{e}"
+    );
+    let e = anisophong::eval::reference::render(&p, &aniso)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("prepared without the subdivision pre-pass"),
+        "{e}"
+    );
+    let mut many = (*p).clone();
+    many.lights = vec![p.lights[0]; anisophong::scene::MAX_LIGHTS + 1];
+    let e = h
+        .renderer()
+        .render(&many, &phong, FrameCount(1))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "the scene has 17 lights; the shaders hold at most 16 (scene::MAX_LIGHTS)"
+    );
+    // Per-frame inputs.
+    let camera = p.camera.clone();
+    let state = ObjectState {
+        transform: p.objects[0].transform,
+        material: p.objects[0].material,
+    };
+    let mut inputs = FrameInputs::camera(&camera);
+    assert!(inputs.check(&p).is_ok());
+    let none: [ObjectState; 0] = [];
+    inputs.objects = Some(&none);
+    let e = inputs.check(&p).unwrap_err().to_string();
+    assert!(e.contains("objects has 0 entries; the scene has"), "{e}");
+    let mut flat = vec![state; p.objects.len()];
+    flat[0].transform =
+        anisophong::glam::DMat4::from_scale(anisophong::glam::DVec3::new(1.0, 0.0, 1.0));
+    inputs.objects = Some(&flat);
+    let e = inputs.check(&p).unwrap_err().to_string();
+    assert_eq!(e, "FrameInputs: objects[0].transform is singular");
+    let lights = vec![p.lights[0]; 17];
+    let inputs = FrameInputs {
+        lights: Some(&lights),
+        ..FrameInputs::camera(&camera)
+    };
+    let e = inputs.check(&p).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "FrameInputs: lights has 17 entries; the shaders hold at most 16"
+    );
+}

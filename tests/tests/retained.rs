@@ -3,13 +3,10 @@
 //! orbited camera; two threads rendering at once; a caller recording the draw into its own
 //! command buffer and images. All with the validation layer on.
 use anisophong::ash::vk;
-use anisophong::render::{
-    DrawTarget, FrameData, FramePlan, GpuScene, Technique, COLOR_FORMAT, DEPTH_FORMAT,
-};
-use anisophong::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME};
+use anisophong::render::offscreen::read_pixels;
+use anisophong::render::{FrameData, FramePlan, GpuScene, OffscreenTarget, Technique};
 use anisophong::vk::buffer::Buffer;
-use anisophong::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier, Commands};
-use anisophong::vk::image::{Image, ImageDesc};
+use anisophong::vk::commands::Commands;
 use anisophong::{prepare, Camera, Frame, FrameCount, Mode, Renderer, Scene, ShadingOptions};
 use anisophong_tests::{scene, scenes_dir, Harness};
 
@@ -130,13 +127,13 @@ fn two_threads_render_at_once() {
     // Harness::drop asserts that the validation layer said nothing.
 }
 
-/// A caller's frame: its images (colour, the multisampled one for MSAA, depth), a readback
-/// buffer and a command buffer holding the transitions, the renderer's recorded draw and the
-/// copy of the colour image into the readback (recorded, not submitted).
+/// A caller's frame: its images, a readback buffer and a command buffer holding the
+/// transitions, the renderer's recorded draw and the copy of the colour image into the
+/// readback (recorded, not submitted).
 struct CallerFrame {
     commands: Commands,
     readback: Buffer,
-    images: Vec<Image>,
+    images: OffscreenTarget,
     data: FrameData,
 }
 
@@ -148,16 +145,7 @@ fn caller_frame(
     (w, hh): (u32, u32),
 ) -> CallerFrame {
     let gpu = r.gpu().clone();
-    let mut desc = ImageDesc::color_target(w, hh, COLOR_FORMAT);
-    desc.usage |= vk::ImageUsageFlags::TRANSFER_DST;
-    let color = Image::new(&gpu, "caller colour", desc).unwrap();
-    let mut desc = ImageDesc::color_target(w, hh, COLOR_FORMAT);
-    desc.samples = t.samples;
-    let multi = (t.samples != vk::SampleCountFlags::TYPE_1)
-        .then(|| Image::new(&gpu, "caller multisampled colour", desc).unwrap());
-    let mut desc = ImageDesc::depth_target(w, hh);
-    desc.samples = t.samples;
-    let depth = Image::new(&gpu, "caller depth", desc).unwrap();
+    let images = OffscreenTarget::new(&gpu, t, (w, hh)).unwrap();
     let readback = Buffer::new(
         &gpu,
         "caller readback",
@@ -170,60 +158,17 @@ fn caller_frame(
     let commands = Commands::new(&gpu, "caller commands").unwrap();
     let cmd = commands.cmd;
     commands.begin().unwrap();
-    let colour = vk::ImageAspectFlags::COLOR;
-    image_barrier(&gpu, cmd, color.raw, colour, EARLIER_FRAME, COLOR_WRITE);
-    if let Some(m) = &multi {
-        image_barrier(&gpu, cmd, m.raw, colour, EARLIER_FRAME, COLOR_WRITE);
-    }
-    let aspect = vk::ImageAspectFlags::DEPTH;
-    image_barrier(&gpu, cmd, depth.raw, aspect, EARLIER_FRAME, DEPTH_WRITE);
-    let drawn = multi.as_ref().unwrap_or(&color);
-    let target = DrawTarget {
-        color: drawn.view,
-        color_image: drawn.raw,
-        color_format: COLOR_FORMAT,
-        depth: depth.view,
-        depth_format: DEPTH_FORMAT,
-        extent: vk::Extent2D {
-            width: w,
-            height: hh,
-        },
-        samples: t.samples,
-        resolve: multi.is_some().then_some(color.view),
-    };
-    r.record(cmd, uploaded, t, camera, &target, &mut data)
+    images.begin(cmd);
+    r.record(cmd, uploaded, t, camera, &images.draw_target(), &mut data)
         .unwrap();
-    image_barrier(&gpu, cmd, color.raw, colour, COLOR_WRITE, COPY_SRC);
-    copy_image_to_buffer(&gpu, cmd, color.raw, &readback, target.extent);
-    host_read_barrier(
-        &gpu,
-        cmd,
-        vk::PipelineStageFlags2::COPY,
-        vk::AccessFlags2::TRANSFER_WRITE,
-    );
+    images.copy_to(cmd, &readback);
     commands.end().unwrap();
-    let images = [Some(color), multi, Some(depth)]
-        .into_iter()
-        .flatten()
-        .collect();
     CallerFrame {
         commands,
         readback,
         images,
         data,
     }
-}
-
-/// The readback of a finished caller frame, as RGBA f32 pixels.
-fn pixels(readback: &Buffer) -> Vec<[f32; 4]> {
-    readback
-        .mapped()
-        .unwrap()
-        .chunks_exact(16)
-        .map(|px| {
-            std::array::from_fn(|c| f32::from_ne_bytes(px[4 * c..4 * c + 4].try_into().unwrap()))
-        })
-        .collect()
 }
 
 /// Every mode recorded into a caller's command buffer and images gives the image
@@ -250,7 +195,7 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
         let t = Technique::new(&o).unwrap();
         let frame = caller_frame(r, &uploaded, &t, &prepared.camera, size);
         frame.commands.submit_and_wait().unwrap();
-        let mine = pixels(&frame.readback);
+        let mine = read_pixels(&frame.readback).unwrap();
         let (theirs, _) = r.render(&prepared, &o, FrameCount(1)).unwrap();
         assert!(mine.iter().filter(|p| p[3] > 0.0).count() > 500);
         assert_eq!(
@@ -328,6 +273,10 @@ fn dropping_gpu_objects_while_a_frame_runs_is_safe() {
         "{after_frame} allocations, {before} before"
     );
     // The frame drew with what had been dropped.
-    let covered = pixels(&readback).iter().filter(|p| p[3] > 0.0).count();
+    let covered = read_pixels(&readback)
+        .unwrap()
+        .iter()
+        .filter(|p| p[3] > 0.0)
+        .count();
     assert!(covered > 200, "{covered} covered pixels");
 }

@@ -302,6 +302,7 @@ pub fn scene_triangles(scene: &PreparedScene) -> Vec<SceneTriangle> {
 /// Render `scene` on the CPU with the GPU mode's semantics.
 pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<ReferenceImage> {
     opts.validate()?;
+    crate::render::check_prepared(scene, opts)?;
     let (w, h) = (scene.width, scene.height);
     let tris = scene_triangles(scene);
     let adjacency = scene_adjacency(scene);

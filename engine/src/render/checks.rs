@@ -38,6 +38,34 @@ pub fn upload_bytes(vertices: u64, triangles: u64) -> u64 {
     vertices * per_vertex + triangles * per_triangle
 }
 
+/// A scene prepared for options `o`: a technique that reads the enlarged field draws the meshes after
+/// the subdivision pre-pass of at least its depth (else it would draw, silently, the
+/// triangles whose enlarged normals the pre-pass splits); and no more lights than the shaders'
+/// light array holds (a scene changed in code after its checks).
+pub fn check_prepared(scene: &PreparedScene, o: &crate::options::ShadingOptions) -> Result<()> {
+    if o.subdivides() && !scene.subdivision.is_some_and(|d| d >= o.max_subdiv) {
+        return Err(EngineError::Options(format!(
+            "the scene was prepared {}, but mode {} with these options reads the enlarged \
+             normal field after the subdivision pre-pass of depth {}: prepare it with the \
+             options it is drawn with",
+            match scene.subdivision {
+                None => "without the subdivision pre-pass".to_string(),
+                Some(d) => format!("with the subdivision pre-pass of depth {d}"),
+            },
+            o.mode,
+            o.max_subdiv
+        )));
+    }
+    if scene.lights.len() > crate::scene::MAX_LIGHTS {
+        return Err(EngineError::Options(format!(
+            "the scene has {} lights; the shaders hold at most {} (scene::MAX_LIGHTS)",
+            scene.lights.len(),
+            crate::scene::MAX_LIGHTS
+        )));
+    }
+    Ok(())
+}
+
 /// The size of the device's largest memory heap.
 pub(crate) fn largest_device_heap(gpu: &Gpu) -> u64 {
     // SAFETY: plain query on a live physical device.
@@ -54,8 +82,9 @@ pub(crate) fn largest_device_heap(gpu: &Gpu) -> u64 {
 }
 
 impl Renderer {
-    /// Check sizes and features before any GPU work.
+    /// Check sizes and features before any GPU work, and that `scene` was prepared for `t`.
     pub fn check(&self, scene: &PreparedScene, t: &Technique) -> Result<()> {
+        check_prepared(scene, t.options())?;
         let limits = &self.gpu.properties.limits;
         let max = limits
             .max_image_dimension2_d
@@ -111,9 +140,11 @@ impl Renderer {
                 )));
             }
         }
-        let triangles = scene.triangle_count();
+        // What is uploaded: each distinct mesh once.
+        let meshes = scene.distinct_meshes();
+        let triangles: usize = meshes.iter().map(|m| m.triangle_count()).sum();
         RecordChunks::for_device(&self.gpu, triangles, self.desc.max_records_per_chunk)?;
-        let vertices: usize = scene.objects.iter().map(|o| o.mesh.positions.len()).sum();
+        let vertices: usize = meshes.iter().map(|m| m.positions.len()).sum();
         let mesh_bytes = upload_bytes(vertices as u64, triangles as u64);
         let samples = t.samples.as_raw() as u64;
         let target_bytes = rw * rh * (16 + 4) * samples;

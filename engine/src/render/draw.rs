@@ -5,6 +5,7 @@
 use ash::vk;
 
 use super::frames::{FrameData, Slot};
+use super::inputs::FrameInputs;
 use super::targets::{SsaaTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
@@ -149,7 +150,24 @@ impl Renderer {
         target: &DrawTarget,
         data: &mut FrameData,
     ) -> Result<()> {
+        let inputs = FrameInputs::camera(camera);
+        self.record_inputs(cmd, scene, t, &inputs, target, data)
+    }
+
+    /// [`Renderer::record`] with every per-frame input: the camera, each object's transform
+    /// and material, the lights and the ambient light, written into `data` (no upload; the
+    /// meshes and their records stay), after [`FrameInputs::check`].
+    pub fn record_inputs(
+        &self,
+        cmd: vk::CommandBuffer,
+        scene: &GpuScene,
+        t: &Technique,
+        inputs: &FrameInputs,
+        target: &DrawTarget,
+        data: &mut FrameData,
+    ) -> Result<()> {
         self.check(scene.scene(), t)?;
+        inputs.check(scene.scene())?;
         if !data.fits(scene.scene().objects.len()) {
             return Err(EngineError::Options(format!(
                 "the frame data holds fewer objects than the scene's {}; make it with \
@@ -165,7 +183,7 @@ impl Renderer {
                     .into(),
             ));
         }
-        data.write(scene.scene(), camera, (w * s, h * s))?;
+        data.write(scene.scene(), inputs, (w * s, h * s))?;
         if s > 1 && !data.ssaa.as_ref().is_some_and(|x| x.key == (w, h, s)) {
             // The frame's previous SSAA images: free now, as `data` is in no pending frame.
             data.ssaa = Some(SsaaTargets::new(&self.gpu, (w, h, s))?);

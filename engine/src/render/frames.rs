@@ -7,11 +7,11 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::inputs::FrameInputs;
 use super::interface::{self, GpuFrame, GpuObject};
 use super::prepare::PreparedScene;
 use super::targets::SsaaTargets;
 use crate::error::Result;
-use crate::scene::Camera;
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::Commands;
 use crate::vk::descriptors::DescriptorSet;
@@ -85,19 +85,19 @@ impl FrameData {
         objects <= self.capacity
     }
 
-    /// Write the frame block and the object records for `camera` and a drawn target of
+    /// Write the frame block and the object records for `inputs` and a drawn target of
     /// `width` x `height` pixels. The caller makes sure no pending frame reads them.
     pub(crate) fn write(
         &mut self,
         scene: &PreparedScene,
-        camera: &Camera,
+        inputs: &FrameInputs,
         (width, height): (u32, u32),
     ) -> Result<()> {
         self.frame
-            .write(&[interface::frame(scene, camera, width, height)])?;
+            .write(&[interface::frame(scene, inputs, width, height)])?;
         self.counters.write(&[0u32; 4])?;
         self.objects.write_strided(
-            &interface::objects(scene, camera),
+            &interface::objects(scene, inputs),
             self.object_stride as usize,
         )
     }

@@ -16,6 +16,7 @@ use super::prepare::PreparedScene;
 use super::provoking;
 use crate::error::{EngineError, Result};
 use crate::method::walk;
+use crate::scene::mesh::Mesh;
 use crate::vk::buffer::{Buffer, BufferView};
 use crate::vk::commands::{memory_barrier, Commands};
 use crate::vk::descriptors::DescriptorSet;
@@ -51,6 +52,9 @@ pub struct GpuScene {
     _records_views: Vec<BufferView>,
     _triangles: Vec<Buffer>,
     scene: Arc<PreparedScene>,
+    /// The meshes uploaded: one per distinct mesh (`Arc`) of the scene, however many objects
+    /// share it.
+    pub mesh_uploads: usize,
     /// CPU milliseconds the upload took, the per-triangle pass included.
     pub upload_ms: f64,
     /// Of which the per-triangle compute pass (recorded, submitted and waited for).
@@ -74,8 +78,17 @@ impl GpuScene {
         let mut storage_vertices = Vec::new();
         let mut storage_indices: Vec<u32> = Vec::new();
         let mut storage_draws = Vec::new();
+        // A mesh shared by several objects (one `Arc`) is uploaded once: its draws, records
+        // and adjacency serve every object that uses it (the records are in object space).
+        let mut uploaded: Vec<(*const Mesh, Draw, Draw)> = Vec::new();
         for obj in &scene.objects {
             let m = &obj.mesh;
+            if let Some((_, draw, storage)) = uploaded.iter().find(|(p, _, _)| *p == Arc::as_ptr(m))
+            {
+                draws.push(*draw);
+                storage_draws.push(*storage);
+                continue;
+            }
             let vertex_offset = vertices.len() as i32;
             let first_index = indices.len() as u32;
             let first_triangle = corners.len() as u32;
@@ -99,19 +112,21 @@ impl GpuScene {
                 normal: n.as_vec3().to_array(),
             }));
             indices.extend(m.indices.iter().flatten());
-            draws.push(Draw {
+            let draw = Draw {
                 first_index,
                 first_triangle,
                 index_count: (m.indices.len() * 3) as u32,
                 vertex_offset,
-            });
+            };
+            draws.push(draw);
             let stream = provoking::provoking_stream(m.positions.len(), &m.indices);
-            storage_draws.push(Draw {
+            let storage = Draw {
                 first_index: storage_indices.len() as u32,
                 first_triangle,
                 index_count: (stream.indices.len() * 3) as u32,
                 vertex_offset: storage_vertices.len() as i32,
-            });
+            };
+            storage_draws.push(storage);
             storage_vertices.extend(stream.source.iter().zip(&stream.triangle).map(|(&v, &t)| {
                 GpuStorageVertex {
                     position: m.positions[v as usize].as_vec3().to_array(),
@@ -124,7 +139,9 @@ impl GpuScene {
                 }
             }));
             storage_indices.extend(stream.indices.iter().flatten());
+            uploaded.push((Arc::as_ptr(m), draw, storage));
         }
+        let mesh_uploads = uploaded.len();
         let vertices = Buffer::with_data(
             gpu,
             "vertices",
@@ -166,6 +183,7 @@ impl GpuScene {
             _records_views: views,
             _triangles: triangles,
             scene: scene.clone(),
+            mesh_uploads,
             upload_ms: start.elapsed().as_secs_f64() * 1e3,
             triangle_setup_ms,
         })

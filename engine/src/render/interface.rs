@@ -9,8 +9,9 @@ use glam::{DMat3, DMat4, Mat4, Vec4};
 
 use crate::error::Result;
 use crate::options::{Edge, WalkFallback};
+use crate::render::inputs::FrameInputs;
 use crate::render::prepare::PreparedScene;
-use crate::scene::{Camera, LightKind, MAX_LIGHTS};
+use crate::scene::{LightKind, MAX_LIGHTS};
 use crate::vk::buffer::{Buffer, BufferView};
 use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
@@ -114,11 +115,16 @@ pub struct GpuStorageVertex {
 
 /// The frame block for a render target of `width` x `height` (the scene's size times the
 /// supersampling factor), seen from `camera`.
-pub fn frame(scene: &PreparedScene, camera: &Camera, width: u32, height: u32) -> GpuFrame {
+pub fn frame(scene: &PreparedScene, inputs: &FrameInputs, width: u32, height: u32) -> GpuFrame {
+    let camera = inputs.camera;
     let view = camera.view();
     let (sx, sy) = camera.ray_scale(width, height);
     let mut lights = [GpuLight::default(); MAX_LIGHTS];
-    for (dst, l) in lights.iter_mut().zip(&scene.lights) {
+    // At most MAX_LIGHTS (the checks refuse more): the count the shaders loop to is the
+    // number written.
+    let given = inputs.lights_of(scene);
+    let count = given.len().min(MAX_LIGHTS);
+    for (dst, l) in lights.iter_mut().zip(given) {
         let (p, w) = match l.kind {
             LightKind::Directional(d) => (view.transform_vector3(d).normalize(), 0.0),
             LightKind::Point(p) => (view.transform_point3(p), 1.0),
@@ -128,25 +134,23 @@ pub fn frame(scene: &PreparedScene, camera: &Camera, width: u32, height: u32) ->
     }
     GpuFrame {
         proj: camera.projection(width, height).as_mat4(),
-        ambient: scene.ambient.as_vec3().extend(0.0),
+        ambient: inputs.ambient_of(scene).as_vec3().extend(0.0),
         // The drawn target's size (gl_FragCoord's pixels), not the scene's: supersampling
         // draws into a larger target.
         screen: Vec4::new(width as f32, height as f32, sx as f32, sy as f32),
-        counts: [scene.lights.len() as u32, 0, 0, 0],
+        counts: [count as u32, 0, 0, 0],
         lights,
     }
 }
 
-/// The per-object records, seen from `camera`.
-pub fn objects(scene: &PreparedScene, camera: &Camera) -> Vec<GpuObject> {
-    let view = camera.view();
-    scene
-        .objects
-        .iter()
-        .map(|o| {
-            let mv: DMat4 = view * o.transform;
+/// The per-object records of a frame with `inputs`.
+pub fn objects(scene: &PreparedScene, inputs: &FrameInputs) -> Vec<GpuObject> {
+    let view = inputs.camera.view();
+    (0..scene.objects.len())
+        .map(|i| {
+            let (transform, m) = inputs.object(scene, i);
+            let mv: DMat4 = view * transform;
             let nm = DMat4::from_mat3(DMat3::from_mat4(mv).inverse().transpose());
-            let m = &o.material;
             GpuObject {
                 model_view: mv.as_mat4(),
                 normal_matrix: nm.as_mat4(),

@@ -10,7 +10,9 @@ mod checks;
 mod draw;
 pub mod frames;
 pub mod gpu_scene;
+pub mod inputs;
 pub mod interface;
+pub mod offscreen;
 pub mod prepare;
 pub mod present;
 pub mod provoking;
@@ -34,11 +36,13 @@ use crate::vk::device::Gpu;
 use crate::vk::pipeline::{Pipeline, PipelineDesc};
 use crate::vk::query::PipelineStats;
 use checks::largest_device_heap;
-pub use checks::{check_memory, upload_bytes};
+pub use checks::{check_memory, check_prepared, upload_bytes};
 pub use draw::DrawTarget;
 pub use frames::FrameData;
 use frames::{InFlight, Slot};
 pub use gpu_scene::{GpuScene, RecordChunks};
+pub use inputs::{FrameInputs, ObjectState};
+pub use offscreen::OffscreenTarget;
 use prepare::PreparedScene;
 pub use present::{Presented, Presenter};
 use stats::median_timing;
@@ -370,7 +374,8 @@ impl Renderer {
             let camera = plan.camera(&prepared.camera, i);
             let size = (key.width * key.scale, key.height * key.scale);
             let slot = &mut s.slots[k];
-            slot.data.write(prepared, &camera, size)?;
+            slot.data
+                .write(prepared, &FrameInputs::camera(&camera), size)?;
             let targets = s.targets.as_ref().ok_or_else(|| {
                 EngineError::Options("internal: render targets are missing".into())
             })?;
@@ -405,18 +410,7 @@ impl Renderer {
             .targets
             .as_ref()
             .ok_or_else(|| EngineError::Options("internal: render targets are missing".into()))?;
-        let bytes = targets
-            .readback
-            .mapped()
-            .ok_or_else(|| EngineError::Options("readback buffer is not mapped".into()))?;
-        let radiance = bytes
-            .chunks_exact(16)
-            .map(|px| {
-                std::array::from_fn(|c| {
-                    f32::from_ne_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
-                })
-            })
-            .collect();
+        let radiance = offscreen::read_pixels(&targets.readback)?;
         Ok((radiance, times, records, (pipeline_stats, counted)))
     }
 }

@@ -20,11 +20,27 @@ pub struct PreparedScene {
     pub lights: Vec<Light>,
     pub objects: Vec<Object>,
     pub subdiv: SubdivStats,
+    /// The depth of the subdivision pre-pass the meshes went through (`None`: as loaded). A
+    /// technique that reads the enlarged field needs it (`Renderer::check` refuses one that
+    /// would draw a scene not prepared for it).
+    pub subdivision: Option<u32>,
 }
 
 impl PreparedScene {
+    /// The triangles drawn: every object's.
     pub fn triangle_count(&self) -> usize {
         self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
+    }
+
+    /// The distinct meshes (objects sharing one `Arc` share its upload), first use first.
+    pub fn distinct_meshes(&self) -> Vec<&Arc<crate::scene::mesh::Mesh>> {
+        let mut meshes: Vec<&Arc<crate::scene::mesh::Mesh>> = Vec::new();
+        for o in &self.objects {
+            if !meshes.iter().any(|m| Arc::ptr_eq(m, &o.mesh)) {
+                meshes.push(&o.mesh);
+            }
+        }
+        meshes
     }
 }
 
@@ -81,6 +97,7 @@ pub fn prepare(
         lights: scene.lights.clone(),
         objects,
         subdiv,
+        subdivision: opts.subdivides().then_some(opts.max_subdiv),
     };
     prepared.subdiv.output_triangles = prepared.triangle_count();
     Ok(Arc::new(prepared))

@@ -1,0 +1,112 @@
+//! Images a caller's own frame draws into with [`Renderer::record`](super::Renderer::record):
+//! colour (f32 radiance, readable and an SSAA blit's destination), the multisampled colour an
+//! MSAA technique draws into and resolves from, and depth; with the barriers that put them in
+//! the layouts [`DrawTarget`] names and the copy of the colour image into a buffer. An engine
+//! with images of its own does the same with them.
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::draw::DrawTarget;
+use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
+use super::Technique;
+use crate::error::{EngineError, Result};
+use crate::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME};
+use crate::vk::buffer::Buffer;
+use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier};
+use crate::vk::device::Gpu;
+use crate::vk::image::{Image, ImageDesc};
+
+/// A caller's render target for one technique and size.
+pub struct OffscreenTarget {
+    /// The image the frame ends in (the resolve of MSAA, the blit of SSAA).
+    pub color: Image,
+    /// The multisampled colour image of an MSAA technique.
+    pub multisampled: Option<Image>,
+    pub depth: Image,
+    pub extent: vk::Extent2D,
+    gpu: Arc<Gpu>,
+}
+
+impl OffscreenTarget {
+    /// Images for `t` at `width` x `height`.
+    pub fn new(gpu: &Arc<Gpu>, t: &Technique, (width, height): (u32, u32)) -> Result<Self> {
+        let mut desc = ImageDesc::color_target(width, height, COLOR_FORMAT);
+        desc.usage |= vk::ImageUsageFlags::TRANSFER_DST;
+        let color = Image::new(gpu, "offscreen colour", desc)?;
+        let multisampled = if t.samples != vk::SampleCountFlags::TYPE_1 {
+            let mut desc = ImageDesc::color_target(width, height, COLOR_FORMAT);
+            (desc.samples, desc.usage) = (t.samples, vk::ImageUsageFlags::COLOR_ATTACHMENT);
+            Some(Image::new(gpu, "offscreen multisampled colour", desc)?)
+        } else {
+            None
+        };
+        let mut desc = ImageDesc::depth_target(width, height);
+        desc.samples = t.samples;
+        let depth = Image::new(gpu, "offscreen depth", desc)?;
+        Ok(OffscreenTarget {
+            color,
+            multisampled,
+            depth,
+            extent: vk::Extent2D { width, height },
+            gpu: gpu.clone(),
+        })
+    }
+
+    /// The attachments to record into.
+    pub fn draw_target(&self) -> DrawTarget {
+        let drawn = self.multisampled.as_ref().unwrap_or(&self.color);
+        DrawTarget {
+            color: drawn.view,
+            color_image: drawn.raw,
+            color_format: COLOR_FORMAT,
+            depth: self.depth.view,
+            depth_format: DEPTH_FORMAT,
+            extent: self.extent,
+            samples: drawn.desc.samples,
+            resolve: self.multisampled.as_ref().map(|_| self.color.view),
+        }
+    }
+
+    /// Record, before the draw, the transitions into the layouts the draw expects, after
+    /// whatever an earlier frame did with the images (their contents discarded).
+    pub fn begin(&self, cmd: vk::CommandBuffer) {
+        let (gpu, colour) = (&self.gpu, vk::ImageAspectFlags::COLOR);
+        image_barrier(gpu, cmd, self.color.raw, colour, EARLIER_FRAME, COLOR_WRITE);
+        if let Some(m) = &self.multisampled {
+            image_barrier(gpu, cmd, m.raw, colour, EARLIER_FRAME, COLOR_WRITE);
+        }
+        let depth = vk::ImageAspectFlags::DEPTH;
+        image_barrier(gpu, cmd, self.depth.raw, depth, EARLIER_FRAME, DEPTH_WRITE);
+    }
+
+    /// Record, after the draw, the copy of the colour image into `buffer` (RGBA f32,
+    /// width x height x 16 bytes, host-visible), made visible to the host once the submission
+    /// has finished.
+    pub fn copy_to(&self, cmd: vk::CommandBuffer, buffer: &Buffer) {
+        let gpu = &self.gpu;
+        let colour = vk::ImageAspectFlags::COLOR;
+        image_barrier(gpu, cmd, self.color.raw, colour, COLOR_WRITE, COPY_SRC);
+        copy_image_to_buffer(gpu, cmd, self.color.raw, buffer, self.extent);
+        let (stage, access) = (
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        );
+        host_read_barrier(gpu, cmd, stage, access);
+    }
+}
+
+/// A readback buffer's RGBA f32 pixels (the buffer's submission has finished).
+pub fn read_pixels(buffer: &Buffer) -> Result<Vec<[f32; 4]>> {
+    let bytes = buffer
+        .mapped()
+        .ok_or_else(|| EngineError::Internal("the readback buffer is not mapped".into()))?;
+    Ok(bytes
+        .chunks_exact(16)
+        .map(|px| {
+            std::array::from_fn(|c| {
+                f32::from_ne_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
+            })
+        })
+        .collect())
+}
