@@ -38,6 +38,7 @@ pub fn material(shininess: f64) -> Material {
         kd: DVec3::new(0.5, 0.5, 0.6),
         ks: DVec3::splat(0.6),
         shininess,
+        double_sided: true,
     }
 }
 

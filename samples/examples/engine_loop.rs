@@ -196,6 +196,7 @@ fn main() -> anyhow::Result<()> {
             kd: DVec3::new(warm, 0.5, 0.8 - 0.5 * warm),
             ks: DVec3::splat(0.5),
             shininess: 120.0,
+            double_sided: true,
         };
         b = b.object(if i % 2 == 0 {
             ObjectDesc::mesh(teapot.clone(), material).scale(0.6 / radius)

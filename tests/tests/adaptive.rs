@@ -54,6 +54,7 @@ fn plane(amplitude: f64, ks: f64) -> Scene {
         kd: DVec3::new(0.5, 0.6, 0.7),
         ks: DVec3::splat(ks),
         shininess: 300.0,
+        double_sided: true,
     };
     SceneBuilder::new("wavy plane")
         .camera([0.0, 0.6, 2.4], [0.0, 0.0, -0.5], [0.0, 1.0, 0.0], 45.0)

@@ -13,6 +13,7 @@ fn sphere_scene(shininess: f64, point_light: bool) -> Scene {
         kd: DVec3::new(0.5, 0.4, 0.3),
         ks: DVec3::splat(0.6),
         shininess,
+        double_sided: true,
     };
     let mut b = SceneBuilder::new("sphere")
         .camera([0.2, 0.6, 3.0], [0.0; 3], [0.0, 1.0, 0.0], 40.0)

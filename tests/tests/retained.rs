@@ -4,7 +4,7 @@
 //! command buffer and images. All with the validation layer on.
 use anisophong::ash::vk;
 use anisophong::render::offscreen::read_pixels;
-use anisophong::render::{FrameData, FramePlan, GpuScene, OffscreenTarget, Technique};
+use anisophong::render::{FrameData, FramePlan, GpuScene, OffscreenTarget, RecordStats, Technique};
 use anisophong::vk::buffer::Buffer;
 use anisophong::vk::commands::Commands;
 use anisophong::{prepare, Camera, Frame, FrameCount, Mode, Renderer, Scene, ShadingOptions};
@@ -135,6 +135,7 @@ struct CallerFrame {
     readback: Buffer,
     images: OffscreenTarget,
     data: FrameData,
+    stats: RecordStats,
 }
 
 fn caller_frame(
@@ -159,7 +160,8 @@ fn caller_frame(
     let cmd = commands.cmd;
     commands.begin().unwrap();
     images.begin(cmd);
-    r.record(cmd, uploaded, t, camera, &images.draw_target(), &mut data)
+    let stats = r
+        .record(cmd, uploaded, t, camera, &images.draw_target(), &mut data)
         .unwrap();
     images.copy_to(cmd, &readback);
     commands.end().unwrap();
@@ -168,6 +170,7 @@ fn caller_frame(
         readback,
         images,
         data,
+        stats,
     }
 }
 
@@ -225,6 +228,7 @@ fn dropping_gpu_objects_while_a_frame_runs_is_safe() {
         readback,
         images,
         data,
+        ..
     } = caller_frame(&r, &uploaded, &t, &prepared.camera, (48, 36));
     let cmd = commands.cmd;
     // The gate: a timeline semaphore the frame waits for at value 1.
@@ -279,4 +283,57 @@ fn dropping_gpu_objects_while_a_frame_runs_is_safe() {
         .filter(|p| p[3] > 0.0)
         .count();
     assert!(covered > 200, "{covered} covered pixels");
+}
+
+/// A one-sided material culls its back faces and an object wholly outside the view is not
+/// drawn, and neither changes the image: a closed sphere seen from outside, and a second one
+/// far to the side, recorded by a caller (which culls) against the renderer's own frame (which
+/// draws everything), in Phong and aniso.
+#[test]
+fn back_faces_of_one_sided_materials_and_objects_outside_the_view_are_culled() {
+    use anisophong::scene::{builtin::BuiltinParams, Material, ObjectDesc, SceneBuilder};
+    let h = Harness::new();
+    let r = h.renderer();
+    let size = (64u32, 48u32);
+    for mode in [Mode::Phong, Mode::Aniso] {
+        let o = ShadingOptions::new(mode);
+        let mut frames = Vec::new();
+        for double_sided in [true, false] {
+            let material = Material {
+                double_sided,
+                ..Material::grey(0.6, 0.4, 60.0)
+            };
+            let sphere = || ObjectDesc::builtin("sphere", BuiltinParams::default(), material);
+            let s = SceneBuilder::new("culling")
+                .camera([0.0, 0.5, 3.0], [0.0; 3], [0.0, 1.0, 0.0], 45.0)
+                .directional([0.3, 1.0, 0.5], [1.0; 3])
+                .object(sphere())
+                .object(sphere().translate([40.0, 0.0, 0.0]))
+                .build()
+                .unwrap();
+            let prepared = prepare(&s, &o, Some(size)).unwrap();
+            let uploaded = r.upload(&prepared).unwrap();
+            let t = Technique::new(&o).unwrap();
+            let frame = caller_frame(r, &uploaded, &t, &prepared.camera, size);
+            frame.commands.submit_and_wait().unwrap();
+            let want = RecordStats {
+                objects: 2,
+                drawn: 1,
+                culled: 1,
+                one_sided: (!double_sided) as usize,
+            };
+            assert_eq!(frame.stats, want, "{mode}");
+            let (whole, _) = r.render(&prepared, &o, FrameCount(1)).unwrap();
+            frames.push((read_pixels(&frame.readback).unwrap(), whole.radiance));
+        }
+        let reference = &frames[0].1;
+        let covered = reference.iter().filter(|p| p[3] > 0.0).count();
+        assert!(covered > 500, "{mode}: {covered} covered pixels");
+        for (i, (caller, whole)) in frames.iter().enumerate() {
+            let differ = |a: &[[f32; 4]]| a.iter().zip(reference).filter(|(p, q)| p != q).count();
+            let (dc, dw) = (differ(caller), differ(whole));
+            println!("{mode}, one-sided {}: {dc} and {dw} pixels differ", i == 1);
+            assert_eq!((dc, dw), (0, 0), "{mode}, one-sided {}", i == 1);
+        }
+    }
 }

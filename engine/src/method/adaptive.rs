@@ -81,6 +81,7 @@ mod tests {
             kd: DVec3::splat(0.5),
             ks: DVec3::splat(ks),
             shininess: n,
+            double_sided: true,
         }
     }
 

@@ -24,15 +24,102 @@ use crate::vk::pipeline::Pipeline;
 /// run; `resolve` (with more than one sample) receives the average.
 #[derive(Clone, Copy, Debug)]
 pub struct DrawTarget {
+    /// The colour attachment (the multisampled image with MSAA).
     pub color: vk::ImageView,
     /// The image of `color` (SSAA blits its average into it).
     pub color_image: vk::Image,
+    /// Its format (part of the pipeline's key).
     pub color_format: vk::Format,
+    /// The depth attachment, with as many samples as `color`.
     pub depth: vk::ImageView,
+    /// Its format.
     pub depth_format: vk::Format,
+    /// The size drawn.
     pub extent: vk::Extent2D,
+    /// Rasterisation samples of `color` and `depth`.
     pub samples: vk::SampleCountFlags,
+    /// Where an MSAA draw resolves to (single-sampled, COLOR_ATTACHMENT_OPTIMAL).
     pub resolve: Option<vk::ImageView>,
+    /// Clear colour to 0 first; `false`: draw over what the attachment holds.
+    pub clear_color: bool,
+    /// Clear depth to 1 first; `false`: test against what it holds (a caller's depth
+    /// pre-pass, earlier passes).
+    pub clear_depth: bool,
+}
+
+/// What [`Renderer::record`] drew.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct RecordStats {
+    /// The scene's objects.
+    pub objects: usize,
+    /// Of which drawn.
+    pub drawn: usize,
+    /// Of which culled: wholly outside the view frustum (the bounding sphere, widened by the
+    /// footprint's reach of a few pixels).
+    pub culled: usize,
+    /// Of those drawn, with back faces culled (one-sided materials).
+    pub one_sided: usize,
+}
+
+/// One object's draw in a frame: its index, and whether its back faces are culled.
+#[derive(Clone, Copy, Debug)]
+struct ObjectDraw {
+    object: usize,
+    cull_back: bool,
+}
+
+/// Every object of `scene`, drawn as its prepared material says (the renderer's own frames:
+/// no frustum culling, so that its timings stay those of the whole scene).
+fn every_object(scene: &GpuScene) -> Vec<ObjectDraw> {
+    let objects = &scene.scene().objects;
+    objects
+        .iter()
+        .enumerate()
+        .map(|(object, o)| ObjectDraw {
+            object,
+            cull_back: !o.material.double_sided,
+        })
+        .collect()
+}
+
+/// The objects of `scene` a frame with `inputs` on a `size` target draws: those whose
+/// bounding sphere is not wholly outside the view frustum.
+fn visible_objects(scene: &GpuScene, inputs: &FrameInputs, size: (u32, u32)) -> Vec<ObjectDraw> {
+    let prepared = scene.scene();
+    let camera = inputs.camera;
+    let view = camera.view();
+    let (sx, sy) = camera.ray_scale(size.0, size.1);
+    // The footprint (and the geometry stage's enlarged triangle) reaches a few pixels past a
+    // triangle: 4 pixels at the sphere's depth, per unit depth.
+    let reach = 4.0 * 2.0 * sy / size.1 as f64;
+    let planes = [(1.0, sx), (-1.0, sx)];
+    (0..prepared.objects.len())
+        .filter_map(|i| {
+            let (transform, material) = inputs.object(prepared, i);
+            let (centre, radius) = scene.bounds[i];
+            let c = (view * transform).transform_point3(centre);
+            let scale = transform
+                .x_axis
+                .truncate()
+                .length()
+                .max(transform.y_axis.truncate().length())
+                .max(transform.z_axis.truncate().length());
+            let depth = -c.z;
+            let r = radius * scale + reach * depth.max(0.0);
+            let outside = depth + r < camera.near
+                || depth - r > camera.far
+                || planes
+                    .iter()
+                    .any(|&(side, k)| (side * c.x - k * depth) / (1.0 + k * k).sqrt() > r)
+                || [(1.0, sy), (-1.0, sy)]
+                    .iter()
+                    .any(|&(side, k)| (side * c.y - k * depth) / (1.0 + k * k).sqrt() > r);
+            (!outside).then_some(ObjectDraw {
+                object: i,
+                cull_back: !material.double_sided,
+            })
+        })
+        .collect()
 }
 
 impl Renderer {
@@ -87,8 +174,11 @@ impl Renderer {
             },
             samples: key.samples,
             resolve: multisampled.then_some(targets.output.view),
+            clear_color: true,
+            clear_depth: true,
         };
-        record_draw(gpu, cmd, scene, t, pipeline, &slot.data, &target);
+        let draws = every_object(scene);
+        record_draw(gpu, cmd, (scene, &draws), t, pipeline, &slot.data, &target);
         gpu.end_label(cmd);
         queries.end_stats(cmd);
         queries.timestamp(cmd, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
@@ -137,10 +227,10 @@ impl Renderer {
     /// colour image is left in COLOR_ATTACHMENT_OPTIMAL as every mode leaves it.
     ///
     /// The contract, which the caller keeps: `data` is in use by no pending frame (one
-    /// [`FrameData`] per frame in flight); `scene`, `data` and the attachments outlive the
-    /// submission (a [`GpuScene`] and a [`FrameData`] are freed when dropped, not deferred);
-    /// the attachments are in the layouts [`DrawTarget`] names. The recorded commands clear
-    /// colour and depth.
+    /// [`FrameData`] per frame in flight); the attachments are in the layouts [`DrawTarget`]
+    /// names. Dropping the scene, `data` or the renderer while the submission runs is safe
+    /// (the device defers their destruction). Objects wholly outside the view frustum are not
+    /// drawn; the returned [`RecordStats`] counts them.
     pub fn record(
         &self,
         cmd: vk::CommandBuffer,
@@ -149,7 +239,7 @@ impl Renderer {
         camera: &Camera,
         target: &DrawTarget,
         data: &mut FrameData,
-    ) -> Result<()> {
+    ) -> Result<RecordStats> {
         let inputs = FrameInputs::camera(camera);
         self.record_inputs(cmd, scene, t, &inputs, target, data)
     }
@@ -165,7 +255,7 @@ impl Renderer {
         inputs: &FrameInputs,
         target: &DrawTarget,
         data: &mut FrameData,
-    ) -> Result<()> {
+    ) -> Result<RecordStats> {
         self.check(scene.scene(), t)?;
         inputs.check(scene.scene())?;
         if !data.fits(scene.scene().objects.len()) {
@@ -183,6 +273,20 @@ impl Renderer {
                     .into(),
             ));
         }
+        if s > 1 && !(target.clear_color && target.clear_depth) {
+            return Err(EngineError::Options(
+                "ssaa draws into images of its own and cannot draw over the target's \
+                 contents: give it a target that is cleared"
+                    .into(),
+            ));
+        }
+        let draws = visible_objects(scene, inputs, (w, h));
+        let stats = RecordStats {
+            objects: scene.scene().objects.len(),
+            drawn: draws.len(),
+            culled: scene.scene().objects.len() - draws.len(),
+            one_sided: draws.iter().filter(|d| d.cull_back).count(),
+        };
         data.write(scene.scene(), inputs, (w * s, h * s))?;
         if s > 1 && !data.ssaa.as_ref().is_some_and(|x| x.key == (w, h, s)) {
             // The frame's previous SSAA images: free now, as `data` is in no pending frame.
@@ -206,8 +310,8 @@ impl Renderer {
         };
         // The caches keep the pipelines alive for as long as the renderer lives.
         let (Some(x), Some(down)) = (ssaa, downsample) else {
-            record_draw(&self.gpu, cmd, scene, t, &pipeline, data, target);
-            return Ok(());
+            record_draw(&self.gpu, cmd, (scene, &draws), t, &pipeline, data, target);
+            return Ok(stats);
         };
         let gpu = &self.gpu;
         let color = vk::ImageAspectFlags::COLOR;
@@ -228,8 +332,10 @@ impl Renderer {
             },
             samples: vk::SampleCountFlags::TYPE_1,
             resolve: None,
+            clear_color: true,
+            clear_depth: true,
         };
-        record_draw(gpu, cmd, scene, t, &pipeline, data, &large);
+        record_draw(gpu, cmd, (scene, &draws), t, &pipeline, data, &large);
         downsample_into(
             gpu,
             cmd,
@@ -242,7 +348,7 @@ impl Renderer {
         image_barrier(gpu, cmd, target.color_image, color, COLOR_WRITE, BLIT_DST);
         blit_same_size(gpu, cmd, (x.output.raw, target.color_image), target.extent);
         image_barrier(gpu, cmd, target.color_image, color, BLIT_DST, COLOR_WRITE);
-        Ok(())
+        Ok(stats)
     }
 }
 
@@ -319,16 +425,23 @@ fn blit_same_size(
 fn record_draw(
     gpu: &Gpu,
     cmd: vk::CommandBuffer,
-    scene: &GpuScene,
+    (scene, objects): (&GpuScene, &[ObjectDraw]),
     t: &Technique,
     pipeline: &Pipeline,
     data: &FrameData,
     target: &DrawTarget,
 ) {
+    let load = |clear: bool| {
+        if clear {
+            vk::AttachmentLoadOp::CLEAR
+        } else {
+            vk::AttachmentLoadOp::LOAD
+        }
+    };
     let mut color_att = vk::RenderingAttachmentInfo::default()
         .image_view(target.color)
         .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .load_op(load(target.clear_color))
         .store_op(vk::AttachmentStoreOp::STORE)
         .clear_value(vk::ClearValue {
             color: vk::ClearColorValue { float32: [0.0; 4] },
@@ -344,8 +457,13 @@ fn record_draw(
     let depth_att = vk::RenderingAttachmentInfo::default()
         .image_view(target.depth)
         .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .load_op(load(target.clear_depth))
+        // Kept when the caller loads depth (its passes may read it after ours).
+        .store_op(if target.clear_depth {
+            vk::AttachmentStoreOp::DONT_CARE
+        } else {
+            vk::AttachmentStoreOp::STORE
+        })
         .clear_value(vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
                 depth: 1.0,
@@ -398,7 +516,24 @@ fn record_draw(
         };
         d.cmd_bind_vertex_buffers(cmd, 0, &[vertices.raw], &[0]);
         d.cmd_bind_index_buffer(cmd, indices.raw, 0, vk::IndexType::UINT32);
-        for (i, draw) in draws.iter().enumerate() {
+        // A front face winds counter-clockwise seen from outside, in view space (y up); the
+        // projection's y flip meets Vulkan's framebuffer y, which points down, so it is
+        // counter-clockwise there too (tests/tests/retained.rs checks a closed sphere).
+        d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
+        for &ObjectDraw {
+            object: i,
+            cull_back,
+        } in objects
+        {
+            let draw = &draws[i];
+            d.cmd_set_cull_mode(
+                cmd,
+                if cull_back {
+                    vk::CullModeFlags::BACK
+                } else {
+                    vk::CullModeFlags::NONE
+                },
+            );
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,

@@ -8,6 +8,7 @@
 use std::sync::Arc;
 
 use ash::vk;
+use glam::DVec3;
 
 use gpu_allocator::MemoryLocation;
 
@@ -44,6 +45,8 @@ pub struct GpuScene {
     pub(crate) storage_vertices: Buffer,
     pub(crate) storage_indices: Buffer,
     pub(crate) storage_draws: Vec<Draw>,
+    /// Each object's bounding sphere in object space (centre, radius): frustum culling.
+    pub(crate) bounds: Vec<(DVec3, f64)>,
     /// The set (set 1) that binds the per-triangle records, and the records' texel views and
     /// buffers, one per chunk (kept alive for it, dropped after it in this order).
     pub(crate) set: DescriptorSet,
@@ -80,15 +83,20 @@ impl GpuScene {
         let mut storage_draws = Vec::new();
         // A mesh shared by several objects (one `Arc`) is uploaded once: its draws, records
         // and adjacency serve every object that uses it (the records are in object space).
-        let mut uploaded: Vec<(*const Mesh, Draw, Draw)> = Vec::new();
+        let mut uploaded: Vec<(*const Mesh, Draw, Draw, (DVec3, f64))> = Vec::new();
+        let mut bounds = Vec::new();
         for obj in &scene.objects {
             let m = &obj.mesh;
-            if let Some((_, draw, storage)) = uploaded.iter().find(|(p, _, _)| *p == Arc::as_ptr(m))
+            if let Some((_, draw, storage, sphere)) =
+                uploaded.iter().find(|(p, ..)| *p == Arc::as_ptr(m))
             {
                 draws.push(*draw);
                 storage_draws.push(*storage);
+                bounds.push(*sphere);
                 continue;
             }
+            let sphere = bounding_sphere(&m.positions);
+            bounds.push(sphere);
             let vertex_offset = vertices.len() as i32;
             let first_index = indices.len() as u32;
             let first_triangle = corners.len() as u32;
@@ -139,7 +147,7 @@ impl GpuScene {
                 }
             }));
             storage_indices.extend(stream.indices.iter().flatten());
-            uploaded.push((Arc::as_ptr(m), draw, storage));
+            uploaded.push((Arc::as_ptr(m), draw, storage, sphere));
         }
         let mesh_uploads = uploaded.len();
         let vertices = Buffer::with_data(
@@ -178,6 +186,7 @@ impl GpuScene {
             storage_vertices,
             storage_indices,
             storage_draws,
+            bounds,
             set,
             chunks,
             _records_views: views,
@@ -202,6 +211,23 @@ impl GpuScene {
     pub fn triangles(&self) -> usize {
         self.scene.triangle_count()
     }
+}
+
+/// A sphere holding every point of `positions`: the centre of their box, and the largest
+/// distance from it.
+fn bounding_sphere(positions: &[DVec3]) -> (DVec3, f64) {
+    let lo = positions
+        .iter()
+        .fold(DVec3::splat(f64::MAX), |a, &p| a.min(p));
+    let hi = positions
+        .iter()
+        .fold(DVec3::splat(f64::MIN), |a, &p| a.max(p));
+    let centre = (lo + hi) * 0.5;
+    let radius = positions
+        .iter()
+        .map(|p| p.distance(centre))
+        .fold(0.0, f64::max);
+    (centre, radius)
 }
 
 /// How a scene's per-triangle records are split, so that no descriptor range exceeds a device

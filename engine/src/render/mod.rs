@@ -37,7 +37,7 @@ use crate::vk::pipeline::{Pipeline, PipelineDesc};
 use crate::vk::query::PipelineStats;
 use checks::largest_device_heap;
 pub use checks::{check_memory, check_prepared, upload_bytes};
-pub use draw::DrawTarget;
+pub use draw::{DrawTarget, RecordStats};
 pub use frames::FrameData;
 use frames::{InFlight, Slot};
 pub use gpu_scene::{GpuScene, RecordChunks};

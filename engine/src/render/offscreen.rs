@@ -53,7 +53,8 @@ impl OffscreenTarget {
         })
     }
 
-    /// The attachments to record into.
+    /// The attachments to record into (both cleared by the draw; set `clear_color` or
+    /// `clear_depth` to `false` to draw over what an earlier pass left).
     pub fn draw_target(&self) -> DrawTarget {
         let drawn = self.multisampled.as_ref().unwrap_or(&self.color);
         DrawTarget {
@@ -65,6 +66,8 @@ impl OffscreenTarget {
             extent: self.extent,
             samples: drawn.desc.samples,
             resolve: self.multisampled.as_ref().map(|_| self.color.view),
+            clear_color: true,
+            clear_depth: true,
         }
     }
 

@@ -330,6 +330,8 @@ impl Presenter {
             extent,
             samples: t.samples,
             resolve,
+            clear_color: true,
+            clear_depth: true,
         };
         slot.queries
             .timestamp(cmd, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);

@@ -112,6 +112,7 @@ impl Material {
             kd: DVec3::splat(kd),
             ks: DVec3::splat(ks),
             shininess,
+            double_sided: true,
         }
     }
 }
@@ -260,6 +261,7 @@ fn raw_object(o: ObjectDesc) -> RawObject {
             kd: m.kd.to_array(),
             ks: m.ks.to_array(),
             shininess: m.shininess,
+            double_sided: Some(m.double_sided),
         },
         given,
     }

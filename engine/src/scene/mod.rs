@@ -80,6 +80,7 @@ struct RawMaterial {
     kd: [f64; 3],
     ks: [f64; 3],
     shininess: f64,
+    double_sided: Option<bool>,
 }
 
 /// The most lights a scene may have (the size of the shaders' light array).
@@ -169,12 +170,20 @@ pub struct Light {
     pub intensity: DVec3,
 }
 
+/// A Phong material (formula (1)).
 #[derive(Clone, Copy, Debug)]
 pub struct Material {
+    /// Ambient reflectance.
     pub ka: DVec3,
+    /// Diffuse reflectance.
     pub kd: DVec3,
+    /// Specular reflectance.
     pub ks: DVec3,
+    /// Phong exponent.
     pub shininess: f64,
+    /// Both faces are drawn (the default); `false`: back faces are culled (a closed mesh
+    /// looks the same, with fewer fragments shaded).
+    pub double_sided: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -384,6 +393,7 @@ impl Checker {
                 kd: self.non_negative(&k("material.kd"), self.vec3(&k("material.kd"), m.kd)?)?,
                 ks: self.non_negative(&k("material.ks"), self.vec3(&k("material.ks"), m.ks)?)?,
                 shininess: self.num(&k("material.shininess"), m.shininess)?,
+                double_sided: m.double_sided.unwrap_or(true),
             };
             if material.shininess < 0.0 {
                 return Err(self.key_err(
