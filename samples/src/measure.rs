@@ -11,8 +11,7 @@ use crate::methods::Method;
 pub struct WarmScene {
     scene: Scene,
     size: (u32, u32),
-    /// (subdivision depth, index into `uploads`): depths whose pre-pass split nothing share
-    /// the upload of the mesh as loaded.
+    /// (subdivision depth, index into `uploads`).
     keys: Vec<(u32, usize)>,
     uploads: Vec<GpuScene>,
 }
@@ -57,31 +56,18 @@ impl WarmScene {
         &self.scene
     }
 
-    /// The upload for `m`'s mesh, made on first use.
+    /// The upload for `m`'s mesh, made on first use: one per subdivision depth (a pre-pass
+    /// that splits nothing draws the same triangles as the mesh as loaded, but the renderer
+    /// draws a technique that reads the enlarged field only on a scene prepared for it).
     pub fn for_method(&mut self, renderer: &Renderer, m: &Method) -> anisophong::Result<&GpuScene> {
         let depth = mesh_depth(m);
         if let Some(&(_, i)) = self.keys.iter().find(|(d, _)| *d == depth) {
             return Ok(&self.uploads[i]);
         }
         let prepared = prepare(&self.scene, &m.opts, Some(self.size))?;
-        // A pre-pass that split nothing drew the mesh as loaded.
-        let same = if prepared.subdiv.levels == 0 {
-            0
-        } else {
-            depth
-        };
-        let index = match self.keys.iter().find(|(d, _)| *d == same) {
-            Some(&(_, i)) => i,
-            None => {
-                self.uploads.push(renderer.upload(&prepared)?);
-                self.uploads.len() - 1
-            }
-        };
-        self.keys.push((depth, index));
-        if same != depth {
-            self.keys.push((same, index));
-        }
-        Ok(&self.uploads[index])
+        self.uploads.push(renderer.upload(&prepared)?);
+        self.keys.push((depth, self.uploads.len() - 1));
+        Ok(&self.uploads[self.uploads.len() - 1])
     }
 }
 

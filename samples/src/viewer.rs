@@ -379,16 +379,16 @@ impl Viewer {
         Ok(v)
     }
 
-    /// The GPU scene for the current options: the mesh as loaded, or subdivided where the
-    /// options subdivide (uploaded once each).
-    fn gpu_scene(&mut self) -> anyhow::Result<&GpuScene> {
-        let key = self.options.subdivides();
+    /// The GPU scene for options `o`: the mesh as loaded, or subdivided where they subdivide
+    /// (uploaded once each).
+    fn gpu_scene(&mut self, o: &ShadingOptions) -> anyhow::Result<&GpuScene> {
+        let key = o.subdivides();
         if !self.scenes.iter().any(|(k, _)| *k == key) {
             let size = self
                 .presenter
                 .extent()
                 .map_or((64, 64), |e| (e.width, e.height));
-            let uploaded = upload(&self.renderer, &self.scene, &self.options, size)?;
+            let uploaded = upload(&self.renderer, &self.scene, o, size)?;
             self.scenes.push((key, uploaded));
         }
         let found = self.scenes.iter().find(|(k, _)| *k == key);
@@ -495,13 +495,18 @@ impl Viewer {
             "a" => o.msaa = if o.msaa > 1 { 1 } else { 4 },
             _ => return Ok(()),
         }
-        match Technique::new(&o)
-            .and_then(|t| self.renderer.check(self.scenes[0].1.scene(), &t).map(|_| t))
-        {
+        // Checked against the scene prepared for the new options (uploaded on first use).
+        let checked = Technique::new(&o)
+            .map_err(anyhow::Error::from)
+            .and_then(|t| {
+                let scene = self.gpu_scene(&o)?.scene().clone();
+                self.renderer.check(&scene, &t)?;
+                Ok(t)
+            });
+        match checked {
             Ok(t) => {
                 self.options = o;
                 self.technique = t;
-                self.gpu_scene()?;
                 self.message.clear();
             }
             Err(e) => self.message = format!(" [{e}]"),

@@ -70,8 +70,10 @@ fn profile_writes_a_row_per_configuration() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("p/profile.json")).unwrap()).unwrap();
     assert!(json["device"].as_str().is_some_and(|s| !s.is_empty()));
-    // One warm scene: the mesh as loaded (the far sphere's builtin is not subdivided).
-    assert_eq!(json["setup"]["scene_uploads"], 1, "{}", json["setup"]);
+    // Two uploads of one warm scene: the mesh as loaded, and the subdivision pre-pass's for
+    // the techniques that read the enlarged field (it splits nothing of the far sphere, but
+    // the renderer draws those techniques only on a scene prepared for them).
+    assert_eq!(json["setup"]["scene_uploads"], 2, "{}", json["setup"]);
     for row in json["rows"].as_array().unwrap() {
         assert!(
             row["gpu_ms_median"].as_f64().is_some_and(|ms| ms > 0.0),
