@@ -8,6 +8,7 @@ use ash::vk;
 pub type Result<T, E = EngineError> = std::result::Result<T, E>;
 
 #[derive(Debug, thiserror::Error)]
+/// Every error the engine returns: each a sentence a user can act on.
 pub enum EngineError {
     /// The Vulkan loader (libvulkan.so.1) could not be loaded.
     #[error(
@@ -21,21 +22,28 @@ pub enum EngineError {
     /// A feature that the requested mode needs is missing on the chosen device.
     #[error("device '{device}' lacks {feature}, which {needed_by} needs")]
     MissingFeature {
+        /// The device's name.
         device: String,
+        /// The missing feature, in words.
         feature: &'static str,
+        /// What needs it (a mode, an option).
         needed_by: String,
     },
     /// A Vulkan call failed.
     #[error("Vulkan call {call} failed: {result}")]
     Vulkan {
+        /// The Vulkan function.
         call: &'static str,
+        /// What it returned.
         result: vk::Result,
     },
     /// The memory allocator failed.
     #[error("GPU memory allocation for '{name}' failed: {source}")]
     Allocation {
+        /// The allocation's name (the buffer or image it is for).
         name: String,
         #[source]
+        /// The allocator's error.
         source: gpu_allocator::AllocationError,
     },
     /// A shader did not compile; the message names the file and line.
@@ -52,7 +60,12 @@ pub enum EngineError {
     Internal(String),
     /// A file could not be read or written.
     #[error("{path}: {message}")]
-    Io { path: PathBuf, message: String },
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong, in words.
+        message: String,
+    },
 }
 
 impl EngineError {
@@ -61,6 +74,7 @@ impl EngineError {
         move |result| EngineError::Vulkan { call, result }
     }
 
+    /// An I/O error on `path`, worded from `err`.
     pub fn io(path: impl Into<PathBuf>, err: impl std::fmt::Display) -> EngineError {
         EngineError::Io {
             path: path.into(),

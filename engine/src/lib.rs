@@ -14,8 +14,9 @@
 //!   [`render::subdivide`]), [`render::gpu_scene`] (a scene uploaded once),
 //!   [`render::technique`] (a validated shading technique and its pipeline key),
 //!   [`render::interface`] (the shaders' buffer layouts, push and specialization constants),
-//!   [`render::targets`], [`render::frames`] (frames in flight, deferred deletion) and
-//!   [`Renderer`] itself.
+//!   [`render::frames`] (frames in flight), [`render::inputs`] (what a frame may change
+//!   without an upload), [`render::offscreen`] (a caller's images) and [`Renderer`] itself.
+//! - [`scene::SceneBuilder`]: scenes built in code, checked as scene files are.
 //! - [`vk`]: thin owners of Vulkan objects, one module per family; [`vk::device::Gpu`] is the
 //!   one shared device owner. It knows nothing of the method.
 //! - [`eval`]: the CPU f64 oracle ([`eval::reference`]), the ground truth ([`eval::truth`])
@@ -47,6 +48,7 @@
 //! # Ok(())
 //! # }
 //! ```
+#![deny(missing_docs)]
 #[macro_use]
 mod macros;
 

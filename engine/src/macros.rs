@@ -9,7 +9,9 @@ macro_rules! choice {
         #[serde(rename_all = "lowercase")]
         pub enum $name { $($(#[$vm])* $var),+ }
         impl $name {
+            /// Every choice, in order.
             pub const ALL: &'static [$name] = &[$($name::$var),+];
+            /// The name the command line and scene files use.
             pub fn name(self) -> &'static str { match self { $($name::$var => $s),+ } }
         }
         impl std::str::FromStr for $name {

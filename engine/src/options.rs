@@ -7,8 +7,11 @@ use crate::error::{EngineError, Result};
 choice!(
     /// The shading method.
     Mode {
+        /// Shading at the vertices, colours interpolated.
         Gouraud = "gouraud",
+        /// One shading per pixel at its centre, with the interpolated (or quadratic) normal.
         Phong = "phong",
+        /// The paper's anisotropic Phong: K samples over the pixel's footprint ellipse.
         Aniso = "aniso",
         /// Render at s x s the size (s = --samples) and box-downsample on the GPU.
         Ssaa = "ssaa",
@@ -23,7 +26,12 @@ choice!(
 );
 choice!(
     /// The normal field: linear interpolation, or the quadratic field of formula (2).
-    Normals { Linear = "linear", Quadratic = "quadratic" }
+    Normals {
+        /// Phong's linear interpolation of the vertex normals.
+        Linear = "linear",
+        /// The quadratic field (2) with midpoint normals.
+        Quadratic = "quadratic"
+    }
 );
 choice!(
     /// Where the normal field is defined and where samples are rejected (METHOD.md).
@@ -78,15 +86,31 @@ choice!(
 );
 choice!(
     /// How a footprint sample finds its plane point.
-    Footprint { Jacobian = "jacobian", Exact = "exact" }
+    Footprint {
+        /// The first-order ellipse: the plane point from the screen-space derivatives (the
+        /// Jacobian) at the centre.
+        Jacobian = "jacobian",
+        /// Each sample back-projected onto the plane along its own ray.
+        Exact = "exact"
+    }
 );
 choice!(
     /// Sample placement in the disk.
-    Pattern { Spiral = "spiral", Rotated = "rotated" }
+    Pattern {
+        /// A golden-angle (Vogel) spiral.
+        Spiral = "spiral",
+        /// The spiral rotated per pixel (decorrelates neighbours).
+        Rotated = "rotated"
+    }
 );
 choice!(
     /// Barycentric form of the inside test (3).
-    Bary { Robust = "robust", Paper = "paper" }
+    Bary {
+        /// Signed coordinates (a point outside gets a negative one).
+        Robust = "robust",
+        /// The paper's formula (3) as written, from side lengths.
+        Paper = "paper"
+    }
 );
 choice!(
     /// How the footprint pipeline's fragment stage gets its triangle.
@@ -129,7 +153,9 @@ pub fn specaa_preset(name: &str) -> Result<(f64, f64)> {
 /// Everything that selects how a frame is shaded.
 #[derive(Clone, Debug, Serialize)]
 pub struct ShadingOptions {
+    /// The shading method.
     pub mode: Mode,
+    /// The normal field: linear (Phong's) or quadratic (2).
     pub normals: Normals,
     /// K (aniso; with `adaptive`, the most samples a pixel may take), or s (ssaa).
     pub samples: u32,
@@ -141,11 +167,15 @@ pub struct ShadingOptions {
     /// `--tolerance T` of `--samples auto`: the estimated error allowed, in radiance units
     /// (the shading's range over the footprint divided by K).
     pub tolerance: f64,
+    /// What a footprint sample outside its pixel's triangle does.
     pub edge: Edge,
+    /// How the footprint ellipse is found.
     pub footprint: Footprint,
+    /// Where the footprint's samples lie.
     pub pattern: Pattern,
     /// Footprint disk radius in pixels (default 1/sqrt(pi): the disk with the pixel's area).
     pub radius: f64,
+    /// The barycentric inside test.
     pub bary: Bary,
     /// The footprint pipeline's stage.
     pub stage: Stage,
@@ -169,12 +199,14 @@ pub struct ShadingOptions {
     pub walk_fallback: WalkFallback,
     /// `--edge walk`: where a ray passes over a silhouette.
     pub walk_silhouette: WalkSilhouette,
-    /// Geometric specular AA: variance scale sigma^2 and clamp kappa.
+    /// Geometric specular AA: variance scale sigma^2.
     pub specaa_sigma2: f64,
+    /// Geometric specular AA: the clamp kappa of the added roughness.
     pub specaa_kappa: f64,
 }
 
 impl ShadingOptions {
+    /// The defaults of `mode`: every default of every option is here.
     pub fn new(mode: Mode) -> ShadingOptions {
         ShadingOptions {
             mode,
@@ -260,6 +292,7 @@ impl ShadingOptions {
         self.uses_enlarged_field() && self.max_subdiv > 0
     }
 
+    /// Check ranges and combinations (those that need no device).
     pub fn validate(&self) -> Result<()> {
         if self.mode == Mode::Gouraud && self.normals == Normals::Quadratic {
             return Err(EngineError::Options(

@@ -136,6 +136,7 @@ pub struct Outputs {
 }
 
 impl Outputs {
+    /// No outputs yet.
     pub fn new() -> Outputs {
         Outputs::default()
     }
@@ -154,10 +155,12 @@ impl Outputs {
         Ok(())
     }
 
+    /// Stage `frame` as an sRGB PNG at `path`.
     pub fn png(&mut self, frame: &Frame, path: &Path) -> Result<()> {
         self.rgb_png(&to_rgb8(frame), path)
     }
 
+    /// Stage an RGB8 image as a PNG at `path`.
     pub fn rgb_png(&mut self, img: &image::RgbImage, path: &Path) -> Result<()> {
         self.stage(path, |tmp| {
             img.save_with_format(tmp, image::ImageFormat::Png)
@@ -174,6 +177,7 @@ impl Outputs {
         })
     }
 
+    /// Stage `value` as pretty JSON at `path`.
     pub fn json(&mut self, value: &impl serde::Serialize, path: &Path) -> Result<()> {
         let text = serde_json::to_string_pretty(value).map_err(|e| EngineError::io(path, e))?;
         self.stage(path, |tmp| std::fs::write(tmp, text + "\n"))
@@ -231,10 +235,12 @@ pub fn to_rgb8(frame: &Frame) -> image::RgbImage {
     })
 }
 
+/// Write `frame` as an sRGB PNG, atomically.
 pub fn write_png(frame: &Frame, path: &Path) -> Result<()> {
     write_rgb_png(&to_rgb8(frame), path)
 }
 
+/// Write an RGB8 image as a PNG, atomically.
 pub fn write_rgb_png(img: &image::RgbImage, path: &Path) -> Result<()> {
     let mut o = Outputs::new();
     o.rgb_png(img, path)?;
@@ -262,6 +268,7 @@ pub fn read_exr(path: &Path) -> Result<Frame> {
     })
 }
 
+/// Write `value` as pretty JSON, atomically.
 pub fn write_json(value: &impl serde::Serialize, path: &Path) -> Result<()> {
     let mut o = Outputs::new();
     o.json(value, path)?;

@@ -50,7 +50,9 @@ pub enum Function {
 /// One call: the function and up to 7 vec4 arguments (a1..a7).
 #[derive(Clone, Copy, Debug)]
 pub struct Call {
+    /// The guarded function called.
     pub function: Function,
+    /// Its arguments a1..a7.
     pub args: [[f32; 4]; 7],
 }
 

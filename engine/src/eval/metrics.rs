@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 use crate::render::Frame;
 
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+/// Error metrics of an image against its ground truth.
 pub struct Metrics {
     /// Pixels covered by the truth or the image.
     pub covered_pixels: usize,
@@ -11,12 +12,15 @@ pub struct Metrics {
     pub rmse: f64,
     /// 10 log10(1 / MSE): peak radiance taken as 1 (radiance above 1 is possible).
     pub psnr_db: f64,
+    /// Mean absolute error over covered pixels and channels.
     pub mean_abs: f64,
+    /// Largest absolute error of any channel.
     pub max_abs: f64,
     /// 99.9th percentile of the per-pixel error (RMS over the channels).
     pub p999: f64,
     /// RMSE restricted to pixels within 2 px of a silhouette of the truth.
     pub silhouette_rmse: f64,
+    /// Pixels in that silhouette band.
     pub silhouette_pixels: usize,
     /// RMSE over covered pixels outside that band: the shading error, without coverage
     /// antialiasing (which the paper leaves to MSAA).
@@ -67,6 +71,7 @@ pub fn silhouette_band(truth: &Frame, band: i32) -> Vec<bool> {
     out
 }
 
+/// The metrics of `image` against `truth` (same size).
 pub fn compare(image: &Frame, truth: &Frame) -> Metrics {
     let errors = pixel_errors(image, truth);
     let band = silhouette_band(truth, 2);

@@ -16,8 +16,11 @@ use crate::render::prepare::PreparedScene;
 /// A view-space triangle of the scene.
 #[derive(Clone, Copy, Debug)]
 pub struct SceneTriangle {
+    /// The triangle's view-space geometry and fields, as the geometry stage would emit them.
     pub prepared: PreparedTriangle,
+    /// Its unit vertex normals (view space).
     pub normals: [DVec3; 3],
+    /// The object it belongs to.
     pub object: u32,
     /// Surface parameters of the vertices, where the mesh has an analytic surface.
     pub uv: Option<[DVec2; 3]>,
@@ -69,6 +72,7 @@ pub struct Bvh {
 }
 
 impl Bvh {
+    /// A bounding-volume hierarchy over `tris`.
     pub fn build(tris: &[SceneTriangle]) -> Bvh {
         let mut bvh = Bvh {
             nodes: Vec::new(),
@@ -242,7 +246,9 @@ fn ray_triangle(o: DVec3, d: DVec3, p: &[DVec3; 3]) -> Option<(f64, DVec3)> {
 /// A CPU-rendered image with per-pixel hit information for the tests' masks.
 #[derive(Clone, Debug)]
 pub struct ReferenceImage {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// RGBA, alpha = coverage (1 where a triangle was hit).
     pub radiance: Vec<[f32; 4]>,

@@ -24,24 +24,40 @@ use crate::scene::Scene;
 
 choice!(
     /// The pixel filter of the truth.
-    Filter { Box = "box", Disk = "disk" }
+    Filter {
+        /// The pixel square, stratified and jittered.
+        Box = "box",
+        /// A disk of the footprint's radius, on the antithetic spiral.
+        Disk = "disk"
+    }
 );
 choice!(
     /// The normal field of the truth.
-    TruthNormals { Linear = "linear", Quadratic = "quadratic", Analytic = "analytic" }
+    TruthNormals {
+        /// Linear interpolation of the vertex normals.
+        Linear = "linear",
+        /// The quadratic field (2).
+        Quadratic = "quadratic",
+        /// The exact surface's normal (builtin meshes).
+        Analytic = "analytic"
+    }
 );
 
 /// Largest number of samples per pixel (256 x 256).
 pub const MAX_SPP: u32 = 65536;
 
 #[derive(Clone, Debug, Serialize)]
+/// How the ground truth is rendered.
 pub struct TruthOptions {
     /// N: samples per pixel, 1..=65536 (see `box_strata` for how the box filter places them).
     pub spp: u32,
+    /// The pixel filter the samples are spread over.
     pub filter: Filter,
+    /// The normals the truth shades with.
     pub normals: TruthNormals,
     /// Jitter inside each stratum (box) or rotate the spiral per pixel (disk).
     pub jitter: bool,
+    /// Seed of the jitter (the same seed gives the same image).
     pub seed: u64,
     /// Disk filter radius, pixels.
     pub radius: f64,
@@ -61,6 +77,7 @@ impl Default for TruthOptions {
 }
 
 impl TruthOptions {
+    /// Check the options against `scene` (sample count, radius, analytic normals available).
     pub fn validate(&self, scene: &PreparedScene) -> Result<()> {
         if !(1..=MAX_SPP).contains(&self.spp) {
             return Err(EngineError::Options(format!(
@@ -120,7 +137,9 @@ impl TruthOptions {
 /// One stratum of the unit pixel square: `min` is its corner, `size` its extent.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stratum {
+    /// The stratum's corner.
     pub min: DVec2,
+    /// Its extent.
     pub size: DVec2,
 }
 

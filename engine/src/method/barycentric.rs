@@ -28,6 +28,7 @@ pub fn paper_coordinate(p: DVec3, pj: DVec3, pk: DVec3, tau: f64) -> f64 {
     ((a2 * b2 - 0.25 * t * t).max(0.0) * tau).sqrt()
 }
 
+/// Barycentric coordinates of `p` in triangle (a, b, c) as the paper writes them (3).
 pub fn paper(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     let tau = 1.0 / (b - a).cross(c - a).length_squared();
     DVec3::new(

@@ -7,9 +7,13 @@ use glam::{DVec2, DVec3};
 /// (sx (2 s.x / w - 1), -sy (2 s.y / h - 1), -1).
 #[derive(Clone, Copy, Debug)]
 pub struct Screen {
+    /// Image width in pixels.
     pub width: f64,
+    /// Image height in pixels.
     pub height: f64,
+    /// Horizontal ray scale: tan(fov / 2) times the aspect ratio.
     pub sx: f64,
+    /// Vertical ray scale: tan(fov / 2).
     pub sy: f64,
 }
 
@@ -25,6 +29,7 @@ impl Screen {
         }
     }
 
+    /// The view-space ray (not normalised) through pixel position `s`.
     pub fn ray(&self, s: DVec2) -> DVec3 {
         DVec3::new(
             self.sx * (2.0 * s.x / self.width - 1.0),

@@ -17,14 +17,17 @@ pub fn midpoint_normal(ni: DVec3, nj: DVec3, face: DVec3) -> DVec3 {
 }
 
 /// The six nodes of the quadratic field: vertex normals and midpoint normals
-/// (m[0] = N12, m[1] = N23, m[2] = N31).
+/// (`m[0]` = N12, `m[1]` = N23, `m[2]` = N31).
 #[derive(Clone, Copy, Debug)]
 pub struct QuadraticField {
+    /// Vertex normals N1, N2, N3.
     pub n: [DVec3; 3],
+    /// Midpoint normals N12, N23, N31.
     pub m: [DVec3; 3],
 }
 
 impl QuadraticField {
+    /// The field of vertex normals `n` on a triangle with unit face normal `face` (2).
     pub fn new(n: [DVec3; 3], face: DVec3) -> QuadraticField {
         QuadraticField {
             n,

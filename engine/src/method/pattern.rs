@@ -2,6 +2,7 @@
 //! optionally rotated per pixel by a hash. The same integer hash as shaders/include/sample_pattern.glsl.
 use glam::DVec2;
 
+/// The golden angle in radians, pi (3 - sqrt 5): the spiral pattern's turn per sample.
 pub const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653_3;
 
 /// Sample i of k. Samples 2j and 2j+1 are opposite points of a golden-angle spiral with equal
@@ -27,6 +28,7 @@ pub fn disk_sample(i: u32, k: u32, rotation: f64) -> DVec2 {
     DVec2::new(t.cos(), t.sin()) * r
 }
 
+/// A per-pixel hash (as the shader's) that rotates the pattern per pixel.
 pub fn pixel_hash(x: u32, y: u32) -> u32 {
     let mut v = x
         .wrapping_mul(1_664_525)

@@ -21,17 +21,22 @@ use crate::scene::Material;
 /// A triangle in view space with everything the geometry stage would emit.
 #[derive(Clone, Copy, Debug)]
 pub struct PreparedTriangle {
+    /// Vertices A, B, C.
     pub p: [DVec3; 3],
     /// (B - A) x (C - A).
     pub n: DVec3,
     /// Unit face normal on the side of the vertex normals.
     pub face: DVec3,
+    /// The quadratic normal field on the triangle (2).
     pub field: QuadraticField,
+    /// The enlarged triangle's vertices (4).
     pub pe: [DVec3; 3],
+    /// The field on the enlarged triangle, with its adjusted normals (5).
     pub field_e: QuadraticField,
 }
 
 impl PreparedTriangle {
+    /// Prepare the triangle with vertices `p` and vertex normals `normals` (view space).
     pub fn new(p: [DVec3; 3], normals: [DVec3; 3]) -> PreparedTriangle {
         let nv = normals.map(|n| n.normalize_or(DVec3::Z));
         let n = (p[1] - p[0]).cross(p[2] - p[0]);
@@ -96,9 +101,13 @@ impl PreparedTriangle {
 
 /// Shading context of one object.
 pub struct ShadeContext<'a> {
+    /// The object's material.
     pub material: &'a Material,
+    /// Ambient intensity.
     pub ambient: DVec3,
+    /// The lights in view space.
     pub lights: &'a [ViewLight],
+    /// The image the pixels belong to.
     pub screen: Screen,
 }
 
@@ -128,8 +137,11 @@ fn adaptive_k(
 /// The triangle a pixel's centre hit, and the mesh it belongs to, for `--edge walk`; the
 /// walks' counts accumulate in `stats`.
 pub struct OnMesh<'a> {
+    /// The mesh.
     pub mesh: &'a WalkMesh<'a>,
+    /// The triangle the centre hit.
     pub index: u32,
+    /// What the walks did.
     pub stats: WalkStats,
 }
 

@@ -6,11 +6,24 @@ use crate::scene::{LightKind, Material};
 /// A light in view space.
 #[derive(Clone, Copy, Debug)]
 pub enum ViewLight {
-    Directional { dir: DVec3, intensity: DVec3 },
-    Point { pos: DVec3, intensity: DVec3 },
+    /// A light from direction `dir` (unit, towards the light).
+    Directional {
+        /// Unit direction from the surface towards the light.
+        dir: DVec3,
+        /// Intensity per channel.
+        intensity: DVec3,
+    },
+    /// A light at `pos`, no falloff.
+    Point {
+        /// View-space position.
+        pos: DVec3,
+        /// Intensity per channel.
+        intensity: DVec3,
+    },
 }
 
 impl ViewLight {
+    /// The view-space form of a world-space light.
     pub fn from_world(kind: LightKind, intensity: DVec3, view: &glam::DMat4) -> ViewLight {
         match kind {
             LightKind::Directional(d) => ViewLight::Directional {

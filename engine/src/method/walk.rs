@@ -3,7 +3,7 @@
 //! through (its most negative barycentric coordinate) into the neighbour, where its ray meets
 //! the neighbour's plane; it goes on until it lies inside a triangle, or the walk ends early.
 //! Where the neighbour faces away (the ray passes over a crest), the ray is followed along its
-//! track on the mesh to the surface behind ([`pass_over`]).
+//! track on the mesh to the surface behind (`pass_over`).
 use std::collections::HashMap;
 
 use glam::DVec3;
@@ -86,6 +86,7 @@ pub const TIE: f64 = 1e-4;
 
 /// The triangles a walk reads, by index.
 pub trait Triangles {
+    /// Triangle `i`, prepared.
     fn triangle(&self, i: u32) -> &PreparedTriangle;
 }
 
@@ -99,12 +100,17 @@ impl Triangles for Vec<PreparedTriangle> {
 /// reached (`end` Some), its coordinates there and its point on that triangle's plane.
 #[derive(Clone, Copy, Debug)]
 pub struct Walked {
+    /// The triangle reached.
     pub triangle: u32,
+    /// The sample's barycentric coordinates there.
     pub c: DVec3,
+    /// The sample's point on that triangle's plane (view space).
     pub p: DVec3,
+    /// Edges crossed.
     pub steps: u32,
+    /// Why the walk ended early, if it did.
     pub end: Option<WalkEnd>,
-    /// It passed over a silhouette to get there ([`pass_over`]).
+    /// It passed over a silhouette to get there (`pass_over`).
     pub passed_over: bool,
 }
 
@@ -121,17 +127,24 @@ pub struct WalkStats {
     pub passed_over: u64,
     /// Edge crossings, summed over the walks, and the most in one.
     pub steps: u64,
+    /// The most edge crossings of one walk.
     pub max_steps: u32,
     /// Walks that ended early, by cause (then `--walk-fallback` decides).
     pub boundary: u64,
+    /// Walks that reached `--max-walk` crossings.
     pub cap: u64,
+    /// Walks that reached a back-facing triangle.
     pub facing: u64,
+    /// Walks whose ray missed the next triangle's plane.
     pub miss: u64,
+    /// Walks that reached a degenerate triangle.
     pub degenerate: u64,
+    /// Walks that reached a fold (the ray's plane point behind the eye).
     pub fold: u64,
 }
 
 impl WalkStats {
+    /// Count one walk.
     pub fn add(&mut self, w: &Walked) {
         self.walked += 1;
         self.steps += w.steps as u64;
@@ -148,6 +161,7 @@ impl WalkStats {
         }
     }
 
+    /// Add another render's (or thread's) counts.
     pub fn merge(&mut self, o: &WalkStats) {
         self.samples += o.samples;
         self.walked += o.walked;
@@ -171,7 +185,9 @@ impl WalkStats {
 
 /// The mesh a walk runs on.
 pub struct WalkMesh<'a> {
+    /// Its triangles, prepared.
     pub triangles: &'a dyn Triangles,
+    /// Each triangle's neighbours across the edges opposite A, B and C (`NONE` where none).
     pub adjacency: &'a [[u32; 3]],
 }
 

@@ -208,6 +208,7 @@ impl GpuScene {
         self.chunks
     }
 
+    /// The triangles drawn (every object's).
     pub fn triangles(&self) -> usize {
         self.scene.triangle_count()
     }

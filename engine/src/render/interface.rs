@@ -19,8 +19,11 @@ use crate::vk::pipeline::Specialization;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
+/// `Light` (std140): one light of the frame block.
 pub struct GpuLight {
+    /// View-space direction towards the light (w = 0) or position (w = 1).
     pub position: Vec4,
+    /// Intensity (w unused).
     pub intensity: Vec4,
 }
 
@@ -28,10 +31,15 @@ pub struct GpuLight {
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpuFrame {
+    /// View to clip.
     pub proj: Mat4,
+    /// Ambient intensity (w unused).
     pub ambient: Vec4,
+    /// The drawn target's width and height, and the ray scales sx, sy.
     pub screen: Vec4,
+    /// The number of lights, and 3 unused.
     pub counts: [u32; 4],
+    /// The lights (the first `counts[0]`).
     pub lights: [GpuLight; MAX_LIGHTS],
 }
 
@@ -39,13 +47,18 @@ pub struct GpuFrame {
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpuObject {
+    /// Object to view.
     pub model_view: Mat4,
+    /// The inverse transpose of `model_view`'s upper 3x3 (normals to view space).
     pub normal_matrix: Mat4,
     /// The inverse of `model_view` (computed in f64): view-space rays into object space, and
     /// the eye in object space.
     pub view_to_object: Mat4,
+    /// Ambient reflectance.
     pub ka: Vec4,
+    /// Diffuse reflectance.
     pub kd: Vec4,
+    /// Specular reflectance; w the Phong exponent.
     pub ks_shininess: Vec4,
 }
 
@@ -53,7 +66,9 @@ pub struct GpuObject {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GpuCorners {
+    /// Positions (w unused).
     pub p: [Vec4; 3],
+    /// Vertex normals (w unused).
     pub n: [Vec4; 3],
     /// The neighbours across the edges opposite A, B and C (`method::walk::adjacency`, the
     /// scene's triangle indices; `walk::NONE` where there is none), and 0.
@@ -70,11 +85,15 @@ pub struct GpuTriangle {
     pub a: Vec4,
     /// The barycentric gradients of c1 and c2; w the face normal's y and z.
     pub g: [Vec4; 2],
-    /// Unit vertex normals; n[0].w = 1 where the triangle has a plane in f32.
+    /// Unit vertex normals; `n[0].w` = 1 where the triangle has a plane in f32.
     pub n: [Vec4; 3],
+    /// Midpoint normals of the quadratic field (2).
     pub m: [Vec4; 3],
+    /// The enlarged triangle's vertices (4).
     pub pe: [Vec4; 3],
+    /// Its adjusted vertex normals (5).
     pub ne: [Vec4; 3],
+    /// Its midpoint normals.
     pub me: [Vec4; 3],
     /// B and C.
     pub bc: [Vec4; 2],
@@ -98,7 +117,9 @@ pub const GEOMETRY_STAGE_COMPONENTS_LEAN: u32 = 1;
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpuVertex {
+    /// Object-space position.
     pub position: [f32; 3],
+    /// Object-space normal.
     pub normal: [f32; 3],
 }
 
@@ -108,8 +129,11 @@ pub struct GpuVertex {
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpuStorageVertex {
+    /// Object-space position.
     pub position: [f32; 3],
+    /// Object-space normal.
     pub normal: [f32; 3],
+    /// The triangle whose provoking vertex this is (`provoking::NONE` otherwise).
     pub triangle: u32,
 }
 
@@ -167,6 +191,7 @@ pub fn objects(scene: &PreparedScene, inputs: &FrameInputs) -> Vec<GpuObject> {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PushConstants {
+    /// The draw's object (its record in the frame set).
     pub object: u32,
     /// Footprint disk radius in pixels.
     pub radius: f32,
@@ -174,6 +199,7 @@ pub struct PushConstants {
     pub bary_eps: f32,
     /// Geometric specular AA: variance scale and clamp.
     pub specaa_sigma2: f32,
+    /// Geometric specular AA: the clamp kappa.
     pub specaa_kappa: f32,
     /// Footprint: the longest allowed ratio of the ellipse's axes.
     pub max_anisotropy: f32,
@@ -184,6 +210,7 @@ pub struct PushConstants {
 }
 
 impl PushConstants {
+    /// The bytes to push.
     pub fn bytes(&self) -> &[u8] {
         // SAFETY: a `#[repr(C)]` struct of 4-byte plain fields with no padding between them.
         unsafe {
@@ -236,12 +263,14 @@ pub mod codes {
         }
     }
 
+    /// The code of a normal field in the shaders.
     pub fn normals(n: Normals) -> u32 {
         match n {
             Normals::Linear => 0,
             Normals::Quadratic => 1,
         }
     }
+    /// The code of an edge policy in the shaders.
     pub fn edge(e: Edge) -> u32 {
         match e {
             Edge::Clip => 0,
@@ -250,6 +279,7 @@ pub mod codes {
             Edge::Walk => 3,
         }
     }
+    /// The code of a walk's fallback in the shaders.
     pub fn walk_fallback(f: WalkFallback) -> u32 {
         match f {
             WalkFallback::Enlarged => 0,
@@ -257,24 +287,28 @@ pub mod codes {
             WalkFallback::Drop => 2,
         }
     }
+    /// The code of a walk's silhouette rule in the shaders.
     pub fn walk_silhouette(s: WalkSilhouette) -> u32 {
         match s {
             WalkSilhouette::Crest => 0,
             WalkSilhouette::Fallback => 1,
         }
     }
+    /// The code of a footprint construction in the shaders.
     pub fn footprint(f: Footprint) -> u32 {
         match f {
             Footprint::Jacobian => 0,
             Footprint::Exact => 1,
         }
     }
+    /// The code of a sample pattern in the shaders.
     pub fn pattern(p: Pattern) -> u32 {
         match p {
             Pattern::Spiral => 0,
             Pattern::Rotated => 1,
         }
     }
+    /// The code of a barycentric test in the shaders.
     pub fn bary(b: Bary) -> u32 {
         match b {
             Bary::Robust => 0,
@@ -364,8 +398,11 @@ impl SpecConstants for GeometryConstants {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(u32)]
 pub enum InterpolatedMode {
+    /// Shading at the vertices, colours interpolated.
     Gouraud = 0,
+    /// Shading per pixel with the interpolated normal.
     Phong = 1,
+    /// Phong with geometric specular AA.
     Specaa = 2,
 }
 

@@ -19,7 +19,7 @@ pub mod provoking;
 pub mod shaders;
 mod stats;
 pub mod subdivide;
-pub mod targets;
+mod targets;
 pub mod technique;
 pub mod variant;
 
@@ -55,8 +55,11 @@ pub use variant::{Instrumentation, ShaderVariant, StageKind};
 /// A rendered image: RGBA linear radiance, alpha = coverage, row 0 at the top.
 #[derive(Clone, Debug)]
 pub struct Frame {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// Linear RGBA radiance, rows from the top; alpha is coverage.
     pub radiance: Vec<[f32; 4]>,
 }
 
@@ -69,11 +72,14 @@ pub struct FrameCount(pub usize);
 /// 1..=timed at `orbit_deg * i / timed`, so the last frame is at `orbit_deg`.
 #[derive(Clone, Copy, Debug)]
 pub struct FramePlan {
+    /// Timed frames, after one warm-up frame.
     pub timed: usize,
+    /// Degrees the camera turns over the timed frames (0: still).
     pub orbit_deg: f64,
 }
 
 impl FramePlan {
+    /// `timed` frames from the scene's camera.
     pub fn still(timed: usize) -> FramePlan {
         FramePlan {
             timed: timed.max(1),
@@ -81,6 +87,7 @@ impl FramePlan {
         }
     }
 
+    /// `timed` frames turning the camera by `deg` degrees (`Camera::orbited`).
     pub fn orbit(timed: usize, deg: f64) -> FramePlan {
         FramePlan {
             timed: timed.max(1),
@@ -156,10 +163,12 @@ fn finish_slot(s: &mut State, k: usize, times: &mut Vec<f64>) -> Result<()> {
 }
 
 impl Renderer {
+    /// A renderer on `gpu` with the default description.
     pub fn new(gpu: Arc<Gpu>) -> Renderer {
         Renderer::with_desc(gpu, RendererDesc::default())
     }
 
+    /// A renderer on `gpu` made as `desc` says.
     pub fn with_desc(gpu: Arc<Gpu>, desc: RendererDesc) -> Renderer {
         Renderer {
             largest_heap: largest_device_heap(&gpu),
@@ -172,10 +181,12 @@ impl Renderer {
         }
     }
 
+    /// The device it renders on.
     pub fn gpu(&self) -> &Arc<Gpu> {
         &self.gpu
     }
 
+    /// How it was made.
     pub fn desc(&self) -> &RendererDesc {
         &self.desc
     }

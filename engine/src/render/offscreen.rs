@@ -23,7 +23,9 @@ pub struct OffscreenTarget {
     pub color: Image,
     /// The multisampled colour image of an MSAA technique.
     pub multisampled: Option<Image>,
+    /// Depth, with the technique's samples.
     pub depth: Image,
+    /// The size.
     pub extent: vk::Extent2D,
     gpu: Arc<Gpu>,
 }

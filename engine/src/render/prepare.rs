@@ -11,14 +11,24 @@ use crate::render::subdivide::{subdivide, SubdivStats};
 use crate::scene::{Camera, Light, Object, Scene, MAX_IMAGE_SIDE};
 
 #[derive(Clone, Debug)]
+/// A scene made ready to draw: size fixed, meshes through the subdivision pre-pass where the
+/// options read the enlarged field.
 pub struct PreparedScene {
+    /// Image width.
     pub width: u32,
+    /// Image height.
     pub height: u32,
+    /// The camera every frame starts from.
     pub camera: Camera,
+    /// Its world-to-view matrix.
     pub view: DMat4,
+    /// Ambient intensity.
     pub ambient: DVec3,
+    /// The lights (at most `scene::MAX_LIGHTS`).
     pub lights: Vec<Light>,
+    /// The objects, with their meshes as drawn.
     pub objects: Vec<Object>,
+    /// What the subdivision pre-pass did.
     pub subdiv: SubdivStats,
     /// The depth of the subdivision pre-pass the meshes went through (`None`: as loaded). A
     /// technique that reads the enlarged field needs it (`Renderer::check` refuses one that

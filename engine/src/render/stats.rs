@@ -7,9 +7,13 @@ use crate::vk::query::PipelineStats;
 /// GPU time of the method (the draw pass, plus SSAA's downsample) over the timed frames.
 #[derive(Clone, Debug, Serialize)]
 pub struct Timing {
+    /// Median over the timed frames.
     pub median_ms: f64,
+    /// Fastest frame.
     pub min_ms: f64,
+    /// Slowest frame.
     pub max_ms: f64,
+    /// Timed frames.
     pub frames: usize,
     /// Every timed frame's draw-pass time, in submission order.
     pub samples_ms: Vec<f64>,
@@ -18,12 +22,14 @@ pub struct Timing {
 /// What the renderer has set up so far (cumulative over its life).
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct SetupStats {
+    /// Scenes uploaded by this renderer.
     pub scene_uploads: usize,
     /// Graphics pipelines built (one per distinct technique and attachment set); the compute
     /// passes' (per-triangle set-up, SSAA's downsample) are built once each and not counted.
     pub pipelines_built: usize,
     /// CPU milliseconds spent uploading scenes and building pipelines.
     pub upload_ms: f64,
+    /// CPU milliseconds spent building pipelines.
     pub pipeline_ms: f64,
 }
 
@@ -37,15 +43,23 @@ pub struct FrameRecord {
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// What a render measured.
 pub struct RenderStats {
+    /// The device's name.
     pub device: String,
+    /// Its driver.
     pub driver: String,
+    /// Image width.
     pub width: u32,
+    /// Image height.
     pub height: u32,
+    /// Triangles drawn per frame.
     pub triangles: usize,
     /// GPU time of the method; `None` where the device has no timestamps.
     pub gpu_ms: Option<Timing>,
+    /// Pipeline statistics of the last frame (None where the device has no statistics queries).
     pub pipeline: Option<PipelineStats>,
+    /// The renderer's uploads and pipeline builds so far.
     pub setup: SetupStats,
     /// Every frame of the sequence, the warm-up frame first.
     pub frames: Vec<FrameRecord>,

@@ -16,9 +16,11 @@ use crate::scene::mesh::Mesh;
 /// What the pre-pass did.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct SubdivStats {
+    /// Triangles before the pre-pass.
     pub input_triangles: usize,
     /// Triangles that met the rule and were split (counted at every level).
     pub split_triangles: usize,
+    /// Triangles after it.
     pub output_triangles: usize,
     /// Levels actually run.
     pub levels: u32,

@@ -12,7 +12,9 @@ use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
 
+/// The format of the renderer's colour targets: linear f32 radiance.
 pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// The format of its depth targets.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
 /// What a set of targets is made for.

@@ -20,7 +20,9 @@ pub enum Pipeline {
     /// mesh.vert + interpolated.frag: Gouraud, Phong with linear normals, specaa (linear),
     /// sample-shading (per sample).
     Interpolated {
+        /// What interpolated.frag shades.
         mode: InterpolatedMode,
+        /// Sample-rate shading (sample-shading mode).
         per_sample: bool,
     },
     /// mesh.vert + enlarged_triangle.geom + anisotropic.frag (`Stage::Geometry`), or
@@ -34,6 +36,7 @@ pub enum Pipeline {
 #[derive(Clone, Debug)]
 pub struct Technique {
     options: ShadingOptions,
+    /// The pipeline it draws with.
     pub pipeline: Pipeline,
     /// The push constants of every draw (the object index is set per draw).
     pub push: PushConstants,
@@ -115,6 +118,7 @@ impl Technique {
         &self.options
     }
 
+    /// Its mode.
     pub fn mode(&self) -> Mode {
         self.options.mode
     }

@@ -20,8 +20,11 @@ pub struct Instrumentation {
 /// A shader stage of a pipeline, for the defines it gets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StageKind {
+    /// The vertex stage.
     Vertex,
+    /// The geometry stage (the enlarged triangle).
     Geometry,
+    /// The fragment stage.
     Fragment,
     /// A compute pass (the per-triangle set-up, SSAA's downsample, the guard probe).
     Compute,
@@ -42,6 +45,7 @@ pub struct ShaderVariant {
     pub per_sample: bool,
     /// How the scene's per-triangle records are split (one chunk: no define).
     pub record_chunks: Option<RecordChunks>,
+    /// What the renderer adds for measurements and tests.
     pub instrumentation: Instrumentation,
 }
 

@@ -24,8 +24,10 @@ pub struct BuiltinParams {
     pub minor: Option<f64>,
 }
 
+/// The builtin meshes' names (`builtin:NAME` in scene files).
 pub const NAMES: &[&str] = &["sphere", "torus", "wavy-plane", "cube", "plane"];
 
+/// Build builtin `name` with `p`; `what` names it in messages.
 pub fn build(name: &str, p: &BuiltinParams, what: &str) -> Result<Mesh> {
     let bad =
         |key: &str, why: &str| EngineError::Scene(format!("{what}: key 'params.{key}' {why}"));

@@ -10,9 +10,13 @@ use crate::error::{EngineError, Result};
 /// watertightness and normal averaging.
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {
+    /// Vertex positions (object space).
     pub positions: Vec<DVec3>,
+    /// Unit vertex normals, one per vertex.
     pub normals: Vec<DVec3>,
+    /// Each vertex's position index in the file (vertices that share a position share it).
     pub position_ids: Vec<u32>,
+    /// Triangles as vertex indices, counter-clockwise seen from outside.
     pub indices: Vec<[u32; 3]>,
     /// Per-vertex surface parameters (u, v) of a builtin's analytic surface; empty otherwise.
     pub params: Vec<DVec2>,
@@ -24,6 +28,7 @@ pub struct Mesh {
 pub const MAX_ELEMENTS: usize = 1 << 26;
 
 impl Mesh {
+    /// The number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.indices.len()
     }

@@ -90,12 +90,19 @@ pub const MAX_LIGHTS: usize = 16;
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 
 #[derive(Clone, Debug)]
+/// A perspective camera.
 pub struct Camera {
+    /// Where it is (world space).
     pub eye: DVec3,
+    /// The point it looks at.
     pub target: DVec3,
+    /// Up, roughly (not parallel to the view direction).
     pub up: DVec3,
+    /// Vertical field of view in degrees, in (0, 180).
     pub fov_y_deg: f64,
+    /// Near plane distance, positive.
     pub near: f64,
+    /// Far plane distance, beyond `near`.
     pub far: f64,
 }
 
@@ -126,6 +133,8 @@ impl Camera {
         }
     }
 
+    /// (sx, sy) = (tan(fov/2) * aspect, tan(fov/2)): a view-space ray through NDC (x, y) is (x sx,
+    /// -y sy, -1).
     pub fn ray_scale(&self, width: u32, height: u32) -> (f64, f64) {
         let sy = (self.fov_y_deg.to_radians() * 0.5).tan();
         (sy * width as f64 / height as f64, sy)
@@ -157,6 +166,7 @@ impl Camera {
 }
 
 #[derive(Clone, Copy, Debug)]
+/// A light's kind and where it is.
 pub enum LightKind {
     /// Unit direction from the surface towards the light (world space).
     Directional(DVec3),
@@ -165,8 +175,11 @@ pub enum LightKind {
 }
 
 #[derive(Clone, Copy, Debug)]
+/// A light.
 pub struct Light {
+    /// Directional or point.
     pub kind: LightKind,
+    /// Its intensity per channel (not negative).
     pub intensity: DVec3,
 }
 
@@ -187,23 +200,34 @@ pub struct Material {
 }
 
 #[derive(Clone, Debug)]
+/// A mesh placed in the scene with a material.
 pub struct Object {
+    /// Its mesh's name (for messages).
     pub name: String,
+    /// The mesh (objects may share one).
     pub mesh: Arc<Mesh>,
     /// Object -> world.
     pub transform: DMat4,
+    /// Its material.
     pub material: Material,
 }
 
 #[derive(Clone, Debug)]
+/// A scene: camera, lights and objects, checked (from a file or a `SceneBuilder`).
 pub struct Scene {
     /// The file it came from (for messages).
     pub path: PathBuf,
+    /// Default image width.
     pub width: u32,
+    /// Default image height.
     pub height: u32,
+    /// The camera.
     pub camera: Camera,
+    /// Ambient intensity.
     pub ambient: DVec3,
+    /// The lights (at most `MAX_LIGHTS`).
     pub lights: Vec<Light>,
+    /// The objects (at least one).
     pub objects: Vec<Object>,
 }
 
@@ -211,7 +235,10 @@ pub struct Scene {
 #[derive(Clone, Copy, Debug)]
 pub enum MeshFiles<'a> {
     /// Files (regular files of at most `cap` bytes).
-    Disk { cap: u64 },
+    Disk {
+        /// The most bytes one OBJ file may have.
+        cap: u64,
+    },
     /// Texts by file name, e.g. `("teapot.obj", text)`: a binary's embedded models, found by
     /// the file name of the path the scene gives.
     Embedded(&'a [(&'a str, &'a str)]),
@@ -563,6 +590,7 @@ impl Scene {
         Checker { file }.scene(raw, path, base, meshes)
     }
 
+    /// The triangles of every object.
     pub fn triangle_count(&self) -> usize {
         self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
     }

@@ -10,14 +10,20 @@ use glam::{DVec2, DVec3};
 pub enum Surface {
     /// Unit normal = the direction from the centre.
     Sphere,
+    /// A torus about the y axis.
     Torus {
+        /// Radius of the centre circle.
         major: f64,
+        /// Radius of the tube.
         minor: f64,
     },
     /// y = amplitude sin(k (z + size)) over x, z in [-size, size].
     Wavy {
+        /// Half-width of the square.
         size: f64,
+        /// Ripple height.
         amplitude: f64,
+        /// Ripple wave number.
         k: f64,
     },
 }

@@ -23,6 +23,7 @@ pub const NOTHING: Access = (
     vk::AccessFlags2::empty(),
     vk::ImageLayout::UNDEFINED,
 );
+/// Written as a colour attachment.
 pub const COLOR_WRITE: Access = (
     vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
     vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
@@ -34,6 +35,7 @@ pub const EARLIER_DEPTH: Access = (
     vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
     vk::ImageLayout::UNDEFINED,
 );
+/// Read and written as the depth attachment.
 pub const DEPTH_WRITE: Access = (
     vk::PipelineStageFlags2::from_raw(
         vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
@@ -45,31 +47,37 @@ pub const DEPTH_WRITE: Access = (
     ),
     vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
 );
+/// Read by a copy.
 pub const COPY_SRC: Access = (
     vk::PipelineStageFlags2::COPY,
     vk::AccessFlags2::TRANSFER_READ,
     vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
 );
+/// Read by a blit.
 pub const BLIT_SRC: Access = (
     vk::PipelineStageFlags2::BLIT,
     vk::AccessFlags2::TRANSFER_READ,
     vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
 );
+/// Written by a blit.
 pub const BLIT_DST: Access = (
     vk::PipelineStageFlags2::BLIT,
     vk::AccessFlags2::TRANSFER_WRITE,
     vk::ImageLayout::TRANSFER_DST_OPTIMAL,
 );
+/// Read by a compute shader as a storage image.
 pub const COMPUTE_READ: Access = (
     vk::PipelineStageFlags2::COMPUTE_SHADER,
     vk::AccessFlags2::SHADER_STORAGE_READ,
     vk::ImageLayout::GENERAL,
 );
+/// Written by a compute shader as a storage image.
 pub const COMPUTE_WRITE: Access = (
     vk::PipelineStageFlags2::COMPUTE_SHADER,
     vk::AccessFlags2::SHADER_STORAGE_WRITE,
     vk::ImageLayout::GENERAL,
 );
+/// Handed to the presentation engine.
 pub const PRESENT: Access = (
     vk::PipelineStageFlags2::BOTTOM_OF_PIPE,
     vk::AccessFlags2::empty(),

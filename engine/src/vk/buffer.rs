@@ -10,8 +10,11 @@ use gpu_allocator::MemoryLocation;
 use super::device::Gpu;
 use crate::error::{EngineError, Result};
 
+/// A buffer and its memory, freed on drop (once no submission uses it).
 pub struct Buffer {
+    /// The Vulkan handle.
     pub raw: vk::Buffer,
+    /// Its size in bytes.
     pub size: u64,
     allocation: Option<Allocation>,
     gpu: Arc<Gpu>,
@@ -151,6 +154,7 @@ impl Drop for Buffer {
 
 /// A typed view of a whole buffer, for a texel-buffer descriptor.
 pub struct BufferView {
+    /// The Vulkan handle.
     pub raw: vk::BufferView,
     gpu: Arc<Gpu>,
 }

@@ -9,13 +9,17 @@ use crate::error::{EngineError, Result};
 /// A command pool with one primary command buffer and a fence, for record-once,
 /// submit-many headless work.
 pub struct Commands {
+    /// The pool.
     pub pool: vk::CommandPool,
+    /// Its one command buffer.
     pub cmd: vk::CommandBuffer,
+    /// Signalled when a submission of the buffer has finished.
     pub fence: vk::Fence,
     gpu: Arc<Gpu>,
 }
 
 impl Commands {
+    /// A pool, a buffer and an unsignalled fence; `name` labels them.
     pub fn new(gpu: &Arc<Gpu>, name: &str) -> Result<Commands> {
         let info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(gpu.queue_family)
@@ -58,6 +62,7 @@ impl Commands {
         .map_err(EngineError::vk("vkBeginCommandBuffer"))
     }
 
+    /// End recording.
     pub fn end(&self) -> Result<()> {
         // SAFETY: the buffer is recording.
         unsafe { self.gpu.device.end_command_buffer(self.cmd) }

@@ -3,7 +3,7 @@
 //! that dropping any owner (a buffer, an image, a pipeline, a GPU scene, a frame's data) is
 //! safe whatever is in flight.
 //!
-//! Every queue submission made through [`Gpu`](super::device::Gpu) signals a timeline
+//! Every queue submission made through `Gpu` signals a timeline
 //! semaphore with the next number, in a batch of the same `vkQueueSubmit` (so a fence wait on
 //! the submission also covers the signal). A dropped object's destruction is tagged with the
 //! last number signalled and runs as soon as the semaphore has reached it: at once when

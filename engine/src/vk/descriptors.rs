@@ -10,9 +10,12 @@ use super::buffer::{Buffer, BufferView};
 use super::device::Gpu;
 use crate::error::{EngineError, Result};
 
+/// A descriptor set with its own layout and pool, freed on drop.
 pub struct DescriptorSet {
+    /// Its layout.
     pub layout: vk::DescriptorSetLayout,
     pool: vk::DescriptorPool,
+    /// The set.
     pub set: vk::DescriptorSet,
     gpu: Arc<Gpu>,
 }

@@ -26,8 +26,11 @@ pub struct GpuDesc {
 /// Optional device features, and whether the chosen device has them.
 #[derive(Clone, Copy, Debug)]
 pub struct Features {
+    /// Geometry shaders (the footprint pipeline's geometry stage).
     pub geometry_shader: bool,
+    /// Pipeline statistics queries.
     pub pipeline_statistics: bool,
+    /// Sample-rate shading (the sample-shading mode).
     pub sample_rate_shading: bool,
     /// Stores and atomics in fragment shaders (the fragment counter of `COUNT_FRAGMENTS`).
     pub fragment_stores: bool,
@@ -138,21 +141,29 @@ pub struct BufferLimits {
     pub max_buffer: u64,
 }
 
+/// The one shared device owner: every Vulkan object holds an `Arc<Gpu>`.
 pub struct Gpu {
+    /// The logical device.
     pub device: ash::Device,
+    /// The physical device.
     pub physical: vk::PhysicalDevice,
     /// The one queue, behind a lock: Vulkan requires queue access to be externally
     /// synchronised, and `Gpu` is shared between threads. Submit through `submit` or
     /// `with_queue`.
     queue: Mutex<vk::Queue>,
+    /// The queue's family.
     pub queue_family: u32,
+    /// The physical device's properties and limits.
     pub properties: vk::PhysicalDeviceProperties,
+    /// The optional features the engine uses, as enabled.
     pub features: Features,
     /// The allocation and buffer size limits.
     pub buffer_limits: BufferLimits,
     /// The features `ANISOPHONG_MASK_FEATURES` took away (empty without it).
     pub masked: Vec<&'static str>,
+    /// The device's name.
     pub name: String,
+    /// Its driver's name and version.
     pub driver: String,
     /// VK_KHR_swapchain is enabled (a display was given and the device has it).
     pub presentation: bool,
@@ -161,6 +172,7 @@ pub struct Gpu {
     deferred: Deferred,
     allocator: ManuallyDrop<Mutex<Allocator>>,
     // Dropped after `Gpu::drop` has destroyed the device (fields drop after the body).
+    /// The instance (and the validation messenger).
     pub instance: Instance,
 }
 
@@ -205,6 +217,7 @@ fn device_type_rank(t: vk::PhysicalDeviceType) -> u32 {
 }
 
 impl Gpu {
+    /// Pick a device as `desc` says and create it.
     pub fn new(desc: &GpuDesc) -> Result<Arc<Gpu>> {
         let validation = desc.validation
             || std::env::var("ANISOPHONG_VALIDATION").is_ok_and(|v| v == "1" || v == "true");
@@ -420,6 +433,7 @@ impl Gpu {
         self.allocator().generate_report().allocations.len()
     }
 
+    /// The validation layer's message counts (zero without validation).
     pub fn validation_counts(&self) -> Arc<ValidationCounts> {
         self.instance.counts()
     }
@@ -451,6 +465,7 @@ impl Gpu {
         }
     }
 
+    /// Close the region `begin_label` opened.
     pub fn end_label(&self, cmd: vk::CommandBuffer) {
         if let Some(du) = &self.debug_utils {
             // SAFETY: pairs with `begin_label` on the same recording command buffer.
@@ -458,6 +473,7 @@ impl Gpu {
         }
     }
 
+    /// Wait until the device is idle.
     pub fn wait_idle(&self) {
         // SAFETY: waiting is always valid on a live device; a failure (device lost) leaves
         // nothing to wait for.

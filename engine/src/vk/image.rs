@@ -11,11 +11,17 @@ use crate::error::{EngineError, Result};
 /// What an image is; doubles as a cache key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ImageDesc {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// Its format.
     pub format: vk::Format,
+    /// Its usage.
     pub usage: vk::ImageUsageFlags,
+    /// The aspect its view shows.
     pub aspect: vk::ImageAspectFlags,
+    /// Samples per pixel.
     pub samples: vk::SampleCountFlags,
 }
 
@@ -32,6 +38,7 @@ impl ImageDesc {
         }
     }
 
+    /// A single-sampled D32 depth attachment.
     pub fn depth_target(width: u32, height: u32) -> ImageDesc {
         ImageDesc {
             width,
@@ -44,15 +51,20 @@ impl ImageDesc {
     }
 }
 
+/// A 2D image, its view and its memory, freed on drop (once no submission uses it).
 pub struct Image {
+    /// The Vulkan handle.
     pub raw: vk::Image,
+    /// Its view (the whole image).
     pub view: vk::ImageView,
+    /// What it is.
     pub desc: ImageDesc,
     allocation: Option<Allocation>,
     gpu: Arc<Gpu>,
 }
 
 impl Image {
+    /// An image made as `desc` says; `name` labels it.
     pub fn new(gpu: &Arc<Gpu>, name: &str, desc: ImageDesc) -> Result<Image> {
         super::injected_failure(name)?;
         let info = vk::ImageCreateInfo::default()
@@ -117,6 +129,7 @@ impl Image {
         Ok(image)
     }
 
+    /// The whole of one mip level and layer of `aspect`.
     pub fn range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
         vk::ImageSubresourceRange {
             aspect_mask: aspect,

@@ -19,9 +19,11 @@ pub struct ValidationCounts {
 }
 
 impl ValidationCounts {
+    /// Warnings reported.
     pub fn warnings(&self) -> u32 {
         self.warnings.load(Ordering::SeqCst)
     }
+    /// Errors reported.
     pub fn errors(&self) -> u32 {
         self.errors.load(Ordering::SeqCst)
     }
@@ -29,7 +31,9 @@ impl ValidationCounts {
 
 /// Owns the loader entry, the instance and (when validation is on) the messenger.
 pub struct Instance {
+    /// The loader.
     pub entry: ash::Entry,
+    /// The instance.
     pub raw: ash::Instance,
     /// The debug-utils instance functions, when VK_EXT_debug_utils is available.
     pub debug_utils: Option<debug_utils::Instance>,
@@ -37,6 +41,7 @@ pub struct Instance {
     counts: Arc<ValidationCounts>,
     /// Raw pointer handed to the messenger as user data; freed in Drop after the messenger.
     counts_ptr: *const ValidationCounts,
+    /// Whether the validation layer is on.
     pub validation: bool,
 }
 

@@ -13,14 +13,18 @@ use crate::error::{EngineError, Result};
 /// `render::interface`), never from positions in a list.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Specialization {
+    /// (constant id, byte offset) of each constant.
     pub entries: Vec<(u32, u32)>,
+    /// The constants' bytes.
     pub data: Vec<u8>,
 }
 
 /// One shader stage and its specialization constants.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct StageDesc {
+    /// The shader's file name in the library.
     pub shader: &'static str,
+    /// Its specialization constants.
     pub constants: Specialization,
     /// Preprocessor definitions (`#define NAME 1`), for variants that change declarations
     /// (interpolation qualifiers), which specialization constants cannot.
@@ -28,6 +32,7 @@ pub struct StageDesc {
 }
 
 impl StageDesc {
+    /// A stage of `shader` with `constants` and no defines.
     pub fn new(shader: &'static str, constants: Specialization) -> StageDesc {
         StageDesc {
             shader,
@@ -41,13 +46,19 @@ impl StageDesc {
 /// description is the key of a pipeline cache.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct PipelineDesc {
+    /// A name for messages and debuggers.
     pub name: String,
     /// Where the stages' sources come from.
     pub library: ShaderLibrary,
+    /// The vertex stage.
     pub vertex: StageDesc,
+    /// The geometry stage, if any.
     pub geometry: Option<StageDesc>,
+    /// The fragment stage.
     pub fragment: StageDesc,
+    /// The colour attachment's format.
     pub color_format: vk::Format,
+    /// The depth attachment's format.
     pub depth_format: vk::Format,
     /// Rasterisation samples (1 or 4).
     pub samples: vk::SampleCountFlags,
@@ -63,8 +74,11 @@ pub struct PipelineDesc {
     pub normal_attribute: bool,
 }
 
+/// A pipeline and its layout, freed on drop (once no submission uses them).
 pub struct Pipeline {
+    /// The pipeline.
     pub raw: vk::Pipeline,
+    /// Its layout.
     pub layout: vk::PipelineLayout,
     gpu: Arc<Gpu>,
 }

@@ -10,11 +10,15 @@ use crate::error::{EngineError, Result};
 /// Pipeline statistics gathered around one pass.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize)]
 pub struct PipelineStats {
+    /// Primitives the input assembler read.
     pub input_assembly_primitives: u64,
+    /// Primitives that reached clipping.
     pub clipping_primitives: u64,
+    /// Fragment shader invocations (lanes, helpers included).
     pub fragment_shader_invocations: u64,
 }
 
+/// Timestamp queries and, where the device has them, one pipeline-statistics query.
 pub struct Queries {
     timestamps: vk::QueryPool,
     stats: Option<vk::QueryPool>,
@@ -70,6 +74,7 @@ impl Queries {
         }
     }
 
+    /// Write timestamp `index` after `stage`.
     pub fn timestamp(&self, cmd: vk::CommandBuffer, index: u32, stage: vk::PipelineStageFlags2) {
         // SAFETY: `index < count` by construction in the renderer; the query was reset.
         unsafe {
@@ -79,6 +84,7 @@ impl Queries {
         };
     }
 
+    /// Begin the statistics query.
     pub fn begin_stats(&self, cmd: vk::CommandBuffer) {
         if let Some(s) = self.stats {
             // SAFETY: outside the rendering block, query reset earlier in this buffer.
@@ -90,6 +96,7 @@ impl Queries {
         }
     }
 
+    /// End it.
     pub fn end_stats(&self, cmd: vk::CommandBuffer) {
         if let Some(s) = self.stats {
             // SAFETY: pairs with `begin_stats`.
@@ -123,6 +130,7 @@ impl Queries {
         ))
     }
 
+    /// The statistics, once the submission has finished (None without the query).
     pub fn read_stats(&self) -> Result<Option<PipelineStats>> {
         let Some(s) = self.stats else {
             return Ok(None);

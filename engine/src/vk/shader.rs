@@ -96,11 +96,13 @@ fn compile_uncached(library: ShaderLibrary, name: &str, defines: &[&str]) -> Res
 
 /// A shader module that destroys itself.
 pub struct ShaderModule {
+    /// The Vulkan handle.
     pub raw: vk::ShaderModule,
     gpu: Arc<Gpu>,
 }
 
 impl ShaderModule {
+    /// Compile `shader` from `library` with `defines` (cached) and create the module.
     pub fn new(
         gpu: &Arc<Gpu>,
         library: ShaderLibrary,

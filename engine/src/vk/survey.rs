@@ -11,31 +11,48 @@ use crate::render::RecordChunks;
 /// One physical device as the engine sees it.
 #[derive(Clone, Debug, Serialize)]
 pub struct DeviceReport {
+    /// Its name.
     pub name: String,
+    /// Discrete, integrated, virtual, CPU or other.
     pub device_type: String,
+    /// The Vulkan version it offers.
     pub api_version: String,
+    /// Its driver.
     pub driver: String,
     /// Whether the engine can use it (Vulkan 1.3, a graphics queue, dynamic rendering and
     /// synchronization2), and if not, why.
     pub usable: bool,
+    /// Why it cannot be used.
     pub unusable_because: Option<String>,
+    /// Geometry shaders.
     pub geometry_shader: bool,
+    /// Pipeline statistics queries.
     pub pipeline_statistics_query: bool,
+    /// Sample-rate shading.
     pub sample_rate_shading: bool,
+    /// Stores and atomics in fragment shaders.
     pub fragment_stores_and_atomics: bool,
     /// timestampValidBits of the graphics queue family (0: no timestamps).
     pub timestamp_valid_bits: u32,
+    /// Nanoseconds per timestamp tick.
     pub timestamp_period_ns: f32,
     /// Sample counts offered for colour and depth together.
     pub msaa_sample_counts: Vec<u32>,
+    /// maxStorageBufferRange.
     pub max_storage_buffer_range: u32,
+    /// maxTexelBufferElements.
     pub max_texel_buffer_elements: u32,
+    /// maxMemoryAllocationSize.
     pub max_memory_allocation_size: u64,
+    /// maxBufferSize.
     pub max_buffer_size: u64,
+    /// maxImageDimension2D.
     pub max_image_dimension_2d: u32,
+    /// The largest memory heap, bytes.
     pub largest_heap_bytes: u64,
     /// Triangles per chunk of per-triangle records, and the most triangles a scene may have.
     pub triangles_per_record_chunk: u64,
+    /// The most triangles a scene may have (record chunks times their size).
     pub max_scene_triangles: u64,
     /// Features `ANISOPHONG_MASK_FEATURES` makes the engine treat as absent.
     pub masked: Vec<String>,

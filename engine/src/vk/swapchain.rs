@@ -11,6 +11,7 @@ use crate::error::{EngineError, Result};
 
 /// A window's Vulkan surface. Destroyed before the instance (it holds the `Gpu`).
 pub struct Surface {
+    /// The Vulkan handle.
     pub raw: vk::SurfaceKHR,
     loader: ash::khr::surface::Instance,
     gpu: Arc<Gpu>,
@@ -87,11 +88,17 @@ impl Drop for Surface {
 /// A swapchain and the views of its images.
 pub struct Swapchain {
     loader: ash::khr::swapchain::Device,
+    /// The Vulkan handle.
     pub raw: vk::SwapchainKHR,
+    /// Its images.
     pub images: Vec<vk::Image>,
+    /// A view of each.
     pub views: Vec<vk::ImageView>,
+    /// Their format.
     pub format: vk::Format,
+    /// Their size.
     pub extent: vk::Extent2D,
+    /// How it presents.
     pub present_mode: vk::PresentModeKHR,
     gpu: Arc<Gpu>,
 }
