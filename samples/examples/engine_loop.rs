@@ -1,4 +1,4 @@
-//! A game loop on the engine: two meshes (the teapot OBJ and a builtin sphere) uploaded once,
+//! A game loop on the engine: two meshes (the Suzanne OBJ and a builtin sphere) uploaded once,
 //! `--instances N` instances of them in a grid, each moving every frame, a moving point light
 //! and an orbiting camera, all as per-frame inputs (`FrameInputs`: no upload after the first
 //! frame); frames recorded into the loop's own command buffers and images, two in flight; the
@@ -32,7 +32,7 @@ use serde_json::json;
 
 #[derive(Parser)]
 struct Args {
-    /// Instances, alternately teapots and spheres, in a square grid.
+    /// Instances, alternately Suzannes and spheres, in a square grid.
     #[arg(long, default_value_t = 100)]
     instances: usize,
     /// Frames to run (the first is a warm-up: not in cpu_ms or gpu_ms).
@@ -162,12 +162,17 @@ fn main() -> anyhow::Result<()> {
 
     // The scene: two meshes, N instances of them.
     let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
-    let teapot = Arc::new(Mesh::load_obj(&models.join("teapot.obj"))?);
-    let radius = teapot
+    let suzanne = Arc::new(Mesh::load_obj(&models.join("suzanne.obj"))?);
+    // Suzanne's file places her off the origin: centred and scaled to fit a cell.
+    let lo = suzanne.positions.iter().fold(DVec3::MAX, |a, &p| a.min(p));
+    let hi = suzanne.positions.iter().fold(DVec3::MIN, |a, &p| a.max(p));
+    let centre = (lo + hi) * 0.5;
+    let radius = suzanne
         .positions
         .iter()
-        .map(|p| p.length())
+        .map(|p| p.distance(centre))
         .fold(0.0, f64::max);
+    let fit = 0.45 / radius;
     let (places, side) = grid(args.instances);
     let mut b = SceneBuilder::new("engine loop")
         .size(args.width, args.height)
@@ -199,14 +204,17 @@ fn main() -> anyhow::Result<()> {
             double_sided: true,
         };
         b = b.object(if i % 2 == 0 {
-            ObjectDesc::mesh(teapot.clone(), material).scale(0.6 / radius)
+            ObjectDesc::mesh(suzanne.clone(), material)
+                .scale(fit)
+                .translate((-centre * fit).to_array())
         } else {
             ObjectDesc::builtin("sphere", sphere.clone(), material).scale(0.3)
         });
     }
     let scene = b.build()?;
     let prepared = prepare(&scene, &opts, None)?;
-    // Each object's own scale (and nothing else), the base of its per-frame transform.
+    // Each object's own placement in its cell (centred and scaled), the base of its
+    // per-frame transform.
     let base: Vec<DMat4> = scene.objects.iter().map(|o| o.transform).collect();
 
     let renderer = Renderer::new(gpu.clone());
