@@ -6,7 +6,7 @@ DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev gl
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/anisophong
 
-.PHONY: deps build demo grazing bench bench-quick stability stages large test fmt clippy
+.PHONY: deps build demo grazing bench bench-quick stability stages large engine-loop test fmt clippy
 
 deps:
 	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -43,6 +43,11 @@ bench-quick: build
 # The footprint pipeline's two stages against Phong, on every shipped scene and a dense grid.
 stages: build
 	$(CARGO) run --release -q -p anisophong-samples --bin stages
+
+# The game loop's cost per frame at 1 to 10,000 instances: docs/engine-loop.md.
+engine-loop: build
+	$(CARGO) build --release -q -p anisophong-samples --example engine_loop
+	bash docs/engine-loop.sh
 
 # Scenes past one descriptor range (600k and 2M triangles): docs/large-scenes.md.
 large: build

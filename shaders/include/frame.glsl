@@ -35,7 +35,7 @@ layout(set = 0, binding = 1, std140) uniform ObjectRecord {
 };
 
 layout(push_constant) uniform Push {
-    uint object;         // the draw's object (its record is bound as draw_object)
+    uint object;         // read by no shader (the record is bound per draw as draw_object)
     float radius;        // footprint disk radius, pixels
     float bary_eps;      // epsilon of the inside test (3)
     float specaa_sigma2; // geometric specular AA: variance scale

@@ -93,7 +93,7 @@ fn visible_objects(scene: &GpuScene, inputs: &FrameInputs, size: (u32, u32)) -> 
     // triangle: 4 pixels at the sphere's depth, per unit depth.
     let reach = 4.0 * 2.0 * sy / size.1 as f64;
     let planes = [(1.0, sx), (-1.0, sx)];
-    (0..prepared.objects.len())
+    let mut visible: Vec<ObjectDraw> = (0..prepared.objects.len())
         .filter_map(|i| {
             let (transform, material) = inputs.object(prepared, i);
             let (centre, radius) = scene.bounds[i];
@@ -119,7 +119,12 @@ fn visible_objects(scene: &GpuScene, inputs: &FrameInputs, size: (u32, u32)) -> 
                 cull_back: !material.double_sided,
             })
         })
-        .collect()
+        .collect();
+    // Instances of one mesh drawn one after another, so that the draw's push constants (the
+    // mesh's first triangle) are set once per mesh. The order changes only which of two
+    // surfaces at exactly equal depth wins (the depth test is LESS).
+    visible.sort_by_key(|d| (scene.draws[d.object].first_triangle, d.cull_back));
+    visible
 }
 
 impl Renderer {
@@ -520,20 +525,41 @@ fn record_draw(
         // projection's y flip meets Vulkan's framebuffer y, which points down, so it is
         // counter-clockwise there too (tests/tests/retained.rs checks a closed sphere).
         d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
+        // The cull mode and the push constants (whose per-draw part is the mesh's first
+        // triangle; `object` is read by no shader) are set only when they change: the calls
+        // per draw are what recording many objects costs.
+        let mut state: Option<(bool, u32)> = None;
         for &ObjectDraw {
             object: i,
             cull_back,
         } in objects
         {
             let draw = &draws[i];
-            d.cmd_set_cull_mode(
-                cmd,
-                if cull_back {
-                    vk::CullModeFlags::BACK
-                } else {
-                    vk::CullModeFlags::NONE
-                },
-            );
+            if !state.is_some_and(|(cull, _)| cull == cull_back) {
+                d.cmd_set_cull_mode(
+                    cmd,
+                    if cull_back {
+                        vk::CullModeFlags::BACK
+                    } else {
+                        vk::CullModeFlags::NONE
+                    },
+                );
+            }
+            if !state.is_some_and(|(_, first)| first == draw.first_triangle) {
+                let push = interface::PushConstants {
+                    object: i as u32,
+                    first_triangle: draw.first_triangle,
+                    ..t.push
+                };
+                d.cmd_push_constants(
+                    cmd,
+                    pipeline.layout,
+                    vk::ShaderStageFlags::ALL_GRAPHICS,
+                    0,
+                    push.bytes(),
+                );
+            }
+            state = Some((cull_back, draw.first_triangle));
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
@@ -541,18 +567,6 @@ fn record_draw(
                 0,
                 &[data.set.set],
                 &[i as u32 * data.object_stride],
-            );
-            let push = interface::PushConstants {
-                object: i as u32,
-                first_triangle: draw.first_triangle,
-                ..t.push
-            };
-            d.cmd_push_constants(
-                cmd,
-                pipeline.layout,
-                vk::ShaderStageFlags::ALL_GRAPHICS,
-                0,
-                push.bytes(),
             );
             d.cmd_draw_indexed(
                 cmd,

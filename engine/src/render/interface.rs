@@ -191,7 +191,8 @@ pub fn objects(scene: &PreparedScene, inputs: &FrameInputs) -> Vec<GpuObject> {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PushConstants {
-    /// The draw's object (its record in the frame set).
+    /// An object the push was made for (read by no shader: the record is bound per draw;
+    /// kept for the block's layout).
     pub object: u32,
     /// Footprint disk radius in pixels.
     pub radius: f32,
