@@ -65,6 +65,21 @@ struct Slot {
     pending: bool,
 }
 
+impl Slot {
+    /// Before frame `f` reuses the slot: wait for its frame f - 2 and take that frame's GPU
+    /// time (the warm-up frame 0 is not counted).
+    fn finish(&mut self, f: usize, gpu_ms: &mut Vec<f64>) -> anyhow::Result<()> {
+        if self.pending {
+            self.commands.wait()?;
+            self.pending = false;
+            if f >= 3 {
+                gpu_ms.extend(self.queries.read_ms()?.map(|ms| ms[1]));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The grid: instance i's place, and the side of the square it lies in.
 fn grid(n: usize) -> (Vec<DVec3>, f64) {
     let side = (n as f64).sqrt().ceil().max(1.0);
@@ -246,14 +261,7 @@ fn main() -> anyhow::Result<()> {
     let ts = anisophong::ash::vk::PipelineStageFlags2::ALL_COMMANDS;
     for f in 0..args.frames {
         let slot = &mut slots[f % 2];
-        if slot.pending {
-            slot.commands.wait()?;
-            slot.pending = false;
-            // The slot's frame f - 2; the warm-up frame 0 is not counted.
-            if f >= 3 {
-                gpu_ms.extend(slot.queries.read_ms()?.map(|ms| ms[1]));
-            }
-        }
+        slot.finish(f, &mut gpu_ms)?;
         if f == 1 {
             uploads_after_first = renderer.setup_stats().scene_uploads;
         }
@@ -286,14 +294,7 @@ fn main() -> anyhow::Result<()> {
         }
     }
     for f in [args.frames, args.frames + 1] {
-        let slot = &mut slots[f % 2];
-        if slot.pending {
-            slot.commands.wait()?;
-            slot.pending = false;
-            if f >= 3 {
-                gpu_ms.extend(slot.queries.read_ms()?.map(|ms| ms[1]));
-            }
-        }
+        slots[f % 2].finish(f, &mut gpu_ms)?;
     }
     let scene_uploads = renderer.setup_stats().scene_uploads - uploads_after_first;
     let last = read_pixels(&readback)?;

@@ -122,11 +122,11 @@ fn a_scene_not_prepared_for_its_technique_or_past_the_light_limit_is_refused() {
     );
     assert!(aniso.subdivides() && !phong.subdivides());
     let p = prepare(&s, &phong, Some((16, 16))).unwrap();
-    let e = h
-        .renderer()
-        .render(&p, &aniso, FrameCount(1))
-        .unwrap_err()
-        .to_string();
+    let refused = |p: &anisophong::PreparedScene, o: &ShadingOptions| {
+        let r = h.renderer().render(p, o, FrameCount(1));
+        r.map(|_| ()).unwrap_err().to_string()
+    };
+    let e = refused(&p, &aniso);
     assert!(
         e.contains("prepared without the subdivision pre-pass"),
         "{e}"
@@ -140,11 +140,7 @@ fn a_scene_not_prepared_for_its_technique_or_past_the_light_limit_is_refused() {
     );
     let mut many = (*p).clone();
     many.lights = vec![p.lights[0]; anisophong::scene::MAX_LIGHTS + 1];
-    let e = h
-        .renderer()
-        .render(&many, &phong, FrameCount(1))
-        .unwrap_err()
-        .to_string();
+    let e = refused(&many, &phong);
     assert_eq!(
         e,
         "the scene has 17 lights; the shaders hold at most 16 (scene::MAX_LIGHTS)"

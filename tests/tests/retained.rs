@@ -8,7 +8,7 @@ use anisophong::render::{FrameData, FramePlan, GpuScene, OffscreenTarget, Record
 use anisophong::vk::buffer::Buffer;
 use anisophong::vk::commands::Commands;
 use anisophong::{prepare, Camera, Frame, FrameCount, Mode, Renderer, Scene, ShadingOptions};
-use anisophong_tests::{scene, scenes_dir, Harness};
+use anisophong_tests::{scene, scenes_dir, Harness, SPHERE_AND_TEAPOT};
 
 fn teapot() -> Scene {
     Scene::load(&scenes_dir().join("teapot.toml")).unwrap()
@@ -209,6 +209,60 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     }
 }
 
+/// A caller's frame submitted to wait for a gate the host opens: it is pending for certain
+/// until `open`. Dropping the gate opens it (a test that fails first must not leave the queue
+/// blocked).
+struct Gate {
+    semaphore: vk::Semaphore,
+    gpu: std::sync::Arc<anisophong::Gpu>,
+    open: bool,
+}
+
+impl Gate {
+    fn submit(gpu: &std::sync::Arc<anisophong::Gpu>, commands: &Commands) -> Gate {
+        let mut kind =
+            vk::SemaphoreTypeCreateInfo::default().semaphore_type(vk::SemaphoreType::TIMELINE);
+        let info = vk::SemaphoreCreateInfo::default().push_next(&mut kind);
+        // SAFETY: a plain timeline semaphore on a live device, destroyed by Drop.
+        let semaphore = unsafe { gpu.device.create_semaphore(&info, None) }.unwrap();
+        let (waits, values) = ([semaphore], [1u64]);
+        let (stages, cmds) = ([vk::PipelineStageFlags::ALL_COMMANDS], [commands.cmd]);
+        let mut wait_values =
+            vk::TimelineSemaphoreSubmitInfo::default().wait_semaphore_values(&values);
+        let submit = [vk::SubmitInfo::default()
+            .wait_semaphores(&waits)
+            .wait_dst_stage_mask(&stages)
+            .command_buffers(&cmds)
+            .push_next(&mut wait_values)];
+        gpu.submit(&submit, commands.fence).unwrap();
+        Gate {
+            semaphore,
+            gpu: gpu.clone(),
+            open: false,
+        }
+    }
+
+    fn open(&mut self) {
+        if !self.open {
+            let signal = vk::SemaphoreSignalInfo::default()
+                .semaphore(self.semaphore)
+                .value(1);
+            // SAFETY: the semaphore is live and 1 is above its value.
+            unsafe { self.gpu.device.signal_semaphore(&signal) }.unwrap();
+            self.open = true;
+        }
+    }
+}
+
+impl Drop for Gate {
+    fn drop(&mut self) {
+        self.open();
+        self.gpu.wait_idle();
+        // SAFETY: opened and waited for: no submission waits on it any more.
+        unsafe { self.gpu.device.destroy_semaphore(self.semaphore, None) };
+    }
+}
+
 /// Dropping the GPU scene, the frame data, the caller's images and the renderer itself while
 /// a frame that uses them is still pending is safe: the device destroys them once the frame
 /// has finished (deferred deletion). The frame waits on a gate the host opens only after the
@@ -230,38 +284,16 @@ fn dropping_gpu_objects_while_a_frame_runs_is_safe() {
         data,
         ..
     } = caller_frame(&r, &uploaded, &t, &prepared.camera, (48, 36));
-    let cmd = commands.cmd;
-    // The gate: a timeline semaphore the frame waits for at value 1.
-    let mut kind =
-        vk::SemaphoreTypeCreateInfo::default().semaphore_type(vk::SemaphoreType::TIMELINE);
-    let info = vk::SemaphoreCreateInfo::default().push_next(&mut kind);
-    // SAFETY: a plain timeline semaphore on a live device, destroyed below after the wait.
-    let gate = unsafe { gpu.device.create_semaphore(&info, None) }.unwrap();
-    let (waits, values, stages, cmds) = (
-        [gate],
-        [1u64],
-        [vk::PipelineStageFlags::ALL_COMMANDS],
-        [cmd],
-    );
-    let mut wait_values = vk::TimelineSemaphoreSubmitInfo::default().wait_semaphore_values(&values);
-    let submit = [vk::SubmitInfo::default()
-        .wait_semaphores(&waits)
-        .wait_dst_stage_mask(&stages)
-        .command_buffers(&cmds)
-        .push_next(&mut wait_values)];
-    gpu.submit(&submit, commands.fence).unwrap();
+    let mut gate = Gate::submit(&gpu, &commands);
     let before = gpu.live_allocations();
     drop((uploaded, data, images, r));
     let (deferred, after_drops) = (gpu.deferred_destructions(), gpu.live_allocations());
     // Open the gate (before any assertion: a panic with the frame blocked would hang).
-    let signal = vk::SemaphoreSignalInfo::default().semaphore(gate).value(1);
-    // SAFETY: the semaphore is live and 1 is above its value.
-    unsafe { gpu.device.signal_semaphore(&signal) }.unwrap();
+    gate.open();
     commands.wait().unwrap();
     gpu.collect_garbage();
     let (left, after_frame) = (gpu.deferred_destructions(), gpu.live_allocations());
-    // SAFETY: the frame that waited on it has finished.
-    unsafe { gpu.device.destroy_semaphore(gate, None) };
+    drop(gate);
     println!(
         "deferred {deferred} destructions; allocations {before} before the drops, \
          {after_drops} after, {after_frame} after the frame"
@@ -336,4 +368,41 @@ fn back_faces_of_one_sided_materials_and_objects_outside_the_view_are_culled() {
             assert_eq!((dc, dw), (0, 0), "{mode}, one-sided {}", i == 1);
         }
     }
+}
+
+/// An upload does not wait for the frames in flight: with a caller's frame held at a gate (on
+/// lavapipe's one queue, everything submitted after it waits too), a second scene uploads and
+/// returns; once the gate opens, a frame drawing it gives the renderer's own image bit for bit
+/// (its per-triangle pass, submitted without a wait, ran before the draw).
+#[test]
+fn an_upload_does_not_wait_for_a_frame_in_flight() {
+    let h = Harness::new();
+    let r = h.renderer();
+    let gpu = r.gpu().clone();
+    let o = ShadingOptions::new(Mode::Aniso);
+    let size = (48, 36);
+    let first = prepare(&teapot(), &o, Some(size)).unwrap();
+    let uploaded = r.upload(&first).unwrap();
+    let t = Technique::new(&o).unwrap();
+    let held = caller_frame(r, &uploaded, &t, &first.camera, size);
+    let mut gate = Gate::submit(&gpu, &held.commands);
+    let second = prepare(&scene(SPHERE_AND_TEAPOT), &o, Some(size)).unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let returned = std::thread::scope(|scope| {
+        scope.spawn(|| tx.send(r.upload(&second)).unwrap());
+        let got = rx.recv_timeout(std::time::Duration::from_secs(60));
+        gate.open();
+        got
+    });
+    held.commands.wait().unwrap();
+    let second_up = returned
+        .expect("the upload waited for the frame in flight")
+        .unwrap();
+    let frame = caller_frame(r, &second_up, &t, &second.camera, size);
+    frame.commands.submit_and_wait().unwrap();
+    let (whole, _) = r.render(&second, &o, FrameCount(1)).unwrap();
+    let mine = read_pixels(&frame.readback).unwrap();
+    assert!(mine.iter().filter(|p| p[3] > 0.0).count() > 100);
+    assert_eq!(mine, whole.radiance, "the new scene's frame differs");
+    drop(gate);
 }

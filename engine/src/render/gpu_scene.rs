@@ -58,9 +58,10 @@ pub struct GpuScene {
     /// The meshes uploaded: one per distinct mesh (`Arc`) of the scene, however many objects
     /// share it.
     pub mesh_uploads: usize,
-    /// CPU milliseconds the upload took, the per-triangle pass included.
+    /// CPU milliseconds the upload took: the buffers written, the per-triangle pass
+    /// submitted (the upload does not wait for it, nor for frames in flight).
     pub upload_ms: f64,
-    /// Of which the per-triangle compute pass (recorded, submitted and waited for).
+    /// Of which the per-triangle compute pass's recording and submission.
     pub triangle_setup_ms: f64,
 }
 
@@ -409,10 +410,14 @@ fn triangle_setup(
         (readers, vk::AccessFlags2::SHADER_SAMPLED_READ),
     );
     commands.end()?;
-    commands.submit_and_wait()?;
-    // The corners are no longer needed (the sets that bind them first).
+    // Not waited for: a frame in flight goes on, and the draws that read the records are
+    // submitted after this on the one queue (the barrier above orders them). The commands,
+    // the corners and their sets are dropped here; the device destroys them once the pass
+    // has run (deferred deletion).
+    commands.submit()?;
     drop(dispatches);
     drop(inputs);
+    drop(commands);
     Ok(records)
 }
 

@@ -1,4 +1,5 @@
 //! Command pools, command buffers and the fence that a submit waits on.
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
@@ -15,6 +16,8 @@ pub struct Commands {
     pub cmd: vk::CommandBuffer,
     /// Signalled when a submission of the buffer has finished.
     pub fence: vk::Fence,
+    /// `submit` was called and `wait` not since (the fence is in use until waited for).
+    unwaited: AtomicBool,
     gpu: Arc<Gpu>,
 }
 
@@ -31,6 +34,7 @@ impl Commands {
             pool,
             cmd: vk::CommandBuffer::null(),
             fence: vk::Fence::null(),
+            unwaited: AtomicBool::new(false),
             gpu: gpu.clone(),
         };
         let alloc = vk::CommandBufferAllocateInfo::default()
@@ -74,7 +78,9 @@ impl Commands {
     pub fn submit(&self) -> Result<()> {
         let cmds = [self.cmd];
         let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-        self.gpu.submit(&submit, self.fence)
+        self.gpu.submit(&submit, self.fence)?;
+        self.unwaited.store(true, Ordering::SeqCst);
+        Ok(())
     }
 
     /// Wait for the last submit to finish and reset the fence.
@@ -87,6 +93,7 @@ impl Commands {
             d.reset_fences(&[self.fence])
                 .map_err(EngineError::vk("vkResetFences"))?;
         }
+        self.unwaited.store(false, Ordering::SeqCst);
         Ok(())
     }
 
@@ -100,10 +107,16 @@ impl Commands {
 impl Drop for Commands {
     fn drop(&mut self) {
         let (fence, pool) = (self.fence, self.pool);
-        // SAFETY: deferred until the buffer's submission (if any) has finished; destroying
+        let unwaited = self.unwaited.load(Ordering::SeqCst);
+        // SAFETY: deferred until the buffer's submission (if any) has finished; a fence
+        // submitted and never waited for is waited for first (it has signalled or is about
+        // to: its submission is done), so that it is not destroyed while in use; destroying
         // the pool frees its command buffer.
         self.gpu.destroy_later(move |gpu| unsafe {
             if fence != vk::Fence::null() {
+                if unwaited {
+                    let _ = gpu.device.wait_for_fences(&[fence], true, u64::MAX);
+                }
                 gpu.device.destroy_fence(fence, None);
             }
             gpu.device.destroy_command_pool(pool, None);
