@@ -5,6 +5,7 @@
 //! llvmpipe a storage-buffer load runs lane by lane, a texel fetch is one gather), with each triangle's neighbours
 //! (welded by position, built here on the CPU) for `--edge walk`. Camera, lights and the
 //! per-object matrices change per frame and live in the renderer's per-frame buffers.
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use ash::vk;
@@ -84,13 +85,11 @@ impl GpuScene {
         let mut storage_draws = Vec::new();
         // A mesh shared by several objects (one `Arc`) is uploaded once: its draws, records
         // and adjacency serve every object that uses it (the records are in object space).
-        let mut uploaded: Vec<(*const Mesh, Draw, Draw, (DVec3, f64))> = Vec::new();
+        let mut uploaded: HashMap<*const Mesh, (Draw, Draw, (DVec3, f64))> = HashMap::new();
         let mut bounds = Vec::new();
         for obj in &scene.objects {
             let m = &obj.mesh;
-            if let Some((_, draw, storage, sphere)) =
-                uploaded.iter().find(|(p, ..)| *p == Arc::as_ptr(m))
-            {
+            if let Some((draw, storage, sphere)) = uploaded.get(&Arc::as_ptr(m)) {
                 draws.push(*draw);
                 storage_draws.push(*storage);
                 bounds.push(*sphere);
@@ -148,7 +147,7 @@ impl GpuScene {
                 }
             }));
             storage_indices.extend(stream.indices.iter().flatten());
-            uploaded.push((Arc::as_ptr(m), draw, storage, sphere));
+            uploaded.insert(Arc::as_ptr(m), (draw, storage, sphere));
         }
         let mesh_uploads = uploaded.len();
         let vertices = Buffer::with_data(

@@ -44,13 +44,12 @@ impl PreparedScene {
 
     /// The distinct meshes (objects sharing one `Arc` share its upload), first use first.
     pub fn distinct_meshes(&self) -> Vec<&Arc<crate::scene::mesh::Mesh>> {
-        let mut meshes: Vec<&Arc<crate::scene::mesh::Mesh>> = Vec::new();
-        for o in &self.objects {
-            if !meshes.iter().any(|m| Arc::ptr_eq(m, &o.mesh)) {
-                meshes.push(&o.mesh);
-            }
-        }
-        meshes
+        let mut seen = std::collections::HashSet::new();
+        self.objects
+            .iter()
+            .map(|o| &o.mesh)
+            .filter(|m| seen.insert(Arc::as_ptr(m)))
+            .collect()
     }
 }
 
