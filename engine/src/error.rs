@@ -55,6 +55,11 @@ pub enum EngineError {
     /// A render option or size is out of range.
     #[error("{0}")]
     Options(String),
+    /// A shading option (a field of `ShadingOptions`, or a render size) out of range, or two
+    /// that do not go together: worded with the fields' names ([`OptionError::library`], the
+    /// `Display`), or with the command line's flags ([`OptionError::with_flags`]).
+    #[error("{}", .0.library())]
+    Option(OptionError),
     /// An invariant of the engine's own did not hold (a bug, not the caller's input).
     #[error("internal error: {0}")]
     Internal(String),
@@ -68,7 +73,71 @@ pub enum EngineError {
     },
 }
 
+/// A message about options, each option in it written `{field}` (its `ShadingOptions` field,
+/// as the command line's flag `--field-with-dashes`) or `{field|--flag value}` (where the flag
+/// says it otherwise: `{adaptive|--samples auto}`, or names what is not a field:
+/// `{the image width|--width}`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OptionError {
+    template: String,
+}
+
+impl OptionError {
+    /// The message `template` (see the type).
+    pub fn new(template: impl Into<String>) -> OptionError {
+        OptionError {
+            template: template.into(),
+        }
+    }
+
+    /// In a library's words: each option as `ShadingOptions::field` (a name with a space,
+    /// which is not a field, as it is: `{the image width|--width}`).
+    pub fn library(&self) -> String {
+        self.render(|field, _| {
+            if field.contains(' ') {
+                field.to_string()
+            } else {
+                format!("ShadingOptions::{field}")
+            }
+        })
+    }
+
+    /// In the command line's words: each option as its flag.
+    pub fn with_flags(&self) -> String {
+        self.render(|field, flag| match flag {
+            Some(f) => f.to_string(),
+            None => format!("--{}", field.replace('_', "-")),
+        })
+    }
+
+    fn render(&self, name: impl Fn(&str, Option<&str>) -> String) -> String {
+        let mut out = String::new();
+        let mut rest = self.template.as_str();
+        while let Some(start) = rest.find('{') {
+            out.push_str(&rest[..start]);
+            let Some(len) = rest[start..].find('}') else {
+                rest = &rest[start..];
+                break;
+            };
+            let token = &rest[start + 1..start + len];
+            let (field, flag) = match token.split_once('|') {
+                Some((f, flag)) => (f, Some(flag)),
+                None => (token, None),
+            };
+            out.push_str(&name(field, flag));
+            rest = &rest[start + len + 1..];
+        }
+        out.push_str(rest);
+        out
+    }
+}
+
 impl EngineError {
+    /// An [`EngineError::Option`] from a message template (see [`OptionError`]).
+    pub fn option(template: impl Into<String>) -> EngineError {
+        EngineError::Option(OptionError::new(template))
+    }
+
     /// Wrap a `vk::Result` with the name of the call that returned it.
     pub fn vk(call: &'static str) -> impl FnOnce(vk::Result) -> EngineError {
         move |result| EngineError::Vulkan { call, result }
@@ -80,5 +149,35 @@ impl EngineError {
             path: path.into(),
             message: err.to_string(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_option_error_names_fields_for_a_library_and_flags_for_the_command_line() {
+        let e = EngineError::option(
+            "{samples|--max-samples} 99 is out of range with {adaptive|--samples auto}; \
+             {max_walk} 0 too",
+        );
+        assert_eq!(
+            e.to_string(),
+            "ShadingOptions::samples 99 is out of range with ShadingOptions::adaptive; \
+             ShadingOptions::max_walk 0 too"
+        );
+        let EngineError::Option(o) = e else {
+            unreachable!()
+        };
+        assert_eq!(
+            o.with_flags(),
+            "--max-samples 99 is out of range with --samples auto; --max-walk 0 too"
+        );
+        // A name that is not a field, as it is; an unclosed brace left as it is.
+        let size = OptionError::new("{the image width|--width} 0 is out of range");
+        assert_eq!(size.library(), "the image width 0 is out of range");
+        assert_eq!(size.with_flags(), "--width 0 is out of range");
+        assert_eq!(OptionError::new("a {b").library(), "a {b");
     }
 }

@@ -63,7 +63,7 @@ pub mod vk;
 
 /// The Vulkan bindings and allocator the API speaks (so that a caller uses the same versions).
 pub use ash;
-pub use error::{EngineError, Result};
+pub use error::{EngineError, OptionError, Result};
 /// The maths types of the API (scenes are f64 `DVec3`/`DMat4`).
 pub use glam;
 pub use gpu_allocator;

@@ -295,115 +295,114 @@ impl ShadingOptions {
     /// Check ranges and combinations (those that need no device).
     pub fn validate(&self) -> Result<()> {
         if self.mode == Mode::Gouraud && self.normals == Normals::Quadratic {
-            return Err(EngineError::Options(
-                "--normals quadratic needs a per-pixel mode (phong or aniso); gouraud shades \
-                 at the vertices"
-                    .into(),
+            return Err(EngineError::option(
+                "{normals} quadratic needs a per-pixel mode (phong or aniso); gouraud shades at \
+                 the vertices",
             ));
         }
         if self.stage == Stage::Storage && !self.uses_footprint_pipeline() {
-            return Err(EngineError::Options(format!(
-                "--stage storage applies to the footprint pipeline (aniso, or phong, ssaa and \
-                 specaa with --normals quadratic), not to --mode {} with {} normals",
+            return Err(EngineError::option(format!(
+                "{{stage}} storage applies to the footprint pipeline (aniso, or phong, ssaa and \
+                 specaa with {{normals}} quadratic), not to {{mode}} {} with {} normals",
                 self.mode, self.normals
             )));
         }
         if !MSAA_COUNTS.contains(&self.msaa) {
-            return Err(EngineError::Options(format!(
-                "--msaa {} is not a sample count; it must be 1, 2, 4 or 8",
+            return Err(EngineError::option(format!(
+                "{{msaa}} {} is not a sample count; it must be 1, 2, 4 or 8",
                 self.msaa
             )));
         }
         if self.msaa > 1 && matches!(self.mode, Mode::Ssaa | Mode::SampleShading) {
-            return Err(EngineError::Options(format!(
-                "--msaa applies to the pixel-rate modes (gouraud, phong, aniso, specaa), not to \
-                 --mode {}, which has its own samples",
+            return Err(EngineError::option(format!(
+                "{{msaa}} applies to the pixel-rate modes (gouraud, phong, aniso, specaa), not to \
+                 {{mode}} {}, which has its own samples",
                 self.mode
             )));
         }
         if self.mode == Mode::SampleShading && self.normals == Normals::Quadratic {
-            return Err(EngineError::Options(format!(
-                "--mode {} supports linear normals only",
+            return Err(EngineError::option(format!(
+                "{{mode}} {} supports linear normals only",
                 self.mode
             )));
         }
         if self.mode == Mode::Ssaa && !(1..=MAX_SSAA).contains(&self.samples) {
-            return Err(EngineError::Options(format!(
-                "--samples {} is out of range for ssaa; the factor s must be from 1 to {MAX_SSAA}",
+            return Err(EngineError::option(format!(
+                "{{samples}} {} is out of range for ssaa; the factor s must be from 1 to \
+                 {MAX_SSAA}",
                 self.samples
             )));
         }
         for (name, v) in [
-            ("--specaa-sigma2", self.specaa_sigma2),
-            ("--specaa-kappa", self.specaa_kappa),
+            ("specaa_sigma2", self.specaa_sigma2),
+            ("specaa_kappa", self.specaa_kappa),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(EngineError::Options(format!(
-                    "{name} {v} must be a finite number >= 0"
+                return Err(EngineError::option(format!(
+                    "{{{name}}} {v} must be a finite number >= 0"
                 )));
             }
         }
         if !(1..=MAX_SAMPLES).contains(&self.samples) {
             // With --samples auto the count is the cap --max-samples gave.
-            return Err(EngineError::Options(if self.adaptive {
+            return Err(EngineError::option(if self.adaptive {
                 format!(
-                    "--max-samples {} is out of range; with --samples auto it must be from 1 to \
-                     {MAX_SAMPLES}",
+                    "{{samples|--max-samples}} {} is out of range; with {{adaptive|--samples \
+                     auto}} it must be from 1 to {MAX_SAMPLES}",
                     self.samples
                 )
             } else {
                 format!(
-                    "--samples {} is out of range; K must be from 1 to {MAX_SAMPLES}",
+                    "{{samples}} {} is out of range; K must be from 1 to {MAX_SAMPLES}",
                     self.samples
                 )
             }));
         }
         if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= 64.0) {
-            return Err(EngineError::Options(format!(
-                "--radius {} is out of range; it must be in (0, 64] pixels",
+            return Err(EngineError::option(format!(
+                "{{radius}} {} is out of range; it must be in (0, 64] pixels",
                 self.radius
             )));
         }
         if !(self.bary_eps.is_finite() && (0.0..0.5).contains(&self.bary_eps)) {
-            return Err(EngineError::Options(format!(
-                "--bary-eps {} is out of range; it must be in [0, 0.5)",
+            return Err(EngineError::option(format!(
+                "{{bary_eps}} {} is out of range; it must be in [0, 0.5)",
                 self.bary_eps
             )));
         }
         if self.max_anisotropy.is_nan() || self.max_anisotropy < 1.0 {
-            return Err(EngineError::Options(format!(
-                "--max-anisotropy {} is out of range; it must be at least 1",
+            return Err(EngineError::option(format!(
+                "{{max_anisotropy}} {} is out of range; it must be at least 1",
                 self.max_anisotropy
             )));
         }
         if self.edge == Edge::Walk && self.bary == Bary::Paper {
-            return Err(EngineError::Options(
-                "--edge walk needs --bary robust: a walk crosses the edge of the most negative \
-                 signed coordinate, and the paper's side-length coordinates are unsigned"
-                    .into(),
+            return Err(EngineError::option(
+                "{edge} walk needs {bary} robust: a walk crosses the edge of the most negative \
+                 signed coordinate, and the paper's side-length coordinates are unsigned",
             ));
         }
         if self.adaptive && self.mode != Mode::Aniso {
-            return Err(EngineError::Options(format!(
-                "--samples auto applies to --mode aniso, not to --mode {}",
+            return Err(EngineError::option(format!(
+                "{{adaptive|--samples auto}} applies to {{mode}} aniso, not to {{mode}} {}",
                 self.mode
             )));
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
-            return Err(EngineError::Options(format!(
-                "--tolerance {} must be a finite number > 0 (radiance units)",
+            return Err(EngineError::option(format!(
+                "{{tolerance}} {} must be a finite number > 0 (radiance units)",
                 self.tolerance
             )));
         }
         if !(1..=MAX_WALK).contains(&self.max_walk) {
-            return Err(EngineError::Options(format!(
-                "--max-walk {} is out of range; a walk takes 1 to {MAX_WALK} edge crossings",
+            return Err(EngineError::option(format!(
+                "{{max_walk}} {} is out of range; a walk takes 1 to {MAX_WALK} edge crossings",
                 self.max_walk
             )));
         }
         if self.max_subdiv > 8 {
-            return Err(EngineError::Options(format!(
-                "--max-subdiv {} is out of range; at most 8 (each level can multiply the \
+            return Err(EngineError::option(format!(
+                "{{max_subdiv}} {} is out of range; at most 8 (each level can multiply the \
                  triangle count by 4)",
                 self.max_subdiv
             )));

@@ -123,6 +123,23 @@ pub fn load_scene(scene: &str) -> Result<Scene, EngineError> {
     resolve_scene(scene)?.load(&InputLimits::default())
 }
 
+/// An error in the command line's words: an option named by its flag (`--samples 100 is out
+/// of range`), where the library names the field (`ShadingOptions::samples 100 ...`).
+pub fn cli_words(e: &anyhow::Error) -> String {
+    match e.downcast_ref::<EngineError>() {
+        Some(EngineError::Option(o)) => o.with_flags(),
+        _ => format!("{e:#}"),
+    }
+}
+
+/// [`cli_words`] for an engine error.
+pub fn engine_error_words(e: &EngineError) -> String {
+    match e {
+        EngineError::Option(o) => o.with_flags(),
+        other => other.to_string(),
+    }
+}
+
 /// Fail where the validation layer said anything (a warning or an error): the bench's and
 /// the viewer's end-of-run check.
 pub fn fail_on_validation_messages(

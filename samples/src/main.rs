@@ -68,7 +68,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", anisophong_samples::cli_words(&e));
             ExitCode::FAILURE
         }
     }

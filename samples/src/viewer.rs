@@ -509,7 +509,7 @@ impl Viewer {
                 self.technique = t;
                 self.message.clear();
             }
-            Err(e) => self.message = format!(" [{e}]"),
+            Err(e) => self.message = format!(" [{}]", crate::cli_words(&e)),
         }
         self.update_title(self.stats.gpu_ms.last().copied().unwrap_or(0.0));
         let title = self.title(self.stats.gpu_ms.last().copied().unwrap_or(0.0));

@@ -235,7 +235,7 @@ fn an_unsupported_sample_count_names_the_device_and_its_counts() {
         } else {
             let e = r.err().map(|e| e.to_string()).unwrap_or_default();
             assert!(
-                e.contains(&format!("--msaa {n}"))
+                e.contains(&format!("ShadingOptions::msaa {n}"))
                     && e.contains(&h.renderer().gpu().name)
                     && e.contains("supports 1"),
                 "{e}"

@@ -234,7 +234,8 @@ impl Gate {
             .wait_dst_stage_mask(&stages)
             .command_buffers(&cmds)
             .push_next(&mut wait_values)];
-        gpu.submit(&submit, commands.fence).unwrap();
+        let value = gpu.submit(&submit, commands.fence).unwrap();
+        commands.track(value);
         Gate {
             semaphore,
             gpu: gpu.clone(),

@@ -106,10 +106,21 @@ fn both_stages_give_the_same_image_in_every_mode_and_option() {
 fn storage_stage_is_refused_where_there_is_no_footprint_pipeline() {
     let mut o = ShadingOptions::new(Mode::Phong);
     o.stage = Stage::Storage;
-    let e = o.validate().unwrap_err().to_string();
+    // In a library's words (the fields), and in the command line's (the flags).
+    let err = o.validate().unwrap_err();
+    let e = err.to_string();
     assert!(
-        e.contains("--stage storage") && e.contains("footprint pipeline"),
+        e.starts_with("ShadingOptions::stage storage applies to the footprint pipeline")
+            && e.contains("not to ShadingOptions::mode phong"),
         "{e}"
+    );
+    let anisophong::EngineError::Option(words) = err else {
+        panic!("not an option error: {e}");
+    };
+    let cli = words.with_flags();
+    assert!(
+        cli.starts_with("--stage storage applies") && cli.contains("not to --mode phong"),
+        "{cli}"
     );
 }
 

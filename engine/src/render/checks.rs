@@ -131,8 +131,8 @@ impl Renderer {
                     .filter(|&&n| both.contains(vk::SampleCountFlags::from_raw(n)))
                     .map(|n| n.to_string())
                     .collect();
-                return Err(EngineError::Options(format!(
-                    "--msaa {} is not supported by '{}' for colour and depth together; it \
+                return Err(EngineError::option(format!(
+                    "{{msaa}} {} is not supported by '{}' for colour and depth together; it \
                      supports {}",
                     t.samples.as_raw(),
                     self.gpu.name,

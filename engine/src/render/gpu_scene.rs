@@ -318,10 +318,10 @@ impl RecordChunks {
         })?;
         let most = MAX_RECORD_CHUNKS.min(l.max_per_stage_descriptor_sampled_images);
         if chunks.count > most {
-            return Err(EngineError::Scene(format!(
+            return Err(EngineError::option(format!(
                 "the scene's {triangles} triangles need {} chunks of per-triangle records \
                  ({} triangles each, by the limits of '{}'), more than the {most} the engine \
-                 binds; use fewer triangles or --max-subdiv 0",
+                 binds; use fewer triangles or {{max_subdiv}} 0",
                 chunks.count,
                 chunks.per_chunk(),
                 gpu.name

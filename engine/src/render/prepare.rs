@@ -61,10 +61,11 @@ pub fn prepare(
 ) -> Result<Arc<PreparedScene>> {
     opts.validate()?;
     let (width, height) = size.unwrap_or((scene.width, scene.height));
-    for (name, v) in [("--width", width), ("--height", height)] {
+    for (name, v) in [("width", width), ("height", height)] {
         if v == 0 || v > MAX_IMAGE_SIDE {
-            return Err(EngineError::Options(format!(
-                "{name} {v} is out of range; it must be from 1 to {MAX_IMAGE_SIDE}"
+            return Err(EngineError::option(format!(
+                "{{the image {name}|--{name}}} {v} is out of range; it must be from 1 to \
+                 {MAX_IMAGE_SIDE}"
             )));
         }
     }

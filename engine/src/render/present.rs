@@ -250,7 +250,8 @@ impl Presenter {
             .wait_dst_stage_mask(&stages)
             .command_buffers(&cmds)
             .signal_semaphores(&signals)];
-        self.gpu.submit(&submit, slot.commands.fence)?;
+        let value = self.gpu.submit(&submit, slot.commands.fence)?;
+        slot.commands.track(value);
         self.slots[k].pending = true;
         let stale = self
             .swapchain

@@ -1,5 +1,5 @@
 //! Command pools, command buffers and the fence that a submit waits on.
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
@@ -18,6 +18,8 @@ pub struct Commands {
     pub fence: vk::Fence,
     /// `submit` was called and `wait` not since (the fence is in use until waited for).
     unwaited: AtomicBool,
+    /// The deferred-deletion timeline's value of the last submission (0: none known).
+    submitted: AtomicU64,
     gpu: Arc<Gpu>,
 }
 
@@ -35,6 +37,7 @@ impl Commands {
             cmd: vk::CommandBuffer::null(),
             fence: vk::Fence::null(),
             unwaited: AtomicBool::new(false),
+            submitted: AtomicU64::new(0),
             gpu: gpu.clone(),
         };
         let alloc = vk::CommandBufferAllocateInfo::default()
@@ -78,12 +81,20 @@ impl Commands {
     pub fn submit(&self) -> Result<()> {
         let cmds = [self.cmd];
         let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-        self.gpu.submit(&submit, self.fence)?;
-        self.unwaited.store(true, Ordering::SeqCst);
+        let value = self.gpu.submit(&submit, self.fence)?;
+        self.track(value);
         Ok(())
     }
 
-    /// Wait for the last submit to finish and reset the fence.
+    /// A submission of this buffer with this fence made through [`Gpu::submit`], which
+    /// returned `value`: `wait` then also waits for it to pass the deferred-deletion timeline.
+    pub fn track(&self, value: u64) {
+        self.submitted.store(value, Ordering::SeqCst);
+        self.unwaited.store(true, Ordering::SeqCst);
+    }
+
+    /// Wait for the last submit to finish and reset the fence (and, for a submission it
+    /// knows the value of, for the deferred-deletion timeline: see [`Commands::track`]).
     pub fn wait(&self) -> Result<()> {
         // SAFETY: the fence belongs to this device; it was submitted with the buffer.
         unsafe {
@@ -94,7 +105,12 @@ impl Commands {
                 .map_err(EngineError::vk("vkResetFences"))?;
         }
         self.unwaited.store(false, Ordering::SeqCst);
-        Ok(())
+        // What was dropped while the submission ran is destroyed now, not at some later
+        // submission.
+        match self.submitted.swap(0, Ordering::SeqCst) {
+            0 => Ok(()),
+            value => self.gpu.wait_for_submission(value),
+        }
     }
 
     /// Submit the recorded buffer and wait for it to finish.

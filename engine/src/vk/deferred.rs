@@ -67,6 +67,18 @@ impl Deferred {
         s.signalled = s.signalled.max(value);
     }
 
+    /// Wait until the semaphore has reached `value` (a submission already made: it has
+    /// finished or is about to).
+    pub fn wait_for(&self, device: &ash::Device, value: u64) -> Result<()> {
+        let (semaphores, values) = ([self.timeline], [value]);
+        let info = vk::SemaphoreWaitInfo::default()
+            .semaphores(&semaphores)
+            .values(&values);
+        // SAFETY: a live timeline semaphore of `device`; `value` was submitted to be signalled.
+        unsafe { device.wait_semaphores(&info, u64::MAX) }
+            .map_err(EngineError::vk("vkWaitSemaphores"))
+    }
+
     /// The number the semaphore has reached: every submission up to it has finished.
     fn completed(&self, device: &ash::Device) -> u64 {
         // SAFETY: the semaphore is a live timeline semaphore of `device`. On an error (device

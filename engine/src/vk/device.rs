@@ -361,9 +361,10 @@ impl Gpu {
     }
 
     /// Submit to the queue, holding its lock for the call. The submission also signals the
-    /// deferred-deletion timeline (a batch of its own in the same call, so that a wait on
-    /// `fence` covers it).
-    pub fn submit(&self, submits: &[vk::SubmitInfo<'_>], fence: vk::Fence) -> Result<()> {
+    /// deferred-deletion timeline, with the returned value, in a batch of its own in the same
+    /// call: a `Commands` told the value ([`Commands::track`](super::commands::Commands::track))
+    /// waits for it with its fence, so that what was dropped before is destroyed then.
+    pub fn submit(&self, submits: &[vk::SubmitInfo<'_>], fence: vk::Fence) -> Result<u64> {
         let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner());
         let value = self.deferred.next();
         let values = [value];
@@ -383,6 +384,15 @@ impl Gpu {
             .map_err(EngineError::vk("vkQueueSubmit"))?;
         self.deferred.signalled(value);
         drop(queue);
+        self.deferred.collect(self);
+        Ok(value)
+    }
+
+    /// Wait until the submission that signalled `value` (from [`Gpu::submit`]) has passed
+    /// the deferred-deletion timeline, and destroy what waited for it. A fence wait alone
+    /// does not say so on every driver (lavapipe may signal the fence first).
+    pub fn wait_for_submission(&self, value: u64) -> Result<()> {
+        self.deferred.wait_for(&self.device, value)?;
         self.deferred.collect(self);
         Ok(())
     }
