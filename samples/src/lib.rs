@@ -132,14 +132,6 @@ pub fn cli_words(e: &anyhow::Error) -> String {
     }
 }
 
-/// [`cli_words`] for an engine error.
-pub fn engine_error_words(e: &EngineError) -> String {
-    match e {
-        EngineError::Option(o) => o.with_flags(),
-        other => other.to_string(),
-    }
-}
-
 /// Fail where the validation layer said anything (a warning or an error): the bench's and
 /// the viewer's end-of-run check.
 pub fn fail_on_validation_messages(

@@ -82,8 +82,30 @@ pub(crate) fn largest_device_heap(gpu: &Gpu) -> u64 {
 }
 
 impl Renderer {
-    /// Check sizes and features before any GPU work, and that `scene` was prepared for `t`.
+    /// Check sizes and features before any GPU work, and that `scene` was prepared for `t`;
+    /// and that its upload fits: the split of its records and the memory it and the targets
+    /// take.
     pub fn check(&self, scene: &PreparedScene, t: &Technique) -> Result<()> {
+        let (rw, rh) = self.check_technique(scene, t)?;
+        // What is uploaded: each distinct mesh once.
+        let meshes = scene.distinct_meshes();
+        let triangles: usize = meshes.iter().map(|m| m.triangle_count()).sum();
+        RecordChunks::for_device(&self.gpu, triangles, self.desc.max_records_per_chunk)?;
+        let vertices: usize = meshes.iter().map(|m| m.positions.len()).sum();
+        let mesh_bytes = upload_bytes(vertices as u64, triangles as u64);
+        let samples = t.samples.as_raw() as u64;
+        let target_bytes = rw * rh * (16 + 4) * samples;
+        check_memory(mesh_bytes + target_bytes, self.largest_heap, &self.gpu.name)
+    }
+
+    /// The part of [`Renderer::check`] a scene already uploaded still needs before each draw
+    /// with `t`: its preparation, the size at `t`'s scale and the features `t` uses. Returns
+    /// that size.
+    pub(crate) fn check_technique(
+        &self,
+        scene: &PreparedScene,
+        t: &Technique,
+    ) -> Result<(u64, u64)> {
         check_prepared(scene, t.options())?;
         let limits = &self.gpu.properties.limits;
         let max = limits
@@ -140,15 +162,6 @@ impl Renderer {
                 )));
             }
         }
-        // What is uploaded: each distinct mesh once.
-        let meshes = scene.distinct_meshes();
-        let triangles: usize = meshes.iter().map(|m| m.triangle_count()).sum();
-        RecordChunks::for_device(&self.gpu, triangles, self.desc.max_records_per_chunk)?;
-        let vertices: usize = meshes.iter().map(|m| m.positions.len()).sum();
-        let mesh_bytes = upload_bytes(vertices as u64, triangles as u64);
-        let samples = t.samples.as_raw() as u64;
-        let target_bytes = rw * rh * (16 + 4) * samples;
-        check_memory(mesh_bytes + target_bytes, self.largest_heap, &self.gpu.name)?;
-        Ok(())
+        Ok((rw, rh))
     }
 }

@@ -92,7 +92,6 @@ fn visible_objects(scene: &GpuScene, inputs: &FrameInputs, size: (u32, u32)) -> 
     // The footprint (and the geometry stage's enlarged triangle) reaches a few pixels past a
     // triangle: 4 pixels at the sphere's depth, per unit depth.
     let reach = 4.0 * 2.0 * sy / size.1 as f64;
-    let planes = [(1.0, sx), (-1.0, sx)];
     let mut visible: Vec<ObjectDraw> = (0..prepared.objects.len())
         .filter_map(|i| {
             let (transform, material) = inputs.object(prepared, i);
@@ -106,14 +105,14 @@ fn visible_objects(scene: &GpuScene, inputs: &FrameInputs, size: (u32, u32)) -> 
                 .max(transform.z_axis.truncate().length());
             let depth = -c.z;
             let r = radius * scale + reach * depth.max(0.0);
+            // The side planes u = +-k depth (u = x with k = sx, u = y with k = sy): the signed
+            // distance of the centre beyond one, against the radius.
+            let sides = [(c.x, sx), (-c.x, sx), (c.y, sy), (-c.y, sy)];
             let outside = depth + r < camera.near
                 || depth - r > camera.far
-                || planes
+                || sides
                     .iter()
-                    .any(|&(side, k)| (side * c.x - k * depth) / (1.0 + k * k).sqrt() > r)
-                || [(1.0, sy), (-1.0, sy)]
-                    .iter()
-                    .any(|&(side, k)| (side * c.y - k * depth) / (1.0 + k * k).sqrt() > r);
+                    .any(|&(u, k)| (u - k * depth) / (1.0 + k * k).sqrt() > r);
             (!outside).then_some(ObjectDraw {
                 object: i,
                 cull_back: !material.double_sided,
@@ -261,7 +260,9 @@ impl Renderer {
         target: &DrawTarget,
         data: &mut FrameData,
     ) -> Result<RecordStats> {
-        self.check(scene.scene(), t)?;
+        // The scene is uploaded (its records split, its memory held): what remains to check
+        // is the technique against it and the device.
+        self.check_technique(scene.scene(), t)?;
         inputs.check(scene.scene())?;
         if !data.fits(scene.scene().objects.len()) {
             return Err(EngineError::Options(format!(

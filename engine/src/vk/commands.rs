@@ -1,5 +1,5 @@
 //! Command pools, command buffers and the fence that a submit waits on.
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
@@ -16,9 +16,8 @@ pub struct Commands {
     pub cmd: vk::CommandBuffer,
     /// Signalled when a submission of the buffer has finished.
     pub fence: vk::Fence,
-    /// `submit` was called and `wait` not since (the fence is in use until waited for).
-    unwaited: AtomicBool,
-    /// The deferred-deletion timeline's value of the last submission (0: none known).
+    /// The deferred-deletion timeline's value of the submission not yet waited for (0: none;
+    /// the fence is in use until it is waited for).
     submitted: AtomicU64,
     gpu: Arc<Gpu>,
 }
@@ -36,7 +35,6 @@ impl Commands {
             pool,
             cmd: vk::CommandBuffer::null(),
             fence: vk::Fence::null(),
-            unwaited: AtomicBool::new(false),
             submitted: AtomicU64::new(0),
             gpu: gpu.clone(),
         };
@@ -90,7 +88,6 @@ impl Commands {
     /// returned `value`: `wait` then also waits for it to pass the deferred-deletion timeline.
     pub fn track(&self, value: u64) {
         self.submitted.store(value, Ordering::SeqCst);
-        self.unwaited.store(true, Ordering::SeqCst);
     }
 
     /// Wait for the last submit to finish and reset the fence (and, for a submission it
@@ -104,7 +101,6 @@ impl Commands {
             d.reset_fences(&[self.fence])
                 .map_err(EngineError::vk("vkResetFences"))?;
         }
-        self.unwaited.store(false, Ordering::SeqCst);
         // What was dropped while the submission ran is destroyed now, not at some later
         // submission.
         match self.submitted.swap(0, Ordering::SeqCst) {
@@ -123,7 +119,7 @@ impl Commands {
 impl Drop for Commands {
     fn drop(&mut self) {
         let (fence, pool) = (self.fence, self.pool);
-        let unwaited = self.unwaited.load(Ordering::SeqCst);
+        let unwaited = self.submitted.load(Ordering::SeqCst) != 0;
         // SAFETY: deferred until the buffer's submission (if any) has finished; a fence
         // submitted and never waited for is waited for first (it has signalled or is about
         // to: its submission is done), so that it is not destroyed while in use; destroying

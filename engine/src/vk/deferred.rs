@@ -88,12 +88,12 @@ impl Deferred {
 
     /// Destroy with `destroy` once every submission made so far has finished.
     pub fn later(&self, gpu: &Gpu, destroy: Destroy) {
-        let tag = self.state().signalled;
-        if self.completed(&gpu.device) >= tag {
-            destroy(gpu);
-        } else {
-            self.state().waiting.push((tag, destroy));
+        {
+            let mut s = self.state();
+            let tag = s.signalled;
+            s.waiting.push((tag, destroy));
         }
+        // At once where nothing it may be used by is pending.
         self.collect(gpu);
     }
 
