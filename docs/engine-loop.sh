@@ -2,7 +2,7 @@
 # The game loop's cost per frame (BENCHMARKS.md, "A game loop: per-frame inputs"): the
 # engine_loop example (samples/examples/engine_loop.rs) at 1, 100, 1,000 and 10,000 instances,
 # in phong and in aniso with --samples auto --edge walk, 320 x 240, without the validation layer
-# (its per-call checks are a cost of their own, measured on the last row). Writes
+# (its per-call checks are a cost of their own, measured on the last two rows). Writes
 # docs/engine-loop.md: the CPU ms per frame (making and writing the inputs, recording,
 # submitting), the GPU ms of the draw (timestamps), the uploads and the last frame's difference
 # from a fresh render. Any failure stops it.
@@ -14,8 +14,8 @@ mkdir -p "$OUT"
 report=docs/engine-loop.md
 {
   echo "<!-- written by docs/engine-loop.sh; do not edit -->"
-  echo "| instances | mode | frames | triangles drawn | CPU ms median (min, max) | GPU ms median | mesh uploads | uploads after frame 1 | last frame vs fresh render |"
-  echo "|---|---|---|---|---|---|---|---|---|"
+  echo "| instances | mode | frames | triangles drawn | draw calls | CPU ms median (min, max) | GPU ms median | mesh uploads | uploads after frame 1 | last frame vs fresh render |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
 } > "$report.tmp"
 run() {
   local n=$1 frames=$2 label=$3; shift 3
@@ -27,7 +27,7 @@ s = json.load(open(sys.argv[1]))
 c, g = s["cpu_ms"], s["gpu_ms"]
 gpu = f"{g['median']:.1f}" if g else "n/a"
 print(f"| {s['instances']:,} | {sys.argv[2]} | {s['frames']} | {s['triangles_drawn']:,} | "
-      f"{c['median']:.2f} ({c['min']:.2f}, {c['max']:.2f}) | {gpu} | {s['mesh_uploads']} | "
+      f"{s['last_frame_record']['draw_calls']} | {c['median']:.2f} ({c['min']:.2f}, {c['max']:.2f}) | {gpu} | {s['mesh_uploads']} | "
       f"{s['scene_uploads']} | {s['last_frame_max_diff']:.1e} |")
 PY
 }
@@ -37,7 +37,8 @@ for n in 1 100 1000 10000; do
   run "$n" "$frames" "phong" --mode phong
   run "$n" "$frames" "aniso auto walk" --mode aniso --samples auto --edge walk
 done
-run 1000 20 "phong, validation on" --mode phong --validation
+run 1000 60 "phong, validation on" --mode phong --validation
+run 1000 60 "aniso auto walk, validation on" --mode aniso --samples auto --edge walk --validation
 device=$(python3 -c "import json; print(json.load(open('$OUT/1000-phong.json'))['device'])")
 {
   echo ""

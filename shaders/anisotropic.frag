@@ -26,6 +26,8 @@
 //                        vertex (--stage storage)
 //   LEAN_INTERFACE       the enlarged triangle is neither declared nor read (the geometry
 //                        stage's ENLARGED = 0)
+//   INSTANCED            an instanced draw: the object's record is the instance's
+//                        (include/frame.glsl), its index flat from the vertices
 //   RECORD_CHUNKS=N      the scene's records in N bindings of 2^RECORD_CHUNK_SHIFT triangles
 //   K_MAP                write each pixel's sample count K instead of its radiance
 //   COUNT_FRAGMENTS      count the fragment-shader runs (include/counters.glsl)
@@ -67,6 +69,10 @@ layout(location = 1) flat in uint g_triangle;
 layout(location = 2) flat in vec3 g_Pe[3];
 layout(location = 5) flat in vec3 g_Ne[3];
 #endif
+#endif
+
+#ifdef INSTANCED
+layout(location = INSTANCE_LOCATION) flat in uint g_instance;
 #endif
 
 layout(location = 0) out vec4 out_radiance;
@@ -228,7 +234,11 @@ void load_enlarged(uint index, int i, vec3 eye) {
 
 void main() {
     count_fragment();
+#ifdef INSTANCED
+    Object o = instance_record(g_instance);
+#else
     Object o = draw_object;
+#endif
 #ifdef STORAGE_STAGE
     uint index = v_triangle;
 #else

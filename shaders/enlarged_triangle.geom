@@ -9,7 +9,7 @@
 // without the enlarged fallback) it is neither fetched nor emitted, nor declared
 // (LEAN_INTERFACE, defined with ENLARGED = 0 here and in anisotropic.frag: llvmpipe sizes its
 // vertices by the declared outputs): 1 component. The record is computed once per GPU scene
-// (triangle_setup.comp).
+// (triangle_setup.comp). With INSTANCED the instance's index passes through, flat.
 #include "include/frame.glsl"
 #include "include/triangle_data.glsl"
 
@@ -18,6 +18,10 @@ layout(constant_id = 0) const int ENLARGED = 1; // 1 = emit A'B'C' and its norma
 layout(triangles) in;
 layout(triangle_strip, max_vertices = 3) out;
 
+#ifdef INSTANCED
+layout(location = INSTANCE_LOCATION) flat in uint v_instance[];
+layout(location = INSTANCE_LOCATION) flat out uint g_instance;
+#endif
 layout(location = 1) flat out uint g_triangle; // index of the triangle's record
 #ifndef LEAN_INTERFACE
 layout(location = 2) flat out vec3 g_Pe[3];  // A', B', C'              (4), object space
@@ -34,6 +38,9 @@ void main() {
     for (int i = 0; i < 3; ++i) {
         gl_Position = gl_in[i].gl_Position;
         g_triangle = index;
+#ifdef INSTANCED
+        g_instance = v_instance[i];
+#endif
 #ifndef LEAN_INTERFACE
         if (ENLARGED == 1) {
             g_Pe = Pe;

@@ -23,11 +23,20 @@ layout(location = 0) INTERPOLATION in vec3 v_position;
 layout(location = 1) INTERPOLATION in vec3 v_normal;
 layout(location = 2) INTERPOLATION in vec3 v_color;
 
+#ifdef INSTANCED
+// An instanced draw: the object's record is the instance's (include/frame.glsl).
+layout(location = INSTANCE_LOCATION) flat in uint v_instance;
+#endif
+
 layout(location = 0) out vec4 out_radiance;
 
 void main() {
     count_fragment();
+#ifdef INSTANCED
+    Object o = instance_record(v_instance);
+#else
     Object o = draw_object;
+#endif
     vec3 c;
     if (MODE == 0u) {
         c = v_color;

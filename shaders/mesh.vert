@@ -6,7 +6,8 @@
 // declared output per vertex, read or not (BENCHMARKS.md, "The interface trimmed").
 // With STORAGE_STAGE the vertex also carries the index of the triangle it starts (its
 // provoking vertex, engine/src/render/provoking.rs), passed flat to the fragment stage: the
-// storage stage's record index without gl_PrimitiveID.
+// storage stage's record index without gl_PrimitiveID. With INSTANCED (an instanced draw)
+// the object's record is the instance's (include/frame.glsl), its index passed on flat.
 #include "include/shading.glsl"
 
 layout(constant_id = 0) const uint GOURAUD = 0;
@@ -20,6 +21,10 @@ layout(location = 2) in uint in_triangle;
 layout(location = 3) flat out uint v_triangle;
 #endif
 
+#ifdef INSTANCED
+layout(location = INSTANCE_LOCATION) flat out uint v_instance;
+#endif
+
 #ifndef FOOTPRINT_PIPELINE
 layout(location = 0) out vec3 v_position; // view space
 layout(location = 1) out vec3 v_normal;   // view space, unit
@@ -27,7 +32,12 @@ layout(location = 2) out vec3 v_color;    // Gouraud only
 #endif
 
 void main() {
+#ifdef INSTANCED
+    Object o = instance_record(gl_InstanceIndex);
+    v_instance = gl_InstanceIndex;
+#else
     Object o = draw_object;
+#endif
     vec4 p = o.model_view * vec4(in_position, 1.0);
 #ifndef FOOTPRINT_PIPELINE
     v_position = p.xyz;

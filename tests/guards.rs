@@ -8,6 +8,7 @@ use std::f32::consts::PI;
 
 use anisophong::eval::guard_probe::{evaluate, Call, Function, Output};
 use anisophong::render::{Instrumentation, RendererDesc};
+use anisophong::scene::Falloff;
 use anisophong::Renderer;
 use glam::{DMat2, DVec2, DVec3, Vec3};
 
@@ -247,6 +248,53 @@ fn half_vector_scene(r: &Renderer) -> Outcome {
         r,
         sweeps::shading,
         "L + V of length 1e-7 (H undefined in f32)",
+        2e-3 + 2f64.powi(-23),
+    )
+}
+
+fn light_at_point(r: &Renderer) -> Outcome {
+    // A point light at the origin, P at it and 1e-13 from it (d^2 = 1e-26, below f32's
+    // direction bound 1e-24), without falloff (code 0) and with inverse-square (code -1).
+    let cases: Vec<(Vec3, f32)> = [Vec3::ZERO, Vec3::new(1e-13, 0.0, 0.0)]
+        .into_iter()
+        .flat_map(|p| [0.0, -1.0].map(|code| (p, code)))
+        .collect();
+    let args = |(p, code): (Vec3, f32)| (vec![Vec3::ZERO, Vec3::new(code, 0.0, 0.0), p], vec![]);
+    let rows = probe_each(r, Function::LightAt, &cases, args, |o| (o[0], xyz(&o[1])));
+    all(
+        &rows,
+        |(_, (l, il))| l[3] == 0.0 && Vec3::new(l[0], l[1], l[2]).is_finite() && il.is_finite(),
+        "light_at with P at the light (d = 0, 1e-13) lights nothing, finitely",
+    )
+}
+
+fn light_distance(r: &Renderer) -> Outcome {
+    // An inverse-square light at the origin and P at distance d along x: the factor on the
+    // intensity is the f64 twin's (1e4 for every d below MIN_LIGHT_DISTANCE), and with range
+    // 1 at d = 0.5 the window's.
+    let cases: Vec<(f32, f32)> = [(1e-3, -1.0), (1e-6, -1.0), (1e-11, -1.0), (0.5, 1.0)].into();
+    let args = |(d, code): (f32, f32)| {
+        let p = Vec3::new(d, 0.0, 0.0);
+        (vec![Vec3::ZERO, Vec3::new(code, 0.0, 0.0), p], vec![])
+    };
+    let rows = probe_each(r, Function::LightAt, &cases, args, |o| o[1][0]);
+    let want = |(d, code): (f32, f32)| {
+        let range = (code > 0.0).then_some(code as f64);
+        Falloff::InverseSquare { range }.factor((d as f64) * (d as f64))
+    };
+    all(
+        &rows,
+        |(c, il)| ((*il as f64) - want(*c)).abs() <= 1e-5 * want(*c),
+        "light_at's inverse-square factor at d = 1e-3, 1e-6, 1e-11 (1e4) and 0.5 with range 1 \
+         is the f64 twin's (relative 1e-5)",
+    )
+}
+
+fn light_distance_scene(r: &Renderer) -> Outcome {
+    sweep_case(
+        r,
+        sweeps::shading,
+        "inverse-square light 1e-3 from the surface",
         2e-3 + 2f64.powi(-23),
     )
 }
@@ -736,6 +784,30 @@ pub const GUARDS: &[Guard] = &[
             Check {
                 what: "sweep: shading, |L + V| = 1e-7",
                 run: half_vector_scene,
+            },
+        ],
+    },
+    Guard {
+        name: "LIGHT_AT_POINT",
+        place: "include/shading.glsl, light_at",
+        extreme: "a surface point at a point light: no direction (normalize(0) = 0/0, NaN)",
+        checks: &[Check {
+            what: "probe: light_at with P at the light",
+            run: light_at_point,
+        }],
+    },
+    Guard {
+        name: "LIGHT_DISTANCE",
+        place: "include/shading.glsl, light_falloff",
+        extreme: "a surface point near an inverse-square light: 1 / d^2 overflows as d -> 0",
+        checks: &[
+            Check {
+                what: "probe: inverse-square factor at d = 1e-3 .. 1e-11",
+                run: light_distance,
+            },
+            Check {
+                what: "sweep: shading, a light 1e-3 from the surface",
+                run: light_distance_scene,
             },
         ],
     },

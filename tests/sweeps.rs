@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use anisophong::eval::reference;
 use anisophong::scene::mesh::Mesh;
-use anisophong::scene::{Camera, Light, LightKind, Material, Object};
+use anisophong::scene::{Camera, Falloff, Light, Material, Object};
 use anisophong::{
     prepare, Edge, Footprint, Frame, FrameCount, Mode, Normals, Renderer, Scene, ShadingOptions,
 };
@@ -43,10 +43,7 @@ pub fn material(shininess: f64) -> Material {
 }
 
 pub fn light(dir: DVec3) -> Light {
-    Light {
-        kind: LightKind::Directional(dir.normalize()),
-        intensity: DVec3::ONE,
-    }
+    Light::directional(dir.normalize(), DVec3::ONE)
 }
 
 pub fn one_object_scene(
@@ -231,6 +228,20 @@ fn max_err(gpu: &Frame, cpu: &reference::ReferenceImage, interior: bool) -> Opti
         }
     }
     worst
+}
+
+/// The point `height` in front of (+z) where the centre of pixel `px` of a `size` image
+/// from `cam` (on the z axis, looking down -z with y up) meets the plane z = 0.
+fn above_pixel(cam: &Camera, px: (u32, u32), size: (u32, u32), height: f64) -> DVec3 {
+    let (sx, sy) = cam.ray_scale(size.0, size.1);
+    let ndc = |p: u32, side: u32| 2.0 * (p as f64 + 0.5) / side as f64 - 1.0;
+    let eye = cam.eye;
+    let t = eye.z;
+    DVec3::new(
+        eye.x + t * ndc(px.0, size.0) * sx,
+        eye.y - t * ndc(px.1, size.1) * sy,
+        height,
+    )
 }
 
 /// A gently rippled square (normals vary a little) of half-width `size` in the XZ plane.
@@ -535,6 +546,58 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
         );
         run_case(r, "shininess", &format!("n = {n:e}"), &s, (65, 65), rows);
     }
+    // A point light whose intensity falls off as 1 / d^2 and ends at range 1 (the window
+    // (1 - (d / r)^4)^2): the plane's corners lie beyond the range, its centre inside.
+    let lamp = |position: DVec3, intensity: f64, range: Option<f64>| {
+        Light::point(
+            position,
+            DVec3::splat(intensity),
+            Falloff::InverseSquare { range },
+        )
+    };
+    let s = one_object_scene(
+        flat(),
+        cam.clone(),
+        vec![lamp(DVec3::new(0.2, 0.1, 0.5), 0.3, Some(1.0))],
+        material(20.0),
+        DMat4::IDENTITY,
+    );
+    run_case(
+        r,
+        "shading",
+        "point light, inverse-square falloff with range 1",
+        &s,
+        (65, 65),
+        rows,
+    );
+    // An inverse-square light 1e-3 in front of the point pixel (40, 30) sees (off the
+    // centre, whose point lies on a triangle edge): 1 / d^2 = 1e6 there, where the falloff is
+    // evaluated at MIN_LIGHT_DISTANCE (1e-2) instead (intensity 1e-4: radiance about kd).
+    let mut level = flat();
+    for (p, n) in level.positions.iter_mut().zip(level.normals.iter_mut()) {
+        // The wavy plane's ripple (0.02 high) flattened: the surface at z = 0.
+        (p.z, *n) = (0.0, DVec3::Z);
+    }
+    level.surface = None;
+    let s = one_object_scene(
+        level,
+        cam.clone(),
+        vec![lamp(
+            above_pixel(&cam, (40, 30), (65, 65), 1e-3),
+            1e-4,
+            None,
+        )],
+        material(20.0),
+        DMat4::IDENTITY,
+    );
+    run_case(
+        r,
+        "shading",
+        "inverse-square light 1e-3 from the surface",
+        &s,
+        (65, 65),
+        rows,
+    );
     // The eye on the axis and the light along it: H = N exactly at the centre.
     let s = one_object_scene(
         flat(),

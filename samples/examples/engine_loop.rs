@@ -10,7 +10,9 @@
 //! The JSON: `mesh_uploads`, `scene_uploads` (uploads after the first frame), `instances`,
 //! `frames`, `cpu_ms` (median, min, max per frame: making and writing the inputs, recording,
 //! submitting; not the wait for a free frame), `gpu_ms` (timestamps around the draw),
-//! `validation` and `last_frame_max_diff`.
+//! `last_frame_record` (the last frame's `RecordStats`: objects drawn and culled, draw calls,
+//! one per mesh as instances of a mesh are one instanced draw), `validation` and
+//! `last_frame_max_diff`.
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -18,10 +20,12 @@ use std::time::Instant;
 use anisophong::glam::{DMat4, DVec3};
 use anisophong::output::{check_distinct, check_writable, Outputs};
 use anisophong::render::offscreen::read_pixels;
-use anisophong::render::{FrameData, FrameInputs, ObjectState, OffscreenTarget, Technique};
+use anisophong::render::{
+    FrameData, FrameInputs, ObjectState, OffscreenTarget, RecordStats, Technique,
+};
 use anisophong::scene::builtin::BuiltinParams;
 use anisophong::scene::mesh::Mesh;
-use anisophong::scene::{Light, LightKind, Material, ObjectDesc, SceneBuilder};
+use anisophong::scene::{Falloff, Light, Material, ObjectDesc, SceneBuilder};
 use anisophong::vk::buffer::Buffer;
 use anisophong::vk::commands::Commands;
 use anisophong::vk::query::Queries;
@@ -113,22 +117,23 @@ fn states(scene: &PreparedScene, places: &[DVec3], base: &[DMat4], f: usize) -> 
         .collect()
 }
 
-/// The lights at frame `f`: a fixed directional light and a point light circling the grid.
+/// The lights at frame `f`: a fixed directional light and a point light circling the grid,
+/// its intensity falling off as the inverse square of the distance and ending at the grid's
+/// side (so it lights the instances near it: a lamp, not a sun).
 fn lights(side: f64, f: usize) -> Vec<Light> {
     let t = f as f64 * 0.05;
+    let height = 0.4 * side + 1.0;
+    let position = DVec3::new(0.6 * side * t.cos(), height, 0.6 * side * t.sin());
     vec![
-        Light {
-            kind: LightKind::Directional(DVec3::new(0.3, 1.0, 0.5).normalize()),
-            intensity: DVec3::splat(0.6),
-        },
-        Light {
-            kind: LightKind::Point(DVec3::new(
-                0.6 * side * t.cos(),
-                0.4 * side + 1.0,
-                0.6 * side * t.sin(),
-            )),
-            intensity: DVec3::new(0.6, 0.5, 0.4),
-        },
+        Light::directional(DVec3::new(0.3, 1.0, 0.5).normalize(), DVec3::splat(0.6)),
+        Light::point(
+            position,
+            // As bright at the grid's height as the light without falloff was.
+            DVec3::new(0.6, 0.5, 0.4) * height * height,
+            Falloff::InverseSquare {
+                range: Some(side.max(4.0) * 1.5),
+            },
+        ),
     ]
 }
 
@@ -200,10 +205,7 @@ fn main() -> anyhow::Result<()> {
         .near_far(0.05, 10.0 * side + 20.0)
         .ambient([0.08; 3]);
     for l in lights(side, 0) {
-        b = match l.kind {
-            LightKind::Directional(d) => b.directional(d.to_array(), l.intensity.to_array()),
-            LightKind::Point(p) => b.point(p.to_array(), l.intensity.to_array()),
-        };
+        b = b.light(l);
     }
     let sphere = BuiltinParams {
         segments: Some(16),
@@ -258,6 +260,7 @@ fn main() -> anyhow::Result<()> {
 
     let (mut cpu_ms, mut gpu_ms) = (Vec::new(), Vec::new());
     let mut uploads_after_first = 0;
+    let mut record = RecordStats::default();
     let ts = anisophong::ash::vk::PipelineStageFlags2::ALL_COMMANDS;
     for f in 0..args.frames {
         let slot = &mut slots[f % 2];
@@ -281,7 +284,7 @@ fn main() -> anyhow::Result<()> {
         slot.queries.timestamp(cmd, 0, ts);
         slot.target.begin(cmd);
         let target = slot.target.draw_target();
-        renderer.record_inputs(cmd, &uploaded, &t, &inputs, &target, &mut slot.data)?;
+        record = renderer.record_inputs(cmd, &uploaded, &t, &inputs, &target, &mut slot.data)?;
         slot.queries.timestamp(cmd, 1, ts);
         if f + 1 == args.frames {
             slot.target.copy_to(cmd, &readback);
@@ -334,6 +337,7 @@ fn main() -> anyhow::Result<()> {
         "triangles_drawn": prepared.triangle_count(),
         "mesh_uploads": mesh_uploads,
         "scene_uploads": scene_uploads,
+        "last_frame_record": record,
         "cpu_ms": summary(cpu_ms),
         "gpu_ms": summary(gpu_ms),
         "validation": {

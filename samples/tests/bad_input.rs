@@ -174,6 +174,31 @@ fn degenerate_directions() {
 }
 
 #[test]
+fn light_falloffs_out_of_place() {
+    let c = Case::new("falloff");
+    // The base scene's light is directional: a falloff, or a range, is refused there.
+    let dir = "direction = [0.3, 1.0, 0.5]";
+    let p = c.scene_with(
+        "a.toml",
+        dir,
+        &format!("{dir}\nfalloff = \"inverse_square\""),
+    );
+    c.expect_error(
+        &p,
+        &[],
+        &[],
+        &["a.toml", "lights[0].falloff", "point lights"],
+    );
+    let p = c.scene_with("b.toml", dir, &format!("{dir}\nrange = 3.0"));
+    c.expect_error(
+        &p,
+        &[],
+        &[],
+        &["b.toml", "lights[0].range", "inverse_square"],
+    );
+}
+
+#[test]
 fn negative_material() {
     let c = Case::new("neg");
     let p = c.scene_with("a.toml", "shininess = 200.0", "shininess = -1.0");

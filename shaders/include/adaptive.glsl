@@ -34,9 +34,11 @@ float shading_range(vec3 P, vec3 N, float cos_delta, Object o) {
     float sd = sqrt(1.0 - cd * cd);
     float range = 0.0;
     for (uint i = 0u; i < frame.counts.x; ++i) {
-        Light l = frame.lights[i];
-        vec3 L = l.position.w == 0.0 ? l.position.xyz : normalize(l.position.xyz - P);
-        vec3 kd = o.kd.rgb * l.intensity.rgb, ks = o.ks_shininess.rgb * l.intensity.rgb;
+        vec3 L, Il;
+        if (!light_at(frame.lights[i], P, L, Il)) {
+            continue;
+        }
+        vec3 kd = o.kd.rgb * Il, ks = o.ks_shininess.rgb * Il;
         vec2 ends_l = cone_ends(clamp(dot(N, L), -1.0, 1.0), cd, sd);
         range += max(kd.r, max(kd.g, kd.b)) * lobe_range(ends_l, 1.0);
         vec3 lv = L + V;

@@ -14,7 +14,7 @@ layout(set = 0, binding = 0, std140) uniform Frame {
     mat4 proj;          // view -> clip (Vulkan: y down, depth 0..1)
     vec4 ambient;       // Ia (rgb)
     vec4 screen;        // width, height, sx = tan(fov/2) * aspect, sy = tan(fov/2)
-    uvec4 counts;       // x = number of lights
+    uvec4 counts;       // x = number of lights, y = the object records' stride in texels
     Light lights[MAX_LIGHTS];
 } frame;
 
@@ -33,6 +33,37 @@ struct Object {
 layout(set = 0, binding = 1, std140) uniform ObjectRecord {
     Object draw_object;
 };
+
+#ifdef INSTANCED
+// An instanced draw's records: the same buffer as ObjectRecord's, seen as a uniform texel
+// buffer of RGBA32F texels (frame.counts.y texels per record, in the frame's draw order), the
+// record of instance i at gl_InstanceIndex = the draw's first instance + i. An instance's
+// index varies per lane in the fragment stage (flat from its vertices), where a texel fetch is
+// one gather per component on llvmpipe (a storage-buffer load would run lane by lane).
+layout(set = 0, binding = 3) uniform samplerBuffer instance_records;
+
+mat4 instance_mat4(int texel) {
+    return mat4(texelFetch(instance_records, texel), texelFetch(instance_records, texel + 1),
+                texelFetch(instance_records, texel + 2), texelFetch(instance_records, texel + 3));
+}
+
+// The record of the instance at index `i` (`Object`'s std140 layout: three mat4, three vec4).
+Object instance_record(uint i) {
+    int t = int(i * frame.counts.y);
+    Object o;
+    o.model_view = instance_mat4(t);
+    o.normal_matrix = instance_mat4(t + 4);
+    o.view_to_object = instance_mat4(t + 8);
+    o.ka = texelFetch(instance_records, t + 12);
+    o.kd = texelFetch(instance_records, t + 13);
+    o.ks_shininess = texelFetch(instance_records, t + 14);
+    return o;
+}
+
+// The drawn instance's index, passed flat from the vertex stage (through the geometry stage)
+// to the fragment stage, at a location no other interface variable uses.
+#define INSTANCE_LOCATION 8
+#endif
 
 layout(push_constant) uniform Push {
     uint object;         // read by no shader (the record is bound per draw as draw_object)

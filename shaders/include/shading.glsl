@@ -1,6 +1,7 @@
 // Formula (1) of METHOD.md: Blinn-Phong, linear radiance.
 //   I = Ia*ka + sum_l Il * (kd * max(N.L, 0) + ks * max(N.H, 0)^n),  H = (L + V) / |L + V|
-// with the specular term 0 where N.L <= 0. Mirrors engine/src/shading.rs.
+// with the specular term 0 where N.L <= 0, and Il a point light's intensity times its falloff
+// where it has one (light_falloff). Mirrors engine/src/method/shading.rs.
 #ifndef SHADING_GLSL
 #define SHADING_GLSL
 #include "frame.glsl"
@@ -62,20 +63,79 @@ float specaa_energy(float n, float n_widened) {
     return (n_widened + 2.0) / (n + 2.0);
 }
 
+// The nearest distance at which a point light's falloff is evaluated (scene units;
+// engine/src/scene/mod.rs, MIN_LIGHT_DISTANCE).
+const float MIN_LIGHT_DISTANCE = 1e-2;
+
+// A point light's falloff at squared distance d2, for the code w of its record
+// (Light.intensity.w, never 0 here): inverse-square 1 / d^2, and with a range r = w > 0 the
+// window (1 - (d / r)^4)^2 clamped to [0, 1], which ends the light smoothly at r (w < 0: no
+// range). Mirrors Falloff::factor (engine/src/scene/mod.rs).
+float light_falloff(float d2, float w) {
+#ifndef NO_GUARD_LIGHT_DISTANCE
+    // Guard (LIGHT_DISTANCE): a surface point at the light, d -> 0, where 1 / d^2 overflows
+    // f32 (inf, and inf * 0 = NaN where a reflectance is 0); points nearer than
+    // MIN_LIGHT_DISTANCE are lit as at that distance, at most 10^4 times the intensity.
+    d2 = max(d2, MIN_LIGHT_DISTANCE * MIN_LIGHT_DISTANCE);
+#endif
+    float window = 1.0;
+    if (w > 0.0) {
+        // q = d / r, not d^4 / r^4: neither power overflows for far points or long ranges
+        // (q^4 may: inf, and the window is then 0, as it should be).
+        float q = sqrt(d2) / w;
+        float x = clamp(1.0 - q * q * q * q, 0.0, 1.0);
+        window = x * x;
+    }
+    return window / d2;
+}
+
+// The nearest distance, squared, at which a point light has a direction (f32 cannot resolve a
+// direction nearer, and the engine's f64 twin takes the same bound: LIGHT_AT_POINT).
+const float MIN_LIGHT_DIRECTION2 = 1e-24;
+
+// Light `l` seen from view-space point P: the unit direction L towards it and the intensity
+// Il that reaches P (a point light's falloff applied); false where P is at a point light,
+// which then lights nothing. Mirrors ViewLight::at (engine/src/method/shading.rs).
+bool light_at(Light l, vec3 P, out vec3 L, out vec3 Il) {
+    Il = l.intensity.rgb;
+    if (l.position.w == 0.0) {
+        L = l.position.xyz;
+        return true;
+    }
+    vec3 d = l.position.xyz - P;
+    float d2 = dot(d, d);
+#ifndef NO_GUARD_LIGHT_AT_POINT
+    // Guard (LIGHT_AT_POINT): a surface point at a point light, d = 0 (or below f32's
+    // resolution), has no direction towards it: normalize(0) is 0/0, NaN in N.L, and a NaN
+    // N.L passes the N.L <= 0 test, so the pixel would be NaN. Such a light lights nothing.
+    if (!(d2 > MIN_LIGHT_DIRECTION2)) {
+        L = vec3(0.0);
+        return false;
+    }
+#endif
+    L = normalize(d);
+    if (l.intensity.w != 0.0) {
+        Il *= light_falloff(d2, l.intensity.w);
+    }
+    return true;
+}
+
 // P: view-space surface point, N: unit normal, n: shininess, ks_scale: a factor on ks (the
 // energy of a widened lobe, specaa_energy; 1 for formula (1) as it stands).
 vec3 shade_with_lobe(vec3 P, vec3 N, Object o, float n, float ks_scale) {
     vec3 V = normalize(-P);
     vec3 color = frame.ambient.rgb * o.ka.rgb;
     for (uint i = 0u; i < frame.counts.x; ++i) {
-        Light l = frame.lights[i];
-        vec3 L = l.position.w == 0.0 ? l.position.xyz : normalize(l.position.xyz - P);
+        vec3 L, Il;
+        if (!light_at(frame.lights[i], P, L, Il)) {
+            continue;
+        }
         float ndl = dot(N, L);
         if (ndl <= 0.0) {
             continue;
         }
         float spec = blinn_phong_specular(N, L, V, n);
-        color += l.intensity.rgb * (o.kd.rgb * ndl + (ks_scale * o.ks_shininess.rgb) * spec);
+        color += Il * (o.kd.rgb * ndl + (ks_scale * o.ks_shininess.rgb) * spec);
     }
     return color;
 }

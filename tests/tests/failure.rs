@@ -173,4 +173,31 @@ fn a_scene_not_prepared_for_its_technique_or_past_the_light_limit_is_refused() {
         e,
         "FrameInputs: lights has 17 entries; the shaders hold at most 16"
     );
+    use anisophong::scene::{Falloff, Light};
+    let sun = Light::directional(anisophong::glam::DVec3::Y, anisophong::glam::DVec3::ONE);
+    let lamp = Light::point(
+        anisophong::glam::DVec3::Y,
+        anisophong::glam::DVec3::ONE,
+        Falloff::InverseSquare { range: Some(0.0) },
+    );
+    for (light, want) in [
+        (
+            Light {
+                falloff: Falloff::InverseSquare { range: None },
+                ..sun
+            },
+            "FrameInputs: lights[0] is directional and has a falloff (only point lights fall off)",
+        ),
+        (
+            lamp,
+            "FrameInputs: lights[0].falloff has range 0; it must be positive and finite as f32",
+        ),
+    ] {
+        let lights = [light];
+        let inputs = FrameInputs {
+            lights: Some(&lights),
+            ..FrameInputs::camera(&camera)
+        };
+        assert_eq!(inputs.check(&p).unwrap_err().to_string(), want);
+    }
 }

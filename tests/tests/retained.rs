@@ -354,6 +354,7 @@ fn back_faces_of_one_sided_materials_and_objects_outside_the_view_are_culled() {
                 drawn: 1,
                 culled: 1,
                 one_sided: (!double_sided) as usize,
+                draw_calls: 1,
             };
             assert_eq!(frame.stats, want, "{mode}");
             let (whole, _) = r.render(&prepared, &o, FrameCount(1)).unwrap();
@@ -406,4 +407,93 @@ fn an_upload_does_not_wait_for_a_frame_in_flight() {
     assert!(mine.iter().filter(|p| p[3] > 0.0).count() > 100);
     assert_eq!(mine, whole.radiance, "the new scene's frame differs");
     drop(gate);
+}
+
+/// GPU scenes drawn one after another into one target (the second loading the first's colour
+/// and depth) give the image of one scene holding both: an engine keeps its meshes in as many
+/// GPU scenes as it wants to load and drop apart (a mesh is removed by dropping its scene).
+/// A sphere in front of a cube, each its own GpuScene, against the two in one, in Phong and in
+/// aniso with MSAA 4 (whose samples the second pass loads and resolves again); then the
+/// sphere's scene is dropped and the cube's drawn alone equals the cube rendered alone.
+#[test]
+fn gpu_scenes_drawn_over_one_another_compose_and_one_can_be_dropped() {
+    use anisophong::scene::{builtin::BuiltinParams, Material, ObjectDesc, SceneBuilder};
+    let h = Harness::new();
+    let r = h.renderer();
+    let size = (64u32, 48u32);
+    let sphere = ObjectDesc::builtin(
+        "sphere",
+        BuiltinParams::default(),
+        Material::grey(0.6, 0.4, 60.0),
+    )
+    .translate([-0.3, 0.0, 0.8]);
+    let cube = ObjectDesc::builtin(
+        "cube",
+        BuiltinParams::default(),
+        Material::grey(0.3, 0.5, 20.0),
+    )
+    .rotate_deg([20.0, 30.0, 0.0]);
+    let build = |objects: &[&ObjectDesc]| {
+        let mut b = SceneBuilder::new("layers")
+            .camera([0.0, 0.5, 3.0], [0.0; 3], [0.0, 1.0, 0.0], 45.0)
+            .directional([0.3, 1.0, 0.5], [1.0; 3]);
+        for o in objects {
+            b = b.object((*o).clone());
+        }
+        b.build().unwrap()
+    };
+    let mut msaa = ShadingOptions::new(Mode::Aniso);
+    msaa.msaa = 4;
+    for o in [ShadingOptions::new(Mode::Phong), msaa] {
+        let t = Technique::new(&o).unwrap();
+        let prepare = |s: &Scene| std::sync::Arc::new(prepare(s, &o, Some(size)).unwrap());
+        let (both, front, back) = (
+            prepare(&build(&[&sphere, &cube])),
+            prepare(&build(&[&sphere])),
+            prepare(&build(&[&cube])),
+        );
+        let (want, _) = r.render(&both, &o, FrameCount(1)).unwrap();
+        let front_gpu = r.upload(&front).unwrap();
+        let back_gpu = r.upload(&back).unwrap();
+        let layered = |scenes: &[&GpuScene]| {
+            let gpu = r.gpu().clone();
+            let images = OffscreenTarget::new(&gpu, &t, size).unwrap();
+            let readback = Buffer::new(
+                &gpu,
+                "layers readback",
+                (size.0 * size.1 * 16) as u64,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                anisophong::gpu_allocator::MemoryLocation::GpuToCpu,
+            )
+            .unwrap();
+            let commands = Commands::new(&gpu, "layers").unwrap();
+            let mut data: Vec<FrameData> =
+                scenes.iter().map(|s| r.frame_data(s).unwrap()).collect();
+            commands.begin().unwrap();
+            images.begin(commands.cmd);
+            for (k, (s, d)) in scenes.iter().zip(&mut data).enumerate() {
+                let target = anisophong::render::DrawTarget {
+                    clear_color: k == 0,
+                    clear_depth: k == 0,
+                    ..images.draw_target()
+                };
+                r.record(commands.cmd, s, &t, &both.camera, &target, d)
+                    .unwrap();
+            }
+            images.copy_to(commands.cmd, &readback);
+            commands.end().unwrap();
+            commands.submit_and_wait().unwrap();
+            read_pixels(&readback).unwrap()
+        };
+        let mine = layered(&[&front_gpu, &back_gpu]);
+        assert!(
+            mine.iter().zip(&want.radiance).all(|(a, b)| a == b),
+            "{}: two GPU scenes drawn over one another differ from one scene of both",
+            o.mode
+        );
+        assert!(mine.iter().filter(|p| p[3] > 0.0).count() > 300);
+        drop(front_gpu);
+        let (alone, _) = r.render(&back, &o, FrameCount(1)).unwrap();
+        assert_eq!(layered(&[&back_gpu]), alone.radiance, "{}", o.mode);
+    }
 }

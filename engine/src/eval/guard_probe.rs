@@ -45,6 +45,9 @@ pub enum Function {
     /// -> r0.xyz =
     /// the centre's barycentric coordinates, r1.xyz = its plane point
     Centre = 9,
+    /// light_at(Light { position: (a1, 1), intensity: (1, 1, 1, a2.x) }, a3) -> r0.xyz = L,
+    /// r0.w = 1 where it lights P, r1.xyz = the intensity reaching P
+    LightAt = 10,
 }
 
 /// One call: the function and up to 7 vec4 arguments (a1..a7).

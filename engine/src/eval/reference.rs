@@ -473,7 +473,7 @@ impl PreparedScene {
     pub fn view_lights(&self) -> Vec<ViewLight> {
         self.lights
             .iter()
-            .map(|l| ViewLight::from_world(l.kind, l.intensity, &self.view))
+            .map(|l| ViewLight::from_world(l, &self.view))
             .collect()
     }
 }

@@ -41,9 +41,8 @@ pub fn shading_range(
     let cone = (cd, (1.0 - cd * cd).sqrt());
     let mut range = 0.0;
     for l in lights {
-        let (dir, intensity) = match *l {
-            ViewLight::Directional { dir, intensity } => (dir, intensity),
-            ViewLight::Point { pos, intensity } => ((pos - p).normalize_or_zero(), intensity),
+        let Some((dir, intensity)) = l.at(p) else {
+            continue;
         };
         let ends_l = cone_ends(n.dot(dir).clamp(-1.0, 1.0), cone);
         range += (m.kd * intensity).max_element() * lobe_range(ends_l, 1.0);

@@ -1,7 +1,7 @@
 //! Formula (1), Blinn-Phong, in f64: the CPU twin of shaders/include/shading.glsl.
 use glam::DVec3;
 
-use crate::scene::{LightKind, Material};
+use crate::scene::{Falloff, Light, LightKind, Material};
 
 /// A light in view space.
 #[derive(Clone, Copy, Debug)]
@@ -13,19 +13,22 @@ pub enum ViewLight {
         /// Intensity per channel.
         intensity: DVec3,
     },
-    /// A light at `pos`, no falloff.
+    /// A light at `pos`.
     Point {
         /// View-space position.
         pos: DVec3,
         /// Intensity per channel.
         intensity: DVec3,
+        /// How it falls off with distance.
+        falloff: Falloff,
     },
 }
 
 impl ViewLight {
     /// The view-space form of a world-space light.
-    pub fn from_world(kind: LightKind, intensity: DVec3, view: &glam::DMat4) -> ViewLight {
-        match kind {
+    pub fn from_world(light: &Light, view: &glam::DMat4) -> ViewLight {
+        let intensity = light.intensity;
+        match light.kind {
             LightKind::Directional(d) => ViewLight::Directional {
                 dir: view.transform_vector3(d).normalize(),
                 intensity,
@@ -33,10 +36,39 @@ impl ViewLight {
             LightKind::Point(p) => ViewLight::Point {
                 pos: view.transform_point3(p),
                 intensity,
+                falloff: light.falloff,
             },
         }
     }
+
+    /// The unit direction towards the light from view-space point `p` and the intensity that
+    /// reaches `p` (a point light's falloff applied); none where `p` is at a point light
+    /// (twin of light_at in shaders/include/shading.glsl).
+    pub fn at(&self, p: DVec3) -> Option<(DVec3, DVec3)> {
+        match *self {
+            ViewLight::Directional { dir, intensity } => Some((dir, intensity)),
+            ViewLight::Point {
+                pos,
+                intensity,
+                falloff,
+            } => {
+                let d = pos - p;
+                let d2 = d.length_squared();
+                // Guard (LIGHT_AT_POINT, as in the shader): no direction at the light.
+                // (A NaN d^2 is refused too: the inputs' checks keep positions finite.)
+                if d2.is_nan() || d2 <= MIN_LIGHT_DIRECTION2 {
+                    return None;
+                }
+                // d times 1 / |d|, as glam normalises.
+                Some((d * d2.sqrt().recip(), intensity * falloff.factor(d2)))
+            }
+        }
+    }
 }
+
+/// The nearest squared distance at which a point light has a direction (MIN_LIGHT_DIRECTION2
+/// in shaders/include/shading.glsl).
+pub const MIN_LIGHT_DIRECTION2: f64 = 1e-24;
 
 /// I = Ia ka + sum Il (kd max(N.L,0) + ks max(N.H,0)^n), specular 0 where N.L <= 0.
 /// `p` is the view-space point (eye at the origin), `n` the unit normal.
@@ -44,9 +76,8 @@ pub fn shade(p: DVec3, n: DVec3, m: &Material, ambient: DVec3, lights: &[ViewLig
     let v = (-p).normalize_or_zero();
     let mut color = ambient * m.ka;
     for l in lights {
-        let (dir, intensity) = match *l {
-            ViewLight::Directional { dir, intensity } => (dir, intensity),
-            ViewLight::Point { pos, intensity } => ((pos - p).normalize_or_zero(), intensity),
+        let Some((dir, intensity)) = l.at(p) else {
+            continue;
         };
         let ndl = n.dot(dir);
         if ndl <= 0.0 {

@@ -14,7 +14,7 @@ use crate::vk::access::{
     BLIT_DST, BLIT_SRC, COLOR_WRITE, COMPUTE_READ, COMPUTE_WRITE, COPY_SRC, DEPTH_WRITE,
     EARLIER_FRAME,
 };
-use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier};
+use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier, memory_barrier};
 use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::Pipeline;
@@ -59,6 +59,10 @@ pub struct RecordStats {
     pub culled: usize,
     /// Of those drawn, with back faces culled (one-sided materials).
     pub one_sided: usize,
+    /// The draw calls recorded: one per run of drawn objects that share a mesh and a cull
+    /// mode (an instanced draw; SSAA and MSAA alike), so 2 for any number of instances of
+    /// two one-sided meshes.
+    pub draw_calls: usize,
 }
 
 /// One object's draw in a frame: its index, and whether its back faces are culled.
@@ -135,7 +139,7 @@ impl Renderer {
         targets: &Targets,
         scene: &GpuScene,
         t: &Technique,
-        (pipeline, downsample): (&Pipeline, Option<&Pipeline>),
+        (pipelines, downsample): (DrawPipelines, Option<&Pipeline>),
         read_back: bool,
     ) -> Result<()> {
         let gpu = &self.gpu;
@@ -182,7 +186,7 @@ impl Renderer {
             clear_depth: true,
         };
         let draws = every_object(scene);
-        record_draw(gpu, cmd, (scene, &draws), t, pipeline, &slot.data, &target);
+        record_draw(gpu, cmd, (scene, &draws), t, pipelines, &slot.data, &target);
         gpu.end_label(cmd);
         queries.end_stats(cmd);
         queries.timestamp(cmd, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
@@ -287,13 +291,16 @@ impl Renderer {
             ));
         }
         let draws = visible_objects(scene, inputs, (w, h));
+        let instanced = runs_instances(scene, &draws);
         let stats = RecordStats {
             objects: scene.scene().objects.len(),
             drawn: draws.len(),
             culled: scene.scene().objects.len() - draws.len(),
             one_sided: draws.iter().filter(|d| d.cull_back).count(),
+            draw_calls: runs(&scene.draws, &draws, instanced).len(),
         };
-        data.write(scene.scene(), inputs, (w * s, h * s))?;
+        let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
+        data.write(scene.scene(), inputs, (w * s, h * s), &order)?;
         if s > 1 && !data.ssaa.as_ref().is_some_and(|x| x.key == (w, h, s)) {
             // The frame's previous SSAA images: free now, as `data` is in no pending frame.
             data.ssaa = Some(SsaaTargets::new(&self.gpu, (w, h, s))?);
@@ -306,17 +313,27 @@ impl Renderer {
                 None => (target.color_format, target.depth_format),
             };
             let layouts = [data.set.layout, scene.set.layout];
-            let pipeline =
-                self.pipeline(&mut st, t, formats, target.samples, layouts, scene.chunks)?;
+            let pipelines = self.pipelines(
+                &mut st,
+                t,
+                (formats, target.samples),
+                layouts,
+                scene.chunks,
+                instanced,
+            )?;
             let downsample = match ssaa {
                 Some(x) => Some(self.compute_pipeline(&mut st, "downsample.comp", x.set.layout)?),
                 None => None,
             };
-            (pipeline, downsample)
+            (pipelines, downsample)
+        };
+        let pipelines = DrawPipelines {
+            single: &pipeline.0,
+            instanced: pipeline.1.as_deref(),
         };
         // The caches keep the pipelines alive for as long as the renderer lives.
         let (Some(x), Some(down)) = (ssaa, downsample) else {
-            record_draw(&self.gpu, cmd, (scene, &draws), t, &pipeline, data, target);
+            record_draw(&self.gpu, cmd, (scene, &draws), t, pipelines, data, target);
             return Ok(stats);
         };
         let gpu = &self.gpu;
@@ -341,7 +358,7 @@ impl Renderer {
             clear_color: true,
             clear_depth: true,
         };
-        record_draw(gpu, cmd, (scene, &draws), t, &pipeline, data, &large);
+        record_draw(gpu, cmd, (scene, &draws), t, pipelines, data, &large);
         downsample_into(
             gpu,
             cmd,
@@ -425,6 +442,56 @@ fn blit_same_size(
     };
 }
 
+/// The pipelines a draw pass binds: the technique's, and its instanced variant where some
+/// mesh has consecutive draws (None: every draw by itself).
+#[derive(Clone, Copy)]
+pub(super) struct DrawPipelines<'a> {
+    pub single: &'a Pipeline,
+    pub instanced: Option<&'a Pipeline>,
+}
+
+/// Consecutive draws of one mesh with one cull mode: `count` draws from `start`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Run {
+    start: usize,
+    count: usize,
+}
+
+/// `objects` split into runs of one mesh (its draw range) and one cull mode, each drawn as
+/// one instanced draw; with `instancing` false, runs of one.
+fn runs(draws: &[super::gpu_scene::Draw], objects: &[ObjectDraw], instancing: bool) -> Vec<Run> {
+    let mut runs: Vec<Run> = Vec::new();
+    for (k, o) in objects.iter().enumerate() {
+        let same = |r: &Run| {
+            let first = &objects[r.start];
+            let (a, b) = (&draws[first.object], &draws[o.object]);
+            first.cull_back == o.cull_back
+                && a.first_index == b.first_index
+                && a.index_count == b.index_count
+                && a.vertex_offset == b.vertex_offset
+                && a.first_triangle == b.first_triangle
+        };
+        match runs.last_mut() {
+            Some(r) if instancing && same(r) => r.count += 1,
+            _ => runs.push(Run { start: k, count: 1 }),
+        }
+    }
+    runs
+}
+
+/// Whether `objects` has consecutive draws of one mesh (an instanced pipeline is wanted).
+fn runs_instances(scene: &GpuScene, objects: &[ObjectDraw]) -> bool {
+    runs(&scene.draws, objects, true)
+        .iter()
+        .any(|r| r.count > 1)
+}
+
+/// Whether the renderer's own frames of `scene` (every object, in the scene's order) have
+/// consecutive draws of one mesh.
+pub(super) fn has_instances(scene: &GpuScene) -> bool {
+    runs_instances(scene, &every_object(scene))
+}
+
 /// The draw pass: begin rendering (colour cleared to 0, depth to 1), bind, one indexed draw
 /// per object with its object record (the frame set's dynamic offset) and push constants, end
 /// rendering.
@@ -433,7 +500,7 @@ fn record_draw(
     cmd: vk::CommandBuffer,
     (scene, objects): (&GpuScene, &[ObjectDraw]),
     t: &Technique,
-    pipeline: &Pipeline,
+    pipelines: DrawPipelines,
     data: &FrameData,
     target: &DrawTarget,
 ) {
@@ -453,8 +520,10 @@ fn record_draw(
             color: vk::ClearColorValue { float32: [0.0; 4] },
         });
     if let Some(resolve) = target.resolve {
+        // The samples are stored as well as resolved: a later pass may load them (another
+        // GpuScene drawn over this one, `clear_color` false), and the resolve then averages
+        // both passes' samples.
         color_att = color_att
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
             .resolve_mode(vk::ResolveModeFlags::AVERAGE)
             .resolve_image_view(resolve)
             .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
@@ -464,12 +533,9 @@ fn record_draw(
         .image_view(target.depth)
         .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
         .load_op(load(target.clear_depth))
-        // Kept when the caller loads depth (its passes may read it after ours).
-        .store_op(if target.clear_depth {
-            vk::AttachmentStoreOp::DONT_CARE
-        } else {
-            vk::AttachmentStoreOp::STORE
-        })
+        // Kept: a later pass may test against it (another GpuScene drawn over this one,
+        // `clear_depth` false), or read it.
+        .store_op(vk::AttachmentStoreOp::STORE)
         .clear_value(vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
                 depth: 1.0,
@@ -485,13 +551,30 @@ fn record_draw(
         .layer_count(1)
         .color_attachments(&color_att)
         .depth_attachment(&depth_att);
+    if !(target.clear_color && target.clear_depth) {
+        // Drawing over an earlier pass (the caller's, or another GpuScene's record): its
+        // attachment writes made visible to this pass's loads, depth tests and writes.
+        let attachments = (
+            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT
+                | vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE
+                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        );
+        let loads = (
+            attachments.0,
+            attachments.1
+                | vk::AccessFlags2::COLOR_ATTACHMENT_READ
+                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+        );
+        memory_barrier(gpu, cmd, attachments, loads);
+    }
     let d = &gpu.device;
     // SAFETY: `cmd` is recording; the pipeline, the set and the scene's buffers outlive the
     // submission (the renderer waits for its frames; `record`'s caller promises it), and the
     // attachments are in the layouts named above.
     unsafe {
         d.cmd_begin_rendering(cmd, &rendering);
-        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
         let viewport = vk::Viewport {
             x: 0.0,
             y: 0.0,
@@ -505,7 +588,7 @@ fn record_draw(
         d.cmd_bind_descriptor_sets(
             cmd,
             vk::PipelineBindPoint::GRAPHICS,
-            pipeline.layout,
+            pipelines.single.layout,
             1,
             &[scene.set.set],
             &[],
@@ -526,16 +609,25 @@ fn record_draw(
         // projection's y flip meets Vulkan's framebuffer y, which points down, so it is
         // counter-clockwise there too (tests/tests/retained.rs checks a closed sphere).
         d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
-        // The cull mode and the push constants (whose per-draw part is the mesh's first
-        // triangle; `object` is read by no shader) are set only when they change: the calls
-        // per draw are what recording many objects costs.
+        // Consecutive draws of one mesh with one cull mode are one instanced draw (their
+        // records are consecutive: the frame writes them in draw order), a lone draw binds
+        // its record by dynamic offset. The cull mode and the push constants (whose per-draw
+        // part is the mesh's first triangle; `object` is read by no shader) are set only when
+        // they change: the calls per draw are what recording many objects costs.
         let mut state: Option<(bool, u32)> = None;
-        for &ObjectDraw {
-            object: i,
-            cull_back,
-        } in objects
-        {
-            let draw = &draws[i];
+        let mut bound: Option<vk::Pipeline> = None;
+        for run in runs(draws, objects, pipelines.instanced.is_some()) {
+            let draw = &draws[objects[run.start].object];
+            let cull_back = objects[run.start].cull_back;
+            let instanced = pipelines.instanced.filter(|_| run.count > 1);
+            let p = instanced.unwrap_or(pipelines.single);
+            if bound != Some(p.raw) {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.raw);
+                bound = Some(p.raw);
+                // Both pipelines' layouts are made from the same set layouts and push range,
+                // so bound sets and pushed constants stay valid; pushed again to be plain.
+                state = None;
+            }
             if !state.is_some_and(|(cull, _)| cull == cull_back) {
                 d.cmd_set_cull_mode(
                     cmd,
@@ -548,34 +640,40 @@ fn record_draw(
             }
             if !state.is_some_and(|(_, first)| first == draw.first_triangle) {
                 let push = interface::PushConstants {
-                    object: i as u32,
+                    object: run.start as u32,
                     first_triangle: draw.first_triangle,
                     ..t.push
                 };
                 d.cmd_push_constants(
                     cmd,
-                    pipeline.layout,
+                    p.layout,
                     vk::ShaderStageFlags::ALL_GRAPHICS,
                     0,
                     push.bytes(),
                 );
             }
             state = Some((cull_back, draw.first_triangle));
+            // An instanced draw's instances read records run.start.. by gl_InstanceIndex
+            // (first_instance = run.start); a lone draw's record is bound at its offset.
+            let (offset, first_instance) = match instanced {
+                Some(_) => (0, run.start as u32),
+                None => (run.start as u32 * data.object_stride, 0),
+            };
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
-                pipeline.layout,
+                p.layout,
                 0,
                 &[data.set.set],
-                &[i as u32 * data.object_stride],
+                &[offset],
             );
             d.cmd_draw_indexed(
                 cmd,
                 draw.index_count,
-                1,
+                run.count as u32,
                 draw.first_index,
                 draw.vertex_offset,
-                0,
+                first_instance,
             );
         }
         d.cmd_end_rendering(cmd);

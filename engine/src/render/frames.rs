@@ -11,8 +11,8 @@ use super::inputs::FrameInputs;
 use super::interface::{self, GpuFrame, GpuObject};
 use super::prepare::PreparedScene;
 use super::targets::SsaaTargets;
-use crate::error::Result;
-use crate::vk::buffer::Buffer;
+use crate::error::{EngineError, Result};
+use crate::vk::buffer::{Buffer, BufferView};
 use crate::vk::commands::Commands;
 use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
@@ -21,9 +21,12 @@ use crate::vk::query::Queries;
 /// The per-frame buffers of one frame and the descriptor set that binds them.
 pub struct FrameData {
     frame: Buffer,
-    /// The per-object records, `object_stride` bytes apart (each draw binds its own by a
-    /// dynamic offset).
+    /// The per-object records in the frame's draw order, `object_stride` bytes apart (a
+    /// draw binds its own by a dynamic offset; an instanced draw reads its instances' through
+    /// `objects_view`).
     objects: Buffer,
+    #[allow(dead_code)] // held for the frame set's binding 3
+    objects_view: BufferView,
     pub(crate) object_stride: u32,
     /// The fragment counter (shaders/include/counters.glsl), zeroed per frame.
     counters: Buffer,
@@ -46,13 +49,26 @@ impl FrameData {
             vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
+        let bytes = (capacity - 1) * stride + std::mem::size_of::<GpuObject>();
+        // An instanced draw reads the records as texels: a device may hold as few as 65,536
+        // in one texel buffer (4,369 objects of 15 texels).
+        let max_texels = gpu.properties.limits.max_texel_buffer_elements as usize;
+        if bytes / 16 > max_texels {
+            return Err(EngineError::Options(format!(
+                "{objects} objects need {} texels of object records, more than this device's \
+                 maxTexelBufferElements ({max_texels}); draw at most {} objects per scene",
+                bytes / 16,
+                max_texels * 16 / stride
+            )));
+        }
         let objects = Buffer::new(
             gpu,
             "objects",
-            ((capacity - 1) * stride + std::mem::size_of::<GpuObject>()) as u64,
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            bytes as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
+        let objects_view = BufferView::new(gpu, &objects, vk::Format::R32G32B32A32_SFLOAT)?;
         let counters = Buffer::new(
             gpu,
             "counters",
@@ -60,10 +76,11 @@ impl FrameData {
             vk::BufferUsageFlags::STORAGE_BUFFER,
             MemoryLocation::GpuToCpu,
         )?;
-        let set = interface::frame_set(gpu, &frame, &objects, &counters)?;
+        let set = interface::frame_set(gpu, &frame, (&objects, &objects_view), &counters)?;
         Ok(FrameData {
             frame,
             objects,
+            objects_view,
             object_stride: stride as u32,
             counters,
             capacity,
@@ -85,19 +102,21 @@ impl FrameData {
         objects <= self.capacity
     }
 
-    /// Write the frame block and the object records for `inputs` and a drawn target of
-    /// `width` x `height` pixels. The caller makes sure no pending frame reads them.
+    /// Write the frame block and the records of the objects `order` names, in its order (the
+    /// frame's draws), for `inputs` and a drawn target of `width` x `height` pixels. The
+    /// caller makes sure no pending frame reads them.
     pub(crate) fn write(
         &mut self,
         scene: &PreparedScene,
         inputs: &FrameInputs,
-        (width, height): (u32, u32),
+        size: (u32, u32),
+        order: &[usize],
     ) -> Result<()> {
-        self.frame
-            .write(&[interface::frame(scene, inputs, width, height)])?;
+        let frame = interface::frame(scene, inputs, size, self.object_stride);
+        self.frame.write(&[frame])?;
         self.counters.write(&[0u32; 4])?;
         self.objects.write_strided(
-            &interface::objects(scene, inputs),
+            &interface::objects(scene, inputs, order),
             self.object_stride as usize,
         )
     }

@@ -6,7 +6,7 @@ use glam::{DMat4, DVec3};
 
 use super::prepare::PreparedScene;
 use crate::error::{EngineError, Result};
-use crate::scene::{Camera, Light, LightKind, Material, MAX_LIGHTS};
+use crate::scene::{Camera, Falloff, Light, LightKind, Material, MAX_LIGHTS};
 
 /// One object's placement and material for a frame.
 #[derive(Clone, Copy, Debug)]
@@ -113,6 +113,24 @@ impl<'a> FrameInputs<'a> {
                 }
                 if matches!(l.kind, LightKind::Directional(d) if d.length() == 0.0) {
                     return bad(format!("lights[{i}] has a zero direction"));
+                }
+                match (l.kind, l.falloff) {
+                    (_, Falloff::None) => {}
+                    (LightKind::Directional(_), _) => {
+                        return bad(format!(
+                            "lights[{i}] is directional and has a falloff (only point lights \
+                             fall off)"
+                        ))
+                    }
+                    (_, Falloff::InverseSquare { range: Some(r) })
+                        if !(r > 0.0 && finite(&[r])) =>
+                    {
+                        return bad(format!(
+                            "lights[{i}].falloff has range {r}; it must be positive and finite \
+                             as f32"
+                        ))
+                    }
+                    _ => {}
                 }
             }
         }

@@ -37,13 +37,15 @@ pub struct GpuFrame {
     pub ambient: Vec4,
     /// The drawn target's width and height, and the ray scales sx, sy.
     pub screen: Vec4,
-    /// The number of lights, and 3 unused.
+    /// The number of lights, the object records' stride in 16-byte texels (an instanced
+    /// draw's index into them), and 2 unused.
     pub counts: [u32; 4],
     /// The lights (the first `counts[0]`).
     pub lights: [GpuLight; MAX_LIGHTS],
 }
 
-/// `Object` record (std140, one per draw through a dynamic uniform buffer).
+/// `Object` record (std140): one per draw through a dynamic uniform buffer, or one per
+/// instance of an instanced draw through a texel buffer over the same records.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpuObject {
@@ -138,8 +140,13 @@ pub struct GpuStorageVertex {
 }
 
 /// The frame block for a render target of `width` x `height` (the scene's size times the
-/// supersampling factor), seen from `camera`.
-pub fn frame(scene: &PreparedScene, inputs: &FrameInputs, width: u32, height: u32) -> GpuFrame {
+/// supersampling factor), seen from `camera`, with object records `object_stride` bytes apart.
+pub fn frame(
+    scene: &PreparedScene,
+    inputs: &FrameInputs,
+    (width, height): (u32, u32),
+    object_stride: u32,
+) -> GpuFrame {
     let camera = inputs.camera;
     let view = camera.view();
     let (sx, sy) = camera.ray_scale(width, height);
@@ -154,7 +161,8 @@ pub fn frame(scene: &PreparedScene, inputs: &FrameInputs, width: u32, height: u3
             LightKind::Point(p) => (view.transform_point3(p), 1.0),
         };
         dst.position = Vec4::new(p.x as f32, p.y as f32, p.z as f32, w);
-        dst.intensity = l.intensity.as_vec3().extend(0.0);
+        // w: the falloff's code (0: none, the range, -1: inverse-square without one).
+        dst.intensity = l.intensity.as_vec3().extend(l.falloff.code());
     }
     GpuFrame {
         proj: camera.projection(width, height).as_mat4(),
@@ -162,16 +170,18 @@ pub fn frame(scene: &PreparedScene, inputs: &FrameInputs, width: u32, height: u3
         // The drawn target's size (gl_FragCoord's pixels), not the scene's: supersampling
         // draws into a larger target.
         screen: Vec4::new(width as f32, height as f32, sx as f32, sy as f32),
-        counts: [count as u32, 0, 0, 0],
+        counts: [count as u32, object_stride / 16, 0, 0],
         lights,
     }
 }
 
-/// The per-object records of a frame with `inputs`.
-pub fn objects(scene: &PreparedScene, inputs: &FrameInputs) -> Vec<GpuObject> {
+/// The per-object records of a frame with `inputs`, of the objects `order` names, in its
+/// order (the frame's draw order: an instanced draw reads consecutive records).
+pub fn objects(scene: &PreparedScene, inputs: &FrameInputs, order: &[usize]) -> Vec<GpuObject> {
     let view = inputs.camera.view();
-    (0..scene.objects.len())
-        .map(|i| {
+    order
+        .iter()
+        .map(|&i| {
             let (transform, m) = inputs.object(scene, i);
             let mv: DMat4 = view * transform;
             let nm = DMat4::from_mat3(DMat3::from_mat4(mv).inverse().transpose());
@@ -446,12 +456,13 @@ pub fn scene_set(gpu: &Arc<Gpu>, records: &[BufferView]) -> Result<DescriptorSet
 
 /// The frame set every graphics stage binds: binding 0 `Frame` (uniform), binding 1 the
 /// drawn object's `Object` (a dynamic uniform buffer: one record, its offset given per draw),
-/// binding 2 the fragment counter (storage), as shaders/include/frame.glsl and
+/// binding 2 the fragment counter (storage), binding 3 the same records as RGBA32F texels
+/// (`objects_view`: an instanced draw's), as shaders/include/frame.glsl and
 /// include/counters.glsl declare them.
 pub fn frame_set(
     gpu: &Arc<Gpu>,
     frame: &Buffer,
-    objects: &Buffer,
+    (objects, objects_view): (&Buffer, &BufferView),
     counters: &Buffer,
 ) -> Result<DescriptorSet> {
     let mut stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
@@ -465,7 +476,7 @@ pub fn frame_set(
         (vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, objects, object),
         (vk::DescriptorType::STORAGE_BUFFER, counters, whole),
     ];
-    DescriptorSet::buffers(gpu, 0, &buffers, stages)
+    DescriptorSet::buffers_and_texels(gpu, &buffers, &[objects_view], stages)
 }
 
 /// The byte stride of the per-object records in the objects buffer: a record's size rounded

@@ -37,6 +37,7 @@ use crate::vk::pipeline::{Pipeline, PipelineDesc};
 use crate::vk::query::PipelineStats;
 use checks::largest_device_heap;
 pub use checks::{check_memory, check_prepared, upload_bytes};
+use draw::DrawPipelines;
 pub use draw::{DrawTarget, RecordStats};
 pub use frames::FrameData;
 use frames::{InFlight, Slot};
@@ -214,19 +215,36 @@ impl Renderer {
         Ok(uploaded)
     }
 
-    /// The pipeline of `t` for these attachments, built on first use; its layout has the
-    /// frame set (0) and the scene set (1).
+    /// The pipeline of `t` for these attachments, and with `instanced` its instanced variant
+    /// too, built on first use; their layouts have the frame set (0) and the scene set (1).
+    fn pipelines(
+        &self,
+        s: &mut State,
+        t: &Technique,
+        (formats, samples): ((vk::Format, vk::Format), vk::SampleCountFlags),
+        set_layouts: [vk::DescriptorSetLayout; 2],
+        chunks: RecordChunks,
+        instanced: bool,
+    ) -> Result<(Arc<Pipeline>, Option<Arc<Pipeline>>)> {
+        let single = self.pipeline(s, t, (formats, samples), set_layouts, (chunks, false))?;
+        let instanced = match instanced {
+            true => Some(self.pipeline(s, t, (formats, samples), set_layouts, (chunks, true))?),
+            false => None,
+        };
+        Ok((single, instanced))
+    }
+
+    /// One pipeline of `t` (instanced or not), built on first use.
     fn pipeline(
         &self,
         s: &mut State,
         t: &Technique,
-        formats: (vk::Format, vk::Format),
-        samples: vk::SampleCountFlags,
+        (formats, samples): ((vk::Format, vk::Format), vk::SampleCountFlags),
         set_layouts: [vk::DescriptorSetLayout; 2],
-        chunks: RecordChunks,
+        variant: (RecordChunks, bool),
     ) -> Result<Arc<Pipeline>> {
         // A scene whose records are split reads them through its own variant.
-        let desc = t.pipeline_desc(formats, samples, &self.desc.instrumentation, chunks);
+        let desc = t.pipeline_desc(formats, samples, &self.desc.instrumentation, variant);
         if let Some(p) = s.pipelines.get(&desc) {
             return Ok(p.clone());
         }
@@ -374,7 +392,14 @@ impl Renderer {
             }
             let layouts = [s.slots[k].data.set.layout, scene.set.layout];
             let formats = (COLOR_FORMAT, DEPTH_FORMAT);
-            let pipeline = self.pipeline(s, t, formats, t.samples, layouts, scene.chunks)?;
+            let (pipeline, instanced) = self.pipelines(
+                s,
+                t,
+                (formats, t.samples),
+                layouts,
+                scene.chunks,
+                draw::has_instances(scene),
+            )?;
             let downsample = match &s.targets {
                 Some(tg) if tg.downsample.is_some() => {
                     let layout = tg.downsample.as_ref().map(|d| d.layout);
@@ -385,8 +410,9 @@ impl Renderer {
             let camera = plan.camera(&prepared.camera, i);
             let size = (key.width * key.scale, key.height * key.scale);
             let slot = &mut s.slots[k];
+            let order: Vec<usize> = (0..objects).collect();
             slot.data
-                .write(prepared, &FrameInputs::camera(&camera), size)?;
+                .write(prepared, &FrameInputs::camera(&camera), size, &order)?;
             let targets = s.targets.as_ref().ok_or_else(|| {
                 EngineError::Options("internal: render targets are missing".into())
             })?;
@@ -395,7 +421,13 @@ impl Renderer {
                 targets,
                 scene,
                 t,
-                (&pipeline, downsample.as_deref()),
+                (
+                    DrawPipelines {
+                        single: &pipeline,
+                        instanced: instanced.as_deref(),
+                    },
+                    downsample.as_deref(),
+                ),
                 i + 1 == total,
             )?;
             slot.commands.submit()?;

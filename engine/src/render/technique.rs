@@ -158,13 +158,15 @@ impl Technique {
     }
 
     /// Its shader variant (what changes the shaders' declarations), given the renderer's
-    /// instrumentation and the scene's split of its records.
+    /// instrumentation, the scene's split of its records and whether the draw is instanced.
     pub fn variant(
         &self,
         instrumentation: &Instrumentation,
         chunks: RecordChunks,
+        instanced: bool,
     ) -> ShaderVariant {
         let mut v = ShaderVariant::instrumented(instrumentation, chunks);
+        v.instanced = instanced;
         match self.pipeline {
             Pipeline::Footprint(c, stage) => {
                 v.footprint_pipeline = true;
@@ -181,15 +183,16 @@ impl Technique {
     }
 
     /// The pipeline description for colour and depth formats and a sample count, with the
-    /// renderer's instrumentation and the scene's split of its records.
+    /// renderer's instrumentation, the scene's split of its records and whether its draws
+    /// are instanced.
     pub fn pipeline_desc(
         &self,
         formats: (vk::Format, vk::Format),
         samples: vk::SampleCountFlags,
         instrumentation: &Instrumentation,
-        chunks: RecordChunks,
+        (chunks, instanced): (RecordChunks, bool),
     ) -> PipelineDesc {
-        let variant = self.variant(instrumentation, chunks);
+        let variant = self.variant(instrumentation, chunks, instanced);
         let stage = |shader: &'static str, constants, kind| {
             let mut s = StageDesc::new(shader, constants);
             s.defines = variant.defines(kind);
@@ -247,6 +250,11 @@ impl Technique {
                     fragment,
                 )
             }
+        };
+        let name = if instanced {
+            format!("{name}, instanced")
+        } else {
+            name
         };
         PipelineDesc {
             name,

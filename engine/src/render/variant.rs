@@ -43,6 +43,9 @@ pub struct ShaderVariant {
     pub lean_interface: bool,
     /// The fragment stage runs per sample (sample-rate shading).
     pub per_sample: bool,
+    /// An instanced draw: each instance's object record is read by its instance index (a
+    /// texel buffer over the frame's records) instead of the dynamic uniform record.
+    pub instanced: bool,
     /// How the scene's per-triangle records are split (one chunk: no define).
     pub record_chunks: Option<RecordChunks>,
     /// What the renderer adds for measurements and tests.
@@ -55,6 +58,7 @@ pub const DEFINES: &[&str] = &[
     "STORAGE_STAGE",
     "LEAN_INTERFACE",
     "PER_SAMPLE",
+    "INSTANCED",
     "RECORD_CHUNKS",
     "RECORD_CHUNK_SHIFT",
     "K_MAP",
@@ -109,6 +113,9 @@ impl ShaderVariant {
         if stage == Fragment && self.per_sample {
             d.push("PER_SAMPLE".into());
         }
+        if stage != Compute && self.instanced {
+            d.push("INSTANCED".into());
+        }
         // The records' chunks (include/triangle_data.glsl): a binding each, found by shift.
         if let Some(c) = self.record_chunks.filter(|c| c.count > 1) {
             d.push(format!("RECORD_CHUNKS={}", c.count));
@@ -129,6 +136,7 @@ mod tests {
             storage_stage: true,
             lean_interface: true,
             per_sample: false,
+            instanced: true,
             record_chunks: Some(RecordChunks {
                 count: 3,
                 shift: 18,
@@ -147,6 +155,7 @@ mod tests {
                 "NO_GUARD_ZERO_AREA",
                 "FOOTPRINT_PIPELINE",
                 "STORAGE_STAGE",
+                "INSTANCED",
                 "RECORD_CHUNKS=3",
                 "RECORD_CHUNK_SHIFT=18"
             ]
@@ -158,6 +167,7 @@ mod tests {
                 "NO_GUARD_ZERO_AREA",
                 "STORAGE_STAGE",
                 "LEAN_INTERFACE",
+                "INSTANCED",
                 "RECORD_CHUNKS=3",
                 "RECORD_CHUNK_SHIFT=18"
             ]

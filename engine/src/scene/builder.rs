@@ -19,8 +19,8 @@ use std::sync::Arc;
 use super::builtin::BuiltinParams;
 use super::mesh::Mesh;
 use super::{
-    Checker, Material, MeshFiles, RawAmbient, RawCamera, RawLight, RawMaterial, RawObject,
-    RawScene, Scene,
+    Checker, Falloff, Light, LightKind, Material, MeshFiles, RawAmbient, RawCamera, RawLight,
+    RawMaterial, RawObject, RawScene, Scene,
 };
 use crate::error::{EngineError, Result};
 use crate::scene::input::InputLimits;
@@ -186,6 +186,8 @@ impl SceneBuilder {
             direction: Some(direction),
             position: None,
             intensity,
+            falloff: None,
+            range: None,
         });
         self
     }
@@ -197,6 +199,33 @@ impl SceneBuilder {
             direction: None,
             position: Some(position),
             intensity,
+            falloff: None,
+            range: None,
+        });
+        self
+    }
+
+    /// A light of any kind and falloff ([`Light::directional`], [`Light::point`]), checked
+    /// at [`SceneBuilder::build`] as a scene file's `[[lights]]` entry.
+    pub fn light(mut self, light: Light) -> SceneBuilder {
+        let (direction, position) = match light.kind {
+            LightKind::Directional(d) => (Some(d.to_array()), None),
+            LightKind::Point(p) => (None, Some(p.to_array())),
+        };
+        let (falloff, range) = match light.falloff {
+            Falloff::None => (None, None),
+            Falloff::InverseSquare { range } => (Some("inverse_square".to_string()), range),
+        };
+        self.lights.push(RawLight {
+            kind: match light.kind {
+                LightKind::Directional(_) => "directional".into(),
+                LightKind::Point(_) => "point".into(),
+            },
+            direction,
+            position,
+            intensity: light.intensity.to_array(),
+            falloff,
+            range,
         });
         self
     }
@@ -270,6 +299,7 @@ fn raw_object(o: ObjectDesc) -> RawObject {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DVec3;
 
     fn one_sphere() -> SceneBuilder {
         SceneBuilder::new("test")
@@ -336,6 +366,40 @@ mod tests {
             ),
         );
         assert!(e.contains("'objects[1].scale'"), "{e}");
+    }
+
+    #[test]
+    fn light_falloffs_are_built_and_checked() {
+        let lamp = |range| Light::point(DVec3::Y, DVec3::ONE, Falloff::InverseSquare { range });
+        let s = one_sphere().light(lamp(Some(4.0))).build().unwrap();
+        assert_eq!(
+            s.lights[1].falloff,
+            Falloff::InverseSquare { range: Some(4.0) }
+        );
+        let e = refusal(one_sphere().light(lamp(Some(-1.0))));
+        assert!(
+            e.contains("'lights[1].range' must be positive, got -1"),
+            "{e}"
+        );
+        let e = refusal(one_sphere().light(lamp(Some(f64::NAN))));
+        assert!(
+            e.contains("'lights[1].range' is not a finite number"),
+            "{e}"
+        );
+        let directional = Light {
+            falloff: Falloff::InverseSquare { range: None },
+            ..Light::directional(DVec3::Y, DVec3::ONE)
+        };
+        let e = refusal(one_sphere().light(directional));
+        assert!(e.contains("'lights[1].falloff' is for point lights"), "{e}");
+        // The factor: 1 / d^2, windowed by (1 - (d / r)^4)^2, and 1 / 0.01^2 nearer than 0.01.
+        let f = |range, d: f64| Falloff::InverseSquare { range }.factor(d * d);
+        assert_eq!(f(None, 2.0), 0.25);
+        assert_eq!(f(None, 0.0), 1e4);
+        assert!((f(Some(1.0), 0.5) - (1.0 - 0.0625f64).powi(2) / 0.25).abs() < 1e-15);
+        assert_eq!(f(Some(1.0), 1.0), 0.0);
+        assert_eq!(f(Some(1.0), 7.0), 0.0);
+        assert_eq!(Falloff::None.factor(0.0), 1.0);
     }
 
     #[test]

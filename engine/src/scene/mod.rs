@@ -56,6 +56,10 @@ struct RawLight {
     direction: Option<[f64; 3]>,
     position: Option<[f64; 3]>,
     intensity: [f64; 3],
+    /// Point lights: "none" (the default) or "inverse_square".
+    falloff: Option<String>,
+    /// Point lights with inverse-square falloff: the distance at which the light ends.
+    range: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -83,8 +87,17 @@ struct RawMaterial {
     double_sided: Option<bool>,
 }
 
-/// The most lights a scene may have (the size of the shaders' light array).
+/// The most lights a scene may have: the size of the shaders' light array, which lives in
+/// the frame's uniform block (16 x 32 bytes) so that every fragment loops over the same
+/// uniform count and reads its lights at constant offsets; more lights would need a light
+/// list per tile (clustered shading), which the engine does not have.
 pub const MAX_LIGHTS: usize = 16;
+
+/// The nearest distance at which a point light's inverse-square falloff is evaluated (scene
+/// units): nearer points, the light's own position included, are lit as at this distance, so
+/// that 1 / d^2 stays finite (at most 10^4 times the intensity). Mirrors MIN_LIGHT_DISTANCE
+/// in shaders/include/shading.glsl.
+pub const MIN_LIGHT_DISTANCE: f64 = 1e-2;
 /// The largest image side accepted from a scene or the command line (device limits may be
 /// lower; the renderer checks them too).
 pub const MAX_IMAGE_SIDE: u32 = 16384;
@@ -170,8 +183,55 @@ impl Camera {
 pub enum LightKind {
     /// Unit direction from the surface towards the light (world space).
     Directional(DVec3),
-    /// World-space position; no falloff.
+    /// World-space position (its falloff is the light's).
     Point(DVec3),
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// How a point light's intensity falls off with the distance d from it.
+pub enum Falloff {
+    /// None: the intensity at any distance (the scene files' default, and a directional
+    /// light's only falloff).
+    #[default]
+    None,
+    /// Inverse-square, I / d^2 (d at least [`MIN_LIGHT_DISTANCE`]), and with a range r
+    /// windowed to 0 at r by (1 - (d / r)^4)^2 clamped to [0, 1] (the window of Karis 2013,
+    /// Unreal Engine 4; Frostbite likewise): the light ends smoothly at r instead of lighting
+    /// the whole scene faintly.
+    InverseSquare {
+        /// The range r (positive), or none: the light never ends.
+        range: Option<f64>,
+    },
+}
+
+impl Falloff {
+    /// The factor on the intensity at squared distance `d2` (f64 twin of light_falloff in
+    /// shaders/include/shading.glsl).
+    pub fn factor(&self, d2: f64) -> f64 {
+        match *self {
+            Falloff::None => 1.0,
+            Falloff::InverseSquare { range } => {
+                // Guard (LIGHT_DISTANCE, as in the shader): a point at the light.
+                let d2 = d2.max(MIN_LIGHT_DISTANCE * MIN_LIGHT_DISTANCE);
+                let window = range.map_or(1.0, |r| {
+                    let q = d2.sqrt() / r;
+                    let w = (1.0 - q * q * q * q).clamp(0.0, 1.0);
+                    w * w
+                });
+                window / d2
+            }
+        }
+    }
+
+    /// Its code in the GPU's light record (`Light.intensity.w`): 0 none, the range r > 0,
+    /// or -1 for inverse-square without a range.
+    pub fn code(&self) -> f32 {
+        match *self {
+            Falloff::None => 0.0,
+            Falloff::InverseSquare { range: Some(r) } => r as f32,
+            Falloff::InverseSquare { range: None } => -1.0,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -181,6 +241,28 @@ pub struct Light {
     pub kind: LightKind,
     /// Its intensity per channel (not negative).
     pub intensity: DVec3,
+    /// How a point light falls off with distance ([`Falloff::None`] for a directional one).
+    pub falloff: Falloff,
+}
+
+impl Light {
+    /// A directional light: `direction` from the surface towards the light (world space).
+    pub fn directional(direction: DVec3, intensity: DVec3) -> Light {
+        Light {
+            kind: LightKind::Directional(direction),
+            intensity,
+            falloff: Falloff::None,
+        }
+    }
+
+    /// A point light at `position` (world space) with `falloff`.
+    pub fn point(position: DVec3, intensity: DVec3, falloff: Falloff) -> Light {
+        Light {
+            kind: LightKind::Point(position),
+            intensity,
+            falloff,
+        }
+    }
 }
 
 /// A Phong material (formula (1)).
@@ -299,6 +381,47 @@ impl Checker {
         }
     }
 
+    /// A light's falloff and range (`point`: a point light; a directional one has none).
+    fn falloff(&self, k: &dyn Fn(&str) -> String, l: &RawLight, point: bool) -> Result<Falloff> {
+        let inverse_square = match l.falloff.as_deref() {
+            None | Some("none") => false,
+            Some("inverse_square") if point => true,
+            Some("inverse_square") => {
+                return Err(self.key_err(
+                    &k("falloff"),
+                    "is for point lights; a directional light has none".into(),
+                ))
+            }
+            Some(other) => {
+                return Err(self.key_err(
+                    &k("falloff"),
+                    format!("must be \"none\" or \"inverse_square\", got \"{other}\""),
+                ))
+            }
+        };
+        let range = match l.range {
+            None => None,
+            Some(_) if !inverse_square => {
+                return Err(self.key_err(
+                    &k("range"),
+                    "needs falloff = \"inverse_square\" (a light without falloff has no end)"
+                        .into(),
+                ))
+            }
+            Some(r) => {
+                let r = self.num(&k("range"), r)?;
+                if r <= 0.0 {
+                    return Err(self.key_err(&k("range"), format!("must be positive, got {r}")));
+                }
+                Some(r)
+            }
+        };
+        Ok(match inverse_square {
+            true => Falloff::InverseSquare { range },
+            false => Falloff::None,
+        })
+    }
+
     fn non_negative(&self, key: &str, v: DVec3) -> Result<DVec3> {
         if v.min_element() >= 0.0 {
             Ok(v)
@@ -401,7 +524,12 @@ impl Checker {
                     ))
                 }
             };
-            lights.push(Light { kind, intensity });
+            let falloff = self.falloff(&k, l, matches!(kind, LightKind::Point(_)))?;
+            lights.push(Light {
+                kind,
+                intensity,
+                falloff,
+            });
         }
 
         Ok(lights)

@@ -112,8 +112,51 @@ impl DescriptorSet {
         buffers: &[(vk::DescriptorType, &Buffer, vk::DeviceSize, vk::DeviceSize)],
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
-        let counted: Vec<_> = buffers.iter().map(|&(ty, ..)| (ty, 1)).collect();
+        Self::buffers_then_texels(gpu, first, buffers, &[], stages)
+    }
+
+    /// Buffers at bindings 0, 1, ... (as [`DescriptorSet::buffers`]), then uniform texel
+    /// buffers at the bindings after them, one per view.
+    pub fn buffers_and_texels(
+        gpu: &Arc<Gpu>,
+        buffers: &[(vk::DescriptorType, &Buffer, vk::DeviceSize)],
+        texels: &[&BufferView],
+        stages: vk::ShaderStageFlags,
+    ) -> Result<DescriptorSet> {
+        let ranges: Vec<_> = buffers
+            .iter()
+            .map(|&(ty, b, range)| (ty, b, 0, range))
+            .collect();
+        Self::buffers_then_texels(gpu, 0, &ranges, texels, stages)
+    }
+
+    /// Buffer ranges at bindings `first`, `first + 1`, ..., then uniform texel buffers.
+    fn buffers_then_texels(
+        gpu: &Arc<Gpu>,
+        first: u32,
+        buffers: &[(vk::DescriptorType, &Buffer, vk::DeviceSize, vk::DeviceSize)],
+        texels: &[&BufferView],
+        stages: vk::ShaderStageFlags,
+    ) -> Result<DescriptorSet> {
+        let texel = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
+        let counted: Vec<_> = buffers
+            .iter()
+            .map(|&(ty, ..)| (ty, 1))
+            .chain(texels.iter().map(|_| (texel, 1)))
+            .collect();
         let d = Self::with_bindings(gpu, first, &counted, stages)?;
+        let views: Vec<[vk::BufferView; 1]> = texels.iter().map(|v| [v.raw]).collect();
+        let texel_writes: Vec<_> = views
+            .iter()
+            .enumerate()
+            .map(|(i, view)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(first + (buffers.len() + i) as u32)
+                    .descriptor_type(texel)
+                    .texel_buffer_view(view)
+            })
+            .collect();
         let infos: Vec<_> = buffers
             .iter()
             .map(|&(_, b, offset, range)| {
@@ -135,9 +178,10 @@ impl DescriptorSet {
                     .descriptor_type(ty)
                     .buffer_info(info)
             })
+            .chain(texel_writes)
             .collect();
-        // SAFETY: the set is not in use; the buffers are live, have the right usage, and the
-        // ranges lie within them.
+        // SAFETY: the set is not in use; the buffers and views are live, have the right
+        // usage, and the ranges lie within them.
         unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
         Ok(d)
     }
@@ -162,25 +206,8 @@ impl DescriptorSet {
         views: &[BufferView],
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
-        let ty = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
-        let counted: Vec<_> = views.iter().map(|_| (ty, 1)).collect();
-        let d = Self::with_bindings(gpu, 0, &counted, stages)?;
-        let raw: Vec<[vk::BufferView; 1]> = views.iter().map(|v| [v.raw]).collect();
-        let writes: Vec<_> = raw
-            .iter()
-            .enumerate()
-            .map(|(i, view)| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(d.set)
-                    .dst_binding(i as u32)
-                    .descriptor_type(ty)
-                    .texel_buffer_view(view)
-            })
-            .collect();
-        // SAFETY: the set is not in use; the views are live and their buffers have the texel
-        // usage.
-        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
-        Ok(d)
+        let views: Vec<&BufferView> = views.iter().collect();
+        Self::buffers_then_texels(gpu, 0, &[], &views, stages)
     }
 
     /// Two storage images in GENERAL layout: binding 0 read, binding 1 written.
