@@ -68,8 +68,8 @@ pub use error::{EngineError, OptionError, Result};
 pub use glam;
 pub use gpu_allocator;
 pub use options::{
-    Adaptive, Bary, Edge, Footprint, Mode, Normals, Pattern, ShadingOptions, Stage, WalkFallback,
-    WalkSilhouette,
+    Adaptive, Bary, Edge, Footprint, Mode, Normals, Pattern, RenderPath, ShadingOptions, Stage,
+    WalkFallback, WalkSilhouette,
 };
 pub use render::prepare::{prepare, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};

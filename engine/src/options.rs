@@ -124,6 +124,18 @@ choice!(
     }
 );
 
+choice!(
+    /// Where the shading runs.
+    RenderPath {
+        /// In the fragment stage of the draw (the design card's pipelines).
+        Forward = "forward",
+        /// Two passes: a visibility pass that draws every object writing what each pixel
+        /// centre sees (object, triangle, depth), then a compute pass over screen tiles that
+        /// shades every pixel once with the footprint shading (phong, specaa, aniso).
+        Deferred = "deferred"
+    }
+);
+
 /// The `--msaa` sample counts a device may offer.
 pub const MSAA_COUNTS: [u32; 4] = [1, 2, 4, 8];
 
@@ -179,6 +191,9 @@ pub struct ShadingOptions {
     pub bary: Bary,
     /// The footprint pipeline's stage.
     pub stage: Stage,
+    /// `--pipeline`: forward (the draw shades) or deferred (a visibility pass, then a
+    /// shading pass over the screen).
+    pub pipeline: RenderPath,
     /// Epsilon of the inside test.
     pub bary_eps: f64,
     /// Subdivision depth limit (0 turns the pre-pass off).
@@ -231,6 +246,7 @@ impl ShadingOptions {
             radius: 1.0 / std::f64::consts::PI.sqrt(),
             bary: Bary::Robust,
             stage: Stage::Geometry,
+            pipeline: RenderPath::Forward,
             bary_eps: 1e-5,
             max_subdiv: 4,
             max_anisotropy: 64.0,
@@ -260,7 +276,13 @@ impl ShadingOptions {
     pub fn uses_footprint_pipeline(&self) -> bool {
         self.mode == Mode::Aniso
             || (matches!(self.mode, Mode::Phong | Mode::Ssaa | Mode::Specaa)
-                && self.normals == Normals::Quadratic)
+                && (self.normals == Normals::Quadratic || self.deferred()))
+    }
+
+    /// Whether it shades in the deferred pipeline's shading pass (which runs the footprint
+    /// shading for every mode it supports).
+    pub fn deferred(&self) -> bool {
+        self.pipeline == RenderPath::Deferred
     }
 
     /// The sample count the shader runs (1 for Phong).
@@ -305,6 +327,19 @@ impl ShadingOptions {
                 "{{stage}} storage applies to the footprint pipeline (aniso, or phong, ssaa and \
                  specaa with {{normals}} quadratic), not to {{mode}} {} with {} normals",
                 self.mode, self.normals
+            )));
+        }
+        if self.deferred() && !matches!(self.mode, Mode::Phong | Mode::Specaa | Mode::Aniso) {
+            return Err(EngineError::option(format!(
+                "{{pipeline}} deferred shades phong, specaa and aniso, not {{mode}} {}",
+                self.mode
+            )));
+        }
+        if self.deferred() && self.msaa > 1 {
+            return Err(EngineError::option(format!(
+                "{{pipeline}} deferred has one visibility sample per pixel; {{msaa}} {} is not \
+                 supported there yet",
+                self.msaa
             )));
         }
         if !MSAA_COUNTS.contains(&self.msaa) {

@@ -219,6 +219,11 @@ pub struct ShadingArgs {
     /// vertex carries; the default where the device has none). Both give the same image.
     #[arg(long)]
     pub stage: Option<String>,
+    /// Where the shading runs: forward (the draw's fragment stage; the default) or deferred
+    /// (a visibility pass writing what each pixel centre sees, then a compute pass shading
+    /// every pixel once; phong, specaa and aniso).
+    #[arg(long)]
+    pub pipeline: Option<String>,
     /// Barycentric form of the inside test: robust (signed; the default) or paper (side
     /// lengths).
     #[arg(long)]
@@ -323,6 +328,9 @@ impl ShadingArgs {
         }
         if let Some(stage) = &self.stage {
             o.stage = stage.parse::<anisophong::Stage>()?;
+        }
+        if let Some(p) = &self.pipeline {
+            o.pipeline = p.parse::<anisophong::RenderPath>()?;
         }
         if let Some(r) = self.radius {
             o.radius = r;

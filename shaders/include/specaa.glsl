@@ -12,6 +12,8 @@ vec3 shade_specaa_variance(vec3 P, vec3 N, Object o, float variance) {
     return shade_with_lobe(P, N, o, widened, specaa_energy(n, widened));
 }
 
+#ifndef DEFERRED // a compute shader has no screen-space derivatives (the footprint shading
+                 // takes the variance from its own centre normals: shade_specaa_variance)
 // Geometric specular antialiasing at the pixel: the lobe of (1) widened by the screen-space
 // variance of the unit normal N (fine derivatives, the 2x2 quad's differences along the
 // pixel's own row and column), its energy kept. Call in uniform control flow.
@@ -19,5 +21,6 @@ vec3 shade_specaa(vec3 P, vec3 N, Object o) {
     vec3 dx = dFdxFine(N), dy = dFdyFine(N);
     return shade_specaa_variance(P, N, o, dot(dx, dx) + dot(dy, dy));
 }
+#endif
 
 #endif

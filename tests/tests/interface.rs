@@ -20,9 +20,35 @@ fn source(name: &str) -> &'static str {
         .unwrap_or_else(|| panic!("no shader {name}"))
 }
 
-/// (id, name, comment) of each `layout(constant_id = N) const TYPE NAME = V; // comment`.
+/// The text of `name` with its `#include "..."` lines replaced by the files they name (each
+/// once, paths relative to the including file), as the shader compiler sees it.
+fn expanded(name: &str, seen: &mut Vec<String>) -> String {
+    if seen.iter().any(|n| n == name) {
+        return String::new();
+    }
+    seen.push(name.to_string());
+    let dir = name.rsplit_once('/').map_or("", |(d, _)| d);
+    source(name)
+        .lines()
+        .map(|l| match l.trim().strip_prefix("#include \"") {
+            Some(rest) => {
+                let file = rest.trim_end_matches('"');
+                let path = if dir.is_empty() {
+                    file.to_string()
+                } else {
+                    format!("{dir}/{file}")
+                };
+                expanded(&path, seen)
+            }
+            None => format!("{l}\n"),
+        })
+        .collect()
+}
+
+/// (id, name, comment) of each `layout(constant_id = N) const TYPE NAME = V; // comment` of
+/// the shader and the files it includes.
 fn declarations(shader: &str) -> Vec<(u32, String, String)> {
-    source(shader)
+    expanded(shader, &mut Vec::new())
         .lines()
         .filter_map(|l| {
             let rest = l.trim().strip_prefix("layout(constant_id = ")?;

@@ -196,6 +196,21 @@ impl Renderer {
             let out = targets.output.raw;
             downsample_into(gpu, cmd, down, set, (large.raw, out), (w, h, key.scale));
             image_barrier(gpu, cmd, out, color, COMPUTE_WRITE, COPY_SRC);
+        } else if let (Some((ids, set)), Some(shade)) = (&targets.visibility, downsample) {
+            let out = targets.output.raw;
+            gpu.begin_label(cmd, "shading pass");
+            image_barrier(gpu, cmd, ids.raw, color, COLOR_WRITE, COMPUTE_READ);
+            image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COMPUTE_WRITE);
+            shading_pass(
+                gpu,
+                cmd,
+                shade,
+                [&slot.data.set, &scene.set, set],
+                t,
+                (w, h),
+            );
+            image_barrier(gpu, cmd, out, color, COMPUTE_WRITE, COPY_SRC);
+            gpu.end_label(cmd);
         } else {
             image_barrier(gpu, cmd, targets.output.raw, color, COLOR_WRITE, COPY_SRC);
         }
@@ -267,6 +282,12 @@ impl Renderer {
         // The scene is uploaded (its records split, its memory held): what remains to check
         // is the technique against it and the device.
         self.check_technique(scene.scene(), t)?;
+        if t.deferred {
+            return Err(EngineError::option(
+                "{pipeline} deferred renders through Renderer::render and render_frames; \
+                 recording it into a caller's target is not built yet",
+            ));
+        }
         inputs.check(scene.scene())?;
         if !data.fits(scene.scene().objects.len()) {
             return Err(EngineError::Options(format!(
@@ -330,6 +351,7 @@ impl Renderer {
         let pipelines = DrawPipelines {
             single: &pipeline.0,
             instanced: pipeline.1.as_deref(),
+            every_run: false,
         };
         // The caches keep the pipelines alive for as long as the renderer lives.
         let (Some(x), Some(down)) = (ssaa, downsample) else {
@@ -398,6 +420,41 @@ fn downsample_into(
     gpu.end_label(cmd);
 }
 
+/// The deferred shading pass (shaders/deferred_shading.comp) over `w` x `h` pixels in 8 x 8
+/// tiles: the frame set (its object record offset 0: the pass reads the records by index),
+/// the scene's records, and the visibility image read with the output written (GENERAL).
+fn shading_pass(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    pass: &Pipeline,
+    [frame, scene, images]: [&DescriptorSet; 3],
+    t: &Technique,
+    (w, h): (u32, u32),
+) {
+    let d = &gpu.device;
+    // SAFETY: `cmd` is recording outside rendering; the pipeline and the sets outlive the
+    // submission (deferred deletion), and the images are in GENERAL layout (barriers above).
+    unsafe {
+        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pass.raw);
+        d.cmd_bind_descriptor_sets(
+            cmd,
+            vk::PipelineBindPoint::COMPUTE,
+            pass.layout,
+            0,
+            &[frame.set, scene.set, images.set],
+            &[0],
+        );
+        d.cmd_push_constants(
+            cmd,
+            pass.layout,
+            vk::ShaderStageFlags::COMPUTE,
+            0,
+            t.push.bytes(),
+        );
+        d.cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), 1);
+    }
+}
+
 /// Copy `src` into `dst`, both `extent` and in TRANSFER_SRC / TRANSFER_DST layouts, through a
 /// blit: one texel to one (nearest), converting the format (e.g. f32 radiance to the sRGB
 /// encoding of a swapchain image).
@@ -448,6 +505,9 @@ fn blit_same_size(
 pub(super) struct DrawPipelines<'a> {
     pub single: &'a Pipeline,
     pub instanced: Option<&'a Pipeline>,
+    /// Every run instanced, lone draws too (the deferred visibility pass, whose fragments
+    /// write the instance's record index).
+    pub every_run: bool,
 }
 
 /// Consecutive draws of one mesh with one cull mode: `count` draws from `start`.
@@ -619,7 +679,9 @@ fn record_draw(
         for run in runs(draws, objects, pipelines.instanced.is_some()) {
             let draw = &draws[objects[run.start].object];
             let cull_back = objects[run.start].cull_back;
-            let instanced = pipelines.instanced.filter(|_| run.count > 1);
+            let instanced = pipelines
+                .instanced
+                .filter(|_| run.count > 1 || pipelines.every_run);
             let p = instanced.unwrap_or(pipelines.single);
             if bound != Some(p.raw) {
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.raw);

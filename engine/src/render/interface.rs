@@ -447,7 +447,8 @@ impl SpecConstants for VertexConstants {
 /// texels (`TRIANGLE_TEXELS` per triangle), binding k the k-th chunk of records
 /// (`gpu_scene::RecordChunks`), as shaders/include/triangle_data.glsl reads them.
 pub fn scene_set(gpu: &Arc<Gpu>, records: &[BufferView]) -> Result<DescriptorSet> {
-    let mut stages = vk::ShaderStageFlags::FRAGMENT;
+    // The compute stage: the deferred shading pass.
+    let mut stages = vk::ShaderStageFlags::FRAGMENT | vk::ShaderStageFlags::COMPUTE;
     if gpu.features.geometry_shader {
         stages |= vk::ShaderStageFlags::GEOMETRY;
     }
@@ -465,7 +466,10 @@ pub fn frame_set(
     (objects, objects_view): (&Buffer, &BufferView),
     counters: &Buffer,
 ) -> Result<DescriptorSet> {
-    let mut stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+    // The compute stage: the deferred shading pass.
+    let mut stages = vk::ShaderStageFlags::VERTEX
+        | vk::ShaderStageFlags::FRAGMENT
+        | vk::ShaderStageFlags::COMPUTE;
     if gpu.features.geometry_shader {
         stages |= vk::ShaderStageFlags::GEOMETRY;
     }

@@ -138,6 +138,8 @@ struct State {
     pipelines: HashMap<PipelineDesc, Arc<Pipeline>>,
     /// Compute passes' pipelines by shader name.
     compute: Vec<(&'static str, Arc<Pipeline>)>,
+    /// The deferred pipeline's shading passes, by description.
+    shading_passes: HashMap<technique::ShadingPassDesc, Arc<Pipeline>>,
     setup: SetupStats,
 }
 
@@ -226,6 +228,11 @@ impl Renderer {
         chunks: RecordChunks,
         instanced: bool,
     ) -> Result<(Arc<Pipeline>, Option<Arc<Pipeline>>)> {
+        if t.deferred {
+            // The visibility pass: instanced only (every draw writes its instance's index).
+            let p = self.pipeline(s, t, (formats, samples), set_layouts, (chunks, true))?;
+            return Ok((p.clone(), Some(p)));
+        }
         let single = self.pipeline(s, t, (formats, samples), set_layouts, (chunks, false))?;
         let instanced = match instanced {
             true => Some(self.pipeline(s, t, (formats, samples), set_layouts, (chunks, true))?),
@@ -256,6 +263,37 @@ impl Renderer {
         s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
         s.pipelines.insert(desc, p.clone());
         Ok(p)
+    }
+
+    /// The deferred shading pass of `t` (None: forward), built on first use; its layout has
+    /// the frame set (0), the scene set (1) and the visibility set (2), and the draws' push
+    /// constants.
+    fn shading_pass(
+        &self,
+        s: &mut State,
+        t: &Technique,
+        set_layouts: [vk::DescriptorSetLayout; 3],
+        chunks: RecordChunks,
+    ) -> Result<Option<Arc<Pipeline>>> {
+        let Some(desc) = t.shading_pass(&self.desc.instrumentation, chunks) else {
+            return Ok(None);
+        };
+        if let Some(p) = s.shading_passes.get(&desc) {
+            return Ok(Some(p.clone()));
+        }
+        let start = Instant::now();
+        let defines: Vec<&str> = desc.defines.iter().map(String::as_str).collect();
+        let p = Arc::new(Pipeline::compute_with(
+            &self.gpu,
+            (shaders::LIBRARY, desc.shader, &defines),
+            &set_layouts,
+            std::mem::size_of::<interface::PushConstants>() as u32,
+            &desc.constants,
+        )?);
+        s.setup.pipelines_built += 1;
+        s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
+        s.shading_passes.insert(desc, p.clone());
+        Ok(Some(p))
     }
 
     /// A compute pass's pipeline (SSAA's downsample, the per-triangle set-up), built once; its
@@ -368,6 +406,7 @@ impl Renderer {
             height: prepared.height,
             scale: t.scale,
             samples: t.samples,
+            deferred: t.deferred,
         };
         if s.targets.as_ref().map(|x| x.key) != Some(key) {
             // Targets of another size; the old ones, which frames in flight may still use, are
@@ -392,18 +431,27 @@ impl Renderer {
             }
             let layouts = [s.slots[k].data.set.layout, scene.set.layout];
             let formats = (COLOR_FORMAT, DEPTH_FORMAT);
+            // The deferred visibility pass draws every run instanced (its fragments write
+            // the instance's record index).
             let (pipeline, instanced) = self.pipelines(
                 s,
                 t,
                 (formats, t.samples),
                 layouts,
                 scene.chunks,
-                draw::has_instances(scene),
+                t.deferred || draw::has_instances(scene),
             )?;
-            let downsample = match &s.targets {
+            let post = match &s.targets {
                 Some(tg) if tg.downsample.is_some() => {
                     let layout = tg.downsample.as_ref().map(|d| d.layout);
                     Some(self.compute_pipeline(s, "downsample.comp", layout.unwrap_or_default())?)
+                }
+                Some(Targets {
+                    visibility: Some((_, set)),
+                    ..
+                }) => {
+                    let layouts = [layouts[0], layouts[1], set.layout];
+                    self.shading_pass(s, t, layouts, scene.chunks)?
                 }
                 _ => None,
             };
@@ -425,8 +473,9 @@ impl Renderer {
                     DrawPipelines {
                         single: &pipeline,
                         instanced: instanced.as_deref(),
+                        every_run: t.deferred,
                     },
-                    downsample.as_deref(),
+                    post.as_deref(),
                 ),
                 i + 1 == total,
             )?;

@@ -20,8 +20,20 @@ const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/anisotropic.frag"),
     ),
     (
+        "visibility.frag",
+        include_str!("../../../shaders/visibility.frag"),
+    ),
+    (
+        "deferred_shading.comp",
+        include_str!("../../../shaders/deferred_shading.comp"),
+    ),
+    (
         "triangle_setup.comp",
         include_str!("../../../shaders/triangle_setup.comp"),
+    ),
+    (
+        "include/footprint_shading.glsl",
+        include_str!("../../../shaders/include/footprint_shading.glsl"),
     ),
     (
         "include/adaptive.glsl",

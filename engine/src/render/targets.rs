@@ -25,6 +25,8 @@ pub struct TargetKey {
     /// SSAA's factor per axis (1 otherwise).
     pub scale: u32,
     pub samples: vk::SampleCountFlags,
+    /// The deferred pipeline's visibility image and shading set are wanted.
+    pub deferred: bool,
 }
 
 pub struct Targets {
@@ -36,6 +38,9 @@ pub struct Targets {
     pub depth: Image,
     /// SSAA's downsample pass: large image in, output written.
     pub downsample: Option<DescriptorSet>,
+    /// The deferred pipeline's visibility image (`VISIBILITY_FORMAT`) and the shading
+    /// pass's set (the visibility image read, `output` written).
+    pub visibility: Option<(Image, DescriptorSet)>,
     pub readback: Buffer,
 }
 
@@ -43,10 +48,20 @@ impl Targets {
     pub fn new(gpu: &Arc<Gpu>, key: TargetKey) -> Result<Targets> {
         let (w, h, s) = (key.width, key.height, key.scale);
         let mut out_desc = ImageDesc::color_target(w, h, COLOR_FORMAT);
-        if s > 1 {
+        if s > 1 || key.deferred {
             out_desc.usage |= vk::ImageUsageFlags::STORAGE;
         }
         let output = Image::new(gpu, "radiance output", out_desc)?;
+        let visibility = match key.deferred {
+            true => {
+                let mut d = ImageDesc::color_target(w, h, super::technique::VISIBILITY_FORMAT);
+                d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
+                let ids = Image::new(gpu, "visibility", d)?;
+                let set = DescriptorSet::storage_image_pair(gpu, ids.view, output.view)?;
+                Some((ids, set))
+            }
+            false => None,
+        };
         let mut depth_desc = ImageDesc::depth_target(w * s, h * s);
         depth_desc.samples = key.samples;
         let depth = Image::new(gpu, "depth target", depth_desc)?;
@@ -74,12 +89,18 @@ impl Targets {
             output,
             depth,
             downsample,
+            visibility,
             readback,
         })
     }
 
+    /// The colour image the draw writes: the visibility image (deferred), SSAA's large image,
+    /// MSAA's multisampled one, or the output.
     pub fn draw_image(&self) -> &Image {
-        self.draw.as_ref().unwrap_or(&self.output)
+        match &self.visibility {
+            Some((ids, _)) => ids,
+            None => self.draw.as_ref().unwrap_or(&self.output),
+        }
     }
 }
 

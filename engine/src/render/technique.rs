@@ -44,7 +44,27 @@ pub struct Technique {
     pub scale: u32,
     /// Rasterisation samples of its own targets (`--msaa N`; 4 for sample-shading).
     pub samples: vk::SampleCountFlags,
+    /// The deferred pipeline (`--pipeline deferred`): `pipeline` is the footprint shading's
+    /// (its constants; the storage stage's stream), drawn by the visibility pass and shaded
+    /// by the shading pass ([`Technique::shading_pass`]).
+    pub deferred: bool,
 }
+
+/// The deferred pipeline's shading pass: the compute shader, its specialization constants
+/// (the footprint shading's) and defines; the key of the renderer's cache of them.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct ShadingPassDesc {
+    /// The shader's file name in the library.
+    pub shader: &'static str,
+    /// Its specialization constants.
+    pub constants: crate::vk::pipeline::Specialization,
+    /// Its defines.
+    pub defines: Vec<String>,
+}
+
+/// The visibility pass's colour attachment: per pixel the object record + 1 (0: none), the
+/// triangle, the depth's bits and 0 (shaders/visibility.frag).
+pub const VISIBILITY_FORMAT: vk::Format = vk::Format::R32G32B32A32_UINT;
 
 impl Technique {
     /// Validate `o` (the one place it is validated for rendering) and derive the technique.
@@ -79,7 +99,13 @@ impl Technique {
                         0
                     },
                 },
-                o.stage,
+                // The deferred visibility pass draws the storage stage's stream: its
+                // vertices carry their triangle's index.
+                if o.deferred() {
+                    Stage::Storage
+                } else {
+                    o.stage
+                },
             )
         } else {
             Pipeline::Interpolated {
@@ -110,6 +136,25 @@ impl Technique {
             } else {
                 vk::SampleCountFlags::from_raw(o.msaa)
             },
+            deferred: o.deferred(),
+        })
+    }
+
+    /// The deferred shading pass's description (None for a forward technique), with the
+    /// renderer's instrumentation and the scene's split of its records.
+    pub fn shading_pass(
+        &self,
+        instrumentation: &Instrumentation,
+        chunks: RecordChunks,
+    ) -> Option<ShadingPassDesc> {
+        let Pipeline::Footprint(c, _) = self.pipeline else {
+            return None;
+        };
+        self.deferred.then(|| ShadingPassDesc {
+            shader: "deferred_shading.comp",
+            constants: c.specialization(),
+            defines: ShaderVariant::instrumented(instrumentation, chunks)
+                .defines(StageKind::Compute),
         })
     }
 
@@ -256,13 +301,24 @@ impl Technique {
         } else {
             name
         };
+        // The deferred visibility pass: the footprint pipeline's vertices (the storage
+        // stage's, instanced) and a fragment stage that writes what the pixel sees.
+        let (name, fragment, color_format) = if self.deferred {
+            (
+                format!("{} visibility pass", self.options.mode),
+                stage("visibility.frag", Default::default(), StageKind::Fragment),
+                VISIBILITY_FORMAT,
+            )
+        } else {
+            (name, fragment, formats.0)
+        };
         PipelineDesc {
             name,
             library: LIBRARY,
             vertex,
             geometry,
             fragment,
-            color_format: formats.0,
+            color_format,
             depth_format: formats.1,
             samples,
             sample_shading: self.sample_shading(),

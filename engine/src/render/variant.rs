@@ -65,6 +65,8 @@ pub const DEFINES: &[&str] = &[
     "COUNT_FRAGMENTS",
     // Set by triangle_setup.comp itself before it includes the record's layout.
     "TRIANGLE_DATA_OUTPUT",
+    // Set by deferred_shading.comp itself before it includes the footprint shading.
+    "DEFERRED",
 ];
 
 impl ShaderVariant {

@@ -305,21 +305,47 @@ impl Pipeline {
     /// `library` with `defines`.
     pub fn compute(
         gpu: &Arc<Gpu>,
-        (library, shader, defines): (ShaderLibrary, &'static str, &[&str]),
+        source: (ShaderLibrary, &'static str, &[&str]),
         set_layout: vk::DescriptorSetLayout,
         push_size: u32,
     ) -> Result<Pipeline> {
-        let layout = pipeline_layout(gpu, &[set_layout], vk::ShaderStageFlags::COMPUTE, push_size)?;
+        let none = Specialization::default();
+        Self::compute_with(gpu, source, &[set_layout], push_size, &none)
+    }
+
+    /// A compute pipeline with the descriptor sets `set_layouts` (set 0, 1, ...), a
+    /// push-constant block of `push_size` bytes and specialization `constants`.
+    pub fn compute_with(
+        gpu: &Arc<Gpu>,
+        (library, shader, defines): (ShaderLibrary, &'static str, &[&str]),
+        set_layouts: &[vk::DescriptorSetLayout],
+        push_size: u32,
+        constants: &Specialization,
+    ) -> Result<Pipeline> {
+        let layout = pipeline_layout(gpu, set_layouts, vk::ShaderStageFlags::COMPUTE, push_size)?;
         let mut pipeline = Pipeline {
             raw: vk::Pipeline::null(),
             layout,
             gpu: gpu.clone(),
         };
         let module = ShaderModule::new(gpu, library, shader, defines)?;
+        let entries: Vec<vk::SpecializationMapEntry> = constants
+            .entries
+            .iter()
+            .map(|&(constant_id, offset)| vk::SpecializationMapEntry {
+                constant_id,
+                offset,
+                size: 4,
+            })
+            .collect();
+        let spec = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&constants.data);
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module.raw)
-            .name(c"main");
+            .name(c"main")
+            .specialization_info(&spec);
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(layout)];

@@ -1,0 +1,106 @@
+//! The deferred pipeline (`--pipeline deferred`: a visibility pass, then a compute pass that
+//! shades every pixel once) shares the forward fragment stage's shading: with the pixel
+//! centre's triangle as the only candidate it gives the forward image, and its Phong and
+//! specaa (the footprint shading at K = 1 on the linear field) agree with the interpolated
+//! pipeline's inside the silhouettes. Validation on (the harness fails on any message).
+use anisophong::{Edge, Frame, Mode, RenderPath, ShadingOptions, Stage};
+use anisophong_tests::{scene, Harness, SPHERE_AND_TEAPOT};
+
+fn deferred(mut o: ShadingOptions) -> ShadingOptions {
+    o.pipeline = RenderPath::Deferred;
+    o
+}
+
+/// The largest channel difference over every pixel, and over pixels covered in both whose
+/// 3 x 3 neighbourhood is covered in `a` (away from silhouettes).
+fn differences(a: &Frame, b: &Frame) -> (f32, f32) {
+    let (w, h) = (a.width as i64, a.height as i64);
+    let covered = |x: i64, y: i64| {
+        x >= 0 && y >= 0 && x < w && y < h && a.radiance[(y * w + x) as usize][3] > 0.0
+    };
+    let (mut all, mut inside) = (0.0f32, 0.0f32);
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let d = (0..4)
+                .map(|c| (a.radiance[i][c] - b.radiance[i][c]).abs())
+                .fold(0.0f32, f32::max);
+            all = all.max(d);
+            if (-1..=1).all(|dy| (-1..=1).all(|dx| covered(x + dx, y + dy))) {
+                inside = inside.max(d);
+            }
+        }
+    }
+    (all, inside)
+}
+
+/// Every edge policy of the method, at K = 1, 4 and 16 (walking included: it starts from the
+/// centre's triangle in both pipelines), against the forward storage and geometry stages: the
+/// same image bit for bit on two objects under two lights.
+#[test]
+fn deferred_footprint_shading_is_the_forward_image() {
+    let h = Harness::new();
+    let s = scene(SPHERE_AND_TEAPOT);
+    let size = (96, 72);
+    for edge in [Edge::Clip, Edge::Enlarged, Edge::Hybrid, Edge::Walk] {
+        for k in [1, 4, 16] {
+            let mut o = ShadingOptions::new(Mode::Aniso);
+            o.edge = edge;
+            o.samples = k;
+            let (mine, stats, _) = h.render(&s, &deferred(o.clone()), size);
+            assert!(stats.gpu_ms.is_some());
+            for stage in [Stage::Storage, Stage::Geometry] {
+                o.stage = stage;
+                let (want, _, _) = h.render(&s, &o, size);
+                assert!(
+                    mine.radiance == want.radiance,
+                    "edge {edge}, K = {k}, {stage} stage: deferred differs from forward \
+                     (largest difference {:e})",
+                    differences(&want, &mine).0
+                );
+            }
+            let lit = mine.radiance.iter().filter(|p| p[3] > 0.0).count();
+            assert!(lit > 1000, "{lit} pixels covered");
+        }
+    }
+}
+
+/// Deferred Phong and specaa (the footprint shading's centre sample on the linear field, the
+/// centre placed by its ray) against the interpolated pipeline (the rasteriser's
+/// interpolation): within 1e-4 inside, and the same coverage.
+#[test]
+fn deferred_phong_and_specaa_agree_with_the_interpolated_pipeline() {
+    let h = Harness::new();
+    let s = scene(SPHERE_AND_TEAPOT);
+    let size = (96, 72);
+    for mode in [Mode::Phong, Mode::Specaa] {
+        let o = ShadingOptions::new(mode);
+        let (want, _, _) = h.render(&s, &o, size);
+        let (mine, _, _) = h.render(&s, &deferred(o), size);
+        let (all, inside) = differences(&want, &mine);
+        println!("{mode}: largest difference {all:e}, inside {inside:e}");
+        assert!(
+            inside <= 1e-4,
+            "{mode}: inside, deferred differs by {inside:e}"
+        );
+        let coverage = |f: &Frame| f.radiance.iter().filter(|p| p[3] > 0.0).count();
+        assert_eq!(coverage(&mine), coverage(&want), "{mode}");
+    }
+}
+
+/// What deferred does not do refuses in one sentence: the modes it has no shading for, MSAA,
+/// and recording into a caller's target.
+#[test]
+fn deferred_refuses_what_it_does_not_do() {
+    for mode in [Mode::Gouraud, Mode::Ssaa, Mode::SampleShading] {
+        let e = deferred(ShadingOptions::new(mode)).validate().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("ShadingOptions::pipeline deferred shades phong, specaa and aniso, not ShadingOptions::mode {mode}")
+        );
+    }
+    let mut o = deferred(ShadingOptions::new(Mode::Aniso));
+    o.msaa = 4;
+    let e = o.validate().unwrap_err().to_string();
+    assert!(e.contains("one visibility sample per pixel"), "{e}");
+}
