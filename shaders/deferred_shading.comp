@@ -7,6 +7,8 @@
 // candidate it gives the forward image wherever the centre is covered. A pixel whose centre
 // sees no surface is background (radiance 0, alpha 0). Every pixel runs once, whatever the
 // triangles' sizes: the forward stage's lanes that small triangles leave empty are gone.
+// With `--edge walk` and K > 1 each sample finds the surface its own ray sees among the
+// candidates around the pixel (candidate_walk below), silhouettes and occlusion included.
 #define DEFERRED
 #define INSTANCED
 #include "include/frame.glsl"
@@ -17,6 +19,170 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 2, binding = 0, rgba32ui) uniform readonly uimage2D visibility;
 layout(set = 2, binding = 1, rgba32f) uniform writeonly image2D radiance_out;
 
+// `--edge walk`: each footprint sample is a ray through its screen point, and the surface it
+// sees is found among the candidates: the distinct (object, triangle) pairs that the 3 x 3
+// pixel centres around it saw, the pixel's own first. A candidate whose triangle the ray
+// meets inside (3) is a hit; the nearest hit is the sample's surface. A sample that is inside
+// none walks the mesh (include/walk.glsl) from each candidate (the one it lies least outside
+// of first); a walk that ends inside a triangle is a hit (the nearest of them), one that
+// leaves the mesh (a boundary, or over a silhouette with nothing behind) finds nothing, a
+// sample that every walk takes off the mesh sees the background, and a walk that ends early
+// otherwise (the step cap, a degenerate or folded neighbour, a ray parallel to a plane) is
+// shaded with the last triangle's field (2) there, as the forward walk's extrapolate fallback. A hit is
+// shaded with (1) on its triangle's field (2) and its object's material; the background is
+// radiance 0. The pixel is the samples' average, its alpha the fraction that hit.
+const int MAX_CANDIDATES = 9;
+// The most candidates a sample inside none of them walks from (the ones it lies least outside
+// of first): measured in BENCHMARKS.md ("Deferred shading"), 1 and 2 against every candidate.
+layout(constant_id = 13) const int WALK_STARTS = 2;
+// Each candidate: (object record, triangle), its plane (A, the face normal and the gradients
+// of plane_barycentric, eye-relative in its object's space), and the ray through screen
+// offset `off` from the pixel centre in that space, affine in off: d = d0 + off.x dx + off.y dy.
+uvec2 cand[MAX_CANDIDATES];
+vec3 cand_A[MAX_CANDIDATES], cand_face[MAX_CANDIDATES], cand_g1[MAX_CANDIDATES],
+     cand_g2[MAX_CANDIDATES];
+vec3 cand_d0[MAX_CANDIDATES], cand_dx[MAX_CANDIDATES], cand_dy[MAX_CANDIDATES];
+vec3 cand_eye[MAX_CANDIDATES];
+
+// The candidates of pixel p (the centre's first, then its 8 neighbours'), and their count.
+int gather_candidates(ivec2 p) {
+    int n = 0;
+    ivec2 size = imageSize(visibility);
+    vec3 dv0 = screen_ray(vec2(p) + 0.5);
+    vec3 ex = vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
+    vec3 ey = vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
+    for (int j = 0; j < 10; ++j) {
+        ivec2 q = p + (j == 0 ? ivec2(0) : ivec2((j - 1) % 3 - 1, (j - 1) / 3 - 1));
+        if (j == 5) {
+            continue; // (0, 0) again: the centre is j = 0
+        }
+        if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
+            continue;
+        }
+        uvec4 seen = imageLoad(visibility, q);
+        if (seen.x == 0u) {
+            continue;
+        }
+        uvec2 c = uvec2(seen.x - 1u, seen.y);
+        bool known = false;
+        for (int i = 0; i < n; ++i) {
+            known = known || cand[i] == c;
+        }
+        if (!known) {
+            Object o = instance_record(c.x);
+            mat3 to_object = mat3(o.view_to_object);
+            cand[n] = c;
+            cand_eye[n] = o.view_to_object[3].xyz;
+            cand_A[n] = tri_a(c.y) - cand_eye[n];
+            cand_face[n] = tri_face(c.y);
+            cand_g1[n] = tri_g(c.y, 0);
+            cand_g2[n] = tri_g(c.y, 1);
+            cand_d0[n] = to_object * dv0;
+            cand_dx[n] = to_object * ex;
+            cand_dy[n] = to_object * ey;
+            n += 1;
+        }
+    }
+    return n;
+}
+
+// The field (2) (or the linear field) of triangle t at coordinates c, unit, object space.
+vec3 triangle_field(uint t, vec3 c) {
+    vec3 n0 = tri_n(t, 0), n1 = tri_n(t, 1), n2 = tri_n(t, 2);
+    vec3 field = NORMALS == 1
+        ? quadratic_normal(c, n0, n1, n2, tri_m(t, 0), tri_m(t, 1), tri_m(t, 2))
+        : linear_normal(c, n0, n1, n2);
+    return unit_normal(field, tri_face(t));
+}
+
+// Pixel p's radiance and coverage from `n` candidates with K footprint samples.
+vec4 candidate_walk(ivec2 p, int n) {
+    vec2 s0 = vec2(p) + 0.5;
+    // The footprint's anisotropy clamp, from the first candidate's plane at the centre ray
+    // (no clamp where the ray misses it).
+    vec3 clamp_sv = vec3(1.0, 1.0, 0.0);
+    vec3 P0;
+    if (backproject_ray(cand_d0[0], cand_A[0], cand_face[0], P0)) {
+        float depth = dot(P0, cand_d0[0]) / dot(cand_d0[0], cand_d0[0]); // the ray's parameter
+        mat2x3 dP = plane_jacobian_ray(cand_d0[0], cand_dx[0], cand_dy[0], depth, cand_face[0]);
+        clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
+    }
+    float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
+    // The first candidate's object, which most samples see (15 texel fetches saved a sample).
+    Object o0 = instance_record(cand[0].x);
+    vec3 sum = vec3(0.0);
+    int hits = 0;
+    for (int j = 0; j < SAMPLES; ++j) {
+        vec2 off = clamp_offset(push.radius * disk_sample(j, SAMPLES, rotation), clamp_sv);
+        // The nearest candidate that contains the ray's plane point, and how far outside the
+        // others the point lies (their smallest coordinate), for the walks.
+        float nearest = 1e30;
+        int hit = -1;
+        uint hit_tri = 0u;
+        vec3 hit_X = vec3(0.0), hit_c = vec3(0.0);
+        float outside[MAX_CANDIDATES];
+        for (int i = 0; i < n; ++i) {
+            vec3 d = cand_d0[i] + off.x * cand_dx[i] + off.y * cand_dy[i];
+            vec3 X;
+            outside[i] = -1e30; // no plane point: never a walk's start
+            if (!backproject_ray(d, cand_A[i], cand_face[i], X)) {
+                continue;
+            }
+            vec3 c = plane_barycentric(X, cand_A[i], cand_g1[i], cand_g2[i]);
+            float depth = dot(X, d) / dot(d, d);
+            if (inside_robust(c, push.bary_eps)) {
+                if (depth < nearest) {
+                    nearest = depth;
+                    hit = i;
+                    hit_tri = cand[i].y;
+                    hit_X = X;
+                    hit_c = c;
+                }
+            } else {
+                outside[i] = min(c.x, min(c.y, c.z));
+            }
+        }
+        // Inside no candidate: walk from those it lies least outside of, WALK_STARTS at most;
+        // the nearest walk that ends on a surface is the hit. A sample whose walks all leave
+        // the mesh sees the background.
+        int walks = hit < 0 ? min(n, WALK_STARTS) : 0;
+        for (int pass = 0; pass < walks; ++pass) {
+            int i = 0;
+            for (int m = 1; m < n; ++m) {
+                i = outside[m] > outside[i] ? m : i;
+            }
+            if (!(outside[i] > -1e30)) {
+                break;
+            }
+            outside[i] = -1e30;
+            uint t = cand[i].y;
+            vec3 d = cand_d0[i] + off.x * cand_dx[i] + off.y * cand_dy[i];
+            vec3 X;
+            backproject_ray(d, cand_A[i], cand_face[i], X);
+            vec3 c = plane_barycentric(X, cand_A[i], cand_g1[i], cand_g2[i]);
+            float facing = dot(cand_face[i], d) < 0.0 ? -1.0 : 1.0;
+            int end = walk_mesh(t, c, X, d, facing, cand_eye[i], push.bary_eps, MAX_WALK);
+            float depth = dot(X, d) / dot(d, d);
+            if (end == WALK_BOUNDARY || end == WALK_FACING || depth >= nearest) {
+                continue;
+            }
+            nearest = depth;
+            hit = i;
+            hit_tri = t;
+            hit_X = X;
+            hit_c = c;
+        }
+        if (hit < 0) {
+            continue; // the background
+        }
+        Object o = cand[hit].x == cand[0].x ? o0 : instance_record(cand[hit].x);
+        vec3 Nv = normalize(mat3(o.normal_matrix) * triangle_field(hit_tri, hit_c));
+        sum += shade(mat3(o.model_view) * hit_X, Nv, o);
+        hits += 1;
+    }
+    return vec4(sum / float(SAMPLES), float(hits) / float(SAMPLES));
+}
+
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(p, imageSize(visibility)))) {
@@ -24,7 +190,12 @@ void main() {
     }
     uvec4 seen = imageLoad(visibility, p);
     vec4 result = vec4(0.0);
-    if (seen.x != 0u) {
+    if (EDGE == 3 && SAMPLES > 1) {
+        int n = gather_candidates(p);
+        if (n > 0) {
+            result = candidate_walk(p, n);
+        }
+    } else if (seen.x != 0u) {
         Object o = instance_record(seen.x - 1u);
         // The fragment as the rasteriser gave it to the forward stage: the pixel centre and
         // the depth interpolated there.

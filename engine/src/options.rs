@@ -296,14 +296,17 @@ impl ShadingOptions {
 
     /// Whether the shader evaluates the enlarged triangle's field: the enlarged policy always,
     /// hybrid and walk with the enlarged fallback where samples can leave the triangle (K > 1);
-    /// clip, walk with the other fallbacks, and one sample at the centre, never.
+    /// clip, walk with the other fallbacks or deferred, and one sample at the centre, never.
     pub fn uses_enlarged_field(&self) -> bool {
         self.uses_footprint_pipeline()
             && (self.edge == Edge::Enlarged
                 || (self.effective_samples() > 1
                     && (self.edge == Edge::Hybrid
                         || (self.edge == Edge::Walk
-                            && self.walk_fallback == WalkFallback::Enlarged))))
+                            && self.walk_fallback == WalkFallback::Enlarged
+                            // The deferred walk's samples find their surfaces among the
+                            // candidates; where a walk ends early it extrapolates.
+                            && !self.deferred()))))
     }
 
     /// Whether the subdivision rule applies. The rule exists for the enlarged field (it splits

@@ -13,10 +13,12 @@ pub enum Family {
     Aniso,
     /// `--msaa 4`: coverage antialiasing, one shading per pixel per triangle.
     Msaa,
+    /// `--pipeline deferred`: a visibility pass, then every pixel shaded once.
+    Deferred,
 }
 
 impl Family {
-    pub const ALL: [Family; 7] = [
+    pub const ALL: [Family; 8] = [
         Family::Gouraud,
         Family::Phong,
         Family::Ssaa,
@@ -24,6 +26,7 @@ impl Family {
         Family::Specaa,
         Family::Aniso,
         Family::Msaa,
+        Family::Deferred,
     ];
 
     pub fn name(self) -> &'static str {
@@ -35,6 +38,7 @@ impl Family {
             Family::Specaa => "specaa",
             Family::Aniso => "aniso",
             Family::Msaa => "msaa4",
+            Family::Deferred => "deferred",
         }
     }
 
@@ -48,6 +52,7 @@ impl Family {
             Family::Specaa => (230, 159, 0),
             Family::Aniso => (213, 94, 0),
             Family::Msaa => (86, 180, 233),
+            Family::Deferred => (0, 0, 0),
         }
     }
 }
@@ -134,6 +139,26 @@ pub fn extras() -> Vec<Method> {
                 k,
                 o,
             ));
+        }
+    }
+    // The deferred pipeline: Phong, hybrid, and walking with each footprint sample on the
+    // surface its ray sees among the 3 x 3 pixels' candidates.
+    for (option, mode, edge, ks) in [
+        ("phong", Mode::Phong, Edge::Hybrid, &[1u32][..]),
+        ("hybrid", Mode::Aniso, Edge::Hybrid, &[16][..]),
+        ("walk", Mode::Aniso, Edge::Walk, &[4, 16, 64][..]),
+    ] {
+        for &k in ks {
+            let mut o = ShadingOptions::new(mode);
+            o.pipeline = anisophong::RenderPath::Deferred;
+            if mode == Mode::Aniso {
+                (o.samples, o.edge) = (k, edge);
+            }
+            let label = match mode {
+                Mode::Phong => "deferred phong".to_string(),
+                _ => format!("deferred {option} K={k}"),
+            };
+            v.push(method(Family::Deferred, option, label, k, o));
         }
     }
     // Walking with the rays that pass over a silhouette given to the fallback (as before the

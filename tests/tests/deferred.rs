@@ -34,16 +34,22 @@ fn differences(a: &Frame, b: &Frame) -> (f32, f32) {
     (all, inside)
 }
 
-/// Every edge policy of the method, at K = 1, 4 and 16 (walking included: it starts from the
-/// centre's triangle in both pipelines), against the forward storage and geometry stages: the
-/// same image bit for bit on two objects under two lights.
+/// Every edge policy of the method but walking, at K = 1, 4 and 16, and walking at K = 1
+/// (the centre's triangle), against the forward storage and geometry stages: the same image
+/// bit for bit on two objects under two lights.
 #[test]
 fn deferred_footprint_shading_is_the_forward_image() {
     let h = Harness::new();
     let s = scene(SPHERE_AND_TEAPOT);
     let size = (96, 72);
-    for edge in [Edge::Clip, Edge::Enlarged, Edge::Hybrid, Edge::Walk] {
-        for k in [1, 4, 16] {
+    let policies = [
+        (Edge::Clip, &[1, 4, 16][..]),
+        (Edge::Enlarged, &[1, 4, 16][..]),
+        (Edge::Hybrid, &[1, 4, 16][..]),
+        (Edge::Walk, &[1][..]),
+    ];
+    for (edge, ks) in policies {
+        for &k in ks {
             let mut o = ShadingOptions::new(Mode::Aniso);
             o.edge = edge;
             o.samples = k;
@@ -103,4 +109,56 @@ fn deferred_refuses_what_it_does_not_do() {
     o.msaa = 4;
     let e = o.validate().unwrap_err().to_string();
     assert!(e.contains("one visibility sample per pixel"), "{e}");
+}
+
+/// Deferred walking (each sample on the surface its ray meets among the 3 x 3 pixels'
+/// candidates) on a convex object, where no surface hides another: inside the silhouette it
+/// is forward walking with each sample on its own ray (`--footprint exact`) up to rounding
+/// (a sample within the inside test's epsilon of an edge may take either triangle's field),
+/// and it covers at least the pixels forward covers (a pixel whose centre misses the sphere
+/// but whose footprint meets it is shaded too: alpha below 1).
+#[test]
+fn deferred_walking_without_occlusion_is_forward_walking_inside() {
+    use anisophong::scene::{builtin::BuiltinParams, Material, ObjectDesc, SceneBuilder};
+    let h = Harness::new();
+    let s = SceneBuilder::new("convex")
+        .camera([0.0, 0.6, 2.6], [0.0; 3], [0.0, 1.0, 0.0], 45.0)
+        .directional([0.3, 1.0, 0.5], [1.0; 3])
+        .point([-1.0, 1.5, 2.0], [0.4; 3])
+        .object(ObjectDesc::builtin(
+            "sphere",
+            BuiltinParams {
+                segments: Some(24),
+                ..Default::default()
+            },
+            Material::grey(0.6, 0.5, 80.0),
+        ))
+        .build()
+        .unwrap();
+    let size = (96, 72);
+    for k in [4, 16] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        (o.samples, o.edge, o.footprint) = (k, Edge::Walk, anisophong::Footprint::Exact);
+        let (want, _, _) = h.render(&s, &o, size);
+        let (mine, _, _) = h.render(&s, &deferred(o), size);
+        let (all, inside) = differences(&want, &mine);
+        println!("walk K = {k}: largest difference {all:e}, inside {inside:e}");
+        assert!(
+            inside <= 1e-4,
+            "K = {k}: inside, deferred walking differs by {inside:e}"
+        );
+        let coverage = |f: &Frame| f.radiance.iter().filter(|p| p[3] > 0.0).count();
+        assert!(
+            coverage(&mine) > coverage(&want),
+            "K = {k}: deferred covers {} pixels, forward {}",
+            coverage(&mine),
+            coverage(&want)
+        );
+        let partial = mine
+            .radiance
+            .iter()
+            .filter(|p| p[3] > 0.0 && p[3] < 1.0)
+            .count();
+        assert!(partial > 50, "K = {k}: {partial} partly covered pixels");
+    }
 }
