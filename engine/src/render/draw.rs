@@ -1,11 +1,12 @@
 //! The draw pass and the frames the renderer records: a caller's attachments
-//! ([`DrawTarget`]), the draw itself (`record_draw`: one indexed draw per object), the
-//! renderer's own frame (barriers, timestamps, SSAA's downsample, the readback), and
-//! [`Renderer::record`] into a caller's command buffer.
+//! ([`DrawTarget`]), the draw itself (`record_draw`: one instanced draw per run of one mesh),
+//! the renderer's own frame (barriers, timestamps, the passes after the draw in `passes.rs`,
+//! the readback), and [`Renderer::record`] into a caller's command buffer.
 use ash::vk;
 
 use super::frames::{FrameData, Slot};
 use super::inputs::FrameInputs;
+use super::passes::{blit_same_size, downsample_into, shading_pass};
 use super::targets::{SsaaTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
@@ -15,7 +16,6 @@ use crate::vk::access::{
     EARLIER_FRAME,
 };
 use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier, memory_barrier};
-use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::Pipeline;
 
@@ -397,108 +397,6 @@ impl Renderer {
     }
 }
 
-/// SSAA's downsample (shaders/downsample.comp): wait for the draw into `large`, average its
-/// s x s blocks into `out` (`w` x `h`), left in GENERAL layout for the compute writes.
-fn downsample_into(
-    gpu: &Gpu,
-    cmd: vk::CommandBuffer,
-    down: &Pipeline,
-    set: &DescriptorSet,
-    (large, out): (vk::Image, vk::Image),
-    (w, h, s): (u32, u32, u32),
-) {
-    gpu.begin_label(cmd, "downsample");
-    let color = vk::ImageAspectFlags::COLOR;
-    image_barrier(gpu, cmd, large, color, COLOR_WRITE, COMPUTE_READ);
-    image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COMPUTE_WRITE);
-    down.dispatch(
-        cmd,
-        set.set,
-        &s.to_ne_bytes(),
-        [w.div_ceil(8), h.div_ceil(8), 1],
-    );
-    gpu.end_label(cmd);
-}
-
-/// The deferred shading pass (shaders/deferred_shading.comp) over `w` x `h` pixels in 8 x 8
-/// tiles: the frame set (its object record offset 0: the pass reads the records by index),
-/// the scene's records, and the visibility image read with the output written (GENERAL).
-fn shading_pass(
-    gpu: &Gpu,
-    cmd: vk::CommandBuffer,
-    pass: &Pipeline,
-    [frame, scene, images]: [&DescriptorSet; 3],
-    t: &Technique,
-    (w, h): (u32, u32),
-) {
-    let d = &gpu.device;
-    // SAFETY: `cmd` is recording outside rendering; the pipeline and the sets outlive the
-    // submission (deferred deletion), and the images are in GENERAL layout (barriers above).
-    unsafe {
-        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pass.raw);
-        d.cmd_bind_descriptor_sets(
-            cmd,
-            vk::PipelineBindPoint::COMPUTE,
-            pass.layout,
-            0,
-            &[frame.set, scene.set, images.set],
-            &[0],
-        );
-        d.cmd_push_constants(
-            cmd,
-            pass.layout,
-            vk::ShaderStageFlags::COMPUTE,
-            0,
-            t.push.bytes(),
-        );
-        d.cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), 1);
-    }
-}
-
-/// Copy `src` into `dst`, both `extent` and in TRANSFER_SRC / TRANSFER_DST layouts, through a
-/// blit: one texel to one (nearest), converting the format (e.g. f32 radiance to the sRGB
-/// encoding of a swapchain image).
-fn blit_same_size(
-    gpu: &Gpu,
-    cmd: vk::CommandBuffer,
-    (src, dst): (vk::Image, vk::Image),
-    extent: vk::Extent2D,
-) {
-    let layer = vk::ImageSubresourceLayers {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        mip_level: 0,
-        base_array_layer: 0,
-        layer_count: 1,
-    };
-    let corners = [
-        vk::Offset3D::default(),
-        vk::Offset3D {
-            x: extent.width as i32,
-            y: extent.height as i32,
-            z: 1,
-        },
-    ];
-    let region = [vk::ImageBlit {
-        src_subresource: layer,
-        src_offsets: corners,
-        dst_subresource: layer,
-        dst_offsets: corners,
-    }];
-    // SAFETY: `cmd` is recording outside rendering; both images are live, in the layouts
-    // named, and of formats that support blits (f32 colour and swapchain formats do).
-    unsafe {
-        gpu.device.cmd_blit_image(
-            cmd,
-            src,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            dst,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &region,
-            vk::Filter::NEAREST,
-        )
-    };
-}
-
 /// The pipelines a draw pass binds: the technique's, and its instanced variant where some
 /// mesh has consecutive draws (None: every draw by itself).
 #[derive(Clone, Copy)]
@@ -544,12 +442,6 @@ fn runs_instances(scene: &GpuScene, objects: &[ObjectDraw]) -> bool {
     runs(&scene.draws, objects, true)
         .iter()
         .any(|r| r.count > 1)
-}
-
-/// Whether the renderer's own frames of `scene` (every object, in the scene's order) have
-/// consecutive draws of one mesh.
-pub(super) fn has_instances(scene: &GpuScene) -> bool {
-    runs_instances(scene, &every_object(scene))
 }
 
 /// The draw pass: begin rendering (colour cleared to 0, depth to 1), bind, one indexed draw

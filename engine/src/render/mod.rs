@@ -13,6 +13,7 @@ pub mod gpu_scene;
 pub mod inputs;
 pub mod interface;
 pub mod offscreen;
+mod passes;
 pub mod prepare;
 pub mod present;
 pub mod provoking;
@@ -431,15 +432,19 @@ impl Renderer {
             }
             let layouts = [s.slots[k].data.set.layout, scene.set.layout];
             let formats = (COLOR_FORMAT, DEPTH_FORMAT);
-            // The deferred visibility pass draws every run instanced (its fragments write
-            // the instance's record index).
+            // The renderer's own frames draw each object by itself, as their GPU time is what
+            // they measure: an instanced draw's fragments read their record by texel fetches,
+            // per lane on llvmpipe, and cost 1.3x on teapots-96 (BENCHMARKS.md, "A game
+            // loop"); `record`, whose callers pay for every call on the CPU, instances. The
+            // deferred visibility pass draws every run instanced (its fragments write the
+            // instance's record index).
             let (pipeline, instanced) = self.pipelines(
                 s,
                 t,
                 (formats, t.samples),
                 layouts,
                 scene.chunks,
-                t.deferred || draw::has_instances(scene),
+                t.deferred,
             )?;
             let post = match &s.targets {
                 Some(tg) if tg.downsample.is_some() => {
