@@ -52,8 +52,11 @@ fn an_orbit_uploads_once_builds_once_and_ends_where_a_fresh_render_does() {
             "{mode}: allocations after frames 1, 2, 3, 101: {} {} {} {}; setup {:?}",
             allocations[0], allocations[1], allocations[2], allocations[100], stats.setup
         );
+        // Never more after the second frame (both slots made). Fewer may come: the upload
+        // does not wait for its set-up pass, and its staging memory is freed when that pass
+        // has finished, which on a loaded machine can be a frame or two later.
         assert!(
-            allocations[1..].iter().all(|&a| a == allocations[1]),
+            allocations[1..].windows(2).all(|w| w[1] <= w[0]),
             "{mode}: allocations grow after the second frame: {allocations:?}"
         );
         // A fresh render, on a fresh renderer, from the camera turned by 90 degrees.
