@@ -54,7 +54,9 @@ fn deferred_footprint_shading_is_the_forward_image() {
             o.edge = edge;
             o.samples = k;
             let (mine, stats, _) = h.render(&s, &deferred(o.clone()), size);
-            assert!(stats.gpu_ms.is_some());
+            // Both passes timed: the visibility pass, then the shading pass.
+            let (visibility, shading) = stats.gpu_passes_ms.expect("timestamps");
+            assert!(visibility.median_ms > 0.0 && shading.median_ms > 0.0);
             for stage in [Stage::Storage, Stage::Geometry] {
                 o.stage = stage;
                 let (want, _, _) = h.render(&s, &o, size);

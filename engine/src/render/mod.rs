@@ -153,13 +153,14 @@ pub struct Renderer {
     state: Mutex<State>,
 }
 
-/// Wait for slot `k`'s frame, if it has one, and unless it was the warm-up frame add its time
-/// (the draw plus SSAA's downsample, timestamps 0 to 2).
-fn finish_slot(s: &mut State, k: usize, times: &mut Vec<f64>) -> Result<()> {
+/// Wait for slot `k`'s frame, if it has one, and unless it was the warm-up frame add its times:
+/// the draw (timestamps 0 to 1) and the draw with the pass after it (SSAA's downsample, the
+/// deferred shading pass; 0 to 2).
+fn finish_slot(s: &mut State, k: usize, times: &mut Vec<(f64, f64)>) -> Result<()> {
     if let Some(done) = s.slots[k].wait()? {
         if done.index > 0 {
             if let Some(ms) = s.slots[k].queries.read_ms()? {
-                times.push(ms[2]);
+                times.push((ms[1], ms[2]));
             }
         }
     }
@@ -368,7 +369,9 @@ impl Renderer {
                 width: w,
                 height: h,
                 triangles: prepared.triangle_count(),
-                gpu_ms: median_timing(times),
+                gpu_ms: median_timing(times.iter().map(|t| t.1).collect()),
+                gpu_passes_ms: median_timing(times.iter().map(|t| t.0).collect())
+                    .zip(median_timing(times.iter().map(|t| t.1 - t.0).collect())),
                 pipeline,
                 setup: s.setup,
                 frames: records,
@@ -397,7 +400,7 @@ impl Renderer {
         plan: &FramePlan,
     ) -> Result<(
         Vec<[f32; 4]>,
-        Vec<f64>,
+        Vec<(f64, f64)>,
         Vec<FrameRecord>,
         (Option<PipelineStats>, Option<u64>),
     )> {

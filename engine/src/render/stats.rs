@@ -57,6 +57,10 @@ pub struct RenderStats {
     pub triangles: usize,
     /// GPU time of the method; `None` where the device has no timestamps.
     pub gpu_ms: Option<Timing>,
+    /// Its two parts: the draw (the visibility pass with `--pipeline deferred`), and the pass
+    /// after it (SSAA's downsample, the deferred shading pass; about 0 otherwise), each the
+    /// median of its own frames' times (so the two medians need not sum to `gpu_ms`).
+    pub gpu_passes_ms: Option<(Timing, Timing)>,
     /// Pipeline statistics of the last frame (None where the device has no statistics queries).
     pub pipeline: Option<PipelineStats>,
     /// The renderer's uploads and pipeline builds so far.

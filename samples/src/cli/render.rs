@@ -147,7 +147,13 @@ fn timings_or_notes(
     notes: &mut Vec<String>,
 ) {
     match &render_stats.gpu_ms {
-        Some(t) => json["gpu_ms"] = serde_json::json!(t),
+        Some(t) => {
+            json["gpu_ms"] = serde_json::json!(t);
+            if let Some((draw, after)) = &render_stats.gpu_passes_ms {
+                // The draw (the visibility pass when deferred) and the pass after it.
+                json["gpu_passes_ms"] = serde_json::json!({"draw": draw, "after_draw": after});
+            }
+        }
         None => notes.push(format!(
             "'{}' has no timestamps on its graphics queue: gpu_ms is left out",
             render_stats.device
