@@ -44,9 +44,13 @@ vec3 cand_A[MAX_CANDIDATES], cand_face[MAX_CANDIDATES], cand_g1[MAX_CANDIDATES],
 vec3 cand_d0[MAX_CANDIDATES], cand_dx[MAX_CANDIDATES], cand_dy[MAX_CANDIDATES];
 vec3 cand_eye[MAX_CANDIDATES];
 
-// The candidates of pixel p (the centre's first, then its 8 neighbours'), and their count.
-int gather_candidates(ivec2 p) {
+// The candidates of pixel p (the centre's first, then its 8 neighbours'), and their count;
+// `mixed`: a centre of the 3 x 3 saw the background, or the candidates hold two objects, or
+// a neighbour's depth is off the centre's plane (another surface of the object in front or
+// behind).
+int gather_candidates(ivec2 p, out bool mixed) {
     int n = 0;
+    mixed = false;
     ivec2 size = imageSize(visibility);
     vec3 dv0 = screen_ray(vec2(p) + 0.5);
     vec3 ex = vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
@@ -61,9 +65,22 @@ int gather_candidates(ivec2 p) {
         }
         uvec4 seen = imageLoad(visibility, q);
         if (seen.x == 0u) {
+            mixed = true;
             continue;
         }
         uvec2 c = uvec2(seen.x - 1u, seen.y);
+        mixed = mixed || (n > 0 && c.x != cand[0].x);
+        if (n > 0 && !mixed) {
+            // Another surface of the same object (an occlusion contour): the neighbour's depth
+            // is not where the first candidate's plane puts its centre (2% of the depth; a
+            // pixel's step along a smooth surface is far less, except edge-on).
+            // (The view depth, -z, of the neighbour's fragment: rasterised_position's z.)
+            float depth = frame.proj[3][2] / (uintBitsToFloat(seen.z) + frame.proj[2][2]);
+            vec3 d = cand_d0[0] + float(q.x - p.x) * cand_dx[0] + float(q.y - p.y) * cand_dy[0];
+            vec3 X;
+            mixed = !backproject_ray(d, cand_A[0], cand_face[0], X)
+                || abs(dot(X, d) / dot(d, d) - depth) > 0.02 * depth;
+        }
         bool known = false;
         for (int i = 0; i < n; ++i) {
             known = known || cand[i] == c;
@@ -95,14 +112,41 @@ vec3 triangle_field(uint t, vec3 c) {
     return unit_normal(field, tri_face(t));
 }
 
-// Pixel p's radiance and coverage from `n` candidates with K footprint samples.
-vec4 candidate_walk(ivec2 p, int n) {
+// `--samples auto` for the candidate walk: the most samples where the footprint meets more
+// than one surface or the background (`mixed`, gather_candidates), else the forward estimate from the first candidate's data (the field's
+// turn over the footprint's axis ends, the lobes' range over that cone: include/adaptive.glsl)
+// at its plane point P0, with `clamp_sv` the footprint's anisotropy clamp.
+int candidate_samples(bool mixed, vec2 s0, vec3 P0, vec3 clamp_sv, Object o) {
+    if (ADAPTIVE == 0 || mixed) {
+        return SAMPLES;
+    }
+    uint t = cand[0].y;
+    vec3 N0 = triangle_field(t, plane_barycentric(P0, cand_A[0], cand_g1[0], cand_g2[0]));
+    float cos_delta = 1.0;
+    for (int j = 0; j < 4; ++j) {
+        vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
+        vec2 off = clamp_offset(push.radius * axis, clamp_sv);
+        vec3 d = cand_d0[0] + off.x * cand_dx[0] + off.y * cand_dy[0], X;
+        if (backproject_ray(d, cand_A[0], cand_face[0], X)) {
+            vec3 c = plane_barycentric(X, cand_A[0], cand_g1[0], cand_g2[0]);
+            cos_delta = min(cos_delta, dot(triangle_field(t, c), N0));
+        }
+    }
+    vec3 Nv = normalize(mat3(o.normal_matrix) * N0);
+    return adaptive_samples(shading_range(mat3(o.model_view) * P0, Nv, cos_delta, o),
+                            push.tolerance, SAMPLES);
+}
+
+// Pixel p's radiance and coverage from `n` candidates (`mixed`: see candidate_samples) with
+// K footprint samples (written to `k_taken`).
+vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
     vec2 s0 = vec2(p) + 0.5;
     // The footprint's anisotropy clamp, from the first candidate's plane at the centre ray
     // (no clamp where the ray misses it).
     vec3 clamp_sv = vec3(1.0, 1.0, 0.0);
     vec3 P0;
-    if (backproject_ray(cand_d0[0], cand_A[0], cand_face[0], P0)) {
+    bool centre_hit = backproject_ray(cand_d0[0], cand_A[0], cand_face[0], P0);
+    if (centre_hit) {
         float depth = dot(P0, cand_d0[0]) / dot(cand_d0[0], cand_d0[0]); // the ray's parameter
         mat2x3 dP = plane_jacobian_ray(cand_d0[0], cand_dx[0], cand_dy[0], depth, cand_face[0]);
         clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
@@ -110,10 +154,12 @@ vec4 candidate_walk(ivec2 p, int n) {
     float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
     // The first candidate's object, which most samples see (15 texel fetches saved a sample).
     Object o0 = instance_record(cand[0].x);
+    int k = candidate_samples(mixed || !centre_hit, s0, P0, clamp_sv, o0);
+    k_taken = k;
     vec3 sum = vec3(0.0);
     int hits = 0;
-    for (int j = 0; j < SAMPLES; ++j) {
-        vec2 off = clamp_offset(push.radius * disk_sample(j, SAMPLES, rotation), clamp_sv);
+    for (int j = 0; j < k; ++j) {
+        vec2 off = clamp_offset(push.radius * disk_sample(j, k, rotation), clamp_sv);
         // The nearest candidate that contains the ray's plane point, and how far outside the
         // others the point lies (their smallest coordinate), for the walks.
         float nearest = 1e30;
@@ -180,7 +226,7 @@ vec4 candidate_walk(ivec2 p, int n) {
         sum += shade(mat3(o.model_view) * hit_X, Nv, o);
         hits += 1;
     }
-    return vec4(sum / float(SAMPLES), float(hits) / float(SAMPLES));
+    return vec4(sum / float(k), float(hits) / float(k));
 }
 
 void main() {
@@ -191,9 +237,14 @@ void main() {
     uvec4 seen = imageLoad(visibility, p);
     vec4 result = vec4(0.0);
     if (EDGE == 3 && SAMPLES > 1) {
-        int n = gather_candidates(p);
+        bool mixed;
+        int n = gather_candidates(p, mixed);
         if (n > 0) {
-            result = candidate_walk(p, n);
+            int k;
+            result = candidate_walk(p, n, mixed, k);
+#ifdef K_MAP
+            result = vec4(float(k), 0.0, 0.0, 1.0);
+#endif
         }
     } else if (seen.x != 0u) {
         Object o = instance_record(seen.x - 1u);

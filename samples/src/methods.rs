@@ -161,6 +161,20 @@ pub fn extras() -> Vec<Method> {
             v.push(method(Family::Deferred, option, label, k, o));
         }
     }
+    // Deferred walking with --samples auto (up to 64; the most where the 3 x 3 centres saw
+    // the background or two objects).
+    for tolerance in [0.01, 0.04] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        o.pipeline = anisophong::RenderPath::Deferred;
+        (o.adaptive, o.samples, o.tolerance, o.edge) = (true, 64, tolerance, Edge::Walk);
+        v.push(method(
+            Family::Deferred,
+            "walk auto",
+            format!("deferred walk auto T={tolerance}"),
+            64,
+            o,
+        ));
+    }
     // Walking with the rays that pass over a silhouette given to the fallback (as before the
     // crest), at the K where the crest decided against hybrid (2) and beyond.
     for k in [2, 4, 16] {

@@ -164,3 +164,32 @@ fn deferred_walking_without_occlusion_is_forward_walking_inside() {
         assert!(partial > 50, "K = {k}: {partial} partly covered pixels");
     }
 }
+
+/// Deferred `--samples auto` with walking takes fewer samples than its most where the
+/// footprint meets one surface: its image is neither the fixed K = 64 one nor the K = 1 one,
+/// it covers what K = 64 covers, and with a tolerance of 0 (every pixel at the most) it is the
+/// K = 64 image wherever the shading varies at all.
+#[test]
+fn deferred_walking_with_samples_auto_adapts() {
+    let h = Harness::new();
+    let s = scene(SPHERE_AND_TEAPOT);
+    let size = (96, 72);
+    let walk = |k: u32, auto: Option<f64>| {
+        let mut o = deferred(ShadingOptions::new(Mode::Aniso));
+        (o.samples, o.edge) = (k, Edge::Walk);
+        if let Some(t) = auto {
+            (o.adaptive, o.tolerance) = (true, t);
+        }
+        h.render(&s, &o, size).0
+    };
+    let (most, auto) = (walk(64, None), walk(64, Some(0.04)));
+    assert!(
+        auto.radiance != most.radiance,
+        "auto took K = 64 everywhere"
+    );
+    assert!(auto.radiance != walk(1, None).radiance);
+    let coverage = |f: &Frame| f.radiance.iter().filter(|p| p[3] > 0.0).count();
+    assert_eq!(coverage(&auto), coverage(&most));
+    let (all, _) = differences(&most, &walk(64, Some(1e-30)));
+    assert!(all <= 1e-6, "tolerance 0 differs from K = 64 by {all:e}");
+}
