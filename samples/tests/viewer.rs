@@ -214,14 +214,20 @@ fn every_key_switches_without_a_validation_message() {
 
 /// SSAA in the viewer (the renderer's own supersampled draw and box average, blitted into the
 /// swapchain image, which encodes it as sRGB) presents the image `render --mode ssaa` writes,
-/// at s = 2 and at s = 3 (where a linear blit down would not be the box): the difference is
-/// at most the rounding of the one sRGB encoding to 8 bits.
+/// at s = 2 and at s = 3 (where a linear blit down would not be the box), and so does the
+/// deferred pipeline (walking): the difference is at most the rounding of the one sRGB
+/// encoding to 8 bits.
 #[test]
-fn the_viewers_ssaa_presents_the_image_render_writes() {
+fn the_viewers_ssaa_and_deferred_present_the_image_render_writes() {
     let d = dir("ssaa");
-    for s in ["2", "3"] {
+    let deferred = ["--edge", "walk", "--pipeline", "deferred"];
+    for s in ["2", "3", "deferred"] {
         let (shot, headless) = (d.join(format!("shot{s}.png")), d.join(format!("h{s}.png")));
-        let common = ["teapot", "--mode", "ssaa", "--samples", s];
+        // And the deferred pipeline, which `record` also draws into images of its own.
+        let common = match s {
+            "deferred" => [&["teapot", "--mode", "aniso"][..], &deferred].concat(),
+            _ => vec!["teapot", "--mode", "ssaa", "--samples", s],
+        };
         let size = ["--width", "160", "--height", "120"];
         let mut args = [&common[..], &size].concat();
         args.extend(["--frames", "3", "--screenshot", shot.to_str().unwrap()]);
@@ -232,12 +238,10 @@ fn the_viewers_ssaa_presents_the_image_render_writes() {
             String::from_utf8_lossy(&out.stderr)
         );
         let (mean, worst) = mean_and_worst_difference(&shot, &[&common[..], &size], &headless);
-        println!(
-            "s = {s}: viewer ssaa against render ssaa: mean {mean:.4} / 255, worst {worst} / 255"
-        );
+        println!("{s}: the viewer against render: mean {mean:.4} / 255, worst {worst} / 255");
         assert!(
             mean <= 0.05 && worst <= 1.0,
-            "s = {s}: mean {mean}, worst {worst}"
+            "{s}: mean {mean}, worst {worst}"
         );
     }
     let _ = std::fs::remove_dir_all(&d);

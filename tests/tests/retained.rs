@@ -179,7 +179,8 @@ fn caller_frame(
 
 /// Every mode recorded into a caller's command buffer and images gives the image
 /// `Renderer::render` gives, bit for bit: one sample, MSAA (resolved into the caller's
-/// image) and SSAA at s = 3 (the renderer's own large images, averaged and blitted in).
+/// image), SSAA at s = 3 (the renderer's own large images, averaged and blitted in) and the
+/// deferred pipeline (its visibility and radiance images, the radiance blitted in).
 #[test]
 fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     let h = Harness::new();
@@ -190,11 +191,18 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     msaa.msaa = 4;
     let mut ssaa = ShadingOptions::new(Mode::Ssaa);
     ssaa.samples = 3;
+    // The deferred pipeline: hybrid, and walking with its candidates and alpha.
+    let mut deferred = ShadingOptions::new(Mode::Aniso);
+    deferred.pipeline = anisophong::RenderPath::Deferred;
+    let mut deferred_walk = deferred.clone();
+    deferred_walk.edge = anisophong::Edge::Walk;
     for o in [
         ShadingOptions::new(Mode::Phong),
         ShadingOptions::new(Mode::Aniso),
         msaa,
         ssaa,
+        deferred,
+        deferred_walk,
     ] {
         let prepared = prepare(&s, &o, Some(size)).unwrap();
         let uploaded = r.upload(&prepared).unwrap();
@@ -206,8 +214,8 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
         assert!(mine.iter().filter(|p| p[3] > 0.0).count() > 500);
         assert_eq!(
             mine, theirs.radiance,
-            "{} (msaa {}): the caller's draw differs",
-            o.mode, o.msaa
+            "{} (msaa {}, {} {}): the caller's draw differs",
+            o.mode, o.msaa, o.pipeline, o.edge
         );
     }
 }

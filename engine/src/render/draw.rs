@@ -7,7 +7,7 @@ use ash::vk;
 use super::frames::{FrameData, Slot};
 use super::inputs::FrameInputs;
 use super::passes::{blit_same_size, downsample_into, shading_pass};
-use super::targets::{SsaaTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
+use super::targets::{DeferredTargets, SsaaTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
@@ -282,12 +282,6 @@ impl Renderer {
         // The scene is uploaded (its records split, its memory held): what remains to check
         // is the technique against it and the device.
         self.check_technique(scene.scene(), t)?;
-        if t.deferred {
-            return Err(EngineError::option(
-                "{pipeline} deferred renders through Renderer::render and render_frames; \
-                 recording it into a caller's target is not built yet",
-            ));
-        }
         inputs.check(scene.scene())?;
         if !data.fits(scene.scene().objects.len()) {
             return Err(EngineError::Options(format!(
@@ -304,6 +298,12 @@ impl Renderer {
                     .into(),
             ));
         }
+        if t.deferred && (target.samples != vk::SampleCountFlags::TYPE_1 || !target.clear_color) {
+            return Err(EngineError::option(
+                "{pipeline} deferred shades every pixel of the target into images of its own: \
+                 give it a single-sampled target whose colour is cleared",
+            ));
+        }
         if s > 1 && !(target.clear_color && target.clear_depth) {
             return Err(EngineError::Options(
                 "ssaa draws into images of its own and cannot draw over the target's \
@@ -312,7 +312,8 @@ impl Renderer {
             ));
         }
         let draws = visible_objects(scene, inputs, (w, h));
-        let instanced = runs_instances(scene, &draws);
+        // The deferred visibility pass draws every run instanced.
+        let instanced = t.deferred || runs_instances(scene, &draws);
         let stats = RecordStats {
             objects: scene.scene().objects.len(),
             drawn: draws.len(),
@@ -322,6 +323,10 @@ impl Renderer {
         };
         let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
         data.write(scene.scene(), inputs, (w * s, h * s), &order)?;
+        if t.deferred {
+            self.record_deferred(cmd, (scene, &draws), t, target, data)?;
+            return Ok(stats);
+        }
         if s > 1 && !data.ssaa.as_ref().is_some_and(|x| x.key == (w, h, s)) {
             // The frame's previous SSAA images: free now, as `data` is in no pending frame.
             data.ssaa = Some(SsaaTargets::new(&self.gpu, (w, h, s))?);
@@ -394,6 +399,80 @@ impl Renderer {
         blit_same_size(gpu, cmd, (x.output.raw, target.color_image), target.extent);
         image_barrier(gpu, cmd, target.color_image, color, BLIT_DST, COLOR_WRITE);
         Ok(stats)
+    }
+}
+
+impl Renderer {
+    /// `record`'s deferred frame: the visibility pass into `data`'s own visibility image
+    /// (with the caller's depth), the shading pass into its own radiance image, and that
+    /// blitted into `target.color_image` (left in COLOR_ATTACHMENT_OPTIMAL).
+    fn record_deferred(
+        &self,
+        cmd: vk::CommandBuffer,
+        (scene, draws): (&GpuScene, &[ObjectDraw]),
+        t: &Technique,
+        target: &DrawTarget,
+        data: &mut FrameData,
+    ) -> Result<()> {
+        let (w, h) = (target.extent.width, target.extent.height);
+        if !data.deferred.as_ref().is_some_and(|x| x.key == (w, h)) {
+            // The frame's previous images: free now, as `data` is in no pending frame.
+            data.deferred = Some(DeferredTargets::new(&self.gpu, (w, h))?);
+        }
+        let data = &*data;
+        let x = data
+            .deferred
+            .as_ref()
+            .ok_or_else(|| EngineError::Internal("the deferred images are missing".into()))?;
+        let (visibility, pass) = {
+            let mut st = self.lock();
+            let formats = (target.color_format, target.depth_format);
+            let layouts = [data.set.layout, scene.set.layout];
+            let (p, _) = self.pipelines(
+                &mut st,
+                t,
+                (formats, target.samples),
+                layouts,
+                scene.chunks,
+                true,
+            )?;
+            let layouts = [data.set.layout, scene.set.layout, x.set.layout];
+            let pass = self.shading_pass(&mut st, t, layouts, scene.chunks)?;
+            (p, pass)
+        };
+        let pass = pass.ok_or_else(|| EngineError::Internal("no shading pass".into()))?;
+        let gpu = &self.gpu;
+        let color = vk::ImageAspectFlags::COLOR;
+        image_barrier(
+            gpu,
+            cmd,
+            x.visibility.raw,
+            color,
+            EARLIER_FRAME,
+            COLOR_WRITE,
+        );
+        let ids = DrawTarget {
+            color: x.visibility.view,
+            color_image: x.visibility.raw,
+            color_format: super::technique::VISIBILITY_FORMAT,
+            resolve: None,
+            clear_color: true,
+            ..*target
+        };
+        let pipelines = DrawPipelines {
+            single: &visibility,
+            instanced: Some(&visibility),
+            every_run: true,
+        };
+        record_draw(gpu, cmd, (scene, draws), t, pipelines, data, &ids);
+        image_barrier(gpu, cmd, x.visibility.raw, color, COLOR_WRITE, COMPUTE_READ);
+        image_barrier(gpu, cmd, x.output.raw, color, EARLIER_FRAME, COMPUTE_WRITE);
+        shading_pass(gpu, cmd, &pass, [&data.set, &scene.set, &x.set], t, (w, h));
+        image_barrier(gpu, cmd, x.output.raw, color, COMPUTE_WRITE, BLIT_SRC);
+        image_barrier(gpu, cmd, target.color_image, color, COLOR_WRITE, BLIT_DST);
+        blit_same_size(gpu, cmd, (x.output.raw, target.color_image), target.extent);
+        image_barrier(gpu, cmd, target.color_image, color, BLIT_DST, COLOR_WRITE);
+        Ok(())
     }
 }
 

@@ -10,7 +10,7 @@ use gpu_allocator::MemoryLocation;
 use super::inputs::FrameInputs;
 use super::interface::{self, GpuFrame, GpuObject};
 use super::prepare::PreparedScene;
-use super::targets::SsaaTargets;
+use super::targets::{DeferredTargets, SsaaTargets};
 use crate::error::{EngineError, Result};
 use crate::vk::buffer::{Buffer, BufferView};
 use crate::vk::commands::Commands;
@@ -35,6 +35,9 @@ pub struct FrameData {
     /// SSAA's own images when [`Renderer::record`](super::Renderer::record) draws SSAA into a
     /// caller's target (made on first use, again when the size or the factor changes).
     pub(crate) ssaa: Option<SsaaTargets>,
+    /// The deferred pipeline's own images when `record` draws deferred (made on first use,
+    /// again when the size changes).
+    pub(crate) deferred: Option<DeferredTargets>,
 }
 
 impl FrameData {
@@ -86,6 +89,7 @@ impl FrameData {
             capacity,
             set,
             ssaa: None,
+            deferred: None,
         })
     }
 

@@ -147,3 +147,33 @@ impl SsaaTargets {
         })
     }
 }
+
+/// The deferred pipeline's own images for a frame that [`Renderer::record`](super::Renderer::record)
+/// draws into a caller's target: the visibility image, the radiance the shading pass writes
+/// (then blitted into the caller's image), and the shading pass's set. Kept in the frame's
+/// [`FrameData`](super::FrameData).
+pub struct DeferredTargets {
+    /// (width, height) of the caller's target.
+    pub key: (u32, u32),
+    pub visibility: Image,
+    pub output: Image,
+    pub set: DescriptorSet,
+}
+
+impl DeferredTargets {
+    pub fn new(gpu: &Arc<Gpu>, (w, h): (u32, u32)) -> Result<DeferredTargets> {
+        let mut d = ImageDesc::color_target(w, h, super::technique::VISIBILITY_FORMAT);
+        d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
+        let visibility = Image::new(gpu, "deferred visibility", d)?;
+        let mut out_desc = ImageDesc::color_target(w, h, COLOR_FORMAT);
+        out_desc.usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
+        let output = Image::new(gpu, "deferred radiance", out_desc)?;
+        let set = DescriptorSet::storage_image_pair(gpu, visibility.view, output.view)?;
+        Ok(DeferredTargets {
+            key: (w, h),
+            visibility,
+            output,
+            set,
+        })
+    }
+}
