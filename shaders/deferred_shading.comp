@@ -33,7 +33,7 @@ layout(set = 2, binding = 1, rgba32f) uniform writeonly image2D radiance_out;
 // radiance 0. The pixel is the samples' average, its alpha the fraction that hit.
 const int MAX_CANDIDATES = 9;
 // The most candidates a sample inside none of them walks from (the ones it lies least outside
-// of first): measured in BENCHMARKS.md ("Deferred shading"), 1 and 2 against every candidate.
+// of first), chosen by measurement (BENCHMARKS.md, "Deferred shading").
 layout(constant_id = 13) const int WALK_STARTS = 2;
 // Each candidate: (object record, triangle), its plane (A, the face normal and the gradients
 // of plane_barycentric, eye-relative in its object's space), and the ray through screen

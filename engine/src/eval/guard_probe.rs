@@ -107,7 +107,12 @@ pub fn evaluate(renderer: &Renderer, calls: &[Call]) -> Result<Vec<Output>> {
     let commands = Commands::new(gpu, "guard probe")?;
     commands.begin()?;
     let cmd = commands.cmd;
-    pipeline.dispatch(cmd, set.set, &[], [(calls.len() as u32).div_ceil(64), 1, 1]);
+    pipeline.dispatch(
+        cmd,
+        (&[set.set], &[]),
+        &[],
+        [(calls.len() as u32).div_ceil(64), 1, 1],
+    );
     host_read_barrier(
         gpu,
         cmd,

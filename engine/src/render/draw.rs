@@ -201,14 +201,7 @@ impl Renderer {
             gpu.begin_label(cmd, "shading pass");
             image_barrier(gpu, cmd, ids.raw, color, COLOR_WRITE, COMPUTE_READ);
             image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COMPUTE_WRITE);
-            shading_pass(
-                gpu,
-                cmd,
-                shade,
-                [&slot.data.set, &scene.set, set],
-                t,
-                (w, h),
-            );
+            shading_pass(cmd, shade, [&slot.data.set, &scene.set, set], t, (w, h));
             image_barrier(gpu, cmd, out, color, COMPUTE_WRITE, COPY_SRC);
             gpu.end_label(cmd);
         } else {
@@ -314,17 +307,17 @@ impl Renderer {
         let draws = visible_objects(scene, inputs, (w, h));
         // The deferred visibility pass draws every run instanced.
         let instanced = t.deferred || runs_instances(scene, &draws);
-        let stats = RecordStats {
+        let mut stats = RecordStats {
             objects: scene.scene().objects.len(),
             drawn: draws.len(),
             culled: scene.scene().objects.len() - draws.len(),
             one_sided: draws.iter().filter(|d| d.cull_back).count(),
-            draw_calls: runs(&scene.draws, &draws, instanced).len(),
+            draw_calls: 0, // counted as recorded
         };
         let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
         data.write(scene.scene(), inputs, (w * s, h * s), &order)?;
         if t.deferred {
-            self.record_deferred(cmd, (scene, &draws), t, target, data)?;
+            stats.draw_calls = self.record_deferred(cmd, (scene, &draws), t, target, data)?;
             return Ok(stats);
         }
         if s > 1 && !data.ssaa.as_ref().is_some_and(|x| x.key == (w, h, s)) {
@@ -360,7 +353,8 @@ impl Renderer {
         };
         // The caches keep the pipelines alive for as long as the renderer lives.
         let (Some(x), Some(down)) = (ssaa, downsample) else {
-            record_draw(&self.gpu, cmd, (scene, &draws), t, pipelines, data, target);
+            stats.draw_calls =
+                record_draw(&self.gpu, cmd, (scene, &draws), t, pipelines, data, target);
             return Ok(stats);
         };
         let gpu = &self.gpu;
@@ -385,7 +379,7 @@ impl Renderer {
             clear_color: true,
             clear_depth: true,
         };
-        record_draw(gpu, cmd, (scene, &draws), t, pipelines, data, &large);
+        stats.draw_calls = record_draw(gpu, cmd, (scene, &draws), t, pipelines, data, &large);
         downsample_into(
             gpu,
             cmd,
@@ -405,7 +399,8 @@ impl Renderer {
 impl Renderer {
     /// `record`'s deferred frame: the visibility pass into `data`'s own visibility image
     /// (with the caller's depth), the shading pass into its own radiance image, and that
-    /// blitted into `target.color_image` (left in COLOR_ATTACHMENT_OPTIMAL).
+    /// blitted into `target.color_image` (left in COLOR_ATTACHMENT_OPTIMAL). Returns the draw
+    /// calls recorded.
     fn record_deferred(
         &self,
         cmd: vk::CommandBuffer,
@@ -413,7 +408,7 @@ impl Renderer {
         t: &Technique,
         target: &DrawTarget,
         data: &mut FrameData,
-    ) -> Result<()> {
+    ) -> Result<usize> {
         let (w, h) = (target.extent.width, target.extent.height);
         if !data.deferred.as_ref().is_some_and(|x| x.key == (w, h)) {
             // The frame's previous images: free now, as `data` is in no pending frame.
@@ -464,15 +459,15 @@ impl Renderer {
             instanced: Some(&visibility),
             every_run: true,
         };
-        record_draw(gpu, cmd, (scene, draws), t, pipelines, data, &ids);
+        let draw_calls = record_draw(gpu, cmd, (scene, draws), t, pipelines, data, &ids);
         image_barrier(gpu, cmd, x.visibility.raw, color, COLOR_WRITE, COMPUTE_READ);
         image_barrier(gpu, cmd, x.output.raw, color, EARLIER_FRAME, COMPUTE_WRITE);
-        shading_pass(gpu, cmd, &pass, [&data.set, &scene.set, &x.set], t, (w, h));
+        shading_pass(cmd, &pass, [&data.set, &scene.set, &x.set], t, (w, h));
         image_barrier(gpu, cmd, x.output.raw, color, COMPUTE_WRITE, BLIT_SRC);
         image_barrier(gpu, cmd, target.color_image, color, COLOR_WRITE, BLIT_DST);
         blit_same_size(gpu, cmd, (x.output.raw, target.color_image), target.extent);
         image_barrier(gpu, cmd, target.color_image, color, BLIT_DST, COLOR_WRITE);
-        Ok(())
+        Ok(draw_calls)
     }
 }
 
@@ -501,12 +496,7 @@ fn runs(draws: &[super::gpu_scene::Draw], objects: &[ObjectDraw], instancing: bo
     for (k, o) in objects.iter().enumerate() {
         let same = |r: &Run| {
             let first = &objects[r.start];
-            let (a, b) = (&draws[first.object], &draws[o.object]);
-            first.cull_back == o.cull_back
-                && a.first_index == b.first_index
-                && a.index_count == b.index_count
-                && a.vertex_offset == b.vertex_offset
-                && a.first_triangle == b.first_triangle
+            first.cull_back == o.cull_back && draws[first.object] == draws[o.object]
         };
         match runs.last_mut() {
             Some(r) if instancing && same(r) => r.count += 1,
@@ -523,9 +513,9 @@ fn runs_instances(scene: &GpuScene, objects: &[ObjectDraw]) -> bool {
         .any(|r| r.count > 1)
 }
 
-/// The draw pass: begin rendering (colour cleared to 0, depth to 1), bind, one indexed draw
-/// per object with its object record (the frame set's dynamic offset) and push constants, end
-/// rendering.
+/// The draw pass: begin rendering (colour and depth cleared or loaded), bind, one indexed draw
+/// per run of one mesh (instanced, or a lone draw with its object record at the frame set's
+/// dynamic offset) with its push constants, end rendering. Returns the draw calls recorded.
 fn record_draw(
     gpu: &Gpu,
     cmd: vk::CommandBuffer,
@@ -534,7 +524,7 @@ fn record_draw(
     pipelines: DrawPipelines,
     data: &FrameData,
     target: &DrawTarget,
-) {
+) -> usize {
     let load = |clear: bool| {
         if clear {
             vk::AttachmentLoadOp::CLEAR
@@ -647,7 +637,8 @@ fn record_draw(
         // they change: the calls per draw are what recording many objects costs.
         let mut state: Option<(bool, u32)> = None;
         let mut bound: Option<vk::Pipeline> = None;
-        for run in runs(draws, objects, pipelines.instanced.is_some()) {
+        let runs = runs(draws, objects, pipelines.instanced.is_some());
+        for &run in &runs {
             let draw = &draws[objects[run.start].object];
             let cull_back = objects[run.start].cull_back;
             let instanced = pipelines
@@ -710,5 +701,6 @@ fn record_draw(
             );
         }
         d.cmd_end_rendering(cmd);
+        runs.len()
     }
 }

@@ -25,8 +25,8 @@ use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::Pipeline;
 
-/// One object's indexed draw.
-#[derive(Clone, Copy, Debug)]
+/// One object's indexed draw (equal for objects that share a mesh).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Draw {
     pub first_index: u32,
     /// The object's first triangle in the per-triangle records.
@@ -388,7 +388,7 @@ fn triangle_setup(
     for (set, n) in &dispatches {
         pipeline.dispatch(
             cmd,
-            set.set,
+            (&[set.set], &[]),
             &n.to_ne_bytes(),
             [n.div_ceil(64).max(1), 1, 1],
         );

@@ -480,7 +480,7 @@ pub fn frame_set(
         (vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, objects, object),
         (vk::DescriptorType::STORAGE_BUFFER, counters, whole),
     ];
-    DescriptorSet::buffers_and_texels(gpu, &buffers, &[objects_view], stages)
+    DescriptorSet::buffers_and_texels(gpu, 0, &buffers, &[objects_view], stages)
 }
 
 /// The byte stride of the per-object records in the objects buffer: a record's size rounded

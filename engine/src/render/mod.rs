@@ -437,8 +437,8 @@ impl Renderer {
             let formats = (COLOR_FORMAT, DEPTH_FORMAT);
             // The renderer's own frames draw each object by itself, as their GPU time is what
             // they measure: an instanced draw's fragments read their record by texel fetches,
-            // per lane on llvmpipe, and cost 1.3x on teapots-96 (BENCHMARKS.md, "A game
-            // loop"); `record`, whose callers pay for every call on the CPU, instances. The
+            // per lane on llvmpipe, which costs GPU time (BENCHMARKS.md, "A game loop");
+            // `record`, whose callers pay for every call on the CPU, instances. The
             // deferred visibility pass draws every run instanced (its fragments write the
             // instance's record index).
             let (pipeline, instanced) = self.pipelines(

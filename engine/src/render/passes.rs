@@ -25,7 +25,7 @@ pub(super) fn downsample_into(
     image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COMPUTE_WRITE);
     down.dispatch(
         cmd,
-        set.set,
+        (&[set.set], &[]),
         &s.to_ne_bytes(),
         [w.div_ceil(8), h.div_ceil(8), 1],
     );
@@ -36,35 +36,19 @@ pub(super) fn downsample_into(
 /// tiles: the frame set (its object record offset 0: the pass reads the records by index),
 /// the scene's records, and the visibility image read with the output written (GENERAL).
 pub(super) fn shading_pass(
-    gpu: &Gpu,
     cmd: vk::CommandBuffer,
     pass: &Pipeline,
     [frame, scene, images]: [&DescriptorSet; 3],
     t: &Technique,
     (w, h): (u32, u32),
 ) {
-    let d = &gpu.device;
-    // SAFETY: `cmd` is recording outside rendering; the pipeline and the sets outlive the
-    // submission (deferred deletion), and the images are in GENERAL layout (barriers above).
-    unsafe {
-        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pass.raw);
-        d.cmd_bind_descriptor_sets(
-            cmd,
-            vk::PipelineBindPoint::COMPUTE,
-            pass.layout,
-            0,
-            &[frame.set, scene.set, images.set],
-            &[0],
-        );
-        d.cmd_push_constants(
-            cmd,
-            pass.layout,
-            vk::ShaderStageFlags::COMPUTE,
-            0,
-            t.push.bytes(),
-        );
-        d.cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), 1);
-    }
+    let sets = [frame.set, scene.set, images.set];
+    pass.dispatch(
+        cmd,
+        (&sets, &[0]),
+        t.push.bytes(),
+        [w.div_ceil(8), h.div_ceil(8), 1],
+    );
 }
 
 /// Copy `src` into `dst`, both `extent` and in TRANSFER_SRC / TRANSFER_DST layouts, through a

@@ -82,11 +82,7 @@ impl DescriptorSet {
         buffers: &[(vk::DescriptorType, &Buffer, vk::DeviceSize)],
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
-        let ranges: Vec<_> = buffers
-            .iter()
-            .map(|&(ty, b, range)| (ty, b, 0, range))
-            .collect();
-        Self::buffer_ranges(gpu, first, &ranges, stages)
+        Self::buffers_and_texels(gpu, first, buffers, &[], stages)
     }
 
     /// Storage-buffer ranges (buffer, offset, bytes) for a compute shader at bindings 0, 1, ...
@@ -101,24 +97,14 @@ impl DescriptorSet {
             .iter()
             .map(|&(b, offset, range)| (ty, b, offset, range))
             .collect();
-        Self::buffer_ranges(gpu, 0, &typed, vk::ShaderStageFlags::COMPUTE)
+        Self::buffers_then_texels(gpu, 0, &typed, &[], vk::ShaderStageFlags::COMPUTE)
     }
 
-    /// Buffers at bindings `first`, `first + 1`, ..., each of its type, seen through `range`
-    /// bytes from `offset`.
-    fn buffer_ranges(
-        gpu: &Arc<Gpu>,
-        first: u32,
-        buffers: &[(vk::DescriptorType, &Buffer, vk::DeviceSize, vk::DeviceSize)],
-        stages: vk::ShaderStageFlags,
-    ) -> Result<DescriptorSet> {
-        Self::buffers_then_texels(gpu, first, buffers, &[], stages)
-    }
-
-    /// Buffers at bindings 0, 1, ... (as [`DescriptorSet::buffers`]), then uniform texel
-    /// buffers at the bindings after them, one per view.
+    /// Buffers at bindings `first`, `first + 1`, ... (as [`DescriptorSet::buffers`]), then
+    /// uniform texel buffers at the bindings after them, one per view.
     pub fn buffers_and_texels(
         gpu: &Arc<Gpu>,
+        first: u32,
         buffers: &[(vk::DescriptorType, &Buffer, vk::DeviceSize)],
         texels: &[&BufferView],
         stages: vk::ShaderStageFlags,
@@ -127,7 +113,7 @@ impl DescriptorSet {
             .iter()
             .map(|&(ty, b, range)| (ty, b, 0, range))
             .collect();
-        Self::buffers_then_texels(gpu, 0, &ranges, texels, stages)
+        Self::buffers_then_texels(gpu, first, &ranges, texels, stages)
     }
 
     /// Buffer ranges at bindings `first`, `first + 1`, ..., then uniform texel buffers.

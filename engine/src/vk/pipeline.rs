@@ -19,6 +19,20 @@ pub struct Specialization {
     pub data: Vec<u8>,
 }
 
+impl Specialization {
+    /// Its map entries for a `vk::SpecializationInfo` (each constant 4 bytes).
+    fn map_entries(&self) -> Vec<vk::SpecializationMapEntry> {
+        self.entries
+            .iter()
+            .map(|&(constant_id, offset)| vk::SpecializationMapEntry {
+                constant_id,
+                offset,
+                size: 4,
+            })
+            .collect()
+    }
+}
+
 /// One shader stage and its specialization constants.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct StageDesc {
@@ -116,17 +130,7 @@ impl Pipeline {
             .collect::<Result<Vec<_>>>()?;
         let entries: Vec<Vec<vk::SpecializationMapEntry>> = stages
             .iter()
-            .map(|(_, s)| {
-                s.constants
-                    .entries
-                    .iter()
-                    .map(|&(constant_id, offset)| vk::SpecializationMapEntry {
-                        constant_id,
-                        offset,
-                        size: 4,
-                    })
-                    .collect()
-            })
+            .map(|(_, s)| s.constants.map_entries())
             .collect();
         let spec: Vec<vk::SpecializationInfo> = entries
             .iter()
@@ -235,19 +239,20 @@ impl Pipeline {
 }
 
 impl Pipeline {
-    /// Bind this compute pipeline and its one descriptor set on `cmd`, push `push` (its
-    /// push-constant block; empty for none) and dispatch `groups` workgroups.
+    /// Bind this compute pipeline and its descriptor sets (sets 0, 1, ..., with the dynamic
+    /// offsets of their dynamic buffers) on `cmd`, push `push` (its push-constant block;
+    /// empty for none) and dispatch `groups` workgroups.
     pub fn dispatch(
         &self,
         cmd: vk::CommandBuffer,
-        set: vk::DescriptorSet,
+        (sets, dynamic_offsets): (&[vk::DescriptorSet], &[u32]),
         push: &[u8],
         groups: [u32; 3],
     ) {
         let d = &self.gpu.device;
-        // SAFETY: `cmd` is recording outside rendering; the caller keeps the pipeline, the set
-        // and what it binds alive until the submit's fence wait; `push` is within the block
-        // the layout declares (the callers' blocks are 4 bytes or none).
+        // SAFETY: `cmd` is recording outside rendering; the caller keeps the pipeline, the sets
+        // and what they bind alive until the submission has finished; `push` is within the
+        // block the layout declares and the sets match its set layouts.
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw);
             d.cmd_bind_descriptor_sets(
@@ -255,8 +260,8 @@ impl Pipeline {
                 vk::PipelineBindPoint::COMPUTE,
                 self.layout,
                 0,
-                &[set],
-                &[],
+                sets,
+                dynamic_offsets,
             );
             if !push.is_empty() {
                 d.cmd_push_constants(cmd, self.layout, vk::ShaderStageFlags::COMPUTE, 0, push);
@@ -329,15 +334,7 @@ impl Pipeline {
             gpu: gpu.clone(),
         };
         let module = ShaderModule::new(gpu, library, shader, defines)?;
-        let entries: Vec<vk::SpecializationMapEntry> = constants
-            .entries
-            .iter()
-            .map(|&(constant_id, offset)| vk::SpecializationMapEntry {
-                constant_id,
-                offset,
-                size: 4,
-            })
-            .collect();
+        let entries = constants.map_entries();
         let spec = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(&constants.data);
