@@ -19,22 +19,26 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 2, binding = 0, rgba32ui) uniform readonly uimage2D visibility;
 layout(set = 2, binding = 1, rgba32f) uniform writeonly image2D radiance_out;
 
-// `--edge walk`: each footprint sample is a ray through its screen point, and the surface it
-// sees is found among the candidates: the distinct (object, triangle) pairs that the 3 x 3
-// pixel centres around it saw, the pixel's own first. A candidate whose triangle the ray
-// meets inside (3) is a hit; the nearest hit is the sample's surface. A sample that is inside
-// none walks the mesh (include/walk.glsl) from each candidate (the one it lies least outside
-// of first); a walk that ends inside a triangle is a hit (the nearest of them), one that
-// leaves the mesh (a boundary, or over a silhouette with nothing behind) finds nothing, a
-// sample that every walk takes off the mesh sees the background, and a walk that ends early
-// otherwise (the step cap, a degenerate or folded neighbour, a ray parallel to a plane) is
-// shaded with the last triangle's field (2) there, as the forward walk's extrapolate fallback. A hit is
-// shaded with (1) on its triangle's field (2) and its object's material; the background is
-// radiance 0. The pixel is the samples' average, its alpha the fraction that hit.
+// `--edge walk`: each footprint sample is a ray through its screen point (the footprint is
+// the disk on the screen), and the surface it sees is found among the candidates: the
+// distinct (object, triangle) pairs that the 3 x 3 pixel centres around it saw, the pixel's
+// own first. The nearest candidate whose triangle the ray meets inside (3) is the first
+// guess; then the sample walks the mesh (include/walk.glsl) from every candidate it lies
+// outside of whose plane the ray meets in front of that guess (anywhere, where there is
+// none): a walk that ends inside a triangle nearer than the best so far is the new best, one
+// that ends any other way (a boundary, a silhouette with nothing behind, the step cap, a
+// fold, a degenerate or missed plane) finds nothing. A sample with no hit sees the
+// background (radiance 0). A hit is shaded with (1) on its triangle's field (2) and its
+// object's material. The pixel is the samples' average, its alpha the fraction that hit.
+// Twin: engine/src/eval/deferred.rs, decision for decision.
 const int MAX_CANDIDATES = 9;
-// The most candidates a sample inside none of them walks from (the ones it lies least outside
-// of first), chosen by measurement (BENCHMARKS.md, "Deferred shading").
-layout(constant_id = 13) const int WALK_STARTS = 2;
+// A sample inside a candidate still walks from the candidates whose planes its ray meets in
+// front of that hit by more than this fraction of the depth: a surface in front that no
+// pixel centre saw (a thin rim, an ear edge-on) is reached by walking from a candidate
+// beside it. Below it (a curved surface's neighbouring tangent planes lie just in front of
+// the hit) no walk. Chosen by measurement (BENCHMARKS.md, "Deferred shading"); the twin's
+// FRONT_GAP (engine/src/eval/deferred.rs).
+const float FRONT_GAP = 3e-4;
 // Each candidate: (object record, triangle), its plane (A, the face normal and the gradients
 // of plane_barycentric, eye-relative in its object's space), and the ray through screen
 // offset `off` from the pixel centre in that space, affine in off: d = d0 + off.x dx + off.y dy.
@@ -115,8 +119,8 @@ vec3 triangle_field(uint t, vec3 c) {
 // `--samples auto` for the candidate walk: the most samples where the footprint meets more
 // than one surface or the background (`mixed`, gather_candidates), else the forward estimate from the first candidate's data (the field's
 // turn over the footprint's axis ends, the lobes' range over that cone: include/adaptive.glsl)
-// at its plane point P0, with `clamp_sv` the footprint's anisotropy clamp.
-int candidate_samples(bool mixed, vec2 s0, vec3 P0, vec3 clamp_sv, Object o) {
+// at its plane point P0.
+int candidate_samples(bool mixed, vec2 s0, vec3 P0, Object o) {
     if (ADAPTIVE == 0 || mixed) {
         return SAMPLES;
     }
@@ -125,7 +129,7 @@ int candidate_samples(bool mixed, vec2 s0, vec3 P0, vec3 clamp_sv, Object o) {
     float cos_delta = 1.0;
     for (int j = 0; j < 4; ++j) {
         vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
-        vec2 off = clamp_offset(push.radius * axis, clamp_sv);
+        vec2 off = push.radius * axis;
         vec3 d = cand_d0[0] + off.x * cand_dx[0] + off.y * cand_dy[0], X;
         if (backproject_ray(d, cand_A[0], cand_face[0], X)) {
             vec3 c = plane_barycentric(X, cand_A[0], cand_g1[0], cand_g2[0]);
@@ -141,75 +145,61 @@ int candidate_samples(bool mixed, vec2 s0, vec3 P0, vec3 clamp_sv, Object o) {
 // K footprint samples (written to `k_taken`).
 vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
     vec2 s0 = vec2(p) + 0.5;
-    // The footprint's anisotropy clamp, from the first candidate's plane at the centre ray
-    // (no clamp where the ray misses it).
-    vec3 clamp_sv = vec3(1.0, 1.0, 0.0);
+    // The footprint is the disk on the screen, each sample a ray: no anisotropy clamp (the
+    // forward pipeline's bound on how far its Jacobian's and walk's plane points run at
+    // grazing views; a ray needs none, PARALLEL_RAY guards each).
     vec3 P0;
     bool centre_hit = backproject_ray(cand_d0[0], cand_A[0], cand_face[0], P0);
-    if (centre_hit) {
-        float depth = dot(P0, cand_d0[0]) / dot(cand_d0[0], cand_d0[0]); // the ray's parameter
-        mat2x3 dP = plane_jacobian_ray(cand_d0[0], cand_dx[0], cand_dy[0], depth, cand_face[0]);
-        clamp_sv = anisotropy_clamp(dP, push.max_anisotropy);
-    }
     float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
     // The first candidate's object, which most samples see (15 texel fetches saved a sample).
     Object o0 = instance_record(cand[0].x);
-    int k = candidate_samples(mixed || !centre_hit, s0, P0, clamp_sv, o0);
+    int k = candidate_samples(mixed || !centre_hit, s0, P0, o0);
     k_taken = k;
     vec3 sum = vec3(0.0);
     int hits = 0;
     for (int j = 0; j < k; ++j) {
-        vec2 off = clamp_offset(push.radius * disk_sample(j, k, rotation), clamp_sv);
-        // The nearest candidate that contains the ray's plane point, and how far outside the
-        // others the point lies (their smallest coordinate), for the walks.
+        vec2 off = push.radius * disk_sample(j, k, rotation);
+        // The nearest candidate whose triangle the ray meets inside.
         float nearest = 1e30;
         int hit = -1;
         uint hit_tri = 0u;
         vec3 hit_X = vec3(0.0), hit_c = vec3(0.0);
-        float outside[MAX_CANDIDATES];
         for (int i = 0; i < n; ++i) {
             vec3 d = cand_d0[i] + off.x * cand_dx[i] + off.y * cand_dy[i];
             vec3 X;
-            outside[i] = -1e30; // no plane point: never a walk's start
             if (!backproject_ray(d, cand_A[i], cand_face[i], X)) {
                 continue;
             }
             vec3 c = plane_barycentric(X, cand_A[i], cand_g1[i], cand_g2[i]);
             float depth = dot(X, d) / dot(d, d);
-            if (inside_robust(c, push.bary_eps)) {
-                if (depth < nearest) {
-                    nearest = depth;
-                    hit = i;
-                    hit_tri = cand[i].y;
-                    hit_X = X;
-                    hit_c = c;
-                }
-            } else {
-                outside[i] = min(c.x, min(c.y, c.z));
+            if (inside_robust(c, push.bary_eps) && depth < nearest) {
+                nearest = depth;
+                hit = i;
+                hit_tri = cand[i].y;
+                hit_X = X;
+                hit_c = c;
             }
         }
-        // Inside no candidate: walk from those it lies least outside of, WALK_STARTS at most;
-        // the nearest walk that ends on a surface is the hit. A sample whose walks all leave
-        // the mesh sees the background.
-        int walks = hit < 0 ? min(n, WALK_STARTS) : 0;
-        for (int pass = 0; pass < walks; ++pass) {
-            int i = 0;
-            for (int m = 1; m < n; ++m) {
-                i = outside[m] > outside[i] ? m : i;
-            }
-            if (!(outside[i] > -1e30)) {
-                break;
-            }
-            outside[i] = -1e30;
-            uint t = cand[i].y;
+        // Then a walk from every candidate the sample lies outside of whose plane the ray
+        // meets in front of that hit (by more than FRONT_GAP of its depth; anywhere where
+        // there is none): a walk that ends inside a triangle nearer than the best so far is
+        // the new best; one that ends any other way finds nothing. No hit: the background.
+        for (int i = 0; i < n; ++i) {
             vec3 d = cand_d0[i] + off.x * cand_dx[i] + off.y * cand_dy[i];
             vec3 X;
-            backproject_ray(d, cand_A[i], cand_face[i], X);
+            if (!backproject_ray(d, cand_A[i], cand_face[i], X)) {
+                continue;
+            }
             vec3 c = plane_barycentric(X, cand_A[i], cand_g1[i], cand_g2[i]);
+            float depth = dot(X, d) / dot(d, d);
+            if (inside_robust(c, push.bary_eps) || !(depth < nearest * (1.0 - FRONT_GAP))) {
+                continue;
+            }
+            uint t = cand[i].y;
             float facing = dot(cand_face[i], d) < 0.0 ? -1.0 : 1.0;
             int end = walk_mesh(t, c, X, d, facing, cand_eye[i], push.bary_eps, MAX_WALK);
-            float depth = dot(X, d) / dot(d, d);
-            if (end == WALK_BOUNDARY || end == WALK_FACING || depth >= nearest) {
+            depth = dot(X, d) / dot(d, d);
+            if (end != WALK_INSIDE || !(depth < nearest)) {
                 continue;
             }
             nearest = depth;

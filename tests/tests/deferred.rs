@@ -193,3 +193,128 @@ fn deferred_walking_with_samples_auto_adapts() {
     let (all, _) = differences(&most, &walk(64, Some(1e-30)));
     assert!(all <= 1e-6, "tolerance 0 differs from K = 64 by {all:e}");
 }
+
+/// The f64 twin (engine/src/eval/deferred.rs) against the GPU's deferred walking at K = 16 on
+/// two objects (the sphere in front of the teapot: occlusion contours and silhouettes): the
+/// same image where the 3 x 3 centres of a pixel are all clear of triangle edges (the
+/// rasteriser and the twin's ray cast see the same candidates there), and close everywhere.
+#[test]
+fn the_deferred_twin_agrees_with_the_gpu() {
+    use anisophong::eval::reference;
+    let h = Harness::new();
+    let s = scene(SPHERE_AND_TEAPOT);
+    let size = (256, 192);
+    let mut o = deferred(ShadingOptions::new(Mode::Aniso));
+    (o.samples, o.edge) = (16, Edge::Walk);
+    let (gpu, _, prepared) = h.render(&s, &o, size);
+    let twin = reference::render(&prepared, &o).unwrap_or_else(|e| panic!("{e}"));
+    let (w, hgt) = (size.0 as i64, size.1 as i64);
+    // A centre is clear where it sees the background with every neighbour, or a triangle
+    // 1/64 px or more from its edges.
+    let clear = |x: i64, y: i64| {
+        let i = (y * w + x) as usize;
+        twin.edge_distance_px[i] >= 1.0 / 64.0 || twin.radiance[i][3] == 0.0
+    };
+    let (mut worst_clear, mut differing, mut shaded) = (0.0f32, 0usize, 0usize);
+    let mut sq = 0.0f64;
+    for y in 0..hgt {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let d = (0..4)
+                .map(|c| (gpu.radiance[i][c] - twin.radiance[i][c]).abs())
+                .fold(0.0f32, f32::max);
+            sq += (0..3)
+                .map(|c| (gpu.radiance[i][c] as f64 - twin.radiance[i][c] as f64).powi(2))
+                .sum::<f64>();
+            shaded += (twin.radiance[i][3] > 0.0) as usize;
+            differing += (d > 1e-3) as usize;
+            let all_clear = (-1..=1).all(|dy| {
+                (-1..=1).all(|dx| {
+                    let (xx, yy) = (x + dx, y + dy);
+                    xx < 0 || yy < 0 || xx >= w || yy >= hgt || clear(xx, yy)
+                })
+            });
+            if all_clear {
+                worst_clear = worst_clear.max(d);
+            }
+        }
+    }
+    let rmse = (sq / (3 * size.0 * size.1) as f64).sqrt();
+    println!(
+        "twin against GPU: {shaded} pixels shaded, {differing} differ by more than 1e-3, \
+         largest difference where the centres are clear {worst_clear:e}, RMSE {rmse:e}"
+    );
+    assert!(shaded > 3000, "{shaded} pixels shaded");
+    assert!(
+        worst_clear <= 1e-4,
+        "where every centre is clear the twin differs by {worst_clear:e}"
+    );
+    assert!(
+        differing * 200 <= shaded,
+        "{differing} of {shaded} pixels differ by more than 1e-3"
+    );
+    assert!(rmse <= 1e-3, "RMSE {rmse:e} between the twin and the GPU");
+}
+
+/// The candidate rules find the surface each footprint sample's ray really hits: on the
+/// sphere in front of the teapot at K = 16, the twin's surface is the exact ray cast's
+/// (the nearest triangle, found by a BVH) for at least 99.9% of the samples, and a sample
+/// is given the background only where its ray hits nothing for all but 0.05%.
+#[test]
+fn deferred_samples_see_the_surfaces_their_rays_hit() {
+    use anisophong::eval::deferred::{CandidateStats, DeferredScene, Visibility};
+    use anisophong::eval::reference::{scene_adjacency, scene_triangles, Bvh};
+    use anisophong::glam::DVec3;
+    use anisophong::method::footprint::Screen;
+    use anisophong::method::walk::WalkMesh;
+    let s = scene(SPHERE_AND_TEAPOT);
+    let size = (256, 192);
+    let mut o = deferred(ShadingOptions::new(Mode::Aniso));
+    (o.samples, o.edge) = (16, Edge::Walk);
+    let prepared = anisophong::prepare(&s, &o, Some(size)).unwrap_or_else(|e| panic!("{e}"));
+    let tris = scene_triangles(&prepared);
+    let adjacency = scene_adjacency(&prepared);
+    let bvh = Bvh::build(&tris);
+    let lights = prepared.view_lights();
+    let screen = Screen::of(&prepared.camera, size.0, size.1);
+    let (near, far) = (prepared.camera.near, prepared.camera.far);
+    let visibility = Visibility::cast(&tris, &bvh, &screen, near, far);
+    let mesh = WalkMesh {
+        triangles: &tris,
+        adjacency: &adjacency,
+    };
+    let materials: Vec<_> = prepared.objects.iter().map(|o| &o.material).collect();
+    let ds = DeferredScene {
+        tris: &tris,
+        mesh: &mesh,
+        materials: &materials,
+        ambient: prepared.ambient,
+        lights: &lights,
+        screen,
+        visibility: &visibility,
+    };
+    let (mut samples, mut right, mut lost) = (0u64, 0u64, 0u64);
+    let mut stats = CandidateStats::default();
+    for y in 0..size.1 {
+        for x in 0..size.0 {
+            ds.pixel(x, y, &o, &mut stats, |d, hit| {
+                let truth = bvh.intersect(&tris, DVec3::ZERO, d, near, far);
+                samples += 1;
+                right += (hit.map(|h| h.triangle) == truth.map(|t| t.0)) as u64;
+                lost += (hit.is_none() && truth.is_some()) as u64;
+            });
+        }
+    }
+    println!("{right} of {samples} samples on their ray's surface, {lost} lost; {stats:?}");
+    assert!(samples > 50_000, "{samples} samples");
+    assert!(
+        right as f64 >= 0.999 * samples as f64,
+        "{} of {samples} samples on another surface than their ray's",
+        samples - right
+    );
+    assert!(
+        lost as f64 <= 5e-4 * samples as f64,
+        "{lost} of {samples} samples given the background over a surface"
+    );
+    assert!(stats.walks > 0 && stats.walked_hits > 0 && stats.background > 0);
+}

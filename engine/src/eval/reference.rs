@@ -10,7 +10,7 @@ use crate::method::footprint::Screen;
 use crate::method::pixel::{shade_pixel, OnMesh, PreparedTriangle, ShadeContext};
 use crate::method::shading::{shade, specaa_material, ViewLight};
 use crate::method::walk::{self, Triangles, WalkMesh, WalkStats};
-use crate::options::{Mode, Normals, ShadingOptions};
+use crate::options::{Edge, Mode, Normals, ShadingOptions};
 use crate::render::prepare::PreparedScene;
 
 /// A view-space triangle of the scene.
@@ -190,7 +190,7 @@ impl Bvh {
 /// triangle `p` (view space). A triangle with a vertex behind the eye has no projection:
 /// then a centre clearly inside (every barycentric coordinate `c` above 1e-4) counts as far
 /// from the edges, any other as on one.
-fn edge_distance_px(p: &[DVec3; 3], c: DVec3, screen: &Screen, x: u32, y: u32) -> f64 {
+pub(crate) fn edge_distance_px(p: &[DVec3; 3], c: DVec3, screen: &Screen, x: u32, y: u32) -> f64 {
     if p.iter().any(|v| v.z >= 0.0) {
         return if c.min_element() > 1e-4 {
             f64::INFINITY
@@ -260,6 +260,9 @@ pub struct ReferenceImage {
     pub walk: WalkStats,
     /// Each pixel's sample count (`--samples auto`: the K it chose; 0 where uncovered).
     pub samples: Vec<u32>,
+    /// What the deferred candidate walk did (`--pipeline deferred --edge walk`, K > 1; zero
+    /// otherwise).
+    pub candidates: crate::eval::deferred::CandidateStats,
 }
 
 impl Triangles for Vec<SceneTriangle> {
@@ -309,6 +312,9 @@ pub fn scene_triangles(scene: &PreparedScene) -> Vec<SceneTriangle> {
 pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<ReferenceImage> {
     opts.validate()?;
     crate::render::check_prepared(scene, opts)?;
+    if opts.deferred() && opts.edge == Edge::Walk && opts.effective_samples() > 1 {
+        return crate::eval::deferred::render(scene, opts);
+    }
     let (w, h) = (scene.width, scene.height);
     let tris = scene_triangles(scene);
     let adjacency = scene_adjacency(scene);
@@ -327,6 +333,7 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
         edge_distance_px: vec![0.0; (w * h) as usize],
         walk: WalkStats::default(),
         samples: vec![0; (w * h) as usize],
+        candidates: Default::default(),
     };
     let chunk = rows_per * w as usize;
     let walks = std::thread::scope(|s| {

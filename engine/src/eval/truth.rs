@@ -285,6 +285,7 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
         edge_distance_px: Vec::new(),
         walk: Default::default(),
         samples: Vec::new(),
+        candidates: Default::default(),
     })
 }
 

@@ -51,8 +51,25 @@ pub fn run(Args { image }: Args, limits: &InputLimits) -> anyhow::Result<()> {
             w.fold
         );
     }
+    let cands = &img.candidates;
+    if cands.pixels > 0 {
+        println!(
+            "deferred candidate walk: {:.2} candidates per shaded pixel ({} pixels, {} mixed); \
+             of {} samples {} inside a candidate, {} found by a walk, {} the background; {:.2} \
+             walks per sample",
+            cands.candidates as f64 / cands.pixels as f64,
+            cands.pixels,
+            cands.mixed,
+            cands.samples,
+            cands.direct,
+            cands.walked_hits,
+            cands.background,
+            cands.walks as f64 / cands.samples.max(1) as f64
+        );
+    }
     if let Some(p) = &image.stats {
         let walk = (opts.edge == anisophong::Edge::Walk).then_some(w);
+        let candidates = (cands.pixels > 0).then_some(cands);
         outputs.json(
             &serde_json::json!({
                 "scene": source.display(),
@@ -61,6 +78,7 @@ pub fn run(Args { image }: Args, limits: &InputLimits) -> anyhow::Result<()> {
                 "height": img.height,
                 "seconds": seconds,
                 "walk": walk,
+                "candidates": candidates,
             }),
             p,
         )?;

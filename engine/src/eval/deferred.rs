@@ -1,0 +1,442 @@
+//! The CPU f64 twin of the deferred pipeline's candidate walk (`--pipeline deferred --edge
+//! walk`, K > 1; shaders/deferred_shading.comp), decision for decision: the visibility pass
+//! is a ray cast through every pixel centre (the nearest triangle and its depth), each
+//! footprint sample a ray through its own screen point, its surface the nearest candidate it
+//! meets inside, else the nearest end of the walks from the candidates it lies least outside
+//! of, else the background.
+use glam::{DVec2, DVec3};
+
+use crate::error::Result;
+use crate::eval::reference::{
+    edge_distance_px, scene_adjacency, scene_triangles, Bvh, ReferenceImage, SceneTriangle,
+};
+use crate::method::adaptive;
+use crate::method::barycentric;
+use crate::method::footprint::{backproject_ray, Screen};
+use crate::method::normal_field::unit_normal;
+use crate::method::pattern::{disk_sample, pixel_rotation};
+use crate::method::shading::{shade, ViewLight};
+use crate::method::walk::{self, WalkMesh, WalkStats};
+use crate::options::{Normals, Pattern, ShadingOptions};
+use crate::render::prepare::PreparedScene;
+use crate::scene::Material;
+
+/// The most candidates of a pixel: the distinct triangles its 3 x 3 centres saw.
+pub const MAX_CANDIDATES: usize = 9;
+
+/// A sample inside a candidate still walks from the candidates whose planes its ray meets
+/// nearer than that hit by more than this fraction of its depth: a surface in front that no
+/// pixel centre saw (a thin rim, an ear edge-on) is found by walking from the candidates
+/// around it. Below it, a neighbour's plane (on a curved surface a tangent plane just in
+/// front of the hit) is not walked from. Chosen by measurement (BENCHMARKS.md, "Deferred
+/// shading"); the shader's FRONT_GAP.
+pub const FRONT_GAP: f64 = 3e-4;
+
+/// What the visibility pass saw at one pixel centre: the triangle (an index into the scene's
+/// triangles) and the view depth (-z) of the point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Seen {
+    /// The triangle.
+    pub triangle: u32,
+    /// Its point's view depth.
+    pub depth: f64,
+}
+
+/// The visibility buffer: per pixel centre the nearest triangle, or `None` (the background).
+pub struct Visibility {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major, one per pixel.
+    pub seen: Vec<Option<Seen>>,
+}
+
+impl Visibility {
+    /// Cast a ray through every pixel centre (the visibility pass, at one sample per pixel).
+    pub fn cast(tris: &[SceneTriangle], bvh: &Bvh, screen: &Screen, near: f64, far: f64) -> Self {
+        let (w, h) = (screen.width as u32, screen.height as u32);
+        let seen = (0..w * h)
+            .map(|i| {
+                let s = DVec2::new((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+                bvh.intersect(tris, DVec3::ZERO, screen.ray(s), near, far)
+                    .map(|(t, _, c)| {
+                        let p = tris[t as usize].prepared.p;
+                        Seen {
+                            triangle: t,
+                            depth: -(p[0] * c.x + p[1] * c.y + p[2] * c.z).z,
+                        }
+                    })
+            })
+            .collect();
+        Visibility {
+            width: w,
+            height: h,
+            seen,
+        }
+    }
+
+    fn at(&self, x: i64, y: i64) -> Option<Option<Seen>> {
+        (x >= 0 && y >= 0 && x < self.width as i64 && y < self.height as i64)
+            .then(|| self.seen[(y * self.width as i64 + x) as usize])
+    }
+}
+
+/// What the candidate walks of a render did (the GPU's counters, summed over pixels).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct CandidateStats {
+    /// Pixels shaded (a surface among their 3 x 3 centres).
+    pub pixels: u64,
+    /// Candidates, summed over those pixels.
+    pub candidates: u64,
+    /// Pixels whose footprint is mixed (background, two objects or an occlusion contour among
+    /// the 3 x 3 centres).
+    pub mixed: u64,
+    /// Footprint samples taken.
+    pub samples: u64,
+    /// Samples whose surface is a candidate they lie inside (no walk found one nearer).
+    pub direct: u64,
+    /// Walks run (from candidates a sample lay outside of).
+    pub walks: u64,
+    /// Samples whose surface a walk found (direct + walked_hits + background = samples).
+    pub walked_hits: u64,
+    /// Samples that saw the background.
+    pub background: u64,
+}
+
+impl CandidateStats {
+    /// Add another render's (or thread's) counts.
+    pub fn merge(&mut self, o: &CandidateStats) {
+        self.pixels += o.pixels;
+        self.candidates += o.candidates;
+        self.mixed += o.mixed;
+        self.samples += o.samples;
+        self.direct += o.direct;
+        self.walks += o.walks;
+        self.walked_hits += o.walked_hits;
+        self.background += o.background;
+    }
+}
+
+/// Everything a pixel's candidate walk reads.
+pub struct DeferredScene<'a> {
+    /// The scene's triangles, view space.
+    pub tris: &'a [SceneTriangle],
+    /// Their neighbours.
+    pub mesh: &'a WalkMesh<'a>,
+    /// Each object's material.
+    pub materials: &'a [&'a Material],
+    /// Ambient intensity.
+    pub ambient: DVec3,
+    /// The lights, view space.
+    pub lights: &'a [ViewLight],
+    /// The image.
+    pub screen: Screen,
+    /// The visibility pass.
+    pub visibility: &'a Visibility,
+}
+
+/// The surface one footprint sample found: the triangle, its coordinates and plane point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleHit {
+    /// The triangle.
+    pub triangle: u32,
+    /// The sample's barycentric coordinates there.
+    pub c: DVec3,
+    /// Its point (view space).
+    pub p: DVec3,
+}
+
+struct Candidate {
+    triangle: u32,
+    object: u32,
+}
+
+impl DeferredScene<'_> {
+    /// The candidates of pixel (x, y) (the centre's first, then its 8 neighbours' in rows) and
+    /// whether the footprint is mixed (gather_candidates in the shader).
+    fn candidates(&self, x: u32, y: u32) -> (Vec<Candidate>, bool) {
+        let mut out: Vec<Candidate> = Vec::with_capacity(MAX_CANDIDATES);
+        let mut mixed = false;
+        let (px, py) = (x as i64, y as i64);
+        let offsets = std::iter::once((0, 0))
+            .chain((0..9).filter(|&j| j != 4).map(|j| (j % 3 - 1, j / 3 - 1)));
+        for (dx, dy) in offsets {
+            let Some(seen) = self.visibility.at(px + dx, py + dy) else {
+                continue;
+            };
+            let Some(seen) = seen else {
+                mixed = true;
+                continue;
+            };
+            let object = self.tris[seen.triangle as usize].object;
+            mixed = mixed || (!out.is_empty() && object != out[0].object);
+            if !out.is_empty() && !mixed {
+                // Another surface of the same object: the neighbour's depth off the first
+                // candidate's plane at its centre by more than 2% of the depth.
+                let first = &self.tris[out[0].triangle as usize].prepared;
+                let d = self
+                    .screen
+                    .ray(DVec2::new((px + dx) as f64 + 0.5, (py + dy) as f64 + 0.5));
+                mixed = match backproject_ray(d, first.p[0], first.face) {
+                    Some(q) => (-q.z - seen.depth).abs() > 0.02 * seen.depth,
+                    None => true,
+                };
+            }
+            if !out.iter().any(|c| c.triangle == seen.triangle) {
+                out.push(Candidate {
+                    triangle: seen.triangle,
+                    object,
+                });
+            }
+        }
+        (out, mixed)
+    }
+
+    fn field(&self, t: u32, c: DVec3, o: &ShadingOptions) -> DVec3 {
+        let p = &self.tris[t as usize].prepared;
+        let n = match o.normals {
+            Normals::Quadratic => p.field.quadratic(c),
+            Normals::Linear => p.field.linear(c),
+        };
+        unit_normal(n, p.face)
+    }
+
+    /// The surface the sample with ray `d` sees among `cands` (the shader's sample loop):
+    /// the nearest candidate whose triangle the ray meets inside; then a walk from every
+    /// candidate whose plane the ray meets in front of that (by more than [`FRONT_GAP`] of
+    /// its depth) or, with no direct hit, anywhere, the sample outside it; a walk that ends
+    /// inside a triangle nearer than the best so far is the new best. A walk that ends any
+    /// other way (a boundary, a silhouette with nothing behind, the step cap, a fold, a
+    /// degenerate or missed plane) finds nothing. No hit: the background.
+    fn sample(
+        &self,
+        cands: &[Candidate],
+        d: DVec3,
+        o: &ShadingOptions,
+        stats: &mut CandidateStats,
+    ) -> Option<SampleHit> {
+        let mut nearest = f64::INFINITY;
+        let mut hit: Option<SampleHit> = None;
+        // Each candidate's plane point and coordinates (None: no usable plane point).
+        let mut starts: Vec<Option<SampleHit>> = Vec::with_capacity(cands.len());
+        for cand in cands {
+            let t = &self.tris[cand.triangle as usize].prepared;
+            let start = backproject_ray(d, t.p[0], t.face).map(|p| SampleHit {
+                triangle: cand.triangle,
+                c: barycentric::signed(p, t.p[0], t.p[1], t.p[2]),
+                p,
+            });
+            if let Some(s) = start {
+                if barycentric::inside_robust(s.c, o.bary_eps) {
+                    if -s.p.z < nearest {
+                        nearest = -s.p.z;
+                        hit = Some(s);
+                    }
+                    starts.push(None); // inside: no walk from it
+                    continue;
+                }
+            }
+            starts.push(start);
+        }
+        let mut walked = false;
+        for start in starts.into_iter().flatten() {
+            if -start.p.z >= nearest * (1.0 - FRONT_GAP) {
+                continue;
+            }
+            let face = self.tris[start.triangle as usize].prepared.face;
+            let facing = if face.dot(d) < 0.0 { -1.0 } else { 1.0 };
+            stats.walks += 1;
+            let w = walk::walk(
+                self.mesh,
+                start.triangle,
+                start.c,
+                start.p,
+                d,
+                facing,
+                o.bary_eps,
+                o.max_walk,
+            );
+            if w.end.is_none() && -w.p.z < nearest {
+                nearest = -w.p.z;
+                walked = true;
+                hit = Some(SampleHit {
+                    triangle: w.triangle,
+                    c: w.c,
+                    p: w.p,
+                });
+            }
+        }
+        stats.background += hit.is_none() as u64;
+        stats.walked_hits += walked as u64;
+        stats.direct += (hit.is_some() && !walked) as u64;
+        hit
+    }
+
+    /// `--samples auto`: the most samples where the footprint is mixed or the centre's ray
+    /// misses the first candidate's plane, else the forward estimate from that candidate.
+    fn samples(
+        &self,
+        first: &Candidate,
+        mixed: bool,
+        centre: Option<DVec3>,
+        s0: DVec2,
+        o: &ShadingOptions,
+    ) -> u32 {
+        let k = o.effective_samples();
+        let Some(p0) = centre.filter(|_| o.adaptive && !mixed) else {
+            return k;
+        };
+        let t = &self.tris[first.triangle as usize].prepared;
+        let c0 = barycentric::signed(p0, t.p[0], t.p[1], t.p[2]);
+        let n0 = self.field(first.triangle, c0, o);
+        let mut cos_delta: f64 = 1.0;
+        for axis in [DVec2::X, -DVec2::X, DVec2::Y, -DVec2::Y] {
+            let off = axis * o.radius;
+            if let Some(p) = backproject_ray(self.screen.ray(s0 + off), t.p[0], t.face) {
+                let c = barycentric::signed(p, t.p[0], t.p[1], t.p[2]);
+                cos_delta = cos_delta.min(self.field(first.triangle, c, o).dot(n0));
+            }
+        }
+        let m = self.materials[first.object as usize];
+        let range = adaptive::shading_range(p0, n0, cos_delta, m, self.lights);
+        adaptive::adaptive_samples(range, o.tolerance, k)
+    }
+
+    /// Pixel (x, y): its radiance and coverage (the fraction of samples that hit), the
+    /// samples it took, and each sample's surface (`None`: the background) passed to `seen`
+    /// with its ray. `None` where no centre of its 3 x 3 sees a surface.
+    pub fn pixel(
+        &self,
+        x: u32,
+        y: u32,
+        o: &ShadingOptions,
+        stats: &mut CandidateStats,
+        mut seen: impl FnMut(DVec3, Option<SampleHit>),
+    ) -> Option<([f64; 4], u32)> {
+        let (cands, mixed) = self.candidates(x, y);
+        let first = cands.first()?;
+        stats.pixels += 1;
+        stats.candidates += cands.len() as u64;
+        stats.mixed += mixed as u64;
+        let s0 = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+        let t0 = &self.tris[first.triangle as usize].prepared;
+        // The footprint is the disk on the screen, each sample a ray: no anisotropy clamp
+        // (the forward pipeline's bound on how far its Jacobian's and walk's plane points
+        // run at grazing views; a ray needs none, PARALLEL_RAY guards each).
+        let centre = backproject_ray(self.screen.ray(s0), t0.p[0], t0.face);
+        let rotation = if o.pattern == Pattern::Rotated {
+            pixel_rotation(x, y)
+        } else {
+            0.0
+        };
+        let k = self.samples(first, mixed, centre, s0, o);
+        let (mut sum, mut hits) = (DVec3::ZERO, 0u32);
+        for j in 0..k {
+            let off = disk_sample(j, k, rotation) * o.radius;
+            let d = self.screen.ray(s0 + off);
+            stats.samples += 1;
+            let hit = self.sample(&cands, d, o, stats);
+            seen(d, hit);
+            let Some(h) = hit else {
+                continue;
+            };
+            let object = self.tris[h.triangle as usize].object;
+            let n = self.field(h.triangle, h.c, o);
+            sum += shade(
+                h.p,
+                n,
+                self.materials[object as usize],
+                self.ambient,
+                self.lights,
+            );
+            hits += 1;
+        }
+        let c = sum / k as f64;
+        Some(([c.x, c.y, c.z, hits as f64 / k as f64], k))
+    }
+}
+
+/// Render `scene` as the deferred pipeline's candidate walk does (`opts`: aniso, `--edge
+/// walk`, K > 1), with the counts of what the candidates and walks did.
+pub fn render(scene: &PreparedScene, opts: &ShadingOptions) -> Result<ReferenceImage> {
+    let (w, h) = (scene.width, scene.height);
+    let tris = scene_triangles(scene);
+    let adjacency = scene_adjacency(scene);
+    let bvh = Bvh::build(&tris);
+    let lights = scene.view_lights();
+    let screen = Screen::of(&scene.camera, w, h);
+    let visibility = Visibility::cast(&tris, &bvh, &screen, scene.camera.near, scene.camera.far);
+    let materials: Vec<&Material> = scene.objects.iter().map(|o| &o.material).collect();
+    let n = (w * h) as usize;
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .max(1);
+    let chunk = n.div_ceil(threads).max(1);
+    let mut radiance = vec![[0f32; 4]; n];
+    let mut samples = vec![0u32; n];
+    let mut stats = CandidateStats::default();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = radiance
+            .chunks_mut(chunk)
+            .zip(samples.chunks_mut(chunk))
+            .enumerate()
+            .map(|(t, (rad, ks))| {
+                let (tris, adjacency, materials) = (&tris, &adjacency, &materials);
+                let (lights, visibility) = (&lights, &visibility);
+                s.spawn(move || {
+                    // (A WalkMesh per thread: its triangles are a `dyn Triangles`.)
+                    let mesh = WalkMesh {
+                        triangles: tris,
+                        adjacency,
+                    };
+                    let ds = DeferredScene {
+                        tris,
+                        mesh: &mesh,
+                        materials,
+                        ambient: scene.ambient,
+                        lights,
+                        screen,
+                        visibility,
+                    };
+                    let mut stats = CandidateStats::default();
+                    for (k, (px, kk)) in rad.iter_mut().zip(ks.iter_mut()).enumerate() {
+                        let i = (t * chunk + k) as u32;
+                        if let Some((c, taken)) =
+                            ds.pixel(i % w, i / w, opts, &mut stats, |_, _| {})
+                        {
+                            *px = c.map(|v| v as f32);
+                            *kk = taken;
+                        }
+                    }
+                    stats
+                })
+            })
+            .collect();
+        for h in handles {
+            // A panicking thread is a bug in this module: pass the panic on.
+            stats.merge(&h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+        }
+    });
+    let edge_distance_px = (0..n)
+        .map(|i| {
+            visibility.seen[i].map_or(0.0, |s| {
+                let t = &tris[s.triangle as usize].prepared;
+                let (x, y) = (i as u32 % w, i as u32 / w);
+                let d = screen.ray(DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
+                let p = d * s.depth; // d.z = -1: the point at view depth s.depth
+                let c = barycentric::signed(p, t.p[0], t.p[1], t.p[2]);
+                edge_distance_px(&t.p, c, &screen, x, y) as f32
+            })
+        })
+        .collect();
+    Ok(ReferenceImage {
+        width: w,
+        height: h,
+        radiance,
+        edge_distance_px,
+        walk: WalkStats::default(),
+        samples,
+        candidates: stats,
+    })
+}
