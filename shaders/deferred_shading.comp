@@ -39,14 +39,52 @@ const int MAX_CANDIDATES = 9;
 // the hit) no walk. Chosen by measurement (BENCHMARKS.md, "Deferred shading"); the twin's
 // FRONT_GAP (engine/src/eval/deferred.rs).
 const float FRONT_GAP = 3e-4;
-// Each candidate: (object record, triangle), its plane (A, the face normal and the gradients
-// of plane_barycentric, eye-relative in its object's space), and the ray through screen
-// offset `off` from the pixel centre in that space, affine in off: d = d0 + off.x dx + off.y dy.
+// Each candidate: (object record, triangle); the ray through screen offset `off` from the
+// pixel centre in its object's space (eye-relative), affine in off: d = d0 + off.x dx +
+// off.y dy; and its plane and coordinates as affine functions of w = (1, off.x, off.y): with
+// n the face normal, g1, g2 the gradients of plane_barycentric and A its corner, the ray
+// meets the plane at t = (n.A) / (n.d) and there c1 = t (g1.d) - g1.A, c2 likewise, so
+// cand_N = (n.d0, n.dx, n.dy, n.A) / |d0| (the ray's length at the centre scaled out, for
+// PARALLEL_RAY), cand_G1 = (g1.d0, g1.dx, g1.dy, g1.A), cand_G2 likewise: a sample tests a
+// candidate with three dot products and a division (candidate_point).
 uvec2 cand[MAX_CANDIDATES];
-vec3 cand_A[MAX_CANDIDATES], cand_face[MAX_CANDIDATES], cand_g1[MAX_CANDIDATES],
-     cand_g2[MAX_CANDIDATES];
+vec4 cand_N[MAX_CANDIDATES], cand_G1[MAX_CANDIDATES], cand_G2[MAX_CANDIDATES];
 vec3 cand_d0[MAX_CANDIDATES], cand_dx[MAX_CANDIDATES], cand_dy[MAX_CANDIDATES];
 vec3 cand_eye[MAX_CANDIDATES];
+
+// Where the ray through screen offset `off` meets candidate i's plane: its parameter t (the
+// point is t d) and its coordinates c; false where it does not usably meet it. The same
+// guards as backproject_ray (include/footprint.glsl).
+bool candidate_point(int i, vec2 off, out float t, out vec3 c) {
+    vec3 w = vec3(1.0, off);
+    float nd = dot(cand_N[i].xyz, w);
+    t = 0.0;
+    c = vec3(0.0);
+#ifndef NO_GUARD_PARALLEL_RAY
+    // Guard (PARALLEL_RAY, as backproject_ray's): a ray within 1e-7 rad of the plane (the
+    // centre ray's length stands for the sample's, which differs by a pixel's fraction) gives
+    // noise for t; the sample does not meet this candidate.
+    if (abs(nd) < 1e-7) {
+        return false;
+    }
+#endif
+    t = cand_N[i].w / nd;
+#ifndef NO_GUARD_RAY_RANGE
+    // Guard (RAY_RANGE, as backproject_ray's): behind the eye, through it (NaN) or beyond 1e30.
+    if (!(t > 0.0) || t > 1e30) {
+        return false;
+    }
+#endif
+    float c1 = t * dot(cand_G1[i].xyz, w) - cand_G1[i].w;
+    float c2 = t * dot(cand_G2[i].xyz, w) - cand_G2[i].w;
+    c = vec3(1.0 - c1 - c2, c1, c2);
+    return true;
+}
+
+// Candidate i's ray at screen offset `off`.
+vec3 candidate_ray(int i, vec2 off) {
+    return cand_d0[i] + off.x * cand_dx[i] + off.y * cand_dy[i];
+}
 
 // The candidates of pixel p (the centre's first, then its 8 neighbours'), and their count;
 // `mixed`: a centre of the 3 x 3 saw the background, or the candidates hold two objects, or
@@ -80,10 +118,9 @@ int gather_candidates(ivec2 p, out bool mixed) {
             // pixel's step along a smooth surface is far less, except edge-on).
             // (The view depth, -z, of the neighbour's fragment: rasterised_position's z.)
             float depth = frame.proj[3][2] / (uintBitsToFloat(seen.z) + frame.proj[2][2]);
-            vec3 d = cand_d0[0] + float(q.x - p.x) * cand_dx[0] + float(q.y - p.y) * cand_dy[0];
-            vec3 X;
-            mixed = !backproject_ray(d, cand_A[0], cand_face[0], X)
-                || abs(dot(X, d) / dot(d, d) - depth) > 0.02 * depth;
+            float t;
+            vec3 unused;
+            mixed = !candidate_point(0, vec2(q - p), t, unused) || abs(t - depth) > 0.02 * depth;
         }
         bool known = false;
         for (int i = 0; i < n; ++i) {
@@ -92,15 +129,19 @@ int gather_candidates(ivec2 p, out bool mixed) {
         if (!known) {
             Object o = instance_record(c.x);
             mat3 to_object = mat3(o.view_to_object);
+            vec3 eye = o.view_to_object[3].xyz;
+            vec3 A = tri_a(c.y) - eye, face = tri_face(c.y);
+            vec3 g1 = tri_g(c.y, 0), g2 = tri_g(c.y, 1);
+            vec3 d0 = to_object * dv0, dx = to_object * ex, dy = to_object * ey;
             cand[n] = c;
-            cand_eye[n] = o.view_to_object[3].xyz;
-            cand_A[n] = tri_a(c.y) - cand_eye[n];
-            cand_face[n] = tri_face(c.y);
-            cand_g1[n] = tri_g(c.y, 0);
-            cand_g2[n] = tri_g(c.y, 1);
-            cand_d0[n] = to_object * dv0;
-            cand_dx[n] = to_object * ex;
-            cand_dy[n] = to_object * ey;
+            cand_eye[n] = eye;
+            cand_d0[n] = d0;
+            cand_dx[n] = dx;
+            cand_dy[n] = dy;
+            cand_N[n] = vec4(dot(face, d0), dot(face, dx), dot(face, dy), dot(face, A))
+                / length(d0);
+            cand_G1[n] = vec4(dot(g1, d0), dot(g1, dx), dot(g1, dy), dot(g1, A));
+            cand_G2[n] = vec4(dot(g2, d0), dot(g2, dx), dot(g2, dy), dot(g2, A));
             n += 1;
         }
     }
@@ -120,19 +161,18 @@ vec3 triangle_field(uint t, vec3 c) {
 // than one surface or the background (`mixed`, gather_candidates), else the forward estimate from the first candidate's data (the field's
 // turn over the footprint's axis ends, the lobes' range over that cone: include/adaptive.glsl)
 // at its plane point P0.
-int candidate_samples(bool mixed, vec2 s0, vec3 P0, Object o) {
+int candidate_samples(bool mixed, vec3 c0, vec3 P0, Object o) {
     if (ADAPTIVE == 0 || mixed) {
         return SAMPLES;
     }
     uint t = cand[0].y;
-    vec3 N0 = triangle_field(t, plane_barycentric(P0, cand_A[0], cand_g1[0], cand_g2[0]));
+    vec3 N0 = triangle_field(t, c0);
     float cos_delta = 1.0;
     for (int j = 0; j < 4; ++j) {
         vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
-        vec2 off = push.radius * axis;
-        vec3 d = cand_d0[0] + off.x * cand_dx[0] + off.y * cand_dy[0], X;
-        if (backproject_ray(d, cand_A[0], cand_face[0], X)) {
-            vec3 c = plane_barycentric(X, cand_A[0], cand_g1[0], cand_g2[0]);
+        float ta;
+        vec3 c;
+        if (candidate_point(0, push.radius * axis, ta, c)) {
             cos_delta = min(cos_delta, dot(triangle_field(t, c), N0));
         }
     }
@@ -148,12 +188,14 @@ vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
     // The footprint is the disk on the screen, each sample a ray: no anisotropy clamp (the
     // forward pipeline's bound on how far its Jacobian's and walk's plane points run at
     // grazing views; a ray needs none, PARALLEL_RAY guards each).
-    vec3 P0;
-    bool centre_hit = backproject_ray(cand_d0[0], cand_A[0], cand_face[0], P0);
+    float t0;
+    vec3 c0;
+    bool centre_hit = candidate_point(0, vec2(0.0), t0, c0);
+    vec3 P0 = t0 * cand_d0[0];
     float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
     // The first candidate's object, which most samples see (15 texel fetches saved a sample).
     Object o0 = instance_record(cand[0].x);
-    int k = candidate_samples(mixed || !centre_hit, s0, P0, o0);
+    int k = candidate_samples(mixed || !centre_hit, c0, P0, o0);
     k_taken = k;
     vec3 sum = vec3(0.0);
     int hits = 0;
@@ -164,47 +206,62 @@ vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
         int hit = -1;
         uint hit_tri = 0u;
         vec3 hit_X = vec3(0.0), hit_c = vec3(0.0);
+        // (And which candidates the sample lies outside of, as bits: those a walk may start from.)
+        uint outside = 0u;
+        float plane_t[MAX_CANDIDATES];
         for (int i = 0; i < n; ++i) {
-            vec3 d = cand_d0[i] + off.x * cand_dx[i] + off.y * cand_dy[i];
-            vec3 X;
-            if (!backproject_ray(d, cand_A[i], cand_face[i], X)) {
-                continue;
-            }
-            vec3 c = plane_barycentric(X, cand_A[i], cand_g1[i], cand_g2[i]);
-            float depth = dot(X, d) / dot(d, d);
-            if (inside_robust(c, push.bary_eps) && depth < nearest) {
-                nearest = depth;
+            float t;
+            vec3 c;
+            bool meets = candidate_point(i, off, t, c);
+            bool inside = inside_robust(c, push.bary_eps);
+            if (meets && inside && t < nearest) {
+                nearest = t;
                 hit = i;
-                hit_tri = cand[i].y;
-                hit_X = X;
                 hit_c = c;
             }
+            outside |= meets && !inside ? 1u << i : 0u;
+            plane_t[i] = t;
+        }
+        if (hit >= 0) {
+            hit_tri = cand[hit].y;
+            hit_X = nearest * candidate_ray(hit, off);
         }
         // Then a walk from every candidate the sample lies outside of whose plane the ray
         // meets in front of that hit (by more than FRONT_GAP of its depth; anywhere where
         // there is none): a walk that ends inside a triangle nearer than the best so far is
         // the new best; one that ends any other way finds nothing. No hit: the background.
+        // The loop runs over the set bits only: its trip count is the most walks of a lane,
+        // not the most candidates (on a SIMD machine every lane waits for the longest).
+        uint starts = 0u;
         for (int i = 0; i < n; ++i) {
-            vec3 d = cand_d0[i] + off.x * cand_dx[i] + off.y * cand_dy[i];
-            vec3 X;
-            if (!backproject_ray(d, cand_A[i], cand_face[i], X)) {
-                continue;
+            starts |= plane_t[i] < nearest * (1.0 - FRONT_GAP) ? 1u << i : 0u;
+        }
+        starts &= outside;
+        while (starts != 0u) {
+            int i = findLSB(starts);
+            starts &= starts - 1u;
+            float t;
+            vec3 c;
+            candidate_point(i, off, t, c);
+            if (!(t < nearest * (1.0 - FRONT_GAP))) {
+                continue; // a walk before found a surface in front of this one's plane
             }
-            vec3 c = plane_barycentric(X, cand_A[i], cand_g1[i], cand_g2[i]);
+            vec3 d = candidate_ray(i, off);
+            vec3 X = t * d;
+            uint tri = cand[i].y;
+            float facing = cand_N[i].x + dot(cand_N[i].yz, off) < 0.0 ? -1.0 : 1.0;
+            // A walk that would step into the triangle already hit ends there no nearer: it
+            // stops at its edge (the same outcome, fewer steps).
+            uint stop = hit < 0 ? NO_NEIGHBOUR : hit_tri;
+            int end = walk_mesh_until(tri, c, X, d, facing, cand_eye[i], push.bary_eps,
+                                      MAX_WALK, stop);
             float depth = dot(X, d) / dot(d, d);
-            if (inside_robust(c, push.bary_eps) || !(depth < nearest * (1.0 - FRONT_GAP))) {
-                continue;
-            }
-            uint t = cand[i].y;
-            float facing = dot(cand_face[i], d) < 0.0 ? -1.0 : 1.0;
-            int end = walk_mesh(t, c, X, d, facing, cand_eye[i], push.bary_eps, MAX_WALK);
-            depth = dot(X, d) / dot(d, d);
             if (end != WALK_INSIDE || !(depth < nearest)) {
                 continue;
             }
             nearest = depth;
             hit = i;
-            hit_tri = t;
+            hit_tri = tri;
             hit_X = X;
             hit_c = c;
         }

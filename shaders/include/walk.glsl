@@ -18,6 +18,8 @@ const int WALK_FACING = 3;
 const int WALK_MISS = 4;
 const int WALK_DEGENERATE = 5;
 const int WALK_FOLD = 6;
+// The walk reached the triangle it was told to stop at (walk_mesh_until).
+const int WALK_STOP = 7;
 
 // How far outside its entry edge a sample may lie and still count as on it (walk.rs, TIE).
 const float WALK_TIE = 1e-4;
@@ -29,6 +31,12 @@ bool walk_degenerate(uint t) {
     return tri_adj4(t).w != 0u;
 #else
     return false;
+
+int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, vec3 eye,
+              float eps, int max_walk) {
+    return walk_mesh_until(tri, c, X, d, facing, eye, eps, max_walk, NO_NEIGHBOUR);
+}
+
 #endif
 }
 
@@ -85,8 +93,12 @@ bool walk_pass_over(uint from, inout uint tri, inout int steps, out vec3 c, out 
 // (WALK_INSIDE) or of the last one it reached (any other end, for the extrapolate fallback).
 // The edge a sample came in by is never crossed back: a sample on a shared edge or vertex
 // stays in the first triangle that holds it (ties: none lost, none counted twice).
-int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, vec3 eye,
-              float eps, int max_walk) {
+//
+// walk_mesh_until: the same walk, which ends (WALK_STOP) where it would step into triangle
+// `stop`, facing as the start does (NO_NEIGHBOUR: never). The deferred pass stops its walks
+// at the triangle a sample already hit, which it would end in no nearer.
+int walk_mesh_until(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing,
+                    vec3 eye, float eps, int max_walk, uint stop) {
     uint from = NO_NEIGHBOUR;
     for (int steps = 0;; ++steps) {
         uvec3 adj = tri_adj(tri);
@@ -140,6 +152,9 @@ int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, 
             }
             return WALK_FACING;
         }
+        if (next == stop) {
+            return WALK_STOP;
+        }
         vec3 A = tri_a(next) - eye;
         vec3 Xn;
         if (!backproject_ray(d, A, nface, Xn)) {
@@ -150,6 +165,12 @@ int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, 
         from = tri;
         tri = next;
     }
+}
+
+
+int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, vec3 eye,
+              float eps, int max_walk) {
+    return walk_mesh_until(tri, c, X, d, facing, eye, eps, max_walk, NO_NEIGHBOUR);
 }
 
 #endif
