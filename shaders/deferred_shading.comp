@@ -158,10 +158,12 @@ vec3 triangle_field(uint t, vec3 c) {
 }
 
 // `--samples auto` for the candidate walk: the most samples where the footprint meets more
-// than one surface or the background (`mixed`, gather_candidates), else the forward estimate from the first candidate's data (the field's
-// turn over the footprint's axis ends, the lobes' range over that cone: include/adaptive.glsl)
-// at its plane point P0.
-int candidate_samples(bool mixed, vec3 c0, vec3 P0, Object o) {
+// than one surface or the background (`mixed`, gather_candidates), else the forward estimate
+// (include/adaptive.glsl: the lobes' range over the cone of normals between the centre's and
+// those at the footprint's axis ends) at the first candidate's plane point P0, with each axis
+// end's normal taken on the candidate its ray meets (on small triangles the normal turns
+// across the triangles of the footprint, which one triangle's field does not show).
+int candidate_samples(int n, bool mixed, vec3 c0, vec3 P0, Object o) {
     if (ADAPTIVE == 0 || mixed) {
         return SAMPLES;
     }
@@ -170,9 +172,28 @@ int candidate_samples(bool mixed, vec3 c0, vec3 P0, Object o) {
     float cos_delta = 1.0;
     for (int j = 0; j < 4; ++j) {
         vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
+        vec2 off = push.radius * axis;
+        // The field of the surface the axis end's ray meets: the nearest candidate that
+        // contains it (the normal turns across the triangles of the footprint too), else
+        // the first candidate's field extrapolated to its plane point.
+        float nearest = 1e30;
+        int seen = -1;
+        vec3 seen_c = vec3(0.0);
+        for (int i = 0; i < n; ++i) {
+            float ta;
+            vec3 c;
+            if (candidate_point(i, off, ta, c) && inside_robust(c, push.bary_eps)
+                && ta < nearest) {
+                nearest = ta;
+                seen = i;
+                seen_c = c;
+            }
+        }
         float ta;
         vec3 c;
-        if (candidate_point(0, push.radius * axis, ta, c)) {
+        if (seen >= 0) {
+            cos_delta = min(cos_delta, dot(triangle_field(cand[seen].y, seen_c), N0));
+        } else if (candidate_point(0, off, ta, c)) {
             cos_delta = min(cos_delta, dot(triangle_field(t, c), N0));
         }
     }
@@ -195,7 +216,7 @@ vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
     float rotation = PATTERN == 1 ? pixel_rotation(uvec2(s0)) : 0.0;
     // The first candidate's object, which most samples see (15 texel fetches saved a sample).
     Object o0 = instance_record(cand[0].x);
-    int k = candidate_samples(mixed || !centre_hit, c0, P0, o0);
+    int k = candidate_samples(n, mixed || !centre_hit, c0, P0, o0);
     k_taken = k;
     vec3 sum = vec3(0.0);
     int hits = 0;

@@ -274,9 +274,12 @@ impl DeferredScene<'_> {
     }
 
     /// `--samples auto`: the most samples where the footprint is mixed or the centre's ray
-    /// misses the first candidate's plane, else the forward estimate from that candidate.
+    /// misses the first candidate's plane, else the forward estimate at that candidate's
+    /// centre point, each axis end's normal taken on the nearest candidate its ray meets
+    /// inside (the first's field extrapolated where none).
     fn samples(
         &self,
+        cands: &[Candidate],
         first: &Candidate,
         mixed: bool,
         centre: Option<DVec3>,
@@ -293,6 +296,27 @@ impl DeferredScene<'_> {
         let mut cos_delta: f64 = 1.0;
         for axis in [DVec2::X, -DVec2::X, DVec2::Y, -DVec2::Y] {
             let off = axis * o.radius;
+            {
+                // The surface the axis end's ray meets among the candidates, else the first
+                // candidate's field extrapolated.
+                let d = self.screen.ray(s0 + off);
+                let mut best: Option<(f64, u32, DVec3)> = None;
+                for cand in cands {
+                    let tc = &self.tris[cand.triangle as usize].prepared;
+                    if let Some(p) = backproject_ray(d, tc.p[0], tc.face) {
+                        let c = barycentric::signed(p, tc.p[0], tc.p[1], tc.p[2]);
+                        if barycentric::inside_robust(c, o.bary_eps)
+                            && best.map_or(true, |b| -p.z < b.0)
+                        {
+                            best = Some((-p.z, cand.triangle, c));
+                        }
+                    }
+                }
+                if let Some((_, tri, c)) = best {
+                    cos_delta = cos_delta.min(self.field(tri, c, o).dot(n0));
+                    continue;
+                }
+            }
             if let Some(p) = backproject_ray(self.screen.ray(s0 + off), t.p[0], t.face) {
                 let c = barycentric::signed(p, t.p[0], t.p[1], t.p[2]);
                 cos_delta = cos_delta.min(self.field(first.triangle, c, o).dot(n0));
@@ -330,7 +354,7 @@ impl DeferredScene<'_> {
         } else {
             0.0
         };
-        let k = self.samples(first, mixed, centre, s0, o);
+        let k = self.samples(&cands, first, mixed, centre, s0, o);
         let (mut sum, mut hits) = (DVec3::ZERO, 0u32);
         for j in 0..k {
             let off = disk_sample(j, k, rotation) * o.radius;
