@@ -124,6 +124,20 @@ pub fn modes() -> Vec<(String, ShadingOptions, bool)> {
     let mut s = ShadingOptions::new(Mode::Ssaa);
     s.samples = 2;
     v.push(("ssaa 2x2".to_string(), s, false));
+    // The deferred pipeline: Phong and hybrid (the forward twin: the same image where the
+    // centre is covered), and the candidate walk (its own twin, eval/deferred.rs).
+    for (label, edge, k) in [
+        ("deferred phong quadratic", Edge::Hybrid, 1),
+        ("deferred aniso hybrid", Edge::Hybrid, 16),
+        ("deferred aniso walk", Edge::Walk, 16),
+    ] {
+        let mut o = ShadingOptions::new(if k == 1 { Mode::Phong } else { Mode::Aniso });
+        (o.samples, o.edge, o.pipeline) = (k, edge, anisophong::RenderPath::Deferred);
+        if k == 1 {
+            o.normals = Normals::Quadratic;
+        }
+        v.push((label.to_string(), o, true));
+    }
     v
 }
 
@@ -812,6 +826,85 @@ pub fn barycentric_forms() -> Vec<BaryRow> {
         }
     }
     rows
+}
+
+/// The deferred candidate walk's extremes (each also run in every other mode): a rippled
+/// plane of triangles a third of a pixel across seen from above (a pixel's 3 x 3 centres see
+/// 9 different triangles), the same at 80 degrees (sub-pixel triangles, long footprints), and
+/// one triangle 1.5 px across (a pixel whose neighbours all see the background).
+pub fn candidate_scenes() -> Vec<(&'static str, Scene, (u32, u32))> {
+    let size = (64, 64);
+    let lights = vec![light(DVec3::new(0.3, 1.0, 0.5))];
+    let above = camera(
+        DVec3::new(0.0, 2.2, 0.0),
+        DVec3::ZERO,
+        -DVec3::Z,
+        0.01,
+        100.0,
+    );
+    let grazing = camera(
+        DVec3::new(0.0, 0.35, 1.9),
+        DVec3::new(0.0, 0.0, -0.2),
+        DVec3::Y,
+        0.01,
+        100.0,
+    );
+    let dense = || ripple_with(1.0, 180, 0.02);
+    let cam = axis_camera();
+    // 1.5 px across at the image's centre, facing the camera.
+    let (sx, _) = cam.ray_scale(size.0, size.1);
+    let px = 2.0 * 2.2 * sx / size.0 as f64;
+    let centre = above_pixel(&cam, (32, 32), size, 0.0);
+    let r = 0.75 * px;
+    let tiny = triangle(
+        [
+            centre + DVec3::new(-r, -r * 0.6, 0.0),
+            centre + DVec3::new(r, -r * 0.6, 0.0),
+            centre + DVec3::new(0.0, r, 0.0),
+        ],
+        [
+            DVec3::new(-0.2, -0.1, 1.0),
+            DVec3::new(0.2, -0.1, 1.0),
+            DVec3::new(0.0, 0.2, 1.0),
+        ]
+        .map(|n| n.normalize()),
+    );
+    vec![
+        (
+            "9 candidates, from above",
+            one_object_scene(
+                dense(),
+                above,
+                lights.clone(),
+                material(80.0),
+                DMat4::IDENTITY,
+            ),
+            size,
+        ),
+        (
+            "sub-pixel triangles at 80 degrees",
+            one_object_scene(
+                dense(),
+                grazing,
+                lights.clone(),
+                material(80.0),
+                DMat4::IDENTITY,
+            ),
+            size,
+        ),
+        (
+            "background on every side",
+            one_object_scene(tiny, cam, lights, material(80.0), DMat4::IDENTITY),
+            size,
+        ),
+    ]
+}
+
+/// The candidate-walk sweep: [`candidate_scenes`] in every mode.
+pub fn candidates(r: &Renderer, rows: &mut Vec<Row>) {
+    for (case, scene, size) in candidate_scenes() {
+        run_case(r, "candidates", case, &scene, size, rows);
+    }
 }
 
 /// Meshes that stress walking (`--edge walk`), each seen at a grazing 80 degrees so that

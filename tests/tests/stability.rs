@@ -68,9 +68,12 @@ fn triangle_size_and_sliver_sweep() {
     sweeps::triangle_size(h.renderer(), &mut rows);
     check(&rows, |_| Some(2e-3));
     // Every triangle from 0.1 px up, and every sliver, covers pixels (1e-3 px is below the
-    // rasteriser's sub-pixel grid and covers none).
+    // rasteriser's sub-pixel grid and covers none). SSAA, and the deferred walk at 0.1 px,
+    // cover a pixel by their samples' hits: a 0.1 px triangle falls between all 16 of the
+    // walk's (as the twin's: coverage 0).
     for r in &rows {
-        if r.case != "1e-3 px" && !r.mode.starts_with("ssaa") {
+        let walk_tiny = r.mode == "deferred aniso walk" && r.case == "1e-1 px";
+        if r.case != "1e-3 px" && !r.mode.starts_with("ssaa") && !walk_tiny {
             assert!(
                 r.covered > 0,
                 "{} {} {}: covers no pixel",
@@ -177,4 +180,44 @@ fn walking_sweep() {
     sweeps::walking(h.renderer(), &mut rows);
     check(&rows, |_| Some(2e-3));
     assert!(rows.iter().all(|r| r.covered > 500), "{rows:?}");
+}
+
+/// The deferred candidate walk's extremes: 9 different candidates, sub-pixel triangles at a
+/// grazing view, a pixel with the background on every side; every mode finite and within
+/// 2e-3 of its twin, and the twin saw what each case is for.
+#[test]
+fn candidate_sweep() {
+    use anisophong::{Edge, Mode, RenderPath, ShadingOptions};
+    let h = Harness::new();
+    let mut rows = Vec::new();
+    sweeps::candidates(h.renderer(), &mut rows);
+    check(&rows, |_| Some(2e-3));
+    let mut o = ShadingOptions::new(Mode::Aniso);
+    (o.samples, o.edge, o.pipeline) = (16, Edge::Walk, RenderPath::Deferred);
+    for (case, scene, size) in sweeps::candidate_scenes() {
+        let p = anisophong::prepare(&scene, &o, Some(size)).unwrap_or_else(|e| panic!("{e}"));
+        let c = anisophong::eval::reference::render(&p, &o)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .candidates;
+        println!("{case}: {c:?}");
+        match case {
+            "background on every side" => {
+                assert!(
+                    c.pixels >= 9 && c.max_candidates == 1 && c.background > 0,
+                    "{c:?}"
+                )
+            }
+            _ => assert!(c.max_candidates == 9 && c.walks > 0, "{case}: {c:?}"),
+        }
+    }
+    let walk = |case: &str| {
+        rows.iter()
+            .find(|r| r.case == case && r.mode == "deferred aniso walk")
+            .map(|r| r.covered)
+    };
+    // The lone triangle is footprint-shaded in the pixels around it too.
+    assert!(
+        walk("background on every side").is_some_and(|c| c > 1),
+        "{rows:?}"
+    );
 }

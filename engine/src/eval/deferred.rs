@@ -89,6 +89,8 @@ pub struct CandidateStats {
     pub pixels: u64,
     /// Candidates, summed over those pixels.
     pub candidates: u64,
+    /// The most candidates of one pixel.
+    pub max_candidates: u32,
     /// Pixels whose footprint is mixed (background, two objects or an occlusion contour among
     /// the 3 x 3 centres).
     pub mixed: u64,
@@ -109,6 +111,7 @@ impl CandidateStats {
     pub fn merge(&mut self, o: &CandidateStats) {
         self.pixels += o.pixels;
         self.candidates += o.candidates;
+        self.max_candidates = self.max_candidates.max(o.max_candidates);
         self.mixed += o.mixed;
         self.samples += o.samples;
         self.direct += o.direct;
@@ -342,6 +345,7 @@ impl DeferredScene<'_> {
         let first = cands.first()?;
         stats.pixels += 1;
         stats.candidates += cands.len() as u64;
+        stats.max_candidates = stats.max_candidates.max(cands.len() as u32);
         stats.mixed += mixed as u64;
         let s0 = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
         let t0 = &self.tris[first.triangle as usize].prepared;
