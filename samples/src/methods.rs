@@ -141,40 +141,11 @@ pub fn extras() -> Vec<Method> {
             ));
         }
     }
-    // The deferred pipeline: Phong, hybrid, and walking with each footprint sample on the
-    // surface its ray sees among the 3 x 3 pixels' candidates.
-    for (option, mode, edge, ks) in [
-        ("phong", Mode::Phong, Edge::Hybrid, &[1u32][..]),
-        ("hybrid", Mode::Aniso, Edge::Hybrid, &[16][..]),
-        ("walk", Mode::Aniso, Edge::Walk, &[4, 16, 64][..]),
-    ] {
-        for &k in ks {
-            let mut o = ShadingOptions::new(mode);
-            o.pipeline = anisophong::RenderPath::Deferred;
-            if mode == Mode::Aniso {
-                (o.samples, o.edge) = (k, edge);
-            }
-            let label = match mode {
-                Mode::Phong => "deferred phong".to_string(),
-                _ => format!("deferred {option} K={k}"),
-            };
-            v.push(method(Family::Deferred, option, label, k, o));
-        }
-    }
-    // Deferred walking with --samples auto (up to 64; the most where the 3 x 3 centres saw
-    // the background or two objects).
-    for tolerance in [0.01, 0.04] {
-        let mut o = ShadingOptions::new(Mode::Aniso);
-        o.pipeline = anisophong::RenderPath::Deferred;
-        (o.adaptive, o.samples, o.tolerance, o.edge) = (true, 64, tolerance, Edge::Walk);
-        v.push(method(
-            Family::Deferred,
-            "walk auto",
-            format!("deferred walk auto T={tolerance}"),
-            64,
-            o,
-        ));
-    }
+    // Deferred walking at K = 64 (the full run stops at 16).
+    let mut o = ShadingOptions::new(Mode::Aniso);
+    o.pipeline = anisophong::RenderPath::Deferred;
+    (o.samples, o.edge) = (64, Edge::Walk);
+    v.push(method(Family::Deferred, "walk", "deferred walk K=64".into(), 64, o));
     // Walking with the rays that pass over a silhouette given to the fallback (as before the
     // crest), at the K where the crest decided against hybrid (2) and beyond.
     for k in [2, 4, 16] {
@@ -198,6 +169,45 @@ pub fn all() -> Vec<Method> {
     let mut v = peers();
     v.extend(footprint_methods());
     v.extend(msaa_methods());
+    v.extend(deferred_methods());
+    v
+}
+
+/// The deferred pipeline: Phong, hybrid, and walking with each footprint sample on the
+/// surface its ray sees among the 3 x 3 pixels' candidates, at fixed K and with `--samples
+/// auto` (the most samples where the 3 x 3 centres saw the background, two objects or an
+/// occlusion contour; up to 64, and up to 16).
+fn deferred_methods() -> Vec<Method> {
+    let mut v = Vec::new();
+    for (option, mode, edge, ks) in [
+        ("phong", Mode::Phong, Edge::Hybrid, &[1u32][..]),
+        ("hybrid", Mode::Aniso, Edge::Hybrid, &[16][..]),
+        ("walk", Mode::Aniso, Edge::Walk, &[4, 16][..]),
+    ] {
+        for &k in ks {
+            let mut o = ShadingOptions::new(mode);
+            o.pipeline = anisophong::RenderPath::Deferred;
+            if mode == Mode::Aniso {
+                (o.samples, o.edge) = (k, edge);
+            }
+            let label = match mode {
+                Mode::Phong => "deferred phong".to_string(),
+                _ => format!("deferred {option} K={k}"),
+            };
+            v.push(method(Family::Deferred, option, label, k, o));
+        }
+    }
+    for (tolerance, most) in [(0.01, 64), (0.04, 64), (0.01, 16), (0.04, 16)] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        o.pipeline = anisophong::RenderPath::Deferred;
+        (o.adaptive, o.samples, o.tolerance, o.edge) = (true, most, tolerance, Edge::Walk);
+        let label = if most == 64 {
+            format!("deferred walk auto T={tolerance}")
+        } else {
+            format!("deferred walk auto T={tolerance} max {most}")
+        };
+        v.push(method(Family::Deferred, "walk auto", label, most, o));
+    }
     v
 }
 

@@ -106,6 +106,23 @@ fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()>
     Ok(())
 }
 
+/// The k-map's file name of an adaptive method: `kmap-SCENE-T.png` for the forward estimate
+/// (the name the README and BENCHMARKS.md link), `kmap-SCENE-deferred-T[-maxN].png` for the
+/// deferred walk.
+fn kmap_name(scene: &str, m: &Method) -> String {
+    let o = &m.opts;
+    if o.deferred() {
+        let most = if o.samples == anisophong::options::MAX_SAMPLES {
+            String::new()
+        } else {
+            format!("-max{}", o.samples)
+        };
+        format!("kmap-{scene}-deferred-{}{most}.png", o.tolerance)
+    } else {
+        format!("kmap-{scene}-{}.png", o.tolerance)
+    }
+}
+
 #[derive(Clone)]
 pub struct SceneSpec {
     pub name: &'static str,
@@ -490,7 +507,7 @@ impl Bench<'_> {
                     k,
                     m.opts.samples,
                     &s,
-                    &out_dir.join(format!("kmap-{}-{}.png", spec.name, m.opts.tolerance)),
+                    &out_dir.join(kmap_name(spec.name, m)),
                 )?;
             }
             let (truth, disk_truth, truth_mesh) = truths.of(m);
