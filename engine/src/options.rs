@@ -199,7 +199,8 @@ pub struct ShadingOptions {
     /// Subdivision depth limit (0 turns the pre-pass off).
     pub max_subdiv: u32,
     /// The longest ratio of the footprint ellipse's axes; beyond it the major axis is
-    /// shortened (grazing views). `f64::INFINITY` turns the clamp off.
+    /// shortened (grazing views). `f64::INFINITY` turns the clamp off. The deferred
+    /// candidate walk takes none (its footprint is the screen disk, each sample a ray).
     pub max_anisotropy: f64,
     /// `--msaa N`: colour and depth kept at N samples (1, 2, 4, 8), the fragment stage run
     /// once per pixel per covering triangle, the samples averaged (coverage antialiasing).

@@ -232,7 +232,8 @@ pub struct ShadingArgs {
     #[arg(long)]
     pub bary_eps: Option<f64>,
     /// The longest ratio of the footprint ellipse's axes (default 64); beyond it, at grazing
-    /// views, the major axis is shortened. `inf` turns the clamp off.
+    /// views, the major axis is shortened. `inf` turns the clamp off. (Not the deferred
+    /// walk's: its footprint is the disk on the screen, each sample a ray.)
     #[arg(long)]
     pub max_anisotropy: Option<f64>,
     /// Subdivision depth limit for the pre-pass of the footprint pipeline (0 turns it off;

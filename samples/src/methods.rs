@@ -145,7 +145,13 @@ pub fn extras() -> Vec<Method> {
     let mut o = ShadingOptions::new(Mode::Aniso);
     o.pipeline = anisophong::RenderPath::Deferred;
     (o.samples, o.edge) = (64, Edge::Walk);
-    v.push(method(Family::Deferred, "walk", "deferred walk K=64".into(), 64, o));
+    v.push(method(
+        Family::Deferred,
+        "walk",
+        "deferred walk K=64".into(),
+        64,
+        o,
+    ));
     // Walking with the rays that pass over a silhouette given to the fallback (as before the
     // crest), at the K where the crest decided against hybrid (2) and beyond.
     for k in [2, 4, 16] {
