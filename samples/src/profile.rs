@@ -33,6 +33,10 @@ pub struct ProfileRow {
     pub primitives: u64,
     pub covered_pixels: usize,
     pub shading_evaluations_per_pixel: f64,
+    /// The deferred pipeline's two passes timed apart (median ms): the visibility pass and
+    /// the shading pass; SSAA's draw and downsample. NaN for one-pass methods.
+    pub first_pass_ms: f64,
+    pub second_pass_ms: f64,
 }
 
 /// Profile every method on `warm` with `frames` timed frames each, reporting progress on
@@ -79,6 +83,14 @@ pub fn run(
             primitives: stats.pipeline.map_or(0, |p| p.input_assembly_primitives),
             covered_pixels: r.covered_pixels,
             shading_evaluations_per_pixel: r.evaluations_per_pixel(m, r.covered_pixels),
+            first_pass_ms: stats
+                .gpu_passes_ms
+                .as_ref()
+                .map_or(f64::NAN, |p| p.0.median_ms),
+            second_pass_ms: stats
+                .gpu_passes_ms
+                .as_ref()
+                .map_or(f64::NAN, |p| p.1.median_ms),
         });
         eprintln!(
             "[{:>2}/{}] {:<28} {:>9.3} ms (min {:.3}, max {:.3}), {} fragment invocations",
@@ -96,12 +108,13 @@ pub fn run(
     std::fs::create_dir_all(dir).map_err(|e| EngineError::io(dir, e))?;
     let mut csv = String::from(
         "method,family,option,mode,width,height,triangles,gpu_ms_median,gpu_ms_min,gpu_ms_max,frames,\
-         fragment_invocations,primitives,covered_pixels,shading_evaluations_per_pixel\n",
+         fragment_invocations,primitives,covered_pixels,shading_evaluations_per_pixel,\
+         first_pass_ms,second_pass_ms\n",
     );
     for r in &rows {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{},{:.3}",
+            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{},{:.3},{:.4},{:.4}",
             r.method,
             r.family,
             r.option,
@@ -116,7 +129,9 @@ pub fn run(
             r.fragment_invocations,
             r.primitives,
             r.covered_pixels,
-            r.shading_evaluations_per_pixel
+            r.shading_evaluations_per_pixel,
+            r.first_pass_ms,
+            r.second_pass_ms
         );
     }
     let csv_path = dir.join("profile.csv");
