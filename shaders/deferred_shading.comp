@@ -53,28 +53,15 @@ vec3 cand_d0[MAX_CANDIDATES], cand_dx[MAX_CANDIDATES], cand_dy[MAX_CANDIDATES];
 vec3 cand_eye[MAX_CANDIDATES];
 
 // Where the ray through screen offset `off` meets candidate i's plane: its parameter t (the
-// point is t d) and its coordinates c; false where it does not usably meet it. The same
-// guards as backproject_ray (include/footprint.glsl).
+// point is t d) and its coordinates c; false where it does not usably meet it, by
+// backproject_ray's guards (ray_meets_plane; the centre ray's length, scaled out of cand_N,
+// stands for the sample's, which differs by a fraction of a pixel's).
 bool candidate_point(int i, vec2 off, out float t, out vec3 c) {
     vec3 w = vec3(1.0, off);
-    float nd = dot(cand_N[i].xyz, w);
-    t = 0.0;
     c = vec3(0.0);
-#ifndef NO_GUARD_PARALLEL_RAY
-    // Guard (PARALLEL_RAY, as backproject_ray's): a ray within 1e-7 rad of the plane (the
-    // centre ray's length stands for the sample's, which differs by a pixel's fraction) gives
-    // noise for t; the sample does not meet this candidate.
-    if (abs(nd) < 1e-7) {
+    if (!ray_meets_plane(dot(cand_N[i].xyz, w), 1.0, cand_N[i].w, t)) {
         return false;
     }
-#endif
-    t = cand_N[i].w / nd;
-#ifndef NO_GUARD_RAY_RANGE
-    // Guard (RAY_RANGE, as backproject_ray's): behind the eye, through it (NaN) or beyond 1e30.
-    if (!(t > 0.0) || t > 1e30) {
-        return false;
-    }
-#endif
     float c1 = t * dot(cand_G1[i].xyz, w) - cand_G1[i].w;
     float c2 = t * dot(cand_G2[i].xyz, w) - cand_G2[i].w;
     c = vec3(1.0 - c1 - c2, c1, c2);

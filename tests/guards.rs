@@ -855,7 +855,7 @@ pub const GUARDS: &[Guard] = &[
     },
     Guard {
         name: "PARALLEL_RAY",
-        place: "include/footprint.glsl, backproject_ray",
+        place: "include/footprint.glsl, ray_meets_plane (backproject_ray; deferred_shading.comp's candidate_point)",
         extreme: "a sample ray within 1e-7 rad of the plane (grazing view)",
         checks: &[Check {
             what: "probe: back-projection of near-parallel rays",
@@ -864,7 +864,7 @@ pub const GUARDS: &[Guard] = &[
     },
     Guard {
         name: "RAY_RANGE",
-        place: "include/footprint.glsl, backproject_ray",
+        place: "include/footprint.glsl, ray_meets_plane (backproject_ray; deferred_shading.comp's candidate_point)",
         extreme: "a sample ray past the horizon: it meets the plane behind the eye",
         checks: &[Check {
             what: "probe: back-projection of rays meeting the plane behind",

@@ -53,13 +53,17 @@ fn quick_benchmark_has_a_row_per_method() {
         "msaa4 phong",
         "msaa4 aniso walk K=16",
         "msaa4 aniso walk K=16 whole footprint",
+        "deferred phong",
+        "deferred hybrid K=16",
+        "deferred walk K=16",
+        "deferred walk auto T=0.04 max 16",
     ] {
         assert!(
             methods.contains(&expected),
             "no row for {expected}: {methods:?}"
         );
     }
-    assert_eq!(rows.len(), 60);
+    assert_eq!(rows.len(), 68);
     for r in &rows {
         assert_eq!(r.len(), header.len(), "{r:?}");
         let rmse: f64 = r[column("rmse")].parse().unwrap();
@@ -90,7 +94,7 @@ fn quick_benchmark_has_a_row_per_method() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        out.status.success() && stderr.contains("60 rows"),
+        out.status.success() && stderr.contains("68 rows"),
         "{stderr}"
     );
     assert!(plot.exists(), "--replot wrote no tradeoff.png");

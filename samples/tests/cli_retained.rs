@@ -62,9 +62,10 @@ fn profile_writes_a_row_per_configuration() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    assert!(stderr.contains("[60/60]"), "progress is shown: {stderr}");
+    assert!(stderr.contains("[68/68]"), "progress is shown: {stderr}");
     let csv = std::fs::read_to_string(d.join("p/profile.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 60, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 68, "{csv}");
+    assert!(csv.lines().any(|l| l.starts_with("deferred walk K=16,")));
     assert!(csv.lines().any(|l| l.starts_with("aniso hybrid K=64,")));
     assert!(csv.lines().any(|l| l.starts_with("aniso walk K=16 drop,")));
     let json: serde_json::Value =

@@ -10,21 +10,22 @@
 #include "frame.glsl"
 #include "barycentric.glsl"
 
-// Exact back-projection of the view-space ray d onto the plane through A with unit normal
-// nh: false (the sample is dropped) where the ray does not usably meet the plane.
-bool backproject_ray(vec3 d, vec3 A, vec3 nh, out vec3 P) {
-    P = vec3(0.0);
-    float nd = dot(nh, d);
+// Where a ray from the eye meets a plane, from nd = nh.d (the unit normal against the ray),
+// the ray's length and nA = nh.A (A on the plane): the parameter t of the point t d; false
+// where it does not usably meet it. backproject_ray and the deferred pass's candidate_point
+// (which has nd and nA as affine functions of the screen offset) share these guards.
+bool ray_meets_plane(float nd, float len_d, float nA, out float t) {
+    t = 0.0;
 #ifndef NO_GUARD_PARALLEL_RAY
     // Guard (PARALLEL_RAY): at grazing view a sample's ray can run within 1e-7 rad of the
     // plane, below what f32 resolves of the angle between two unit vectors (rounding, 2^-24
     // per component): the distance t = (nh.A) / (nh.d) is noise and unbounded, and the point
     // so far away that the barycentric products overflow. The sample is dropped.
-    if (abs(nd) < 1e-7 * length(d)) {
+    if (abs(nd) < 1e-7 * len_d) {
         return false;
     }
 #endif
-    float t = dot(nh, A) / nd;
+    t = nA / nd;
 #ifndef NO_GUARD_RAY_RANGE
     // Guard (RAY_RANGE): past the plane's horizon the ray meets the plane behind the eye
     // (t <= 0), or nowhere (t NaN: a plane through the eye), or beyond any representable
@@ -33,8 +34,16 @@ bool backproject_ray(vec3 d, vec3 A, vec3 nh, out vec3 P) {
         return false;
     }
 #endif
-    P = t * d;
     return true;
+}
+
+// Exact back-projection of the view-space ray d onto the plane through A with unit normal
+// nh: false (the sample is dropped) where the ray does not usably meet the plane.
+bool backproject_ray(vec3 d, vec3 A, vec3 nh, out vec3 P) {
+    float t;
+    bool meets = ray_meets_plane(dot(nh, d), length(d), dot(nh, A), t);
+    P = meets ? t * d : vec3(0.0);
+    return meets;
 }
 
 // The pixel centre's plane point P0 and its barycentric coordinates (returned) over ABC (A,

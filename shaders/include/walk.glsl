@@ -31,12 +31,6 @@ bool walk_degenerate(uint t) {
     return tri_adj4(t).w != 0u;
 #else
     return false;
-
-int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, vec3 eye,
-              float eps, int max_walk) {
-    return walk_mesh_until(tri, c, X, d, facing, eye, eps, max_walk, NO_NEIGHBOUR);
-}
-
 #endif
 }
 
@@ -167,7 +161,7 @@ int walk_mesh_until(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float fa
     }
 }
 
-
+// The walk to its end (walk_mesh_until with no triangle to stop at).
 int walk_mesh(inout uint tri, inout vec3 c, inout vec3 X, vec3 d, float facing, vec3 eye,
               float eps, int max_walk) {
     return walk_mesh_until(tri, c, X, d, facing, eye, eps, max_walk, NO_NEIGHBOUR);
