@@ -101,10 +101,19 @@ impl Measurement {
     }
 
     /// Shading evaluations per covered pixel: per fragment invocation (for aniso an upper
-    /// bound, K per fragment: rejected samples are not shaded), or per vertex for Gouraud.
+    /// bound, K per fragment: rejected samples are not shaded), or per vertex for Gouraud; the
+    /// deferred pass shades each pixel once, with K samples (the mean K with `--samples auto`;
+    /// an upper bound: samples that see the background are not shaded).
     pub fn evaluations_per_pixel(&self, m: &Method, covered: usize) -> f64 {
         let covered = covered.max(1) as f64;
         let invocations = self.fragment_invocations() as f64;
+        if m.opts.deferred() {
+            return if m.opts.mode == Mode::Aniso {
+                self.mean_samples(m)
+            } else {
+                1.0
+            };
+        }
         match m.opts.mode {
             Mode::Gouraud => 3.0 * self.stats.triangles as f64 / covered,
             Mode::Aniso => invocations * self.mean_samples(m) / covered,
