@@ -828,6 +828,17 @@ pub fn barycentric_forms() -> Vec<BaryRow> {
     rows
 }
 
+/// The walking sweeps' camera: 80 degrees from the normal of the y = 0 plane.
+fn grazing_camera() -> Camera {
+    camera(
+        DVec3::new(0.0, 0.35, 1.9),
+        DVec3::new(0.0, 0.0, -0.2),
+        DVec3::Y,
+        0.01,
+        100.0,
+    )
+}
+
 /// The deferred candidate walk's extremes (each also run in every other mode): a rippled
 /// plane of triangles a third of a pixel across seen from above (a pixel's 3 x 3 centres see
 /// 9 different triangles), the same at 80 degrees (sub-pixel triangles, long footprints), and
@@ -842,13 +853,7 @@ pub fn candidate_scenes() -> Vec<(&'static str, Scene, (u32, u32))> {
         0.01,
         100.0,
     );
-    let grazing = camera(
-        DVec3::new(0.0, 0.35, 1.9),
-        DVec3::new(0.0, 0.0, -0.2),
-        DVec3::Y,
-        0.01,
-        100.0,
-    );
+    let grazing = grazing_camera();
     let dense = || ripple_with(1.0, 180, 0.02);
     let cam = axis_camera();
     // 1.5 px across at the image's centre, facing the camera.
@@ -913,13 +918,7 @@ pub fn candidates(r: &Renderer, rows: &mut Vec<Row>) {
 /// (every other triangle of a ripple reversed), and seams (a ripple with every triangle's
 /// vertices its own).
 pub fn walking(r: &Renderer, rows: &mut Vec<Row>) {
-    let grazing = camera(
-        DVec3::new(0.0, 0.35, 1.9),
-        DVec3::new(0.0, 0.0, -0.2),
-        DVec3::Y,
-        0.01,
-        100.0,
-    );
+    let grazing = grazing_camera();
     let lights = vec![light(DVec3::new(0.2, 1.0, -0.6))];
     // A flat grid of 16 x 16 quads on y = 0 with corners at multiples of 1/8: each quad
     // [a, b, c, d] as [a, b, c], [a, m, d], [m, c, d] and the zero-area [a, c, m], m the

@@ -7,11 +7,8 @@
 //! the twin against the same samples shaded on their true surfaces, over all pixels.
 //!
 //! `cargo run --release -p anisophong-samples --example candidate_rules -- SCENE WIDTH HEIGHT K`
-use anisophong::eval::deferred::{CandidateStats, DeferredScene, SampleHit, Visibility};
-use anisophong::eval::reference::{scene_adjacency, scene_triangles, Bvh};
+use anisophong::eval::deferred::{CandidateStats, DeferredInputs, SampleHit};
 use anisophong::glam::DVec3;
-use anisophong::method::footprint::Screen;
-use anisophong::method::walk::WalkMesh;
 use anisophong::scene::Material;
 use anisophong::{prepare, Edge, Mode, RenderPath, ShadingOptions};
 use anyhow::{bail, Context};
@@ -31,27 +28,11 @@ fn main() -> anyhow::Result<()> {
     o.edge = Edge::Walk;
     o.pipeline = RenderPath::Deferred;
     let prepared = prepare(&scene, &o, Some(size))?;
-    let tris = scene_triangles(&prepared);
-    let adjacency = scene_adjacency(&prepared);
-    let bvh = Bvh::build(&tris);
-    let lights = prepared.view_lights();
-    let screen = Screen::of(&prepared.camera, size.0, size.1);
+    let inputs = DeferredInputs::new(&prepared);
+    let (tris, bvh, lights) = (&inputs.tris, &inputs.bvh, &inputs.lights);
+    let visibility = &inputs.visibility;
     let (near, far) = (prepared.camera.near, prepared.camera.far);
-    let visibility = Visibility::cast(&tris, &bvh, &screen, near, far);
-    let mesh = WalkMesh {
-        triangles: &tris,
-        adjacency: &adjacency,
-    };
     let materials: Vec<&Material> = prepared.objects.iter().map(|o| &o.material).collect();
-    let ds = DeferredScene {
-        tris: &tris,
-        mesh: &mesh,
-        materials: &materials,
-        ambient: prepared.ambient,
-        lights: &lights,
-        screen,
-        visibility: &visibility,
-    };
     const CLASSES: [&str; 6] = [
         "right surface",
         "background, a surface hit",
@@ -74,7 +55,7 @@ fn main() -> anyhow::Result<()> {
             n,
             materials[t.object as usize],
             prepared.ambient,
-            &lights,
+            lights,
         )
     };
     let (mut sq, mut n_px) = (0f64, 0u64);
@@ -93,37 +74,39 @@ fn main() -> anyhow::Result<()> {
             }
             let mut true_sum = DVec3::ZERO;
             let mut samples = 0u32;
-            let got = ds.pixel(x, y, &o, &mut stats, |d, hit| {
-                samples += 1;
-                let truth = bvh.intersect(&tris, DVec3::ZERO, d, near, far);
-                if let Some((t, _, c)) = truth {
-                    let p = tris[t as usize].prepared.p;
-                    true_sum += shade_hit(&SampleHit {
-                        triangle: t,
-                        c,
-                        p: p[0] * c.x + p[1] * c.y + p[2] * c.z,
-                    });
-                }
-                let class = match (hit, truth) {
-                    (None, None) => 0,
-                    (Some(a), Some((b, _, _))) if a.triangle == b => 0,
-                    (None, Some(_)) => 1,
-                    (Some(_), None) => 4,
-                    (Some(a), Some((_, tb, _))) => {
-                        let ta = -a.p.z / -d.z;
-                        if ta > tb * 1.02 {
-                            2
-                        } else if ta < tb / 1.02 {
-                            3
-                        } else {
-                            5
-                        }
+            let got = inputs.with(|ds| {
+                ds.pixel(x, y, &o, &mut stats, |d, hit| {
+                    samples += 1;
+                    let truth = bvh.intersect(tris, DVec3::ZERO, d, near, far);
+                    if let Some((t, _, c)) = truth {
+                        let p = tris[t as usize].prepared.p;
+                        true_sum += shade_hit(&SampleHit {
+                            triangle: t,
+                            c,
+                            p: p[0] * c.x + p[1] * c.y + p[2] * c.z,
+                        });
                     }
-                };
-                count[class] += 1;
-                if let Some((b, _, _)) = truth {
-                    in_candidates[class] += cands.contains(&b) as u64;
-                }
+                    let class = match (hit, truth) {
+                        (None, None) => 0,
+                        (Some(a), Some((b, _, _))) if a.triangle == b => 0,
+                        (None, Some(_)) => 1,
+                        (Some(_), None) => 4,
+                        (Some(a), Some((_, tb, _))) => {
+                            let ta = -a.p.z / -d.z;
+                            if ta > tb * 1.02 {
+                                2
+                            } else if ta < tb / 1.02 {
+                                3
+                            } else {
+                                5
+                            }
+                        }
+                    };
+                    count[class] += 1;
+                    if let Some((b, _, _)) = truth {
+                        in_candidates[class] += cands.contains(&b) as u64;
+                    }
+                })
             });
             if let Some((c, _)) = got {
                 let t = true_sum / samples as f64;

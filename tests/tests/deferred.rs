@@ -262,49 +262,31 @@ fn the_deferred_twin_agrees_with_the_gpu() {
 /// is given the background only where its ray hits nothing for all but 0.05%.
 #[test]
 fn deferred_samples_see_the_surfaces_their_rays_hit() {
-    use anisophong::eval::deferred::{CandidateStats, DeferredScene, Visibility};
-    use anisophong::eval::reference::{scene_adjacency, scene_triangles, Bvh};
+    use anisophong::eval::deferred::{CandidateStats, DeferredInputs};
     use anisophong::glam::DVec3;
-    use anisophong::method::footprint::Screen;
-    use anisophong::method::walk::WalkMesh;
     let s = scene(SPHERE_AND_TEAPOT);
     let size = (256, 192);
     let mut o = deferred(ShadingOptions::new(Mode::Aniso));
     (o.samples, o.edge) = (16, Edge::Walk);
     let prepared = anisophong::prepare(&s, &o, Some(size)).unwrap_or_else(|e| panic!("{e}"));
-    let tris = scene_triangles(&prepared);
-    let adjacency = scene_adjacency(&prepared);
-    let bvh = Bvh::build(&tris);
-    let lights = prepared.view_lights();
-    let screen = Screen::of(&prepared.camera, size.0, size.1);
+    let inputs = DeferredInputs::new(&prepared);
     let (near, far) = (prepared.camera.near, prepared.camera.far);
-    let visibility = Visibility::cast(&tris, &bvh, &screen, near, far);
-    let mesh = WalkMesh {
-        triangles: &tris,
-        adjacency: &adjacency,
-    };
-    let materials: Vec<_> = prepared.objects.iter().map(|o| &o.material).collect();
-    let ds = DeferredScene {
-        tris: &tris,
-        mesh: &mesh,
-        materials: &materials,
-        ambient: prepared.ambient,
-        lights: &lights,
-        screen,
-        visibility: &visibility,
-    };
     let (mut samples, mut right, mut lost) = (0u64, 0u64, 0u64);
     let mut stats = CandidateStats::default();
-    for y in 0..size.1 {
-        for x in 0..size.0 {
-            ds.pixel(x, y, &o, &mut stats, |d, hit| {
-                let truth = bvh.intersect(&tris, DVec3::ZERO, d, near, far);
-                samples += 1;
-                right += (hit.map(|h| h.triangle) == truth.map(|t| t.0)) as u64;
-                lost += (hit.is_none() && truth.is_some()) as u64;
-            });
+    inputs.with(|ds| {
+        for y in 0..size.1 {
+            for x in 0..size.0 {
+                ds.pixel(x, y, &o, &mut stats, |d, hit| {
+                    let truth = inputs
+                        .bvh
+                        .intersect(&inputs.tris, DVec3::ZERO, d, near, far);
+                    samples += 1;
+                    right += (hit.map(|h| h.triangle) == truth.map(|t| t.0)) as u64;
+                    lost += (hit.is_none() && truth.is_some()) as u64;
+                });
+            }
         }
-    }
+    });
     println!("{right} of {samples} samples on their ray's surface, {lost} lost; {stats:?}");
     assert!(samples > 50_000, "{samples} samples");
     assert!(

@@ -385,17 +385,70 @@ impl DeferredScene<'_> {
     }
 }
 
+/// What the twin reads of a prepared scene, built once: its view-space triangles, their
+/// neighbours and BVH, the lights, the image and the visibility pass.
+pub struct DeferredInputs<'s> {
+    /// The scene.
+    pub scene: &'s PreparedScene,
+    /// Its triangles, view space.
+    pub tris: Vec<SceneTriangle>,
+    /// Their neighbours.
+    pub adjacency: Vec<[u32; 3]>,
+    /// A BVH over them (the visibility pass's ray cast; exact ray casting for comparisons).
+    pub bvh: Bvh,
+    /// The lights, view space.
+    pub lights: Vec<ViewLight>,
+    /// The image.
+    pub screen: Screen,
+    /// The visibility pass.
+    pub visibility: Visibility,
+    materials: Vec<&'s Material>,
+}
+
+impl<'s> DeferredInputs<'s> {
+    /// Build them for `scene`.
+    pub fn new(scene: &'s PreparedScene) -> Self {
+        let tris = scene_triangles(scene);
+        let bvh = Bvh::build(&tris);
+        let screen = Screen::of(&scene.camera, scene.width, scene.height);
+        let visibility =
+            Visibility::cast(&tris, &bvh, &screen, scene.camera.near, scene.camera.far);
+        DeferredInputs {
+            scene,
+            adjacency: scene_adjacency(scene),
+            lights: scene.view_lights(),
+            materials: scene.objects.iter().map(|o| &o.material).collect(),
+            tris,
+            bvh,
+            screen,
+            visibility,
+        }
+    }
+
+    /// Run `f` on the scene the candidate walk reads (made here: its walk mesh is a `dyn
+    /// Triangles`, which is not shared between threads, so each thread makes its own).
+    pub fn with<R>(&self, f: impl FnOnce(&DeferredScene<'_>) -> R) -> R {
+        let mesh = WalkMesh {
+            triangles: &self.tris,
+            adjacency: &self.adjacency,
+        };
+        f(&DeferredScene {
+            tris: &self.tris,
+            mesh: &mesh,
+            materials: &self.materials,
+            ambient: self.scene.ambient,
+            lights: &self.lights,
+            screen: self.screen,
+            visibility: &self.visibility,
+        })
+    }
+}
+
 /// Render `scene` as the deferred pipeline's candidate walk does (`opts`: aniso, `--edge
 /// walk`, K > 1), with the counts of what the candidates and walks did.
 pub fn render(scene: &PreparedScene, opts: &ShadingOptions) -> Result<ReferenceImage> {
     let (w, h) = (scene.width, scene.height);
-    let tris = scene_triangles(scene);
-    let adjacency = scene_adjacency(scene);
-    let bvh = Bvh::build(&tris);
-    let lights = scene.view_lights();
-    let screen = Screen::of(&scene.camera, w, h);
-    let visibility = Visibility::cast(&tris, &bvh, &screen, scene.camera.near, scene.camera.far);
-    let materials: Vec<&Material> = scene.objects.iter().map(|o| &o.material).collect();
+    let inputs = DeferredInputs::new(scene);
     let n = (w * h) as usize;
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
@@ -410,34 +463,21 @@ pub fn render(scene: &PreparedScene, opts: &ShadingOptions) -> Result<ReferenceI
             .zip(samples.chunks_mut(chunk))
             .enumerate()
             .map(|(t, (rad, ks))| {
-                let (tris, adjacency, materials) = (&tris, &adjacency, &materials);
-                let (lights, visibility) = (&lights, &visibility);
+                let inputs = &inputs;
                 s.spawn(move || {
-                    // (A WalkMesh per thread: its triangles are a `dyn Triangles`.)
-                    let mesh = WalkMesh {
-                        triangles: tris,
-                        adjacency,
-                    };
-                    let ds = DeferredScene {
-                        tris,
-                        mesh: &mesh,
-                        materials,
-                        ambient: scene.ambient,
-                        lights,
-                        screen,
-                        visibility,
-                    };
-                    let mut stats = CandidateStats::default();
-                    for (k, (px, kk)) in rad.iter_mut().zip(ks.iter_mut()).enumerate() {
-                        let i = (t * chunk + k) as u32;
-                        if let Some((c, taken)) =
-                            ds.pixel(i % w, i / w, opts, &mut stats, |_, _| {})
-                        {
-                            *px = c.map(|v| v as f32);
-                            *kk = taken;
+                    inputs.with(|ds| {
+                        let mut stats = CandidateStats::default();
+                        for (k, (px, kk)) in rad.iter_mut().zip(ks.iter_mut()).enumerate() {
+                            let i = (t * chunk + k) as u32;
+                            if let Some((c, taken)) =
+                                ds.pixel(i % w, i / w, opts, &mut stats, |_, _| {})
+                            {
+                                *px = c.map(|v| v as f32);
+                                *kk = taken;
+                            }
                         }
-                    }
-                    stats
+                        stats
+                    })
                 })
             })
             .collect();
@@ -446,6 +486,12 @@ pub fn render(scene: &PreparedScene, opts: &ShadingOptions) -> Result<ReferenceI
             stats.merge(&h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
         }
     });
+    let DeferredInputs {
+        tris,
+        visibility,
+        screen,
+        ..
+    } = inputs;
     let edge_distance_px = (0..n)
         .map(|i| {
             visibility.seen[i].map_or(0.0, |s| {
