@@ -67,5 +67,5 @@ test: deps fmt clippy
 	ANISOPHONG_VALIDATION=1 $(CARGO) test --release --workspace
 	$(MAKE) --no-print-directory bench-quick
 	@rows=$$(tail -n +2 out/bench-quick/tradeoff.csv | wc -l); \
-	if [ "$$rows" -lt 60 ]; then echo "bench-quick: $$rows rows in out/bench-quick/tradeoff.csv, expected one per method (60)"; exit 1; fi; \
+	if [ "$$rows" -lt 68 ]; then echo "bench-quick: $$rows rows in out/bench-quick/tradeoff.csv, expected one per method (68)"; exit 1; fi; \
 	echo "bench-quick: $$rows rows (one per method) in out/bench-quick/tradeoff.csv"
