@@ -189,6 +189,10 @@ int candidate_samples(int n, bool mixed, vec3 c0, vec3 P0, Object o) {
                             push.tolerance, SAMPLES);
 }
 
+// What the pixel's samples did, for the counters (include/counters.glsl, COUNT_FRAGMENTS):
+// walks run, samples whose surface a walk found, samples that saw the background.
+uint counted_walks, counted_walked, counted_background;
+
 // Pixel p's radiance and coverage from `n` candidates (`mixed`: see candidate_samples) with
 // K footprint samples (written to `k_taken`).
 vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
@@ -207,6 +211,7 @@ vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
     k_taken = k;
     vec3 sum = vec3(0.0);
     int hits = 0;
+    counted_walks = counted_walked = counted_background = 0u;
     for (int j = 0; j < k; ++j) {
         vec2 off = push.radius * disk_sample(j, k, rotation);
         // The nearest candidate whose triangle the ray meets inside.
@@ -245,6 +250,7 @@ vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
             starts |= plane_t[i] < nearest * (1.0 - FRONT_GAP) ? 1u << i : 0u;
         }
         starts &= outside;
+        bool walked = false;
         while (starts != 0u) {
             int i = findLSB(starts);
             starts &= starts - 1u;
@@ -263,6 +269,7 @@ vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
             uint stop = hit < 0 ? NO_NEIGHBOUR : hit_tri;
             int end = walk_mesh_until(tri, c, X, d, facing, cand_eye[i], push.bary_eps,
                                       MAX_WALK, stop);
+            counted_walks += 1u;
             float depth = dot(X, d) / dot(d, d);
             if (end != WALK_INSIDE || !(depth < nearest)) {
                 continue;
@@ -272,8 +279,11 @@ vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
             hit_tri = tri;
             hit_X = X;
             hit_c = c;
+            walked = true;
         }
+        counted_walked += walked ? 1u : 0u;
         if (hit < 0) {
+            counted_background += 1u;
             continue; // the background
         }
         Object o = cand[hit].x == cand[0].x ? o0 : instance_record(cand[hit].x);
@@ -297,6 +307,8 @@ void main() {
         if (n > 0) {
             int k;
             result = candidate_walk(p, n, mixed, k);
+            count_candidate_walk(uint(n), mixed, uint(k), counted_walked, counted_background,
+                                 counted_walks);
 #ifdef K_MAP
             result = vec4(float(k), 0.0, 0.0, 1.0);
 #endif

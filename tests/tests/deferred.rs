@@ -300,3 +300,49 @@ fn deferred_samples_see_the_surfaces_their_rays_hit() {
     );
     assert!(stats.walks > 0 && stats.walked_hits > 0 && stats.background > 0);
 }
+
+/// The GPU's own counts of the candidate walk (a renderer compiled with `COUNT_FRAGMENTS`)
+/// against the twin's on the sphere in front of the teapot at K = 16: pixels, candidates,
+/// samples, walks and the samples a walk found or that saw the background, each within 0.5%
+/// (measured: 0.12% at most; the rasteriser and the twin's ray cast disagree on a few pixel
+/// centres at edges).
+#[test]
+fn the_gpu_counts_the_candidate_walk_as_the_twin_does() {
+    use anisophong::render::{Instrumentation, RendererDesc};
+    let h = Harness::with_desc(RendererDesc {
+        instrumentation: Instrumentation {
+            count_fragments: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let s = scene(SPHERE_AND_TEAPOT);
+    let size = (256, 192);
+    let mut o = deferred(ShadingOptions::new(Mode::Aniso));
+    (o.samples, o.edge) = (16, Edge::Walk);
+    let (_, stats, prepared) = h.render(&s, &o, size);
+    let gpu = stats.counted_candidates.expect("the counters");
+    let twin = anisophong::eval::reference::render(&prepared, &o)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .candidates;
+    println!("GPU  {gpu:?}\ntwin {twin:?}");
+    let near = |what: &str, a: u64, b: u64| {
+        assert!(
+            (a as f64 - b as f64).abs() <= 0.005 * b.max(1) as f64,
+            "{what}: GPU {a}, twin {b}"
+        )
+    };
+    near("pixels", gpu.pixels, twin.pixels);
+    near("candidates", gpu.candidates, twin.candidates);
+    near("mixed pixels", gpu.mixed, twin.mixed);
+    near("samples", gpu.samples, twin.samples);
+    near("walks", gpu.walks, twin.walks);
+    near("samples a walk found", gpu.walked_hits, twin.walked_hits);
+    near("background samples", gpu.background, twin.background);
+    assert_eq!(gpu.max_candidates, twin.max_candidates);
+    assert_eq!(gpu.samples, gpu.direct + gpu.walked_hits + gpu.background);
+    // Forward renders count no candidates.
+    let mut f = o.clone();
+    f.pipeline = anisophong::RenderPath::Forward;
+    assert!(h.render(&s, &f, size).1.counted_candidates.is_none());
+}

@@ -75,7 +75,7 @@ impl FrameData {
         let counters = Buffer::new(
             gpu,
             "counters",
-            16,
+            4 * COUNTERS as u64,
             vk::BufferUsageFlags::STORAGE_BUFFER,
             MemoryLocation::GpuToCpu,
         )?;
@@ -93,13 +93,41 @@ impl FrameData {
         })
     }
 
-    /// The fragments the last frame counted (shaders compiled with `COUNT_FRAGMENTS`; 0
-    /// otherwise). The caller makes sure the frame is done.
+    /// The last frame's counters (shaders/include/counters.glsl: the fragments, then the
+    /// deferred candidate walk's; shaders compiled with `COUNT_FRAGMENTS`, 0 otherwise). The
+    /// caller makes sure the frame is done.
+    pub(crate) fn counted(&self) -> [u64; COUNTERS] {
+        let mut out = [0u64; COUNTERS];
+        if let Some(b) = self.counters.mapped() {
+            for (i, o) in out.iter_mut().enumerate() {
+                if let Some(w) = b.get(4 * i..4 * i + 4) {
+                    *o = u32::from_ne_bytes([w[0], w[1], w[2], w[3]]) as u64;
+                }
+            }
+        }
+        out
+    }
+
+    /// What the last frame's deferred candidate walk did (see [`FrameData::counted`]).
+    pub(crate) fn counted_candidates(&self) -> crate::eval::deferred::CandidateStats {
+        let [_, pixels, candidates, max_candidates, mixed, samples, walked, background, walks] =
+            self.counted();
+        crate::eval::deferred::CandidateStats {
+            pixels,
+            candidates,
+            max_candidates: max_candidates as u32,
+            mixed,
+            samples,
+            direct: samples.saturating_sub(walked + background),
+            walks,
+            walked_hits: walked,
+            background,
+        }
+    }
+
+    /// The fragments the last frame counted (see [`FrameData::counted`]).
     pub(crate) fn counted_fragments(&self) -> u64 {
-        self.counters
-            .mapped()
-            .and_then(|b| b.get(..4))
-            .map_or(0, |b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as u64)
+        self.counted()[0]
     }
 
     pub(crate) fn fits(&self, objects: usize) -> bool {
@@ -118,13 +146,16 @@ impl FrameData {
     ) -> Result<()> {
         let frame = interface::frame(scene, inputs, size, self.object_stride);
         self.frame.write(&[frame])?;
-        self.counters.write(&[0u32; 4])?;
+        self.counters.write(&[0u32; COUNTERS])?;
         self.objects.write_strided(
             &interface::objects(scene, inputs, order),
             self.object_stride as usize,
         )
     }
 }
+
+/// The counters' u32s (shaders/include/counters.glsl, `Counters`).
+pub(crate) const COUNTERS: usize = 9;
 
 /// A frame that was submitted and may still run.
 #[derive(Clone, Copy, Debug)]

@@ -354,7 +354,12 @@ impl Renderer {
         let result = self.run_frames(s, scene, t, plan);
         // Whatever happened, nothing this call submitted is left running.
         let drained = self.drain(s);
-        let (radiance, times, records, (pipeline, counted_fragments)) = result?;
+        let (radiance, times, records, (pipeline, counted)) = result?;
+        let o = t.options();
+        let walked =
+            t.deferred && o.edge == crate::options::Edge::Walk && o.effective_samples() > 1;
+        let counted_fragments = counted.as_ref().map(|c| c.0);
+        let counted_candidates = counted.filter(|_| walked).map(|c| c.1);
         drained?;
         let (w, h) = (prepared.width, prepared.height);
         Ok((
@@ -376,6 +381,7 @@ impl Renderer {
                 setup: s.setup,
                 frames: records,
                 counted_fragments,
+                counted_candidates,
             },
         ))
     }
@@ -402,7 +408,10 @@ impl Renderer {
         Vec<[f32; 4]>,
         Vec<(f64, f64)>,
         Vec<FrameRecord>,
-        (Option<PipelineStats>, Option<u64>),
+        (
+            Option<PipelineStats>,
+            Option<(u64, crate::eval::deferred::CandidateStats)>,
+        ),
     )> {
         let prepared = scene.scene();
         let key = TargetKey {
@@ -501,11 +510,10 @@ impl Renderer {
             finish_slot(s, (last_slot + j) % n, &mut times)?;
         }
         let pipeline_stats = s.slots[last_slot].queries.read_stats()?;
-        let counted = self
-            .desc
-            .instrumentation
-            .count_fragments
-            .then(|| s.slots[last_slot].data.counted_fragments());
+        let counted = self.desc.instrumentation.count_fragments.then(|| {
+            let data = &s.slots[last_slot].data;
+            (data.counted_fragments(), data.counted_candidates())
+        });
         let targets = s
             .targets
             .as_ref()

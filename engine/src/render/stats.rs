@@ -72,6 +72,9 @@ pub struct RenderStats {
     /// the number to compare where a driver's pipeline statistic counts otherwise (lavapipe
     /// counts every covered sample under MSAA).
     pub counted_fragments: Option<u64>,
+    /// What the deferred candidate walk did in the last frame, counted on the GPU (the same
+    /// renderers; `--pipeline deferred --edge walk`, K > 1; the twin's `CandidateStats`).
+    pub counted_candidates: Option<crate::eval::deferred::CandidateStats>,
 }
 
 pub(crate) fn median_timing(times: Vec<f64>) -> Option<Timing> {
