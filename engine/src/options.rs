@@ -286,6 +286,12 @@ impl ShadingOptions {
         self.pipeline == RenderPath::Deferred
     }
 
+    /// Whether the deferred shading pass runs the candidate walk (`--edge walk`, K > 1: each
+    /// footprint sample finds the surface its ray sees); the shader's `EDGE == 3 && SAMPLES > 1`.
+    pub fn candidate_walk(&self) -> bool {
+        self.deferred() && self.edge == Edge::Walk && self.effective_samples() > 1
+    }
+
     /// The sample count the shader runs (1 for Phong).
     pub fn effective_samples(&self) -> u32 {
         if self.mode == Mode::Aniso {

@@ -304,8 +304,7 @@ fn deferred_samples_see_the_surfaces_their_rays_hit() {
 /// The GPU's own counts of the candidate walk (a renderer compiled with `COUNT_FRAGMENTS`)
 /// against the twin's on the sphere in front of the teapot at K = 16: pixels, candidates,
 /// samples, walks and the samples a walk found or that saw the background, each within 0.5%
-/// (measured: 0.12% at most; the rasteriser and the twin's ray cast disagree on a few pixel
-/// centres at edges).
+/// (the rasteriser and the twin's ray cast disagree on a few pixel centres at edges).
 #[test]
 fn the_gpu_counts_the_candidate_walk_as_the_twin_does() {
     use anisophong::render::{Instrumentation, RendererDesc};

@@ -196,6 +196,30 @@ impl DeferredScene<'_> {
         (out, mixed)
     }
 
+    /// Where the ray `d` meets triangle `triangle`'s plane and its coordinates there (None:
+    /// not usably, backproject_ray's guards).
+    fn plane_point(&self, triangle: u32, d: DVec3) -> Option<SampleHit> {
+        let t = &self.tris[triangle as usize].prepared;
+        backproject_ray(d, t.p[0], t.face).map(|p| SampleHit {
+            triangle,
+            c: barycentric::signed(p, t.p[0], t.p[1], t.p[2]),
+            p,
+        })
+    }
+
+    /// The nearest of `cands` that the ray `d` meets inside.
+    fn nearest_inside(&self, cands: &[Candidate], d: DVec3, eps: f64) -> Option<SampleHit> {
+        let mut hit: Option<SampleHit> = None;
+        for cand in cands {
+            if let Some(s) = self.plane_point(cand.triangle, d) {
+                if barycentric::inside_robust(s.c, eps) && hit.map_or(true, |h| s.p.z > h.p.z) {
+                    hit = Some(s);
+                }
+            }
+        }
+        hit
+    }
+
     fn field(&self, t: u32, c: DVec3, o: &ShadingOptions) -> DVec3 {
         let p = &self.tris[t as usize].prepared;
         let n = match o.normals {
@@ -219,31 +243,17 @@ impl DeferredScene<'_> {
         o: &ShadingOptions,
         stats: &mut CandidateStats,
     ) -> Option<SampleHit> {
-        let mut nearest = f64::INFINITY;
-        let mut hit: Option<SampleHit> = None;
-        // Each candidate's plane point and coordinates (None: no usable plane point).
-        let mut starts: Vec<Option<SampleHit>> = Vec::with_capacity(cands.len());
-        for cand in cands {
-            let t = &self.tris[cand.triangle as usize].prepared;
-            let start = backproject_ray(d, t.p[0], t.face).map(|p| SampleHit {
-                triangle: cand.triangle,
-                c: barycentric::signed(p, t.p[0], t.p[1], t.p[2]),
-                p,
-            });
-            if let Some(s) = start {
-                if barycentric::inside_robust(s.c, o.bary_eps) {
-                    if -s.p.z < nearest {
-                        nearest = -s.p.z;
-                        hit = Some(s);
-                    }
-                    starts.push(None); // inside: no walk from it
-                    continue;
-                }
-            }
-            starts.push(start);
-        }
+        let hit = self.nearest_inside(cands, d, o.bary_eps);
+        let mut nearest = hit.map_or(f64::INFINITY, |h| -h.p.z);
+        let mut hit = hit;
+        // The walks' starts: each candidate's plane point and coordinates where the sample
+        // lies outside it.
+        let starts = cands.iter().filter_map(|cand| {
+            self.plane_point(cand.triangle, d)
+                .filter(|s| !barycentric::inside_robust(s.c, o.bary_eps))
+        });
         let mut walked = false;
-        for start in starts.into_iter().flatten() {
+        for start in starts {
             if -start.p.z >= nearest * (1.0 - FRONT_GAP) {
                 continue;
             }
@@ -283,50 +293,31 @@ impl DeferredScene<'_> {
     fn samples(
         &self,
         cands: &[Candidate],
-        first: &Candidate,
         mixed: bool,
-        centre: Option<DVec3>,
+        centre: Option<SampleHit>,
         s0: DVec2,
         o: &ShadingOptions,
     ) -> u32 {
         let k = o.effective_samples();
-        let Some(p0) = centre.filter(|_| o.adaptive && !mixed) else {
+        let Some(centre) = centre.filter(|_| o.adaptive && !mixed) else {
             return k;
         };
-        let t = &self.tris[first.triangle as usize].prepared;
-        let c0 = barycentric::signed(p0, t.p[0], t.p[1], t.p[2]);
-        let n0 = self.field(first.triangle, c0, o);
+        let first = &cands[0];
+        let n0 = self.field(first.triangle, centre.c, o);
         let mut cos_delta: f64 = 1.0;
         for axis in [DVec2::X, -DVec2::X, DVec2::Y, -DVec2::Y] {
-            let off = axis * o.radius;
-            {
-                // The surface the axis end's ray meets among the candidates, else the first
-                // candidate's field extrapolated.
-                let d = self.screen.ray(s0 + off);
-                let mut best: Option<(f64, u32, DVec3)> = None;
-                for cand in cands {
-                    let tc = &self.tris[cand.triangle as usize].prepared;
-                    if let Some(p) = backproject_ray(d, tc.p[0], tc.face) {
-                        let c = barycentric::signed(p, tc.p[0], tc.p[1], tc.p[2]);
-                        if barycentric::inside_robust(c, o.bary_eps)
-                            && best.map_or(true, |b| -p.z < b.0)
-                        {
-                            best = Some((-p.z, cand.triangle, c));
-                        }
-                    }
-                }
-                if let Some((_, tri, c)) = best {
-                    cos_delta = cos_delta.min(self.field(tri, c, o).dot(n0));
-                    continue;
-                }
-            }
-            if let Some(p) = backproject_ray(self.screen.ray(s0 + off), t.p[0], t.face) {
-                let c = barycentric::signed(p, t.p[0], t.p[1], t.p[2]);
-                cos_delta = cos_delta.min(self.field(first.triangle, c, o).dot(n0));
+            // The surface the axis end's ray meets among the candidates, else the first
+            // candidate's field extrapolated to its plane point.
+            let d = self.screen.ray(s0 + axis * o.radius);
+            let end = self
+                .nearest_inside(cands, d, o.bary_eps)
+                .or_else(|| self.plane_point(first.triangle, d));
+            if let Some(e) = end {
+                cos_delta = cos_delta.min(self.field(e.triangle, e.c, o).dot(n0));
             }
         }
         let m = self.materials[first.object as usize];
-        let range = adaptive::shading_range(p0, n0, cos_delta, m, self.lights);
+        let range = adaptive::shading_range(centre.p, n0, cos_delta, m, self.lights);
         adaptive::adaptive_samples(range, o.tolerance, k)
     }
 
@@ -348,17 +339,16 @@ impl DeferredScene<'_> {
         stats.max_candidates = stats.max_candidates.max(cands.len() as u32);
         stats.mixed += mixed as u64;
         let s0 = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
-        let t0 = &self.tris[first.triangle as usize].prepared;
         // The footprint is the disk on the screen, each sample a ray: no anisotropy clamp
         // (the forward pipeline's bound on how far its Jacobian's and walk's plane points
         // run at grazing views; a ray needs none, PARALLEL_RAY guards each).
-        let centre = backproject_ray(self.screen.ray(s0), t0.p[0], t0.face);
+        let centre = self.plane_point(first.triangle, self.screen.ray(s0));
         let rotation = if o.pattern == Pattern::Rotated {
             pixel_rotation(x, y)
         } else {
             0.0
         };
-        let k = self.samples(&cands, first, mixed, centre, s0, o);
+        let k = self.samples(&cands, mixed, centre, s0, o);
         let (mut sum, mut hits) = (DVec3::ZERO, 0u32);
         for j in 0..k {
             let off = disk_sample(j, k, rotation) * o.radius;

@@ -10,7 +10,7 @@ use crate::method::footprint::Screen;
 use crate::method::pixel::{shade_pixel, OnMesh, PreparedTriangle, ShadeContext};
 use crate::method::shading::{shade, specaa_material, ViewLight};
 use crate::method::walk::{self, Triangles, WalkMesh, WalkStats};
-use crate::options::{Edge, Mode, Normals, ShadingOptions};
+use crate::options::{Mode, Normals, ShadingOptions};
 use crate::render::prepare::PreparedScene;
 
 /// A view-space triangle of the scene.
@@ -312,7 +312,7 @@ pub fn scene_triangles(scene: &PreparedScene) -> Vec<SceneTriangle> {
 pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<ReferenceImage> {
     opts.validate()?;
     crate::render::check_prepared(scene, opts)?;
-    if opts.deferred() && opts.edge == Edge::Walk && opts.effective_samples() > 1 {
+    if opts.candidate_walk() {
         return crate::eval::deferred::render(scene, opts);
     }
     let (w, h) = (scene.width, scene.height);

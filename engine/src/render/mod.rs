@@ -355,11 +355,10 @@ impl Renderer {
         // Whatever happened, nothing this call submitted is left running.
         let drained = self.drain(s);
         let (radiance, times, records, (pipeline, counted)) = result?;
-        let o = t.options();
-        let walked =
-            t.deferred && o.edge == crate::options::Edge::Walk && o.effective_samples() > 1;
         let counted_fragments = counted.as_ref().map(|c| c.0);
-        let counted_candidates = counted.filter(|_| walked).map(|c| c.1);
+        let counted_candidates = counted
+            .filter(|_| t.options().candidate_walk())
+            .map(|c| c.1);
         drained?;
         let (w, h) = (prepared.width, prepared.height);
         Ok((

@@ -29,15 +29,18 @@ struct Args {
     device: Option<String>,
 }
 
-fn config(label: &str, mode: Mode, k: u32, stage: Stage) -> Method {
+/// A forward configuration on `stage`, or with `stage` None the deferred pipeline.
+fn config(label: &str, mode: Mode, k: u32, stage: Option<Stage>) -> Method {
     let mut o = ShadingOptions::new(mode);
     if mode == Mode::Aniso {
         o.samples = k;
         o.edge = Edge::Hybrid;
-        o.stage = stage;
     }
-    if label.ends_with("deferred") {
-        o.pipeline = anisophong::RenderPath::Deferred;
+    match stage {
+        Some(stage) if mode == Mode::Aniso => o.stage = stage,
+        Some(_) => {}
+        // (The visibility pass draws the storage stage's stream.)
+        None => (o.pipeline, o.stage) = (anisophong::RenderPath::Deferred, Stage::Storage),
     }
     Method {
         family: if mode == Mode::Aniso {
@@ -45,7 +48,7 @@ fn config(label: &str, mode: Mode, k: u32, stage: Stage) -> Method {
         } else {
             Family::Phong
         },
-        option: stage.to_string(),
+        option: stage.map_or("deferred".into(), |s| s.to_string()),
         label: label.into(),
         param: k,
         opts: o,
@@ -72,21 +75,21 @@ fn main() -> anyhow::Result<()> {
         ("suzanne", (256, 256)),
         ("dense-grid", (160, 100)),
     ];
-    let mut configs = vec![config("phong", Mode::Phong, 1, Stage::Geometry)];
+    let mut configs = vec![config("phong", Mode::Phong, 1, Some(Stage::Geometry))];
     for k in [1, 4, 16, 64] {
         for stage in [Stage::Geometry, Stage::Storage] {
-            configs.push(config(&format!("K={k} {stage}"), Mode::Aniso, k, stage));
+            configs.push(config(
+                &format!("K={k} {stage}"),
+                Mode::Aniso,
+                k,
+                Some(stage),
+            ));
         }
     }
     // The deferred pipeline (a visibility pass, then a compute pass shading each pixel once)
     // with the same policy: the same image wherever the pixel centre is covered.
     for k in [1, 4, 16, 64] {
-        configs.push(config(
-            &format!("K={k} deferred"),
-            Mode::Aniso,
-            k,
-            Stage::Storage,
-        ));
+        configs.push(config(&format!("K={k} deferred"), Mode::Aniso, k, None));
     }
     let mut table = String::new();
     let _ = writeln!(
