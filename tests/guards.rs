@@ -688,6 +688,37 @@ fn walk_degenerate_scene(r: &Renderer) -> Outcome {
     sweep_case(r, sweeps::walking, "degenerate neighbours", 2e-3)
 }
 
+/// TAA (Phong, without the variance clamp, whose min / max would hide a NaN) of the sphere and
+/// teapot turned by 90 degrees between two frames: most of the second frame's points were off
+/// the first frame's screen. Holds when every pixel is finite.
+fn taa_turn(r: &Renderer) -> Outcome {
+    use anisophong::render::{FramePlan, Technique};
+    let s = crate::scene(crate::SPHERE_AND_TEAPOT);
+    let mut o = anisophong::ShadingOptions::new(anisophong::Mode::Phong);
+    o.taa = Some(anisophong::options::Taa {
+        clip: false,
+        ..Default::default()
+    });
+    let prepared = std::sync::Arc::new(
+        anisophong::prepare(&s, &o, Some((64, 48))).unwrap_or_else(|e| panic!("{e}")),
+    );
+    let up = r.upload(&prepared).unwrap_or_else(|e| panic!("{e}"));
+    let t = Technique::new(&o).unwrap_or_else(|e| panic!("{e}"));
+    let (frames, _) = r
+        .render_sequence(&up, &t, &FramePlan::orbit(1, 90.0))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let last = &frames[1];
+    let bad = last
+        .radiance
+        .iter()
+        .filter(|p| p.iter().any(|v| !v.is_finite()))
+        .count();
+    Outcome {
+        holds: bad == 0,
+        detail: format!("{bad} of {} pixels not finite", last.radiance.len()),
+    }
+}
+
 fn empty_footprint_scene(r: &Renderer) -> Outcome {
     sweep_case(r, sweeps::triangle_size, "1e-1 px", 2e-3)
 }
@@ -916,6 +947,16 @@ pub const GUARDS: &[Guard] = &[
         checks: &[Check {
             what: "sweep: triangle size 0.1 px",
             run: empty_footprint_scene,
+        }],
+    },
+    Guard {
+        name: "TAA_NO_TAP",
+        place: "taa.comp, main",
+        extreme: "no history tap left (reprojected off screen, or every tap another surface): \
+                  the bilinear weights sum to 0, 0/0",
+        checks: &[Check {
+            what: "sweep: TAA (no clamp) over a 90-degree turn in one frame",
+            run: taa_turn,
         }],
     },
     Guard {

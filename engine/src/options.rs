@@ -150,6 +150,36 @@ pub const MAX_SAMPLES: u32 = 64;
 /// Largest supersampling factor per axis.
 pub const MAX_SSAA: u32 = 8;
 
+/// Temporal antialiasing (`--taa`; render/taa.rs): each frame's camera jittered by a
+/// sub-pixel Halton (2, 3) offset, the result blended into a history reprojected by depth and
+/// the camera's motion.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Taa {
+    /// The weight of the current frame in the exponential blend, in (0, 1] (`--taa-alpha`;
+    /// default 0.1, Karis 2014's).
+    pub alpha: f64,
+    /// Clamp the history into the variance box (mean +- gamma sigma in YCoCg) of the current
+    /// frame's 3 x 3 neighbourhood (`--taa-clip`; default on). Off: no defence against
+    /// ghosting (tests and measurements).
+    pub clip: bool,
+    /// The box's half-width in standard deviations (Salvi 2016's gamma; default 1).
+    pub gamma: f64,
+    /// Jitter the camera (`--taa-jitter`; default on). Off: the frames accumulate without
+    /// sub-pixel offsets (a static camera then reproduces its history).
+    pub jitter: bool,
+}
+
+impl Default for Taa {
+    fn default() -> Self {
+        Taa {
+            alpha: 0.1,
+            clip: true,
+            gamma: 1.0,
+            jitter: true,
+        }
+    }
+}
+
 /// Named (sigma2, kappa) presets of geometric specular antialiasing (METHOD.md).
 pub fn specaa_preset(name: &str) -> Result<(f64, f64)> {
     match name {
@@ -219,6 +249,8 @@ pub struct ShadingOptions {
     pub specaa_sigma2: f64,
     /// Geometric specular AA: the clamp kappa of the added roughness.
     pub specaa_kappa: f64,
+    /// `--taa`: temporal antialiasing over the frames of a sequence (None: off).
+    pub taa: Option<Taa>,
 }
 
 impl ShadingOptions {
@@ -260,6 +292,7 @@ impl ShadingOptions {
             walk_silhouette: WalkSilhouette::Crest,
             specaa_sigma2: 1.0 / (2.0 * std::f64::consts::PI),
             specaa_kappa: 0.18,
+            taa: None,
         }
     }
 
@@ -444,6 +477,21 @@ impl ShadingOptions {
                 "{{max_walk}} {} is out of range; a walk takes 1 to {MAX_WALK} edge crossings",
                 self.max_walk
             )));
+        }
+        if let Some(taa) = self.taa {
+            if !(taa.alpha.is_finite() && taa.alpha > 0.0 && taa.alpha <= 1.0) {
+                return Err(EngineError::option(format!(
+                    "{{taa.alpha|--taa-alpha}} {} is out of range; the current frame's weight must be in \
+                     (0, 1]",
+                    taa.alpha
+                )));
+            }
+            if !(taa.gamma.is_finite() && taa.gamma >= 0.0) {
+                return Err(EngineError::option(format!(
+                    "{{taa.gamma|--taa-gamma}} {} must be a finite number >= 0 (standard deviations)",
+                    taa.gamma
+                )));
+            }
         }
         if self.max_subdiv > 8 {
             return Err(EngineError::option(format!(

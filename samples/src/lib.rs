@@ -249,6 +249,25 @@ pub struct ShadingArgs {
     /// specaa clamp kappa (overrides the preset).
     #[arg(long)]
     pub specaa_kappa: Option<f64>,
+    /// Temporal antialiasing over the frames rendered (`--frames N`, `--orbit`): each frame's
+    /// camera jittered by a sub-pixel Halton (2, 3) offset, blended into a history
+    /// reprojected by depth and the camera's motion, clamped to the neighbourhood's variance
+    /// box in YCoCg. Any mode, forward and deferred.
+    #[arg(long)]
+    pub taa: bool,
+    /// --taa: the current frame's weight in the blend, in (0, 1] (default 0.1).
+    #[arg(long)]
+    pub taa_alpha: Option<f64>,
+    /// --taa: the variance box's half-width in standard deviations (default 1).
+    #[arg(long)]
+    pub taa_gamma: Option<f64>,
+    /// --taa: clamp the history to the neighbourhood's variance box: true (default) or false.
+    #[arg(long, action = clap::ArgAction::Set)]
+    pub taa_clip: Option<bool>,
+    /// --taa: jitter the camera: true (default) or false (the history without sub-pixel
+    /// offsets).
+    #[arg(long, action = clap::ArgAction::Set)]
+    pub taa_jitter: Option<bool>,
 }
 
 /// Flags (name, given), whether they apply to the options, what they are for, and what of the
@@ -341,6 +360,25 @@ impl ShadingArgs {
         }
         if let Some(d) = self.max_subdiv {
             o.max_subdiv = d;
+        }
+        let taa_flags = [
+            ("--taa-alpha", self.taa_alpha.is_some()),
+            ("--taa-gamma", self.taa_gamma.is_some()),
+            ("--taa-clip", self.taa_clip.is_some()),
+            ("--taa-jitter", self.taa_jitter.is_some()),
+        ];
+        if self.taa {
+            let d = anisophong::options::Taa::default();
+            o.taa = Some(anisophong::options::Taa {
+                alpha: self.taa_alpha.unwrap_or(d.alpha),
+                gamma: self.taa_gamma.unwrap_or(d.gamma),
+                clip: self.taa_clip.unwrap_or(d.clip),
+                jitter: self.taa_jitter.unwrap_or(d.jitter),
+            });
+        } else if let Some((flag, _)) = taa_flags.iter().find(|(_, given)| *given) {
+            return Err(EngineError::Options(format!(
+                "{flag} sets temporal antialiasing; give --taa"
+            )));
         }
         o.validate()?;
         self.refuse_flags_that_do_not_apply(&o)?;

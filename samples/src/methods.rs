@@ -15,10 +15,13 @@ pub enum Family {
     Msaa,
     /// `--pipeline deferred`: a visibility pass, then every pixel shaded once.
     Deferred,
+    /// `--taa`: jittered frames accumulated in a history (measured in the bench's motion
+    /// sequences, still and turning; their points in the plots).
+    Taa,
 }
 
 impl Family {
-    pub const ALL: [Family; 8] = [
+    pub const ALL: [Family; 9] = [
         Family::Gouraud,
         Family::Phong,
         Family::Ssaa,
@@ -27,6 +30,7 @@ impl Family {
         Family::Aniso,
         Family::Msaa,
         Family::Deferred,
+        Family::Taa,
     ];
 
     pub fn name(self) -> &'static str {
@@ -39,6 +43,7 @@ impl Family {
             Family::Aniso => "aniso",
             Family::Msaa => "msaa4",
             Family::Deferred => "deferred",
+            Family::Taa => "taa",
         }
     }
 
@@ -53,6 +58,7 @@ impl Family {
             Family::Aniso => (213, 94, 0),
             Family::Msaa => (86, 180, 233),
             Family::Deferred => (0, 0, 0),
+            Family::Taa => (240, 228, 66),
         }
     }
 }
@@ -177,6 +183,69 @@ pub fn all() -> Vec<Method> {
     v.extend(msaa_methods());
     v.extend(deferred_methods());
     v
+}
+
+/// The methods of the bench's motion sequences (a camera orbit, still and turning; the
+/// peer a game would pick against the method): Phong, specaa, SSAA 2 x 2, the method's best
+/// configuration (deferred walking at K = 16, the lowest error of the trade table), and
+/// `--taa` over Phong and over that configuration. Labels as the trade table's, TAA's with
+/// "taa " before them.
+pub fn motion_methods() -> Vec<Method> {
+    let phong = ShadingOptions::new(Mode::Phong);
+    let specaa = ShadingOptions::new(Mode::Specaa);
+    let mut ssaa = ShadingOptions::new(Mode::Ssaa);
+    (ssaa.samples, ssaa.normals) = (2, Normals::Quadratic);
+    let mut walk = ShadingOptions::new(Mode::Aniso);
+    walk.pipeline = anisophong::RenderPath::Deferred;
+    (walk.samples, walk.edge) = (16, Edge::Walk);
+    let taa = |mut o: ShadingOptions| {
+        o.taa = Some(anisophong::options::Taa::default());
+        o
+    };
+    vec![
+        method(
+            Family::Phong,
+            "linear",
+            "phong linear".into(),
+            1,
+            phong.clone(),
+        ),
+        method(
+            Family::Specaa,
+            "tk21 linear",
+            "specaa tk21".into(),
+            1,
+            specaa,
+        ),
+        method(
+            Family::Ssaa,
+            "quadratic",
+            "ssaa 2x2 (quadratic)".into(),
+            4,
+            ssaa,
+        ),
+        method(
+            Family::Taa,
+            "phong",
+            "taa phong linear".into(),
+            1,
+            taa(phong),
+        ),
+        method(
+            Family::Deferred,
+            "walk",
+            "deferred walk K=16".into(),
+            16,
+            walk.clone(),
+        ),
+        method(
+            Family::Taa,
+            "deferred walk K=16",
+            "taa deferred walk K=16".into(),
+            16,
+            taa(walk),
+        ),
+    ]
 }
 
 /// The deferred pipeline: Phong, hybrid, and walking with each footprint sample on the

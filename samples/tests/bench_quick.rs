@@ -1,5 +1,5 @@
-//! `bench --quick` (what `make bench-quick` runs) writes a CSV with a row per method, and
-//! `bench --replot` redraws its plots from its JSON.
+//! `bench --quick` (what `make bench-quick` runs) writes a CSV with a row per method and the
+//! motion sequences' CSV and strip, and `bench --replot` redraws its plots from its JSON.
 use std::process::Command;
 
 #[test]
@@ -81,8 +81,38 @@ fn quick_benchmark_has_a_row_per_method() {
         "tradeoff-interior.png",
         "contact-far-sphere.png",
         "flicker-far-sphere.png",
+        "motion-far-sphere.png",
+        "motion.csv",
     ] {
         assert!(dir.join("out").join(f).exists(), "{f} missing");
+    }
+    // The motion sequences: each of their methods still and turning, with finite figures.
+    let motion = std::fs::read_to_string(dir.join("out/motion.csv")).unwrap();
+    let header: Vec<&str> = motion.lines().next().unwrap_or("").split(',').collect();
+    let at = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let motion_rows: Vec<Vec<&str>> = motion
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    for speed in ["still", "turning"] {
+        for method in [
+            "phong linear",
+            "specaa tk21",
+            "ssaa 2x2 (quadratic)",
+            "taa phong linear",
+            "deferred walk K=16",
+            "taa deferred walk K=16",
+        ] {
+            let r = motion_rows
+                .iter()
+                .find(|r| r[at("speed")] == speed && r[at("method")] == method)
+                .unwrap_or_else(|| panic!("no motion row for {method} {speed}: {motion}"));
+            for column in ["gpu_ms_median", "rmse", "interior_rmse", "excess_flicker"] {
+                let v: f64 = r[at(column)].parse().unwrap();
+                assert!(v.is_finite() && v >= 0.0, "{column} of {r:?}");
+            }
+        }
     }
     // --replot redraws the two plots from the JSON, measuring nothing.
     let plot = dir.join("out/tradeoff.png");

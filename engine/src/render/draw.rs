@@ -7,6 +7,7 @@ use ash::vk;
 use super::frames::{FrameData, Slot};
 use super::inputs::FrameInputs;
 use super::passes::{blit_same_size, downsample_into, shading_pass};
+use super::taa::{resolve, TaaFrame};
 use super::targets::{DeferredTargets, SsaaTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
@@ -132,7 +133,8 @@ fn visible_objects(scene: &GpuScene, inputs: &FrameInputs, size: (u32, u32)) -> 
 
 impl Renderer {
     /// Record one frame of the renderer's own: barriers, the draw (timed), SSAA's
-    /// downsample, and on the last frame the copy into the readback buffer.
+    /// downsample or the deferred shading pass, TAA's resolve, and where `read_back` says
+    /// the copy into the readback buffer.
     pub(super) fn record_frame(
         &self,
         slot: &Slot,
@@ -140,7 +142,7 @@ impl Renderer {
         scene: &GpuScene,
         t: &Technique,
         (pipelines, downsample): (DrawPipelines, Option<&Pipeline>),
-        read_back: bool,
+        (taa, read_back): (Option<&TaaFrame>, bool),
     ) -> Result<()> {
         let gpu = &self.gpu;
         let cmd = slot.commands.cmd;
@@ -190,23 +192,39 @@ impl Renderer {
         gpu.end_label(cmd);
         queries.end_stats(cmd);
         queries.timestamp(cmd, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
+        // How the output was last written: by the draw (or MSAA's resolve), or by a pass.
+        let mut written = COLOR_WRITE;
         if let (Some(large), Some(set), Some(down)) =
             (&targets.draw, &targets.downsample, downsample)
         {
             let out = targets.output.raw;
             downsample_into(gpu, cmd, down, set, (large.raw, out), (w, h, key.scale));
-            image_barrier(gpu, cmd, out, color, COMPUTE_WRITE, COPY_SRC);
+            written = COMPUTE_WRITE;
         } else if let (Some((ids, set)), Some(shade)) = (&targets.visibility, downsample) {
             let out = targets.output.raw;
             gpu.begin_label(cmd, "shading pass");
             image_barrier(gpu, cmd, ids.raw, color, COLOR_WRITE, COMPUTE_READ);
             image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COMPUTE_WRITE);
             shading_pass(cmd, shade, [&slot.data.set, &scene.set, set], t, (w, h));
-            image_barrier(gpu, cmd, out, color, COMPUTE_WRITE, COPY_SRC);
+            written = COMPUTE_WRITE;
             gpu.end_label(cmd);
-        } else {
-            image_barrier(gpu, cmd, targets.output.raw, color, COLOR_WRITE, COPY_SRC);
         }
+        // The image read back: the output, or with TAA the history this frame wrote.
+        let result = match taa {
+            Some(f) => {
+                let out = (targets.output.raw, written);
+                resolve(gpu, cmd, f, out, targets.depth.raw, (w, h));
+                let result = f.history.colour[f.index % 2].raw;
+                if read_back {
+                    image_barrier(gpu, cmd, result, color, COMPUTE_WRITE, COPY_SRC);
+                }
+                result
+            }
+            None => {
+                image_barrier(gpu, cmd, targets.output.raw, color, written, COPY_SRC);
+                targets.output.raw
+            }
+        };
         queries.timestamp(cmd, 2, vk::PipelineStageFlags2::ALL_COMMANDS);
         if read_back {
             gpu.begin_label(cmd, "readback");
@@ -215,7 +233,16 @@ impl Renderer {
                 height: h,
             };
             // Only the last frame of a sequence writes the readback buffer (w * h * 16 bytes).
-            copy_image_to_buffer(gpu, cmd, targets.output.raw, &targets.readback, extent);
+            copy_image_to_buffer(gpu, cmd, result, &targets.readback, extent);
+            if taa.is_some() {
+                // Back to GENERAL for the next frame's resolve, which reads it as its history.
+                let general = (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::empty(),
+                    vk::ImageLayout::GENERAL,
+                );
+                image_barrier(gpu, cmd, result, color, COPY_SRC, general);
+            }
             gpu.end_label(cmd);
             // Make the copy visible to the host.
             host_read_barrier(
@@ -275,6 +302,12 @@ impl Renderer {
         // The scene is uploaded (its records split, its memory held): what remains to check
         // is the technique against it and the device.
         self.check_technique(scene.scene(), t)?;
+        if t.options().taa.is_some() {
+            return Err(EngineError::option(
+                "{taa} accumulates over the renderer's own frames (Renderer::render_frames, \
+                 render_sequence); Renderer::record does not keep a history yet",
+            ));
+        }
         inputs.check(scene.scene())?;
         if !data.fits(scene.scene().objects.len()) {
             return Err(EngineError::Options(format!(

@@ -20,6 +20,7 @@ pub mod provoking;
 pub mod shaders;
 mod stats;
 pub mod subdivide;
+pub mod taa;
 mod targets;
 pub mod technique;
 pub mod variant;
@@ -141,6 +142,8 @@ struct State {
     compute: Vec<(&'static str, Arc<Pipeline>)>,
     /// The deferred pipeline's shading passes, by description.
     shading_passes: HashMap<technique::ShadingPassDesc, Arc<Pipeline>>,
+    /// TAA's resolve, by whether it reads a multisampled depth target.
+    taa: HashMap<bool, Arc<Pipeline>>,
     setup: SetupStats,
 }
 
@@ -347,14 +350,41 @@ impl Renderer {
         t: &Technique,
         plan: &FramePlan,
     ) -> Result<(Frame, RenderStats)> {
+        let (mut frames, stats) = self.run_sequence(scene, t, plan, false)?;
+        let frame = frames
+            .pop()
+            .ok_or_else(|| EngineError::Internal("a sequence of frames read none back".into()))?;
+        Ok((frame, stats))
+    }
+
+    /// [`Renderer::render_frames`], reading every frame back, the warm-up frame first (`plan.
+    /// timed + 1` images): the frames of a sequence that accumulates (`--taa`) as the
+    /// benchmark measures them. Each frame is waited for before the next is recorded (one
+    /// readback buffer), so the GPU times are those of frames one at a time.
+    pub fn render_sequence(
+        &self,
+        scene: &GpuScene,
+        t: &Technique,
+        plan: &FramePlan,
+    ) -> Result<(Vec<Frame>, RenderStats)> {
+        self.run_sequence(scene, t, plan, true)
+    }
+
+    fn run_sequence(
+        &self,
+        scene: &GpuScene,
+        t: &Technique,
+        plan: &FramePlan,
+        every: bool,
+    ) -> Result<(Vec<Frame>, RenderStats)> {
         let prepared = scene.scene().clone();
         self.check(&prepared, t)?;
         let mut guard = self.lock();
         let s = &mut *guard;
-        let result = self.run_frames(s, scene, t, plan);
+        let result = self.run_frames(s, scene, t, plan, every);
         // Whatever happened, nothing this call submitted is left running.
         let drained = self.drain(s);
-        let (radiance, times, records, (pipeline, counted)) = result?;
+        let (images, times, records, (pipeline, counted)) = result?;
         let counted_fragments = counted.as_ref().map(|c| c.0);
         let counted_candidates = counted
             .filter(|_| t.options().candidate_walk())
@@ -362,11 +392,14 @@ impl Renderer {
         drained?;
         let (w, h) = (prepared.width, prepared.height);
         Ok((
-            Frame {
-                width: w,
-                height: h,
-                radiance,
-            },
+            images
+                .into_iter()
+                .map(|radiance| Frame {
+                    width: w,
+                    height: h,
+                    radiance,
+                })
+                .collect(),
             RenderStats {
                 device: self.gpu.name.clone(),
                 driver: self.gpu.driver.clone(),
@@ -403,8 +436,9 @@ impl Renderer {
         scene: &GpuScene,
         t: &Technique,
         plan: &FramePlan,
+        every: bool,
     ) -> Result<(
-        Vec<[f32; 4]>,
+        Vec<Vec<[f32; 4]>>,
         Vec<(f64, f64)>,
         Vec<FrameRecord>,
         (
@@ -419,6 +453,7 @@ impl Renderer {
             scale: t.scale,
             samples: t.samples,
             deferred: t.deferred,
+            taa: t.options().taa.is_some(),
         };
         if s.targets.as_ref().map(|x| x.key) != Some(key) {
             // Targets of another size; the old ones, which frames in flight may still use, are
@@ -430,6 +465,10 @@ impl Renderer {
         let mut times = Vec::with_capacity(plan.timed);
         let mut records = Vec::with_capacity(total);
         let mut last_slot = 0;
+        let mut images = Vec::new();
+        let taa_options = t.options().taa;
+        // TAA: the previous frame's unjittered camera (None: this frame starts the history).
+        let mut previous: Option<Camera> = None;
         for i in 0..total {
             let k = i % self.desc.frames_in_flight;
             if s.slots.len() <= k {
@@ -471,15 +510,48 @@ impl Renderer {
                 }
                 _ => None,
             };
+            let taa_layout = s.targets.as_ref().and_then(|x| x.taa.as_ref());
+            let taa_pipeline = match taa_layout.map(|history| history.sets[0].layout) {
+                Some(layout) => {
+                    let multisampled = key.samples != vk::SampleCountFlags::TYPE_1;
+                    Some(self.taa_pipeline(s, multisampled, layout)?)
+                }
+                None => None,
+            };
             let camera = plan.camera(&prepared.camera, i);
+            // TAA draws from the camera turned by this frame's sub-pixel offset.
+            let drawn = match taa_options {
+                Some(o) if o.jitter => {
+                    taa::jittered(&camera, taa::jitter(i), (key.width, key.height))
+                }
+                _ => camera.clone(),
+            };
+            let taa_push = taa_options.map(|o| {
+                taa::TaaPush::new(
+                    &o,
+                    (previous.as_ref(), &camera),
+                    (key.width, key.height),
+                    key.scale,
+                )
+            });
+            previous = Some(camera);
             let size = (key.width * key.scale, key.height * key.scale);
             let slot = &mut s.slots[k];
             let order: Vec<usize> = (0..objects).collect();
             slot.data
-                .write(prepared, &FrameInputs::camera(&camera), size, &order)?;
+                .write(prepared, &FrameInputs::camera(&drawn), size, &order)?;
             let targets = s.targets.as_ref().ok_or_else(|| {
                 EngineError::Options("internal: render targets are missing".into())
             })?;
+            let taa = match (&targets.taa, &taa_pipeline, taa_push) {
+                (Some(history), Some(pipeline), Some(push)) => Some(taa::TaaFrame {
+                    pipeline,
+                    history,
+                    index: i,
+                    push,
+                }),
+                _ => None,
+            };
             self.record_frame(
                 slot,
                 targets,
@@ -493,7 +565,7 @@ impl Renderer {
                     },
                     post.as_deref(),
                 ),
-                i + 1 == total,
+                (taa.as_ref(), every || i + 1 == total),
             )?;
             slot.commands.submit()?;
             slot.pending = Some(InFlight { index: i });
@@ -502,6 +574,13 @@ impl Renderer {
                 allocations: self.gpu.live_allocations(),
             });
             last_slot = k;
+            if every {
+                // One readback buffer: this frame's image is read before the next is drawn.
+                finish_slot(s, k, &mut times)?;
+                if let Some(tg) = &s.targets {
+                    images.push(offscreen::read_pixels(&tg.readback)?);
+                }
+            }
         }
         // The remaining frames, oldest first.
         let n = s.slots.len();
@@ -517,7 +596,9 @@ impl Renderer {
             .targets
             .as_ref()
             .ok_or_else(|| EngineError::Options("internal: render targets are missing".into()))?;
-        let radiance = offscreen::read_pixels(&targets.readback)?;
-        Ok((radiance, times, records, (pipeline_stats, counted)))
+        if !every {
+            images.push(offscreen::read_pixels(&targets.readback)?);
+        }
+        Ok((images, times, records, (pipeline_stats, counted)))
     }
 }

@@ -55,6 +55,7 @@ const SOURCES: &[(&str, &str)] = &[
         "downsample.comp",
         include_str!("../../../shaders/downsample.comp"),
     ),
+    ("taa.comp", include_str!("../../../shaders/taa.comp")),
     (
         "guard_probe.comp",
         include_str!("../../../shaders/guard_probe.comp"),

@@ -1,11 +1,12 @@
 //! The renderer's own render targets: the 1x radiance image that is read back, depth, the
-//! large image of SSAA or the multisampled image of MSAA, SSAA's downsample set, and the
-//! readback buffer. Reused while the size, scale and sample count stay.
+//! large image of SSAA or the multisampled image of MSAA, SSAA's downsample set, TAA's
+//! histories, and the readback buffer. Reused while the size, scale and sample count stay.
 use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::taa::TaaHistory;
 use crate::error::Result;
 use crate::vk::buffer::Buffer;
 use crate::vk::descriptors::DescriptorSet;
@@ -27,6 +28,8 @@ pub struct TargetKey {
     pub samples: vk::SampleCountFlags,
     /// The deferred pipeline's visibility image and shading set are wanted.
     pub deferred: bool,
+    /// TAA's histories are wanted (the output read as a storage image, the depth sampled).
+    pub taa: bool,
 }
 
 pub struct Targets {
@@ -41,6 +44,8 @@ pub struct Targets {
     /// The deferred pipeline's visibility image (`VISIBILITY_FORMAT`) and the shading
     /// pass's set (the visibility image read, `output` written).
     pub visibility: Option<(Image, DescriptorSet)>,
+    /// TAA's histories and the resolve's sets (reading `output` and `depth`).
+    pub taa: Option<TaaHistory>,
     pub readback: Buffer,
 }
 
@@ -48,7 +53,7 @@ impl Targets {
     pub fn new(gpu: &Arc<Gpu>, key: TargetKey) -> Result<Targets> {
         let (w, h, s) = (key.width, key.height, key.scale);
         let mut out_desc = ImageDesc::color_target(w, h, COLOR_FORMAT);
-        if s > 1 || key.deferred {
+        if s > 1 || key.deferred || key.taa {
             out_desc.usage |= vk::ImageUsageFlags::STORAGE;
         }
         let output = Image::new(gpu, "radiance output", out_desc)?;
@@ -64,7 +69,14 @@ impl Targets {
         };
         let mut depth_desc = ImageDesc::depth_target(w * s, h * s);
         depth_desc.samples = key.samples;
+        if key.taa {
+            depth_desc.usage |= vk::ImageUsageFlags::SAMPLED;
+        }
         let depth = Image::new(gpu, "depth target", depth_desc)?;
+        let taa = match key.taa {
+            true => Some(TaaHistory::new(gpu, (w, h), output.view, depth.view)?),
+            false => None,
+        };
         let (draw, downsample) = if s > 1 {
             let (large, set) = supersampled(gpu, (w, h, s), &output)?;
             (Some(large), Some(set))
@@ -90,6 +102,7 @@ impl Targets {
             depth,
             downsample,
             visibility,
+            taa,
             readback,
         })
     }

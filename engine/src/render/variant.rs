@@ -67,6 +67,8 @@ pub const DEFINES: &[&str] = &[
     "TRIANGLE_DATA_OUTPUT",
     // Set by deferred_shading.comp itself before it includes the footprint shading.
     "DEFERRED",
+    // TAA's resolve over a multisampled depth target (render/taa.rs, taa_pipeline).
+    "DEPTH_MULTISAMPLED",
 ];
 
 impl ShaderVariant {

@@ -77,6 +77,21 @@ pub const COMPUTE_WRITE: Access = (
     vk::AccessFlags2::SHADER_STORAGE_WRITE,
     vk::ImageLayout::GENERAL,
 );
+/// Read by a compute shader as a sampled depth image (texelFetch).
+pub const DEPTH_SAMPLED: Access = (
+    vk::PipelineStageFlags2::COMPUTE_SHADER,
+    vk::AccessFlags2::SHADER_SAMPLED_READ,
+    vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
+);
+/// Written by a compute shader as a storage image and perhaps then copied out, left in GENERAL
+/// (a history that the next frame reads).
+pub const COMPUTE_WRITTEN: Access = (
+    vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw() | vk::PipelineStageFlags2::COPY.as_raw(),
+    ),
+    vk::AccessFlags2::SHADER_STORAGE_WRITE,
+    vk::ImageLayout::GENERAL,
+);
 /// Handed to the presentation engine.
 pub const PRESENT: Access = (
     vk::PipelineStageFlags2::BOTTOM_OF_PIPE,

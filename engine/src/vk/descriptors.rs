@@ -196,6 +196,43 @@ impl DescriptorSet {
         Self::buffers_then_texels(gpu, 0, &[], &views, stages)
     }
 
+    /// Images for a compute shader at bindings 0, 1, ...: each its descriptor type (storage or
+    /// sampled image; a sampled image is read with texelFetch, without a sampler), view and
+    /// the layout it is in when the set is used.
+    pub fn images(
+        gpu: &Arc<Gpu>,
+        images: &[(vk::DescriptorType, vk::ImageView, vk::ImageLayout)],
+    ) -> Result<DescriptorSet> {
+        let types: Vec<_> = images.iter().map(|&(ty, ..)| (ty, 1)).collect();
+        let d = Self::with_bindings(gpu, 0, &types, vk::ShaderStageFlags::COMPUTE)?;
+        let infos: Vec<_> = images
+            .iter()
+            .map(|&(_, image_view, image_layout)| {
+                [vk::DescriptorImageInfo {
+                    sampler: vk::Sampler::null(),
+                    image_view,
+                    image_layout,
+                }]
+            })
+            .collect();
+        let writes: Vec<_> = infos
+            .iter()
+            .zip(images)
+            .enumerate()
+            .map(|(b, (info, &(ty, ..)))| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(b as u32)
+                    .descriptor_type(ty)
+                    .image_info(info)
+            })
+            .collect();
+        // SAFETY: the set is unused; the views are live and made with the usage their
+        // descriptor type needs (the caller's).
+        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
+        Ok(d)
+    }
+
     /// Two storage images in GENERAL layout: binding 0 read, binding 1 written.
     pub fn storage_image_pair(
         gpu: &Arc<Gpu>,

@@ -7,6 +7,7 @@
 //! timestamps), fragment invocations and shading evaluations per covered pixel, and temporal
 //! stability. Writes CSV, JSON, plots, labelled contact sheets and flicker strips, and the
 //! tables of BENCHMARKS.md.
+mod motion;
 mod pictures;
 mod tables;
 
@@ -58,6 +59,11 @@ struct Args {
     /// every method, not on all of one method's frames.
     #[arg(long)]
     rounds: Option<usize>,
+    /// Also with --only / --scenes: the motion sequences (a camera orbit of 32 frames, still
+    /// and turning, of Phong, specaa, SSAA 2 x 2, deferred walking K = 16 and TAA over Phong
+    /// and over that; the full run and --quick always run them).
+    #[arg(long)]
+    motion: bool,
 }
 
 /// The two plots of a run: whole-image and interior RMSE against GPU time.
@@ -86,6 +92,8 @@ fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()>
     struct Run {
         device: String,
         rows: Vec<Row>,
+        #[serde(default)]
+        motion: Vec<motion::MotionRow>,
     }
     let path = out_dir.join("tradeoff.json");
     let text =
@@ -97,7 +105,13 @@ fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()>
         .filter(|s| run.rows.iter().any(|r| r.scene == s.name))
         .cloned()
         .collect();
-    write_plots(out_dir, &run.rows, &scenes, &run.device)?;
+    let plotted: Vec<Row> = run
+        .rows
+        .iter()
+        .cloned()
+        .chain(motion::plot_rows(&run.motion))
+        .collect();
+    write_plots(out_dir, &plotted, &scenes, &run.device)?;
     eprintln!(
         "bench --replot: {} rows; wrote the plots in {}",
         run.rows.len(),
@@ -220,7 +234,7 @@ fn slid(scene: &Scene, t: u32, height: u32) -> Scene {
     s
 }
 
-fn mean_abs_change(a: &Frame, b: &Frame) -> Vec<f64> {
+pub(crate) fn mean_abs_change(a: &Frame, b: &Frame) -> Vec<f64> {
     a.radiance
         .iter()
         .zip(&b.radiance)
@@ -268,6 +282,8 @@ struct Plan {
     spp: u32,
     temporal_frames: u32,
     temporal_spp: u32,
+    /// The motion sequences (None: not run).
+    motion: Option<motion::MotionPlan>,
 }
 
 /// The plan of `args`: the full run, --quick, or the --only / --scenes selection.
@@ -348,6 +364,16 @@ fn plan(args: &Args) -> anyhow::Result<Plan> {
         spp,
         temporal_frames,
         temporal_spp,
+        motion: (args.quick || args.motion || (args.only.is_empty() && args.scenes.is_empty()))
+            .then_some(motion::MotionPlan {
+                frames: if args.quick { 4 } else { motion::FRAMES },
+                first_measured: if args.quick {
+                    1
+                } else {
+                    motion::FIRST_MEASURED
+                },
+                spp: if args.quick { 4 } else { 64 },
+            }),
     })
 }
 
@@ -383,9 +409,10 @@ fn main() -> anyhow::Result<()> {
         subdiv: pipeline_subdiv(&methods::all()),
     };
     let mut rows: Vec<Row> = Vec::new();
+    let mut motion_rows: Vec<motion::MotionRow> = Vec::new();
     let started = std::time::Instant::now();
     for spec in &plan.scenes {
-        bench.scene(spec, &mut rows)?;
+        bench.scene(spec, &mut rows, &mut motion_rows)?;
     }
     let Plan {
         out_dir,
@@ -398,24 +425,34 @@ fn main() -> anyhow::Result<()> {
     let (rounds, frames, spp) = (*rounds, *frames, *spp);
     tables::write_csv(&out_dir.join("tradeoff.csv"), &rows)?;
     write_json(
-        &serde_json::json!({ "device": device, "driver": driver, "frames": frames, "rounds": rounds, "truth_spp": spp, "rows": rows }),
+        &serde_json::json!({ "device": device, "driver": driver, "frames": frames, "rounds": rounds, "truth_spp": spp, "rows": rows, "motion": motion_rows }),
         &out_dir.join("tradeoff.json"),
     )?;
-    write_plots(out_dir, &rows, scenes, &device)?;
+    if !motion_rows.is_empty() {
+        motion::write_csv(&out_dir.join("motion.csv"), &motion_rows)?;
+    }
+    // The plots: the trade table's rows and TAA's points (still and turning).
+    let plotted: Vec<Row> = rows
+        .iter()
+        .cloned()
+        .chain(motion::plot_rows(&motion_rows))
+        .collect();
+    write_plots(out_dir, &plotted, scenes, &device)?;
     if !args.quick && args.only.is_empty() && args.scenes.is_empty() {
         let command = "make bench";
-        tables::update_benchmarks(
-            &args.benchmarks,
-            &tables::tables(
-                &rows,
-                scenes,
-                &device,
-                &driver,
-                (rounds, frames),
-                spp,
-                command,
-            ),
-        )?;
+        let mut text = tables::tables(
+            &rows,
+            scenes,
+            &device,
+            &driver,
+            (rounds, frames),
+            spp,
+            command,
+        );
+        if let Some(mp) = &plan.motion {
+            text.push_str(&motion::table(&motion_rows, scenes, mp));
+        }
+        tables::update_benchmarks(&args.benchmarks, &text)?;
     }
     eprintln!(
         "bench: {} rows in {:.1} s; wrote {}",
@@ -431,7 +468,12 @@ fn main() -> anyhow::Result<()> {
 impl Bench<'_> {
     /// Measure every method on one scene: its truths, each method's error and time (the first
     /// round), the other timing rounds, the contact sheet, and the temporal slide.
-    fn scene(&self, spec: &SceneSpec, rows: &mut Vec<Row>) -> anyhow::Result<()> {
+    fn scene(
+        &self,
+        spec: &SceneSpec,
+        rows: &mut Vec<Row>,
+        motion_rows: &mut Vec<motion::MotionRow>,
+    ) -> anyhow::Result<()> {
         let scene = anisophong_samples::load_scene(spec.name)?;
         let (truths, topts) = self.truths(&scene, spec)?;
         // One upload per mesh (as loaded, subdivided) for every method of the scene.
@@ -442,6 +484,17 @@ impl Bench<'_> {
         self.contact_sheet(spec, &truths, &topts, &images, &rows[first..])?;
         if spec.temporal {
             self.temporal(spec, &scene, &topts, &mut rows[first..])?;
+        }
+        if let Some(mp) = &self.plan.motion {
+            motion_rows.extend(motion::measure(
+                self.renderer,
+                (spec, &scene),
+                &methods::motion_methods(),
+                (&truths.loaded, &topts, self.plan.spp),
+                mp,
+                &self.args.cache,
+                &self.plan.out_dir,
+            )?);
         }
         Ok(())
     }
@@ -703,8 +756,10 @@ impl Bench<'_> {
                 ));
             }
         }
-        pictures::flicker_strip(
+        pictures::frame_strip(
             &out_dir.join(format!("flicker-{}.png", spec.name)),
+            "frames 1-{n} of the slide (quarter-pixel steps), middle crop x{zoom}; ms: GPU time \
+             at the bench's size",
             &strip_rows,
         )?;
         Ok(())

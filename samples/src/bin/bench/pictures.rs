@@ -131,9 +131,15 @@ pub fn contact_sheet(
     Ok(())
 }
 
-/// One row per method (its label on the left), eight consecutive frames of the camera slide,
-/// cropped to the middle and zoomed so that a pixel stays visible.
-pub fn flicker_strip(path: &Path, rows: &[(String, Vec<Frame>)]) -> anyhow::Result<()> {
+/// One row per method (its label on the left), up to eight consecutive frames of a sequence
+/// (the camera slide, the motion orbit), cropped to the middle and zoomed so that a pixel
+/// stays visible; `caption` heads it, its `{zoom}` and `{n}` replaced by the zoom and the
+/// frames shown.
+pub fn frame_strip(
+    path: &Path,
+    caption: &str,
+    rows: &[(String, Vec<Frame>)],
+) -> anyhow::Result<()> {
     let Some((_, first)) = rows.first() else {
         return Ok(());
     };
@@ -150,7 +156,9 @@ pub fn flicker_strip(path: &Path, rows: &[(String, Vec<Frame>)]) -> anyhow::Resu
         image::Rgb([255, 255, 255]),
     );
     let mut labels = vec![label(
-        format!("frames 1-{n} of the slide (quarter-pixel steps), middle crop x{z}; ms: GPU time at the bench's size"),
+        caption
+            .replace("{zoom}", &z.to_string())
+            .replace("{n}", &n.to_string()),
         (left, 3),
         12.0,
     )];

@@ -1,0 +1,380 @@
+//! Temporal antialiasing (`--taa`; the resolve is shaders/taa.comp): the peer a game engine
+//! ships (Karis 2014, Salvi 2016). Frame i of a sequence is drawn from the camera turned by a
+//! sub-pixel Halton (2, 3) offset ([`jitter`], [`jittered`], centred on the cycle's mean); its image is then blended into
+//! the history of the frames before it, reprojected by the depth and the camera's motion,
+//! clamped into the variance box of the frame's own neighbourhood.
+//!
+//! The jitter turns the camera (its target moves; the eye stays) so that its centre ray is the
+//! unjittered camera's ray through the centre plus the offset: every mode and pipeline, the
+//! footprint's rays included, sees one ordinary camera, with no shader of theirs changed. The
+//! offset is exact at the image centre; elsewhere a turn shifts the image by 1 / cos^2 of the
+//! ray's angle to the axis times as much (up to 1.2 at the shipped scenes' 40 degrees of
+//! vertical field, a corner of a 4:3 image), which changes how the samples spread within a
+//! pixel, not where the history is looked up: the reprojection uses the unjittered cameras.
+//!
+//! The history lives in the renderer's targets (two images each of radiance and view depth,
+//! ping-ponged: frame i writes history i % 2 and reads the other), so the frames of one
+//! [`Renderer::render_frames`](super::Renderer::render_frames) call accumulate, the first one
+//! (the warm-up frame) starting it. What is not done: the objects' own motion (per-frame
+//! object transforms) is not reprojected (only the camera's), and
+//! [`Renderer::record`](super::Renderer::record) does not accumulate (the viewer's frames
+//! have no TAA); both are refused in one sentence rather than drawn wrong.
+use std::sync::Arc;
+
+use ash::vk;
+use glam::{DMat4, Mat4, Vec4};
+
+use super::{Renderer, State};
+use crate::error::Result;
+use crate::options::Taa;
+use crate::scene::Camera;
+use crate::vk::access::{
+    Access, COMPUTE_READ, COMPUTE_WRITE, COMPUTE_WRITTEN, DEPTH_SAMPLED, DEPTH_WRITE, EARLIER_FRAME,
+};
+use crate::vk::commands::image_barrier;
+use crate::vk::descriptors::DescriptorSet;
+use crate::vk::device::Gpu;
+use crate::vk::image::{Image, ImageDesc};
+use crate::vk::pipeline::{Pipeline, Specialization};
+
+/// The history's view depth and the frames it holds, per pixel.
+pub const HISTORY_DEPTH_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+
+/// The frames after which the jitter repeats (Halton points 1..=16).
+pub const JITTER_CYCLE: usize = 16;
+
+/// How far (relative) outside the range of view depths that the previous frame stored
+/// around a history tap (its 3 x 3 pixels) the reprojected point's own depth may lie for the
+/// tap to be kept: beyond it the tap saw another surface (a disocclusion). The range already
+/// spans a surface's slope over the neighbourhood, and a silhouette's two sides; the 2%
+/// covers the sub-pixel jitter between the frames. On the still teapot (320 x 240, 32 frames)
+/// any agreement from 1% up gives the image of no depth test at all, RMSE 0.00503 against
+/// the 256-spp truth; 0 (the exact range) rejects the history at 0.00602.
+pub const DEPTH_AGREEMENT: f64 = 0.02;
+
+/// The radical inverse of `index` in `base` (the Halton sequence's coordinate), in [0, 1).
+pub fn halton(mut index: u32, base: u32) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while index > 0 {
+        f /= base as f64;
+        r += f * (index % base) as f64;
+        index /= base;
+    }
+    r
+}
+
+/// Frame `i`'s sub-pixel offset in pixels, each coordinate in (-0.5, 0.5): Halton (2, 3)
+/// point `i % 16 + 1`, less the mean of the cycle's 16 points (0.471, 0.463), so that a cycle
+/// averages to the pixel's centre (less one half, the points would put the average of 16
+/// frames 0.037 pixels off it in y).
+pub fn jitter(i: usize) -> (f64, f64) {
+    let point = |k: u32| (halton(k, 2), halton(k, 3));
+    let n = JITTER_CYCLE as u32;
+    let mean = (1..=n)
+        .map(point)
+        .fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (mx, my) = (mean.0 / n as f64, mean.1 / n as f64);
+    let (x, y) = point((i % JITTER_CYCLE) as u32 + 1);
+    (x - mx, y - my)
+}
+
+/// `camera` turned (its target moved, the eye and `up` kept) so that the ray through its
+/// image centre is the unjittered camera's ray through the screen point (w / 2 + jx, h / 2 +
+/// jy) of a `w` x `h` image (pixels, y down): what the new camera's pixel p sees is what the
+/// old one sees at p + (jx, jy) (exactly at the centre; see the module's note elsewhere).
+pub fn jittered(camera: &Camera, (jx, jy): (f64, f64), (w, h): (u32, u32)) -> Camera {
+    let to_target = camera.target - camera.eye;
+    let dist = to_target.length();
+    let f = to_target / dist;
+    let s = f.cross(camera.up).normalize();
+    let u = s.cross(f);
+    let (sx, sy) = camera.ray_scale(w, h);
+    // A view-space ray through NDC (x, y) is (x sx, -y sy, -1): screen y runs down.
+    let d = f + s * (2.0 * jx / w as f64 * sx) - u * (2.0 * jy / h as f64 * sy);
+    Camera {
+        target: camera.eye + d.normalize() * dist,
+        ..camera.clone()
+    }
+}
+
+/// World to clip for a `w` x `h` image.
+pub fn view_projection(camera: &Camera, (w, h): (u32, u32)) -> DMat4 {
+    camera.projection(w, h) * camera.view()
+}
+
+/// taa.comp's push constants (`Push` there).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct TaaPush {
+    /// This frame's NDC (x, y, depth, 1) to the previous frame's clip space (both unjittered;
+    /// computed in f64).
+    pub reproject: Mat4,
+    /// alpha, history valid (0 / 1), the depth target's scale s, clamp (0 / 1).
+    pub params: Vec4,
+    /// near, far, the depth agreement ([`DEPTH_AGREEMENT`]), gamma.
+    pub params2: Vec4,
+}
+
+impl TaaPush {
+    /// The resolve of a frame seen from `camera` (unjittered) after one seen from
+    /// `previous` (None: the first frame, which starts the history), `size` pixels, with a
+    /// depth target `scale` times as large (SSAA).
+    pub fn new(
+        o: &Taa,
+        (previous, camera): (Option<&Camera>, &Camera),
+        size: (u32, u32),
+        scale: u32,
+    ) -> TaaPush {
+        let now = view_projection(camera, size);
+        let reproject = match previous {
+            Some(p) => view_projection(p, size) * now.inverse(),
+            None => DMat4::IDENTITY,
+        };
+        TaaPush {
+            reproject: reproject.as_mat4(),
+            params: Vec4::new(
+                o.alpha as f32,
+                previous.is_some() as u32 as f32,
+                scale as f32,
+                o.clip as u32 as f32,
+            ),
+            params2: Vec4::new(
+                camera.near as f32,
+                camera.far as f32,
+                DEPTH_AGREEMENT as f32,
+                o.gamma as f32,
+            ),
+        }
+    }
+
+    /// The bytes to push.
+    pub fn bytes(&self) -> &[u8] {
+        // SAFETY: a `#[repr(C)]` struct of a Mat4 and two Vec4 (f32 only, no padding).
+        unsafe {
+            std::slice::from_raw_parts(
+                self as *const TaaPush as *const u8,
+                std::mem::size_of::<TaaPush>(),
+            )
+        }
+    }
+}
+
+/// The resolve's images: two histories of radiance and view depth at the output's size,
+/// ping-ponged, and their sets: `sets[k]` reads this frame's radiance, the depth target and
+/// history 1 - k, and writes history k.
+pub struct TaaHistory {
+    /// Accumulated radiance (RGBA32F; alpha the coverage).
+    pub colour: [Image; 2],
+    /// The view depth each history pixel was seen at, and the frames it holds (RG32F).
+    pub depth: [Image; 2],
+    /// The resolve's set of each parity.
+    pub sets: [DescriptorSet; 2],
+}
+
+impl TaaHistory {
+    /// Histories for a `w` x `h` output read from `current` (a storage image) with depth from
+    /// `depth` (a sampled depth image).
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        (w, h): (u32, u32),
+        current: vk::ImageView,
+        depth: vk::ImageView,
+    ) -> Result<TaaHistory> {
+        let mut cd = ImageDesc::color_target(w, h, super::COLOR_FORMAT);
+        cd.usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
+        let mut dd = ImageDesc::color_target(w, h, HISTORY_DEPTH_FORMAT);
+        dd.usage = vk::ImageUsageFlags::STORAGE;
+        let colour = [
+            Image::new(gpu, "taa history 0", cd)?,
+            Image::new(gpu, "taa history 1", cd)?,
+        ];
+        let depth_history = [
+            Image::new(gpu, "taa history depth 0", dd)?,
+            Image::new(gpu, "taa history depth 1", dd)?,
+        ];
+        let storage = vk::DescriptorType::STORAGE_IMAGE;
+        let general = vk::ImageLayout::GENERAL;
+        let set = |k: usize| {
+            DescriptorSet::images(
+                gpu,
+                &[
+                    (storage, current, general),
+                    (vk::DescriptorType::SAMPLED_IMAGE, depth, DEPTH_SAMPLED.2),
+                    (storage, colour[1 - k].view, general),
+                    (storage, depth_history[1 - k].view, general),
+                    (storage, colour[k].view, general),
+                    (storage, depth_history[k].view, general),
+                ],
+            )
+        };
+        let sets = [set(0)?, set(1)?];
+        Ok(TaaHistory {
+            colour,
+            depth: depth_history,
+            sets,
+        })
+    }
+}
+
+/// One frame's resolve: which history it writes (`index % 2`), and its push constants.
+pub(super) struct TaaFrame<'a> {
+    pub pipeline: &'a Pipeline,
+    pub history: &'a TaaHistory,
+    pub index: usize,
+    pub push: TaaPush,
+}
+
+/// Record `f`'s resolve over `w` x `h` pixels: the draw's radiance `output` (last accessed as
+/// `output_from`) and its depth target (`depth`, after the draw's depth writes) read, the
+/// history of the frame before read, this frame's written (left in GENERAL after the compute
+/// writes).
+pub(super) fn resolve(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    f: &TaaFrame,
+    (output, output_from): (vk::Image, Access),
+    depth: vk::Image,
+    (w, h): (u32, u32),
+) {
+    gpu.begin_label(cmd, "taa resolve");
+    let color = vk::ImageAspectFlags::COLOR;
+    image_barrier(gpu, cmd, output, color, output_from, COMPUTE_READ);
+    let depth_aspect = vk::ImageAspectFlags::DEPTH;
+    image_barrier(gpu, cmd, depth, depth_aspect, DEPTH_WRITE, DEPTH_SAMPLED);
+    let (next, prev) = (f.index % 2, 1 - f.index % 2);
+    // The previous frame's history (its writes, and its readback copy); the first frame of a
+    // sequence reads none (the shader's `valid` is 0), its contents discarded.
+    let prev_from = if f.push.params.y != 0.0 {
+        COMPUTE_WRITTEN
+    } else {
+        EARLIER_FRAME
+    };
+    let h_ = f.history;
+    for image in [&h_.colour[prev], &h_.depth[prev]] {
+        image_barrier(gpu, cmd, image.raw, color, prev_from, COMPUTE_READ);
+    }
+    // The history this frame writes was read by the frame before: wait for that, discard it.
+    for image in [&h_.colour[next], &h_.depth[next]] {
+        image_barrier(gpu, cmd, image.raw, color, EARLIER_FRAME, COMPUTE_WRITE);
+    }
+    f.pipeline.dispatch(
+        cmd,
+        (&[h_.sets[next].set], &[]),
+        f.push.bytes(),
+        [w.div_ceil(8), h.div_ceil(8), 1],
+    );
+    gpu.end_label(cmd);
+}
+
+impl Renderer {
+    /// The resolve's pipeline (its depth read as a multisampled image or not), built once.
+    pub(super) fn taa_pipeline(
+        &self,
+        s: &mut State,
+        multisampled_depth: bool,
+        layout: vk::DescriptorSetLayout,
+    ) -> Result<Arc<Pipeline>> {
+        if let Some(p) = s.taa.get(&multisampled_depth) {
+            return Ok(p.clone());
+        }
+        // The renderer's instrumentation (guards compiled out in tests/guards.rs).
+        let variant = super::ShaderVariant::compute(&self.desc.instrumentation);
+        let mut defines = variant.defines(super::StageKind::Compute);
+        if multisampled_depth {
+            defines.push("DEPTH_MULTISAMPLED".into());
+        }
+        let defines: Vec<&str> = defines.iter().map(String::as_str).collect();
+        let start = std::time::Instant::now();
+        let p = Arc::new(Pipeline::compute_with(
+            &self.gpu,
+            (super::shaders::LIBRARY, "taa.comp", &defines),
+            &[layout],
+            std::mem::size_of::<TaaPush>() as u32,
+            &Specialization::default(),
+        )?);
+        s.setup.pipelines_built += 1;
+        s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
+        s.taa.insert(multisampled_depth, p.clone());
+        Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{DVec3, DVec4};
+
+    #[test]
+    fn the_jitter_is_halton_2_3_within_half_a_pixel() {
+        // Halton (2, 3): (1/2, 1/3), (1/4, 2/3), (3/4, 1/9), ..., each less the cycle's mean.
+        let (x0, y0) = jitter(0);
+        assert!(((jitter(1).0 - x0) - (0.25 - 0.5)).abs() < 1e-12);
+        assert!(((jitter(2).1 - y0) - (1.0 / 9.0 - 1.0 / 3.0)).abs() < 1e-12);
+        assert_eq!(jitter(16), jitter(0));
+        let points: Vec<_> = (0..JITTER_CYCLE).map(jitter).collect();
+        for (i, p) in points.iter().enumerate() {
+            assert!(p.0.abs() < 0.5 && p.1.abs() < 0.5, "{p:?}");
+            assert!(points[..i].iter().all(|q| q != p), "{i} repeats");
+        }
+        // A cycle averages to the pixel's centre.
+        let mean = points
+            .iter()
+            .fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+        assert!(mean.0.abs() < 1e-12 && mean.1.abs() < 1e-12, "{mean:?}");
+    }
+
+    #[test]
+    fn a_jittered_camera_sees_at_its_centre_what_the_camera_sees_at_the_offset() {
+        let c = Camera {
+            eye: DVec3::new(0.3, 1.0, 4.0),
+            target: DVec3::new(0.0, 0.2, 0.0),
+            up: DVec3::Y,
+            fov_y_deg: 40.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        let size = (320, 240);
+        let (jx, jy) = (0.3, -0.4);
+        let j = jittered(&c, (jx, jy), size);
+        // A point on the jittered camera's axis projects, in the unjittered camera, to the
+        // image centre plus the offset.
+        let p = j.eye + (j.target - j.eye) * 1.7;
+        let clip = view_projection(&c, size) * DVec4::new(p.x, p.y, p.z, 1.0);
+        let (px, py) = (
+            (clip.x / clip.w * 0.5 + 0.5) * size.0 as f64,
+            (clip.y / clip.w * 0.5 + 0.5) * size.1 as f64,
+        );
+        assert!((px - (160.0 + jx)).abs() < 1e-9, "{px}");
+        assert!((py - (120.0 + jy)).abs() < 1e-9, "{py}");
+    }
+
+    #[test]
+    fn the_reprojection_of_a_still_camera_is_the_identity_and_of_a_turn_maps_points() {
+        let c = Camera {
+            eye: DVec3::new(0.0, 0.5, 3.0),
+            target: DVec3::ZERO,
+            up: DVec3::Y,
+            fov_y_deg: 40.0,
+            near: 0.1,
+            far: 50.0,
+        };
+        let size = (200, 150);
+        let o = Taa::default();
+        let still = TaaPush::new(&o, (Some(&c), &c), size, 1);
+        assert!(still.reproject.abs_diff_eq(Mat4::IDENTITY, 1e-5));
+        let turned = c.orbited(2.0);
+        let push = TaaPush::new(&o, (Some(&c), &turned), size, 1);
+        // A world point seen by the turned camera maps to where the first camera sees it.
+        let w = DVec4::new(0.2, 0.1, -0.3, 1.0);
+        let now = view_projection(&turned, size) * w;
+        let ndc = (now / now.w).as_vec4();
+        // The inverse maps NDC to the world point divided by its view depth now (clip w):
+        // times that depth, the previous frame's clip coordinates (as taa.comp does).
+        let then = push.reproject * ndc * now.w as f32;
+        let expect = view_projection(&c, size) * w;
+        assert!(((then.x / then.w) as f64 - expect.x / expect.w).abs() < 1e-5);
+        assert!(((then.y / then.w) as f64 - expect.y / expect.w).abs() < 1e-5);
+        // Its w is the point's view depth in the first frame (what the history stores).
+        assert!((then.w as f64 - expect.w).abs() < 1e-4 * expect.w);
+    }
+}

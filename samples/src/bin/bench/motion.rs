@@ -1,0 +1,298 @@
+//! The motion sequences (issue: the peer a game would pick): for every scene, a camera orbit
+//! of 32 frames (a warm-up frame and 31 timed, read back one by one) at two speeds, still
+//! and turning half a degree per frame, of the methods of `methods::motion_methods` (Phong,
+//! specaa, SSAA 2 x 2, deferred walking K = 16, and TAA over Phong and over deferred
+//! walking). Each of frames 8-31 is compared with the truth of its own view: the trade
+//! table's truth (256 spp) for the still camera, a 64-spp truth per frame for the turning one
+//! (cached). The figures: the mean RMSE and interior RMSE over those frames, the excess
+//! flicker (the frame-to-frame change beyond the truth's, as the slide measures it), and the
+//! GPU time per frame (the median of the timed frames; TAA's resolve included). A strip of
+//! frames 24-31 of the turning orbit per scene, labelled.
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+
+use anisophong::eval::metrics::{compare, Metrics};
+use anisophong::eval::truth::{self, TruthOptions};
+use anisophong::render::{FramePlan, Technique};
+use anisophong::{prepare, Frame, Renderer, Scene};
+use anisophong_samples::methods::Method;
+use serde::{Deserialize, Serialize};
+
+use crate::{mean_abs_change, SceneSpec};
+
+/// Frames of a sequence: the warm-up frame (which starts TAA's history) and 31 timed.
+pub const FRAMES: usize = 32;
+/// The first frame measured (TAA has had 8 frames to accumulate).
+pub const FIRST_MEASURED: usize = 8;
+/// The speeds: (name, degrees per frame).
+pub const SPEEDS: [(&str, f64); 2] = [("still", 0.0), ("turning", 0.5)];
+
+/// One method at one speed on one scene.
+#[derive(Serialize, Deserialize, Clone)]
+pub struct MotionRow {
+    pub scene: String,
+    pub speed: String,
+    pub deg_per_frame: f64,
+    pub family: String,
+    pub option: String,
+    pub method: String,
+    pub width: u32,
+    pub height: u32,
+    /// Frames compared with their truths (frames 8-31).
+    pub frames_measured: usize,
+    /// The truth's samples per pixel.
+    pub truth_spp: u32,
+    /// The median GPU time per frame, ms.
+    pub gpu_ms_median: f64,
+    /// Mean over the measured frames of the whole-image RMSE against each frame's truth.
+    pub rmse: f64,
+    /// Likewise away from silhouettes.
+    pub interior_rmse: f64,
+    /// The last frame's figures against its truth.
+    pub last: Metrics,
+    /// Mean excess frame-to-frame change over the truth's (measured frames).
+    pub excess_flicker: f64,
+}
+
+/// What the motion sequences of a run are.
+pub struct MotionPlan {
+    pub frames: usize,
+    pub first_measured: usize,
+    /// The turning camera's per-frame truth.
+    pub spp: u32,
+}
+
+/// The sequences of `methods` on `scene` at both speeds: their rows, and the strip of the
+/// turning orbit written to `out_dir/motion-SCENE.png`. `still_truth` is the trade table's
+/// truth of the scene's camera.
+#[allow(clippy::too_many_arguments)]
+pub fn measure(
+    renderer: &Renderer,
+    (spec, scene): (&SceneSpec, &Scene),
+    methods: &[Method],
+    (still_truth, topts, still_spp): (&Frame, &TruthOptions, u32),
+    plan: &MotionPlan,
+    cache: &Path,
+    out_dir: &Path,
+) -> anyhow::Result<Vec<MotionRow>> {
+    let size = spec.size;
+    let timed = plan.frames - 1;
+    let mut rows = Vec::new();
+    let mut strip: Vec<(String, Vec<Frame>)> = Vec::new();
+    // Uploaded once per method; every sequence draws it with the camera of its frames.
+    let mut uploads = Vec::new();
+    for m in methods {
+        let p = Arc::new(prepare(scene, &m.opts, Some(size))?);
+        uploads.push((renderer.upload(&p)?, Technique::new(&m.opts)?));
+    }
+    for (speed, deg) in SPEEDS {
+        let orbit = FramePlan::orbit(timed, deg * timed as f64);
+        let truths: Vec<Frame> = if deg == 0.0 {
+            vec![still_truth.clone(); plan.frames]
+        } else {
+            let tt = TruthOptions {
+                spp: plan.spp,
+                ..topts.clone()
+            };
+            let mut v = vec![still_truth.clone(); plan.first_measured];
+            for i in plan.first_measured..plan.frames {
+                let mut s = scene.clone();
+                s.camera = orbit.camera(&scene.camera, i);
+                let p = truth::prepare_mesh(&s, 0, size)?;
+                v.push(truth::cached(&p, &tt, cache, false)?.0);
+            }
+            v
+        };
+        let measured = &truths[plan.first_measured..];
+        if deg != 0.0 {
+            strip.push((
+                format!("truth ({} spp)", plan.spp),
+                measured.iter().rev().take(8).rev().cloned().collect(),
+            ));
+        }
+        for (m, (up, t)) in methods.iter().zip(&uploads) {
+            let (frames, stats) = renderer.render_sequence(up, t, &orbit)?;
+            let frames = &frames[plan.first_measured..];
+            let compared: Vec<Metrics> = frames
+                .iter()
+                .zip(measured)
+                .map(|(f, t)| compare(f, t))
+                .collect();
+            let n = compared.len().max(1) as f64;
+            let (mut excess, mut count) = (0.0, 0usize);
+            for i in 1..frames.len() {
+                let dm = mean_abs_change(&frames[i], &frames[i - 1]);
+                let dt = mean_abs_change(&measured[i], &measured[i - 1]);
+                for (j, (a, b)) in dm.iter().zip(&dt).enumerate() {
+                    if measured[i].radiance[j][3] > 0.0 || frames[i].radiance[j][3] > 0.0 {
+                        excess += (a - b).max(0.0);
+                        count += 1;
+                    }
+                }
+            }
+            let row = MotionRow {
+                scene: spec.name.into(),
+                speed: speed.into(),
+                deg_per_frame: deg,
+                family: m.family.name().into(),
+                option: m.option.clone(),
+                method: m.label.clone(),
+                width: size.0,
+                height: size.1,
+                frames_measured: frames.len(),
+                truth_spp: if deg == 0.0 { still_spp } else { plan.spp },
+                gpu_ms_median: stats.gpu_ms.as_ref().map_or(f64::NAN, |t| t.median_ms),
+                rmse: compared.iter().map(|c| c.rmse).sum::<f64>() / n,
+                interior_rmse: compared.iter().map(|c| c.interior_rmse).sum::<f64>() / n,
+                last: compared.last().copied().unwrap_or_default(),
+                excess_flicker: excess / count.max(1) as f64,
+            };
+            eprintln!(
+                "  motion {speed:<8} {:<26} {:>8.3} ms  rmse {:.5}  interior {:.5}  flicker {:.5}",
+                m.label, row.gpu_ms_median, row.rmse, row.interior_rmse, row.excess_flicker
+            );
+            if deg != 0.0 {
+                strip.push((
+                    format!(
+                        "{}\nRMSE {:.4}, flicker {:.4}",
+                        m.label, row.rmse, row.excess_flicker
+                    ),
+                    frames.iter().rev().take(8).rev().cloned().collect(),
+                ));
+            }
+            rows.push(row);
+        }
+    }
+    // The strip's frames: the last eight measured (fewer with --quick).
+    let first = plan.frames - (plan.frames - plan.first_measured).min(8);
+    crate::pictures::frame_strip(
+        &out_dir.join(format!("motion-{}.png", spec.name)),
+        &format!(
+            "frames {first}-{} of the orbit turning {} degrees a frame, middle crop x{{zoom}}",
+            plan.frames - 1,
+            SPEEDS[1].1
+        ),
+        &strip,
+    )?;
+    Ok(rows)
+}
+
+/// The rows of the plots for the TAA sequences: each TAA method at each speed one point (its
+/// mean RMSE and interior RMSE over the measured frames, its GPU time per frame), the family
+/// `taa` with the option "METHOD SPEED".
+pub fn plot_rows(rows: &[MotionRow]) -> Vec<crate::Row> {
+    rows.iter()
+        .filter(|r| r.family == anisophong_samples::methods::Family::Taa.name())
+        .map(|r| crate::Row {
+            scene: r.scene.clone(),
+            family: r.family.clone(),
+            option: format!("{} {}", r.option, r.speed),
+            method: format!("{} {}", r.method, r.speed),
+            param: 1,
+            truth: String::new(),
+            filter: "box".into(),
+            truth_mesh: "loaded".into(),
+            width: r.width,
+            height: r.height,
+            triangles: 0,
+            gpu_ms_median: r.gpu_ms_median,
+            gpu_ms_min: r.gpu_ms_median,
+            gpu_ms_max: r.gpu_ms_median,
+            frames: r.frames_measured,
+            rounds: 1,
+            fragment_invocations_per_covered_pixel: 0.0,
+            shading_evaluations_per_covered_pixel: 0.0,
+            metrics: Metrics {
+                rmse: r.rmse,
+                interior_rmse: r.interior_rmse,
+                ..r.last
+            },
+            flip_mean: 0.0,
+            disk_rmse: 0.0,
+            disk_interior_rmse: 0.0,
+            loaded_rmse: r.rmse,
+            loaded_interior_rmse: r.interior_rmse,
+            excess_flicker: Some(r.excess_flicker),
+        })
+        .collect()
+}
+
+/// The motion table of BENCHMARKS.md: per scene, each method's time per frame and its error
+/// and flicker still and turning.
+pub fn table(rows: &[MotionRow], scenes: &[SceneSpec], plan: &MotionPlan) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "\n### Motion: TAA against the method (`make bench`)\n");
+    let _ = writeln!(s, "A camera orbit of {} frames (a warm-up frame, then {} timed, read back one by one), still and turning {} degrees a frame;", plan.frames, plan.frames - 1, SPEEDS[1].1);
+    let _ = writeln!(s, "frames {}-{} compared with the truth of their own view (still: the table's truth; turning: {} spp per frame). RMSE: the mean over", plan.first_measured, plan.frames - 1, plan.spp);
+    let _ = writeln!(s, "those frames; flicker: the frame-to-frame change beyond the truth's (as the slide's). TAA: `--taa` (alpha 0.1, the variance clamp, Halton (2, 3)");
+    let _ = writeln!(
+        s,
+        "jitter); its GPU time includes the resolve. Strips: `motion-SCENE.png` in docs/.\n"
+    );
+    for spec in scenes {
+        let sr: Vec<&MotionRow> = rows.iter().filter(|r| r.scene == spec.name).collect();
+        if sr.is_empty() {
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "**{}** ({}x{}, [strip](docs/motion-{}.png))\n",
+            spec.name, spec.size.0, spec.size.1, spec.name
+        );
+        let _ = writeln!(s, "| method | GPU ms / frame | still RMSE | still interior | still flicker | turning RMSE | turning interior | turning flicker |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+        let mut labels: Vec<&str> = Vec::new();
+        for r in &sr {
+            if !labels.contains(&r.method.as_str()) {
+                labels.push(&r.method);
+            }
+        }
+        for label in labels {
+            let at = |speed: &str| sr.iter().find(|r| r.method == label && r.speed == speed);
+            let (Some(still), Some(turning)) = (at(SPEEDS[0].0), at(SPEEDS[1].0)) else {
+                continue;
+            };
+            let _ = writeln!(
+                s,
+                "| {label} | {} | {:.5} | {:.5} | {:.5} | {:.5} | {:.5} | {:.5} |",
+                anisophong_samples::labels::plain_ms(still.gpu_ms_median),
+                still.rmse,
+                still.interior_rmse,
+                still.excess_flicker,
+                turning.rmse,
+                turning.interior_rmse,
+                turning.excess_flicker
+            );
+        }
+        let _ = writeln!(s);
+    }
+    s
+}
+
+/// The motion rows as CSV.
+pub fn write_csv(path: &Path, rows: &[MotionRow]) -> anyhow::Result<()> {
+    let mut s = String::from(
+        "scene,speed,deg_per_frame,method,width,height,frames_measured,truth_spp,gpu_ms_median,rmse,interior_rmse,last_rmse,excess_flicker\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{:.4},{:.6},{:.6},{:.6},{:.6}",
+            r.scene,
+            r.speed,
+            r.deg_per_frame,
+            r.method,
+            r.width,
+            r.height,
+            r.frames_measured,
+            r.truth_spp,
+            r.gpu_ms_median,
+            r.rmse,
+            r.interior_rmse,
+            r.last.rmse,
+            r.excess_flicker
+        );
+    }
+    std::fs::write(path, s).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+}

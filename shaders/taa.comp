@@ -1,0 +1,196 @@
+#version 450
+// Temporal antialiasing's resolve (`--taa`; engine/src/render/taa.rs): this frame's image,
+// rendered from a camera jittered by a sub-pixel Halton (2, 3) offset, blended into the
+// history of the frames before it, reprojected by depth and the camera's motion.
+//
+// Per pixel p:
+// 1. The surface point p's centre sees (the unjittered camera's ray through p + 0.5, at the
+//    depth the jittered draw wrote at p) is mapped by `reproject` (the previous frame's
+//    unjittered view-projection times the inverse of this frame's) to where the previous
+//    frame saw it. Where the 3 x 3 neighbourhood reaches more than 10% nearer (a silhouette,
+//    an occlusion contour), the nearest depth is taken instead ("closest depth" dilation,
+//    Karis 2014): an edge pixel's own jittered sample flips between the two sides from
+//    frame to frame, and the edge moves with the nearer side. (Dilating everywhere puts
+//    interior points off their surface: on the teapot turning 0.5 degrees a frame, 0.00887
+//    against 0.00836 for the last frame; never dilating, 0.01392, worse than Phong's 0.01157.)
+// 2. The history is fetched there bilinearly, each of the four taps kept only where p's own
+//    point's depth in the previous frame lies within the range of depths that frame stored
+//    around the tap (its 3 x 3, widened by `params2.z` relative): at a silhouette the
+//    jittered samples of both sides are in the range; where the previous frame saw only a
+//    surface in front of the point (a disocclusion) or only one behind it, the tap is
+//    another surface and is rejected. Off screen, or no tap kept: this frame alone.
+// 3. The history is clamped into the box mean +- gamma sigma of this frame's 3 x 3
+//    neighbourhood in YCoCg (variance clipping's box, Salvi 2016, applied as a clamp, which
+//    divides by nothing: Karis's clip towards the box's centre divides by the box's extent,
+//    which a neighbourhood of one colour makes 0), widened to hold the pixel's own colour
+//    (a pixel unlike its neighbours lies outside mean +- sigma, and a box without it would
+//    pull a still image away from itself frame after frame); alpha (coverage) is clamped to
+//    the neighbourhood's range.
+// 4. result = mix(history, current, a), a = max(alpha, 1 / (n + 1)) where the history holds
+//    n frames (kept beside its depth, counted up to 1 / alpha): the first frames after the
+//    history starts (or is rejected) are averaged with equal weights, later ones blended
+//    exponentially (alpha = 1 / the frames it remembers). Without the count the first frame,
+//    one jittered sample, would keep (1 - alpha)^n of the weight (a quarter after 13 frames
+//    at 0.1).
+// Radiance stays linear (no tonemapped weighting): the result is compared with linear truth.
+#extension GL_EXT_samplerless_texture_functions : require
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(set = 0, binding = 0, rgba32f) uniform readonly image2D current;
+#ifdef DEPTH_MULTISAMPLED
+layout(set = 0, binding = 1) uniform texture2DMS depth_image;
+#else
+layout(set = 0, binding = 1) uniform texture2D depth_image;
+#endif
+layout(set = 0, binding = 2, rgba32f) uniform readonly image2D history;
+// The previous frame's range of view depths over each pixel's 3 x 3 (min, max) and the frames
+// its history holds.
+layout(set = 0, binding = 3, rgba32f) uniform readonly image2D history_depth;
+layout(set = 0, binding = 4, rgba32f) uniform writeonly image2D result;
+layout(set = 0, binding = 5, rgba32f) uniform writeonly image2D result_depth;
+
+layout(push_constant) uniform Push {
+    mat4 reproject; // this frame's NDC (x, y, depth, 1) -> the previous frame's clip space,
+                    // divided by the point's view depth now
+    vec4 params;    // alpha, history valid (0 / 1), the depth target's scale s, clip (0 / 1)
+    vec4 params2;   // near, far, the depth agreement allowed (relative), gamma
+} push;
+
+vec3 to_ycocg(vec3 c) {
+    return vec3(0.25 * c.r + 0.5 * c.g + 0.25 * c.b, 0.5 * c.r - 0.5 * c.b,
+                -0.25 * c.r + 0.5 * c.g - 0.25 * c.b);
+}
+
+vec3 from_ycocg(vec3 c) {
+    return vec3(c.x + c.y - c.z, c.x + c.z, c.x - c.y - c.z);
+}
+
+// The depth the draw wrote for pixel p (NDC, 0..1): SSAA's large target at the centre of
+// p's s x s block; with MSAA, sample 0.
+float ndc_depth(ivec2 p) {
+#ifdef DEPTH_MULTISAMPLED
+    return texelFetch(depth_image, p, 0).r;
+#else
+    int s = int(push.params.z);
+    return texelFetch(depth_image, p * s + s / 2, 0).r;
+#endif
+}
+
+// View-space depth (distance along -z) of NDC depth z: inverts Camera::projection's
+// z = f (D - n) / ((f - n) D). The denominator is f - z (f - n) >= n > 0 for z in [0, 1]:
+// no guard needed (the background, z = 1, is at the far plane, D = f).
+float view_depth(float z) {
+    float n = push.params2.x, f = push.params2.y;
+    return n * f / (f - z * (f - n));
+}
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 size = imageSize(result);
+    if (any(greaterThanEqual(p, size))) {
+        return;
+    }
+    vec4 c = imageLoad(current, p);
+    // This frame's depths around p: the nearest (NDC, for the reprojection) and the range of
+    // view depths (stored for the next frame's test), and p's own.
+    float z_near = 1.0, lo = 1e30, hi = 0.0;
+    for (int j = -1; j <= 1; ++j) {
+        for (int i = -1; i <= 1; ++i) {
+            float zn = ndc_depth(clamp(p + ivec2(i, j), ivec2(0), size - 1));
+            z_near = min(z_near, zn);
+            lo = min(lo, view_depth(zn));
+            hi = max(hi, view_depth(zn));
+        }
+    }
+    float z_own = ndc_depth(p);
+    float alpha = push.params.x;
+    if (push.params.y == 0.0) {
+        imageStore(result, p, c);
+        imageStore(result_depth, p, vec4(lo, hi, 1.0, 0.0));
+        return;
+    }
+
+    // 1. Where the previous frame saw the nearest surface point around p. The inverse
+    // view-projection maps NDC to the world point divided by its view depth now (this
+    // frame's clip w): times that depth, the previous frame's clip coordinates, whose w is
+    // the point's view depth then.
+    vec2 ndc = (vec2(p) + 0.5) / vec2(size) * 2.0 - 1.0;
+    // Inside a surface the pixel's own depth (a neighbour's depth on p's ray is a point off
+    // the surface, misplaced by its parallax); where the neighbourhood reaches more than 10%
+    // nearer (a silhouette, an occlusion contour), the nearest.
+    float z = view_depth(z_own) > 1.1 * view_depth(z_near) ? z_near : z_own;
+    vec4 prev = push.reproject * vec4(ndc, z, 1.0) * view_depth(z);
+    vec2 q = (prev.xy / prev.w * 0.5 + 0.5) * vec2(size) - 0.5;
+    // p's own surface point's view depth in the previous frame.
+    float then = (push.reproject * vec4(ndc, z_own, 1.0)).w * view_depth(z_own);
+    // A point at or behind the previous eye (w <= 0) needs no guard of its own: `then` <= 0
+    // lies below every stored range (depths >= near > 0), so each tap is rejected, and the
+    // guard after the loop gives this frame alone.
+
+    // 2. The history there, bilinear over the taps whose stored depth range (the previous
+    // frame's 3 x 3 around the tap, widened by the agreement allowed) holds p's own point:
+    // at a silhouette the jittered samples of either side are in the range; where the
+    // previous frame saw only a surface in front of the point (a disocclusion), or only
+    // one behind it, the tap is another surface.
+    ivec2 q0 = ivec2(floor(q));
+    vec2 f = q - vec2(q0);
+    vec4 sum = vec4(0.0);
+    float weight = 0.0, frames = 0.0;
+    float agree = push.params2.z;
+    for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 2; ++i) {
+            ivec2 t = q0 + ivec2(i, j);
+            if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, size))) {
+                continue;
+            }
+            float w = (i == 0 ? 1.0 - f.x : f.x) * (j == 0 ? 1.0 - f.y : f.y);
+            vec3 stored = imageLoad(history_depth, t).rgb;
+            if (then < stored.x * (1.0 - agree) || then > stored.y * (1.0 + agree)) {
+                continue;
+            }
+            sum += w * imageLoad(history, t);
+            frames += w * stored.z;
+            weight += w;
+        }
+    }
+#ifndef NO_GUARD_TAA_NO_TAP
+    // Off screen, or every tap on another surface (a vanishing weight, 0 / 0 below): this
+    // frame alone.
+    if (weight < 1e-3) {
+        imageStore(result, p, c);
+        imageStore(result_depth, p, vec4(lo, hi, 1.0, 0.0));
+        return;
+    }
+#endif
+    vec4 h = sum / weight;
+    float n = frames / weight;
+
+    // 3. Variance clipping in YCoCg against this frame's 3 x 3 neighbourhood.
+    if (push.params.w != 0.0) {
+        vec3 m1 = vec3(0.0), m2 = vec3(0.0);
+        float amin = c.a, amax = c.a;
+        for (int j = -1; j <= 1; ++j) {
+            for (int i = -1; i <= 1; ++i) {
+                vec4 n = imageLoad(current, clamp(p + ivec2(i, j), ivec2(0), size - 1));
+                vec3 y = to_ycocg(n.rgb);
+                m1 += y;
+                m2 += y * y;
+                amin = min(amin, n.a);
+                amax = max(amax, n.a);
+            }
+        }
+        m1 /= 9.0;
+        // max(0, ...): rounding can make the variance of equal colours slightly negative.
+        vec3 sigma = sqrt(max(m2 / 9.0 - m1 * m1, vec3(0.0)));
+        float gamma = push.params2.w;
+        vec3 y = to_ycocg(c.rgb);
+        vec3 lo = min(m1 - gamma * sigma, y), hi = max(m1 + gamma * sigma, y);
+        h.rgb = from_ycocg(clamp(to_ycocg(h.rgb), lo, hi));
+        h.a = clamp(h.a, amin, amax);
+    }
+
+    // 4. The blend: equal weights for the first frames, then exponential.
+    float a = max(alpha, 1.0 / (n + 1.0));
+    imageStore(result, p, mix(h, c, a));
+    imageStore(result_depth, p, vec4(lo, hi, min(n + 1.0, 1.0 / alpha), 0.0));
+}

@@ -1,0 +1,242 @@
+//! Temporal antialiasing (`--taa`, render/taa.rs, shaders/taa.comp): a still image converges
+//! below SSAA 2 x 2 against the truth and a turning camera's last frame stays better than
+//! Phong's; a still camera without jitter reproduces its history; the history a frame blends
+//! is the last frame reprojected into its view; every mode and pipeline accumulates.
+//! Validation on (the harness fails on any message).
+use std::sync::Arc;
+
+use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
+use anisophong::options::Taa;
+use anisophong::render::{FramePlan, Technique};
+use anisophong::{prepare, Frame, Mode, RenderPath, Scene, ShadingOptions};
+use anisophong_tests::{rmse, scenes_dir, Harness};
+
+const SIZE: (u32, u32) = (160, 120);
+
+fn teapot() -> Scene {
+    Scene::load(&scenes_dir().join("teapot.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn with_taa(mut o: ShadingOptions, taa: Taa) -> ShadingOptions {
+    o.taa = Some(taa);
+    o
+}
+
+/// The frames of `plan` (the warm-up frame first), rendered from one upload.
+fn sequence(h: &Harness, s: &Scene, o: &ShadingOptions, plan: FramePlan) -> Vec<Frame> {
+    let r = h.renderer();
+    let prepared = Arc::new(prepare(s, o, Some(SIZE)).unwrap_or_else(|e| panic!("{e}")));
+    let up = r.upload(&prepared).unwrap_or_else(|e| panic!("{e}"));
+    let t = Technique::new(o).unwrap_or_else(|e| panic!("{e}"));
+    r.render_sequence(&up, &t, &plan)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .0
+}
+
+/// The bench's truth (64 spp over the pixel square, field (2)) of `s`.
+fn truth_of(s: &Scene) -> Frame {
+    let plain = ShadingOptions::new(Mode::Phong);
+    let p = prepare(s, &plain, Some(SIZE)).unwrap_or_else(|e| panic!("{e}"));
+    // The teapot has no analytic surface: the truth shades with field (2), as the bench's.
+    let t = TruthOptions {
+        spp: 64,
+        filter: Filter::Box,
+        normals: TruthNormals::Quadratic,
+        ..Default::default()
+    };
+    let img = truth::render(&p, &t, false).unwrap_or_else(|e| panic!("{e}"));
+    Frame {
+        width: img.width,
+        height: img.height,
+        radiance: img.radiance,
+    }
+}
+
+fn whole_rmse(a: &Frame, b: &Frame) -> f64 {
+    rmse(&a.radiance, &b.radiance, &vec![true; a.radiance.len()])
+}
+
+#[test]
+fn a_still_image_converges_below_ssaa_2x2_and_a_turning_one_stays_below_phong() {
+    let h = Harness::new();
+    let s = teapot();
+    let truth = truth_of(&s);
+    let phong = ShadingOptions::new(Mode::Phong);
+    let mut ssaa = ShadingOptions::new(Mode::Ssaa);
+    ssaa.samples = 2;
+    let taa = with_taa(phong.clone(), Taa::default());
+    let plain = whole_rmse(&sequence(&h, &s, &phong, FramePlan::still(1))[1], &truth);
+    let ss = whole_rmse(&sequence(&h, &s, &ssaa, FramePlan::still(1))[1], &truth);
+    let frames = sequence(&h, &s, &taa, FramePlan::still(32));
+    let accumulated: Vec<f64> = frames.iter().map(|f| whole_rmse(f, &truth)).collect();
+    println!(
+        "still, RMSE against 64 spp: phong {plain:.5}, ssaa 2x2 {ss:.5}, taa after 1 / 4 / 33 \
+         frames {:.5} / {:.5} / {:.5}",
+        accumulated[0], accumulated[3], accumulated[32]
+    );
+    assert!(accumulated[32] < ss, "{} against {ss}", accumulated[32]);
+    assert!(ss < plain);
+    // It converges: the 33rd frame is better than the 4th, which is better than the first.
+    assert!(accumulated[32] < accumulated[3] && accumulated[3] < accumulated[0]);
+
+    // Turning by 16 degrees over the 32 frames: the last frame against the truth of its view.
+    let mut turned = s.clone();
+    turned.camera = s.camera.orbited(16.0);
+    let truth_turned = truth_of(&turned);
+    let last = sequence(&h, &s, &taa, FramePlan::orbit(32, 16.0))
+        .pop()
+        .unwrap();
+    let phong_turned = sequence(&h, &turned, &phong, FramePlan::still(1))
+        .pop()
+        .unwrap();
+    let (t, p) = (
+        whole_rmse(&last, &truth_turned),
+        whole_rmse(&phong_turned, &truth_turned),
+    );
+    println!("turning 0.5 degrees a frame: taa's last frame {t:.5}, phong {p:.5}");
+    assert!(t < p, "{t} against {p}");
+}
+
+#[test]
+fn a_still_camera_without_jitter_reproduces_its_history() {
+    let h = Harness::new();
+    let s = teapot();
+    let phong = ShadingOptions::new(Mode::Phong);
+    let one = sequence(&h, &s, &phong, FramePlan::still(1)).pop().unwrap();
+    let still = Taa {
+        jitter: false,
+        ..Taa::default()
+    };
+    let frames = sequence(&h, &s, &with_taa(phong, still), FramePlan::still(8));
+    for f in &frames {
+        let worst = f
+            .radiance
+            .iter()
+            .zip(&one.radiance)
+            .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
+            .fold(0.0f32, f32::max);
+        // The reprojection of a still camera is the identity up to f32 rounding (the
+        // bilinear weights of the pixel's own texel within 1e-4 of 1).
+        assert!(worst < 1e-3, "{worst}");
+    }
+}
+
+#[test]
+fn the_history_a_frame_blends_is_the_last_frame_reprojected_into_its_view() {
+    let h = Harness::new();
+    // Diffuse only: a surface point's radiance does not change with the view, so the last
+    // frame reprojected is the new view's image but for the bilinear fetch.
+    let mut s = teapot();
+    for o in &mut s.objects {
+        o.material.ks = glam::DVec3::ZERO;
+    }
+    let phong = ShadingOptions::new(Mode::Phong);
+    let plain = Taa {
+        jitter: false,
+        clip: false,
+        ..Taa::default()
+    };
+    // Two frames: the history starts at the scene's camera; the second frame is 2 degrees on.
+    let frames = sequence(
+        &h,
+        &s,
+        &with_taa(phong.clone(), plain),
+        FramePlan::orbit(1, 8.0),
+    );
+    let mut turned = s.clone();
+    turned.camera = s.camera.orbited(8.0);
+    let now = sequence(&h, &turned, &phong, FramePlan::still(1))
+        .pop()
+        .unwrap();
+    // The second frame holds two (the history and itself, equal weights), so the history it
+    // blended is 2 out - now.
+    let (w, ht) = (SIZE.0 as i64, SIZE.1 as i64);
+    let covered = |f: &Frame, x: i64, y: i64| {
+        x >= 0 && y >= 0 && x < w && y < ht && f.radiance[(y * w + x) as usize][3] == 1.0
+    };
+    let (mut reprojected, mut unmoved, mut n) = (0.0f64, 0.0f64, 0usize);
+    for y in 0..ht {
+        for x in 0..w {
+            // Inside the object in both views, two pixels from any silhouette.
+            let inside = (-2..=2).all(|dy| {
+                (-2..=2)
+                    .all(|dx| covered(&now, x + dx, y + dy) && covered(&frames[0], x + dx, y + dy))
+            });
+            if !inside {
+                continue;
+            }
+            let i = (y * w + x) as usize;
+            for c in 0..3 {
+                let history = 2.0 * frames[1].radiance[i][c] - now.radiance[i][c];
+                reprojected += (history - now.radiance[i][c]).abs() as f64;
+                unmoved += (frames[0].radiance[i][c] - now.radiance[i][c]).abs() as f64;
+            }
+            n += 1;
+        }
+    }
+    let (reprojected, unmoved) = (reprojected / n as f64, unmoved / n as f64);
+    println!(
+        "{n} pixels: the history blended differs from the new view by {reprojected:.5} on \
+         average; the last frame as it was by {unmoved:.5}"
+    );
+    assert!(n > 2000);
+    // Reprojected, the last frame lands where the new view sees the same surface (what is
+    // left is the highlight's own motion with the view and the bilinear fetch); unmoved, it
+    // is off by the turn's several pixels.
+    assert!(
+        reprojected < 0.2 * unmoved,
+        "{reprojected} against {unmoved}"
+    );
+}
+
+#[test]
+fn every_mode_and_pipeline_accumulates() {
+    let h = Harness::new();
+    let s = teapot();
+    let mut modes = Vec::new();
+    for mode in [
+        Mode::Gouraud,
+        Mode::Phong,
+        Mode::Aniso,
+        Mode::Ssaa,
+        Mode::SampleShading,
+        Mode::Specaa,
+    ] {
+        let mut o = ShadingOptions::new(mode);
+        if mode == Mode::Aniso {
+            o.samples = 4;
+        }
+        if mode == Mode::Ssaa {
+            o.samples = 2;
+        }
+        modes.push(o);
+    }
+    let mut msaa = ShadingOptions::new(Mode::Phong);
+    msaa.msaa = 4;
+    modes.push(msaa);
+    let mut deferred = ShadingOptions::new(Mode::Aniso);
+    deferred.pipeline = RenderPath::Deferred;
+    deferred.edge = anisophong::Edge::Walk;
+    deferred.samples = 4;
+    modes.push(deferred);
+    for o in modes {
+        let plain = sequence(&h, &s, &o, FramePlan::orbit(3, 1.0));
+        let frames = sequence(
+            &h,
+            &s,
+            &with_taa(o.clone(), Taa::default()),
+            FramePlan::orbit(3, 1.0),
+        );
+        let last = frames.last().unwrap();
+        assert!(
+            last.radiance.iter().flatten().all(|v| v.is_finite()),
+            "{:?}",
+            o.mode
+        );
+        // The accumulated frame is near the plain one of the same view (the same surfaces,
+        // the edges softened) and not equal to it (it accumulated).
+        let d = whole_rmse(last, plain.last().unwrap());
+        println!("{} {}: taa against plain {d:.5}", o.mode, o.pipeline);
+        assert!(d > 1e-5 && d < 0.05, "{} {}: {d}", o.mode, o.pipeline);
+    }
+}
