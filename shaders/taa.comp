@@ -19,6 +19,9 @@
 //    jittered samples of both sides are in the range; where the previous frame saw only a
 //    surface in front of the point (a disocclusion) or only one behind it, the tap is
 //    another surface and is rejected. Off screen, or no tap kept: this frame alone.
+//    Where all four taps are kept, the history is fetched by Catmull-Rom over the 4 x 4
+//    texels instead (Karis 2014): a bilinear fetch blurs it a little every frame the camera
+//    moves, and the blur compounds over the frames it remembers.
 // 3. The history is clamped into the box mean +- gamma sigma of this frame's 3 x 3
 //    neighbourhood in YCoCg (variance clipping's box, Salvi 2016, applied as a clamp, which
 //    divides by nothing: Karis's clip towards the box's centre divides by the box's extent,
@@ -82,6 +85,28 @@ float ndc_depth(ivec2 p) {
 float view_depth(float z) {
     float n = push.params2.x, f = push.params2.y;
     return n * f / (f - z * (f - n));
+}
+
+// Catmull-Rom weights of the texels at -1, 0, 1, 2 from the one below a point `f` (0..1)
+// past it.
+vec4 catmull_rom_weights(float f) {
+    return vec4(f * (-0.5 + f * (1.0 - 0.5 * f)), 1.0 + f * f * (-2.5 + 1.5 * f),
+                f * (0.5 + f * (2.0 - 1.5 * f)), f * f * (-0.5 + 0.5 * f));
+}
+
+// The history at texel q0 + f by Catmull-Rom over its 4 x 4 texels (the image's edge
+// repeated); its negative lobes can overshoot, so the radiance is kept >= 0 and the
+// coverage in [0, 1] (the clamp of step 3 bounds it further).
+vec4 catmull_rom(ivec2 q0, vec2 f, ivec2 size) {
+    vec4 wx = catmull_rom_weights(f.x), wy = catmull_rom_weights(f.y);
+    vec4 sum = vec4(0.0);
+    for (int j = 0; j < 4; ++j) {
+        for (int i = 0; i < 4; ++i) {
+            ivec2 t = clamp(q0 + ivec2(i - 1, j - 1), ivec2(0), size - 1);
+            sum += wx[i] * wy[j] * imageLoad(history, t);
+        }
+    }
+    return vec4(max(sum.rgb, vec3(0.0)), clamp(sum.a, 0.0, 1.0));
 }
 
 void main() {
@@ -164,6 +189,12 @@ void main() {
 #endif
     vec4 h = sum / weight;
     float n = frames / weight;
+    if (weight > 0.999) {
+        // Every tap is this surface: the history by Catmull-Rom over the 4 x 4 texels around
+        // q instead (Karis 2014; a bilinear fetch blurs the history a little every frame it
+        // moves, and the blur compounds over the frames it remembers).
+        h = catmull_rom(q0, f, size);
+    }
 
     // 3. Variance clipping in YCoCg against this frame's 3 x 3 neighbourhood.
     if (push.params.w != 0.0) {
