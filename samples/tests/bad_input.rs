@@ -306,6 +306,10 @@ fn bad_options() {
             &["--mode", "phong", "--footprint-coverage", "false"],
             &["--footprint-coverage"],
         ),
+        // TAA's knobs without --taa, and out of range.
+        (&["--taa-alpha", "0.5"], &["--taa-alpha", "give --taa"]),
+        (&["--taa", "--taa-alpha", "0"], &["--taa-alpha 0", "(0, 1]"]),
+        (&["--taa", "--taa-gamma=-1"], &["--taa-gamma -1", ">= 0"]),
     ] {
         c.expect_error(&p, args, &[], needles);
     }

@@ -158,6 +158,52 @@ fn a_scene_that_fails_to_load_gives_renders_sentence() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// `--taa` in the viewer (`Renderer::record` keeps the history): a still camera's eighth frame
+/// is `render --taa --frames 7`'s last (its warm-up frame and seven timed: the same eight
+/// jittered frames), forward (with SSAA and MSAA) and deferred.
+#[test]
+fn the_viewers_taa_accumulates_as_render_does() {
+    let d = dir("taa");
+    let (shot, headless) = (d.join("shot.png"), d.join("h.png"));
+    let size = ["--width", "160", "--height", "120"];
+    for common in [
+        &["teapot", "--mode", "phong", "--taa"][..],
+        &["teapot", "--mode", "ssaa", "--samples", "2", "--taa"],
+        &["teapot", "--mode", "phong", "--msaa", "4", "--taa"],
+        &[
+            "teapot",
+            "--mode",
+            "aniso",
+            "--samples",
+            "4",
+            "--edge",
+            "walk",
+            "--pipeline",
+            "deferred",
+            "--taa",
+        ],
+    ] {
+        let mut args = [common, &size].concat();
+        args.extend(["--frames", "8", "--screenshot", shot.to_str().unwrap()]);
+        let out = view(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let frames = ["--frames", "7"];
+        let (mean, worst) = mean_and_worst_difference(&shot, &[common, &size, &frames], &headless);
+        println!("{common:?}: the viewer against render: mean {mean:.4} / 255, worst {worst}");
+        assert!(mean <= 0.05 && worst <= 1.0, "mean {mean}, worst {worst}");
+        // Not the first frame alone: one jittered frame differs from the accumulated eight.
+        let one = d.join("one.png");
+        let (mean1, _) =
+            mean_and_worst_difference(&shot, &[common, &size, &["--frames", "1"]], &one);
+        assert!(mean1 > 0.05, "eight frames against two: {mean1}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 #[test]
 fn every_key_switches_without_a_validation_message() {
     let d = dir("keys");

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use glam::{DMat3, DVec2, DVec3};
 
-use crate::error::Result;
+use crate::error::{EngineError, Result};
 use crate::method::footprint::Screen;
 use crate::method::pixel::{shade_pixel, OnMesh, PreparedTriangle, ShadeContext};
 use crate::method::shading::{shade, specaa_material, ViewLight};
@@ -312,6 +312,12 @@ pub fn scene_triangles(scene: &PreparedScene) -> Vec<SceneTriangle> {
 pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<ReferenceImage> {
     opts.validate()?;
     crate::render::check_prepared(scene, opts)?;
+    if opts.taa.is_some() {
+        return Err(EngineError::option(
+            "{taa} accumulates jittered frames on the GPU; the CPU twin renders one frame at \
+             the pixel centres (drop it)",
+        ));
+    }
     if opts.candidate_walk() {
         return crate::eval::deferred::render(scene, opts);
     }

@@ -66,6 +66,23 @@ pub struct RecordStats {
     pub draw_calls: usize,
 }
 
+/// The renderer's own images a frame draws into (its frame loop's, or TAA's in
+/// `Renderer::record`), the frame's buffers, and its queries (None: untimed).
+pub(super) struct OwnFrame<'a> {
+    pub targets: &'a Targets,
+    pub data: &'a FrameData,
+    pub queries: Option<&'a crate::vk::query::Queries>,
+}
+
+/// A history left in GENERAL after a transfer read it, for the next frame's resolve.
+const HISTORY_KEPT: crate::vk::access::Access = (
+    vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::COPY.as_raw() | vk::PipelineStageFlags2::BLIT.as_raw(),
+    ),
+    vk::AccessFlags2::empty(),
+    vk::ImageLayout::GENERAL,
+);
+
 /// One object's draw in a frame: its index, and whether its back faces are culled.
 #[derive(Clone, Copy, Debug)]
 struct ObjectDraw {
@@ -144,15 +161,48 @@ impl Renderer {
         (pipelines, downsample): (DrawPipelines, Option<&Pipeline>),
         (taa, read_back): (Option<&TaaFrame>, bool),
     ) -> Result<()> {
-        let gpu = &self.gpu;
         let cmd = slot.commands.cmd;
-        let queries = &slot.queries;
+        slot.commands.begin()?;
+        slot.queries.reset(cmd);
+        let draws = every_object(scene);
+        let own = OwnFrame {
+            targets,
+            data: &slot.data,
+            queries: Some(&slot.queries),
+        };
+        self.record_own(cmd, &own, (scene, &draws), t, (pipelines, downsample), taa)?;
+        if read_back {
+            self.record_readback(cmd, targets, taa);
+        }
+        slot.queries
+            .timestamp(cmd, 3, vk::PipelineStageFlags2::ALL_COMMANDS);
+        slot.commands.end()
+    }
+
+    /// The body of a frame into the renderer's own targets: barriers, the draw (`draws`),
+    /// SSAA's downsample or the deferred shading pass, TAA's resolve; timed where `queries`
+    /// are given (timestamps 0 to 2). The image it leaves is the output, or with TAA the
+    /// history the frame wrote (in GENERAL). Returns the draw calls recorded.
+    fn record_own(
+        &self,
+        cmd: vk::CommandBuffer,
+        own: &OwnFrame,
+        (scene, draws): (&GpuScene, &[ObjectDraw]),
+        t: &Technique,
+        (pipelines, downsample): (DrawPipelines, Option<&Pipeline>),
+        taa: Option<&TaaFrame>,
+    ) -> Result<usize> {
+        let gpu = &self.gpu;
+        let targets = own.targets;
+        let timestamp = |i: u32, stage| {
+            if let Some(q) = own.queries {
+                q.timestamp(cmd, i, stage);
+            }
+        };
         let key = targets.key;
         let (w, h) = (key.width, key.height);
         let (rw, rh) = (w * key.scale, h * key.scale);
         let multisampled = key.samples != vk::SampleCountFlags::TYPE_1;
-        slot.commands.begin()?;
-        queries.reset(cmd);
         let draw_image = targets.draw_image();
         let color = vk::ImageAspectFlags::COLOR;
         image_barrier(gpu, cmd, draw_image.raw, color, EARLIER_FRAME, COLOR_WRITE);
@@ -169,8 +219,10 @@ impl Renderer {
             EARLIER_FRAME,
             DEPTH_WRITE,
         );
-        queries.timestamp(cmd, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
-        queries.begin_stats(cmd);
+        timestamp(0, vk::PipelineStageFlags2::TOP_OF_PIPE);
+        if let Some(q) = own.queries {
+            q.begin_stats(cmd);
+        }
         gpu.begin_label(cmd, &format!("draw ({})", t.mode()));
         let target = DrawTarget {
             color: draw_image.view,
@@ -187,11 +239,12 @@ impl Renderer {
             clear_color: true,
             clear_depth: true,
         };
-        let draws = every_object(scene);
-        record_draw(gpu, cmd, (scene, &draws), t, pipelines, &slot.data, &target);
+        let draw_calls = record_draw(gpu, cmd, (scene, draws), t, pipelines, own.data, &target);
         gpu.end_label(cmd);
-        queries.end_stats(cmd);
-        queries.timestamp(cmd, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
+        if let Some(q) = own.queries {
+            q.end_stats(cmd);
+        }
+        timestamp(1, vk::PipelineStageFlags2::ALL_COMMANDS);
         // How the output was last written: by the draw (or MSAA's resolve), or by a pass.
         let mut written = COLOR_WRITE;
         if let (Some(large), Some(set), Some(down)) =
@@ -205,55 +258,55 @@ impl Renderer {
             gpu.begin_label(cmd, "shading pass");
             image_barrier(gpu, cmd, ids.raw, color, COLOR_WRITE, COMPUTE_READ);
             image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COMPUTE_WRITE);
-            shading_pass(cmd, shade, [&slot.data.set, &scene.set, set], t, (w, h));
+            shading_pass(cmd, shade, [&own.data.set, &scene.set, set], t, (w, h));
             written = COMPUTE_WRITE;
             gpu.end_label(cmd);
         }
-        // The image read back: the output, or with TAA the history this frame wrote.
-        let result = match taa {
+        match taa {
             Some(f) => {
                 let out = (targets.output.raw, written);
                 resolve(gpu, cmd, f, out, targets.depth.raw, (w, h));
-                let result = f.history.colour[f.index % 2].raw;
-                if read_back {
-                    image_barrier(gpu, cmd, result, color, COMPUTE_WRITE, COPY_SRC);
-                }
-                result
             }
             None => {
                 image_barrier(gpu, cmd, targets.output.raw, color, written, COPY_SRC);
-                targets.output.raw
             }
-        };
-        queries.timestamp(cmd, 2, vk::PipelineStageFlags2::ALL_COMMANDS);
-        if read_back {
-            gpu.begin_label(cmd, "readback");
-            let extent = vk::Extent2D {
-                width: w,
-                height: h,
-            };
-            // Only the last frame of a sequence writes the readback buffer (w * h * 16 bytes).
-            copy_image_to_buffer(gpu, cmd, result, &targets.readback, extent);
-            if taa.is_some() {
-                // Back to GENERAL for the next frame's resolve, which reads it as its history.
-                let general = (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::empty(),
-                    vk::ImageLayout::GENERAL,
-                );
-                image_barrier(gpu, cmd, result, color, COPY_SRC, general);
-            }
-            gpu.end_label(cmd);
-            // Make the copy visible to the host.
-            host_read_barrier(
-                gpu,
-                cmd,
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_WRITE,
-            );
         }
-        queries.timestamp(cmd, 3, vk::PipelineStageFlags2::ALL_COMMANDS);
-        slot.commands.end()
+        timestamp(2, vk::PipelineStageFlags2::ALL_COMMANDS);
+        Ok(draw_calls)
+    }
+
+    /// Copy the frame's image (the output, or TAA's history; see `record_own`) into the
+    /// readback buffer, visible to the host once the frame's fence is waited on.
+    fn record_readback(&self, cmd: vk::CommandBuffer, targets: &Targets, taa: Option<&TaaFrame>) {
+        let gpu = &self.gpu;
+        let color = vk::ImageAspectFlags::COLOR;
+        let result = match taa {
+            Some(f) => {
+                let result = f.history.colour[f.index % 2].raw;
+                image_barrier(gpu, cmd, result, color, COMPUTE_WRITE, COPY_SRC);
+                result
+            }
+            None => targets.output.raw,
+        };
+        gpu.begin_label(cmd, "readback");
+        let extent = vk::Extent2D {
+            width: targets.key.width,
+            height: targets.key.height,
+        };
+        // Only the frames read back write the readback buffer (w * h * 16 bytes).
+        copy_image_to_buffer(gpu, cmd, result, &targets.readback, extent);
+        if taa.is_some() {
+            // Back to GENERAL for the next frame's resolve, which reads it as its history.
+            image_barrier(gpu, cmd, result, color, COPY_SRC, HISTORY_KEPT);
+        }
+        gpu.end_label(cmd);
+        // Make the copy visible to the host.
+        host_read_barrier(
+            gpu,
+            cmd,
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        );
     }
 
     /// Per-frame buffers for drawing `scene` with [`Renderer::record`]; keep one per frame in
@@ -267,7 +320,11 @@ impl Renderer {
     /// included. SSAA draws at s times the size into images of its own kept in `data`,
     /// averages them into a 1x image (the box filter of [`Renderer::render`], so the same
     /// image) and blits that into `target.color_image` (which needs TRANSFER_DST usage); the
-    /// colour image is left in COLOR_ATTACHMENT_OPTIMAL as every mode leaves it.
+    /// colour image is left in COLOR_ATTACHMENT_OPTIMAL as every mode leaves it. With TAA
+    /// (`ShadingOptions::taa`) successive calls accumulate: the frame is drawn into the
+    /// renderer's own targets and its history blitted into `target.color_image` (a
+    /// single-sampled, cleared target: [`Technique::target_samples`]); the frames are
+    /// submitted in order on the renderer's queue.
     ///
     /// The contract, which the caller keeps: `data` is in use by no pending frame (one
     /// [`FrameData`] per frame in flight); the attachments are in the layouts [`DrawTarget`]
@@ -302,12 +359,6 @@ impl Renderer {
         // The scene is uploaded (its records split, its memory held): what remains to check
         // is the technique against it and the device.
         self.check_technique(scene.scene(), t)?;
-        if t.options().taa.is_some() {
-            return Err(EngineError::option(
-                "{taa} accumulates over the renderer's own frames (Renderer::render_frames, \
-                 render_sequence); Renderer::record does not keep a history yet",
-            ));
-        }
         inputs.check(scene.scene())?;
         if !data.fits(scene.scene().objects.len()) {
             return Err(EngineError::Options(format!(
@@ -315,6 +366,9 @@ impl Renderer {
                  Renderer::frame_data for this scene",
                 scene.scene().objects.len()
             )));
+        }
+        if let Some(o) = t.options().taa {
+            return self.record_taa(cmd, (scene, t, &o), inputs, target, data);
         }
         let (w, h, s) = (target.extent.width, target.extent.height, t.scale);
         if s > 1 && (target.samples != vk::SampleCountFlags::TYPE_1 || target.resolve.is_some()) {
@@ -429,7 +483,174 @@ impl Renderer {
     }
 }
 
+/// `Renderer::record`'s TAA: the renderer's own targets (as its frame loop's, with the
+/// histories), the frames recorded since the history started, and the last frame's camera
+/// (unjittered) and options (a change of either size, technique or options starts the history
+/// again; so does [`Renderer::restart_history`]).
+pub(super) struct RecordTaa {
+    pub targets: Targets,
+    pub frame: usize,
+    pub previous: Option<crate::scene::Camera>,
+    pub options: String,
+}
+
 impl Renderer {
+    /// Start `Renderer::record`'s TAA history again at the next frame (a camera cut, a
+    /// teleport): that frame is drawn alone.
+    pub fn restart_history(&self) {
+        if let Some(r) = self.lock().record_taa.as_mut() {
+            (r.frame, r.previous) = (0, None);
+        }
+    }
+
+    /// `record` with `--taa`: the frame drawn into the renderer's own targets (as its frame
+    /// loop draws them, SSAA, MSAA and deferred included) from the camera turned by this
+    /// frame's offset, resolved into the history, and the history blitted into
+    /// `target.color_image` (left in COLOR_ATTACHMENT_OPTIMAL). The history is shared by the
+    /// frames in flight: the caller submits them in order on the renderer's queue (whose
+    /// barriers order one frame's use of it after the last's). The caller's depth attachment
+    /// is not written.
+    fn record_taa(
+        &self,
+        cmd: vk::CommandBuffer,
+        (scene, t, o): (&GpuScene, &Technique, &crate::options::Taa),
+        inputs: &FrameInputs,
+        target: &DrawTarget,
+        data: &mut FrameData,
+    ) -> Result<RecordStats> {
+        if target.samples != vk::SampleCountFlags::TYPE_1
+            || target.resolve.is_some()
+            || !(target.clear_color && target.clear_depth)
+        {
+            return Err(EngineError::option(
+                "{taa} draws into images of its own and keeps a history there: give it a \
+                 single-sampled target without a resolve, cleared",
+            ));
+        }
+        let (w, h) = (target.extent.width, target.extent.height);
+        let key = super::targets::TargetKey {
+            width: w,
+            height: h,
+            scale: t.scale,
+            samples: t.samples,
+            deferred: t.deferred,
+            taa: true,
+        };
+        let options = format!("{:?}", t.options());
+        let mut guard = self.lock();
+        let st = &mut *guard;
+        if !st
+            .record_taa
+            .as_ref()
+            .is_some_and(|r| r.targets.key == key && r.options == options)
+        {
+            // The old targets, which frames in flight may still use, are destroyed by the
+            // device when those frames are done (deferred deletion).
+            st.record_taa = Some(RecordTaa {
+                targets: Targets::new(&self.gpu, key)?,
+                frame: 0,
+                previous: None,
+                options,
+            });
+        }
+        let (i, previous) = match &st.record_taa {
+            Some(r) => (r.frame, r.previous.clone()),
+            None => return Err(EngineError::Internal("TAA's targets are missing".into())),
+        };
+        let camera = inputs.camera;
+        let drawn = match o.jitter {
+            true => super::taa::jittered(camera, super::taa::jitter(i), (w, h)),
+            false => camera.clone(),
+        };
+        let push = super::taa::TaaPush::new(o, (previous.as_ref(), camera), (w, h), t.scale);
+        let jittered = FrameInputs {
+            camera: &drawn,
+            ..*inputs
+        };
+        let draws = visible_objects(scene, &jittered, (w, h));
+        let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
+        data.write(scene.scene(), &jittered, (w * t.scale, h * t.scale), &order)?;
+        let instanced = t.deferred || runs_instances(scene, &draws);
+        let layouts = [data.set.layout, scene.set.layout];
+        let (pipeline, instanced) = self.pipelines(
+            st,
+            t,
+            ((COLOR_FORMAT, DEPTH_FORMAT), t.samples),
+            layouts,
+            scene.chunks,
+            instanced,
+        )?;
+        let (down_layout, shade_layout, taa_layout) = match &st.record_taa {
+            Some(r) => (
+                r.targets.downsample.as_ref().map(|d| d.layout),
+                r.targets.visibility.as_ref().map(|(_, set)| set.layout),
+                r.targets.taa.as_ref().map(|x| x.sets[0].layout),
+            ),
+            None => (None, None, None),
+        };
+        let post = match (down_layout, shade_layout) {
+            (Some(l), _) => Some(self.compute_pipeline(st, "downsample.comp", l)?),
+            (None, Some(l)) => {
+                self.shading_pass(st, t, [layouts[0], layouts[1], l], scene.chunks)?
+            }
+            _ => None,
+        };
+        let taa_layout = taa_layout
+            .ok_or_else(|| EngineError::Internal("TAA's histories are missing".into()))?;
+        let multisampled = t.samples != vk::SampleCountFlags::TYPE_1;
+        let resolve_pipeline = self.taa_pipeline(st, multisampled, taa_layout)?;
+        let r = st
+            .record_taa
+            .as_mut()
+            .ok_or_else(|| EngineError::Internal("TAA's targets are missing".into()))?;
+        (r.frame, r.previous) = (i + 1, Some(camera.clone()));
+        let history = r
+            .targets
+            .taa
+            .as_ref()
+            .ok_or_else(|| EngineError::Internal("TAA's histories are missing".into()))?;
+        let frame = TaaFrame {
+            pipeline: &resolve_pipeline,
+            history,
+            index: i,
+            push,
+        };
+        let own = OwnFrame {
+            targets: &r.targets,
+            data,
+            queries: None,
+        };
+        let pipelines = DrawPipelines {
+            single: &pipeline,
+            instanced: instanced.as_deref(),
+            every_run: t.deferred,
+        };
+        let draw_calls = self.record_own(
+            cmd,
+            &own,
+            (scene, &draws),
+            t,
+            (pipelines, post.as_deref()),
+            Some(&frame),
+        )?;
+        let gpu = &self.gpu;
+        let color = vk::ImageAspectFlags::COLOR;
+        let result = history.colour[i % 2].raw;
+        image_barrier(gpu, cmd, result, color, COMPUTE_WRITE, BLIT_SRC);
+        image_barrier(gpu, cmd, target.color_image, color, COLOR_WRITE, BLIT_DST);
+        blit_same_size(gpu, cmd, (result, target.color_image), target.extent);
+        image_barrier(gpu, cmd, target.color_image, color, BLIT_DST, COLOR_WRITE);
+        // Back to GENERAL for the next frame's resolve, which reads it as its history.
+        image_barrier(gpu, cmd, result, color, BLIT_SRC, HISTORY_KEPT);
+        Ok(RecordStats {
+            objects: scene.scene().objects.len(),
+            drawn: draws.len(),
+            culled: scene.scene().objects.len() - draws.len(),
+            one_sided: draws.iter().filter(|d| d.cull_back).count(),
+            draw_calls,
+        })
+    }
+
     /// `record`'s deferred frame: the visibility pass into `data`'s own visibility image
     /// (with the caller's depth), the shading pass into its own radiance image, and that
     /// blitted into `target.color_image` (left in COLOR_ATTACHMENT_OPTIMAL). Returns the draw

@@ -144,6 +144,8 @@ struct State {
     shading_passes: HashMap<technique::ShadingPassDesc, Arc<Pipeline>>,
     /// TAA's resolve, by whether it reads a multisampled depth target.
     taa: HashMap<bool, Arc<Pipeline>>,
+    /// `record`'s TAA: its own targets and history.
+    record_taa: Option<draw::RecordTaa>,
     setup: SetupStats,
 }
 

@@ -37,6 +37,16 @@ pub struct PreparedScene {
 }
 
 impl PreparedScene {
+    /// The same scene seen from `camera`: the meshes shared (their `Arc`s), nothing prepared
+    /// again (a moving sequence's truth: one preparation, the camera per frame).
+    pub fn seen_from(&self, camera: &Camera) -> PreparedScene {
+        PreparedScene {
+            camera: camera.clone(),
+            view: camera.view(),
+            ..self.clone()
+        }
+    }
+
     /// The triangles drawn: every object's.
     pub fn triangle_count(&self) -> usize {
         self.objects.iter().map(|o| o.mesh.triangle_count()).sum()

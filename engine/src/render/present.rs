@@ -173,18 +173,19 @@ impl Presenter {
         else {
             return Ok(());
         };
-        let key = (extent, t.samples, format);
+        let samples = t.target_samples();
+        let key = (extent, samples, format);
         if self.attachments.as_ref().is_some_and(|a| a.key == key) {
             return Ok(());
         }
         self.wait_idle()?;
         let (w, h) = (extent.width, extent.height);
         let mut depth = ImageDesc::depth_target(w, h);
-        depth.samples = t.samples;
+        depth.samples = samples;
         let depth = Image::new(&self.gpu, "presenter depth", depth)?;
-        let color = if t.samples != vk::SampleCountFlags::TYPE_1 {
+        let color = if samples != vk::SampleCountFlags::TYPE_1 {
             let mut d = ImageDesc::color_target(w, h, format);
-            d.samples = t.samples;
+            d.samples = samples;
             d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
             Some(Image::new(&self.gpu, "presenter colour", d)?)
         } else {
@@ -329,7 +330,7 @@ impl Presenter {
             depth: att.depth.view,
             depth_format: att.depth.desc.format,
             extent,
-            samples: t.samples,
+            samples: t.target_samples(),
             resolve,
             clear_color: true,
             clear_depth: true,

@@ -12,13 +12,18 @@
 //! vertical field, a corner of a 4:3 image), which changes how the samples spread within a
 //! pixel, not where the history is looked up: the reprojection uses the unjittered cameras.
 //!
-//! The history lives in the renderer's targets (two images each of radiance and view depth,
-//! ping-ponged: frame i writes history i % 2 and reads the other), so the frames of one
-//! [`Renderer::render_frames`](super::Renderer::render_frames) call accumulate, the first one
-//! (the warm-up frame) starting it. What is not done: the objects' own motion (per-frame
-//! object transforms) is not reprojected (only the camera's), and
-//! [`Renderer::record`](super::Renderer::record) does not accumulate (the viewer's frames
-//! have no TAA); both are refused in one sentence rather than drawn wrong.
+//! The history lives in the renderer's own targets (two images each of radiance and of the
+//! depth range and frame count, ping-ponged: frame i writes history i % 2 and reads the
+//! other): the frames of one [`Renderer::render_frames`](super::Renderer::render_frames) or
+//! `render_sequence` call accumulate, the first (the warm-up frame) starting the history, and
+//! so do the frames of [`Renderer::record`](super::Renderer::record) (the viewer's), which
+//! with TAA draws into targets of the renderer's own and blits the history into the caller's
+//! image; its history starts again when the size, the technique or the options change, or at
+//! [`Renderer::restart_history`](super::Renderer::restart_history). What is not done: the
+//! objects' own motion (per-frame object transforms, `record_inputs`) is not reprojected, only
+//! the camera's; where an object moves, the depth-range test and the clamp reject or bound its
+//! history (ghosting, as a game's TAA without motion vectors has).
+
 use std::sync::Arc;
 
 use ash::vk;

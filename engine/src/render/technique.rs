@@ -158,6 +158,16 @@ impl Technique {
         })
     }
 
+    /// The samples of the target a caller gives [`Renderer::record`](super::Renderer::record):
+    /// the technique's, or 1 with TAA, which draws into images of its own (at the technique's
+    /// samples) and blits its history into the caller's image.
+    pub fn target_samples(&self) -> vk::SampleCountFlags {
+        match self.options.taa {
+            Some(_) => vk::SampleCountFlags::TYPE_1,
+            None => self.samples,
+        }
+    }
+
     /// The options it was made from.
     pub fn options(&self) -> &ShadingOptions {
         &self.options

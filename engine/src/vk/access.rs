@@ -83,11 +83,13 @@ pub const DEPTH_SAMPLED: Access = (
     vk::AccessFlags2::SHADER_SAMPLED_READ,
     vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
 );
-/// Written by a compute shader as a storage image and perhaps then copied out, left in GENERAL
-/// (a history that the next frame reads).
+/// Written by a compute shader as a storage image and perhaps then copied or blitted out, left
+/// in GENERAL (a history that the next frame reads).
 pub const COMPUTE_WRITTEN: Access = (
     vk::PipelineStageFlags2::from_raw(
-        vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw() | vk::PipelineStageFlags2::COPY.as_raw(),
+        vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()
+            | vk::PipelineStageFlags2::COPY.as_raw()
+            | vk::PipelineStageFlags2::BLIT.as_raw(),
     ),
     vk::AccessFlags2::SHADER_STORAGE_WRITE,
     vk::ImageLayout::GENERAL,

@@ -239,29 +239,8 @@ impl DescriptorSet {
         read: vk::ImageView,
         write: vk::ImageView,
     ) -> Result<DescriptorSet> {
-        let ty = vk::DescriptorType::STORAGE_IMAGE;
-        let d = Self::with_bindings(gpu, 0, &[(ty, 1), (ty, 1)], vk::ShaderStageFlags::COMPUTE)?;
-        let infos = [read, write].map(|view| {
-            [vk::DescriptorImageInfo {
-                sampler: vk::Sampler::null(),
-                image_view: view,
-                image_layout: vk::ImageLayout::GENERAL,
-            }]
-        });
-        let writes: Vec<_> = infos
-            .iter()
-            .enumerate()
-            .map(|(b, info)| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(d.set)
-                    .dst_binding(b as u32)
-                    .descriptor_type(ty)
-                    .image_info(info)
-            })
-            .collect();
-        // SAFETY: the set is unused; the views are live storage-capable image views.
-        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
-        Ok(d)
+        let (ty, general) = (vk::DescriptorType::STORAGE_IMAGE, vk::ImageLayout::GENERAL);
+        Self::images(gpu, &[(ty, read, general), (ty, write, general)])
     }
 }
 

@@ -234,7 +234,25 @@ fn slid(scene: &Scene, t: u32, height: u32) -> Scene {
     s
 }
 
-pub(crate) fn mean_abs_change(a: &Frame, b: &Frame) -> Vec<f64> {
+/// The excess flicker of `frames` against their `truths` (one per frame): the mean over
+/// consecutive pairs and the pixels either covers of how much more each pixel changed than the
+/// truth's did (0 where it changed less).
+pub(crate) fn excess_flicker(frames: &[Frame], truths: &[Frame]) -> f64 {
+    let (mut excess, mut count) = (0.0, 0usize);
+    for t in 1..frames.len().min(truths.len()) {
+        let dm = mean_abs_change(&frames[t], &frames[t - 1]);
+        let dt = mean_abs_change(&truths[t], &truths[t - 1]);
+        for (i, (a, b)) in dm.iter().zip(&dt).enumerate() {
+            if truths[t].radiance[i][3] > 0.0 || frames[t].radiance[i][3] > 0.0 {
+                excess += (a - b).max(0.0);
+                count += 1;
+            }
+        }
+    }
+    excess / count.max(1) as f64
+}
+
+fn mean_abs_change(a: &Frame, b: &Frame) -> Vec<f64> {
     a.radiance
         .iter()
         .zip(&b.radiance)
@@ -730,27 +748,16 @@ impl Bench<'_> {
                 let p = anisophong::prepare(s, &m.opts, Some(tsize))?;
                 fr.push(renderer.render(&p, &m.opts, FrameCount(1))?.0);
             }
-            let mut excess = 0.0;
-            let mut count = 0usize;
-            for t in 1..fr.len() {
-                let dm = mean_abs_change(&fr[t], &fr[t - 1]);
-                let dt = mean_abs_change(&truth_frames[t], &truth_frames[t - 1]);
-                for (i, (a, b)) in dm.iter().zip(&dt).enumerate() {
-                    if truth_frames[t].radiance[i][3] > 0.0 || fr[t].radiance[i][3] > 0.0 {
-                        excess += (a - b).max(0.0);
-                        count += 1;
-                    }
-                }
-            }
+            let flicker = excess_flicker(&fr, &truth_frames);
             let row = &mut scene_rows[mi];
-            row.excess_flicker = Some(excess / count.max(1) as f64);
+            row.excess_flicker = Some(flicker);
             if m.strip {
                 strip_rows.push((
                     format!(
                         "{}\n{} ms, flicker {:.4}",
                         m.label,
                         anisophong_samples::labels::plain_ms(row.gpu_ms_median),
-                        excess / count.max(1) as f64
+                        flicker
                     ),
                     fr,
                 ));

@@ -19,7 +19,7 @@ use anisophong::{prepare, Frame, Renderer, Scene};
 use anisophong_samples::methods::Method;
 use serde::{Deserialize, Serialize};
 
-use crate::{mean_abs_change, SceneSpec};
+use crate::{excess_flicker, SceneSpec};
 
 /// Frames of a sequence: the warm-up frame (which starts TAA's history) and 31 timed.
 pub const FRAMES: usize = 32;
@@ -95,11 +95,11 @@ pub fn measure(
                 spp: plan.spp,
                 ..topts.clone()
             };
+            // One preparation of the scene (the mesh as loaded), seen from each frame's camera.
+            let prepared = truth::prepare_mesh(scene, 0, size)?;
             let mut v = vec![still_truth.clone(); plan.first_measured];
             for i in plan.first_measured..plan.frames {
-                let mut s = scene.clone();
-                s.camera = orbit.camera(&scene.camera, i);
-                let p = truth::prepare_mesh(&s, 0, size)?;
+                let p = Arc::new(prepared.seen_from(&orbit.camera(&scene.camera, i)));
                 v.push(truth::cached(&p, &tt, cache, false)?.0);
             }
             v
@@ -120,17 +120,6 @@ pub fn measure(
                 .map(|(f, t)| compare(f, t))
                 .collect();
             let n = compared.len().max(1) as f64;
-            let (mut excess, mut count) = (0.0, 0usize);
-            for i in 1..frames.len() {
-                let dm = mean_abs_change(&frames[i], &frames[i - 1]);
-                let dt = mean_abs_change(&measured[i], &measured[i - 1]);
-                for (j, (a, b)) in dm.iter().zip(&dt).enumerate() {
-                    if measured[i].radiance[j][3] > 0.0 || frames[i].radiance[j][3] > 0.0 {
-                        excess += (a - b).max(0.0);
-                        count += 1;
-                    }
-                }
-            }
             let row = MotionRow {
                 scene: spec.name.into(),
                 speed: speed.into(),
@@ -146,7 +135,7 @@ pub fn measure(
                 rmse: compared.iter().map(|c| c.rmse).sum::<f64>() / n,
                 interior_rmse: compared.iter().map(|c| c.interior_rmse).sum::<f64>() / n,
                 last: compared.last().copied().unwrap_or_default(),
-                excess_flicker: excess / count.max(1) as f64,
+                excess_flicker: excess_flicker(frames, measured),
             };
             eprintln!(
                 "  motion {speed:<8} {:<26} {:>8.3} ms  rmse {:.5}  interior {:.5}  flicker {:.5}",
