@@ -66,6 +66,7 @@ pub fn one_object_scene(
             transform,
             material: m,
         }],
+        notes: Vec::new(),
     }
 }
 

@@ -285,13 +285,13 @@ fn raw_object(o: ObjectDesc) -> RawObject {
         rotate_deg: Some(o.rotate_deg),
         scale: Some(o.scale),
         params,
-        material: RawMaterial {
-            ka: m.ka.to_array(),
-            kd: m.kd.to_array(),
-            ks: m.ks.to_array(),
-            shininess: m.shininess,
+        material: Some(RawMaterial {
+            ka: Some(m.ka.to_array()),
+            kd: Some(m.kd.to_array()),
+            ks: Some(m.ks.to_array()),
+            shininess: Some(m.shininess),
             double_sided: Some(m.double_sided),
-        },
+        }),
         given,
     }
 }

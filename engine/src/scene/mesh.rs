@@ -24,6 +24,88 @@ pub struct Mesh {
     pub surface: Option<super::surface::Surface>,
 }
 
+/// A material an OBJ file's `mtllib` gives (the terms formula (1) reads; `None`: the file does
+/// not say).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ObjMaterial {
+    /// Its `newmtl` name.
+    pub name: String,
+    /// `Ka`.
+    pub ka: Option<DVec3>,
+    /// `Kd`.
+    pub kd: Option<DVec3>,
+    /// `Ks`.
+    pub ks: Option<DVec3>,
+    /// `Ns`, the Phong exponent.
+    pub shininess: Option<f64>,
+}
+
+impl ObjMaterial {
+    /// The terms of `m` that the engine shades with; the others it has are named in `notes`
+    /// (one line per material).
+    fn of(m: &tobj::Material, path: &Path, notes: &mut Vec<String>) -> ObjMaterial {
+        let v = |c: Option<[f32; 3]>| c.map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64));
+        let mut ignored: Vec<String> = Vec::new();
+        for (key, given) in [
+            ("Ke", m.emissive.is_some()),
+            ("d", m.dissolve.is_some()),
+            ("Ni", m.optical_density.is_some()),
+            ("illum", m.illumination_model.is_some()),
+            ("map_Ka", m.ambient_texture.is_some()),
+            ("map_Ks", m.specular_texture.is_some()),
+            ("map_Bump", m.normal_texture.is_some()),
+            ("map_Ns", m.shininess_texture.is_some()),
+            ("map_d", m.dissolve_texture.is_some()),
+        ] {
+            if given {
+                ignored.push(key.into());
+            }
+        }
+        if let Some(t) = &m.diffuse_texture {
+            // The engine has no textures yet: kd alone.
+            ignored.push(format!("map_Kd '{t}' (no textures yet)"));
+        }
+        let mut unknown: Vec<&String> = m.unknown_param.keys().collect();
+        unknown.sort();
+        ignored.extend(unknown.into_iter().cloned());
+        if !ignored.is_empty() {
+            notes.push(format!(
+                "{}: material '{}': {} ignored",
+                path.display(),
+                m.name,
+                ignored.join(", ")
+            ));
+        }
+        ObjMaterial {
+            name: m.name.clone(),
+            ka: v(m.ambient),
+            kd: v(m.diffuse),
+            ks: v(m.specular),
+            shininess: m.shininess.map(|s| s as f64),
+        }
+    }
+}
+
+/// One part of an OBJ file: an `o` / `g` group with one material.
+#[derive(Clone, Debug)]
+pub struct ObjPart {
+    /// The group's name (and the material's, where the group has several).
+    pub name: String,
+    /// Its faces.
+    pub mesh: Mesh,
+    /// The material its `usemtl` names in the file's `mtllib` (None: none).
+    pub material: Option<ObjMaterial>,
+}
+
+/// An OBJ file read into its parts.
+#[derive(Clone, Debug)]
+pub struct ObjFile {
+    /// Its parts, in the file's order (at least one).
+    pub parts: Vec<ObjPart>,
+    /// What of its materials the engine does not shade with, one line per material.
+    pub notes: Vec<String>,
+}
+
 /// Upper bound on what a mesh may hold (vertices or triangles), checked before allocating.
 pub const MAX_ELEMENTS: usize = 1 << 26;
 
@@ -94,10 +176,92 @@ impl Mesh {
             EngineError::Scene(format!("{}: not a valid OBJ file: {e}", path.display()))
         })?;
 
+        Mesh::of_models(&models.iter().collect::<Vec<_>>(), path)
+    }
+
+    /// Parse OBJ text into its parts: each `o` / `g` group (split again where its `usemtl`
+    /// changes, as tobj splits it) a mesh of its own, with the material the file's `mtllib`
+    /// gives it (read by `read_mtl`, the path beside the OBJ). `path` names it in messages.
+    /// A file without groups is one part, the mesh [`Mesh::parse_obj`] gives.
+    pub fn parse_obj_parts(
+        text: &str,
+        path: &Path,
+        read_mtl: &dyn Fn(&Path) -> Result<String>,
+    ) -> Result<ObjFile> {
+        prescan_obj(path, text)?;
+        let opts = tobj::LoadOptions {
+            triangulate: true,
+            single_index: false,
+            ignore_points: true,
+            ignore_lines: true,
+        };
+        // tobj's loader can only answer with its own error: ours is kept here.
+        let failed: std::cell::RefCell<Option<EngineError>> = Default::default();
+        let base = path.parent().unwrap_or(Path::new(""));
+        let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &opts, |mtl| {
+            let file = base.join(mtl);
+            let text = read_mtl(&file).map_err(|e| {
+                *failed.borrow_mut() = Some(e);
+                tobj::LoadError::OpenFileFailed
+            })?;
+            tobj::load_mtl_buf(&mut text.as_bytes()).inspect_err(|e| {
+                *failed.borrow_mut() = Some(EngineError::Scene(format!(
+                    "{}: not a valid MTL file: {e}",
+                    file.display()
+                )));
+            })
+        })
+        .map_err(|e| {
+            failed.borrow_mut().take().unwrap_or_else(|| {
+                EngineError::Scene(format!("{}: not a valid OBJ file: {e}", path.display()))
+            })
+        })?;
+        if let Some(e) = failed.borrow_mut().take() {
+            return Err(e);
+        }
+        let materials = materials.unwrap_or_default();
+        let mut notes = Vec::new();
+        let converted: Vec<ObjMaterial> = materials
+            .iter()
+            .map(|m| ObjMaterial::of(m, path, &mut notes))
+            .collect();
+        let mut parts = Vec::new();
+        for model in &models {
+            if model.mesh.indices.is_empty() {
+                continue;
+            }
+            let material = model
+                .mesh
+                .material_id
+                .and_then(|i| converted.get(i).cloned());
+            let name = match (
+                &material,
+                models.iter().filter(|m| m.name == model.name).count(),
+            ) {
+                (Some(m), n) if n > 1 => format!("{} ({})", model.name, m.name),
+                _ => model.name.clone(),
+            };
+            parts.push(ObjPart {
+                name,
+                mesh: Mesh::of_models(&[model], path)?,
+                material,
+            });
+        }
+        if parts.is_empty() {
+            return Err(EngineError::Scene(format!(
+                "{}: the mesh has no faces",
+                path.display()
+            )));
+        }
+        Ok(ObjFile { parts, notes })
+    }
+
+    /// One mesh of the faces of `models` (of the file `path`).
+    fn of_models(models: &[&tobj::Model], path: &Path) -> Result<Mesh> {
         let mut mesh = Mesh::default();
         let mut all_have_normals = true;
         let mut key_to_vertex = std::collections::HashMap::new();
-        for model in &models {
+        for &model in models {
             let m = &model.mesh;
             let base_pos = mesh_position_base(&mesh);
             let has_normals = !m.normals.is_empty() && m.normal_indices.len() == m.indices.len();

@@ -16,7 +16,7 @@ pub mod surface;
 use crate::error::{EngineError, Result};
 pub use builder::{ObjectDesc, SceneBuilder};
 use builtin::BuiltinParams;
-use mesh::Mesh;
+use mesh::{Mesh, ObjFile, ObjMaterial};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -70,7 +70,9 @@ struct RawObject {
     rotate_deg: Option<[f64; 3]>,
     scale: Option<f64>,
     params: Option<BuiltinParams>,
-    material: RawMaterial,
+    /// Optional where the mesh's OBJ file gives its parts materials (`mtllib`); each term
+    /// given here overrides the file's.
+    material: Option<RawMaterial>,
     /// A mesh a [`SceneBuilder`] caller made itself (never in a file): used as it is, checked
     /// as a file's mesh is.
     #[serde(skip)]
@@ -80,10 +82,10 @@ struct RawObject {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawMaterial {
-    ka: [f64; 3],
-    kd: [f64; 3],
-    ks: [f64; 3],
-    shininess: f64,
+    ka: Option<[f64; 3]>,
+    kd: Option<[f64; 3]>,
+    ks: Option<[f64; 3]>,
+    shininess: Option<f64>,
     double_sided: Option<bool>,
 }
 
@@ -311,6 +313,9 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// The objects (at least one).
     pub objects: Vec<Object>,
+    /// What the scene's files give that the engine does not use (an OBJ material's terms
+    /// besides Ka, Kd, Ks and Ns), one line each, for the stats.
+    pub notes: Vec<String>,
 }
 
 /// Where a scene's OBJ meshes come from.
@@ -327,20 +332,30 @@ pub enum MeshFiles<'a> {
 }
 
 impl MeshFiles<'_> {
-    fn load(&self, path: &Path) -> Result<Mesh> {
+    /// The text of `path` (an OBJ file, or an MTL file its `mtllib` names: `what`).
+    fn text(&self, path: &Path, what: &str) -> Result<String> {
         match *self {
-            MeshFiles::Disk { cap } => Mesh::load_obj_with(path, cap),
+            MeshFiles::Disk { cap } => {
+                let how = " (--max-mesh-mib raises it)";
+                input::read_text(path, what, cap, how)
+            }
             MeshFiles::Embedded(texts) => {
                 let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
                 let (_, text) = texts.iter().find(|(n, _)| *n == name).ok_or_else(|| {
                     EngineError::Scene(format!(
-                        "{}: no such mesh among the embedded models",
+                        "{}: no such {what} among the embedded models",
                         path.display()
                     ))
                 })?;
-                Mesh::parse_obj(text, path)
+                Ok(text.to_string())
             }
         }
+    }
+
+    /// The OBJ file `path` in its parts, its `mtllib` read from beside it.
+    fn load(&self, path: &Path) -> Result<ObjFile> {
+        let text = self.text(path, "mesh")?;
+        Mesh::parse_obj_parts(&text, path, &|mtl| self.text(mtl, "material file"))
     }
 }
 
@@ -537,25 +552,19 @@ impl Checker {
 
     /// The objects: their materials and transforms checked, their meshes built or read
     /// (each file once), the positions after the transform checked as f32.
-    fn objects(&self, raw: &[RawObject], base: &Path, meshes: &MeshFiles) -> Result<Vec<Object>> {
+    fn objects(
+        &self,
+        raw: &[RawObject],
+        base: &Path,
+        meshes: &MeshFiles,
+    ) -> Result<(Vec<Object>, Vec<String>)> {
         let mut objects = Vec::new();
-        let mut cache: Vec<(String, String, Arc<Mesh>)> = Vec::new();
+        let mut notes = Vec::new();
+        // Each file (or builtin with its parameters) once: its parts.
+        type Parts = Vec<(String, Arc<Mesh>, Option<ObjMaterial>)>;
+        let mut cache: Vec<(String, String, Parts)> = Vec::new();
         for (i, o) in raw.iter().enumerate() {
             let k = |s: &str| format!("objects[{i}].{s}");
-            let m = &o.material;
-            let material = Material {
-                ka: self.non_negative(&k("material.ka"), self.vec3(&k("material.ka"), m.ka)?)?,
-                kd: self.non_negative(&k("material.kd"), self.vec3(&k("material.kd"), m.kd)?)?,
-                ks: self.non_negative(&k("material.ks"), self.vec3(&k("material.ks"), m.ks)?)?,
-                shininess: self.num(&k("material.shininess"), m.shininess)?,
-                double_sided: m.double_sided.unwrap_or(true),
-            };
-            if material.shininess < 0.0 {
-                return Err(self.key_err(
-                    &k("material.shininess"),
-                    format!("must not be negative, got {}", material.shininess),
-                ));
-            }
             let translate = self.vec3(&k("translate"), o.translate.unwrap_or([0.0; 3]))?;
             let rot = self.vec3(&k("rotate_deg"), o.rotate_deg.unwrap_or([0.0; 3]))?;
             let scale = self.num(&k("scale"), o.scale.unwrap_or(1.0))?;
@@ -570,56 +579,78 @@ impl Checker {
                 * DMat4::from_scale(DVec3::splat(scale));
 
             let params_key = format!("{:?}", o.params);
-            let mesh = if let Some(given) = &o.given {
-                given.validate(&format!("{}: objects[{i}].mesh '{}'", self.file, o.mesh))?;
-                given.clone()
-            } else if let Some((_, _, m)) = cache
+            let what = format!("{}: objects[{i}].mesh '{}'", self.file, o.mesh);
+            let parts: Parts = if let Some(given) = &o.given {
+                given.validate(&what)?;
+                vec![(o.mesh.clone(), given.clone(), None)]
+            } else if let Some((_, _, p)) = cache
                 .iter()
                 .find(|(n, p, _)| *n == o.mesh && *p == params_key)
             {
-                m.clone()
+                p.clone()
             } else {
-                let mesh = if let Some(name) = o.mesh.strip_prefix("builtin:") {
-                    builtin::build(
+                let parts: Parts = if let Some(name) = o.mesh.strip_prefix("builtin:") {
+                    let mesh = builtin::build(
                         name,
                         &o.params.clone().unwrap_or_default(),
                         &format!("{}: objects[{i}]", self.file),
-                    )?
+                    )?;
+                    vec![(o.mesh.clone(), Arc::new(mesh), None)]
                 } else {
                     if o.params.is_some() {
                         return Err(
                             self.key_err(&k("params"), "applies only to builtin meshes".into())
                         );
                     }
-                    meshes.load(&base.join(&o.mesh))?
+                    let file = meshes.load(&base.join(&o.mesh))?;
+                    notes.extend(file.notes);
+                    let single = file.parts.len() == 1;
+                    file.parts
+                        .into_iter()
+                        .map(|part| {
+                            // One part: the object keeps the file's name; several: each its
+                            // group's after it.
+                            let name = match single {
+                                true => o.mesh.clone(),
+                                false => format!("{}:{}", o.mesh, part.name),
+                            };
+                            (name, Arc::new(part.mesh), part.material)
+                        })
+                        .collect()
                 };
-                mesh.validate(&format!("{}: objects[{i}].mesh '{}'", self.file, o.mesh))?;
-                let mesh = Arc::new(mesh);
-                cache.push((o.mesh.clone(), params_key, mesh.clone()));
-                mesh
+                for (_, mesh, _) in &parts {
+                    mesh.validate(&what)?;
+                }
+                cache.push((o.mesh.clone(), params_key, parts.clone()));
+                parts
             };
-            // The positions after the transform, as the GPU gets them (model-view aside: the
-            // camera is checked as f32 too): a scale or translation that takes one beyond f32.
-            if let Some(p) = mesh
-                .positions
-                .iter()
-                .map(|&p| transform.transform_point3(p))
-                .find(|p| !p.to_array().iter().all(|&x| finite_f32(x)))
-            {
-                return Err(self.key_err(
-                    &k("scale"),
-                    format!(
-                        "and 'translate' take the mesh beyond f32's range (3.4e38): a vertex \
-                         lands at {p:?}"
-                    ),
-                ));
+            for (name, mesh, file_material) in parts {
+                let material =
+                    self.material(&k, o.material.as_ref(), file_material.as_ref(), &name)?;
+                // The positions after the transform, as the GPU gets them (model-view aside:
+                // the camera is checked as f32 too): a scale or translation that takes one
+                // beyond f32.
+                if let Some(p) = mesh
+                    .positions
+                    .iter()
+                    .map(|&p| transform.transform_point3(p))
+                    .find(|p| !p.to_array().iter().all(|&x| finite_f32(x)))
+                {
+                    return Err(self.key_err(
+                        &k("scale"),
+                        format!(
+                            "and 'translate' take the mesh beyond f32's range (3.4e38): a \
+                             vertex lands at {p:?}"
+                        ),
+                    ));
+                }
+                objects.push(Object {
+                    name,
+                    mesh,
+                    transform,
+                    material,
+                });
             }
-            objects.push(Object {
-                name: o.mesh.clone(),
-                mesh,
-                transform,
-                material,
-            });
         }
         if objects.is_empty() {
             return Err(EngineError::Scene(format!(
@@ -627,7 +658,81 @@ impl Checker {
                 self.file
             )));
         }
-        Ok(objects)
+        Ok((objects, notes))
+    }
+
+    /// An object's material: each term from the scene's `[objects.material]` where it gives
+    /// it, else from the material the mesh file gives the part (`file`), checked as a scene
+    /// file's value is (finite as f32, not negative).
+    fn material(
+        &self,
+        k: &dyn Fn(&str) -> String,
+        raw: Option<&RawMaterial>,
+        file: Option<&ObjMaterial>,
+        part: &str,
+    ) -> Result<Material> {
+        let missing = |term: &str| {
+            let key = k(&format!("material.{term}"));
+            match file {
+                None => self.key_err(
+                    &key,
+                    format!(
+                        "is missing, and the mesh '{part}' has no material of its own (an OBJ \
+                         file's mtllib / usemtl)"
+                    ),
+                ),
+                Some(m) => self.key_err(
+                    &key,
+                    format!("is missing, and the file's material '{}' has none", m.name),
+                ),
+            }
+        };
+        let file_err = |m: &ObjMaterial, term: &str, why: &str| {
+            EngineError::Scene(format!(
+                "{}: {part}: the file's material '{}' has {term} {why}",
+                self.file, m.name
+            ))
+        };
+        let colour = |term: &str, mtl: &str, given: Option<[f64; 3]>, of_file: Option<DVec3>| {
+            let key = k(&format!("material.{term}"));
+            match (given, file) {
+                (Some(v), _) => self.non_negative(&key, self.vec3(&key, v)?),
+                (None, Some(m)) => match of_file {
+                    Some(v) if !v.to_array().iter().all(|&x| finite_f32(x)) => {
+                        Err(file_err(m, mtl, "a number that is not finite"))
+                    }
+                    Some(v) if v.min_element() < 0.0 => Err(file_err(m, mtl, "a negative value")),
+                    Some(v) => Ok(v),
+                    None => Err(missing(term)),
+                },
+                (None, None) => Err(missing(term)),
+            }
+        };
+        let ka = colour("ka", "Ka", raw.and_then(|r| r.ka), file.and_then(|m| m.ka))?;
+        let kd = colour("kd", "Kd", raw.and_then(|r| r.kd), file.and_then(|m| m.kd))?;
+        let ks = colour("ks", "Ks", raw.and_then(|r| r.ks), file.and_then(|m| m.ks))?;
+        let key = k("material.shininess");
+        let shininess = match (raw.and_then(|r| r.shininess), file) {
+            (Some(n), _) => self.num(&key, n)?,
+            (None, Some(m)) => match m.shininess {
+                Some(n) if !finite_f32(n) => {
+                    return Err(file_err(m, "Ns", "a number that is not finite"))
+                }
+                Some(n) => n,
+                None => return Err(missing("shininess")),
+            },
+            (None, None) => return Err(missing("shininess")),
+        };
+        if shininess < 0.0 {
+            return Err(self.key_err(&key, format!("must not be negative, got {shininess}")));
+        }
+        Ok(Material {
+            ka,
+            kd,
+            ks,
+            shininess,
+            double_sided: raw.and_then(|r| r.double_sided).unwrap_or(true),
+        })
     }
 
     /// The whole scene, each value checked: what a scene file and a [`SceneBuilder`] both
@@ -652,7 +757,7 @@ impl Checker {
         };
 
         let lights = self.lights(&raw.lights)?;
-        let objects = self.objects(&raw.objects, base, meshes)?;
+        let (objects, notes) = self.objects(&raw.objects, base, meshes)?;
         Ok(Scene {
             path: path.to_path_buf(),
             width,
@@ -661,6 +766,7 @@ impl Checker {
             ambient,
             lights,
             objects,
+            notes,
         })
     }
 }

@@ -42,8 +42,8 @@ pub fn run(
     }
     let scene = source.load(limits)?;
     let gpu = device.gpu()?;
-    // What the device leaves out, said in the stats.
-    let mut notes: Vec<String> = Vec::new();
+    // What the device and the scene's files leave out, said in the stats.
+    let mut notes: Vec<String> = scene.notes.clone();
     notes.extend(anisophong_samples::fit_stage(
         &mut opts,
         image.shading.stage.is_some(),

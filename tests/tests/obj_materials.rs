@@ -1,0 +1,180 @@
+//! OBJ materials and groups (issue 27, item 2): `o` / `g` groups become objects of their own,
+//! each with the material its `usemtl` names in the file's `mtllib` (Ka, Kd, Ks, Ns; the
+//! other terms named in the scene's notes); a scene's `[objects.material]` overrides the
+//! file's terms and is needed only where the file gives none; a missing or bad MTL file is
+//! one sentence naming it. A two-group file renders, validation on.
+use std::path::{Path, PathBuf};
+
+use anisophong::{Mode, Scene, ShadingOptions};
+use anisophong_tests::Harness;
+use glam::DVec3;
+
+/// Two quads, each its own group with its own material.
+const TWO_GROUPS: &str = "mtllib two.mtl
+v -1 0 0
+v 0 0 0
+v 0 1 0
+v -1 1 0
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+g left
+usemtl red
+f 1 2 3 4
+g right
+usemtl shiny
+f 5 6 7 8
+";
+
+const TWO_MTL: &str = "newmtl red
+Ka 0.1 0 0
+Kd 0.8 0.1 0.1
+Ks 0 0 0
+Ns 10
+d 1.0
+illum 2
+newmtl shiny
+Ka 0 0 0.1
+Kd 0.1 0.1 0.7
+Ks 0.5 0.5 0.5
+Ns 200
+map_Kd checker.png
+";
+
+fn scene_text(material: &str) -> String {
+    format!(
+        "width = 64
+height = 48
+[camera]
+eye = [0.0, 0.5, 3.0]
+target = [0.0, 0.5, 0.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 45.0
+[[lights]]
+type = \"directional\"
+direction = [0.3, 0.5, 1.0]
+intensity = [1.0, 1.0, 1.0]
+[[objects]]
+mesh = \"two.obj\"
+{material}"
+    )
+}
+
+fn folder(name: &str, files: &[(&str, &str)]) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("anisophong-obj-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    for (f, text) in files {
+        std::fs::write(d.join(f), text).unwrap();
+    }
+    d
+}
+
+fn parse(dir: &Path, text: &str) -> anisophong::Result<Scene> {
+    Scene::parse(text, &dir.join("s.toml"), dir)
+}
+
+#[test]
+fn groups_are_objects_with_their_files_materials() {
+    let d = folder("groups", &[("two.obj", TWO_GROUPS), ("two.mtl", TWO_MTL)]);
+    let s = parse(&d, &scene_text("")).unwrap_or_else(|e| panic!("{e}"));
+    let names: Vec<&str> = s.objects.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["two.obj:left", "two.obj:right"]);
+    let (red, shiny) = (&s.objects[0].material, &s.objects[1].material);
+    assert!((red.kd - DVec3::new(0.8, 0.1, 0.1)).length() < 1e-6);
+    assert!((red.ka - DVec3::new(0.1, 0.0, 0.0)).length() < 1e-6);
+    assert_eq!((red.ks, red.shininess), (DVec3::ZERO, 10.0));
+    assert!((shiny.ks - DVec3::splat(0.5)).length() < 1e-6 && shiny.shininess == 200.0);
+    assert_eq!(s.objects[0].mesh.triangle_count(), 2);
+    assert_eq!(s.objects[1].mesh.triangle_count(), 2);
+    // What the engine does not shade with is said, per material.
+    assert_eq!(s.notes.len(), 2, "{:?}", s.notes);
+    assert!(
+        s.notes[0].contains("'red'") && s.notes[0].contains("d, illum"),
+        "{:?}",
+        s.notes
+    );
+    assert!(s.notes[1].contains("map_Kd 'checker.png'"), "{:?}", s.notes);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn the_scenes_material_overrides_the_files_terms() {
+    let d = folder("override", &[("two.obj", TWO_GROUPS), ("two.mtl", TWO_MTL)]);
+    let text = scene_text("[objects.material]\nkd = [0.2, 0.3, 0.4]\ndouble_sided = false\n");
+    let s = parse(&d, &text).unwrap_or_else(|e| panic!("{e}"));
+    for o in &s.objects {
+        assert_eq!(o.material.kd, DVec3::new(0.2, 0.3, 0.4));
+        assert!(!o.material.double_sided);
+    }
+    // The other terms stay the file's.
+    assert_eq!(s.objects[1].material.shininess, 200.0);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_material_is_needed_where_the_file_gives_none_and_a_bad_mtl_is_one_sentence() {
+    let plain = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    let d = folder("missing", &[("two.obj", plain)]);
+    let e = parse(&d, &scene_text("")).unwrap_err().to_string();
+    assert!(
+        e.contains("objects[0].material.ka") && e.contains("no material"),
+        "{e}"
+    );
+    // A term the file's material lacks, and the scene does not give.
+    let d2 = folder(
+        "partial",
+        &[
+            ("two.obj", TWO_GROUPS),
+            ("two.mtl", &TWO_MTL.replace("Ns 10\n", "")),
+        ],
+    );
+    let e = parse(&d2, &scene_text("")).unwrap_err().to_string();
+    assert!(
+        e.contains("objects[0].material.shininess") && e.contains("'red'"),
+        "{e}"
+    );
+    // The MTL file missing: its path, in one sentence.
+    let d3 = folder("nomtl", &[("two.obj", TWO_GROUPS)]);
+    let e = parse(&d3, &scene_text("")).unwrap_err().to_string();
+    assert!(e.contains("two.mtl") && e.lines().count() == 1, "{e}");
+    // A term that is not a finite number.
+    let d4 = folder(
+        "nan",
+        &[
+            ("two.obj", TWO_GROUPS),
+            (
+                "two.mtl",
+                &TWO_MTL.replace("Kd 0.8 0.1 0.1", "Kd nan 0.1 0.1"),
+            ),
+        ],
+    );
+    let e = parse(&d4, &scene_text("")).unwrap_err().to_string();
+    assert!(e.contains("'red'") && e.contains("Kd"), "{e}");
+    for d in [d, d2, d3, d4] {
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}
+
+#[test]
+fn a_two_group_file_renders_each_part_in_its_colour() {
+    let d = folder("render", &[("two.obj", TWO_GROUPS), ("two.mtl", TWO_MTL)]);
+    let s = parse(&d, &scene_text("")).unwrap_or_else(|e| panic!("{e}"));
+    let h = Harness::new();
+    let (frame, _, _) = h.render(&s, &ShadingOptions::new(Mode::Phong), (64, 48));
+    // The left quad red, the right one blue: compare the two halves' mean colour.
+    let (mut left, mut right) = ([0.0f64; 3], [0.0f64; 3]);
+    for y in 0..48 {
+        for x in 0..64 {
+            let p = frame.radiance[y * 64 + x];
+            let side = if x < 32 { &mut left } else { &mut right };
+            for c in 0..3 {
+                side[c] += p[c] as f64;
+            }
+        }
+    }
+    assert!(left[0] > 2.0 * left[2], "left {left:?}");
+    assert!(right[2] > 2.0 * right[0], "right {right:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}
