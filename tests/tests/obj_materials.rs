@@ -178,3 +178,84 @@ fn a_two_group_file_renders_each_part_in_its_colour() {
     assert!(right[2] > 2.0 * right[0], "right {right:?}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// glTF 2.0 (issue 27, item 3): the shipped BoxTextured.gltf (a node matrix, a data-URI buffer)
+/// loads as one object, its node's transform baked in (the cube stays a unit cube: the matrix
+/// is a rotation), its material mapped (glTF's defaults, base colour 1, metallic 1, roughness
+/// 1: kd = ka = 0, ks = 1, n = 0), its texture named in the notes; it renders, validation on.
+#[test]
+fn the_shipped_gltf_box_loads_with_its_node_transform_and_renders() {
+    let d = anisophong_tests::models_dir();
+    let text = scene_text("").replace("two.obj", "BoxTextured.gltf");
+    let s = parse(&d, &text).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.objects.len(), 1);
+    let o = &s.objects[0];
+    assert_eq!(o.mesh.triangle_count(), 12);
+    for p in &o.mesh.positions {
+        assert!(p.abs().max_element() <= 0.5 + 1e-6, "{p}");
+    }
+    // The node matrix turns +z into -y: the normals follow the positions (each face's normal
+    // points away from the cube's centre).
+    for t in &o.mesh.indices {
+        let [a, b, c] = t.map(|i| o.mesh.positions[i as usize]);
+        let centre = (a + b + c) / 3.0;
+        let face = (b - a).cross(c - a);
+        assert!(face.dot(centre) > 0.0, "a face wound inwards");
+        assert!(o.mesh.normals[t[0] as usize].dot(centre) > 0.0);
+    }
+    // glTF's defaults: base colour 1, metallic 1, roughness 1: a rough white metal.
+    let m = &o.material;
+    assert_eq!((m.kd, m.ka, m.ks), (DVec3::ZERO, DVec3::ZERO, DVec3::ONE));
+    assert!(m.shininess.abs() < 1e-9);
+    assert!(
+        s.notes.iter().any(|n| n.contains("baseColorTexture")),
+        "{:?}",
+        s.notes
+    );
+    let h = Harness::new();
+    let (frame, _, _) = h.render(&s, &ShadingOptions::new(Mode::Phong), (64, 48));
+    assert!(frame.radiance.iter().filter(|p| p[3] > 0.0).count() > 200);
+}
+
+/// A glTF whose accessor reaches past its buffer, or whose buffer is shorter than it says:
+/// one sentence naming the file, no panic. A mirror-smooth material (roughness 0) keeps a
+/// finite exponent (the alpha floor).
+#[test]
+fn a_bad_gltf_is_one_sentence_and_roughness_0_is_finite() {
+    let shipped =
+        std::fs::read_to_string(anisophong_tests::models_dir().join("BoxTextured.gltf")).unwrap();
+    // The position accessor's count beyond its view (24 -> 240).
+    let far = shipped.replacen(
+        "\"count\": 24,\n   \"max\": [\n    0.5",
+        "\"count\": 240,\n   \"max\": [\n    0.5",
+        1,
+    );
+    assert_ne!(far, shipped);
+    // The buffer's byteLength beyond its data.
+    let short = shipped.replacen("\"byteLength\": 840", "\"byteLength\": 8400", 1);
+    let smooth = shipped.replacen(
+        "\"pbrMetallicRoughness\": {",
+        "\"pbrMetallicRoughness\": {\n    \"roughnessFactor\": 0.0,",
+        1,
+    );
+    let d = folder(
+        "gltf",
+        &[
+            ("far.gltf", &far),
+            ("short.gltf", &short),
+            ("smooth.gltf", &smooth),
+        ],
+    );
+    for (file, needle) in [("far.gltf", "accessor 2"), ("short.gltf", "byteLength")] {
+        let text = scene_text("").replace("two.obj", file);
+        let e = parse(&d, &text).unwrap_err().to_string();
+        assert!(
+            e.contains(file) && e.contains(needle) && e.lines().count() == 1,
+            "{e}"
+        );
+    }
+    let s = parse(&d, &scene_text("").replace("two.obj", "smooth.gltf")).unwrap();
+    let n = s.objects[0].material.shininess;
+    assert!(n.is_finite() && n > 1000.0, "{n}");
+    let _ = std::fs::remove_dir_all(&d);
+}

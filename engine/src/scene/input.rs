@@ -62,6 +62,18 @@ fn bytes(n: u64) -> String {
 /// says how to raise the cap. Every refusal is one sentence naming the file.
 pub fn read_text(path: &Path, what: &str, cap: u64, how: &str) -> Result<String> {
     let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
+    let data = read_bytes(path, what, cap, how)?;
+    String::from_utf8(data).map_err(|e| {
+        fail(format!(
+            "the {what} is not UTF-8 text (byte {} is not)",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
+/// Read `path` as bytes (a binary glTF, a buffer), with [`read_text`]'s checks.
+pub fn read_bytes(path: &Path, what: &str, cap: u64, how: &str) -> Result<Vec<u8>> {
+    let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
     // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer forever.
     let file = std::fs::OpenOptions::new()
         .read(true)
@@ -95,12 +107,7 @@ pub fn read_text(path: &Path, what: &str, cap: u64, how: &str) -> Result<String>
             bytes(cap)
         )));
     }
-    String::from_utf8(data).map_err(|e| {
-        fail(format!(
-            "the {what} is not UTF-8 text (byte {} is not)",
-            e.utf8_error().valid_up_to()
-        ))
-    })
+    Ok(data)
 }
 
 #[cfg(test)]

@@ -106,6 +106,15 @@ pub struct ObjFile {
     pub notes: Vec<String>,
 }
 
+/// How tobj reads an OBJ file: polygons triangulated (fans), each attribute indexed by itself
+/// (positions shared between faces), points and lines dropped.
+const OBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
+    triangulate: true,
+    single_index: false,
+    ignore_points: true,
+    ignore_lines: true,
+};
+
 /// Upper bound on what a mesh may hold (vertices or triangles), checked before allocating.
 pub const MAX_ELEMENTS: usize = 1 << 26;
 
@@ -163,13 +172,7 @@ impl Mesh {
     /// Parse OBJ text; `path` names it in messages.
     pub fn parse_obj(text: &str, path: &Path) -> Result<Mesh> {
         prescan_obj(path, text)?;
-        let opts = tobj::LoadOptions {
-            triangulate: true,
-            single_index: false,
-            ignore_points: true,
-            ignore_lines: true,
-        };
-        let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &opts, |_| {
+        let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &OBJ_OPTIONS, |_| {
             Err(tobj::LoadError::OpenFileFailed)
         })
         .map_err(|e| {
@@ -189,16 +192,10 @@ impl Mesh {
         read_mtl: &dyn Fn(&Path) -> Result<String>,
     ) -> Result<ObjFile> {
         prescan_obj(path, text)?;
-        let opts = tobj::LoadOptions {
-            triangulate: true,
-            single_index: false,
-            ignore_points: true,
-            ignore_lines: true,
-        };
         // tobj's loader can only answer with its own error: ours is kept here.
         let failed: std::cell::RefCell<Option<EngineError>> = Default::default();
         let base = path.parent().unwrap_or(Path::new(""));
-        let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &opts, |mtl| {
+        let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &OBJ_OPTIONS, |mtl| {
             let file = base.join(mtl);
             let text = read_mtl(&file).map_err(|e| {
                 *failed.borrow_mut() = Some(e);

@@ -9,6 +9,7 @@ use serde::Deserialize;
 
 pub mod builder;
 pub mod builtin;
+pub mod gltf_file;
 pub mod input;
 pub mod mesh;
 pub mod surface;
@@ -334,10 +335,22 @@ pub enum MeshFiles<'a> {
 impl MeshFiles<'_> {
     /// The text of `path` (an OBJ file, or an MTL file its `mtllib` names: `what`).
     fn text(&self, path: &Path, what: &str) -> Result<String> {
+        let bytes = self.bytes(path, what)?;
+        String::from_utf8(bytes).map_err(|e| {
+            EngineError::Scene(format!(
+                "{}: the {what} is not UTF-8 text (byte {} is not)",
+                path.display(),
+                e.utf8_error().valid_up_to()
+            ))
+        })
+    }
+
+    /// The bytes of `path` (a mesh file, or a file it names: `what`).
+    fn bytes(&self, path: &Path, what: &str) -> Result<Vec<u8>> {
         match *self {
             MeshFiles::Disk { cap } => {
                 let how = " (--max-mesh-mib raises it)";
-                input::read_text(path, what, cap, how)
+                input::read_bytes(path, what, cap, how)
             }
             MeshFiles::Embedded(texts) => {
                 let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
@@ -347,13 +360,19 @@ impl MeshFiles<'_> {
                         path.display()
                     ))
                 })?;
-                Ok(text.to_string())
+                Ok(text.as_bytes().to_vec())
             }
         }
     }
 
-    /// The OBJ file `path` in its parts, its `mtllib` read from beside it.
+    /// The mesh file `path` in its parts: an OBJ file (its `mtllib` read from beside it), or
+    /// by its extension a glTF file (`.gltf`, `.glb`; its external buffers from beside it).
     fn load(&self, path: &Path) -> Result<ObjFile> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if ext.eq_ignore_ascii_case("gltf") || ext.eq_ignore_ascii_case("glb") {
+            let bytes = self.bytes(path, "mesh")?;
+            return gltf_file::parse(&bytes, path, &|f| self.bytes(f, "glTF buffer"));
+        }
         let text = self.text(path, "mesh")?;
         Mesh::parse_obj_parts(&text, path, &|mtl| self.text(mtl, "material file"))
     }

@@ -1,0 +1,388 @@
+//! glTF 2.0 meshes (issue 27, item 3; `.gltf` with data-URI or external buffers, and `.glb`)
+//! through the `gltf` crate: the default scene's node hierarchy, each triangle primitive a
+//! part of its own with its node's world transform and its material mapped to the Blinn-Phong
+//! terms of formula (1). Every accessor is checked against its buffer before it is read, so a
+//! bad file is one sentence naming it, never a panic.
+//!
+//! The material mapping (metallic-roughness to Blinn-Phong): with base colour c, metallic m and
+//! roughness r, kd = (1 - m) c, ka = kd (the scene's ambient light times the albedo),
+//! ks = mix(0.04, c, m) (the specular colour at normal incidence: 4% for a dielectric, the base
+//! colour for a metal) and the Phong exponent n = 2 / alpha^2 - 2 with alpha = r^2 (the
+//! Beckmann-to-Blinn-Phong match of Walter et al. 2007), alpha kept at least 0.01 (n at most
+//! 19,998). What is not used (textures: the engine has none yet; skins, morph targets,
+//! extensions, primitives other than triangles) is named in the notes.
+use std::path::Path;
+
+use glam::{DMat3, DMat4, DVec3};
+
+use super::mesh::{Mesh, ObjFile, ObjMaterial, ObjPart};
+use crate::error::{EngineError, Result};
+
+/// The most roughness-derived alpha's smallest value: a mirror (r = 0) would make n infinite.
+const MIN_ALPHA: f64 = 0.01;
+
+/// Parse a glTF file (`bytes`, JSON or binary); external buffers are read by `read_file`
+/// from beside `path`, which names the file in messages.
+pub fn parse(
+    bytes: &[u8],
+    path: &Path,
+    read_file: &dyn Fn(&Path) -> Result<Vec<u8>>,
+) -> Result<ObjFile> {
+    let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
+    let gltf =
+        gltf::Gltf::from_slice(bytes).map_err(|e| fail(format!("not a valid glTF file: {e}")))?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    let mut buffers: Vec<Vec<u8>> = Vec::new();
+    for b in gltf.buffers() {
+        let data = match b.source() {
+            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| {
+                fail(format!(
+                    "buffer {} is the GLB's binary chunk, which it lacks",
+                    b.index()
+                ))
+            })?,
+            gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:") {
+                Some(rest) => {
+                    let (_, payload) = rest.split_once(";base64,").ok_or_else(|| {
+                        fail(format!("buffer {}'s data URI is not base64", b.index()))
+                    })?;
+                    base64(payload).ok_or_else(|| {
+                        fail(format!(
+                            "buffer {}'s data URI is not valid base64",
+                            b.index()
+                        ))
+                    })?
+                }
+                None => read_file(&base.join(uri))?,
+            },
+        };
+        if data.len() < b.length() {
+            return Err(fail(format!(
+                "buffer {} has {} bytes; its byteLength says {}",
+                b.index(),
+                data.len(),
+                b.length()
+            )));
+        }
+        buffers.push(data);
+    }
+    let mut notes = Vec::new();
+    for e in gltf.extensions_used() {
+        notes.push(format!("{}: extension {e} ignored", path.display()));
+    }
+    if gltf.skins().next().is_some() {
+        notes.push(format!(
+            "{}: skins ignored (the meshes in their bind pose)",
+            path.display()
+        ));
+    }
+    let scene = gltf
+        .default_scene()
+        .or_else(|| gltf.scenes().next())
+        .ok_or_else(|| fail("has no scene".into()))?;
+    let mut parts = Vec::new();
+    let mut stack: Vec<(gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+    let mut seen = 0usize;
+    while let Some((node, parent)) = stack.pop() {
+        // A node graph is a forest by the spec; a file that makes it a cycle would loop.
+        seen += 1;
+        if seen > gltf.nodes().count() * 4 + 16 {
+            return Err(fail(
+                "its node hierarchy is not a tree (a node is its own ancestor)".into(),
+            ));
+        }
+        let local = node.transform().matrix();
+        let world = parent * DMat4::from_cols_array_2d(&local.map(|c| c.map(|x| x as f64)));
+        for child in node.children() {
+            stack.push((child, world));
+        }
+        let Some(mesh) = node.mesh() else { continue };
+        for (pi, prim) in mesh.primitives().enumerate() {
+            let name = format!(
+                "{}[{pi}]",
+                mesh.name()
+                    .map_or(format!("mesh {}", mesh.index()), String::from)
+            );
+            if prim.mode() != gltf::mesh::Mode::Triangles {
+                notes.push(format!(
+                    "{}: {name}: a primitive of mode {:?} ignored (triangles only)",
+                    path.display(),
+                    prim.mode()
+                ));
+                continue;
+            }
+            if prim.morph_targets().next().is_some() {
+                notes.push(format!("{}: {name}: morph targets ignored", path.display()));
+            }
+            let part = primitive(&prim, &buffers, &name, &fail)?;
+            let material = material(&prim.material(), path, &name, &mut notes);
+            parts.push((part, world, material, name));
+        }
+    }
+    if parts.is_empty() {
+        return Err(fail("its scene has no triangle primitive".into()));
+    }
+    // The stack visits the nodes last first: in the file's order again.
+    parts.reverse();
+    let parts = parts
+        .into_iter()
+        .map(|(mesh, transform, material, name)| ObjPart {
+            name,
+            mesh: bake(mesh, transform),
+            material: Some(material),
+        })
+        .collect();
+    Ok(ObjFile { parts, notes })
+}
+
+/// `mesh` with `transform` applied (positions, and normals by its inverse transpose): the
+/// node's world transform, which the scene's object transform then follows.
+fn bake(mut mesh: Mesh, transform: DMat4) -> Mesh {
+    if transform == DMat4::IDENTITY {
+        return mesh;
+    }
+    let normal = DMat3::from_mat4(transform).inverse().transpose();
+    for p in &mut mesh.positions {
+        *p = transform.transform_point3(*p);
+    }
+    for n in &mut mesh.normals {
+        *n = (normal * *n).try_normalize().unwrap_or(DVec3::Z);
+    }
+    // A mirroring transform turns the winding: keep the faces counter-clockwise from outside.
+    if transform.determinant() < 0.0 {
+        for t in &mut mesh.indices {
+            t.swap(1, 2);
+        }
+    }
+    mesh
+}
+
+/// Check that `accessor` (of `what`) lies within its view and buffer, with `components`
+/// components of one of `types`; returns nothing, so that reading it cannot go out of range.
+fn check_accessor(
+    accessor: &gltf::Accessor,
+    buffers: &[Vec<u8>],
+    (what, types, dims): (
+        &str,
+        &[gltf::accessor::DataType],
+        gltf::accessor::Dimensions,
+    ),
+    fail: &dyn Fn(String) -> EngineError,
+) -> Result<()> {
+    let i = accessor.index();
+    if accessor.sparse().is_some() {
+        return Err(fail(format!(
+            "accessor {i} ({what}) is sparse, which is not supported"
+        )));
+    }
+    if !types.contains(&accessor.data_type()) || accessor.dimensions() != dims {
+        return Err(fail(format!(
+            "accessor {i} ({what}) is {:?} {:?}; it must be {dims:?} of {types:?}",
+            accessor.dimensions(),
+            accessor.data_type()
+        )));
+    }
+    let view = accessor
+        .view()
+        .ok_or_else(|| fail(format!("accessor {i} ({what}) has no buffer view")))?;
+    let size = accessor.size();
+    let stride = view.stride().unwrap_or(size);
+    if accessor.count() == 0 || stride < size {
+        return Err(fail(format!(
+            "accessor {i} ({what}) has no elements or a stride below its element's size"
+        )));
+    }
+    let end = accessor.offset() + stride * (accessor.count() - 1) + size;
+    let buffer = buffers.get(view.buffer().index()).map_or(0, Vec::len);
+    if end > view.length() || view.offset() + view.length() > buffer {
+        return Err(fail(format!(
+            "accessor {i} ({what}) reaches past its buffer view or buffer (byte {} of a view of {} at {} in a buffer of {buffer})",
+            end,
+            view.length(),
+            view.offset()
+        )));
+    }
+    Ok(())
+}
+
+/// One triangle primitive as a mesh (its own node's space).
+fn primitive(
+    prim: &gltf::Primitive,
+    buffers: &[Vec<u8>],
+    name: &str,
+    fail: &dyn Fn(String) -> EngineError,
+) -> Result<Mesh> {
+    use gltf::accessor::{DataType, Dimensions};
+    let f32s = &[DataType::F32][..];
+    let position = prim
+        .get(&gltf::Semantic::Positions)
+        .ok_or_else(|| fail(format!("{name} has no POSITION")))?;
+    check_accessor(
+        &position,
+        buffers,
+        ("POSITION", f32s, Dimensions::Vec3),
+        fail,
+    )?;
+    let normal = prim.get(&gltf::Semantic::Normals);
+    if let Some(n) = &normal {
+        check_accessor(n, buffers, ("NORMAL", f32s, Dimensions::Vec3), fail)?;
+    }
+    if let Some(ix) = prim.indices() {
+        let ints = &[DataType::U8, DataType::U16, DataType::U32][..];
+        check_accessor(&ix, buffers, ("indices", ints, Dimensions::Scalar), fail)?;
+    }
+    let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+    let positions: Vec<DVec3> = reader
+        .read_positions()
+        .ok_or_else(|| fail(format!("{name}: its positions cannot be read")))?
+        .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64))
+        .collect();
+    if let Some(i) = positions
+        .iter()
+        .position(|p| !p.is_finite() || !p.to_array().iter().all(|&x| (x as f32).is_finite()))
+    {
+        return Err(fail(format!(
+            "{name}: vertex {i} has a non-finite coordinate"
+        )));
+    }
+    let indices: Vec<u32> = match reader.read_indices() {
+        Some(ix) => ix.into_u32().collect(),
+        None => (0..positions.len() as u32).collect(),
+    };
+    if indices.len() % 3 != 0 || indices.is_empty() {
+        return Err(fail(format!(
+            "{name}: {} indices are not whole triangles",
+            indices.len()
+        )));
+    }
+    if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+        return Err(fail(format!(
+            "{name}: index {i} is out of range (0..{})",
+            positions.len()
+        )));
+    }
+    // Vertices on one point share a position id (a seam split by normals or UVs is one point
+    // for the walk's adjacency and for normal averaging).
+    let mut ids = std::collections::HashMap::new();
+    let position_ids = positions
+        .iter()
+        .map(|p| {
+            let next = ids.len() as u32;
+            *ids.entry(p.to_array().map(f64::to_bits)).or_insert(next)
+        })
+        .collect();
+    let mut mesh = Mesh {
+        positions,
+        position_ids,
+        indices: indices.chunks(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        ..Default::default()
+    };
+    let normals: Option<Vec<DVec3>> = normal.and(reader.read_normals()).map(|ns| {
+        ns.map(|n| DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64))
+            .collect()
+    });
+    match normals {
+        Some(ns)
+            if ns.len() == mesh.positions.len()
+                && ns.iter().all(|n| n.is_finite() && n.length() > 0.0) =>
+        {
+            mesh.normals = ns.into_iter().map(DVec3::normalize).collect();
+        }
+        _ => mesh.compute_normals(),
+    }
+    Ok(mesh)
+}
+
+/// The Blinn-Phong terms of a glTF material (the module's mapping); its textures named in
+/// `notes`.
+fn material(m: &gltf::Material, path: &Path, part: &str, notes: &mut Vec<String>) -> ObjMaterial {
+    let pbr = m.pbr_metallic_roughness();
+    let [r, g, b, _] = pbr.base_color_factor();
+    let c = DVec3::new(r as f64, g as f64, b as f64);
+    let metallic = (pbr.metallic_factor() as f64).clamp(0.0, 1.0);
+    let roughness = (pbr.roughness_factor() as f64).clamp(0.0, 1.0);
+    let kd = c * (1.0 - metallic);
+    let ks = DVec3::splat(0.04).lerp(c, metallic);
+    let alpha = (roughness * roughness).max(MIN_ALPHA);
+    let mut ignored = Vec::new();
+    if pbr.base_color_texture().is_some() {
+        ignored.push("baseColorTexture (no textures yet)");
+    }
+    if pbr.metallic_roughness_texture().is_some() {
+        ignored.push("metallicRoughnessTexture");
+    }
+    if m.normal_texture().is_some() {
+        ignored.push("normalTexture");
+    }
+    if m.occlusion_texture().is_some() {
+        ignored.push("occlusionTexture");
+    }
+    if m.emissive_texture().is_some() || m.emissive_factor() != [0.0; 3] {
+        ignored.push("emission");
+    }
+    let name = m.name().map_or_else(
+        || match m.index() {
+            Some(i) => format!("material {i}"),
+            None => "the default material".into(),
+        },
+        String::from,
+    );
+    if !ignored.is_empty() {
+        notes.push(format!(
+            "{}: {part}: {name}: {} ignored",
+            path.display(),
+            ignored.join(", ")
+        ));
+    }
+    ObjMaterial {
+        name,
+        ka: Some(kd),
+        kd: Some(kd),
+        ks: Some(ks),
+        shininess: Some(2.0 / (alpha * alpha) - 2.0),
+    }
+}
+
+/// Standard base64 (RFC 4648, padding optional, whitespace refused): a data URI's payload.
+fn base64(text: &str) -> Option<Vec<u8>> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => Some(c - b'A'),
+        b'a'..=b'z' => Some(c - b'a' + 26),
+        b'0'..=b'9' => Some(c - b'0' + 52),
+        b'+' => Some(62),
+        b'/' => Some(63),
+        _ => None,
+    };
+    let body = text.trim_end_matches('=');
+    let mut out = Vec::with_capacity(body.len() * 3 / 4);
+    let (mut acc, mut bits) = (0u32, 0u32);
+    for &c in body.as_bytes() {
+        acc = (acc << 6) | value(c)? as u32;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+            acc &= (1 << bits) - 1;
+        }
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_decodes_rfc_4648s_examples() {
+        for (text, plain) in [
+            ("", ""),
+            ("Zg==", "f"),
+            ("Zm8=", "fo"),
+            ("Zm9v", "foo"),
+            ("Zm9vYmFy", "foobar"),
+        ] {
+            assert_eq!(base64(text).unwrap(), plain.as_bytes());
+        }
+        assert!(base64("Zm9v!").is_none());
+    }
+}
