@@ -29,8 +29,8 @@ enum Command {
     Render(cli::render::Args),
     /// Open a window and present the scene live (winit, a Vulkan swapchain). Keys: drag to
     /// orbit, wheel to zoom, M next mode, K / J double / halve K (or s), E next edge policy,
-    /// G geometry / storage stage, A toggle --msaa 4, Esc quit. The title shows the mode, its
-    /// options and the GPU ms from timestamps.
+    /// G geometry / storage stage, A toggle --msaa 4, T toggle --taa, Esc quit. The title
+    /// shows the mode, its options and the GPU ms from timestamps.
     View(cli::view::Args),
     /// Time every mode and sample count on one warm GPU scene (GPU timestamps and pipeline
     /// statistics): DIR/profile.csv, DIR/profile.json and DIR/profile.png.

@@ -28,7 +28,7 @@ use winit::window::{Window, WindowId};
 /// The keys, as `--help` and the README list them.
 pub const KEYS: &str = "drag: orbit; wheel: zoom; M: next mode (gouraud, phong, aniso, ssaa, \
 sample-shading, specaa); K / J: double / halve K (aniso) or s (ssaa); E: next edge policy; \
-G: geometry / storage stage; A: toggle --msaa 4; Esc: quit";
+G: geometry / storage stage; A: toggle --msaa 4; T: toggle --taa; Esc: quit";
 
 /// What the viewer was asked to do.
 pub struct ViewConfig {
@@ -467,7 +467,7 @@ impl Viewer {
                 let i = MODES.iter().position(|m| *m == o.mode).unwrap_or(0);
                 let mode = MODES[(i + 1) % MODES.len()];
                 let mut n = ShadingOptions::new(mode);
-                (n.edge, n.stage, n.msaa) = (o.edge, o.stage, o.msaa);
+                (n.edge, n.stage, n.msaa, n.taa) = (o.edge, o.stage, o.msaa, o.taa);
                 if matches!(mode, Mode::Ssaa | Mode::SampleShading) {
                     n.msaa = 1;
                 }
@@ -493,6 +493,12 @@ impl Viewer {
                 }
             }
             "a" => o.msaa = if o.msaa > 1 { 1 } else { 4 },
+            "t" => {
+                o.taa = match o.taa {
+                    Some(_) => None,
+                    None => Some(anisophong::options::Taa::default()),
+                }
+            }
             _ => return Ok(()),
         }
         // Checked against the scene prepared for the new options (uploaded on first use).
@@ -535,6 +541,9 @@ impl Viewer {
         }
         if o.msaa > 1 {
             title += &format!(" msaa {}", o.msaa);
+        }
+        if o.taa.is_some() {
+            title += " taa";
         }
         title += &format!(" | {gpu_ms:.2} GPU ms{}", self.message);
         title

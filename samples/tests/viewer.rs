@@ -209,8 +209,8 @@ fn every_key_switches_without_a_validation_message() {
     let d = dir("keys");
     let stats = d.join("stats.json");
     // Through every mode (M) with --msaa toggled (A), K up and down, every edge policy (E)
-    // and both stages (G), one key per frame.
-    let keys = "mammmmmmaakkjeeeegg";
+    // and both stages (G), and TAA on through a mode change and off (T), one key per frame.
+    let keys = "mammmmmmaakkjeeeeggtmt";
     let out = view(&[
         "far-sphere",
         "--width",
@@ -218,7 +218,7 @@ fn every_key_switches_without_a_validation_message() {
         "--height",
         "64",
         "--frames",
-        "22",
+        "25",
         "--keys",
         keys,
         "--stats",
@@ -230,7 +230,7 @@ fn every_key_switches_without_a_validation_message() {
         String::from_utf8_lossy(&out.stderr)
     );
     let s = json(&stats);
-    assert_eq!(s["frames"], 22, "{s}");
+    assert_eq!(s["frames"], 25, "{s}");
     let titles: Vec<&str> = s["titles"]
         .as_array()
         .map(|t| t.iter().filter_map(|x| x.as_str()).collect())
@@ -247,6 +247,7 @@ fn every_key_switches_without_a_validation_message() {
         "walk",
         "storage",
         "K=32",
+        "taa",
     ] {
         assert!(
             titles.iter().any(|t| t.contains(shown)),

@@ -1,7 +1,7 @@
 //! Open a window and present the scene live (winit, a Vulkan swapchain). Keys: drag to
 //! orbit, wheel to zoom, M next mode, K / J double / halve K (or s), E next edge policy,
-//! G geometry / storage stage, A toggle --msaa 4, Esc quit. The title shows the mode, its
-//! options and the GPU ms from timestamps.
+//! G geometry / storage stage, A toggle --msaa 4, T toggle --taa, Esc quit. The title
+//! shows the mode, its options and the GPU ms from timestamps.
 use super::*;
 
 /// The flags of `anisophong view`.
