@@ -194,14 +194,7 @@ fn every_mode_and_pipeline_accumulates() {
     let h = Harness::new();
     let s = teapot();
     let mut modes = Vec::new();
-    for mode in [
-        Mode::Gouraud,
-        Mode::Phong,
-        Mode::Aniso,
-        Mode::Ssaa,
-        Mode::SampleShading,
-        Mode::Specaa,
-    ] {
+    for &mode in Mode::ALL {
         let mut o = ShadingOptions::new(mode);
         if mode == Mode::Aniso {
             o.samples = 4;
