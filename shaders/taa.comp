@@ -10,9 +10,9 @@
 //    frame saw it. Where the 3 x 3 neighbourhood reaches more than 10% nearer (a silhouette,
 //    an occlusion contour), the nearest depth is taken instead ("closest depth" dilation,
 //    Karis 2014): an edge pixel's own jittered sample flips between the two sides from
-//    frame to frame, and the edge moves with the nearer side. (Dilating everywhere puts
-//    interior points off their surface: on the teapot turning 0.5 degrees a frame, 0.00887
-//    against 0.00836 for the last frame; never dilating, 0.01392, worse than Phong's 0.01157.)
+//    frame to frame, and the edge moves with the nearer side. Not everywhere: inside a
+//    surface a neighbour's depth on p's ray is a point off the surface, misplaced by its
+//    parallax (both measured: BENCHMARKS.md, "Temporal antialiasing").
 // 2. The history is fetched there bilinearly, each of the four taps kept only where p's own
 //    point's depth in the previous frame lies within the range of depths that frame stored
 //    around the tap (its 3 x 3, widened by `params2.z` relative): at a silhouette the
@@ -116,18 +116,17 @@ void main() {
         return;
     }
     vec4 c = imageLoad(current, p);
-    // This frame's depths around p: the nearest (NDC, for the reprojection) and the range of
-    // view depths (stored for the next frame's test), and p's own.
-    float z_near = 1.0, lo = 1e30, hi = 0.0;
+    // This frame's depths around p (NDC): p's own, the nearest (for the reprojection) and the
+    // farthest; their view depths (monotonic in z) are the range stored for the next frame.
+    float z_own = ndc_depth(p), z_near = z_own, z_far = z_own;
     for (int j = -1; j <= 1; ++j) {
         for (int i = -1; i <= 1; ++i) {
             float zn = ndc_depth(clamp(p + ivec2(i, j), ivec2(0), size - 1));
             z_near = min(z_near, zn);
-            lo = min(lo, view_depth(zn));
-            hi = max(hi, view_depth(zn));
+            z_far = max(z_far, zn);
         }
     }
-    float z_own = ndc_depth(p);
+    float lo = view_depth(z_near), hi = view_depth(z_far), own = view_depth(z_own);
     float alpha = push.params.x;
     if (push.params.y == 0.0) {
         imageStore(result, p, c);
@@ -140,14 +139,13 @@ void main() {
     // frame's clip w): times that depth, the previous frame's clip coordinates, whose w is
     // the point's view depth then.
     vec2 ndc = (vec2(p) + 0.5) / vec2(size) * 2.0 - 1.0;
-    // Inside a surface the pixel's own depth (a neighbour's depth on p's ray is a point off
-    // the surface, misplaced by its parallax); where the neighbourhood reaches more than 10%
-    // nearer (a silhouette, an occlusion contour), the nearest.
-    float z = view_depth(z_own) > 1.1 * view_depth(z_near) ? z_near : z_own;
-    vec4 prev = push.reproject * vec4(ndc, z, 1.0) * view_depth(z);
+    // The pixel's own depth, or where the neighbourhood reaches more than 10% nearer (a
+    // silhouette, an occlusion contour) the nearest (step 1).
+    bool dilate = own > 1.1 * lo;
+    vec4 prev = push.reproject * vec4(ndc, dilate ? z_near : z_own, 1.0) * (dilate ? lo : own);
     vec2 q = (prev.xy / prev.w * 0.5 + 0.5) * vec2(size) - 0.5;
     // p's own surface point's view depth in the previous frame.
-    float then = (push.reproject * vec4(ndc, z_own, 1.0)).w * view_depth(z_own);
+    float then = (push.reproject * vec4(ndc, z_own, 1.0)).w * own;
     // A point at or behind the previous eye (w <= 0) needs no guard of its own: `then` <= 0
     // lies below every stored range (depths >= near > 0), so each tap is rejected, and the
     // guard after the loop gives this frame alone.
@@ -190,9 +188,7 @@ void main() {
     vec4 h = sum / weight;
     float n = frames / weight;
     if (weight > 0.999) {
-        // Every tap is this surface: the history by Catmull-Rom over the 4 x 4 texels around
-        // q instead (Karis 2014; a bilinear fetch blurs the history a little every frame it
-        // moves, and the blur compounds over the frames it remembers).
+        // Every tap is this surface: the history by Catmull-Rom instead (step 2).
         h = catmull_rom(q0, f, size);
     }
 
@@ -202,12 +198,12 @@ void main() {
         float amin = c.a, amax = c.a;
         for (int j = -1; j <= 1; ++j) {
             for (int i = -1; i <= 1; ++i) {
-                vec4 n = imageLoad(current, clamp(p + ivec2(i, j), ivec2(0), size - 1));
-                vec3 y = to_ycocg(n.rgb);
+                vec4 nb = imageLoad(current, clamp(p + ivec2(i, j), ivec2(0), size - 1));
+                vec3 y = to_ycocg(nb.rgb);
                 m1 += y;
                 m2 += y * y;
-                amin = min(amin, n.a);
-                amax = max(amax, n.a);
+                amin = min(amin, nb.a);
+                amax = max(amax, nb.a);
             }
         }
         m1 /= 9.0;
@@ -215,8 +211,8 @@ void main() {
         vec3 sigma = sqrt(max(m2 / 9.0 - m1 * m1, vec3(0.0)));
         float gamma = push.params2.w;
         vec3 y = to_ycocg(c.rgb);
-        vec3 lo = min(m1 - gamma * sigma, y), hi = max(m1 + gamma * sigma, y);
-        h.rgb = from_ycocg(clamp(to_ycocg(h.rgb), lo, hi));
+        vec3 box_lo = min(m1 - gamma * sigma, y), box_hi = max(m1 + gamma * sigma, y);
+        h.rgb = from_ycocg(clamp(to_ycocg(h.rgb), box_lo, box_hi));
         h.a = clamp(h.a, amin, amax);
     }
 

@@ -481,14 +481,15 @@ impl ShadingOptions {
         if let Some(taa) = self.taa {
             if !(taa.alpha.is_finite() && taa.alpha > 0.0 && taa.alpha <= 1.0) {
                 return Err(EngineError::option(format!(
-                    "{{taa.alpha|--taa-alpha}} {} is out of range; the current frame's weight must be in \
-                     (0, 1]",
+                    "{{taa.alpha|--taa-alpha}} {} is out of range; the current frame's weight \
+                     must be in (0, 1]",
                     taa.alpha
                 )));
             }
             if !(taa.gamma.is_finite() && taa.gamma >= 0.0) {
                 return Err(EngineError::option(format!(
-                    "{{taa.gamma|--taa-gamma}} {} must be a finite number >= 0 (standard deviations)",
+                    "{{taa.gamma|--taa-gamma}} {} must be a finite number >= 0 (standard \
+                     deviations)",
                     taa.gamma
                 )));
             }

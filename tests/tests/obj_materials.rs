@@ -217,8 +217,8 @@ fn the_shipped_gltf_box_loads_with_its_node_transform_and_renders() {
     assert!(frame.radiance.iter().filter(|p| p[3] > 0.0).count() > 200);
 }
 
-/// A glTF whose accessor reaches past its buffer, or whose buffer is shorter than it says:
-/// one sentence naming the file, no panic. A mirror-smooth material (roughness 0) keeps a
+/// A glTF whose accessor reaches past its buffer, whose buffer is shorter than it says, or
+/// whose node is its own ancestor: one sentence naming the file, no panic and no endless walk. A mirror-smooth material (roughness 0) keeps a
 /// finite exponent (the alpha floor).
 #[test]
 fn a_bad_gltf_is_one_sentence_and_roughness_0_is_finite() {
@@ -238,15 +238,27 @@ fn a_bad_gltf_is_one_sentence_and_roughness_0_is_finite() {
         "\"pbrMetallicRoughness\": {\n    \"roughnessFactor\": 0.0,",
         1,
     );
+    // A node made its own child: a cycle, not a tree.
+    let cycle = shipped.replacen(
+        "\"mesh\": 0\n  }",
+        "\"mesh\": 0,\n   \"children\": [0]\n  }",
+        1,
+    );
+    assert_ne!(cycle, shipped);
     let d = folder(
         "gltf",
         &[
             ("far.gltf", &far),
             ("short.gltf", &short),
             ("smooth.gltf", &smooth),
+            ("cycle.gltf", &cycle),
         ],
     );
-    for (file, needle) in [("far.gltf", "accessor 2"), ("short.gltf", "byteLength")] {
+    for (file, needle) in [
+        ("far.gltf", "accessor 2"),
+        ("short.gltf", "byteLength"),
+        ("cycle.gltf", "not a tree"),
+    ] {
         let text = scene_text("").replace("two.obj", file);
         let e = parse(&d, &text).unwrap_err().to_string();
         assert!(

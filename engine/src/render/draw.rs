@@ -558,10 +558,7 @@ impl Renderer {
             None => return Err(EngineError::Internal("TAA's targets are missing".into())),
         };
         let camera = inputs.camera;
-        let drawn = match o.jitter {
-            true => super::taa::jittered(camera, super::taa::jitter(i), (w, h)),
-            false => camera.clone(),
-        };
+        let drawn = super::taa::drawn_camera(Some(o), camera, i, (w, h));
         let push = super::taa::TaaPush::new(o, (previous.as_ref(), camera), (w, h), t.scale);
         let jittered = FrameInputs {
             camera: &drawn,
@@ -580,25 +577,16 @@ impl Renderer {
             scene.chunks,
             instanced,
         )?;
-        let (down_layout, shade_layout, taa_layout) = match &st.record_taa {
-            Some(r) => (
-                r.targets.downsample.as_ref().map(|d| d.layout),
-                r.targets.visibility.as_ref().map(|(_, set)| set.layout),
-                r.targets.taa.as_ref().map(|x| x.sets[0].layout),
-            ),
-            None => (None, None, None),
-        };
-        let post = match (down_layout, shade_layout) {
-            (Some(l), _) => Some(self.compute_pipeline(st, "downsample.comp", l)?),
-            (None, Some(l)) => {
-                self.shading_pass(st, t, [layouts[0], layouts[1], l], scene.chunks)?
-            }
-            _ => None,
-        };
-        let taa_layout = taa_layout
+        let pass_layouts = st.record_taa.as_ref().map(|r| r.targets.pass_layouts());
+        let (post, resolve_pipeline) = self.pass_pipelines(
+            st,
+            t,
+            pass_layouts.unwrap_or_default(),
+            layouts,
+            scene.chunks,
+        )?;
+        let resolve_pipeline = resolve_pipeline
             .ok_or_else(|| EngineError::Internal("TAA's histories are missing".into()))?;
-        let multisampled = t.samples != vk::SampleCountFlags::TYPE_1;
-        let resolve_pipeline = self.taa_pipeline(st, multisampled, taa_layout)?;
         let r = st
             .record_taa
             .as_mut()

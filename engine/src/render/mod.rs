@@ -108,6 +108,10 @@ impl FramePlan {
     }
 }
 
+/// The pipelines of the passes after a draw: SSAA's downsample or the deferred shading pass,
+/// and TAA's resolve (None: not drawn).
+type PassPipelines = (Option<Arc<Pipeline>>, Option<Arc<Pipeline>>);
+
 /// How a renderer is set up.
 #[derive(Clone, Debug)]
 pub struct RendererDesc {
@@ -301,6 +305,34 @@ impl Renderer {
         s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
         s.shading_passes.insert(desc, p.clone());
         Ok(Some(p))
+    }
+
+    /// The pipelines of the passes after the draw into targets whose sets have `layouts`
+    /// ([`Targets::pass_layouts`]): SSAA's downsample or the deferred shading pass (whose
+    /// layout adds the visibility set to the draw's `frame_layouts`), and TAA's resolve.
+    fn pass_pipelines(
+        &self,
+        s: &mut State,
+        t: &Technique,
+        layouts: targets::PassLayouts,
+        frame_layouts: [vk::DescriptorSetLayout; 2],
+        chunks: RecordChunks,
+    ) -> Result<PassPipelines> {
+        let post = match (layouts.downsample, layouts.shading) {
+            (Some(l), _) => Some(self.compute_pipeline(s, "downsample.comp", l)?),
+            (None, Some(l)) => {
+                self.shading_pass(s, t, [frame_layouts[0], frame_layouts[1], l], chunks)?
+            }
+            _ => None,
+        };
+        let resolve = match layouts.taa {
+            Some(l) => {
+                let multisampled = t.samples != vk::SampleCountFlags::TYPE_1;
+                Some(self.taa_pipeline(s, multisampled, l)?)
+            }
+            None => None,
+        };
+        Ok((post, resolve))
     }
 
     /// A compute pass's pipeline (SSAA's downsample, the per-triangle set-up), built once; its
@@ -498,36 +530,17 @@ impl Renderer {
                 scene.chunks,
                 t.deferred,
             )?;
-            let post = match &s.targets {
-                Some(tg) if tg.downsample.is_some() => {
-                    let layout = tg.downsample.as_ref().map(|d| d.layout);
-                    Some(self.compute_pipeline(s, "downsample.comp", layout.unwrap_or_default())?)
-                }
-                Some(Targets {
-                    visibility: Some((_, set)),
-                    ..
-                }) => {
-                    let layouts = [layouts[0], layouts[1], set.layout];
-                    self.shading_pass(s, t, layouts, scene.chunks)?
-                }
-                _ => None,
-            };
-            let taa_layout = s.targets.as_ref().and_then(|x| x.taa.as_ref());
-            let taa_pipeline = match taa_layout.map(|history| history.sets[0].layout) {
-                Some(layout) => {
-                    let multisampled = key.samples != vk::SampleCountFlags::TYPE_1;
-                    Some(self.taa_pipeline(s, multisampled, layout)?)
-                }
-                None => None,
-            };
+            let pass_layouts = s.targets.as_ref().map(Targets::pass_layouts);
+            let (post, taa_pipeline) = self.pass_pipelines(
+                s,
+                t,
+                pass_layouts.unwrap_or_default(),
+                layouts,
+                scene.chunks,
+            )?;
             let camera = plan.camera(&prepared.camera, i);
-            // TAA draws from the camera turned by this frame's sub-pixel offset.
-            let drawn = match taa_options {
-                Some(o) if o.jitter => {
-                    taa::jittered(&camera, taa::jitter(i), (key.width, key.height))
-                }
-                _ => camera.clone(),
-            };
+            let drawn =
+                taa::drawn_camera(taa_options.as_ref(), &camera, i, (key.width, key.height));
             let taa_push = taa_options.map(|o| {
                 taa::TaaPush::new(
                     &o,

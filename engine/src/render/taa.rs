@@ -42,7 +42,8 @@ use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
 use crate::vk::pipeline::{Pipeline, Specialization};
 
-/// The history's view depth and the frames it holds, per pixel.
+/// The history's range of view depths over each pixel's 3 x 3 (min, max) and the frames it
+/// holds, per pixel.
 pub const HISTORY_DEPTH_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 /// The frames after which the jitter repeats (Halton points 1..=16).
@@ -52,9 +53,8 @@ pub const JITTER_CYCLE: usize = 16;
 /// around a history tap (its 3 x 3 pixels) the reprojected point's own depth may lie for the
 /// tap to be kept: beyond it the tap saw another surface (a disocclusion). The range already
 /// spans a surface's slope over the neighbourhood, and a silhouette's two sides; the 2%
-/// covers the sub-pixel jitter between the frames. On the still teapot (320 x 240, 32 frames)
-/// any agreement from 1% up gives the image of no depth test at all, RMSE 0.00503 against
-/// the 256-spp truth; 0 (the exact range) rejects the history at 0.00602.
+/// covers the sub-pixel jitter between the frames (chosen by measurement: BENCHMARKS.md,
+/// "Temporal antialiasing").
 pub const DEPTH_AGREEMENT: f64 = 0.02;
 
 /// The radical inverse of `index` in `base` (the Halton sequence's coordinate), in [0, 1).
@@ -86,7 +86,7 @@ pub fn jitter(i: usize) -> (f64, f64) {
 /// `camera` turned (its target moved, the eye and `up` kept) so that the ray through its
 /// image centre is the unjittered camera's ray through the screen point (w / 2 + jx, h / 2 +
 /// jy) of a `w` x `h` image (pixels, y down): what the new camera's pixel p sees is what the
-/// old one sees at p + (jx, jy) (exactly at the centre; see the module's note elsewhere).
+/// old one sees at p + (jx, jy) (exactly at the centre; elsewhere, the module's note).
 pub fn jittered(camera: &Camera, (jx, jy): (f64, f64), (w, h): (u32, u32)) -> Camera {
     let to_target = camera.target - camera.eye;
     let dist = to_target.length();
@@ -99,6 +99,15 @@ pub fn jittered(camera: &Camera, (jx, jy): (f64, f64), (w, h): (u32, u32)) -> Ca
     Camera {
         target: camera.eye + d.normalize() * dist,
         ..camera.clone()
+    }
+}
+
+/// The camera frame `i` is drawn from: with TAA's jitter, `camera` turned by the frame's
+/// offset ([`jitter`], [`jittered`]); otherwise `camera` itself.
+pub fn drawn_camera(o: Option<&Taa>, camera: &Camera, i: usize, size: (u32, u32)) -> Camera {
+    match o {
+        Some(o) if o.jitter => jittered(camera, jitter(i), size),
+        _ => camera.clone(),
     }
 }
 
@@ -170,7 +179,8 @@ impl TaaPush {
 pub struct TaaHistory {
     /// Accumulated radiance (RGBA32F; alpha the coverage).
     pub colour: [Image; 2],
-    /// The view depth each history pixel was seen at, and the frames it holds (RG32F).
+    /// The range of view depths around each history pixel, and the frames it holds
+    /// ([`HISTORY_DEPTH_FORMAT`]).
     pub depth: [Image; 2],
     /// The resolve's set of each parity.
     pub sets: [DescriptorSet; 2],

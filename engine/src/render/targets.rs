@@ -32,6 +32,17 @@ pub struct TargetKey {
     pub taa: bool,
 }
 
+/// The set layouts of the passes after the draw (None: the targets have no such pass).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PassLayouts {
+    /// SSAA's downsample.
+    pub downsample: Option<vk::DescriptorSetLayout>,
+    /// The deferred shading pass's visibility set.
+    pub shading: Option<vk::DescriptorSetLayout>,
+    /// TAA's resolve (each parity's set has this layout).
+    pub taa: Option<vk::DescriptorSetLayout>,
+}
+
 pub struct Targets {
     pub key: TargetKey,
     /// What the draw writes when it is not `output`: the large image of SSAA, or the
@@ -105,6 +116,15 @@ impl Targets {
             taa,
             readback,
         })
+    }
+
+    /// The layouts of the sets of the passes after the draw that these targets have.
+    pub fn pass_layouts(&self) -> PassLayouts {
+        PassLayouts {
+            downsample: self.downsample.as_ref().map(|d| d.layout),
+            shading: self.visibility.as_ref().map(|(_, set)| set.layout),
+            taa: self.taa.as_ref().map(|x| x.sets[0].layout),
+        }
     }
 
     /// The colour image the draw writes: the visibility image (deferred), SSAA's large image,

@@ -18,7 +18,8 @@ use glam::{DMat3, DMat4, DVec3};
 use super::mesh::{Mesh, ObjFile, ObjMaterial, ObjPart};
 use crate::error::{EngineError, Result};
 
-/// The most roughness-derived alpha's smallest value: a mirror (r = 0) would make n infinite.
+/// The smallest alpha (roughness^2) the material mapping takes: a mirror-smooth material
+/// (roughness 0) would make the Phong exponent 2 / alpha^2 - 2 infinite.
 const MIN_ALPHA: f64 = 0.01;
 
 /// Parse a glTF file (`bytes`, JSON or binary); external buffers are read by `read_file`
@@ -81,19 +82,23 @@ pub fn parse(
         .or_else(|| gltf.scenes().next())
         .ok_or_else(|| fail("has no scene".into()))?;
     let mut parts = Vec::new();
+    // Depth first in the file's order (the stack pops the first pushed last).
     let mut stack: Vec<(gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+    stack.reverse();
     let mut seen = 0usize;
     while let Some((node, parent)) = stack.pop() {
-        // A node graph is a forest by the spec; a file that makes it a cycle would loop.
+        // The nodes form a forest by the spec, each visited once; a file that makes a node its
+        // own ancestor would loop for ever.
         seen += 1;
-        if seen > gltf.nodes().count() * 4 + 16 {
+        if seen > gltf.nodes().count() {
             return Err(fail(
                 "its node hierarchy is not a tree (a node is its own ancestor)".into(),
             ));
         }
         let local = node.transform().matrix();
         let world = parent * DMat4::from_cols_array_2d(&local.map(|c| c.map(|x| x as f64)));
-        for child in node.children() {
+        let children: Vec<_> = node.children().collect();
+        for child in children.into_iter().rev() {
             stack.push((child, world));
         }
         let Some(mesh) = node.mesh() else { continue };
@@ -116,22 +121,16 @@ pub fn parse(
             }
             let part = primitive(&prim, &buffers, &name, &fail)?;
             let material = material(&prim.material(), path, &name, &mut notes);
-            parts.push((part, world, material, name));
+            parts.push(ObjPart {
+                name,
+                mesh: bake(part, world),
+                material: Some(material),
+            });
         }
     }
     if parts.is_empty() {
         return Err(fail("its scene has no triangle primitive".into()));
     }
-    // The stack visits the nodes last first: in the file's order again.
-    parts.reverse();
-    let parts = parts
-        .into_iter()
-        .map(|(mesh, transform, material, name)| ObjPart {
-            name,
-            mesh: bake(mesh, transform),
-            material: Some(material),
-        })
-        .collect();
     Ok(ObjFile { parts, notes })
 }
 

@@ -213,6 +213,8 @@ impl Mesh {
                 EngineError::Scene(format!("{}: not a valid OBJ file: {e}", path.display()))
             })
         })?;
+        // tobj goes on past a material file it could not load (its result is then an error
+        // beside the models): that is refused too.
         if let Some(e) = failed.borrow_mut().take() {
             return Err(e);
         }

@@ -66,7 +66,6 @@ pub struct MotionPlan {
 /// The sequences of `methods` on `scene` at both speeds: their rows, and the strip of the
 /// turning orbit written to `out_dir/motion-SCENE.png`. `still_truth` is the trade table's
 /// truth of the scene's camera.
-#[allow(clippy::too_many_arguments)]
 pub fn measure(
     renderer: &Renderer,
     (spec, scene): (&SceneSpec, &Scene),
@@ -88,8 +87,9 @@ pub fn measure(
     }
     for (speed, deg) in SPEEDS {
         let orbit = FramePlan::orbit(timed, deg * timed as f64);
-        let truths: Vec<Frame> = if deg == 0.0 {
-            vec![still_truth.clone(); plan.frames]
+        // The truths of the measured frames.
+        let measured: Vec<Frame> = if deg == 0.0 {
+            vec![still_truth.clone(); plan.frames - plan.first_measured]
         } else {
             let tt = TruthOptions {
                 spp: plan.spp,
@@ -97,14 +97,13 @@ pub fn measure(
             };
             // One preparation of the scene (the mesh as loaded), seen from each frame's camera.
             let prepared = truth::prepare_mesh(scene, 0, size)?;
-            let mut v = vec![still_truth.clone(); plan.first_measured];
+            let mut v = Vec::new();
             for i in plan.first_measured..plan.frames {
                 let p = Arc::new(prepared.seen_from(&orbit.camera(&scene.camera, i)));
                 v.push(truth::cached(&p, &tt, cache, false)?.0);
             }
             v
         };
-        let measured = &truths[plan.first_measured..];
         if deg != 0.0 {
             strip.push((
                 format!("truth ({} spp)", plan.spp),
@@ -116,7 +115,7 @@ pub fn measure(
             let frames = &frames[plan.first_measured..];
             let compared: Vec<Metrics> = frames
                 .iter()
-                .zip(measured)
+                .zip(&measured)
                 .map(|(f, t)| compare(f, t))
                 .collect();
             let n = compared.len().max(1) as f64;
@@ -135,7 +134,7 @@ pub fn measure(
                 rmse: compared.iter().map(|c| c.rmse).sum::<f64>() / n,
                 interior_rmse: compared.iter().map(|c| c.interior_rmse).sum::<f64>() / n,
                 last: compared.last().copied().unwrap_or_default(),
-                excess_flicker: excess_flicker(frames, measured),
+                excess_flicker: excess_flicker(frames, &measured),
             };
             eprintln!(
                 "  motion {speed:<8} {:<26} {:>8.3} ms  rmse {:.5}  interior {:.5}  flicker {:.5}",
