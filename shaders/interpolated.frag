@@ -12,6 +12,8 @@
 #include "include/counters.glsl"
 
 layout(constant_id = 0) const uint MODE = 0; // 0 = gouraud, 1 = phong, 2 = specaa
+// (and constant 13, TEXTURE_FILTER, in include/texture.glsl)
+#include "include/texture.glsl"
 
 #ifdef PER_SAMPLE
 #define INTERPOLATION sample
@@ -22,6 +24,9 @@ layout(constant_id = 0) const uint MODE = 0; // 0 = gouraud, 1 = phong, 2 = spec
 layout(location = 0) INTERPOLATION in vec3 v_position;
 layout(location = 1) INTERPOLATION in vec3 v_normal;
 layout(location = 2) INTERPOLATION in vec3 v_color;
+#ifdef TEXTURED
+layout(location = 4) INTERPOLATION in vec2 v_uv;
+#endif
 
 #ifdef INSTANCED
 // An instanced draw: the object's record is the instance's (include/frame.glsl).
@@ -37,9 +42,19 @@ void main() {
 #else
     Object o = draw_object;
 #endif
+#ifdef TEXTURED
+    // The albedo with the rasteriser's screen-space gradients of uv (taken in uniform control
+    // flow), the ordinary filtered fetch. Gouraud modulates its interpolated colour by it, as
+    // fixed-function texturing did (the vertices shade untextured, so the highlight is
+    // tinted too).
+    vec3 a = albedo(o, v_uv, dFdx(v_uv), dFdy(v_uv), true);
+    o = with_albedo(o, a);
+#else
+    vec3 a = vec3(1.0);
+#endif
     vec3 c;
     if (MODE == 0u) {
-        c = v_color;
+        c = v_color * a;
     } else {
         // The geometric normal of the surface is the fallback where linearly interpolated
         // opposite normals vanish (unit_normal's guard); derivatives taken in uniform control

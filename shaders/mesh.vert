@@ -25,6 +25,13 @@ layout(location = 3) flat out uint v_triangle;
 layout(location = INSTANCE_LOCATION) flat out uint v_instance;
 #endif
 
+#if defined(TEXTURED) && !defined(FOOTPRINT_PIPELINE)
+// A textured scene's interpolated pipelines: the texture coordinates (vertex buffer binding
+// 1), interpolated to the fragment stage.
+layout(location = 3) in vec2 in_uv;
+layout(location = 4) out vec2 v_uv;
+#endif
+
 #ifndef FOOTPRINT_PIPELINE
 layout(location = 0) out vec3 v_position; // view space
 layout(location = 1) out vec3 v_normal;   // view space, unit
@@ -45,6 +52,9 @@ void main() {
     v_color = GOURAUD == 1u ? shade(p.xyz, v_normal, o) : vec3(0.0);
 #endif
     gl_Position = frame.proj * p;
+#if defined(TEXTURED) && !defined(FOOTPRINT_PIPELINE)
+    v_uv = in_uv;
+#endif
 #ifdef STORAGE_STAGE
     v_triangle = in_triangle;
 #endif

@@ -65,6 +65,7 @@ pub fn one_object_scene(
             mesh: Arc::new(mesh),
             transform,
             material: m,
+            texture: None,
         }],
         notes: Vec::new(),
     }

@@ -69,7 +69,7 @@ pub use glam;
 pub use gpu_allocator;
 pub use options::{
     Adaptive, Bary, Edge, Footprint, Mode, Normals, Pattern, RenderPath, ShadingOptions, Stage,
-    WalkFallback, WalkSilhouette,
+    TextureFilter, WalkFallback, WalkSilhouette,
 };
 pub use render::prepare::{prepare, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};

@@ -104,6 +104,20 @@ choice!(
     }
 );
 choice!(
+    /// How a textured scene's albedo is filtered at each fetch (include/texture.glsl).
+    TextureFilter {
+        /// Anisotropic for a pixel's one fetch (Phong, SSAA, specaa, MSAA, a footprint's
+        /// centre alone), trilinear for each of a footprint's K samples, which cover the
+        /// footprint's long axis themselves (each fetch filters its own share of it).
+        Auto = "auto",
+        /// Trilinear: bilinear in the two mip levels around the level of detail, blended.
+        Trilinear = "trilinear",
+        /// Anisotropic (the device's, up to 16x; trilinear where it has none): several
+        /// trilinear taps along the footprint's long axis in texture space.
+        Anisotropic = "anisotropic"
+    }
+);
+choice!(
     /// Barycentric form of the inside test (3).
     Bary {
         /// Signed coordinates (a point outside gets a negative one).
@@ -251,6 +265,8 @@ pub struct ShadingOptions {
     pub specaa_kappa: f64,
     /// `--taa`: temporal antialiasing over the frames of a sequence (None: off).
     pub taa: Option<Taa>,
+    /// `--texture-filter`: how a textured scene's fetches filter (every mode).
+    pub texture_filter: TextureFilter,
 }
 
 impl ShadingOptions {
@@ -293,6 +309,9 @@ impl ShadingOptions {
             specaa_sigma2: 1.0 / (2.0 * std::f64::consts::PI),
             specaa_kappa: 0.18,
             taa: None,
+            // Anisotropic where a pixel fetches once (what a game's renderer sets), trilinear
+            // per footprint sample: measured (BENCHMARKS.md, "Textures").
+            texture_filter: TextureFilter::Auto,
         }
     }
 

@@ -25,24 +25,51 @@ pub fn scenes_dir() -> PathBuf {
 /// The shipped scenes, embedded in the binary (name, TOML): a copied or installed binary renders
 /// them from any folder.
 pub const EMBEDDED_SCENES: &[(&str, &str)] = &[
+    ("box-textured", include_str!("../scenes/box-textured.toml")),
     ("bunny", include_str!("../scenes/bunny.toml")),
+    (
+        "checker-plane-gltf",
+        include_str!("../scenes/checker-plane-gltf.toml"),
+    ),
     ("dense-grid", include_str!("../scenes/dense-grid.toml")),
     ("far-sphere", include_str!("../scenes/far-sphere.toml")),
     ("spot", include_str!("../scenes/spot.toml")),
     ("suzanne", include_str!("../scenes/suzanne.toml")),
     ("teapot", include_str!("../scenes/teapot.toml")),
+    (
+        "textured-plane",
+        include_str!("../scenes/textured-plane.toml"),
+    ),
     ("wavy-grazing", include_str!("../scenes/wavy-grazing.toml")),
 ];
 
-/// The meshes the shipped scenes name (`../models/NAME.obj`), embedded likewise.
-pub const EMBEDDED_MODELS: &[(&str, &str)] = &[
-    ("spot.obj", include_str!("../models/spot.obj")),
+/// The meshes the shipped scenes name (`../models/NAME.obj`), with their material files and
+/// textures, embedded likewise.
+pub const EMBEDDED_MODELS: &[(&str, &[u8])] = &[
+    (
+        "BoxTextured.gltf",
+        include_bytes!("../models/BoxTextured.gltf"),
+    ),
+    (
+        "checker-plane.gltf",
+        include_bytes!("../models/checker-plane.gltf"),
+    ),
+    (
+        "checker-plane.mtl",
+        include_bytes!("../models/checker-plane.mtl"),
+    ),
+    (
+        "checker-plane.obj",
+        include_bytes!("../models/checker-plane.obj"),
+    ),
+    ("checker.png", include_bytes!("../models/checker.png")),
+    ("spot.obj", include_bytes!("../models/spot.obj")),
     (
         "stanford-bunny.obj",
-        include_str!("../models/stanford-bunny.obj"),
+        include_bytes!("../models/stanford-bunny.obj"),
     ),
-    ("suzanne.obj", include_str!("../models/suzanne.obj")),
-    ("teapot.obj", include_str!("../models/teapot.obj")),
+    ("suzanne.obj", include_bytes!("../models/suzanne.obj")),
+    ("teapot.obj", include_bytes!("../models/teapot.obj")),
 ];
 
 /// Where a scene comes from.
@@ -210,6 +237,11 @@ pub struct ShadingArgs {
     /// Sample pattern: spiral (the default), or rotated (the spiral rotated per pixel).
     #[arg(long)]
     pub pattern: Option<String>,
+    /// A textured scene's texture filtering: auto (the default: anisotropic where a pixel
+    /// fetches once, trilinear for each of a footprint's samples), anisotropic (the
+    /// device's, up to 16x, trilinear where it has none) or trilinear, for every fetch.
+    #[arg(long)]
+    pub texture_filter: Option<String>,
     /// Footprint disk radius in pixels (default 1/sqrt(pi), the disk of the pixel's area).
     #[arg(long)]
     pub radius: Option<f64>,
@@ -342,6 +374,9 @@ impl ShadingArgs {
         }
         if let Some(p) = &self.pattern {
             o.pattern = p.parse::<Pattern>()?;
+        }
+        if let Some(f) = &self.texture_filter {
+            o.texture_filter = f.parse::<anisophong::TextureFilter>()?;
         }
         if let Some(b) = &self.bary {
             o.bary = b.parse::<Bary>()?;

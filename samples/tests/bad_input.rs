@@ -237,6 +237,66 @@ fn bad_meshes() {
     c.expect_error(&p, &[], &[], &["nan.obj:2:", "non-finite"]);
 }
 
+/// Textures (issue 27): a missing or unreadable image, texture coordinates that are NaN or out
+/// of range, a texture on faces without coordinates, a glTF image that is not base64.
+#[test]
+fn bad_textures() {
+    let c = Case::new("texture");
+    let plane =
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nVT\nusemtl m\nf 1/1 2/2 3/3\n";
+    let scene = |c: &Case, name: &str, map: &str, vt: &str| {
+        c.write("m.mtl", &format!("newmtl m\nKd 1 1 1\n{map}\n"));
+        c.write(&format!("{name}.obj"), &plane.replace("VT", vt));
+        c.write(
+            &format!("{name}.toml"),
+            &GOOD.replace("MESH", &format!("{name}.obj")),
+        )
+    };
+    let p = scene(&c, "missing", "map_Kd missing.png", "vt 0 1");
+    c.expect_error(&p, &[], &[], &["missing.png", "cannot read texture"]);
+    c.write("garbage.png", "not an image");
+    let p = scene(&c, "garbage", "map_Kd garbage.png", "vt 0 1");
+    c.expect_error(&p, &[], &[], &["garbage.png", "not a PNG or JPEG"]);
+    // A real PNG for the coordinate cases.
+    let png = c.dir.join("ok.png");
+    image::RgbImage::from_pixel(2, 2, image::Rgb([200, 100, 50]))
+        .save(&png)
+        .unwrap();
+    let p = scene(&c, "nan", "map_Kd ok.png", "vt nan 1");
+    c.expect_error(&p, &[], &[], &["nan.obj:7:", "non-finite"]);
+    let p = scene(&c, "far", "map_Kd ok.png", "vt 1e9 1");
+    c.expect_error(&p, &[], &[], &["far.obj:7:", "'vt' is beyond"]);
+    c.write("m.mtl", "newmtl m\nKd 1 1 1\nmap_Kd ok.png\n");
+    c.write(
+        "novt.obj",
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n",
+    );
+    let p = c.write("novt.toml", &GOOD.replace("MESH", "novt.obj"));
+    c.expect_error(&p, &[], &[], &["novt.obj", "no texture coordinates"]);
+    // A scene's own texture that is not there.
+    c.write(
+        "plain.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    );
+    let p = c.write(
+        "key.toml",
+        &GOOD.replace("MESH", "plain.obj").replace(
+            "shininess = 200.0",
+            "shininess = 200.0\ntexture = \"gone.png\"",
+        ),
+    );
+    c.expect_error(&p, &[], &[], &["gone.png", "cannot read texture"]);
+    // A glTF image whose data URI is not base64.
+    let gltf = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("models/checker-plane.gltf"),
+    )
+    .unwrap()
+    .replace("data:image/png;base64,", "data:image/png;base64,%%%");
+    c.write("bad.gltf", &gltf);
+    let p = c.write("gltf.toml", &GOOD.replace("MESH", "bad.gltf"));
+    c.expect_error(&p, &[], &[], &["bad.gltf", "image 0", "base64"]);
+}
+
 #[test]
 fn unwritable_output() {
     let c = Case::new("unwritable");

@@ -32,6 +32,40 @@ layout(constant_id = 9) const int MSAA = 1;      // --msaa N: rasterisation samp
 layout(constant_id = 10) const int COVERAGE = 0; // 1 = footprint samples limited to coverage
 layout(constant_id = 11) const int ADAPTIVE = 0; // auto: 1 = estimate, 2 = two-stage
 layout(constant_id = 12) const int WALK_SILHOUETTE = 0; // 0 = crest, 1 = fallback
+// (and constant 13, TEXTURE_FILTER, in texture.glsl)
+#include "texture.glsl"
+
+#ifdef TEXTURED
+// Object o's record with its albedo at plane point X (eye-relative object space) of triangle
+// t, whose coordinates there are c, seen along the ray d whose screen derivatives are ddx and
+// ddy: the texture coordinates at c, and their screen-space gradients (the plane's Jacobian
+// along the ray, plane_jacobian_ray, through t's barycentric gradients) scaled by `share`,
+// the sample's share of the footprint in pixel widths (1 for the pixel centre alone;
+// r sqrt(pi / k) for one of k samples over the disk of radius r: the side of a square of
+// its area), so that each sample fetches with the level of detail of its own part of the
+// footprint. On a walk's triangle, its own coordinates and Jacobian. `one`: the pixel's only
+// fetch (its centre), else one of its samples (include/texture.glsl, TEXTURE_FILTER).
+Object textured_at(Object o, uint t, vec3 X, vec3 c, vec3 d, vec3 ddx, vec3 ddy,
+                   float share, bool one) {
+    if (o.ka.w < 0.0) {
+        return o;
+    }
+    vec2 a, b, cc;
+    triangle_uv_corners(t, a, b, cc);
+    vec2 uv = c.x * a + c.y * b + c.z * cc;
+    mat2x3 dP = plane_jacobian_ray(d, ddx, ddy, dot(X, d) / dot(d, d), tri_face(t));
+    mat2x3 dc = barycentric_jacobian(dP, tri_g(t, 0), tri_g(t, 1));
+    vec2 gx = share * (dc[0].y * (b - a) + dc[0].z * (cc - a));
+    vec2 gy = share * (dc[1].y * (b - a) + dc[1].z * (cc - a));
+    // A triangle without a plane in f32 has NaN gradients (barycentric_jacobian), and a NaN
+    // gradient an undefined level of detail: the finest level there (its coordinates are
+    // NaN too only where the sample itself would be rejected).
+    if (any(isnan(vec4(gx, gy)))) {
+        gx = gy = vec2(0.0);
+    }
+    return with_albedo(o, albedo(o, uv, gx, gy, one));
+}
+#endif
 
 // The triangle in eye-relative object space, with its fields: P[0] = A always, B and C
 // (P[1], P[2]) only for the paper's side-length coordinates (BARY = 1; every other
@@ -104,11 +138,15 @@ vec3 centre_normal_at(vec2 s, mat3 to_object, mat3 normal_to_view, vec3 c0) {
 // coordinates c and ray d (include/walk.glsl), then the fallback where its walk ended early.
 // The unit normal of the triangle it is shaded on, in object space; false: dropped.
 bool walk_normal(uint index, inout vec3 X, vec3 c, vec3 d, float facing, vec3 eye,
-                 out vec3 Nx) {
+                 out vec3 Nx, out uint t_shaded, out vec3 c_shaded) {
     uint t = index;
     vec3 cw = c, Xw = X;
     int end = walk_mesh(t, cw, Xw, d, facing, eye, push.bary_eps, MAX_WALK);
     Nx = face;
+    // Where it is shaded (the texture's coordinates): the fallbacks below stay on the
+    // pixel's triangle.
+    t_shaded = index;
+    c_shaded = c;
     // Past a silhouette (WALK_SILHOUETTE = 0, the crest): the last triangle's field at its point
     // nearest the sample, where the ray grazes the surface. The coordinates sum to 1, so the
     // clamped ones sum to at least 1 (no vanishing denominator; NaN coordinates of a triangle
@@ -125,6 +163,8 @@ bool walk_normal(uint index, inout vec3 X, vec3 c, vec3 d, float facing, vec3 ey
             : linear_normal(cw, n0, n1, n2);
         Nx = unit_normal(field, tri_face(t));
         X = Xw;
+        t_shaded = t;
+        c_shaded = cw;
         return true;
     }
     if (WALK_FALLBACK == 2) {
@@ -223,6 +263,11 @@ vec3 footprint_radiance(vec4 frag, uint index, Object o, out int k_taken) {
     vec3 d0 = to_object * screen_ray(s0);
     vec3 P0;
     vec3 c0 = centre_point(d0, A, g1, g2, tri_planar(index), face, to_object * interpolated, P0);
+#ifdef TEXTURED
+    // The rays' screen derivatives (object space), for the texture's gradients.
+    vec3 tex_ddx = to_object * vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
+    vec3 tex_ddy = to_object * vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
+#endif
 
     // The footprint's samples, where K > 1 (a specialization constant; with the K > 1 code
     // outside this branch, llvmpipe still paid for it at K = 1). At K = 1 the pixel centre is
@@ -313,15 +358,23 @@ vec3 footprint_radiance(vec4 frag, uint index, Object o, out int k_taken) {
                 c = plane_barycentric(X, A, g1, g2);
             }
             vec3 Nx;
+            uint t_shaded = index;
+            vec3 c_shaded = c;
             if (EDGE == 3 && !inside_robust(c, push.bary_eps)) {
-                if (!walk_normal(index, X, c, d, facing, eye, Nx)) {
+                if (!walk_normal(index, X, c, d, facing, eye, Nx, t_shaded, c_shaded)) {
                     continue;
                 }
             } else if (!normal_at(X, c, n, Nx)) {
                 continue;
             }
             vec3 Nv = normalize(normal_to_view * unit_normal(Nx, face));
-            vec3 radiance = shade(to_view * X, Nv, o);
+#ifdef TEXTURED
+            float share = push.radius * sqrt(3.14159265 / float(stage_k));
+            Object os = textured_at(o, t_shaded, X, c_shaded, d, tex_ddx, tex_ddy, share, false);
+#else
+            Object os = o;
+#endif
+            vec3 radiance = shade(to_view * X, Nv, os);
             sum += radiance;
             count += 1;
             if (ADAPTIVE == 2 && i < FIRST_STAGE) {
@@ -343,7 +396,13 @@ vec3 footprint_radiance(vec4 frag, uint index, Object o, out int k_taken) {
     if (k == 1 && SPECAA == 0) {
 #endif
         vec3 Nc = centre_field(c0);
-        sum = shade(to_view * P0, normalize(normal_to_view * unit_normal(Nc, face)), o);
+#ifdef TEXTURED
+        // The pixel centre alone: its albedo over the whole pixel.
+        Object o_centre = textured_at(o, index, P0, c0, d0, tex_ddx, tex_ddy, 1.0, true);
+#else
+        Object o_centre = o;
+#endif
+        sum = shade(to_view * P0, normalize(normal_to_view * unit_normal(Nc, face)), o_centre);
         count = 1;
     }
     if (SPECAA == 1) {
@@ -357,7 +416,12 @@ vec3 footprint_radiance(vec4 frag, uint index, Object o, out int k_taken) {
                 - centre_normal_at(qy, to_object, normal_to_view, c0);
         vec3 Nc = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
         vec3 Nv = normalize(normal_to_view * unit_normal(Nc, face));
-        sum = shade_specaa_variance(to_view * P0, Nv, o, dot(dx, dx) + dot(dy, dy));
+#ifdef TEXTURED
+        Object o_centre = textured_at(o, index, P0, c0, d0, tex_ddx, tex_ddy, 1.0, true);
+#else
+        Object o_centre = o;
+#endif
+        sum = shade_specaa_variance(to_view * P0, Nv, o_centre, dot(dx, dx) + dot(dy, dy));
         count = 1;
     }
     k_taken = k;

@@ -39,7 +39,7 @@ Ka 0 0 0.1
 Kd 0.1 0.1 0.7
 Ks 0.5 0.5 0.5
 Ns 200
-map_Kd checker.png
+map_Ks shine.png
 ";
 
 fn scene_text(material: &str) -> String {
@@ -95,7 +95,7 @@ fn groups_are_objects_with_their_files_materials() {
         "{:?}",
         s.notes
     );
-    assert!(s.notes[1].contains("map_Kd 'checker.png'"), "{:?}", s.notes);
+    assert!(s.notes[1].contains("map_Ks"), "{:?}", s.notes);
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -207,11 +207,11 @@ fn the_shipped_gltf_box_loads_with_its_node_transform_and_renders() {
     let m = &o.material;
     assert_eq!((m.kd, m.ka, m.ks), (DVec3::ZERO, DVec3::ZERO, DVec3::ONE));
     assert!(m.shininess.abs() < 1e-9);
-    assert!(
-        s.notes.iter().any(|n| n.contains("baseColorTexture")),
-        "{:?}",
-        s.notes
-    );
+    // Its base colour texture (the data-URI PNG) on its TEXCOORD_0, which every vertex has.
+    let t = o.texture.as_ref().expect("the base colour texture");
+    assert_eq!((t.width(), t.height()), (211, 211));
+    assert_eq!(o.mesh.texcoords.len(), o.mesh.positions.len());
+    assert!(s.notes.is_empty(), "{:?}", s.notes);
     let h = Harness::new();
     let (frame, _, _) = h.render(&s, &ShadingOptions::new(Mode::Phong), (64, 48));
     assert!(frame.radiance.iter().filter(|p| p[3] > 0.0).count() > 200);

@@ -24,6 +24,8 @@ pub struct SceneTriangle {
     pub object: u32,
     /// Surface parameters of the vertices, where the mesh has an analytic surface.
     pub uv: Option<[DVec2; 3]>,
+    /// Texture coordinates of the vertices, where the object has a texture.
+    pub texcoords: Option<[DVec2; 3]>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -297,11 +299,14 @@ pub fn scene_triangles(scene: &PreparedScene) -> Vec<SceneTriangle> {
             let p = t.map(|i| mv.transform_point3(m.positions[i as usize]));
             let n = t.map(|i| (nm * m.normals[i as usize]).normalize_or(DVec3::Z));
             let uv = m.has_surface().then(|| t.map(|i| m.params[i as usize]));
+            let texcoords = (o.texture.is_some() && m.texcoords.len() == m.positions.len())
+                .then(|| t.map(|i| m.texcoords[i as usize]));
             tris.push(SceneTriangle {
                 prepared: PreparedTriangle::new(p, n),
                 normals: n,
                 object: oi as u32,
                 uv,
+                texcoords,
             });
         }
     }
@@ -316,6 +321,12 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
         return Err(EngineError::option(
             "{taa} accumulates jittered frames on the GPU; the CPU twin renders one frame at \
              the pixel centres (drop it)",
+        ));
+    }
+    if scene.textured() {
+        return Err(EngineError::option(
+            "the CPU twin does not sample textures: it renders untextured scenes only (the \
+             truth, `reference --spp N`, samples them)",
         ));
     }
     if opts.candidate_walk() {

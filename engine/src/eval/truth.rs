@@ -261,8 +261,16 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
                             (TruthNormals::Analytic, None) => field.quadratic(c),
                         };
                         let normal = unit_normal(normal, tri.prepared.face);
-                        let m = &scene.objects[tri.object as usize].material;
-                        sum += shade(d * t, normal, m, scene.ambient, &lights);
+                        let ob = &scene.objects[tri.object as usize];
+                        let mut m = ob.material;
+                        // The albedo texture at the hit, bilinear on its full resolution
+                        // (the supersampling filters): kd and ka times it.
+                        if let (Some(tc), Some(tex)) = (tri.texcoords, &ob.texture) {
+                            let a = tex.bilinear(tc[0] * c.x + tc[1] * c.y + tc[2] * c.z);
+                            m.kd *= a;
+                            m.ka *= a;
+                        }
+                        sum += shade(d * t, normal, &m, scene.ambient, &lights);
                         hits += 1;
                     }
                     let v = sum / n as f64;
@@ -334,12 +342,25 @@ pub fn cache_key(scene: &PreparedScene, o: &TruthOptions) -> String {
             m.shininess,
         ]);
         h.bytes(format!("{:?}", ob.mesh.surface).as_bytes());
+        // A texture's texels (level 0, what the truth reads) where the object has one; an
+        // untextured scene's key is as it was.
+        if let Some(tex) = &ob.texture {
+            h.bytes(b"texture");
+            let l = &tex.levels[0];
+            h.bytes(&[l.width.to_le_bytes(), l.height.to_le_bytes()].concat());
+            h.bytes(&l.texels.concat());
+        }
     }
     for t in scene_triangles(scene) {
         for p in t.prepared.p.iter().chain(&t.normals) {
             h.f64s(&p.to_array());
         }
         if let Some(uv) = t.uv {
+            for p in uv {
+                h.f64s(&p.to_array());
+            }
+        }
+        if let Some(uv) = t.texcoords {
             for p in uv {
                 h.f64s(&p.to_array());
             }

@@ -424,7 +424,7 @@ impl Renderer {
                 t,
                 (formats, target.samples),
                 layouts,
-                scene.chunks,
+                scene.shape(),
                 instanced,
             )?;
             let downsample = match ssaa {
@@ -574,7 +574,7 @@ impl Renderer {
             t,
             ((COLOR_FORMAT, DEPTH_FORMAT), t.samples),
             layouts,
-            scene.chunks,
+            scene.shape(),
             instanced,
         )?;
         let pass_layouts = st.record_taa.as_ref().map(|r| r.targets.pass_layouts());
@@ -583,7 +583,7 @@ impl Renderer {
             t,
             pass_layouts.unwrap_or_default(),
             layouts,
-            scene.chunks,
+            scene.shape(),
         )?;
         let resolve_pipeline = resolve_pipeline
             .ok_or_else(|| EngineError::Internal("TAA's histories are missing".into()))?;
@@ -670,11 +670,11 @@ impl Renderer {
                 t,
                 (formats, target.samples),
                 layouts,
-                scene.chunks,
+                scene.shape(),
                 true,
             )?;
             let layouts = [data.set.layout, scene.set.layout, x.set.layout];
-            let pass = self.shading_pass(&mut st, t, layouts, scene.chunks)?;
+            let pass = self.shading_pass(&mut st, t, layouts, scene.shape())?;
             (p, pass)
         };
         let pass = pass.ok_or_else(|| EngineError::Internal("no shading pass".into()))?;
@@ -867,6 +867,13 @@ fn record_draw(
             (&scene.vertices, &scene.indices, &scene.draws)
         };
         d.cmd_bind_vertex_buffers(cmd, 0, &[vertices.raw], &[0]);
+        // A textured scene's interpolated pipelines read the UVs beside the vertices (the
+        // same vertex offsets: one UV per vertex of `scene.vertices`).
+        if let Some(uvs) = &scene.textures.vertex_uvs {
+            if t.reads_vertex_uvs(true) {
+                d.cmd_bind_vertex_buffers(cmd, 1, &[uvs.raw], &[0]);
+            }
+        }
         d.cmd_bind_index_buffer(cmd, indices.raw, 0, vk::IndexType::UINT32);
         // A front face winds counter-clockwise seen from outside, in view space (y up); the
         // projection's y flip meets Vulkan's framebuffer y, which points down, so it is

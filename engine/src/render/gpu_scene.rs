@@ -13,6 +13,7 @@ use glam::DVec3;
 
 use gpu_allocator::MemoryLocation;
 
+use super::gpu_textures::GpuTextures;
 use super::interface::{self, GpuCorners, GpuStorageVertex, GpuTriangle, GpuVertex};
 use super::prepare::PreparedScene;
 use super::provoking;
@@ -54,6 +55,8 @@ pub struct GpuScene {
     /// How the records are split.
     pub(crate) chunks: RecordChunks,
     _records_views: Vec<BufferView>,
+    /// The albedo textures and texture coordinates (bound in `set` too).
+    pub(crate) textures: GpuTextures,
     _triangles: Vec<Buffer>,
     scene: Arc<PreparedScene>,
     /// The meshes uploaded: one per distinct mesh (`Arc`) of the scene, however many objects
@@ -77,6 +80,12 @@ impl GpuScene {
     ) -> Result<GpuScene> {
         let start = std::time::Instant::now();
         let mut vertices = Vec::new();
+        // The texture coordinates, per vertex and per triangle (render/gpu_textures.rs),
+        // where the scene is textured: a mesh without them gets zeros (never read: its objects
+        // have no texture).
+        let textured = scene.textured();
+        let mut vertex_uvs: Vec<[f32; 2]> = Vec::new();
+        let mut triangle_uvs: Vec<[f32; 4]> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut corners = Vec::new();
         let mut draws = Vec::new();
@@ -114,6 +123,19 @@ impl GpuScene {
                     n: t.map(|i| m.normals[i as usize].as_vec3().extend(0.0)),
                     adjacency: [global(a[0]), global(a[1]), global(a[2]), 0],
                 });
+            }
+            if textured {
+                let uv = |v: u32| {
+                    m.texcoords
+                        .get(v as usize)
+                        .map_or([0.0; 2], |t| t.as_vec2().to_array())
+                };
+                vertex_uvs.extend((0..m.positions.len() as u32).map(uv));
+                for t in &m.indices {
+                    let [a, b, c] = t.map(uv);
+                    triangle_uvs.push([a[0], a[1], b[0], b[1]]);
+                    triangle_uvs.push([c[0], c[1], 0.0, 0.0]);
+                }
             }
             vertices.extend(m.positions.iter().zip(&m.normals).map(|(p, n)| GpuVertex {
                 position: p.as_vec3().to_array(),
@@ -178,7 +200,8 @@ impl GpuScene {
             .iter()
             .map(|b| BufferView::new(gpu, b, vk::Format::R32G32B32A32_UINT))
             .collect::<Result<Vec<_>>>()?;
-        let set = interface::scene_set(gpu, &views)?;
+        let textures = GpuTextures::upload(gpu, scene, &vertex_uvs, &triangle_uvs)?;
+        let set = interface::scene_set(gpu, &views, &textures)?;
         Ok(GpuScene {
             vertices,
             indices,
@@ -190,6 +213,7 @@ impl GpuScene {
             set,
             chunks,
             _records_views: views,
+            textures,
             _triangles: triangles,
             scene: scene.clone(),
             mesh_uploads,
@@ -206,6 +230,14 @@ impl GpuScene {
     /// How its per-triangle records are split.
     pub fn record_chunks(&self) -> RecordChunks {
         self.chunks
+    }
+
+    /// What of the scene changes its pipelines' shaders.
+    pub fn shape(&self) -> super::variant::SceneShape {
+        super::variant::SceneShape {
+            chunks: self.chunks,
+            textured: self.scene.textured(),
+        }
     }
 
     /// The triangles drawn (every object's).

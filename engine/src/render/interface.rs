@@ -56,7 +56,8 @@ pub struct GpuObject {
     /// The inverse of `model_view` (computed in f64): view-space rays into object space, and
     /// the eye in object space.
     pub view_to_object: Mat4,
-    /// Ambient reflectance.
+    /// Ambient reflectance; w the object's layer in the scene's texture array, -1 where it
+    /// has no texture (include/texture.glsl).
     pub ka: Vec4,
     /// Diffuse reflectance.
     pub kd: Vec4,
@@ -189,7 +190,10 @@ pub fn objects(scene: &PreparedScene, inputs: &FrameInputs, order: &[usize]) -> 
                 model_view: mv.as_mat4(),
                 normal_matrix: nm.as_mat4(),
                 view_to_object: mv.inverse().as_mat4(),
-                ka: m.ka.as_vec3().extend(0.0),
+                ka: m
+                    .ka
+                    .as_vec3()
+                    .extend(scene.texture_layers[i].map_or(-1.0, |l| l as f32)),
                 kd: m.kd.as_vec3().extend(0.0),
                 ks_shininess: m.ks.as_vec3().extend(m.shininess as f32),
             }
@@ -326,6 +330,14 @@ pub mod codes {
             Bary::Paper => 1,
         }
     }
+    /// The code of a texture filter in the shaders (include/texture.glsl).
+    pub fn texture_filter(f: crate::options::TextureFilter) -> u32 {
+        match f {
+            crate::options::TextureFilter::Trilinear => 0,
+            crate::options::TextureFilter::Anisotropic => 1,
+            crate::options::TextureFilter::Auto => 2,
+        }
+    }
 }
 
 /// Specialization constants of shaders/anisotropic.frag.
@@ -359,6 +371,8 @@ pub struct FootprintConstants {
     pub adaptive: u32,
     /// `codes::walk_silhouette`.
     pub walk_silhouette: u32,
+    /// `--texture-filter`: 0 trilinear, 1 anisotropic (include/texture.glsl).
+    pub texture_filter: u32,
 }
 
 impl SpecConstants for FootprintConstants {
@@ -377,6 +391,7 @@ impl SpecConstants for FootprintConstants {
         (10, "COVERAGE"),
         (11, "ADAPTIVE"),
         (12, "WALK_SILHOUETTE"),
+        (13, "TEXTURE_FILTER"),
     ];
 }
 
@@ -423,11 +438,13 @@ pub enum InterpolatedMode {
 pub struct InterpolatedConstants {
     /// `InterpolatedMode` as u32.
     pub mode: u32,
+    /// `--texture-filter`: 0 trilinear, 1 anisotropic (include/texture.glsl).
+    pub texture_filter: u32,
 }
 
 impl SpecConstants for InterpolatedConstants {
     const SHADER: &'static str = "interpolated.frag";
-    const IDS: &'static [(u32, &'static str)] = &[(0, "MODE")];
+    const IDS: &'static [(u32, &'static str)] = &[(0, "MODE"), (13, "TEXTURE_FILTER")];
 }
 
 /// Specialization constants of shaders/mesh.vert.
@@ -445,14 +462,32 @@ impl SpecConstants for VertexConstants {
 
 /// The scene set (set 1): the per-triangle records, uniform texel buffers of RGBA32_UINT
 /// texels (`TRIANGLE_TEXELS` per triangle), binding k the k-th chunk of records
-/// (`gpu_scene::RecordChunks`), as shaders/include/triangle_data.glsl reads them.
-pub fn scene_set(gpu: &Arc<Gpu>, records: &[BufferView]) -> Result<DescriptorSet> {
+/// (`gpu_scene::RecordChunks`), as shaders/include/triangle_data.glsl reads them; then the
+/// textures (render/gpu_textures.rs; include/texture.glsl): the per-triangle texture
+/// coordinates and the texture array with each of its two samplers.
+pub fn scene_set(
+    gpu: &Arc<Gpu>,
+    records: &[BufferView],
+    textures: &super::gpu_textures::GpuTextures,
+) -> Result<DescriptorSet> {
+    use super::gpu_textures::{ANISOTROPIC_BINDING, TRILINEAR_BINDING, UV_BINDING};
     // The compute stage: the deferred shading pass.
     let mut stages = vk::ShaderStageFlags::FRAGMENT | vk::ShaderStageFlags::COMPUTE;
     if gpu.features.geometry_shader {
         stages |= vk::ShaderStageFlags::GEOMETRY;
     }
-    DescriptorSet::texel_buffers(gpu, records, stages)
+    let texels: Vec<(u32, &BufferView)> = records
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (i as u32, v))
+        .chain([(UV_BINDING, &textures.uv_view)])
+        .collect();
+    let view = textures.image.view;
+    let samplers = [
+        (TRILINEAR_BINDING, view, textures.trilinear.raw),
+        (ANISOTROPIC_BINDING, view, textures.anisotropic.raw),
+    ];
+    DescriptorSet::texels_and_samplers(gpu, &texels, &samplers, stages)
 }
 
 /// The frame set every graphics stage binds: binding 0 `Frame` (uniform), binding 1 the

@@ -10,6 +10,7 @@ mod checks;
 mod draw;
 pub mod frames;
 pub mod gpu_scene;
+pub mod gpu_textures;
 pub mod inputs;
 pub mod interface;
 pub mod offscreen;
@@ -53,7 +54,7 @@ pub use stats::{FrameRecord, RenderStats, SetupStats, Timing};
 use targets::{TargetKey, Targets};
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT};
 pub use technique::Technique;
-pub use variant::{Instrumentation, ShaderVariant, StageKind};
+pub use variant::{Instrumentation, SceneShape, ShaderVariant, StageKind};
 
 /// A rendered image: RGBA linear radiance, alpha = coverage, row 0 at the top.
 #[derive(Clone, Debug)]
@@ -236,17 +237,17 @@ impl Renderer {
         t: &Technique,
         (formats, samples): ((vk::Format, vk::Format), vk::SampleCountFlags),
         set_layouts: [vk::DescriptorSetLayout; 2],
-        chunks: RecordChunks,
+        shape: SceneShape,
         instanced: bool,
     ) -> Result<(Arc<Pipeline>, Option<Arc<Pipeline>>)> {
         if t.deferred {
             // The visibility pass: instanced only (every draw writes its instance's index).
-            let p = self.pipeline(s, t, (formats, samples), set_layouts, (chunks, true))?;
+            let p = self.pipeline(s, t, (formats, samples), set_layouts, (shape, true))?;
             return Ok((p.clone(), Some(p)));
         }
-        let single = self.pipeline(s, t, (formats, samples), set_layouts, (chunks, false))?;
+        let single = self.pipeline(s, t, (formats, samples), set_layouts, (shape, false))?;
         let instanced = match instanced {
-            true => Some(self.pipeline(s, t, (formats, samples), set_layouts, (chunks, true))?),
+            true => Some(self.pipeline(s, t, (formats, samples), set_layouts, (shape, true))?),
             false => None,
         };
         Ok((single, instanced))
@@ -259,7 +260,7 @@ impl Renderer {
         t: &Technique,
         (formats, samples): ((vk::Format, vk::Format), vk::SampleCountFlags),
         set_layouts: [vk::DescriptorSetLayout; 2],
-        variant: (RecordChunks, bool),
+        variant: (SceneShape, bool),
     ) -> Result<Arc<Pipeline>> {
         // A scene whose records are split reads them through its own variant.
         let desc = t.pipeline_desc(formats, samples, &self.desc.instrumentation, variant);
@@ -284,9 +285,9 @@ impl Renderer {
         s: &mut State,
         t: &Technique,
         set_layouts: [vk::DescriptorSetLayout; 3],
-        chunks: RecordChunks,
+        shape: SceneShape,
     ) -> Result<Option<Arc<Pipeline>>> {
-        let Some(desc) = t.shading_pass(&self.desc.instrumentation, chunks) else {
+        let Some(desc) = t.shading_pass(&self.desc.instrumentation, shape) else {
             return Ok(None);
         };
         if let Some(p) = s.shading_passes.get(&desc) {
@@ -316,12 +317,12 @@ impl Renderer {
         t: &Technique,
         layouts: targets::PassLayouts,
         frame_layouts: [vk::DescriptorSetLayout; 2],
-        chunks: RecordChunks,
+        shape: SceneShape,
     ) -> Result<PassPipelines> {
         let post = match (layouts.downsample, layouts.shading) {
             (Some(l), _) => Some(self.compute_pipeline(s, "downsample.comp", l)?),
             (None, Some(l)) => {
-                self.shading_pass(s, t, [frame_layouts[0], frame_layouts[1], l], chunks)?
+                self.shading_pass(s, t, [frame_layouts[0], frame_layouts[1], l], shape)?
             }
             _ => None,
         };
@@ -527,7 +528,7 @@ impl Renderer {
                 t,
                 (formats, t.samples),
                 layouts,
-                scene.chunks,
+                scene.shape(),
                 t.deferred,
             )?;
             let pass_layouts = s.targets.as_ref().map(Targets::pass_layouts);
@@ -536,7 +537,7 @@ impl Renderer {
                 t,
                 pass_layouts.unwrap_or_default(),
                 layouts,
-                scene.chunks,
+                scene.shape(),
             )?;
             let camera = plan.camera(&prepared.camera, i);
             let drawn =

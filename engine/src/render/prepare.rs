@@ -8,6 +8,7 @@ use glam::{DMat4, DVec3};
 use crate::error::{EngineError, Result};
 use crate::options::ShadingOptions;
 use crate::render::subdivide::{subdivide, SubdivStats};
+use crate::scene::texture::Texture;
 use crate::scene::{Camera, Light, Object, Scene, MAX_IMAGE_SIDE};
 
 #[derive(Clone, Debug)]
@@ -34,6 +35,11 @@ pub struct PreparedScene {
     /// technique that reads the enlarged field needs it (`Renderer::check` refuses one that
     /// would draw a scene not prepared for it).
     pub subdivision: Option<u32>,
+    /// The distinct albedo textures of the objects (one `Arc` each), first use first: the
+    /// layers of the GPU's texture array (render/gpu_textures.rs).
+    pub textures: Vec<Arc<Texture>>,
+    /// Each object's layer in `textures` (None: untextured).
+    pub texture_layers: Vec<Option<u32>>,
 }
 
 impl PreparedScene {
@@ -45,6 +51,11 @@ impl PreparedScene {
             view: camera.view(),
             ..self.clone()
         }
+    }
+
+    /// Whether an object has a texture.
+    pub fn textured(&self) -> bool {
+        !self.textures.is_empty()
     }
 
     /// The triangles drawn: every object's.
@@ -108,6 +119,21 @@ pub fn prepare(
             o.mesh = mesh;
         }
     }
+    let mut textures: Vec<Arc<Texture>> = Vec::new();
+    let texture_layers = objects
+        .iter()
+        .map(|o| {
+            let t = o.texture.as_ref()?;
+            let layer = match textures.iter().position(|u| Arc::ptr_eq(u, t)) {
+                Some(i) => i,
+                None => {
+                    textures.push(t.clone());
+                    textures.len() - 1
+                }
+            };
+            Some(layer as u32)
+        })
+        .collect();
     let mut prepared = PreparedScene {
         width,
         height,
@@ -118,6 +144,8 @@ pub fn prepare(
         objects,
         subdiv,
         subdivision: opts.subdivides().then_some(opts.max_subdiv),
+        textures,
+        texture_layers,
     };
     prepared.subdiv.output_triangles = prepared.triangle_count();
     Ok(Arc::new(prepared))

@@ -85,6 +85,10 @@ const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/include/footprint.glsl"),
     ),
     (
+        "include/texture.glsl",
+        include_str!("../../../shaders/include/texture.glsl"),
+    ),
+    (
         "include/sample_pattern.glsl",
         include_str!("../../../shaders/include/sample_pattern.glsl"),
     ),

@@ -130,6 +130,11 @@ fn split_level(m: &Mesh, marks: &[bool]) -> Mesh {
             out.params
                 .push((m.params[lo as usize] + m.params[hi as usize]) * 0.5);
         }
+        // Texture coordinates are linear over the triangle: the midpoint's is the mean.
+        if m.texcoords.len() == m.positions.len() {
+            out.texcoords
+                .push((m.texcoords[lo as usize] + m.texcoords[hi as usize]) * 0.5);
+        }
         let v = (out.positions.len() - 1) as u32;
         vert_of_edge.insert(vk, v);
         v

@@ -8,8 +8,8 @@ use super::interface::{
     PushConstants, SpecConstants, VertexConstants,
 };
 use super::shaders::LIBRARY;
+use super::variant::SceneShape;
 use super::variant::{Instrumentation, ShaderVariant, StageKind};
-use super::RecordChunks;
 use crate::error::Result;
 use crate::options::{Edge, Mode, Normals, ShadingOptions, Stage};
 use crate::vk::pipeline::{PipelineDesc, StageDesc};
@@ -98,6 +98,7 @@ impl Technique {
                     } else {
                         0
                     },
+                    texture_filter: codes::texture_filter(o.texture_filter),
                 },
                 // The deferred visibility pass draws the storage stage's stream: its
                 // vertices carry their triangle's index.
@@ -145,7 +146,7 @@ impl Technique {
     pub fn shading_pass(
         &self,
         instrumentation: &Instrumentation,
-        chunks: RecordChunks,
+        shape: SceneShape,
     ) -> Option<ShadingPassDesc> {
         let Pipeline::Footprint(c, _) = self.pipeline else {
             return None;
@@ -153,7 +154,7 @@ impl Technique {
         self.deferred.then(|| ShadingPassDesc {
             shader: "deferred_shading.comp",
             constants: c.specialization(),
-            defines: ShaderVariant::instrumented(instrumentation, chunks)
+            defines: ShaderVariant::instrumented(instrumentation, shape)
                 .defines(StageKind::Compute),
         })
     }
@@ -217,10 +218,10 @@ impl Technique {
     pub fn variant(
         &self,
         instrumentation: &Instrumentation,
-        chunks: RecordChunks,
+        shape: SceneShape,
         instanced: bool,
     ) -> ShaderVariant {
-        let mut v = ShaderVariant::instrumented(instrumentation, chunks);
+        let mut v = ShaderVariant::instrumented(instrumentation, shape);
         v.instanced = instanced;
         match self.pipeline {
             Pipeline::Footprint(c, stage) => {
@@ -245,9 +246,9 @@ impl Technique {
         formats: (vk::Format, vk::Format),
         samples: vk::SampleCountFlags,
         instrumentation: &Instrumentation,
-        (chunks, instanced): (RecordChunks, bool),
+        (shape, instanced): (SceneShape, bool),
     ) -> PipelineDesc {
-        let variant = self.variant(instrumentation, chunks, instanced);
+        let variant = self.variant(instrumentation, shape, instanced);
         let stage = |shader: &'static str, constants, kind| {
             let mut s = StageDesc::new(shader, constants);
             s.defines = variant.defines(kind);
@@ -288,7 +289,11 @@ impl Technique {
             Pipeline::Interpolated { mode, .. } => {
                 let fragment = stage(
                     InterpolatedConstants::SHADER,
-                    InterpolatedConstants { mode: mode as u32 }.specialization(),
+                    InterpolatedConstants {
+                        mode: mode as u32,
+                        texture_filter: codes::texture_filter(self.options.texture_filter),
+                    }
+                    .specialization(),
                     StageKind::Fragment,
                 );
                 (
@@ -335,7 +340,15 @@ impl Technique {
             push_size: std::mem::size_of::<PushConstants>() as u32,
             triangle_attribute: self.pulls_triangle_index(),
             normal_attribute: !self.uses_footprint_pipeline(),
+            uv_attribute: self.reads_vertex_uvs(shape.textured),
         }
+    }
+
+    /// Whether its vertex stage reads per-vertex texture coordinates (vertex buffer binding 1)
+    /// on a scene that is `textured` or not: the interpolated pipelines'; the footprint
+    /// pipeline and the deferred shading pass read them per triangle at each sample.
+    pub fn reads_vertex_uvs(&self, textured: bool) -> bool {
+        textured && !self.uses_footprint_pipeline()
     }
 
     /// Whether it draws the storage stage's stream (render::provoking), whose vertices carry

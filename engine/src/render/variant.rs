@@ -5,6 +5,16 @@
 //! is one of [`DEFINES`] (or an include guard, or a guard's `NO_GUARD_<NAME>`).
 use super::RecordChunks;
 
+/// What of a scene changes its pipelines' shaders: how its records are split, and whether it
+/// has textures (the define TEXTURED, so that an untextured scene's shaders are as they were).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SceneShape {
+    /// The split of its per-triangle records.
+    pub chunks: RecordChunks,
+    /// Whether an object has an albedo texture.
+    pub textured: bool,
+}
+
 /// What a renderer's shaders compute besides the technique's image (tests and tools).
 #[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Instrumentation {
@@ -48,6 +58,9 @@ pub struct ShaderVariant {
     pub instanced: bool,
     /// How the scene's per-triangle records are split (one chunk: no define).
     pub record_chunks: Option<RecordChunks>,
+    /// The scene has albedo textures: texture coordinates and fetches are compiled in
+    /// (include/texture.glsl), the interpolated pipelines' vertices carry UVs.
+    pub textured: bool,
     /// What the renderer adds for measurements and tests.
     pub instrumentation: Instrumentation,
 }
@@ -63,6 +76,7 @@ pub const DEFINES: &[&str] = &[
     "RECORD_CHUNK_SHIFT",
     "K_MAP",
     "COUNT_FRAGMENTS",
+    "TEXTURED",
     // Set by triangle_setup.comp itself before it includes the record's layout.
     "TRIANGLE_DATA_OUTPUT",
     // Set by deferred_shading.comp itself before it includes the footprint shading.
@@ -72,11 +86,13 @@ pub const DEFINES: &[&str] = &[
 ];
 
 impl ShaderVariant {
-    /// A variant with only the renderer's instrumentation and a record split (compute passes
-    /// and the interpolated pipeline start from it).
-    pub fn instrumented(instrumentation: &Instrumentation, chunks: RecordChunks) -> ShaderVariant {
+    /// A variant with only the renderer's instrumentation and a scene's shape (the deferred
+    /// shading pass and every drawing pipeline start from it).
+    pub fn instrumented(instrumentation: &Instrumentation, shape: SceneShape) -> ShaderVariant {
+        let chunks = shape.chunks;
         ShaderVariant {
             record_chunks: (chunks.count > 1).then_some(chunks),
+            textured: shape.textured,
             instrumentation: instrumentation.clone(),
             ..Default::default()
         }
@@ -120,6 +136,11 @@ impl ShaderVariant {
         if stage != Compute && self.instanced {
             d.push("INSTANCED".into());
         }
+        // Every stage of a textured scene's pipelines (the compute passes besides the deferred
+        // shading pass never get it).
+        if self.textured {
+            d.push("TEXTURED".into());
+        }
         // The records' chunks (include/triangle_data.glsl): a binding each, found by shift.
         if let Some(c) = self.record_chunks.filter(|c| c.count > 1) {
             d.push(format!("RECORD_CHUNKS={}", c.count));
@@ -141,6 +162,7 @@ mod tests {
             lean_interface: true,
             per_sample: false,
             instanced: true,
+            textured: false,
             record_chunks: Some(RecordChunks {
                 count: 3,
                 shift: 18,

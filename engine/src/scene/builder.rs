@@ -291,6 +291,7 @@ fn raw_object(o: ObjectDesc) -> RawObject {
             ks: Some(m.ks.to_array()),
             shininess: Some(m.shininess),
             double_sided: Some(m.double_sided),
+            texture: None,
         }),
         given,
     }

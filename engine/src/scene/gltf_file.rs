@@ -9,13 +9,20 @@
 //! ks = mix(0.04, c, m) (the specular colour at normal incidence: 4% for a dielectric, the base
 //! colour for a metal) and the Phong exponent n = 2 / alpha^2 - 2 with alpha = r^2 (the
 //! Beckmann-to-Blinn-Phong match of Walter et al. 2007), alpha kept at least 0.01 (n at most
-//! 19,998). What is not used (textures: the engine has none yet; skins, morph targets,
-//! extensions, primitives other than triangles) is named in the notes.
+//! 19,998). The base colour texture (on UV set 0) is the albedo texture, which multiplies kd and
+//! ka (scene/texture.rs; its image a data URI, a file beside the glTF file or a buffer view,
+//! PNG or JPEG, each image decoded once); a sampler other than repeating, bilinear-mipmapped
+//! is named in the notes and sampled as that. What is not used (the other textures, skins,
+//! morph targets, extensions, primitives other than triangles) is named in the notes.
 use std::path::Path;
 
-use glam::{DMat3, DMat4, DVec3};
+use glam::{DMat3, DMat4, DVec2, DVec3};
+
+use std::collections::HashMap;
+use std::sync::Arc;
 
 use super::mesh::{Mesh, ObjFile, ObjMaterial, ObjPart};
+use super::texture::Texture;
 use crate::error::{EngineError, Result};
 
 /// The smallest alpha (roughness^2) the material mapping takes: a mirror-smooth material
@@ -82,6 +89,7 @@ pub fn parse(
         .or_else(|| gltf.scenes().next())
         .ok_or_else(|| fail("has no scene".into()))?;
     let mut parts = Vec::new();
+    let mut images: HashMap<usize, Arc<Texture>> = HashMap::new();
     // Depth first in the file's order (the stack pops the first pushed last).
     let mut stack: Vec<(gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
     stack.reverse();
@@ -120,7 +128,44 @@ pub fn parse(
                 notes.push(format!("{}: {name}: morph targets ignored", path.display()));
             }
             let part = primitive(&prim, &buffers, &name, &fail)?;
-            let material = material(&prim.material(), path, &name, &mut notes);
+            let mut material = material(&prim.material(), path, &name, &mut notes);
+            let texture = prim
+                .material()
+                .pbr_metallic_roughness()
+                .base_color_texture();
+            if let Some(info) = texture {
+                if info.tex_coord() != 0 {
+                    notes.push(format!(
+                        "{}: {name}: baseColorTexture on UV set {} ignored (set 0 only)",
+                        path.display(),
+                        info.tex_coord()
+                    ));
+                } else if part.texcoords.is_empty() {
+                    return Err(fail(format!(
+                        "{name} has a baseColorTexture but no TEXCOORD_0"
+                    )));
+                } else {
+                    let tex = info.texture();
+                    let sampler = tex.sampler();
+                    use gltf::texture::WrappingMode::Repeat;
+                    if sampler.wrap_s() != Repeat || sampler.wrap_t() != Repeat {
+                        notes.push(format!(
+                            "{}: {name}: the texture's wrapping is not repeat (sampled as repeat)",
+                            path.display()
+                        ));
+                    }
+                    let image = tex.source();
+                    let decoded = match images.get(&image.index()) {
+                        Some(t) => t.clone(),
+                        None => {
+                            let t = Arc::new(decode_image(&image, &buffers, path, read_file)?);
+                            images.insert(image.index(), t.clone());
+                            t
+                        }
+                    };
+                    material.texture = Some(decoded);
+                }
+            }
             parts.push(ObjPart {
                 name,
                 mesh: bake(part, world),
@@ -226,6 +271,12 @@ fn primitive(
     if let Some(n) = &normal {
         check_accessor(n, buffers, ("NORMAL", f32s, Dimensions::Vec3), fail)?;
     }
+    let texcoord = prim.get(&gltf::Semantic::TexCoords(0));
+    if let Some(t) = &texcoord {
+        // Floats, or normalised unsigned bytes or shorts (the spec's three).
+        let uv_types = &[DataType::F32, DataType::U8, DataType::U16][..];
+        check_accessor(t, buffers, ("TEXCOORD_0", uv_types, Dimensions::Vec2), fail)?;
+    }
     if let Some(ix) = prim.indices() {
         let ints = &[DataType::U8, DataType::U16, DataType::U32][..];
         check_accessor(&ix, buffers, ("indices", ints, Dimensions::Scalar), fail)?;
@@ -289,6 +340,23 @@ fn primitive(
         }
         _ => mesh.compute_normals(),
     }
+    if texcoord.is_some() {
+        // glTF's UV origin is the image's top left, v down: the engine's.
+        let uvs: Vec<DVec2> = reader
+            .read_tex_coords(0)
+            .ok_or_else(|| fail(format!("{name}: its TEXCOORD_0 cannot be read")))?
+            .into_f32()
+            .map(|t| DVec2::new(t[0] as f64, t[1] as f64))
+            .collect();
+        if uvs.len() != mesh.positions.len() {
+            return Err(fail(format!(
+                "{name}: {} TEXCOORD_0 values for {} positions",
+                uvs.len(),
+                mesh.positions.len()
+            )));
+        }
+        mesh.texcoords = uvs;
+    }
     Ok(mesh)
 }
 
@@ -304,9 +372,6 @@ fn material(m: &gltf::Material, path: &Path, part: &str, notes: &mut Vec<String>
     let ks = DVec3::splat(0.04).lerp(c, metallic);
     let alpha = (roughness * roughness).max(MIN_ALPHA);
     let mut ignored = Vec::new();
-    if pbr.base_color_texture().is_some() {
-        ignored.push("baseColorTexture (no textures yet)");
-    }
     if pbr.metallic_roughness_texture().is_some() {
         ignored.push("metallicRoughnessTexture");
     }
@@ -339,6 +404,46 @@ fn material(m: &gltf::Material, path: &Path, part: &str, notes: &mut Vec<String>
         kd: Some(kd),
         ks: Some(ks),
         shininess: Some(2.0 / (alpha * alpha) - 2.0),
+        texture: None,
+    }
+}
+
+/// Decode glTF image `image` (a data URI, a file beside `path`, or a buffer view).
+fn decode_image(
+    image: &gltf::Image,
+    buffers: &[Vec<u8>],
+    path: &Path,
+    read_file: &dyn Fn(&Path) -> Result<Vec<u8>>,
+) -> Result<Texture> {
+    let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
+    let i = image.index();
+    match image.source() {
+        gltf::image::Source::Uri { uri, .. } => match uri.strip_prefix("data:") {
+            Some(rest) => {
+                let (_, payload) = rest
+                    .split_once(";base64,")
+                    .ok_or_else(|| fail(format!("image {i}'s data URI is not base64")))?;
+                let bytes = base64(payload)
+                    .ok_or_else(|| fail(format!("image {i}'s data URI is not valid base64")))?;
+                Texture::decode(&bytes, &format!("{}: image {i}", path.display()))
+            }
+            None => {
+                let file = path.parent().unwrap_or(Path::new("")).join(uri);
+                super::texture::load(&file, read_file)
+            }
+        },
+        gltf::image::Source::View { view, .. } => {
+            let data = buffers
+                .get(view.buffer().index())
+                .and_then(|b| b.get(view.offset()..view.offset().checked_add(view.length())?))
+                .ok_or_else(|| {
+                    fail(format!(
+                        "image {i}'s buffer view {} lies outside its buffer",
+                        view.index()
+                    ))
+                })?;
+            Texture::decode(data, &format!("{}: image {i}", path.display()))
+        }
     }
 }
 

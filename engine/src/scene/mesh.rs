@@ -20,6 +20,9 @@ pub struct Mesh {
     pub indices: Vec<[u32; 3]>,
     /// Per-vertex surface parameters (u, v) of a builtin's analytic surface; empty otherwise.
     pub params: Vec<DVec2>,
+    /// Per-vertex texture coordinates (an OBJ file's `vt`, glTF's `TEXCOORD_0`), origin at the
+    /// image's top left, v down (scene/texture.rs); empty where the file has none.
+    pub texcoords: Vec<DVec2>,
     /// The analytic surface the mesh tessellates, if known.
     pub surface: Option<super::surface::Surface>,
 }
@@ -38,12 +41,19 @@ pub struct ObjMaterial {
     pub ks: Option<DVec3>,
     /// `Ns`, the Phong exponent.
     pub shininess: Option<f64>,
+    /// `map_Kd` (glTF: the base colour texture), the albedo texture, decoded.
+    pub texture: Option<std::sync::Arc<super::texture::Texture>>,
 }
 
 impl ObjMaterial {
     /// The terms of `m` that the engine shades with; the others it has are named in `notes`
     /// (one line per material).
-    fn of(m: &tobj::Material, path: &Path, notes: &mut Vec<String>) -> ObjMaterial {
+    fn of(
+        m: &tobj::Material,
+        path: &Path,
+        notes: &mut Vec<String>,
+        texture: &mut dyn FnMut(&str) -> Result<std::sync::Arc<super::texture::Texture>>,
+    ) -> Result<ObjMaterial> {
         let v = |c: Option<[f32; 3]>| c.map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64));
         let mut ignored: Vec<String> = Vec::new();
         for (key, given) in [
@@ -61,9 +71,17 @@ impl ObjMaterial {
                 ignored.push(key.into());
             }
         }
+        let mut albedo = None;
         if let Some(t) = &m.diffuse_texture {
-            // The engine has no textures yet: kd alone.
-            ignored.push(format!("map_Kd '{t}' (no textures yet)"));
+            // `map_Kd [-options] file`: the file is the last word; its options are not read.
+            let words: Vec<&str> = t.split_whitespace().collect();
+            if words.len() > 1 {
+                ignored.push(format!(
+                    "map_Kd's options '{}'",
+                    words[..words.len() - 1].join(" ")
+                ));
+            }
+            albedo = Some(texture(words.last().copied().unwrap_or(""))?);
         }
         let mut unknown: Vec<&String> = m.unknown_param.keys().collect();
         unknown.sort();
@@ -76,13 +94,14 @@ impl ObjMaterial {
                 ignored.join(", ")
             ));
         }
-        ObjMaterial {
+        Ok(ObjMaterial {
             name: m.name.clone(),
             ka: v(m.ambient),
             kd: v(m.diffuse),
             ks: v(m.specular),
             shininess: m.shininess.map(|s| s as f64),
-        }
+            texture: albedo,
+        })
     }
 }
 
@@ -184,12 +203,14 @@ impl Mesh {
 
     /// Parse OBJ text into its parts: each `o` / `g` group (split again where its `usemtl`
     /// changes, as tobj splits it) a mesh of its own, with the material the file's `mtllib`
-    /// gives it (read by `read_mtl`, the path beside the OBJ). `path` names it in messages.
-    /// A file without groups is one part, the mesh [`Mesh::parse_obj`] gives.
+    /// gives it (read by `read_mtl`, the path beside the OBJ), and its `map_Kd` texture (read
+    /// by `read_image`, beside the OBJ too, each file once). `path` names it in messages. A
+    /// file without groups is one part, the mesh [`Mesh::parse_obj`] gives.
     pub fn parse_obj_parts(
         text: &str,
         path: &Path,
         read_mtl: &dyn Fn(&Path) -> Result<String>,
+        read_image: &dyn Fn(&Path) -> Result<Vec<u8>>,
     ) -> Result<ObjFile> {
         prescan_obj(path, text)?;
         // tobj's loader can only answer with its own error: ours is kept here.
@@ -220,10 +241,22 @@ impl Mesh {
         }
         let materials = materials.unwrap_or_default();
         let mut notes = Vec::new();
+        let mut textures: std::collections::HashMap<
+            String,
+            std::sync::Arc<super::texture::Texture>,
+        > = Default::default();
+        let mut texture = |file: &str| {
+            if let Some(t) = textures.get(file) {
+                return Ok(t.clone());
+            }
+            let t = std::sync::Arc::new(super::texture::load(&base.join(file), read_image)?);
+            textures.insert(file.to_string(), t.clone());
+            Ok(t)
+        };
         let converted: Vec<ObjMaterial> = materials
             .iter()
-            .map(|m| ObjMaterial::of(m, path, &mut notes))
-            .collect();
+            .map(|m| ObjMaterial::of(m, path, &mut notes, &mut texture))
+            .collect::<Result<_>>()?;
         let mut parts = Vec::new();
         for model in &models {
             if model.mesh.indices.is_empty() {
@@ -240,9 +273,17 @@ impl Mesh {
                 (Some(m), n) if n > 1 => format!("{} ({})", model.name, m.name),
                 _ => model.name.clone(),
             };
+            let mesh = Mesh::of_models(&[model], path)?;
+            if material.as_ref().is_some_and(|m| m.texture.is_some()) && mesh.texcoords.is_empty() {
+                return Err(EngineError::Scene(format!(
+                    "{}: the group '{name}' has a texture (map_Kd) but its faces have no \
+                     texture coordinates (vt)",
+                    path.display()
+                )));
+            }
             parts.push(ObjPart {
                 name,
-                mesh: Mesh::of_models(&[model], path)?,
+                mesh,
                 material,
             });
         }
@@ -259,12 +300,15 @@ impl Mesh {
     fn of_models(models: &[&tobj::Model], path: &Path) -> Result<Mesh> {
         let mut mesh = Mesh::default();
         let mut all_have_normals = true;
+        let mut all_have_uvs = true;
         let mut key_to_vertex = std::collections::HashMap::new();
         for &model in models {
             let m = &model.mesh;
             let base_pos = mesh_position_base(&mesh);
             let has_normals = !m.normals.is_empty() && m.normal_indices.len() == m.indices.len();
             all_have_normals &= has_normals;
+            let has_uvs = !m.texcoords.is_empty() && m.texcoord_indices.len() == m.indices.len();
+            all_have_uvs &= has_uvs;
             for tri in 0..m.indices.len() / 3 {
                 let mut out = [0u32; 3];
                 for (k, slot) in out.iter_mut().enumerate() {
@@ -275,7 +319,14 @@ impl Mesh {
                     } else {
                         usize::MAX
                     };
-                    let key = (model as *const _ as usize, p, n);
+                    let uv = if has_uvs {
+                        m.texcoord_indices[corner] as usize
+                    } else {
+                        usize::MAX
+                    };
+                    // A vertex is a (position, normal, UV) triple: a UV seam splits vertices
+                    // (their position ids still name one point).
+                    let key = (model as *const _ as usize, p, n, uv);
                     let v = *key_to_vertex.entry(key).or_insert_with(|| {
                         let pos = DVec3::new(
                             m.positions[3 * p] as f64,
@@ -293,6 +344,13 @@ impl Mesh {
                         };
                         mesh.positions.push(pos);
                         mesh.normals.push(nrm);
+                        if has_uvs {
+                            // OBJ's v runs up the image; the engine's runs down.
+                            mesh.texcoords.push(DVec2::new(
+                                m.texcoords[2 * uv] as f64,
+                                1.0 - m.texcoords[2 * uv + 1] as f64,
+                            ));
+                        }
                         mesh.position_ids.push((base_pos + p) as u32);
                         (mesh.positions.len() - 1) as u32
                     });
@@ -306,6 +364,11 @@ impl Mesh {
                 "{}: the mesh has no faces",
                 path.display()
             )));
+        }
+        if !all_have_uvs {
+            // Texture coordinates only where every face has them (a texture over a part of
+            // the faces would have no coordinates on the rest).
+            mesh.texcoords.clear();
         }
         compact_position_ids(&mut mesh);
         let mut zero_normals = 0;
@@ -344,6 +407,25 @@ impl Mesh {
         if self.indices.iter().flatten().any(|&i| i >= n) {
             return Err(EngineError::Scene(format!(
                 "{what}: a face index is out of range"
+            )));
+        }
+        if !self.texcoords.is_empty() && self.texcoords.len() != self.positions.len() {
+            return Err(EngineError::Scene(format!(
+                "{what}: {} texture coordinates for {} vertices",
+                self.texcoords.len(),
+                self.positions.len()
+            )));
+        }
+        let limit = super::texture::MAX_TEXCOORD;
+        if let Some(i) = self
+            .texcoords
+            .iter()
+            .position(|t| !t.is_finite() || t.abs().max_element() > limit)
+        {
+            return Err(EngineError::Scene(format!(
+                "{what}: vertex {i}'s texture coordinates {:?} are not finite or beyond \
+                 +-{limit:e} (an f32 coordinate there cannot address a texel)",
+                self.texcoords[i].to_array()
             )));
         }
         Ok(())
@@ -397,6 +479,16 @@ fn prescan_obj(path: &Path, text: &str) -> Result<()> {
                 for w in words.clone().take(if tag == "vt" { 2 } else { 3 }) {
                     match w.parse::<f64>() {
                         // tobj reads f32: a number finite in f64 but not in f32 is an inf.
+                        Ok(x) if tag == "vt" && x.abs() > super::texture::MAX_TEXCOORD => {
+                            return Err(err(
+                                ln,
+                                format!(
+                                    "'{w}' in 'vt' is beyond +-{:e}, where an f32 texture \
+                                     coordinate cannot address a texel",
+                                    super::texture::MAX_TEXCOORD
+                                ),
+                            ))
+                        }
                         Ok(x) if x.is_finite() && (x as f32).is_finite() => {}
                         Ok(x) if x.is_finite() => {
                             return Err(err(

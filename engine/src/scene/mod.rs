@@ -13,6 +13,7 @@ pub mod gltf_file;
 pub mod input;
 pub mod mesh;
 pub mod surface;
+pub mod texture;
 
 use crate::error::{EngineError, Result};
 pub use builder::{ObjectDesc, SceneBuilder};
@@ -88,6 +89,8 @@ struct RawMaterial {
     ks: Option<[f64; 3]>,
     shininess: Option<f64>,
     double_sided: Option<bool>,
+    /// An albedo texture (PNG or JPEG, beside the scene file), which replaces the file's.
+    texture: Option<String>,
 }
 
 /// The most lights a scene may have: the size of the shaders' light array, which lives in
@@ -295,6 +298,9 @@ pub struct Object {
     pub transform: DMat4,
     /// Its material.
     pub material: Material,
+    /// Its albedo texture (scene/texture.rs), which multiplies the material's kd and ka at
+    /// the mesh's texture coordinates (which it then has); None: untextured.
+    pub texture: Option<Arc<texture::Texture>>,
 }
 
 #[derive(Clone, Debug)]
@@ -327,9 +333,9 @@ pub enum MeshFiles<'a> {
         /// The most bytes one OBJ file may have.
         cap: u64,
     },
-    /// Texts by file name, e.g. `("teapot.obj", text)`: a binary's embedded models, found by
-    /// the file name of the path the scene gives.
-    Embedded(&'a [(&'a str, &'a str)]),
+    /// Contents by file name, e.g. `("teapot.obj", bytes)`: a binary's embedded models (and
+    /// their material files and textures), found by the file name of the path the scene gives.
+    Embedded(&'a [(&'a str, &'a [u8])]),
 }
 
 impl MeshFiles<'_> {
@@ -360,7 +366,7 @@ impl MeshFiles<'_> {
                         path.display()
                     ))
                 })?;
-                Ok(text.as_bytes().to_vec())
+                Ok(text.to_vec())
             }
         }
     }
@@ -374,7 +380,12 @@ impl MeshFiles<'_> {
             return gltf_file::parse(&bytes, path, &|f| self.bytes(f, "glTF buffer"));
         }
         let text = self.text(path, "mesh")?;
-        Mesh::parse_obj_parts(&text, path, &|mtl| self.text(mtl, "material file"))
+        Mesh::parse_obj_parts(
+            &text,
+            path,
+            &|mtl| self.text(mtl, "material file"),
+            &|image| self.bytes(image, "texture"),
+        )
     }
 }
 
@@ -582,6 +593,8 @@ impl Checker {
         // Each file (or builtin with its parameters) once: its parts.
         type Parts = Vec<(String, Arc<Mesh>, Option<ObjMaterial>)>;
         let mut cache: Vec<(String, String, Parts)> = Vec::new();
+        // The scene's own textures (`material.texture`), each file decoded once.
+        let mut textures: Vec<(PathBuf, Arc<texture::Texture>)> = Vec::new();
         for (i, o) in raw.iter().enumerate() {
             let k = |s: &str| format!("objects[{i}].{s}");
             let translate = self.vec3(&k("translate"), o.translate.unwrap_or([0.0; 3]))?;
@@ -646,6 +659,35 @@ impl Checker {
             for (name, mesh, file_material) in parts {
                 let material =
                     self.material(&k, o.material.as_ref(), file_material.as_ref(), &name)?;
+                let key = k("material.texture");
+                let texture = match o.material.as_ref().and_then(|m| m.texture.as_ref()) {
+                    Some(file) => {
+                        let path = base.join(file);
+                        let cached = textures.iter().find(|(p, _)| *p == path);
+                        let t = match cached {
+                            Some((_, t)) => t.clone(),
+                            None => {
+                                let bytes = meshes.bytes(&path, "texture")?;
+                                let t = Arc::new(texture::Texture::decode(
+                                    &bytes,
+                                    &format!("{}: {key} '{}'", self.file, path.display()),
+                                )?);
+                                textures.push((path, t.clone()));
+                                t
+                            }
+                        };
+                        Some(t)
+                    }
+                    None => file_material.as_ref().and_then(|m| m.texture.clone()),
+                };
+                if texture.is_some() && mesh.texcoords.is_empty() {
+                    return Err(self.key_err(
+                        &key,
+                        format!(
+                            "gives a texture, but the mesh '{name}' has no texture coordinates"
+                        ),
+                    ));
+                }
                 // The positions after the transform, as the GPU gets them (model-view aside:
                 // the camera is checked as f32 too): a scale or translation that takes one
                 // beyond f32.
@@ -668,6 +710,7 @@ impl Checker {
                     mesh,
                     transform,
                     material,
+                    texture,
                 });
             }
         }

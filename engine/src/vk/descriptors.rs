@@ -29,12 +29,26 @@ impl DescriptorSet {
         types: &[(vk::DescriptorType, u32)],
         stages: vk::ShaderStageFlags,
     ) -> Result<DescriptorSet> {
-        let bindings: Vec<_> = types
+        let numbered: Vec<_> = types
             .iter()
             .enumerate()
-            .map(|(i, &(ty, count))| {
+            .map(|(i, &(ty, count))| (first + i as u32, ty, count))
+            .collect();
+        Self::with_numbered_bindings(gpu, &numbered, stages)
+    }
+
+    /// A layout of the bindings `types` names (binding, type, count), a pool for one set of
+    /// it, and the set.
+    fn with_numbered_bindings(
+        gpu: &Arc<Gpu>,
+        types: &[(u32, vk::DescriptorType, u32)],
+        stages: vk::ShaderStageFlags,
+    ) -> Result<DescriptorSet> {
+        let bindings: Vec<_> = types
+            .iter()
+            .map(|&(binding, ty, count)| {
                 vk::DescriptorSetLayoutBinding::default()
-                    .binding(first + i as u32)
+                    .binding(binding)
                     .descriptor_type(ty)
                     .descriptor_count(count)
                     .stage_flags(stages)
@@ -52,7 +66,7 @@ impl DescriptorSet {
         };
         let sizes: Vec<_> = types
             .iter()
-            .map(|&(ty, descriptor_count)| vk::DescriptorPoolSize {
+            .map(|&(_, ty, descriptor_count)| vk::DescriptorPoolSize {
                 ty,
                 descriptor_count,
             })
@@ -194,6 +208,59 @@ impl DescriptorSet {
     ) -> Result<DescriptorSet> {
         let views: Vec<&BufferView> = views.iter().collect();
         Self::buffers_then_texels(gpu, 0, &[], &views, stages)
+    }
+
+    /// Uniform texel buffers and combined image samplers (in SHADER_READ_ONLY_OPTIMAL) at the
+    /// bindings given: the scene set (render::interface::scene_set).
+    pub fn texels_and_samplers(
+        gpu: &Arc<Gpu>,
+        texels: &[(u32, &BufferView)],
+        samplers: &[(u32, vk::ImageView, vk::Sampler)],
+        stages: vk::ShaderStageFlags,
+    ) -> Result<DescriptorSet> {
+        let (texel, sampled) = (
+            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+            vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        );
+        let types: Vec<_> = texels
+            .iter()
+            .map(|&(b, _)| (b, texel, 1))
+            .chain(samplers.iter().map(|&(b, ..)| (b, sampled, 1)))
+            .collect();
+        let d = Self::with_numbered_bindings(gpu, &types, stages)?;
+        let views: Vec<[vk::BufferView; 1]> = texels.iter().map(|(_, v)| [v.raw]).collect();
+        let images: Vec<[vk::DescriptorImageInfo; 1]> = samplers
+            .iter()
+            .map(|&(_, image_view, sampler)| {
+                [vk::DescriptorImageInfo {
+                    sampler,
+                    image_view,
+                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                }]
+            })
+            .collect();
+        let writes: Vec<_> = views
+            .iter()
+            .zip(texels)
+            .map(|(view, &(b, _))| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(b)
+                    .descriptor_type(texel)
+                    .texel_buffer_view(view)
+            })
+            .chain(images.iter().zip(samplers).map(|(info, &(b, ..))| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(b)
+                    .descriptor_type(sampled)
+                    .image_info(info)
+            }))
+            .collect();
+        // SAFETY: the set is unused; the views and samplers are live, the images sampled and
+        // in SHADER_READ_ONLY_OPTIMAL whenever the set is used (the caller's).
+        unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
+        Ok(d)
     }
 
     /// Images for a compute shader at bindings 0, 1, ...: each its descriptor type (storage or

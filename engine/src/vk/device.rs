@@ -38,6 +38,8 @@ pub struct Features {
     pub maintenance4: bool,
     /// Timestamps are valid on the graphics queue (timestampValidBits > 0).
     pub timestamps: bool,
+    /// Anisotropic texture filtering (samplerAnisotropy: `--texture-filter anisotropic`).
+    pub sampler_anisotropy: bool,
 }
 
 /// The features `ANISOPHONG_MASK_FEATURES` can mask, by the names it takes.
@@ -47,6 +49,7 @@ pub const MASKABLE_FEATURES: &[&str] = &[
     "timestamps",
     "sampleRateShading",
     "fragmentStoresAndAtomics",
+    "samplerAnisotropy",
 ];
 
 /// The features `ANISOPHONG_MASK_FEATURES` names (a comma-separated list of
@@ -86,6 +89,7 @@ impl Features {
                 "timestamps" => self.timestamps = false,
                 "sampleRateShading" => self.sample_rate_shading = false,
                 "fragmentStoresAndAtomics" => self.fragment_stores = false,
+                "samplerAnisotropy" => self.sampler_anisotropy = false,
                 _ => {}
             }
         }
@@ -125,6 +129,7 @@ pub(crate) fn offered(raw: &ash::Instance, pd: vk::PhysicalDevice) -> Offered {
             sample_rate_shading: base.sample_rate_shading == vk::TRUE,
             fragment_stores: base.fragment_stores_and_atomics == vk::TRUE,
             timestamps: timestamp_bits > 0,
+            sampler_anisotropy: base.sampler_anisotropy == vk::TRUE,
         },
         graphics_family,
         timestamp_bits,
@@ -279,7 +284,8 @@ impl Gpu {
             .geometry_shader(features.geometry_shader)
             .pipeline_statistics_query(features.pipeline_statistics)
             .sample_rate_shading(features.sample_rate_shading)
-            .fragment_stores_and_atomics(features.fragment_stores);
+            .fragment_stores_and_atomics(features.fragment_stores)
+            .sampler_anisotropy(features.sampler_anisotropy);
         // Timeline semaphores (deferred deletion's clock) are a Vulkan 1.2 core feature that
         // every 1.3 device offers.
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);

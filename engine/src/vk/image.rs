@@ -66,6 +66,17 @@ pub struct Image {
 impl Image {
     /// An image made as `desc` says; `name` labels it.
     pub fn new(gpu: &Arc<Gpu>, name: &str, desc: ImageDesc) -> Result<Image> {
+        Image::with_levels(gpu, name, desc, (1, 1))
+    }
+
+    /// An image made as `desc` says with `levels` mip levels and `layers` array layers (a
+    /// 2D-array view over all of them where `layers` > 1 or `levels` > 1: a texture array).
+    pub fn with_levels(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        desc: ImageDesc,
+        (levels, layers): (u32, u32),
+    ) -> Result<Image> {
         super::injected_failure(name)?;
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
@@ -75,8 +86,8 @@ impl Image {
                 height: desc.height,
                 depth: 1,
             })
-            .mip_levels(1)
-            .array_layers(1)
+            .mip_levels(levels)
+            .array_layers(layers)
             .samples(desc.samples)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
@@ -116,11 +127,20 @@ impl Image {
             gpu: gpu.clone(),
         };
         bound.map_err(EngineError::vk("vkBindImageMemory"))?;
+        let array = levels > 1 || layers > 1;
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
-            .view_type(vk::ImageViewType::TYPE_2D)
+            .view_type(if array {
+                vk::ImageViewType::TYPE_2D_ARRAY
+            } else {
+                vk::ImageViewType::TYPE_2D
+            })
             .format(desc.format)
-            .subresource_range(Self::range(desc.aspect));
+            .subresource_range(vk::ImageSubresourceRange {
+                level_count: levels,
+                layer_count: layers,
+                ..Self::range(desc.aspect)
+            });
         // SAFETY: the image is bound to memory and the view matches its format and aspect.
         image.view = unsafe { gpu.device.create_image_view(&view_info, None) }
             .map_err(EngineError::vk("vkCreateImageView"))?;

@@ -9,6 +9,7 @@ pub mod image;
 pub mod instance;
 pub mod pipeline;
 pub mod query;
+pub mod sampler;
 pub mod shader;
 pub mod survey;
 pub mod swapchain;

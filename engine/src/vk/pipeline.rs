@@ -86,6 +86,9 @@ pub struct PipelineDesc {
     /// The vertex stage reads the normal at location 1 (not the footprint pipeline's, which
     /// takes its normals from the per-triangle record); the stride stays that of the buffer.
     pub normal_attribute: bool,
+    /// The vertex stage reads texture coordinates (two f32) at location 3 from a second
+    /// vertex buffer, binding 1 (a textured scene's interpolated pipelines).
+    pub uv_attribute: bool,
 }
 
 /// A pipeline and its layout, freed on drop (once no submission uses them).
@@ -154,11 +157,19 @@ impl Pipeline {
             })
             .collect();
 
-        let bindings = [vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: if desc.triangle_attribute { 28 } else { 24 },
-            input_rate: vk::VertexInputRate::VERTEX,
-        }];
+        let all_bindings = [
+            vk::VertexInputBindingDescription {
+                binding: 0,
+                stride: if desc.triangle_attribute { 28 } else { 24 },
+                input_rate: vk::VertexInputRate::VERTEX,
+            },
+            vk::VertexInputBindingDescription {
+                binding: 1,
+                stride: 8,
+                input_rate: vk::VertexInputRate::VERTEX,
+            },
+        ];
+        let bindings = &all_bindings[..if desc.uv_attribute { 2 } else { 1 }];
         let attribute =
             |location: u32, format: vk::Format, offset: u32| vk::VertexInputAttributeDescription {
                 location,
@@ -171,13 +182,21 @@ impl Pipeline {
             attribute(1, vk::Format::R32G32B32_SFLOAT, 12),
             attribute(2, vk::Format::R32_UINT, 24),
         ];
-        let attributes: Vec<_> = all_attributes[..if desc.triangle_attribute { 3 } else { 2 }]
+        let mut attributes: Vec<_> = all_attributes[..if desc.triangle_attribute { 3 } else { 2 }]
             .iter()
             .filter(|a| a.location != 1 || desc.normal_attribute)
             .copied()
             .collect();
+        if desc.uv_attribute {
+            attributes.push(vk::VertexInputAttributeDescription {
+                location: 3,
+                binding: 1,
+                format: vk::Format::R32G32_SFLOAT,
+                offset: 0,
+            });
+        }
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
-            .vertex_binding_descriptions(&bindings)
+            .vertex_binding_descriptions(bindings)
             .vertex_attribute_descriptions(&attributes);
         let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
             .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
