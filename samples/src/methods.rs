@@ -248,6 +248,76 @@ pub fn motion_methods() -> Vec<Method> {
     ]
 }
 
+/// The methods of the bench's textured scenes (issue 27): Phong with its one fetch trilinear
+/// and anisotropic, specaa, SSAA 2 x 2 and 3 x 3 (their fetches anisotropic, the default),
+/// the footprint method at K = 16 (hybrid and walking, forward; walking deferred) with the
+/// default filter (each sample trilinear over its share of the footprint), and forward walking
+/// with every sample's fetch anisotropic instead.
+pub fn texture_methods() -> Vec<Method> {
+    use anisophong::TextureFilter;
+    let mut v = Vec::new();
+    for (filter, name) in [
+        (TextureFilter::Trilinear, "trilinear"),
+        (TextureFilter::Anisotropic, "anisotropic"),
+    ] {
+        let mut o = ShadingOptions::new(Mode::Phong);
+        o.texture_filter = filter;
+        v.push(method(Family::Phong, name, format!("phong {name}"), 1, o));
+    }
+    v.push(method(
+        Family::Specaa,
+        "tk21 linear",
+        "specaa tk21".into(),
+        1,
+        ShadingOptions::new(Mode::Specaa),
+    ));
+    for s in [2, 3] {
+        let mut o = ShadingOptions::new(Mode::Ssaa);
+        (o.samples, o.normals) = (s, Normals::Quadratic);
+        v.push(method(
+            Family::Ssaa,
+            "quadratic",
+            format!("ssaa {s}x{s} (quadratic)"),
+            s * s,
+            o,
+        ));
+    }
+    for edge in [Edge::Hybrid, Edge::Walk] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        (o.samples, o.edge) = (16, edge);
+        v.push(method(
+            Family::Aniso,
+            &edge.to_string(),
+            format!("aniso {edge} K=16"),
+            16,
+            o,
+        ));
+    }
+    let mut o = ShadingOptions::new(Mode::Aniso);
+    (o.samples, o.edge, o.texture_filter) = (16, Edge::Walk, TextureFilter::Anisotropic);
+    v.push(method(
+        Family::Aniso,
+        "walk anisotropic fetches",
+        "aniso walk K=16, anisotropic fetches".into(),
+        16,
+        o,
+    ));
+    for (option, mode, k) in [("phong", Mode::Phong, 1), ("walk", Mode::Aniso, 16)] {
+        let mut o = ShadingOptions::new(mode);
+        o.pipeline = anisophong::RenderPath::Deferred;
+        if mode == Mode::Aniso {
+            (o.samples, o.edge) = (k, Edge::Walk);
+        }
+        let label = if k > 1 {
+            format!("deferred {option} K={k}")
+        } else {
+            format!("deferred {option}")
+        };
+        v.push(method(Family::Deferred, option, label, k, o));
+    }
+    v
+}
+
 /// The deferred pipeline: Phong, hybrid, and walking with each footprint sample on the
 /// surface its ray sees among the 3 x 3 pixels' candidates, at fixed K and with `--samples
 /// auto` (the most samples where the 3 x 3 centres saw the background, two objects or an

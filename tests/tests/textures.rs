@@ -38,15 +38,17 @@ fn the_obj_and_gltf_planes_render_the_same_image() {
     let h = Harness::new();
     let obj = load("textured-plane.toml");
     let gltf = load("checker-plane-gltf.toml");
-    // The same texture, UVs (OBJ's v flipped, glTF's as is) and material terms from two files.
+    // The same texture, UVs (OBJ's v flipped, glTF's as is) and material terms from two files
+    // (ks and the shininess from the scenes, the same in both).
     for s in [&obj, &gltf] {
         assert_eq!(s.objects.len(), 1);
         let o = &s.objects[0];
         let t = o.texture.as_ref().expect("textured");
         assert_eq!((t.width(), t.height()), (64, 64));
         assert!((o.material.kd - DVec3::splat(0.9)).length() < 1e-6);
-        assert!((o.material.ks - DVec3::splat(0.04)).length() < 1e-6);
-        assert!((o.material.shininess - 30.0).abs() < 1e-6);
+        assert!((o.material.ka - DVec3::splat(0.9)).length() < 1e-6);
+        assert!((o.material.ks - DVec3::splat(0.5)).length() < 1e-6);
+        assert!((o.material.shininess - 60.0).abs() < 1e-6);
     }
     let mut modes = vec![ShadingOptions::new(Mode::Phong), aniso_walk()];
     let mut deferred = aniso_walk();
@@ -157,10 +159,8 @@ fn independent_truth(scene: &Scene, (w, h): (u32, u32), n: u32) -> Vec<[f32; 4]>
 
 #[test]
 fn the_truth_agrees_with_an_independent_one_and_the_method_is_closer_to_it_than_phong() {
-    let mut scene = load("textured-plane.toml");
-    // A highlight on the plane (the file's ks is glTF's 4 %).
-    scene.objects[0].material.ks = DVec3::splat(0.5);
-    scene.objects[0].material.shininess = 60.0;
+    // The plane with its highlight (the scene's ks 0.5, n = 60).
+    let scene = load("textured-plane.toml");
     let independent = independent_truth(&scene, SIZE, 16);
     let all = vec![true; independent.len()];
     let prepared = truth::prepare_mesh(&scene, 0, SIZE).unwrap_or_else(|e| panic!("{e}"));
@@ -251,9 +251,8 @@ fn a_scene_can_give_an_object_its_texture_and_the_truth_key_sees_it() {
     let text = std::fs::read_to_string(dir.join("textured-plane.toml"))
         .unwrap()
         .replace(
-            "mesh = \"../models/checker-plane.obj\"",
-            "mesh = \"../models/checker-plane.obj\"\n[objects.material]\ntexture = \
-             \"../models/BoxTextured-logo.png\"",
+            "shininess = 60.0",
+            "shininess = 60.0\ntexture = \"../models/BoxTextured-logo.png\"",
         );
     // A missing texture file is one sentence naming it.
     let e = Scene::parse(&text, &dir.join("t.toml"), &dir)

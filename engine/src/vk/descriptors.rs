@@ -1,6 +1,6 @@
 //! Descriptor sets. A `DescriptorSet` owns its layout, a pool sized for it and the one set;
-//! constructors build sets of buffers (each binding its own descriptor type and range), a
-//! texel buffer and a pair of storage images. Which buffers a shader expects is the renderer's business
+//! constructors build sets of buffers (each binding its own descriptor type and range), texel
+//! buffers and combined image samplers at given bindings, and a pair of storage images. Which buffers a shader expects is the renderer's business
 //! (`render::interface::frame_set`).
 use std::sync::Arc;
 
@@ -198,16 +198,6 @@ impl DescriptorSet {
             .map(|b| (vk::DescriptorType::STORAGE_BUFFER, *b, vk::WHOLE_SIZE))
             .collect();
         Self::buffers(gpu, first, &typed, vk::ShaderStageFlags::COMPUTE)
-    }
-
-    /// Uniform texel buffers at bindings 0, 1, ..., one per view.
-    pub fn texel_buffers(
-        gpu: &Arc<Gpu>,
-        views: &[BufferView],
-        stages: vk::ShaderStageFlags,
-    ) -> Result<DescriptorSet> {
-        let views: Vec<&BufferView> = views.iter().collect();
-        Self::buffers_then_texels(gpu, 0, &[], &views, stages)
     }
 
     /// Uniform texel buffers and combined image samplers (in SHADER_READ_ONLY_OPTIMAL) at the

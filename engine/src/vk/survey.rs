@@ -32,6 +32,8 @@ pub struct DeviceReport {
     pub sample_rate_shading: bool,
     /// Stores and atomics in fragment shaders.
     pub fragment_stores_and_atomics: bool,
+    /// Anisotropic texture filtering (`--texture-filter anisotropic`; trilinear without).
+    pub sampler_anisotropy: bool,
     /// timestampValidBits of the graphics queue family (0: no timestamps).
     pub timestamp_valid_bits: u32,
     /// Nanoseconds per timestamp tick.
@@ -183,6 +185,7 @@ pub fn survey() -> Result<Vec<DeviceReport>> {
             pipeline_statistics_query: features.pipeline_statistics,
             sample_rate_shading: features.sample_rate_shading,
             fragment_stores_and_atomics: features.fragment_stores,
+            sampler_anisotropy: features.sampler_anisotropy,
             timestamp_valid_bits: if features.timestamps { bits } else { 0 },
             timestamp_period_ns: l.timestamp_period,
             max_storage_buffer_range: l.max_storage_buffer_range,

@@ -30,11 +30,13 @@ pub fn run(Args { json }: Args, _limits: &InputLimits) -> anyhow::Result<()> {
         let yes = |b: bool| if b { "yes" } else { "no" };
         println!(
             "  geometryShader {}, pipelineStatisticsQuery {}, sampleRateShading {}, \
-             fragmentStoresAndAtomics {}, timestamps {} ({} valid bits, {} ns per tick)",
+             fragmentStoresAndAtomics {}, samplerAnisotropy {}, timestamps {} ({} valid bits, \
+             {} ns per tick)",
             yes(r.geometry_shader),
             yes(r.pipeline_statistics_query),
             yes(r.sample_rate_shading),
             yes(r.fragment_stores_and_atomics),
+            yes(r.sampler_anisotropy),
             yes(r.timestamp_valid_bits > 0),
             r.timestamp_valid_bits,
             r.timestamp_period_ns

@@ -10,6 +10,7 @@
 mod motion;
 mod pictures;
 mod tables;
+mod textures;
 
 use std::path::PathBuf;
 
@@ -64,6 +65,11 @@ struct Args {
     /// and over that; the full run and --quick always run them).
     #[arg(long)]
     motion: bool,
+    /// Only the textured scenes' section (the checker plane and BoxTextured, every texture
+    /// method against the truth): docs/textures.csv, docs/textures-SCENE.png and the texture
+    /// block of BENCHMARKS.md (the full run does it too).
+    #[arg(long)]
+    textures: bool,
 }
 
 /// The two plots of a run: whole-image and interior RMSE against GPU time.
@@ -420,6 +426,13 @@ fn main() -> anyhow::Result<()> {
     })?);
     let device = renderer.gpu().name.clone();
     let driver = renderer.gpu().driver.clone();
+    let full = !args.quick && args.only.is_empty() && args.scenes.is_empty();
+    if args.textures {
+        run_textures(&renderer, &args, &plan, &device)?;
+        let counts = renderer.gpu().validation_counts();
+        drop(renderer);
+        return anisophong_samples::fail_on_validation_messages(&counts);
+    }
     let bench = Bench {
         args: &args,
         plan: &plan,
@@ -456,7 +469,10 @@ fn main() -> anyhow::Result<()> {
         .chain(motion::plot_rows(&motion_rows))
         .collect();
     write_plots(out_dir, &plotted, scenes, &device)?;
-    if !args.quick && args.only.is_empty() && args.scenes.is_empty() {
+    if full {
+        run_textures(&renderer, &args, &plan, &device)?;
+    }
+    if full {
         let command = "make bench";
         let mut text = tables::tables(
             &rows,
@@ -481,6 +497,36 @@ fn main() -> anyhow::Result<()> {
     let counts = renderer.gpu().validation_counts();
     drop(renderer);
     anisophong_samples::fail_on_validation_messages(&counts)
+}
+
+/// The textured scenes' section: its rows, CSV and strips in the out dir, and its block of
+/// BENCHMARKS.md.
+fn run_textures(renderer: &Renderer, args: &Args, plan: &Plan, device: &str) -> anyhow::Result<()> {
+    let out_dir = if args.out_dir.is_none() && args.textures {
+        PathBuf::from("docs")
+    } else {
+        plan.out_dir.clone()
+    };
+    std::fs::create_dir_all(&out_dir)?;
+    let tp = textures::TexturePlan {
+        rounds: plan.rounds,
+        frames: plan.frames,
+        spp: plan.spp,
+    };
+    let rows = textures::measure_all(renderer, &tp, &args.cache, &out_dir)?;
+    textures::write_csv(&out_dir.join("textures.csv"), &rows)?;
+    let command = if args.textures {
+        "bench --textures"
+    } else {
+        "make bench"
+    };
+    let text = textures::table(&rows, device, &tp, command);
+    tables::update_block(
+        &args.benchmarks,
+        (textures::BEGIN, textures::END),
+        &text,
+        "Textures",
+    )
 }
 
 impl Bench<'_> {

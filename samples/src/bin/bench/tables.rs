@@ -140,11 +140,23 @@ const BEGIN: &str =
 const END: &str = "<!-- bench:end -->";
 
 pub fn update_benchmarks(path: &Path, body: &str) -> anyhow::Result<()> {
+    update_block(path, (BEGIN, END), body, "Speed against accuracy")
+}
+
+/// Replace the block between the markers `begin` and `end` (found by `begin` up to its first
+/// space) of `path` with `body`, or append it under a heading `heading` where there is none.
+pub fn update_block(
+    path: &Path,
+    (begin, end): (&str, &str),
+    body: &str,
+    heading: &str,
+) -> anyhow::Result<()> {
     let old = std::fs::read_to_string(path).unwrap_or_default();
-    let block = format!("{BEGIN}\n{body}{END}");
-    let new = match (old.find("<!-- bench:begin"), old.find(END)) {
-        (Some(a), Some(b)) if b > a => format!("{}{}{}", &old[..a], block, &old[b + END.len()..]),
-        _ => format!("{}\n## Speed against accuracy\n\n{block}\n", old.trim_end()),
+    let block = format!("{begin}\n{body}{end}");
+    let key = begin.split(' ').take(2).collect::<Vec<_>>().join(" ");
+    let new = match (old.find(&key), old.find(end)) {
+        (Some(a), Some(b)) if b > a => format!("{}{}{}", &old[..a], block, &old[b + end.len()..]),
+        _ => format!("{}\n\n## {heading}\n\n{block}\n", old.trim_end()),
     };
     anisophong::output::write_atomic(path, |tmp| {
         std::fs::write(tmp, new).map_err(|e| anisophong::EngineError::io(path, e))
