@@ -293,3 +293,51 @@ fn the_viewers_ssaa_and_deferred_present_the_image_render_writes() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn the_viewer_presents_a_textured_scene_as_render_writes_it() {
+    let d = dir("textured");
+    // The texture reaches the viewer's frames (Renderer::record) in an interpolated pipeline,
+    // the footprint pipeline and the deferred pass.
+    for (name, mode) in [
+        ("phong", &["--mode", "phong"][..]),
+        ("walk", &["--mode", "aniso", "--edge", "walk"][..]),
+        (
+            "deferred",
+            &[
+                "--mode",
+                "aniso",
+                "--edge",
+                "walk",
+                "--pipeline",
+                "deferred",
+            ][..],
+        ),
+    ] {
+        let (shot, headless) = (
+            d.join(format!("{name}.png")),
+            d.join(format!("h{name}.png")),
+        );
+        let common = [
+            &["box-textured"][..],
+            mode,
+            &["--width", "160", "--height", "120"],
+        ]
+        .concat();
+        let mut args = common.clone();
+        args.extend(["--frames", "3", "--screenshot", shot.to_str().unwrap()]);
+        let out = view(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (mean, worst) = mean_and_worst_difference(&shot, &[&common[..]], &headless);
+        println!("{name}: the viewer against render: mean {mean:.4} / 255, worst {worst} / 255");
+        assert!(
+            mean <= 0.05 && worst <= 1.0,
+            "{name}: mean {mean}, worst {worst}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

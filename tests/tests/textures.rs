@@ -276,3 +276,59 @@ fn a_scene_can_give_an_object_its_texture_and_the_truth_key_sees_it() {
     let t = TruthOptions::default();
     assert_ne!(truth::cache_key(&a, &t), truth::cache_key(&b, &t));
 }
+
+#[test]
+fn the_cpu_twin_samples_the_same_texture_as_the_gpu() {
+    let h = Harness::new();
+    let mut modes: Vec<ShadingOptions> = [Mode::Gouraud, Mode::Phong, Mode::Specaa, Mode::Aniso]
+        .into_iter()
+        .map(ShadingOptions::new)
+        .collect();
+    modes.push(aniso_walk());
+    let mut d = aniso_walk();
+    d.pipeline = RenderPath::Deferred;
+    modes.push(d);
+    let mut dp = ShadingOptions::new(Mode::Phong);
+    dp.pipeline = RenderPath::Deferred;
+    modes.push(dp);
+    for name in ["textured-plane.toml", "box-textured.toml"] {
+        let scene = load(name);
+        let mut plain = scene.clone();
+        plain.objects[0].texture = None;
+        for mut o in modes.clone() {
+            // The twin's filter is trilinear (an anisotropic one is the device's own): it
+            // refuses the others in one sentence.
+            let p = prepare(&scene, &o, Some(SIZE)).unwrap();
+            let e = anisophong::eval::reference::render(&p, &o)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("texture_filter trilinear"), "{e}");
+            o.texture_filter = TextureFilter::Trilinear;
+            let (gpu, _, prepared) = h.render(&scene, &o, SIZE);
+            let cpu = anisophong::eval::reference::render(&prepared, &o).unwrap();
+            let covered: Vec<bool> = cpu.radiance.iter().map(|p| p[3] > 0.0).collect();
+            let e = rmse(&gpu.radiance, &cpu.radiance, &covered);
+            // Untextured, the twin is far off: the agreement is the texture's.
+            let pp = prepare(&plain, &o, Some(SIZE)).unwrap();
+            let untextured = anisophong::eval::reference::render(&pp, &o).unwrap();
+            let far = rmse(&gpu.radiance, &untextured.radiance, &covered);
+            // The fetches' level of detail: the GPU's interpolated pipeline takes it from the
+            // quad's differences, the twin from the plane's Jacobian at the pixel (and the
+            // device's filter weights are fixed point): RMSE 0.0014-0.0019 for the
+            // interpolated modes, 0.0008-0.0014 for deferred Phong, 0.0003-0.0008 for the
+            // footprint's samples (measured at this size; the untextured twin is 0.32-0.42
+            // off).
+            eprintln!(
+                "{name} {:?} {:?} {:?}: twin {e:.5}, untextured {far:.5}",
+                o.mode, o.edge, o.pipeline
+            );
+            assert!(
+                e < 3e-3 && e < far / 10.0,
+                "{name} {:?} {:?} {:?}: twin {e}, untextured {far}",
+                o.mode,
+                o.edge,
+                o.pipeline
+            );
+        }
+    }
+}

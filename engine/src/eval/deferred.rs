@@ -11,6 +11,7 @@ use crate::eval::reference::{
     edge_distance_px, scene_adjacency, scene_triangles, Bvh, ReferenceImage, SceneTriangle,
 };
 use crate::method::adaptive;
+use crate::method::albedo::{SampleAt, SceneAlbedo};
 use crate::method::barycentric;
 use crate::method::footprint::{backproject_ray, Screen};
 use crate::method::normal_field::unit_normal;
@@ -137,6 +138,8 @@ pub struct DeferredScene<'a> {
     pub screen: Screen,
     /// The visibility pass.
     pub visibility: &'a Visibility,
+    /// The objects' textures and the triangles' texture coordinates.
+    pub albedo: &'a SceneAlbedo,
 }
 
 /// The surface one footprint sample found: the triangle, its coordinates and plane point.
@@ -361,13 +364,21 @@ impl DeferredScene<'_> {
             };
             let object = self.tris[h.triangle as usize].object;
             let n = self.field(h.triangle, h.c, o);
-            sum += shade(
-                h.p,
-                n,
+            // The albedo on the triangle the sample sees, over its share of the footprint.
+            let m = self.albedo.apply(
                 self.materials[object as usize],
-                self.ambient,
-                self.lights,
+                SampleAt {
+                    object,
+                    triangle: h.triangle,
+                    tri: &self.tris[h.triangle as usize].prepared,
+                    c: h.c,
+                    p: h.p,
+                    s: s0 + off,
+                    share: crate::method::albedo::share(o.radius, k),
+                },
+                &self.screen,
             );
+            sum += shade(h.p, n, &m, self.ambient, self.lights);
             hits += 1;
         }
         let c = sum / k as f64;
@@ -393,6 +404,7 @@ pub struct DeferredInputs<'s> {
     /// The visibility pass.
     pub visibility: Visibility,
     materials: Vec<&'s Material>,
+    albedo: SceneAlbedo,
 }
 
 impl<'s> DeferredInputs<'s> {
@@ -408,6 +420,7 @@ impl<'s> DeferredInputs<'s> {
             adjacency: scene_adjacency(scene),
             lights: scene.view_lights(),
             materials: scene.objects.iter().map(|o| &o.material).collect(),
+            albedo: crate::eval::reference::scene_albedo(scene, &tris),
             tris,
             bvh,
             screen,
@@ -430,6 +443,7 @@ impl<'s> DeferredInputs<'s> {
             lights: &self.lights,
             screen: self.screen,
             visibility: &self.visibility,
+            albedo: &self.albedo,
         })
     }
 }

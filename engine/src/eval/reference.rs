@@ -6,6 +6,7 @@ use std::sync::Arc;
 use glam::{DMat3, DVec2, DVec3};
 
 use crate::error::{EngineError, Result};
+use crate::method::albedo::SceneAlbedo;
 use crate::method::footprint::Screen;
 use crate::method::pixel::{shade_pixel, OnMesh, PreparedTriangle, ShadeContext};
 use crate::method::shading::{shade, specaa_material, ViewLight};
@@ -288,6 +289,15 @@ pub fn scene_adjacency(scene: &PreparedScene) -> Vec<[u32; 3]> {
     out
 }
 
+/// The textures of `scene`'s objects and the texture coordinates of its triangles `tris`
+/// (`scene_triangles`), for the twin's fetches.
+pub fn scene_albedo(scene: &PreparedScene, tris: &[SceneTriangle]) -> SceneAlbedo {
+    SceneAlbedo {
+        textures: scene.objects.iter().map(|o| o.texture.clone()).collect(),
+        uvs: tris.iter().map(|t| t.texcoords).collect(),
+    }
+}
+
 /// View-space triangles of a prepared scene.
 pub fn scene_triangles(scene: &PreparedScene) -> Vec<SceneTriangle> {
     let mut tris = Vec::new();
@@ -323,10 +333,10 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
              the pixel centres (drop it)",
         ));
     }
-    if scene.textured() {
+    if scene.textured() && opts.texture_filter != crate::options::TextureFilter::Trilinear {
         return Err(EngineError::option(
-            "the CPU twin does not sample textures: it renders untextured scenes only (the \
-             truth, `reference --spp N`, samples them)",
+            "the CPU twin filters textures trilinearly only (an anisotropic filter is the \
+             device's own): give {texture_filter|--texture-filter} trilinear",
         ));
     }
     if opts.candidate_walk() {
@@ -338,6 +348,8 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
     let bvh = Bvh::build(&tris);
     let lights = scene.view_lights();
     let screen = Screen::of(&scene.camera, w, h);
+    let albedo = scene_albedo(scene, &tris);
+    let albedo = &albedo;
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(h as usize)
@@ -388,6 +400,7 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
                         ambient: scene.ambient,
                         lights,
                         screen,
+                        albedo: albedo.textured().then_some((albedo, tri.object, ti)),
                     };
                     on.index = ti;
                     let (color, samples) =
@@ -419,20 +432,42 @@ fn shade_reference_pixel(
     on: &mut OnMesh<'_>,
 ) -> (DVec3, u32) {
     let p = tri.prepared.p;
+    let pos = p[0] * c.x + p[1] * c.y + p[2] * c.z;
+    let s0 = DVec2::new(pixel.0 as f64 + 0.5, pixel.1 as f64 + 0.5);
+    // The pixel's one fetch: its albedo over the pixel (the interpolated pipeline's gradients
+    // of the texture coordinates, here the plane's).
+    let textured = ctx.material_at((ctx.triangle(), &tri.prepared), (c, pos), s0, 1.0);
     let colour = match opts.mode {
         Mode::Gouraud => {
             let col: [DVec3; 3] = std::array::from_fn(|i| {
                 shade(p[i], tri.normals[i], ctx.material, ctx.ambient, ctx.lights)
             });
-            col[0] * c.x + col[1] * c.y + col[2] * c.z
+            // Modulated by the albedo, as the fragment stage does.
+            let albedo = match ctx.albedo {
+                Some((a, object, t)) => a
+                    .albedo(
+                        crate::method::albedo::SampleAt {
+                            object,
+                            triangle: t,
+                            tri: &tri.prepared,
+                            c,
+                            p: pos,
+                            s: s0,
+                            share: 1.0,
+                        },
+                        &ctx.screen,
+                    )
+                    .unwrap_or(DVec3::ONE),
+                None => DVec3::ONE,
+            };
+            (col[0] * c.x + col[1] * c.y + col[2] * c.z) * albedo
         }
         Mode::Phong if opts.normals == Normals::Linear => {
             let n = tri.normals[0] * c.x + tri.normals[1] * c.y + tri.normals[2] * c.z;
-            let pos = p[0] * c.x + p[1] * c.y + p[2] * c.z;
             shade(
                 pos,
                 crate::method::normal_field::unit_normal(n, tri.prepared.face),
-                ctx.material,
+                &textured,
                 ctx.ambient,
                 ctx.lights,
             )
@@ -446,12 +481,11 @@ fn shade_reference_pixel(
             let dx = normal(centre(x | 1, y)) - normal(centre(x & !1, y));
             let dy = normal(centre(x, y | 1)) - normal(centre(x, y & !1));
             let m = specaa_material(
-                ctx.material,
+                &textured,
                 dx.length_squared() + dy.length_squared(),
                 opts.specaa_sigma2,
                 opts.specaa_kappa,
             );
-            let pos = p[0] * c.x + p[1] * c.y + p[2] * c.z;
             shade(
                 pos,
                 specaa_normal_at(tri, c, opts),

@@ -8,7 +8,10 @@
 //! - [`shading`]: formula (1), Blinn-Phong, and the specaa lobe (shaders/include/shading.glsl)
 //! - [`adaptive`]: the sample count of `--samples auto` (shaders/include/adaptive.glsl)
 //! - [`walk`]: walking the mesh to the triangle a sample lands on (shaders/include/walk.glsl)
+//! - [`albedo`]: the albedo texture at a sample over its share of the footprint
+//!   (shaders/include/texture.glsl)
 pub mod adaptive;
+pub mod albedo;
 pub mod barycentric;
 pub mod enlarged_triangle;
 pub mod footprint;

@@ -4,6 +4,7 @@
 use glam::{DVec2, DVec3};
 
 use super::adaptive;
+use super::albedo::{self, SampleAt, SceneAlbedo};
 use super::barycentric;
 use super::enlarged_triangle::{enlarged_normals, enlarged_triangle, to_enlarged};
 use super::footprint::{
@@ -109,6 +110,44 @@ pub struct ShadeContext<'a> {
     pub lights: &'a [ViewLight],
     /// The image the pixels belong to.
     pub screen: Screen,
+    /// The scene's textures and texture coordinates (None: untextured), with the pixel's
+    /// object and scene triangle.
+    pub albedo: Option<(&'a SceneAlbedo, u32, u32)>,
+}
+
+impl ShadeContext<'_> {
+    /// The material at a sample on scene triangle `t` (`tri`), coordinates `c`, view-space
+    /// point `p`, screen point `s`, over `share` pixel widths: with its albedo where the
+    /// object is textured.
+    pub fn material_at(
+        &self,
+        (t, tri): (u32, &PreparedTriangle),
+        (c, p): (DVec3, DVec3),
+        s: DVec2,
+        share: f64,
+    ) -> Material {
+        match self.albedo {
+            Some((a, object, _)) => a.apply(
+                self.material,
+                SampleAt {
+                    object,
+                    triangle: t,
+                    tri,
+                    c,
+                    p,
+                    s,
+                    share,
+                },
+                &self.screen,
+            ),
+            None => *self.material,
+        }
+    }
+
+    /// The pixel's own scene triangle (0 where untextured: not read).
+    pub fn triangle(&self) -> u32 {
+        self.albedo.map_or(0, |(_, _, t)| t)
+    }
 }
 
 /// `--samples auto`: K from how far the normal turns over the footprint (the policy's field at
@@ -147,14 +186,16 @@ pub struct OnMesh<'a> {
 
 /// `--edge walk` for one sample outside its triangle at plane point `p`, coordinates `c`, ray
 /// `d`: the walk, then the fallback where it ended early. `Some((N, point))` (N not normalised,
-/// with the face normal it falls back to) if the sample survives.
+/// with the face normal it falls back to) if the sample survives, and where it is shaded: the
+/// scene triangle, its prepared form and the coordinates there.
+#[allow(clippy::type_complexity)]
 fn walk_normal(
     tri: &PreparedTriangle,
     on: &mut OnMesh<'_>,
     (p, c, d): (DVec3, DVec3, DVec3),
     facing: f64,
     o: &ShadingOptions,
-) -> Option<(DVec3, DVec3, DVec3)> {
+) -> Option<((DVec3, DVec3, DVec3), (u32, PreparedTriangle, DVec3))> {
     let w = walk::walk(on.mesh, on.index, c, p, d, facing, o.bary_eps, o.max_walk);
     on.stats.add(&w);
     // Past a silhouette (the crest): the last triangle's field at its point nearest the
@@ -170,14 +211,19 @@ fn walk_normal(
         } else {
             w.c
         };
-        return Some((t.field(&t.field, c, o.normals), t.face, w.p));
+        let shaded = (w.triangle, *t, c);
+        return Some(((t.field(&t.field, c, o.normals), t.face, w.p), shaded));
     }
     if o.walk_fallback == WalkFallback::Drop {
         return None;
     }
     let ce = to_enlarged(c);
-    barycentric::inside_robust(ce, o.bary_eps)
-        .then(|| (tri.field(&tri.field_e, ce, o.normals), tri.face, p))
+    barycentric::inside_robust(ce, o.bary_eps).then(|| {
+        (
+            (tri.field(&tri.field_e, ce, o.normals), tri.face, p),
+            (on.index, *tri, c),
+        )
+    })
 }
 
 /// The colour of pixel (x, y) whose centre s0 = (x + 0.5, y + 0.5) hits `tri` at signed
@@ -269,18 +315,20 @@ pub fn shade_pixel(
                 let d = ctx.screen.ray(s0 + off);
                 walk_normal(tri, on, (p, cs, d), facing, o)
             }
-            _ => tri.normal_at(p, cs, o).map(|n| (n, tri.face, p)),
+            _ => tri
+                .normal_at(p, cs, o)
+                .map(|n| ((n, tri.face, p), (ctx.triangle(), *tri, cs))),
         };
-        let Some((n, face, p)) = walked else {
+        let Some(((n, face, p), (t, shaded_on, c))) = walked else {
             continue;
         };
-        let radiance = shade(
-            p,
-            unit_normal(n, face),
-            ctx.material,
-            ctx.ambient,
-            ctx.lights,
+        let m = ctx.material_at(
+            (t, &shaded_on),
+            (c, p),
+            s0 + off,
+            albedo::share(o.radius, stage_k),
         );
+        let radiance = shade(p, unit_normal(n, face), &m, ctx.ambient, ctx.lights);
         sum += radiance;
         count += 1;
         if two_stage && i <= first_stage {
@@ -291,13 +339,8 @@ pub fn shade_pixel(
     let k = if two_stage && k > 1 { total } else { k };
     if count == 0 {
         let n = tri.centre_normal(c0, o);
-        let centre = shade(
-            p0,
-            unit_normal(n, tri.face),
-            ctx.material,
-            ctx.ambient,
-            ctx.lights,
-        );
+        let m = ctx.material_at((ctx.triangle(), tri), (c0, p0), s0, 1.0);
+        let centre = shade(p0, unit_normal(n, tri.face), &m, ctx.ambient, ctx.lights);
         return (centre, k);
     }
     (sum / count as f64, k)

@@ -9,7 +9,7 @@
 //!
 //! All layers of an array have one size: a scene's textures are scaled (bilinear, in linear
 //! light) to the largest width and height among them, once, at upload; the truth and the CPU
-//! side read the textures as loaded, so a scene whose textures differ in size differs there
+//! twin read the textures as loaded, so a scene whose textures differ in size differs there
 //! by that resampling (one texture, the usual case, is uploaded as it is). An untextured scene
 //! binds a 1 x 1 white layer and one empty record, which its shaders (compiled without
 //! TEXTURED) never read.

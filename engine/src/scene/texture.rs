@@ -200,7 +200,33 @@ impl Texture {
     /// The ground truth's fetch (its supersampling does the filtering, so it reads the full
     /// resolution).
     pub fn bilinear(&self, uv: DVec2) -> DVec3 {
-        let l = &self.levels[0];
+        self.bilinear_at(0, uv)
+    }
+
+    /// The trilinear fetch at `uv` with screen-space gradients `gx`, `gy` of uv (Vulkan's
+    /// level of detail, LINEAR filters and mipmap mode, repeat): lambda = log2 of the longer
+    /// gradient in texels; at or below 0 the bilinear fetch of level 0 (magnification), above
+    /// it the blend of the two levels around lambda (clamped to the last). The CPU twin's
+    /// fetch (`--texture-filter trilinear`).
+    pub fn trilinear(&self, uv: DVec2, gx: DVec2, gy: DVec2) -> DVec3 {
+        let size = DVec2::new(self.width() as f64, self.height() as f64);
+        let rho = (gx * size).length().max((gy * size).length());
+        let lambda = rho.log2();
+        // A NaN or zero gradient (rho 0: lambda -inf) is magnification too.
+        if lambda.is_nan() || lambda <= 0.0 {
+            return self.bilinear_at(0, uv);
+        }
+        let last = (self.levels.len() - 1) as f64;
+        let d = lambda.min(last);
+        let lo = d.floor();
+        let hi = (lo + 1.0).min(last);
+        let f = d - lo;
+        self.bilinear_at(lo as usize, uv) * (1.0 - f) + self.bilinear_at(hi as usize, uv) * f
+    }
+
+    /// The bilinear fetch of mip level `level` at `uv` (repeat).
+    fn bilinear_at(&self, level: usize, uv: DVec2) -> DVec3 {
+        let l = &self.levels[level];
         let (w, h) = (l.width as f64, l.height as f64);
         // Texel centres at (i + 0.5) / w: the texel space position less a half.
         let (x, y) = (uv.x * w - 0.5, uv.y * h - 0.5);
@@ -297,6 +323,31 @@ mod tests {
         // At u = 0 the texel left of texel 0 is the last one (wrapped): a blend of white and
         // black there, not a clamp.
         assert!((t.bilinear(DVec2::new(0.0, 0.125)).x - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn trilinear_picks_the_level_of_the_gradients() {
+        let t = checker(8);
+        let uv = DVec2::new(0.3, 0.6);
+        // Gradients below a texel: level 0, bilinear.
+        let small = DVec2::new(0.5 / 8.0, 0.0);
+        assert_eq!(t.trilinear(uv, small, small.perp()), t.bilinear(uv));
+        // Two texels: level 1 exactly; eight: the 1 x 1 level, the mean in linear light.
+        let two = DVec2::new(2.0 / 8.0, 0.0);
+        assert!((t.trilinear(uv, two, DVec2::ZERO) - t.bilinear_at(1, uv)).length() < 1e-12);
+        let all = DVec2::new(1.0, 0.0);
+        let mean = srgb_to_linear(linear_to_srgb(0.5));
+        assert!((t.trilinear(uv, all, all).x - mean).abs() < 1e-12);
+        // Between levels: the blend, by the fraction of lambda.
+        let g = DVec2::new(2f64.powf(1.25) / 8.0, 0.0);
+        let want = t.bilinear_at(1, uv) * 0.75 + t.bilinear_at(2, uv) * 0.25;
+        assert!((t.trilinear(uv, g, DVec2::ZERO) - want).length() < 1e-12);
+        // The longer gradient decides; a NaN one is magnification.
+        assert_eq!(
+            t.trilinear(uv, DVec2::ZERO, two),
+            t.trilinear(uv, two, DVec2::ZERO)
+        );
+        assert_eq!(t.trilinear(uv, DVec2::NAN, DVec2::NAN), t.bilinear(uv));
     }
 
     #[test]
