@@ -34,6 +34,16 @@ fn view(args: &[&str]) -> Output {
 
 /// Render `render_args` headless into `headless` and compare it with the screenshot `shot`:
 /// the mean and the largest channel difference, in 8-bit steps.
+/// `view` with `args`, which must succeed.
+fn view_ok(args: &[&str]) {
+    let out = view(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn mean_and_worst_difference(shot: &Path, render_args: &[&[&str]], headless: &Path) -> (f64, f64) {
     let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
         .arg("render")
@@ -185,12 +195,7 @@ fn the_viewers_taa_accumulates_as_render_does() {
     ] {
         let mut args = [common, &size].concat();
         args.extend(["--frames", "8", "--screenshot", shot.to_str().unwrap()]);
-        let out = view(&args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        view_ok(&args);
         let frames = ["--frames", "7"];
         let (mean, worst) = mean_and_worst_difference(&shot, &[common, &size, &frames], &headless);
         println!("{common:?}: the viewer against render: mean {mean:.4} / 255, worst {worst}");
@@ -278,12 +283,7 @@ fn the_viewers_ssaa_and_deferred_present_the_image_render_writes() {
         let size = ["--width", "160", "--height", "120"];
         let mut args = [&common[..], &size].concat();
         args.extend(["--frames", "3", "--screenshot", shot.to_str().unwrap()]);
-        let out = view(&args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        view_ok(&args);
         let (mean, worst) = mean_and_worst_difference(&shot, &[&common[..], &size], &headless);
         println!("{s}: the viewer against render: mean {mean:.4} / 255, worst {worst} / 255");
         assert!(
@@ -326,12 +326,7 @@ fn the_viewer_presents_a_textured_scene_as_render_writes_it() {
         .concat();
         let mut args = common.clone();
         args.extend(["--frames", "3", "--screenshot", shot.to_str().unwrap()]);
-        let out = view(&args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        view_ok(&args);
         let (mean, worst) = mean_and_worst_difference(&shot, &[&common[..]], &headless);
         println!("{name}: the viewer against render: mean {mean:.4} / 255, worst {worst} / 255");
         assert!(

@@ -206,17 +206,8 @@ fn box_textured_renders_with_its_texture_in_every_mode_forward_and_deferred() {
     // The texture changes the image (the logo's blue and green on white).
     let textured_diff = mean_abs_diff(&reference.radiance, &plain.radiance);
     assert!(textured_diff > 0.03, "texture's effect {textured_diff}");
-    let mut cases: Vec<ShadingOptions> = Vec::new();
-    for mode in [
-        Mode::Gouraud,
-        Mode::Phong,
-        Mode::Aniso,
-        Mode::Ssaa,
-        Mode::SampleShading,
-        Mode::Specaa,
-    ] {
-        cases.push(ShadingOptions::new(mode));
-    }
+    let mut cases: Vec<ShadingOptions> =
+        Mode::ALL.iter().map(|&m| ShadingOptions::new(m)).collect();
     cases.push(aniso_walk());
     let mut msaa = ShadingOptions::new(Mode::Phong);
     msaa.msaa = 4;
