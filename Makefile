@@ -26,7 +26,8 @@ demo: build
 	$(BIN) render teapot --mode gouraud --out out/teapot-gouraud.png --stats out/teapot-gouraud.json --frames 10
 	$(BIN) render teapot --mode phong --out out/teapot-phong.png --stats out/teapot-phong.json --frames 10
 	$(BIN) render teapot --mode aniso --samples 16 --out out/teapot-aniso.png --exr out/teapot-aniso.exr --stats out/teapot-aniso.json --frames 10
-	@echo "images: out/teapot-gouraud.png out/teapot-phong.png out/teapot-aniso.png (+ .json stats, out/teapot-aniso.exr)"
+	$(BIN) render textured-plane --mode aniso --samples 16 --out out/textured-plane-aniso.png --stats out/textured-plane-aniso.json --frames 10
+	@echo "images: out/teapot-gouraud.png out/teapot-phong.png out/teapot-aniso.png out/textured-plane-aniso.png (+ .json stats, out/teapot-aniso.exr)"
 
 grazing: build
 	@mkdir -p out
