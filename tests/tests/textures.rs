@@ -201,8 +201,14 @@ fn box_textured_renders_with_its_texture_in_every_mode_forward_and_deferred() {
     let mut untextured = scene.clone();
     untextured.objects[0].texture = None;
     let phong = ShadingOptions::new(Mode::Phong);
-    let (reference, _, _) = h.render(&scene, &phong, SIZE);
-    let (plain, _, _) = h.render(&untextured, &phong, SIZE);
+    let (reference, stats, _) = h.render(&scene, &phong, SIZE);
+    let (plain, plain_stats, _) = h.render(&untextured, &phong, SIZE);
+    // The stats say what is on the GPU: one 211 x 211 layer and its 8 levels; nothing where
+    // the scene has no texture.
+    let t = stats.textures.expect("texture stats");
+    assert_eq!((t.layers, t.width, t.height, t.levels), (1, 211, 211, 8));
+    assert!(t.anisotropy >= 1.0);
+    assert!(plain_stats.textures.is_none());
     // The texture changes the image (the logo's blue and green on white).
     let textured_diff = mean_abs_diff(&reference.radiance, &plain.radiance);
     assert!(textured_diff > 0.03, "texture's effect {textured_diff}");

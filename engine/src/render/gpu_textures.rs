@@ -59,9 +59,22 @@ pub struct GpuTextures {
     pub layers: u32,
     /// Level 0's size of every layer.
     pub size: (u32, u32),
+    /// Mip levels.
+    pub levels: u32,
 }
 
 impl GpuTextures {
+    /// What the stats say of it (None for an untextured scene's one white layer).
+    pub fn stats(&self, textured: bool) -> Option<super::stats::TextureStats> {
+        textured.then_some(super::stats::TextureStats {
+            layers: self.layers,
+            width: self.size.0,
+            height: self.size.1,
+            levels: self.levels,
+            anisotropy: self.anisotropy,
+        })
+    }
+
     /// Upload `scene`'s textures with the texture coordinates gathered by the scene upload:
     /// `vertex_uvs` parallel to its vertex buffer, `triangle_uvs` parallel to its records.
     pub(crate) fn upload(
@@ -251,6 +264,7 @@ impl GpuTextures {
             vertex_uvs,
             layers,
             size: (width, height),
+            levels,
         })
     }
 }

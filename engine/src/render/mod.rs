@@ -50,7 +50,7 @@ pub use offscreen::OffscreenTarget;
 use prepare::PreparedScene;
 pub use present::{Presented, Presenter};
 use stats::median_timing;
-pub use stats::{FrameRecord, RenderStats, SetupStats, Timing};
+pub use stats::{FrameRecord, RenderStats, SetupStats, TextureStats, Timing};
 use targets::{TargetKey, Targets};
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT};
 pub use technique::Technique;
@@ -449,6 +449,7 @@ impl Renderer {
                 frames: records,
                 counted_fragments,
                 counted_candidates,
+                textures: scene.textures.stats(prepared.textured()),
             },
         ))
     }

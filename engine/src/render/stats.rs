@@ -75,6 +75,23 @@ pub struct RenderStats {
     /// What the deferred candidate walk did in the last frame, counted on the GPU (the same
     /// renderers; `--pipeline deferred --edge walk`, K > 1; the twin's `CandidateStats`).
     pub counted_candidates: Option<crate::eval::deferred::CandidateStats>,
+    /// The scene's textures on the GPU (None: untextured).
+    pub textures: Option<TextureStats>,
+}
+
+#[derive(Clone, Copy, Debug, Serialize)]
+/// A textured scene's texture array (render/gpu_textures.rs).
+pub struct TextureStats {
+    /// Layers: the distinct textures.
+    pub layers: u32,
+    /// Every layer's level-0 size, texels.
+    pub width: u32,
+    /// Every layer's level-0 height, texels.
+    pub height: u32,
+    /// Mip levels.
+    pub levels: u32,
+    /// The anisotropic sampler's anisotropy (1: the device has none, it is trilinear).
+    pub anisotropy: f32,
 }
 
 pub(crate) fn median_timing(times: Vec<f64>) -> Option<Timing> {

@@ -366,6 +366,26 @@ mod tests {
     }
 
     #[test]
+    fn a_jpeg_decodes_to_its_colours() {
+        let mut bytes = Vec::new();
+        let img = image::RgbImage::from_pixel(16, 8, image::Rgb([200, 100, 50]));
+        img.write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Jpeg,
+        )
+        .unwrap();
+        let t = Texture::decode(&bytes, "t.jpg").unwrap();
+        assert_eq!((t.width(), t.height()), (16, 8));
+        // A flat colour survives JPEG's quantisation to within a few codes.
+        for (got, want) in t.levels[0].texels[0].iter().zip([200u8, 100, 50, 255]) {
+            assert!(
+                (*got as i32 - want as i32).abs() <= 3,
+                "{got} against {want}"
+            );
+        }
+    }
+
+    #[test]
     fn a_png_round_trips_and_resizing_keeps_a_constant_texture() {
         let mut bytes = Vec::new();
         let img = image::RgbaImage::from_pixel(3, 5, image::Rgba([200, 100, 50, 255]));

@@ -117,6 +117,7 @@ pub fn run(
             "stage": opts.uses_footprint_pipeline().then_some(opts.stage),
             "geometry_stage_components": technique.geometry_stage_components(),
             "triangle_setup_ms": uploaded.triangle_setup_ms,
+            "textures": render_stats.textures,
             "setup": render_stats.setup,
             "frames": render_stats.frames,
             "masked_features": masked,
