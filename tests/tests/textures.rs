@@ -329,3 +329,46 @@ fn the_cpu_twin_samples_the_same_texture_as_the_gpu() {
         }
     }
 }
+
+#[test]
+fn a_texture_seen_edge_on_or_far_from_the_origin_stays_finite() {
+    // The plane seen from 1e-3 and 1e-5 above it (the rays' gradients of uv grow without
+    // bound towards the horizon: the level of detail clamps at the last level), and the whole
+    // scene moved 1e5 away from the origin; every mode's image finite, validation on.
+    let h = Harness::new();
+    let base = load("textured-plane.toml");
+    let mut cases = Vec::new();
+    for height in [1e-3, 1e-5] {
+        let mut s = base.clone();
+        s.camera.eye.y = height;
+        s.camera.target.y = height;
+        cases.push(s);
+    }
+    let mut far = base.clone();
+    let shift = DVec3::new(1e5, 0.0, -1e5);
+    far.camera.eye += shift;
+    far.camera.target += shift;
+    far.objects[0].transform = glam::DMat4::from_translation(shift) * far.objects[0].transform;
+    cases.push(far);
+    let mut modes: Vec<ShadingOptions> =
+        Mode::ALL.iter().map(|&m| ShadingOptions::new(m)).collect();
+    modes.push(aniso_walk());
+    let mut d = aniso_walk();
+    d.pipeline = RenderPath::Deferred;
+    modes.push(d);
+    for s in &cases {
+        for o in &modes {
+            let (f, _, _) = h.render(s, o, (80, 60));
+            let bad = f
+                .radiance
+                .iter()
+                .filter(|p| !p.iter().all(|c| c.is_finite()))
+                .count();
+            assert_eq!(
+                bad, 0,
+                "{:?} {:?} {:?}: {bad} non-finite pixels",
+                o.mode, o.edge, o.pipeline
+            );
+        }
+    }
+}
