@@ -372,3 +372,29 @@ fn a_texture_seen_edge_on_or_far_from_the_origin_stays_finite() {
         }
     }
 }
+
+#[test]
+fn a_texture_too_large_for_the_device_is_refused_before_any_gpu_work() {
+    // A 16384 x 16384 texture (its texels never read: the check comes first) on lavapipe's
+    // 2 GiB heap: the array, its mips and its staging copy are more than the heap.
+    let h = Harness::new();
+    let mut s = load("textured-plane.toml");
+    s.objects[0].texture = Some(std::sync::Arc::new(anisophong::scene::texture::Texture {
+        name: "huge".into(),
+        levels: vec![anisophong::scene::texture::Level {
+            width: 16384,
+            height: 16384,
+            texels: Vec::new(),
+        }],
+    }));
+    let o = ShadingOptions::new(Mode::Phong);
+    let p = prepare(&s, &o, Some((64, 48))).unwrap();
+    let t = anisophong::render::Technique::new(&o).unwrap();
+    let bytes = anisophong::render::texture_bytes(&p, 81, 128);
+    assert!(bytes > 2 * 16384 * 16384 * 4, "{bytes}");
+    match h.renderer().check(&p, &t) {
+        Err(e) => assert!(e.to_string().contains("MiB"), "{e}"),
+        // A device with a heap larger than that takes it.
+        Ok(()) => assert!(bytes < 64 << 30),
+    }
+}

@@ -8,14 +8,14 @@ use super::{interface, RecordChunks, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::vk::device::Gpu;
 
-/// A render needs at most `bytes` of device memory (an upper bound: `upload_bytes` and the
-/// targets): refuse it, before any GPU work, when that is more than the largest heap (`heap`
+/// A render needs at most `bytes` of device memory (an upper bound: `upload_bytes`,
+/// `texture_bytes` and the targets): refuse it, before any GPU work, when that is more than the largest heap (`heap`
 /// bytes) of `device` holds. Descriptor limits never refuse a scene: its records are split
 /// (`RecordChunks`).
 pub fn check_memory(bytes: u64, heap: u64, device: &str) -> Result<()> {
     if bytes > heap {
         return Err(EngineError::Options(format!(
-            "the scene's meshes and render targets need up to {} MiB, more than the largest \
+            "the scene's meshes, textures and render targets need up to {} MiB, more than the largest \
              memory heap ({} MiB) of '{device}' holds",
             bytes >> 20,
             heap >> 20
@@ -36,6 +36,31 @@ pub fn upload_bytes(vertices: u64, triangles: u64) -> u64 {
         + std::mem::size_of::<interface::GpuCorners>() as u64
         + std::mem::size_of::<interface::GpuTriangle>() as u64;
     vertices * per_vertex + triangles * per_triangle
+}
+
+/// An upper bound of the device memory a scene's textures take (render/gpu_textures.rs): the
+/// array of every layer at the largest size, its mip chain (at most a third more) and its
+/// staging copy (freed after the upload), the texture coordinates per vertex (8 bytes) and per
+/// triangle (32 bytes); 0 for an untextured scene.
+pub fn texture_bytes(scene: &PreparedScene, vertices: usize, triangles: usize) -> u64 {
+    if !scene.textured() {
+        return 0;
+    }
+    let w = scene
+        .textures
+        .iter()
+        .map(|t| t.width() as u64)
+        .max()
+        .unwrap_or(1);
+    let h = scene
+        .textures
+        .iter()
+        .map(|t| t.height() as u64)
+        .max()
+        .unwrap_or(1);
+    let layers = (scene.textures.len() as u64).max(2);
+    let array = w * h * 4 * layers * 4 / 3;
+    2 * array + 8 * vertices as u64 + 32 * triangles as u64
 }
 
 /// A scene prepared for options `o`: a technique that reads the enlarged field draws the meshes after
@@ -95,7 +120,11 @@ impl Renderer {
         let mesh_bytes = upload_bytes(vertices as u64, triangles as u64);
         let samples = t.samples.as_raw() as u64;
         let target_bytes = rw * rh * (16 + 4) * samples;
-        check_memory(mesh_bytes + target_bytes, self.largest_heap, &self.gpu.name)
+        check_memory(
+            mesh_bytes + target_bytes + texture_bytes(scene, vertices, triangles),
+            self.largest_heap,
+            &self.gpu.name,
+        )
     }
 
     /// The part of [`Renderer::check`] a scene already uploaded still needs before each draw

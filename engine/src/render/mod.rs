@@ -39,7 +39,7 @@ use crate::vk::device::Gpu;
 use crate::vk::pipeline::{Pipeline, PipelineDesc};
 use crate::vk::query::PipelineStats;
 use checks::largest_device_heap;
-pub use checks::{check_memory, check_prepared, upload_bytes};
+pub use checks::{check_memory, check_prepared, texture_bytes, upload_bytes};
 use draw::DrawPipelines;
 pub use draw::{DrawTarget, RecordStats};
 pub use frames::FrameData;
