@@ -398,3 +398,29 @@ fn a_texture_too_large_for_the_device_is_refused_before_any_gpu_work() {
         Ok(()) => assert!(bytes < 64 << 30),
     }
 }
+
+#[test]
+fn textures_of_different_sizes_share_one_array_and_the_truth_reads_what_the_gpu_does() {
+    // Two planes, one with the 64 x 64 checker, one with the 211 x 211 logo: prepared, both
+    // are 211 x 211 (one array layer each), and the object's texture is the scaled one, so the
+    // truth and the twin read the GPU's texels.
+    let dir = scenes_dir();
+    let text = std::fs::read_to_string(dir.join("textured-plane.toml")).unwrap();
+    let second = "\n[[objects]]\nmesh = \"../models/BoxTextured.gltf\"\ntranslate = [0.0, 0.3, -1.0]\n\
+                  [objects.material]\nka = [1.0, 1.0, 1.0]\nkd = [1.0, 1.0, 1.0]\nks = [0.0, 0.0, 0.0]\n\
+                  shininess = 1.0\n";
+    let s = Scene::parse(&(text + second), &dir.join("two.toml"), &dir)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let o = ShadingOptions::new(Mode::Phong);
+    let p = prepare(&s, &o, Some(SIZE)).unwrap();
+    assert_eq!(p.textures.len(), 2);
+    for (obj, t) in p.objects.iter().zip(&p.textures) {
+        let own = obj.texture.as_ref().unwrap();
+        assert!(std::sync::Arc::ptr_eq(own, t));
+        assert_eq!((own.width(), own.height()), (211, 211));
+    }
+    let h = Harness::new();
+    let (f, stats, _) = h.render(&s, &o, SIZE);
+    assert_eq!(stats.textures.map(|t| (t.layers, t.width)), Some((2, 211)));
+    assert!(f.radiance.iter().all(|p| p.iter().all(|c| c.is_finite())));
+}

@@ -8,11 +8,10 @@
 //! [`UV_BINDING`], [`TRILINEAR_BINDING`] and [`ANISOTROPIC_BINDING`].
 //!
 //! All layers of an array have one size: a scene's textures are scaled (bilinear, in linear
-//! light) to the largest width and height among them, once, at upload; the truth and the CPU
-//! twin read the textures as loaded, so a scene whose textures differ in size differs there
-//! by that resampling (one texture, the usual case, is uploaded as it is). An untextured scene
-//! binds a 1 x 1 white layer and one empty record, which its shaders (compiled without
-//! TEXTURED) never read.
+//! light) to the largest width and height among them when it is prepared
+//! (render/prepare.rs), so the truth and the CPU twin read the same texels (one texture, the
+//! usual case, is as loaded). An untextured scene binds a 1 x 1 white layer and one empty
+//! record, which its shaders (compiled without TEXTURED) never read.
 use std::sync::Arc;
 
 use ash::vk;
@@ -123,12 +122,19 @@ impl GpuTextures {
                 triangle_uvs.len()
             )));
         }
-        let resized: Vec<Texture> = given.iter().map(|t| t.resized(width, height)).collect();
-        let levels = resized[0].levels.len() as u32;
+        if given
+            .iter()
+            .any(|t| (t.width(), t.height()) != (width, height))
+        {
+            return Err(EngineError::Internal(
+                "the scene's textures were not scaled to one size when it was prepared".into(),
+            ));
+        }
+        let levels = given[0].levels.len() as u32;
         // Every level of every layer, tightly packed, in the copy's order (layer, level).
         let mut bytes: Vec<u8> = Vec::new();
         let mut regions = Vec::new();
-        for (layer, t) in resized.iter().enumerate() {
+        for (layer, t) in given.iter().enumerate() {
             for (level, l) in t.levels.iter().enumerate() {
                 regions.push(vk::BufferImageCopy {
                     buffer_offset: bytes.len() as u64,

@@ -120,7 +120,7 @@ pub fn prepare(
         }
     }
     let mut textures: Vec<Arc<Texture>> = Vec::new();
-    let texture_layers = objects
+    let texture_layers: Vec<Option<u32>> = objects
         .iter()
         .map(|o| {
             let t = o.texture.as_ref()?;
@@ -134,6 +134,23 @@ pub fn prepare(
             Some(layer as u32)
         })
         .collect();
+    // The GPU's texture array has one size: textures of different sizes are scaled to the
+    // largest of them here, once, so that the GPU, the truth and the CPU twin all read the
+    // same texels.
+    let (tw, th) = textures
+        .iter()
+        .fold((0, 0), |(w, h), t| (w.max(t.width()), h.max(t.height())));
+    if textures.iter().any(|t| (t.width(), t.height()) != (tw, th)) {
+        textures = textures
+            .iter()
+            .map(|t| Arc::new(t.resized(tw, th)))
+            .collect();
+        for (o, layer) in objects.iter_mut().zip(&texture_layers) {
+            if let Some(l) = layer {
+                o.texture = Some(textures[*l as usize].clone());
+            }
+        }
+    }
     let mut prepared = PreparedScene {
         width,
         height,
