@@ -287,12 +287,10 @@ vec4 candidate_walk(ivec2 p, int n, bool mixed, out int k_taken) {
             continue; // the background
         }
         Object o = cand[hit].x == cand[0].x ? o0 : instance_record(cand[hit].x);
-#ifdef TEXTURED
         // The albedo on the triangle the sample sees, over its share of the footprint
         // (footprint_shading.glsl, textured_at).
         o = textured_at(o, hit_tri, hit_X, hit_c, candidate_ray(hit, off), cand_dx[hit],
-                        cand_dy[hit], push.radius * sqrt(3.14159265 / float(k)), false);
-#endif
+                        cand_dy[hit], footprint_share(k), false);
         vec3 Nv = normalize(mat3(o.normal_matrix) * triangle_field(hit_tri, hit_c));
         sum += shade(mat3(o.model_view) * hit_X, Nv, o);
         hits += 1;

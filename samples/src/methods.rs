@@ -298,7 +298,7 @@ pub fn texture_methods() -> Vec<Method> {
     v.push(method(
         Family::Aniso,
         "walk anisotropic fetches",
-        "aniso walk K=16, anisotropic fetches".into(),
+        "aniso walk K=16 anisotropic fetches".into(),
         16,
         o,
     ));

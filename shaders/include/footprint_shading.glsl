@@ -35,15 +35,20 @@ layout(constant_id = 12) const int WALK_SILHOUETTE = 0; // 0 = crest, 1 = fallba
 // (and constant 13, TEXTURE_FILTER, in texture.glsl)
 #include "texture.glsl"
 
+// The share of the footprint of one of k samples over the disk of radius push.radius, in
+// pixel widths: the side of a square of the disk's area over k (1 for the pixel centre alone).
+// Mirrors engine/src/method/albedo.rs, share.
+float footprint_share(int k) {
+    return k > 1 ? push.radius * sqrt(3.14159265 / float(k)) : 1.0;
+}
+
 #ifdef TEXTURED
 // Object o's record with its albedo at plane point X (eye-relative object space) of triangle
 // t, whose coordinates there are c, seen along the ray d whose screen derivatives are ddx and
 // ddy: the texture coordinates at c, and their screen-space gradients (the plane's Jacobian
 // along the ray, plane_jacobian_ray, through t's barycentric gradients) scaled by `share`,
-// the sample's share of the footprint in pixel widths (1 for the pixel centre alone;
-// r sqrt(pi / k) for one of k samples over the disk of radius r: the side of a square of
-// its area), so that each sample fetches with the level of detail of its own part of the
-// footprint. On a walk's triangle, its own coordinates and Jacobian. `one`: the pixel's only
+// the sample's share of the footprint (footprint_share), so that each sample fetches with
+// the level of detail of its own part of the footprint. On a walk's triangle, its own coordinates and Jacobian. `one`: the pixel's only
 // fetch (its centre), else one of its samples (include/texture.glsl, TEXTURE_FILTER).
 Object textured_at(Object o, uint t, vec3 X, vec3 c, vec3 d, vec3 ddx, vec3 ddy,
                    float share, bool one) {
@@ -64,6 +69,12 @@ Object textured_at(Object o, uint t, vec3 X, vec3 c, vec3 d, vec3 ddx, vec3 ddy,
         gx = gy = vec2(0.0);
     }
     return with_albedo(o, albedo(o, uv, gx, gy, one));
+}
+#else
+// An untextured scene: the record as it is.
+Object textured_at(Object o, uint t, vec3 X, vec3 c, vec3 d, vec3 ddx, vec3 ddy,
+                   float share, bool one) {
+    return o;
 }
 #endif
 
@@ -263,11 +274,9 @@ vec3 footprint_radiance(vec4 frag, uint index, Object o, out int k_taken) {
     vec3 d0 = to_object * screen_ray(s0);
     vec3 P0;
     vec3 c0 = centre_point(d0, A, g1, g2, tri_planar(index), face, to_object * interpolated, P0);
-#ifdef TEXTURED
     // The rays' screen derivatives (object space), for the texture's gradients.
     vec3 tex_ddx = to_object * vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
     vec3 tex_ddy = to_object * vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
-#endif
 
     // The footprint's samples, where K > 1 (a specialization constant; with the K > 1 code
     // outside this branch, llvmpipe still paid for it at K = 1). At K = 1 the pixel centre is
@@ -368,12 +377,8 @@ vec3 footprint_radiance(vec4 frag, uint index, Object o, out int k_taken) {
                 continue;
             }
             vec3 Nv = normalize(normal_to_view * unit_normal(Nx, face));
-#ifdef TEXTURED
-            float share = push.radius * sqrt(3.14159265 / float(stage_k));
-            Object os = textured_at(o, t_shaded, X, c_shaded, d, tex_ddx, tex_ddy, share, false);
-#else
-            Object os = o;
-#endif
+            Object os = textured_at(o, t_shaded, X, c_shaded, d, tex_ddx, tex_ddy,
+                                    footprint_share(stage_k), false);
             vec3 radiance = shade(to_view * X, Nv, os);
             sum += radiance;
             count += 1;
@@ -396,12 +401,8 @@ vec3 footprint_radiance(vec4 frag, uint index, Object o, out int k_taken) {
     if (k == 1 && SPECAA == 0) {
 #endif
         vec3 Nc = centre_field(c0);
-#ifdef TEXTURED
         // The pixel centre alone: its albedo over the whole pixel.
         Object o_centre = textured_at(o, index, P0, c0, d0, tex_ddx, tex_ddy, 1.0, true);
-#else
-        Object o_centre = o;
-#endif
         sum = shade(to_view * P0, normalize(normal_to_view * unit_normal(Nc, face)), o_centre);
         count = 1;
     }
@@ -416,11 +417,7 @@ vec3 footprint_radiance(vec4 frag, uint index, Object o, out int k_taken) {
                 - centre_normal_at(qy, to_object, normal_to_view, c0);
         vec3 Nc = EDGE == 1 ? field_enlarged(to_enlarged(c0)) : field_original(c0);
         vec3 Nv = normalize(normal_to_view * unit_normal(Nc, face));
-#ifdef TEXTURED
         Object o_centre = textured_at(o, index, P0, c0, d0, tex_ddx, tex_ddy, 1.0, true);
-#else
-        Object o_centre = o;
-#endif
         sum = shade_specaa_variance(to_view * P0, Nv, o_centre, dot(dx, dx) + dot(dy, dy));
         count = 1;
     }

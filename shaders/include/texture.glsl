@@ -38,8 +38,8 @@ vec3 albedo(Object o, vec2 uv, vec2 gx, vec2 gy, bool one) {
 #ifdef DEFERRED
     // Auto is trilinear in the deferred shading pass: on lavapipe an anisotropic textureGrad
     // in a compute shader filters by some other derivatives than the ones given (deferred
-    // Phong 1.7x forward Phong's error on the textured plane, trilinear equal to it;
-    // BENCHMARKS.md, "Textures").
+    // Phong worse than forward Phong with it, equal to it trilinear: BENCHMARKS.md,
+    // "Textures").
     bool anisotropic = TEXTURE_FILTER == 1;
 #else
     bool anisotropic = TEXTURE_FILTER == 1 || (TEXTURE_FILTER == 2 && one);

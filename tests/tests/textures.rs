@@ -262,6 +262,15 @@ fn a_scene_can_give_an_object_its_texture_and_the_truth_key_sees_it() {
     let text = text.replace("BoxTextured-logo.png", "checker.png");
     let s = Scene::parse(&text, &dir.join("t.toml"), &dir).unwrap_or_else(|e| panic!("{e}"));
     assert!(s.objects[0].texture.is_some());
+    // One texture file is decoded once for the whole scene: the scene's key and another
+    // object's map_Kd naming the same file share it (one layer on the GPU).
+    let both = format!("{text}\n[[objects]]\nmesh = \"../models/checker-plane.obj\"\n");
+    let s2 = Scene::parse(&both, &dir.join("t.toml"), &dir).unwrap_or_else(|e| panic!("{e}"));
+    let (a, b) = (&s2.objects[0].texture, &s2.objects[1].texture);
+    assert!(std::sync::Arc::ptr_eq(
+        a.as_ref().unwrap(),
+        b.as_ref().unwrap()
+    ));
     // The truth's cache key depends on the texture.
     let mut other = s.clone();
     other.objects[0].texture = None;
@@ -309,12 +318,10 @@ fn the_cpu_twin_samples_the_same_texture_as_the_gpu() {
             let pp = prepare(&plain, &o, Some(SIZE)).unwrap();
             let untextured = anisophong::eval::reference::render(&pp, &o).unwrap();
             let far = rmse(&gpu.radiance, &untextured.radiance, &covered);
-            // The fetches' level of detail: the GPU's interpolated pipeline takes it from the
-            // quad's differences, the twin from the plane's Jacobian at the pixel (and the
-            // device's filter weights are fixed point): RMSE 0.0014-0.0019 for the
-            // interpolated modes, 0.0008-0.0014 for deferred Phong, 0.0003-0.0008 for the
-            // footprint's samples (measured at this size; the untextured twin is 0.32-0.42
-            // off).
+            // Not bit for bit: the GPU's interpolated pipeline takes the fetch's level of
+            // detail from the quad's differences, the twin from the plane's Jacobian at the
+            // pixel, and the device's filter weights are fixed point (`--nocapture` prints
+            // each mode's figure; README.md, "Textures").
             eprintln!(
                 "{name} {:?} {:?} {:?}: twin {e:.5}, untextured {far:.5}",
                 o.mode, o.edge, o.pipeline

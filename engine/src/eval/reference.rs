@@ -400,7 +400,7 @@ pub fn render(scene: &Arc<PreparedScene>, opts: &ShadingOptions) -> Result<Refer
                         ambient: scene.ambient,
                         lights,
                         screen,
-                        albedo: albedo.textured().then_some((albedo, tri.object, ti)),
+                        albedo: scene.textured().then_some((albedo, tri.object, ti)),
                     };
                     on.index = ti;
                     let (color, samples) =
@@ -436,30 +436,14 @@ fn shade_reference_pixel(
     let s0 = DVec2::new(pixel.0 as f64 + 0.5, pixel.1 as f64 + 0.5);
     // The pixel's one fetch: its albedo over the pixel (the interpolated pipeline's gradients
     // of the texture coordinates, here the plane's).
-    let textured = ctx.material_at((ctx.triangle(), &tri.prepared), (c, pos), s0, 1.0);
+    let albedo = ctx.albedo_at((ctx.triangle(), &tri.prepared), (c, pos), s0, 1.0);
+    let textured = ctx.material.with_albedo(albedo);
     let colour = match opts.mode {
         Mode::Gouraud => {
             let col: [DVec3; 3] = std::array::from_fn(|i| {
                 shade(p[i], tri.normals[i], ctx.material, ctx.ambient, ctx.lights)
             });
             // Modulated by the albedo, as the fragment stage does.
-            let albedo = match ctx.albedo {
-                Some((a, object, t)) => a
-                    .albedo(
-                        crate::method::albedo::SampleAt {
-                            object,
-                            triangle: t,
-                            tri: &tri.prepared,
-                            c,
-                            p: pos,
-                            s: s0,
-                            share: 1.0,
-                        },
-                        &ctx.screen,
-                    )
-                    .unwrap_or(DVec3::ONE),
-                None => DVec3::ONE,
-            };
             (col[0] * c.x + col[1] * c.y + col[2] * c.z) * albedo
         }
         Mode::Phong if opts.normals == Normals::Linear => {

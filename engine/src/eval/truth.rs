@@ -262,14 +262,14 @@ pub fn render(scene: &PreparedScene, o: &TruthOptions, progress: bool) -> Result
                         };
                         let normal = unit_normal(normal, tri.prepared.face);
                         let ob = &scene.objects[tri.object as usize];
-                        let mut m = ob.material;
                         // The albedo texture at the hit, bilinear on its full resolution
-                        // (the supersampling filters): kd and ka times it.
-                        if let (Some(tc), Some(tex)) = (tri.texcoords, &ob.texture) {
-                            let a = tex.bilinear(tc[0] * c.x + tc[1] * c.y + tc[2] * c.z);
-                            m.kd *= a;
-                            m.ka *= a;
-                        }
+                        // (the supersampling filters).
+                        let m = match (tri.texcoords, &ob.texture) {
+                            (Some(tc), Some(tex)) => ob
+                                .material
+                                .with_albedo(tex.bilinear(tc[0] * c.x + tc[1] * c.y + tc[2] * c.z)),
+                            _ => ob.material,
+                        };
                         sum += shade(d * t, normal, &m, scene.ambient, &lights);
                         hits += 1;
                     }

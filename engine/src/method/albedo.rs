@@ -33,22 +33,10 @@ pub fn share(radius: f64, k: u32) -> f64 {
 }
 
 impl SceneAlbedo {
-    /// Whether any object has a texture.
-    pub fn textured(&self) -> bool {
-        self.textures.iter().any(Option::is_some)
-    }
-
     /// `m` with kd and ka times the albedo at the sample `at` (as `textured_at`), `m` itself
     /// where its object is untextured.
     pub fn apply(&self, m: &Material, at: SampleAt<'_>, screen: &Screen) -> Material {
-        match self.albedo(at, screen) {
-            Some(albedo) => Material {
-                ka: m.ka * albedo,
-                kd: m.kd * albedo,
-                ..*m
-            },
-            None => *m,
-        }
+        self.albedo(at, screen).map_or(*m, |a| m.with_albedo(a))
     }
 
     /// The albedo at `at` (None where its object is untextured).

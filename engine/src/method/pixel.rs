@@ -121,27 +121,35 @@ impl ShadeContext<'_> {
     /// object is textured.
     pub fn material_at(
         &self,
+        on: (u32, &PreparedTriangle),
+        at: (DVec3, DVec3),
+        s: DVec2,
+        share: f64,
+    ) -> Material {
+        self.material.with_albedo(self.albedo_at(on, at, s, share))
+    }
+
+    /// The albedo there, as `material_at` applies it (1 where the object is untextured).
+    pub fn albedo_at(
+        &self,
         (t, tri): (u32, &PreparedTriangle),
         (c, p): (DVec3, DVec3),
         s: DVec2,
         share: f64,
-    ) -> Material {
-        match self.albedo {
-            Some((a, object, _)) => a.apply(
-                self.material,
-                SampleAt {
-                    object,
-                    triangle: t,
-                    tri,
-                    c,
-                    p,
-                    s,
-                    share,
-                },
-                &self.screen,
-            ),
-            None => *self.material,
-        }
+    ) -> DVec3 {
+        let Some((a, object, _)) = self.albedo else {
+            return DVec3::ONE;
+        };
+        let at = SampleAt {
+            object,
+            triangle: t,
+            tri,
+            c,
+            p,
+            s,
+            share,
+        };
+        a.albedo(at, &self.screen).unwrap_or(DVec3::ONE)
     }
 
     /// The pixel's own scene triangle (0 where untextured: not read).

@@ -9,14 +9,14 @@ use crate::error::{EngineError, Result};
 use crate::vk::device::Gpu;
 
 /// A render needs at most `bytes` of device memory (an upper bound: `upload_bytes`,
-/// `texture_bytes` and the targets): refuse it, before any GPU work, when that is more than the largest heap (`heap`
-/// bytes) of `device` holds. Descriptor limits never refuse a scene: its records are split
+/// `texture_bytes` and the targets): refuse it, before any GPU work, when that is more than
+/// the largest heap (`heap` bytes) of `device` holds. Descriptor limits never refuse a scene: its records are split
 /// (`RecordChunks`).
 pub fn check_memory(bytes: u64, heap: u64, device: &str) -> Result<()> {
     if bytes > heap {
         return Err(EngineError::Options(format!(
-            "the scene's meshes, textures and render targets need up to {} MiB, more than the largest \
-             memory heap ({} MiB) of '{device}' holds",
+            "the scene's meshes, textures and render targets need up to {} MiB, more than the \
+             largest memory heap ({} MiB) of '{device}' holds",
             bytes >> 20,
             heap >> 20
         )));
@@ -39,25 +39,14 @@ pub fn upload_bytes(vertices: u64, triangles: u64) -> u64 {
 }
 
 /// An upper bound of the device memory a scene's textures take (render/gpu_textures.rs): the
-/// array of every layer at the largest size, its mip chain (at most a third more) and its
-/// staging copy (freed after the upload), the texture coordinates per vertex (8 bytes) and per
-/// triangle (32 bytes); 0 for an untextured scene.
+/// array of every layer (one size: `prepare` scaled them), its mip chain (at most a third
+/// more) and its staging copy (freed after the upload), the texture coordinates per vertex (8
+/// bytes) and per triangle (32 bytes); 0 for an untextured scene.
 pub fn texture_bytes(scene: &PreparedScene, vertices: usize, triangles: usize) -> u64 {
-    if !scene.textured() {
+    let Some(first) = scene.textures.first() else {
         return 0;
-    }
-    let w = scene
-        .textures
-        .iter()
-        .map(|t| t.width() as u64)
-        .max()
-        .unwrap_or(1);
-    let h = scene
-        .textures
-        .iter()
-        .map(|t| t.height() as u64)
-        .max()
-        .unwrap_or(1);
+    };
+    let (w, h) = (first.width() as u64, first.height() as u64);
     let layers = (scene.textures.len() as u64).max(2);
     let array = w * h * 4 * layers * 4 / 3;
     2 * array + 8 * vertices as u64 + 32 * triangles as u64

@@ -96,8 +96,16 @@ impl GpuTextures {
         } else {
             vec![&white]
         };
-        let width = given.iter().map(|t| t.width()).max().unwrap_or(1);
-        let height = given.iter().map(|t| t.height()).max().unwrap_or(1);
+        // One size (prepare scaled the textures to it).
+        let (width, height) = (given[0].width(), given[0].height());
+        if given
+            .iter()
+            .any(|t| (t.width(), t.height()) != (width, height))
+        {
+            return Err(EngineError::Internal(
+                "the scene's textures were not scaled to one size when it was prepared".into(),
+            ));
+        }
         if width.max(height) > limits.max_image_dimension2_d {
             return Err(EngineError::Scene(format!(
                 "the texture '{}' is {width} x {height} texels, more than this device's \
@@ -113,7 +121,7 @@ impl GpuTextures {
                 limits.max_image_array_layers
             )));
         }
-        let texel_limit = gpu.properties.limits.max_texel_buffer_elements as usize;
+        let texel_limit = limits.max_texel_buffer_elements as usize;
         if scene.textured() && triangle_uvs.len() > texel_limit {
             return Err(EngineError::Scene(format!(
                 "the scene's {} triangles need {} texels of texture coordinates, more than \
@@ -121,14 +129,6 @@ impl GpuTextures {
                 triangle_uvs.len() / UV_TEXELS,
                 triangle_uvs.len()
             )));
-        }
-        if given
-            .iter()
-            .any(|t| (t.width(), t.height()) != (width, height))
-        {
-            return Err(EngineError::Internal(
-                "the scene's textures were not scaled to one size when it was prepared".into(),
-            ));
         }
         let levels = given[0].levels.len() as u32;
         // Every level of every layer, tightly packed, in the copy's order (layer, level).

@@ -29,12 +29,14 @@ use crate::error::{EngineError, Result};
 /// (roughness 0) would make the Phong exponent 2 / alpha^2 - 2 infinite.
 const MIN_ALPHA: f64 = 0.01;
 
-/// Parse a glTF file (`bytes`, JSON or binary); external buffers are read by `read_file`
-/// from beside `path`, which names the file in messages.
+/// Parse a glTF file (`bytes`, JSON or binary); external buffers are read by `read_file` and
+/// external images decoded by `read_texture`, from beside `path`, which names the file in
+/// messages.
 pub fn parse(
     bytes: &[u8],
     path: &Path,
     read_file: &dyn Fn(&Path) -> Result<Vec<u8>>,
+    read_texture: &dyn Fn(&Path) -> Result<Arc<Texture>>,
 ) -> Result<ObjFile> {
     let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
     let gltf =
@@ -158,7 +160,7 @@ pub fn parse(
                     let decoded = match images.get(&image.index()) {
                         Some(t) => t.clone(),
                         None => {
-                            let t = Arc::new(decode_image(&image, &buffers, path, read_file)?);
+                            let t = decode_image(&image, &buffers, path, read_texture)?;
                             images.insert(image.index(), t.clone());
                             t
                         }
@@ -408,13 +410,14 @@ fn material(m: &gltf::Material, path: &Path, part: &str, notes: &mut Vec<String>
     }
 }
 
-/// Decode glTF image `image` (a data URI, a file beside `path`, or a buffer view).
+/// Decode glTF image `image` (a data URI, a file beside `path` through `read_texture`, or a
+/// buffer view).
 fn decode_image(
     image: &gltf::Image,
     buffers: &[Vec<u8>],
     path: &Path,
-    read_file: &dyn Fn(&Path) -> Result<Vec<u8>>,
-) -> Result<Texture> {
+    read_texture: &dyn Fn(&Path) -> Result<Arc<Texture>>,
+) -> Result<Arc<Texture>> {
     let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
     let i = image.index();
     match image.source() {
@@ -425,12 +428,9 @@ fn decode_image(
                     .ok_or_else(|| fail(format!("image {i}'s data URI is not base64")))?;
                 let bytes = base64(payload)
                     .ok_or_else(|| fail(format!("image {i}'s data URI is not valid base64")))?;
-                Texture::decode(&bytes, &format!("{}: image {i}", path.display()))
+                Texture::decode(&bytes, &format!("{}: image {i}", path.display())).map(Arc::new)
             }
-            None => {
-                let file = path.parent().unwrap_or(Path::new("")).join(uri);
-                super::texture::load(&file, read_file)
-            }
+            None => read_texture(&path.parent().unwrap_or(Path::new("")).join(uri)),
         },
         gltf::image::Source::View { view, .. } => {
             let data = buffers
@@ -442,7 +442,7 @@ fn decode_image(
                         view.index()
                     ))
                 })?;
-            Texture::decode(data, &format!("{}: image {i}", path.display()))
+            Texture::decode(data, &format!("{}: image {i}", path.display())).map(Arc::new)
         }
     }
 }

@@ -52,7 +52,7 @@ impl ObjMaterial {
         m: &tobj::Material,
         path: &Path,
         notes: &mut Vec<String>,
-        texture: &mut dyn FnMut(&str) -> Result<std::sync::Arc<super::texture::Texture>>,
+        texture: &dyn Fn(&str) -> Result<std::sync::Arc<super::texture::Texture>>,
     ) -> Result<ObjMaterial> {
         let v = |c: Option<[f32; 3]>| c.map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64));
         let mut ignored: Vec<String> = Vec::new();
@@ -203,14 +203,14 @@ impl Mesh {
 
     /// Parse OBJ text into its parts: each `o` / `g` group (split again where its `usemtl`
     /// changes, as tobj splits it) a mesh of its own, with the material the file's `mtllib`
-    /// gives it (read by `read_mtl`, the path beside the OBJ), and its `map_Kd` texture (read
-    /// by `read_image`, beside the OBJ too, each file once). `path` names it in messages. A
-    /// file without groups is one part, the mesh [`Mesh::parse_obj`] gives.
+    /// gives it (read by `read_mtl`, the path beside the OBJ), and its `map_Kd` texture
+    /// (decoded by `read_texture`, the path beside the OBJ too). `path` names it in messages.
+    /// A file without groups is one part, the mesh [`Mesh::parse_obj`] gives.
     pub fn parse_obj_parts(
         text: &str,
         path: &Path,
         read_mtl: &dyn Fn(&Path) -> Result<String>,
-        read_image: &dyn Fn(&Path) -> Result<Vec<u8>>,
+        read_texture: &dyn Fn(&Path) -> Result<std::sync::Arc<super::texture::Texture>>,
     ) -> Result<ObjFile> {
         prescan_obj(path, text)?;
         // tobj's loader can only answer with its own error: ours is kept here.
@@ -241,21 +241,10 @@ impl Mesh {
         }
         let materials = materials.unwrap_or_default();
         let mut notes = Vec::new();
-        let mut textures: std::collections::HashMap<
-            String,
-            std::sync::Arc<super::texture::Texture>,
-        > = Default::default();
-        let mut texture = |file: &str| {
-            if let Some(t) = textures.get(file) {
-                return Ok(t.clone());
-            }
-            let t = std::sync::Arc::new(super::texture::load(&base.join(file), read_image)?);
-            textures.insert(file.to_string(), t.clone());
-            Ok(t)
-        };
+        let texture = |file: &str| read_texture(&base.join(file));
         let converted: Vec<ObjMaterial> = materials
             .iter()
-            .map(|m| ObjMaterial::of(m, path, &mut notes, &mut texture))
+            .map(|m| ObjMaterial::of(m, path, &mut notes, &texture))
             .collect::<Result<_>>()?;
         let mut parts = Vec::new();
         for model in &models {

@@ -287,6 +287,17 @@ pub struct Material {
     pub double_sided: bool,
 }
 
+impl Material {
+    /// This material with an albedo texture's value `a` applied: kd and ka times it.
+    pub fn with_albedo(&self, a: DVec3) -> Material {
+        Material {
+            ka: self.ka * a,
+            kd: self.kd * a,
+            ..*self
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 /// A mesh placed in the scene with a material.
 pub struct Object {
@@ -372,20 +383,43 @@ impl MeshFiles<'_> {
     }
 
     /// The mesh file `path` in its parts: an OBJ file (its `mtllib` read from beside it), or
-    /// by its extension a glTF file (`.gltf`, `.glb`; its external buffers from beside it).
-    fn load(&self, path: &Path) -> Result<ObjFile> {
+    /// by its extension a glTF file (`.gltf`, `.glb`; its external buffers from beside it);
+    /// the texture files either names through `textures`.
+    fn load(&self, path: &Path, textures: &TextureFiles) -> Result<ObjFile> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let texture = |file: &Path| textures.get(self, file);
         if ext.eq_ignore_ascii_case("gltf") || ext.eq_ignore_ascii_case("glb") {
             let bytes = self.bytes(path, "mesh")?;
-            return gltf_file::parse(&bytes, path, &|f| self.bytes(f, "glTF buffer"));
+            return gltf_file::parse(&bytes, path, &|f| self.bytes(f, "glTF buffer"), &texture);
         }
         let text = self.text(path, "mesh")?;
         Mesh::parse_obj_parts(
             &text,
             path,
             &|mtl| self.text(mtl, "material file"),
-            &|image| self.bytes(image, "texture"),
+            &texture,
         )
+    }
+}
+
+/// A scene's texture files, each read and decoded once however many materials, mesh files and
+/// objects name it (one `Arc`: one layer of the GPU's texture array).
+#[derive(Default)]
+struct TextureFiles(std::cell::RefCell<Vec<(PathBuf, Arc<texture::Texture>)>>);
+
+impl TextureFiles {
+    /// The texture file `path`, read from `meshes` on first use.
+    fn get(&self, meshes: &MeshFiles, path: &Path) -> Result<Arc<texture::Texture>> {
+        if let Some((_, t)) = self.0.borrow().iter().find(|(p, _)| p == path) {
+            return Ok(t.clone());
+        }
+        let bytes = meshes.bytes(path, "texture")?;
+        let t = Arc::new(texture::Texture::decode(
+            &bytes,
+            &path.display().to_string(),
+        )?);
+        self.0.borrow_mut().push((path.to_path_buf(), t.clone()));
+        Ok(t)
     }
 }
 
@@ -593,8 +627,7 @@ impl Checker {
         // Each file (or builtin with its parameters) once: its parts.
         type Parts = Vec<(String, Arc<Mesh>, Option<ObjMaterial>)>;
         let mut cache: Vec<(String, String, Parts)> = Vec::new();
-        // The scene's own textures (`material.texture`), each file decoded once.
-        let mut textures: Vec<(PathBuf, Arc<texture::Texture>)> = Vec::new();
+        let textures = TextureFiles::default();
         for (i, o) in raw.iter().enumerate() {
             let k = |s: &str| format!("objects[{i}].{s}");
             let translate = self.vec3(&k("translate"), o.translate.unwrap_or([0.0; 3]))?;
@@ -634,7 +667,7 @@ impl Checker {
                             self.key_err(&k("params"), "applies only to builtin meshes".into())
                         );
                     }
-                    let file = meshes.load(&base.join(&o.mesh))?;
+                    let file = meshes.load(&base.join(&o.mesh), &textures)?;
                     notes.extend(file.notes);
                     let single = file.parts.len() == 1;
                     file.parts
@@ -661,23 +694,9 @@ impl Checker {
                     self.material(&k, o.material.as_ref(), file_material.as_ref(), &name)?;
                 let key = k("material.texture");
                 let texture = match o.material.as_ref().and_then(|m| m.texture.as_ref()) {
-                    Some(file) => {
-                        let path = base.join(file);
-                        let cached = textures.iter().find(|(p, _)| *p == path);
-                        let t = match cached {
-                            Some((_, t)) => t.clone(),
-                            None => {
-                                let bytes = meshes.bytes(&path, "texture")?;
-                                let t = Arc::new(texture::Texture::decode(
-                                    &bytes,
-                                    &format!("{}: {key} '{}'", self.file, path.display()),
-                                )?);
-                                textures.push((path, t.clone()));
-                                t
-                            }
-                        };
-                        Some(t)
-                    }
+                    Some(file) => Some(textures.get(meshes, &base.join(file)).map_err(|e| {
+                        EngineError::Scene(format!("{}: key '{key}': {e}", self.file))
+                    })?),
                     None => file_material.as_ref().and_then(|m| m.texture.clone()),
                 };
                 if texture.is_some() && mesh.texcoords.is_empty() {

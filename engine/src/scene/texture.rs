@@ -7,8 +7,6 @@
 //! flipped where the file is read); wrapping repeats; a texel's value is its sRGB code decoded
 //! to linear before any filtering (the Vulkan `*_SRGB` formats decode before they filter).
 //! Alpha is read but not used: the engine's surfaces are opaque.
-use std::path::Path;
-
 use glam::{DVec2, DVec3};
 
 use crate::error::{EngineError, Result};
@@ -245,12 +243,6 @@ impl Texture {
         let bottom = texel(x0, y0 + 1.0) * (1.0 - fx) + texel(x0 + 1.0, y0 + 1.0) * fx;
         top * (1.0 - fy) + bottom * fy
     }
-}
-
-/// Read and decode the texture file `path` with `read` (bounded, as a mesh's other files).
-pub fn load(path: &Path, read: &dyn Fn(&Path) -> Result<Vec<u8>>) -> Result<Texture> {
-    let bytes = read(path)?;
-    Texture::decode(&bytes, &path.display().to_string())
 }
 
 #[cfg(test)]
