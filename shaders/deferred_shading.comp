@@ -9,6 +9,7 @@
 // triangles' sizes: the forward stage's lanes that small triangles leave empty are gone.
 // With `--edge walk` and K > 1 each sample finds the surface its own ray sees among the
 // candidates around the pixel (candidate_walk below), silhouettes and occlusion included.
+#extension GL_EXT_samplerless_texture_functions : require
 #define DEFERRED
 #define INSTANCED
 #include "include/frame.glsl"
@@ -18,6 +19,11 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(set = 2, binding = 0, rgba32ui) uniform readonly uimage2D visibility;
 layout(set = 2, binding = 1, rgba32f) uniform writeonly image2D radiance_out;
+#ifdef VISIBILITY_SAMPLES
+// `--msaa N` with the candidate walk: what the pixel's N standard sample locations see (a
+// second, multisampled visibility pass; MSAA is N), read with texelFetch.
+layout(set = 2, binding = 2) uniform utexture2DMS visibility_samples;
+#endif
 
 // `--edge walk`: each footprint sample is a ray through its screen point (the footprint is
 // the disk on the screen), and the surface it sees is found among the candidates: the
@@ -31,7 +37,10 @@ layout(set = 2, binding = 1, rgba32f) uniform writeonly image2D radiance_out;
 // background (radiance 0). A hit is shaded with (1) on its triangle's field (2) and its
 // object's material. The pixel is the samples' average, its alpha the fraction that hit.
 // Twin: engine/src/eval/deferred.rs, decision for decision.
-const int MAX_CANDIDATES = 9;
+// The distinct triangles the 3 x 3 centres saw, and with `--msaa N` those the pixel's own N
+// visibility samples saw (a part smaller than a pixel that no centre sees: a thin handle or
+// rim in a far view; BENCHMARKS.md, "Deferred shading").
+const int MAX_CANDIDATES = 9 + (MSAA > 1 ? MSAA : 0);
 // A sample inside a candidate still walks from the candidates whose planes its ray meets in
 // front of that hit by more than this fraction of the depth: a surface in front that no
 // pixel centre saw (a thin rim, an ear edge-on) is reached by walking from a candidate
@@ -73,7 +82,38 @@ vec3 candidate_ray(int i, vec2 off) {
     return cand_d0[i] + off.x * cand_dx[i] + off.y * cand_dy[i];
 }
 
-// The candidates of pixel p (the centre's first, then its 8 neighbours'), and their count;
+// Candidate c (object record, triangle) as the n-th, unless it is one already: its ray at the
+// pixel centre (view direction dv0) in its object's space, and its plane and coordinates as
+// affine functions of the screen offset (cand_N, cand_G1, cand_G2 above).
+void add_candidate(inout int n, uvec2 c, vec3 dv0) {
+    bool known = false;
+    for (int i = 0; i < n; ++i) {
+        known = known || cand[i] == c;
+    }
+    if (known) {
+        return;
+    }
+    vec3 ex = vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
+    vec3 ey = vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
+    Object o = instance_record(c.x);
+    mat3 to_object = mat3(o.view_to_object);
+    vec3 eye = o.view_to_object[3].xyz;
+    vec3 A = tri_a(c.y) - eye, face = tri_face(c.y);
+    vec3 g1 = tri_g(c.y, 0), g2 = tri_g(c.y, 1);
+    vec3 d0 = to_object * dv0, dx = to_object * ex, dy = to_object * ey;
+    cand[n] = c;
+    cand_eye[n] = eye;
+    cand_d0[n] = d0;
+    cand_dx[n] = dx;
+    cand_dy[n] = dy;
+    cand_N[n] = vec4(dot(face, d0), dot(face, dx), dot(face, dy), dot(face, A)) / length(d0);
+    cand_G1[n] = vec4(dot(g1, d0), dot(g1, dx), dot(g1, dy), dot(g1, A));
+    cand_G2[n] = vec4(dot(g2, d0), dot(g2, dx), dot(g2, dy), dot(g2, A));
+    n += 1;
+}
+
+// The candidates of pixel p (the centre's first, then its 8 neighbours', then with `--msaa N`
+// its own visibility samples'), and their count;
 // `mixed`: a centre of the 3 x 3 saw the background, or the candidates hold two objects, or
 // a neighbour's depth is off the centre's plane (another surface of the object in front or
 // behind).
@@ -82,8 +122,6 @@ int gather_candidates(ivec2 p, out bool mixed) {
     mixed = false;
     ivec2 size = imageSize(visibility);
     vec3 dv0 = screen_ray(vec2(p) + 0.5);
-    vec3 ex = vec3(2.0 * frame.screen.z / frame.screen.x, 0.0, 0.0);
-    vec3 ey = vec3(0.0, -2.0 * frame.screen.w / frame.screen.y, 0.0);
     for (int j = 0; j < 10; ++j) {
         ivec2 q = p + (j == 0 ? ivec2(0) : ivec2((j - 1) % 3 - 1, (j - 1) / 3 - 1));
         if (j == 5) {
@@ -109,29 +147,17 @@ int gather_candidates(ivec2 p, out bool mixed) {
             vec3 unused;
             mixed = !candidate_point(0, vec2(q - p), t, unused) || abs(t - depth) > 0.02 * depth;
         }
-        bool known = false;
-        for (int i = 0; i < n; ++i) {
-            known = known || cand[i] == c;
-        }
-        if (!known) {
-            Object o = instance_record(c.x);
-            mat3 to_object = mat3(o.view_to_object);
-            vec3 eye = o.view_to_object[3].xyz;
-            vec3 A = tri_a(c.y) - eye, face = tri_face(c.y);
-            vec3 g1 = tri_g(c.y, 0), g2 = tri_g(c.y, 1);
-            vec3 d0 = to_object * dv0, dx = to_object * ex, dy = to_object * ey;
-            cand[n] = c;
-            cand_eye[n] = eye;
-            cand_d0[n] = d0;
-            cand_dx[n] = dx;
-            cand_dy[n] = dy;
-            cand_N[n] = vec4(dot(face, d0), dot(face, dx), dot(face, dy), dot(face, A))
-                / length(d0);
-            cand_G1[n] = vec4(dot(g1, d0), dot(g1, dx), dot(g1, dy), dot(g1, A));
-            cand_G2[n] = vec4(dot(g2, d0), dot(g2, dx), dot(g2, dy), dot(g2, A));
-            n += 1;
+        add_candidate(n, c, dv0);
+    }
+#ifdef VISIBILITY_SAMPLES
+    // The pixel's own visibility samples: what they see joins the candidates.
+    for (int s = 0; s < MSAA; ++s) {
+        uvec4 seen = texelFetch(visibility_samples, p, s);
+        if (seen.x != 0u) {
+            add_candidate(n, uvec2(seen.x - 1u, seen.y), dv0);
         }
     }
+#endif
     return n;
 }
 

@@ -145,6 +145,14 @@ pub fn rmse(a: &[[f32; 4]], b: &[[f32; 4]], mask: &[bool]) -> f64 {
     (sum / n.max(1) as f64).sqrt()
 }
 
+/// The largest difference of any channel (alpha included) between two images of one size.
+pub fn max_abs_difference(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0.0f32, f32::max)
+}
+
 pub fn count(mask: &[bool]) -> usize {
     mask.iter().filter(|&&b| b).count()
 }

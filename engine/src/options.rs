@@ -248,6 +248,9 @@ pub struct ShadingOptions {
     pub max_anisotropy: f64,
     /// `--msaa N`: colour and depth kept at N samples (1, 2, 4, 8), the fragment stage run
     /// once per pixel per covering triangle, the samples averaged (coverage antialiasing).
+    /// With `--pipeline deferred` (the candidate walk only): the visibility pass also draws N
+    /// samples per pixel at the standard sample locations, and the triangles they see join the
+    /// pixel's candidates (a sub-pixel part that no pixel centre sees).
     pub msaa: u32,
     /// With `--msaa`, whether the footprint's samples are limited to the part of the pixel
     /// the fragment covers (`gl_SampleMaskIn`). On by default: the more accurate of the two
@@ -397,10 +400,11 @@ impl ShadingOptions {
                 self.mode
             )));
         }
-        if self.deferred() && self.msaa > 1 {
+        if self.deferred() && self.msaa > 1 && !self.candidate_walk() {
             return Err(EngineError::option(format!(
-                "{{pipeline}} deferred has one visibility sample per pixel; {{msaa}} {} is not \
-                 supported there yet",
+                "{{pipeline}} deferred takes {{msaa}} {} visibility samples for the candidate walk \
+                 only ({{edge}} walk, {{samples}} above 1): elsewhere it shades the pixel \
+                 centre's triangle",
                 self.msaa
             )));
         }

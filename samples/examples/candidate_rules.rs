@@ -28,7 +28,7 @@ fn main() -> anyhow::Result<()> {
     o.edge = Edge::Walk;
     o.pipeline = RenderPath::Deferred;
     let prepared = prepare(&scene, &o, Some(size))?;
-    let inputs = DeferredInputs::new(&prepared);
+    let inputs = DeferredInputs::new(&prepared, 1);
     let (tris, bvh, lights) = (&inputs.tris, &inputs.bvh, &inputs.lights);
     let visibility = &inputs.visibility;
     let (near, far) = (prepared.camera.near, prepared.camera.far);

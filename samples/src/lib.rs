@@ -222,7 +222,8 @@ pub struct ShadingArgs {
     /// Coverage antialiasing: colour and depth kept at N samples (1, 2, 4 or 8, as the device
     /// supports), the fragment stage run once per pixel per covering triangle, the samples
     /// averaged (the EXR's alpha is the coverage). For gouraud, phong, aniso and specaa
-    /// (default 1).
+    /// (default 1). With --pipeline deferred --edge walk: N visibility samples per pixel (a
+    /// second, multisampled visibility pass), whose triangles join the pixel's candidates.
     #[arg(long)]
     pub msaa: Option<u32>,
     /// aniso with --msaa: limit the footprint's samples to the part of the pixel the fragment

@@ -158,6 +158,25 @@ pub fn extras() -> Vec<Method> {
         64,
         o,
     ));
+    // Deferred walking with 4 visibility samples per pixel (`--msaa 4`: their triangles join
+    // the candidates), at K = 16 and with `--samples auto` up to 16.
+    for adaptive in [false, true] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        o.pipeline = anisophong::RenderPath::Deferred;
+        (o.samples, o.edge, o.msaa) = (16, Edge::Walk, 4);
+        let label = if adaptive {
+            (o.adaptive, o.tolerance) = (true, 0.04);
+            "deferred walk auto T=0.04 max 16 msaa4"
+        } else {
+            "deferred walk K=16 msaa4"
+        };
+        let option = if adaptive {
+            "walk auto msaa4"
+        } else {
+            "walk msaa4"
+        };
+        v.push(method(Family::Deferred, option, label.into(), 16, o));
+    }
     // Walking with the rays that pass over a silhouette given to the fallback (as before the
     // crest), at the K where the crest decided against hybrid (2) and beyond.
     for k in [2, 4, 16] {

@@ -96,8 +96,8 @@ fn deferred_phong_and_specaa_agree_with_the_interpolated_pipeline() {
     }
 }
 
-/// What deferred does not do refuses in one sentence: the modes it has no shading for, MSAA,
-/// and recording into a caller's target.
+/// What deferred does not do refuses in one sentence: the modes it has no shading for, MSAA
+/// outside the candidate walk, and recording into a caller's target.
 #[test]
 fn deferred_refuses_what_it_does_not_do() {
     for mode in [Mode::Gouraud, Mode::Ssaa, Mode::SampleShading] {
@@ -107,10 +107,14 @@ fn deferred_refuses_what_it_does_not_do() {
             format!("ShadingOptions::pipeline deferred shades phong, specaa and aniso, not ShadingOptions::mode {mode}")
         );
     }
+    // MSAA outside the candidate walk (the pixel centre's triangle is shaded there).
     let mut o = deferred(ShadingOptions::new(Mode::Aniso));
     o.msaa = 4;
     let e = o.validate().unwrap_err().to_string();
-    assert!(e.contains("one visibility sample per pixel"), "{e}");
+    assert!(
+        e.contains("visibility samples for the candidate walk only"),
+        "{e}"
+    );
 }
 
 /// Deferred walking (each sample on the surface its ray meets among the 3 x 3 pixels'
@@ -200,12 +204,23 @@ fn deferred_walking_with_samples_auto_adapts() {
 /// rasteriser and the twin's ray cast see the same candidates there), and close everywhere.
 #[test]
 fn the_deferred_twin_agrees_with_the_gpu() {
+    twin_agrees_with_the_gpu(1);
+}
+
+/// The same with `--msaa 4`: the multisampled visibility pass's samples, at the standard
+/// locations the twin casts its rays through, add the same candidates.
+#[test]
+fn the_deferred_twin_agrees_with_the_gpu_with_visibility_samples() {
+    twin_agrees_with_the_gpu(4);
+}
+
+fn twin_agrees_with_the_gpu(msaa: u32) {
     use anisophong::eval::reference;
     let h = Harness::new();
     let s = scene(SPHERE_AND_TEAPOT);
     let size = (256, 192);
     let mut o = deferred(ShadingOptions::new(Mode::Aniso));
-    (o.samples, o.edge) = (16, Edge::Walk);
+    (o.samples, o.edge, o.msaa) = (16, Edge::Walk, msaa);
     let (gpu, _, prepared) = h.render(&s, &o, size);
     let twin = reference::render(&prepared, &o).unwrap_or_else(|e| panic!("{e}"));
     let (w, hgt) = (size.0 as i64, size.1 as i64);
@@ -241,8 +256,9 @@ fn the_deferred_twin_agrees_with_the_gpu() {
     }
     let rmse = (sq / (3 * size.0 * size.1) as f64).sqrt();
     println!(
-        "twin against GPU: {shaded} pixels shaded, {differing} differ by more than 1e-3, \
-         largest difference where the centres are clear {worst_clear:e}, RMSE {rmse:e}"
+        "twin against GPU (msaa {msaa}): {shaded} pixels shaded, {differing} differ by more \
+         than 1e-3, largest difference where the centres are clear {worst_clear:e}, RMSE \
+         {rmse:e}"
     );
     assert!(shaded > 3000, "{shaded} pixels shaded");
     assert!(
@@ -254,6 +270,67 @@ fn the_deferred_twin_agrees_with_the_gpu() {
         "{differing} of {shaded} pixels differ by more than 1e-3"
     );
     assert!(rmse <= 1e-3, "RMSE {rmse:e} between the twin and the GPU");
+}
+
+/// A far view (the shipped teapot at 80 x 60, its spout, handle and knob a pixel or less
+/// across): parts that no pixel centre sees are separate meshes that no walk reaches, and the
+/// pixel's own visibility samples (`--msaa 4`) find them. Against a box-filtered truth (64
+/// rays per pixel) deferred walking at K = 16 loses less than half the error with them
+/// (measured 0.0165 -> 0.0050 against the bench's 256-ray truth), and the pixels they shade
+/// outnumber those without; the twin gives the GPU's image (max difference 1e-3).
+#[test]
+fn visibility_samples_find_the_parts_no_pixel_centre_sees() {
+    use anisophong::eval::metrics::compare;
+    use anisophong::eval::{reference, truth};
+    let h = Harness::new();
+    let s = anisophong::Scene::load(&anisophong_tests::scenes_dir().join("teapot.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let size = (80, 60);
+    let mut o = deferred(ShadingOptions::new(Mode::Aniso));
+    (o.samples, o.edge) = (16, Edge::Walk);
+    let (one, _, prepared) = h.render(&s, &o, size);
+    o.msaa = 4;
+    let (four, _, _) = h.render(&s, &o, size);
+    let opts = truth::TruthOptions {
+        spp: 64,
+        filter: truth::Filter::Box,
+        normals: truth::TruthNormals::Quadratic,
+        ..Default::default()
+    };
+    let t = truth::render(&prepared, &opts, false).unwrap_or_else(|e| panic!("{e}"));
+    let t = Frame {
+        width: t.width,
+        height: t.height,
+        radiance: t.radiance,
+    };
+    let (e1, e4) = (compare(&one, &t).rmse, compare(&four, &t).rmse);
+    let covered = |f: &Frame| f.radiance.iter().filter(|p| p[3] > 0.0).count();
+    println!(
+        "far teapot: RMSE {e1:.5} with the centres, {e4:.5} with 4 visibility samples; \
+         {} and {} pixels shaded",
+        covered(&one),
+        covered(&four)
+    );
+    assert!(e4 < 0.5 * e1, "{e4} against {e1}");
+    assert!(covered(&four) > covered(&one));
+    let twin = reference::render(&prepared, &o).unwrap_or_else(|e| panic!("{e}"));
+    let worst = anisophong_tests::max_abs_difference(&four.radiance, &twin.radiance);
+    assert!(worst <= 1e-3, "the twin differs by {worst}");
+}
+
+/// `--msaa` with the deferred pipeline adds visibility samples to the candidate walk only:
+/// deferred Phong or hybrid with it is refused in one sentence naming both options.
+#[test]
+fn visibility_samples_are_for_the_candidate_walk_only() {
+    for (mode, edge) in [(Mode::Phong, Edge::Hybrid), (Mode::Aniso, Edge::Hybrid)] {
+        let mut o = deferred(ShadingOptions::new(mode));
+        (o.edge, o.msaa) = (edge, 4);
+        let e = o.validate().expect_err("refused").to_string();
+        assert!(e.contains("msaa") && e.contains("walk"), "{e}");
+    }
+    let mut o = deferred(ShadingOptions::new(Mode::Aniso));
+    (o.samples, o.edge, o.msaa) = (16, Edge::Walk, 4);
+    o.validate().unwrap_or_else(|e| panic!("{e}"));
 }
 
 /// The candidate rules find the surface each footprint sample's ray really hits: on the
@@ -269,7 +346,7 @@ fn deferred_samples_see_the_surfaces_their_rays_hit() {
     let mut o = deferred(ShadingOptions::new(Mode::Aniso));
     (o.samples, o.edge) = (16, Edge::Walk);
     let prepared = anisophong::prepare(&s, &o, Some(size)).unwrap_or_else(|e| panic!("{e}"));
-    let inputs = DeferredInputs::new(&prepared);
+    let inputs = DeferredInputs::new(&prepared, 1);
     let (near, far) = (prepared.camera.near, prepared.camera.far);
     let (mut samples, mut right, mut lost) = (0u64, 0u64, 0u64);
     let mut stats = CandidateStats::default();

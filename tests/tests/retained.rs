@@ -180,7 +180,8 @@ fn caller_frame(
 /// Every mode recorded into a caller's command buffer and images gives the image
 /// `Renderer::render` gives, bit for bit: one sample, MSAA (resolved into the caller's
 /// image), SSAA at s = 3 (the renderer's own large images, averaged and blitted in) and the
-/// deferred pipeline (its visibility and radiance images, the radiance blitted in).
+/// deferred pipeline (its visibility and radiance images, the radiance blitted in; and its
+/// multisampled visibility samples).
 #[test]
 fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     let h = Harness::new();
@@ -196,6 +197,9 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     deferred.pipeline = anisophong::RenderPath::Deferred;
     let mut deferred_walk = deferred.clone();
     deferred_walk.edge = anisophong::Edge::Walk;
+    // And with visibility samples (`--msaa 4`: a second, multisampled visibility pass).
+    let mut deferred_samples = deferred_walk.clone();
+    deferred_samples.msaa = 4;
     for o in [
         ShadingOptions::new(Mode::Phong),
         ShadingOptions::new(Mode::Aniso),
@@ -203,6 +207,7 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
         ssaa,
         deferred,
         deferred_walk,
+        deferred_samples,
     ] {
         let prepared = prepare(&s, &o, Some(size)).unwrap();
         let uploaded = r.upload(&prepared).unwrap();

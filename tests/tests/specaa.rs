@@ -100,12 +100,7 @@ fn specaa_on_a_flat_plane_is_phong() {
         phong.normals = normals;
         let (p, _, _) = h.render(&s, &phong, (96, 64));
         let (f, _, _) = h.render(&s, &specaa(normals), (96, 64));
-        let worst = p
-            .radiance
-            .iter()
-            .zip(&f.radiance)
-            .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
-            .fold(0.0f32, f32::max);
+        let worst = anisophong_tests::max_abs_difference(&p.radiance, &f.radiance);
         println!("flat plane, {normals}: max |specaa - phong| = {worst:.2e}");
         assert!(
             p.radiance.iter().any(|q| q[0] > 0.5),

@@ -72,7 +72,7 @@ fn triangle_size_and_sliver_sweep() {
     // cover a pixel by their samples' hits: a 0.1 px triangle falls between all 16 of the
     // walk's (as the twin's: coverage 0).
     for r in &rows {
-        let walk_tiny = r.mode == "deferred aniso walk" && r.case == "1e-1 px";
+        let walk_tiny = r.mode.starts_with("deferred aniso walk") && r.case == "1e-1 px";
         if r.case != "1e-3 px" && !r.mode.starts_with("ssaa") && !walk_tiny {
             assert!(
                 r.covered > 0,

@@ -109,12 +109,7 @@ fn a_still_camera_without_jitter_reproduces_its_history() {
     };
     let frames = sequence(&h, &s, &with_taa(phong, still), FramePlan::still(8));
     for f in &frames {
-        let worst = f
-            .radiance
-            .iter()
-            .zip(&one.radiance)
-            .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
-            .fold(0.0f32, f32::max);
+        let worst = anisophong_tests::max_abs_difference(&f.radiance, &one.radiance);
         // The reprojection of a still camera is the identity up to f32 rounding (the
         // bilinear weights of the pixel's own texel within 1e-4 of 1).
         assert!(worst < 1e-3, "{worst}");

@@ -22,8 +22,35 @@ use crate::options::{Normals, Pattern, ShadingOptions};
 use crate::render::prepare::PreparedScene;
 use crate::scene::Material;
 
-/// The most candidates of a pixel: the distinct triangles its 3 x 3 centres saw.
+/// The most candidates of a pixel: the distinct triangles its 3 x 3 centres saw (and with
+/// `--msaa N`, those its own N visibility samples saw: 9 + N).
 pub const MAX_CANDIDATES: usize = 9;
+
+/// The standard sample locations of Vulkan's multisampled rasterisation (the spec's table,
+/// where `standardSampleLocations` holds), in pixel units from the pixel's corner: the
+/// deferred pipeline's `--msaa N` visibility samples (N = 2, 4 or 8; none for 1).
+pub fn standard_sample_locations(n: u32) -> &'static [(f64, f64)] {
+    match n {
+        2 => &[(0.75, 0.75), (0.25, 0.25)],
+        4 => &[
+            (0.375, 0.125),
+            (0.875, 0.375),
+            (0.125, 0.625),
+            (0.625, 0.875),
+        ],
+        8 => &[
+            (0.5625, 0.3125),
+            (0.4375, 0.6875),
+            (0.8125, 0.5625),
+            (0.3125, 0.1875),
+            (0.1875, 0.8125),
+            (0.0625, 0.4375),
+            (0.6875, 0.9375),
+            (0.9375, 0.0625),
+        ],
+        _ => &[],
+    }
+}
 
 /// A sample inside a candidate still walks from the candidates whose planes its ray meets
 /// nearer than that hit by more than this fraction of its depth: a surface in front that no
@@ -43,7 +70,8 @@ pub struct Seen {
     pub depth: f64,
 }
 
-/// The visibility buffer: per pixel centre the nearest triangle, or `None` (the background).
+/// The visibility buffer: per pixel centre the nearest triangle, or `None` (the background),
+/// and with `--msaa N` the same at the pixel's N standard sample locations.
 pub struct Visibility {
     /// Width in pixels.
     pub width: u32,
@@ -51,29 +79,52 @@ pub struct Visibility {
     pub height: u32,
     /// Row-major, one per pixel.
     pub seen: Vec<Option<Seen>>,
+    /// Visibility samples per pixel beyond the centre (0, or N of `--msaa N`).
+    pub samples: u32,
+    /// Row-major, `samples` per pixel in the order of [`standard_sample_locations`].
+    pub seen_at_samples: Vec<Option<Seen>>,
 }
 
 impl Visibility {
-    /// Cast a ray through every pixel centre (the visibility pass, at one sample per pixel).
-    pub fn cast(tris: &[SceneTriangle], bvh: &Bvh, screen: &Screen, near: f64, far: f64) -> Self {
+    /// Cast a ray through every pixel centre (the visibility pass, at one sample per pixel)
+    /// and, for `msaa` above 1, through its `msaa` standard sample locations (the pipeline's
+    /// multisampled visibility pass).
+    pub fn cast(
+        tris: &[SceneTriangle],
+        bvh: &Bvh,
+        screen: &Screen,
+        (near, far): (f64, f64),
+        msaa: u32,
+    ) -> Self {
         let (w, h) = (screen.width as u32, screen.height as u32);
+        let seen_at = |s: DVec2| {
+            bvh.intersect(tris, DVec3::ZERO, screen.ray(s), near, far)
+                .map(|(t, _, c)| {
+                    let p = tris[t as usize].prepared.p;
+                    Seen {
+                        triangle: t,
+                        depth: -(p[0] * c.x + p[1] * c.y + p[2] * c.z).z,
+                    }
+                })
+        };
+        let corner = |i: u32| DVec2::new((i % w) as f64, (i / w) as f64);
         let seen = (0..w * h)
-            .map(|i| {
-                let s = DVec2::new((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
-                bvh.intersect(tris, DVec3::ZERO, screen.ray(s), near, far)
-                    .map(|(t, _, c)| {
-                        let p = tris[t as usize].prepared.p;
-                        Seen {
-                            triangle: t,
-                            depth: -(p[0] * c.x + p[1] * c.y + p[2] * c.z).z,
-                        }
-                    })
+            .map(|i| seen_at(corner(i) + DVec2::splat(0.5)))
+            .collect();
+        let locations = standard_sample_locations(msaa);
+        let seen_at_samples = (0..w * h)
+            .flat_map(|i| {
+                locations
+                    .iter()
+                    .map(move |&(x, y)| seen_at(corner(i) + DVec2::new(x, y)))
             })
             .collect();
         Visibility {
             width: w,
             height: h,
             seen,
+            samples: locations.len() as u32,
+            seen_at_samples,
         }
     }
 
@@ -159,8 +210,9 @@ struct Candidate {
 }
 
 impl DeferredScene<'_> {
-    /// The candidates of pixel (x, y) (the centre's first, then its 8 neighbours' in rows) and
-    /// whether the footprint is mixed (gather_candidates in the shader).
+    /// The candidates of pixel (x, y) (the centre's first, then its 8 neighbours' in rows,
+    /// then the triangles its own visibility samples saw, with `--msaa N`) and whether the
+    /// footprint is mixed (gather_candidates in the shader; the centres decide it).
     fn candidates(&self, x: u32, y: u32) -> (Vec<Candidate>, bool) {
         let mut out: Vec<Candidate> = Vec::with_capacity(MAX_CANDIDATES);
         let mut mixed = false;
@@ -193,6 +245,21 @@ impl DeferredScene<'_> {
                 out.push(Candidate {
                     triangle: seen.triangle,
                     object,
+                });
+            }
+        }
+        // The pixel's own visibility samples: what they see joins the candidates (a part
+        // smaller than a pixel that no centre of the 3 x 3 saw).
+        let n = self.visibility.samples as usize;
+        let first = (y as usize * self.visibility.width as usize + x as usize) * n;
+        for seen in self.visibility.seen_at_samples[first..first + n]
+            .iter()
+            .flatten()
+        {
+            if !out.iter().any(|c| c.triangle == seen.triangle) {
+                out.push(Candidate {
+                    triangle: seen.triangle,
+                    object: self.tris[seen.triangle as usize].object,
                 });
             }
         }
@@ -408,13 +475,14 @@ pub struct DeferredInputs<'s> {
 }
 
 impl<'s> DeferredInputs<'s> {
-    /// Build them for `scene`.
-    pub fn new(scene: &'s PreparedScene) -> Self {
+    /// Build them for `scene`, with `msaa` visibility samples per pixel beyond the centre
+    /// (`--msaa`; 1: the centre alone).
+    pub fn new(scene: &'s PreparedScene, msaa: u32) -> Self {
         let tris = scene_triangles(scene);
         let bvh = Bvh::build(&tris);
         let screen = Screen::of(&scene.camera, scene.width, scene.height);
-        let visibility =
-            Visibility::cast(&tris, &bvh, &screen, scene.camera.near, scene.camera.far);
+        let clip = (scene.camera.near, scene.camera.far);
+        let visibility = Visibility::cast(&tris, &bvh, &screen, clip, msaa);
         DeferredInputs {
             scene,
             adjacency: scene_adjacency(scene),
@@ -452,7 +520,7 @@ impl<'s> DeferredInputs<'s> {
 /// walk`, K > 1), with the counts of what the candidates and walks did.
 pub fn render(scene: &PreparedScene, opts: &ShadingOptions) -> Result<ReferenceImage> {
     let (w, h) = (scene.width, scene.height);
-    let inputs = DeferredInputs::new(scene);
+    let inputs = DeferredInputs::new(scene, opts.msaa);
     let n = (w * h) as usize;
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())

@@ -162,6 +162,25 @@ impl Renderer {
                     needed_by: "mode sample-shading".into(),
                 });
             }
+        } else if t.visibility_samples != vk::SampleCountFlags::TYPE_1 {
+            // The deferred candidate walk's visibility samples: integer ids rasterised at N
+            // samples with depth, read back by texelFetch at the standard locations the twin
+            // casts its rays through.
+            let n = t.visibility_samples;
+            let all = limits.framebuffer_color_sample_counts
+                & limits.framebuffer_depth_sample_counts
+                & limits.sampled_image_integer_sample_counts;
+            if !all.contains(n) || limits.standard_sample_locations == vk::FALSE {
+                return Err(EngineError::MissingFeature {
+                    device: self.gpu.name.clone(),
+                    feature: "integer multisampled images at the standard sample locations",
+                    needed_by: format!(
+                        "the deferred pipeline's {} visibility samples per pixel (msaa {})",
+                        n.as_raw(),
+                        n.as_raw()
+                    ),
+                });
+            }
         } else if t.samples != vk::SampleCountFlags::TYPE_1 {
             let both =
                 limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts;

@@ -8,13 +8,15 @@ use super::frames::{FrameData, Slot};
 use super::inputs::FrameInputs;
 use super::passes::{blit_same_size, downsample_into, shading_pass};
 use super::taa::{resolve, TaaFrame};
-use super::targets::{DeferredTargets, SsaaTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
+use super::targets::{
+    DeferredTargets, SsaaTargets, Targets, VisibilitySamples, COLOR_FORMAT, DEPTH_FORMAT,
+};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
 use crate::vk::access::{
-    BLIT_DST, BLIT_SRC, COLOR_WRITE, COMPUTE_READ, COMPUTE_WRITE, COPY_SRC, DEPTH_WRITE,
-    EARLIER_FRAME,
+    BLIT_DST, BLIT_SRC, COLOR_WRITE, COMPUTE_READ, COMPUTE_SAMPLED, COMPUTE_WRITE, COPY_SRC,
+    DEPTH_WRITE, EARLIER_FRAME,
 };
 use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier, memory_barrier};
 use crate::vk::device::Gpu;
@@ -239,7 +241,12 @@ impl Renderer {
             clear_color: true,
             clear_depth: true,
         };
-        let draw_calls = record_draw(gpu, cmd, (scene, draws), t, pipelines, own.data, &target);
+        let mut draw_calls = record_draw(gpu, cmd, (scene, draws), t, pipelines, own.data, &target);
+        if let (Some(x), Some(p)) = (&targets.visibility_samples, pipelines.samples) {
+            let extent = target.extent;
+            draw_calls +=
+                record_visibility_samples(gpu, cmd, (scene, draws), t, p, own.data, (x, extent));
+        }
         gpu.end_label(cmd);
         if let Some(q) = own.queries {
             q.end_stats(cmd);
@@ -437,6 +444,7 @@ impl Renderer {
             single: &pipeline.0,
             instanced: pipeline.1.as_deref(),
             every_run: false,
+            samples: None,
         };
         // The caches keep the pipelines alive for as long as the renderer lives.
         let (Some(x), Some(down)) = (ssaa, downsample) else {
@@ -534,6 +542,7 @@ impl Renderer {
             scale: t.scale,
             samples: t.samples,
             deferred: t.deferred,
+            visibility_samples: t.visibility_samples,
             taa: true,
         };
         let options = format!("{:?}", t.options());
@@ -569,14 +578,16 @@ impl Renderer {
         data.write(scene.scene(), &jittered, (w * t.scale, h * t.scale), &order)?;
         let instanced = t.deferred || runs_instances(scene, &draws);
         let layouts = [data.set.layout, scene.set.layout];
+        let formats = (COLOR_FORMAT, DEPTH_FORMAT);
         let (pipeline, instanced) = self.pipelines(
             st,
             t,
-            ((COLOR_FORMAT, DEPTH_FORMAT), t.samples),
+            (formats, t.samples),
             layouts,
             scene.shape(),
             instanced,
         )?;
+        let samples = self.visibility_samples_pipeline(st, t, formats, layouts, scene.shape())?;
         let pass_layouts = st.record_taa.as_ref().map(|r| r.targets.pass_layouts());
         let (post, resolve_pipeline) = self.pass_pipelines(
             st,
@@ -612,6 +623,7 @@ impl Renderer {
             single: &pipeline,
             instanced: instanced.as_deref(),
             every_run: t.deferred,
+            samples: samples.as_deref(),
         };
         let draw_calls = self.record_own(
             cmd,
@@ -652,16 +664,22 @@ impl Renderer {
         data: &mut FrameData,
     ) -> Result<usize> {
         let (w, h) = (target.extent.width, target.extent.height);
-        if !data.deferred.as_ref().is_some_and(|x| x.key == (w, h)) {
+        let wanted =
+            |x: &DeferredTargets| x.key == (w, h) && x.sample_count() == t.visibility_samples;
+        if !data.deferred.as_ref().is_some_and(wanted) {
             // The frame's previous images: free now, as `data` is in no pending frame.
-            data.deferred = Some(DeferredTargets::new(&self.gpu, (w, h))?);
+            data.deferred = Some(DeferredTargets::new(
+                &self.gpu,
+                (w, h),
+                t.visibility_samples,
+            )?);
         }
         let data = &*data;
         let x = data
             .deferred
             .as_ref()
             .ok_or_else(|| EngineError::Internal("the deferred images are missing".into()))?;
-        let (visibility, pass) = {
+        let (visibility, samples, pass) = {
             let mut st = self.lock();
             let formats = (target.color_format, target.depth_format);
             let layouts = [data.set.layout, scene.set.layout];
@@ -673,9 +691,16 @@ impl Renderer {
                 scene.shape(),
                 true,
             )?;
+            let samples = self.visibility_samples_pipeline(
+                &mut st,
+                t,
+                (target.color_format, DEPTH_FORMAT),
+                layouts,
+                scene.shape(),
+            )?;
             let layouts = [data.set.layout, scene.set.layout, x.set.layout];
             let pass = self.shading_pass(&mut st, t, layouts, scene.shape())?;
-            (p, pass)
+            (p, samples, pass)
         };
         let pass = pass.ok_or_else(|| EngineError::Internal("no shading pass".into()))?;
         let gpu = &self.gpu;
@@ -700,8 +725,14 @@ impl Renderer {
             single: &visibility,
             instanced: Some(&visibility),
             every_run: true,
+            samples: None,
         };
-        let draw_calls = record_draw(gpu, cmd, (scene, draws), t, pipelines, data, &ids);
+        let mut draw_calls = record_draw(gpu, cmd, (scene, draws), t, pipelines, data, &ids);
+        if let (Some(s), Some(p)) = (&x.samples, samples.as_deref()) {
+            let extent = target.extent;
+            draw_calls +=
+                record_visibility_samples(gpu, cmd, (scene, draws), t, p, data, (s, extent));
+        }
         image_barrier(gpu, cmd, x.visibility.raw, color, COLOR_WRITE, COMPUTE_READ);
         image_barrier(gpu, cmd, x.output.raw, color, EARLIER_FRAME, COMPUTE_WRITE);
         shading_pass(cmd, &pass, [&data.set, &scene.set, &x.set], t, (w, h));
@@ -722,6 +753,52 @@ pub(super) struct DrawPipelines<'a> {
     /// Every run instanced, lone draws too (the deferred visibility pass, whose fragments
     /// write the instance's record index).
     pub every_run: bool,
+    /// The deferred candidate walk's multisampled visibility pass (`--msaa N`), drawn after
+    /// the centres' (record_visibility_samples).
+    pub samples: Option<&'a Pipeline>,
+}
+
+/// The deferred candidate walk's multisampled visibility pass (`--msaa N`): every run drawn
+/// again with `pipeline` into `x`'s images at N samples (cleared: ids 0, depth 1), then
+/// made readable to the shading pass's texelFetch. Returns the draw calls recorded.
+fn record_visibility_samples(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    (scene, objects): (&GpuScene, &[ObjectDraw]),
+    t: &Technique,
+    pipeline: &Pipeline,
+    data: &FrameData,
+    (x, extent): (&VisibilitySamples, vk::Extent2D),
+) -> usize {
+    let color = vk::ImageAspectFlags::COLOR;
+    // This frame's previous use of them has finished (the frame data's contract, or the
+    // renderer's own slot): their contents are discarded.
+    image_barrier(gpu, cmd, x.ids.raw, color, EARLIER_FRAME, COLOR_WRITE);
+    let depth = vk::ImageAspectFlags::DEPTH;
+    image_barrier(gpu, cmd, x.depth.raw, depth, EARLIER_FRAME, DEPTH_WRITE);
+    gpu.begin_label(cmd, "visibility samples");
+    let target = DrawTarget {
+        color: x.ids.view,
+        color_image: x.ids.raw,
+        color_format: super::technique::VISIBILITY_FORMAT,
+        depth: x.depth.view,
+        depth_format: DEPTH_FORMAT,
+        extent,
+        samples: x.samples,
+        resolve: None,
+        clear_color: true,
+        clear_depth: true,
+    };
+    let pipelines = DrawPipelines {
+        single: pipeline,
+        instanced: Some(pipeline),
+        every_run: true,
+        samples: None,
+    };
+    let n = record_draw(gpu, cmd, (scene, objects), t, pipelines, data, &target);
+    gpu.end_label(cmd);
+    image_barrier(gpu, cmd, x.ids.raw, color, COLOR_WRITE, COMPUTE_SAMPLED);
+    n
 }
 
 /// Consecutive draws of one mesh with one cull mode: `count` draws from `start`.

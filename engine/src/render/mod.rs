@@ -253,6 +253,24 @@ impl Renderer {
         Ok((single, instanced))
     }
 
+    /// The deferred candidate walk's multisampled visibility pass of `t` (`--msaa N`; None
+    /// without one), built on first use: the visibility pass's pipeline at N samples.
+    fn visibility_samples_pipeline(
+        &self,
+        s: &mut State,
+        t: &Technique,
+        formats: (vk::Format, vk::Format),
+        set_layouts: [vk::DescriptorSetLayout; 2],
+        shape: SceneShape,
+    ) -> Result<Option<Arc<Pipeline>>> {
+        if !t.deferred || t.visibility_samples == vk::SampleCountFlags::TYPE_1 {
+            return Ok(None);
+        }
+        let samples = (formats, t.visibility_samples);
+        self.pipeline(s, t, samples, set_layouts, (shape, true))
+            .map(Some)
+    }
+
     /// One pipeline of `t` (instanced or not), built on first use.
     fn pipeline(
         &self,
@@ -489,6 +507,7 @@ impl Renderer {
             scale: t.scale,
             samples: t.samples,
             deferred: t.deferred,
+            visibility_samples: t.visibility_samples,
             taa: t.options().taa.is_some(),
         };
         if s.targets.as_ref().map(|x| x.key) != Some(key) {
@@ -532,6 +551,8 @@ impl Renderer {
                 scene.shape(),
                 t.deferred,
             )?;
+            let samples =
+                self.visibility_samples_pipeline(s, t, formats, layouts, scene.shape())?;
             let pass_layouts = s.targets.as_ref().map(Targets::pass_layouts);
             let (post, taa_pipeline) = self.pass_pipelines(
                 s,
@@ -579,6 +600,7 @@ impl Renderer {
                         single: &pipeline,
                         instanced: instanced.as_deref(),
                         every_run: t.deferred,
+                        samples: samples.as_deref(),
                     },
                     post.as_deref(),
                 ),

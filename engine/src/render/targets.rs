@@ -28,6 +28,8 @@ pub struct TargetKey {
     pub samples: vk::SampleCountFlags,
     /// The deferred pipeline's visibility image and shading set are wanted.
     pub deferred: bool,
+    /// The deferred candidate walk's multisampled visibility pass (1: none).
+    pub visibility_samples: vk::SampleCountFlags,
     /// TAA's histories are wanted (the output read as a storage image, the depth sampled).
     pub taa: bool,
 }
@@ -53,8 +55,11 @@ pub struct Targets {
     /// SSAA's downsample pass: large image in, output written.
     pub downsample: Option<DescriptorSet>,
     /// The deferred pipeline's visibility image (`VISIBILITY_FORMAT`) and the shading
-    /// pass's set (the visibility image read, `output` written).
+    /// pass's set (the visibility image read, `output` written, and the visibility samples
+    /// read where there are any).
     pub visibility: Option<(Image, DescriptorSet)>,
+    /// The deferred candidate walk's visibility samples (`--msaa N`).
+    pub visibility_samples: Option<VisibilitySamples>,
     /// TAA's histories and the resolve's sets (reading `output` and `depth`).
     pub taa: Option<TaaHistory>,
     pub readback: Buffer,
@@ -68,12 +73,16 @@ impl Targets {
             out_desc.usage |= vk::ImageUsageFlags::STORAGE;
         }
         let output = Image::new(gpu, "radiance output", out_desc)?;
+        let visibility_samples = match key.deferred {
+            true => VisibilitySamples::new(gpu, (w, h), key.visibility_samples)?,
+            false => None,
+        };
         let visibility = match key.deferred {
             true => {
                 let mut d = ImageDesc::color_target(w, h, super::technique::VISIBILITY_FORMAT);
                 d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
                 let ids = Image::new(gpu, "visibility", d)?;
-                let set = DescriptorSet::storage_image_pair(gpu, ids.view, output.view)?;
+                let set = shading_set(gpu, &ids, &output, visibility_samples.as_ref())?;
                 Some((ids, set))
             }
             false => None,
@@ -113,6 +122,7 @@ impl Targets {
             depth,
             downsample,
             visibility,
+            visibility_samples,
             taa,
             readback,
         })
@@ -181,6 +191,60 @@ impl SsaaTargets {
     }
 }
 
+/// The deferred candidate walk's multisampled visibility pass (`--msaa N`): its ids at N
+/// samples per pixel (`VISIBILITY_FORMAT`, read by the shading pass with texelFetch) and its
+/// own depth at N samples (the centres' pass keeps the single-sampled depth).
+pub struct VisibilitySamples {
+    pub samples: vk::SampleCountFlags,
+    pub ids: Image,
+    pub depth: Image,
+}
+
+impl VisibilitySamples {
+    /// The images for `w` x `h` at `samples` (None for one sample: no such pass).
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        (w, h): (u32, u32),
+        samples: vk::SampleCountFlags,
+    ) -> Result<Option<VisibilitySamples>> {
+        if samples == vk::SampleCountFlags::TYPE_1 {
+            return Ok(None);
+        }
+        let mut d = ImageDesc::color_target(w, h, super::technique::VISIBILITY_FORMAT);
+        d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+        d.samples = samples;
+        let ids = Image::new(gpu, "visibility samples", d)?;
+        let mut dd = ImageDesc::depth_target(w, h);
+        dd.samples = samples;
+        let depth = Image::new(gpu, "visibility samples depth", dd)?;
+        Ok(Some(VisibilitySamples {
+            samples,
+            ids,
+            depth,
+        }))
+    }
+}
+
+/// The deferred shading pass's set: the visibility image read (binding 0), the radiance
+/// written (1), both storage images in GENERAL, and the visibility samples read with
+/// texelFetch (2, a sampled image in GENERAL) where there are any.
+fn shading_set(
+    gpu: &Arc<Gpu>,
+    ids: &Image,
+    output: &Image,
+    samples: Option<&VisibilitySamples>,
+) -> Result<DescriptorSet> {
+    let (storage, general) = (vk::DescriptorType::STORAGE_IMAGE, vk::ImageLayout::GENERAL);
+    let mut images = vec![
+        (storage, ids.view, general),
+        (storage, output.view, general),
+    ];
+    if let Some(x) = samples {
+        images.push((vk::DescriptorType::SAMPLED_IMAGE, x.ids.view, general));
+    }
+    DescriptorSet::images(gpu, &images)
+}
+
 /// The deferred pipeline's own images for a frame that [`Renderer::record`](super::Renderer::record)
 /// draws into a caller's target: the visibility image, the radiance the shading pass writes
 /// (then blitted into the caller's image), and the shading pass's set. Kept in the frame's
@@ -191,22 +255,37 @@ pub struct DeferredTargets {
     pub visibility: Image,
     pub output: Image,
     pub set: DescriptorSet,
+    /// The visibility samples' images (`--msaa N`), and their count (the key's part).
+    pub samples: Option<VisibilitySamples>,
 }
 
 impl DeferredTargets {
-    pub fn new(gpu: &Arc<Gpu>, (w, h): (u32, u32)) -> Result<DeferredTargets> {
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        (w, h): (u32, u32),
+        samples: vk::SampleCountFlags,
+    ) -> Result<DeferredTargets> {
         let mut d = ImageDesc::color_target(w, h, super::technique::VISIBILITY_FORMAT);
         d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
         let visibility = Image::new(gpu, "deferred visibility", d)?;
         let mut out_desc = ImageDesc::color_target(w, h, COLOR_FORMAT);
         out_desc.usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
         let output = Image::new(gpu, "deferred radiance", out_desc)?;
-        let set = DescriptorSet::storage_image_pair(gpu, visibility.view, output.view)?;
+        let samples = VisibilitySamples::new(gpu, (w, h), samples)?;
+        let set = shading_set(gpu, &visibility, &output, samples.as_ref())?;
         Ok(DeferredTargets {
             key: (w, h),
             visibility,
             output,
             set,
+            samples,
         })
+    }
+
+    /// Its visibility samples per pixel (1: none).
+    pub fn sample_count(&self) -> vk::SampleCountFlags {
+        self.samples
+            .as_ref()
+            .map_or(vk::SampleCountFlags::TYPE_1, |x| x.samples)
     }
 }

@@ -42,12 +42,16 @@ pub struct Technique {
     pub push: PushConstants,
     /// Render-target scale per axis (SSAA's factor, else 1).
     pub scale: u32,
-    /// Rasterisation samples of its own targets (`--msaa N`; 4 for sample-shading).
+    /// Rasterisation samples of its own targets (`--msaa N`; 4 for sample-shading; 1 for the
+    /// deferred pipeline, whose visibility pass sees the pixel centres).
     pub samples: vk::SampleCountFlags,
     /// The deferred pipeline (`--pipeline deferred`): `pipeline` is the footprint shading's
     /// (its constants; the storage stage's stream), drawn by the visibility pass and shaded
     /// by the shading pass ([`Technique::shading_pass`]).
     pub deferred: bool,
+    /// The deferred candidate walk's visibility samples (`--msaa N`: a second, multisampled
+    /// visibility pass whose samples' triangles join the candidates; 1: none).
+    pub visibility_samples: vk::SampleCountFlags,
 }
 
 /// The deferred pipeline's shading pass: the compute shader, its specialization constants
@@ -134,10 +138,17 @@ impl Technique {
             scale: o.scale(),
             samples: if o.mode == Mode::SampleShading {
                 vk::SampleCountFlags::TYPE_4
+            } else if o.deferred() {
+                vk::SampleCountFlags::TYPE_1
             } else {
                 vk::SampleCountFlags::from_raw(o.msaa)
             },
             deferred: o.deferred(),
+            visibility_samples: if o.deferred() {
+                vk::SampleCountFlags::from_raw(o.msaa)
+            } else {
+                vk::SampleCountFlags::TYPE_1
+            },
         })
     }
 
@@ -151,11 +162,18 @@ impl Technique {
         let Pipeline::Footprint(c, _) = self.pipeline else {
             return None;
         };
-        self.deferred.then(|| ShadingPassDesc {
-            shader: "deferred_shading.comp",
-            constants: c.specialization(),
-            defines: ShaderVariant::instrumented(instrumentation, shape)
-                .defines(StageKind::Compute),
+        self.deferred.then(|| {
+            let mut defines =
+                ShaderVariant::instrumented(instrumentation, shape).defines(StageKind::Compute);
+            if self.visibility_samples != vk::SampleCountFlags::TYPE_1 {
+                // The multisampled visibility image's binding (its count is MSAA's constant).
+                defines.push("VISIBILITY_SAMPLES".into());
+            }
+            ShadingPassDesc {
+                shader: "deferred_shading.comp",
+                constants: c.specialization(),
+                defines,
+            }
         })
     }
 

@@ -83,6 +83,8 @@ pub const DEFINES: &[&str] = &[
     "DEFERRED",
     // TAA's resolve over a multisampled depth target (render/taa.rs, taa_pipeline).
     "DEPTH_MULTISAMPLED",
+    // The deferred candidate walk's visibility samples (technique.rs, shading_pass).
+    "VISIBILITY_SAMPLES",
 ];
 
 impl ShaderVariant {

@@ -77,6 +77,12 @@ pub const COMPUTE_WRITE: Access = (
     vk::AccessFlags2::SHADER_STORAGE_WRITE,
     vk::ImageLayout::GENERAL,
 );
+/// Read by a compute shader as a sampled colour image (texelFetch), left in GENERAL.
+pub const COMPUTE_SAMPLED: Access = (
+    vk::PipelineStageFlags2::COMPUTE_SHADER,
+    vk::AccessFlags2::SHADER_SAMPLED_READ,
+    vk::ImageLayout::GENERAL,
+);
 /// Read by a compute shader as a sampled depth image (texelFetch).
 pub const DEPTH_SAMPLED: Access = (
     vk::PipelineStageFlags2::COMPUTE_SHADER,
