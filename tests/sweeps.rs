@@ -141,7 +141,7 @@ pub fn modes() -> Vec<(String, ShadingOptions, bool)> {
         v.push((label.to_string(), o, true));
     }
     // And the candidate walk with 4 visibility samples (`--msaa 4`: their triangles join the
-    // candidates), where the device has them.
+    // candidates).
     let mut o = ShadingOptions::new(Mode::Aniso);
     (o.samples, o.edge, o.pipeline, o.msaa) = (16, Edge::Walk, anisophong::RenderPath::Deferred, 4);
     v.push(("deferred aniso walk msaa4".to_string(), o, true));

@@ -275,9 +275,9 @@ fn twin_agrees_with_the_gpu(msaa: u32) {
 /// A far view (the shipped teapot at 80 x 60, its spout, handle and knob a pixel or less
 /// across): parts that no pixel centre sees are separate meshes that no walk reaches, and the
 /// pixel's own visibility samples (`--msaa 4`) find them. Against a box-filtered truth (64
-/// rays per pixel) deferred walking at K = 16 loses less than half the error with them
-/// (measured 0.0165 -> 0.0050 against the bench's 256-ray truth), and the pixels they shade
-/// outnumber those without; the twin gives the GPU's image (max difference 1e-3).
+/// rays per pixel) deferred walking at K = 16 has less than half the error with them
+/// (BENCHMARKS.md, "Visibility samples"), and shades more pixels; the twin gives the GPU's
+/// image (max difference 1e-3).
 #[test]
 fn visibility_samples_find_the_parts_no_pixel_centre_sees() {
     use anisophong::eval::metrics::compare;

@@ -70,7 +70,8 @@ fn triangle_size_and_sliver_sweep() {
     // Every triangle from 0.1 px up, and every sliver, covers pixels (1e-3 px is below the
     // rasteriser's sub-pixel grid and covers none). SSAA, and the deferred walk at 0.1 px,
     // cover a pixel by their samples' hits: a 0.1 px triangle falls between all 16 of the
-    // walk's (as the twin's: coverage 0).
+    // walk's (as the twin's: coverage 0), with visibility samples too (a sample that sees it
+    // adds a candidate, not a footprint sample that hits it).
     for r in &rows {
         let walk_tiny = r.mode.starts_with("deferred aniso walk") && r.case == "1e-1 px";
         if r.case != "1e-3 px" && !r.mode.starts_with("ssaa") && !walk_tiny {

@@ -22,8 +22,8 @@ use crate::options::{Normals, Pattern, ShadingOptions};
 use crate::render::prepare::PreparedScene;
 use crate::scene::Material;
 
-/// The most candidates of a pixel: the distinct triangles its 3 x 3 centres saw (and with
-/// `--msaa N`, those its own N visibility samples saw: 9 + N).
+/// The most candidates a pixel's 3 x 3 centres give (the distinct triangles they saw); with
+/// `--msaa N` its own N visibility samples may add N more.
 pub const MAX_CANDIDATES: usize = 9;
 
 /// The standard sample locations of Vulkan's multisampled rasterisation (the spec's table,
@@ -214,7 +214,8 @@ impl DeferredScene<'_> {
     /// then the triangles its own visibility samples saw, with `--msaa N`) and whether the
     /// footprint is mixed (gather_candidates in the shader; the centres decide it).
     fn candidates(&self, x: u32, y: u32) -> (Vec<Candidate>, bool) {
-        let mut out: Vec<Candidate> = Vec::with_capacity(MAX_CANDIDATES);
+        let mut out: Vec<Candidate> =
+            Vec::with_capacity(MAX_CANDIDATES + self.visibility.samples as usize);
         let mut mixed = false;
         let (px, py) = (x as i64, y as i64);
         let offsets = std::iter::once((0, 0))

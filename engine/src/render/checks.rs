@@ -175,8 +175,7 @@ impl Renderer {
                     device: self.gpu.name.clone(),
                     feature: "integer multisampled images at the standard sample locations",
                     needed_by: format!(
-                        "the deferred pipeline's {} visibility samples per pixel (msaa {})",
-                        n.as_raw(),
+                        "msaa {} with the deferred candidate walk (its visibility samples)",
                         n.as_raw()
                     ),
                 });

@@ -263,7 +263,8 @@ impl Renderer {
         set_layouts: [vk::DescriptorSetLayout; 2],
         shape: SceneShape,
     ) -> Result<Option<Arc<Pipeline>>> {
-        if !t.deferred || t.visibility_samples == vk::SampleCountFlags::TYPE_1 {
+        // (A forward technique has none: its MSAA is its targets'.)
+        if t.visibility_samples == vk::SampleCountFlags::TYPE_1 {
             return Ok(None);
         }
         let samples = (formats, t.visibility_samples);

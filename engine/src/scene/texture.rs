@@ -357,15 +357,18 @@ mod tests {
         assert!(msg.contains("broken.png"), "{msg}");
     }
 
+    /// `img` encoded as a `format` file.
+    fn encoded(img: image::DynamicImage, format: image::ImageFormat) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut bytes), format)
+            .unwrap();
+        bytes
+    }
+
     #[test]
     fn a_jpeg_decodes_to_its_colours() {
-        let mut bytes = Vec::new();
         let img = image::RgbImage::from_pixel(16, 8, image::Rgb([200, 100, 50]));
-        img.write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Jpeg,
-        )
-        .unwrap();
+        let bytes = encoded(img.into(), image::ImageFormat::Jpeg);
         let t = Texture::decode(&bytes, "t.jpg").unwrap();
         assert_eq!((t.width(), t.height()), (16, 8));
         // A flat colour survives JPEG's quantisation to within a few codes.
@@ -379,13 +382,8 @@ mod tests {
 
     #[test]
     fn a_png_round_trips_and_resizing_keeps_a_constant_texture() {
-        let mut bytes = Vec::new();
         let img = image::RgbaImage::from_pixel(3, 5, image::Rgba([200, 100, 50, 255]));
-        img.write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .unwrap();
+        let bytes = encoded(img.into(), image::ImageFormat::Png);
         let t = Texture::decode(&bytes, "t.png").unwrap();
         assert_eq!((t.width(), t.height()), (3, 5));
         let r = t.resized(8, 8);
