@@ -6,7 +6,7 @@ DEBS := mesa-vulkan-drivers vulkan-validationlayers libvulkan1 libshaderc-dev gl
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/anisophong
 
-.PHONY: deps build demo grazing bench bench-quick stability stages large engine-loop test fmt clippy
+.PHONY: deps build demo grazing bench bench-quick deferred-check stability stages large engine-loop test fmt clippy
 
 deps:
 	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -40,6 +40,12 @@ bench: build
 # A smoke run (under a minute): out/bench-quick/tradeoff.csv with a row per method.
 bench-quick: build
 	$(CARGO) run --release -q -p anisophong-samples --bin bench -- --quick
+
+# The deferred pipeline's criteria on this device (issue 26: deferred walking against SSAA
+# and forward walking, in one run): out/deferred-check/deferred-verdict.md. On a machine with
+# several devices, DEVICE=NAME picks the one whose name contains NAME.
+deferred-check: build
+	$(CARGO) run --release -q -p anisophong-samples --bin bench -- --deferred-check $(if $(DEVICE),--device "$(DEVICE)")
 
 # The footprint pipeline's two stages against Phong, on every shipped scene and a dense grid.
 stages: build

@@ -11,6 +11,7 @@ mod motion;
 mod pictures;
 mod tables;
 mod textures;
+mod verdict;
 
 use std::path::PathBuf;
 
@@ -54,6 +55,18 @@ struct Args {
     /// tradeoff.json, measuring nothing.
     #[arg(long)]
     replot: bool,
+    /// Write the deferred pipeline's criteria (issue 26's "done when": deferred walking
+    /// against SSAA 3 x 3 and forward walking, auto against SSAA 2 x 2 and 3 x 3, deferred
+    /// Phong and hybrid against forward) from the out dir's tradeoff.json to its
+    /// deferred-verdict.md, measuring nothing. A run that has their rows (`make
+    /// deferred-check`) writes it too.
+    #[arg(long)]
+    verdict: bool,
+    /// Measure what those criteria read (`--only` the deferred rows and their peers,
+    /// `--scenes` teapot, bunny, spot and suzanne, by default into out/deferred-check), then
+    /// write the verdict: `make deferred-check`, the one command to run on a new device.
+    #[arg(long, conflicts_with_all = ["only", "scenes", "quick", "verdict", "replot", "textures"])]
+    deferred_check: bool,
     /// Timing rounds per scene (default 3; 1 with --quick): every method of a scene is timed
     /// once per round, the rounds one after another, and its GPU time is the median of its
     /// rounds' medians, so that a slow spell of this shared machine lands on one round of
@@ -92,20 +105,39 @@ fn write_plots(
     Ok(())
 }
 
-/// `--replot`: the plots again from a run's JSON.
-fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()> {
-    #[derive(serde::Deserialize)]
-    struct Run {
-        device: String,
-        rows: Vec<Row>,
-        #[serde(default)]
-        motion: Vec<motion::MotionRow>,
-    }
+/// A run's tradeoff.json, as `--replot` and `--verdict` read it.
+#[derive(serde::Deserialize)]
+struct Run {
+    device: String,
+    rows: Vec<Row>,
+    #[serde(default)]
+    motion: Vec<motion::MotionRow>,
+}
+
+fn read_run(out_dir: &std::path::Path) -> anyhow::Result<Run> {
     let path = out_dir.join("tradeoff.json");
     let text =
         std::fs::read_to_string(&path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let run: Run = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}: not a bench run's JSON: {e}", path.display()))?;
+    serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: not a bench run's JSON: {e}", path.display()))
+}
+
+/// The deferred criteria of `rows` written to the out dir's deferred-verdict.md and printed;
+/// `Err` with the reason where the rows lack what they need.
+fn write_verdict(out_dir: &std::path::Path, rows: &[Row], device: &str) -> anyhow::Result<()> {
+    let source = out_dir.join("tradeoff.json");
+    let text = verdict::report(rows, device, &source.display().to_string())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", source.display()))?;
+    let path = out_dir.join("deferred-verdict.md");
+    std::fs::write(&path, &text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    println!("{text}");
+    eprintln!("bench: wrote {}", path.display());
+    Ok(())
+}
+
+/// `--replot`: the plots again from a run's JSON.
+fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()> {
+    let run = read_run(out_dir)?;
     let scenes: Vec<SceneSpec> = scenes
         .iter()
         .filter(|s| run.rows.iter().any(|r| r.scene == s.name))
@@ -412,12 +444,22 @@ struct Bench<'a> {
 
 fn main() -> anyhow::Result<()> {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let args = Args::parse();
+    let mut args = Args::parse();
+    if args.deferred_check {
+        args.only = verdict::SELECTION.split(',').map(String::from).collect();
+        args.scenes = verdict::SCENES.iter().map(|s| s.to_string()).collect();
+        args.out_dir
+            .get_or_insert_with(|| PathBuf::from("out/deferred-check"));
+    }
     let plan = plan(&args)?;
     std::fs::create_dir_all(&plan.out_dir)?;
     anisophong_samples::labels::register_font()?;
     if args.replot {
         return replot(&plan.out_dir, &plan.scenes);
+    }
+    if args.verdict {
+        let run = read_run(&plan.out_dir)?;
+        return write_verdict(&plan.out_dir, &run.rows, &run.device);
     }
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
@@ -487,6 +529,10 @@ fn main() -> anyhow::Result<()> {
             text.push_str(&motion::table(&motion_rows, scenes, mp));
         }
         tables::update_benchmarks(&args.benchmarks, &text)?;
+    }
+    // The deferred criteria, where the run measured what they read (`make deferred-check`).
+    if verdict::criteria(&rows).is_ok() {
+        write_verdict(out_dir, &rows, &device)?;
     }
     eprintln!(
         "bench: {} rows in {:.1} s; wrote {}",
