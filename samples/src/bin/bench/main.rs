@@ -452,14 +452,14 @@ fn main() -> anyhow::Result<()> {
             .get_or_insert_with(|| PathBuf::from("out/deferred-check"));
     }
     let plan = plan(&args)?;
+    if args.verdict {
+        let run = read_run(&plan.out_dir)?;
+        return write_verdict(&plan.out_dir, &run.rows, &run.device);
+    }
     std::fs::create_dir_all(&plan.out_dir)?;
     anisophong_samples::labels::register_font()?;
     if args.replot {
         return replot(&plan.out_dir, &plan.scenes);
-    }
-    if args.verdict {
-        let run = read_run(&plan.out_dir)?;
-        return write_verdict(&plan.out_dir, &run.rows, &run.device);
     }
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
