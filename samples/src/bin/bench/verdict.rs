@@ -288,42 +288,24 @@ mod tests {
         }
     }
 
-    /// A run on the four scenes where every criterion holds: (method, ms, RMSE, interior).
+    /// A run on the four scenes where every criterion holds but for the two times given:
+    /// per method (family, option, label, K, GPU ms, RMSE), the interior RMSE a third of it.
     fn run(deferred_walk_ms: f64, auto_ms: f64) -> Vec<Row> {
+        #[rustfmt::skip]
+        let methods = [
+            ("phong", "linear", "phong linear", 1, 2.0, 0.016),
+            ("ssaa", "quadratic", "ssaa 2x2 (quadratic)", 4, 7.0, 0.006),
+            ("ssaa", "quadratic", "ssaa 3x3 (quadratic)", 9, 13.0, 0.004),
+            ("aniso", "hybrid", "aniso hybrid K=16", 16, 20.0, 0.015),
+            ("aniso", "walk extrapolate", "aniso walk K=16 extrapolate", 16, 70.0, 0.014),
+            ("deferred", "phong", "deferred phong", 1, 2.5, 0.016),
+            ("deferred", "hybrid", "deferred hybrid K=16", 16, 8.0, 0.015),
+            ("deferred", "walk", "deferred walk K=16", 16, deferred_walk_ms, 0.002),
+            ("deferred", "walk auto", "deferred walk auto T=0.04 max 16", 16, auto_ms, 0.0025),
+        ];
         let mut rows = Vec::new();
         for s in SCENES {
-            for (family, option, method, param, ms, rmse) in [
-                ("phong", "linear", "phong linear", 1, 2.0, 0.016),
-                ("ssaa", "quadratic", "ssaa 2x2 (quadratic)", 4, 7.0, 0.006),
-                ("ssaa", "quadratic", "ssaa 3x3 (quadratic)", 9, 13.0, 0.004),
-                ("aniso", "hybrid", "aniso hybrid K=16", 16, 20.0, 0.015),
-                (
-                    "aniso",
-                    "walk extrapolate",
-                    "aniso walk K=16 extrapolate",
-                    16,
-                    70.0,
-                    0.014,
-                ),
-                ("deferred", "phong", "deferred phong", 1, 2.5, 0.016),
-                ("deferred", "hybrid", "deferred hybrid K=16", 16, 8.0, 0.015),
-                (
-                    "deferred",
-                    "walk",
-                    "deferred walk K=16",
-                    16,
-                    deferred_walk_ms,
-                    0.002,
-                ),
-                (
-                    "deferred",
-                    "walk auto",
-                    "deferred walk auto T=0.04 max 16",
-                    16,
-                    auto_ms,
-                    0.0025,
-                ),
-            ] {
+            for (family, option, method, param, ms, rmse) in methods {
                 let mut r = row(s, family, option, method, param);
                 r.gpu_ms_median = ms;
                 r.metrics.rmse = rmse;
