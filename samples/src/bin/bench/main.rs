@@ -122,14 +122,18 @@ fn read_run(out_dir: &std::path::Path) -> anyhow::Result<Run> {
         .map_err(|e| anyhow::anyhow!("{}: not a bench run's JSON: {e}", path.display()))
 }
 
-/// The deferred criteria of `rows` written to the out dir's deferred-verdict.md and printed;
-/// `Err` with the reason where the rows lack what they need.
-fn write_verdict(out_dir: &std::path::Path, rows: &[Row], device: &str) -> anyhow::Result<()> {
+/// The deferred criteria of the out dir's run (`rows`, measured on `device`), or the reason
+/// they cannot be read from it (a row or scene they need is missing).
+fn verdict_of(out_dir: &std::path::Path, rows: &[Row], device: &str) -> anyhow::Result<String> {
     let source = out_dir.join("tradeoff.json");
-    let text = verdict::report(rows, device, &source.display().to_string())
-        .map_err(|e| anyhow::anyhow!("{}: {e}", source.display()))?;
+    verdict::report(rows, device, &source.display().to_string())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", source.display()))
+}
+
+/// The verdict `text` written to the out dir's deferred-verdict.md and printed.
+fn write_verdict(out_dir: &std::path::Path, text: &str) -> anyhow::Result<()> {
     let path = out_dir.join("deferred-verdict.md");
-    std::fs::write(&path, &text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    std::fs::write(&path, text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     println!("{text}");
     eprintln!("bench: wrote {}", path.display());
     Ok(())
@@ -454,7 +458,8 @@ fn main() -> anyhow::Result<()> {
     let plan = plan(&args)?;
     if args.verdict {
         let run = read_run(&plan.out_dir)?;
-        return write_verdict(&plan.out_dir, &run.rows, &run.device);
+        let text = verdict_of(&plan.out_dir, &run.rows, &run.device)?;
+        return write_verdict(&plan.out_dir, &text);
     }
     std::fs::create_dir_all(&plan.out_dir)?;
     anisophong_samples::labels::register_font()?;
@@ -531,8 +536,8 @@ fn main() -> anyhow::Result<()> {
         tables::update_benchmarks(&args.benchmarks, &text)?;
     }
     // The deferred criteria, where the run measured what they read (`make deferred-check`).
-    if verdict::criteria(&rows).is_ok() {
-        write_verdict(out_dir, &rows, &device)?;
+    if let Ok(text) = verdict_of(out_dir, &rows, &device) {
+        write_verdict(out_dir, &text)?;
     }
     eprintln!(
         "bench: {} rows in {:.1} s; wrote {}",

@@ -324,6 +324,17 @@ mod tests {
             .holds
     }
 
+    /// The criteria of the good run with `edit` applied to its row `method` on `scene`.
+    fn edited(scene: &str, method: &str, edit: impl FnOnce(&mut Row)) -> Vec<Criterion> {
+        let mut rows = run(24.0, 12.0);
+        edit(
+            rows.iter_mut()
+                .find(|r| r.scene == scene && r.method == method)
+                .unwrap(),
+        );
+        criteria(&rows).unwrap()
+    }
+
     #[test]
     fn each_criterion_holds_where_its_numbers_do_and_fails_where_they_do_not() {
         let good = criteria(&run(24.0, 12.0)).unwrap();
@@ -333,31 +344,18 @@ mod tests {
         assert!(!holds(&slow, "at most 0.35x"));
         assert_eq!(slow.iter().filter(|c| !c.holds).count(), 1);
         // An auto walk slower than SSAA 3 x 3 (13 ms) on one scene fails the auto criterion.
-        let mut rows = run(24.0, 12.0);
-        rows.iter_mut()
-            .find(|r| r.scene == "spot" && r.option == "walk auto")
-            .unwrap()
-            .gpu_ms_median = 14.0;
-        let c = criteria(&rows).unwrap();
+        let auto = "deferred walk auto T=0.04 max 16";
+        let c = edited("spot", auto, |r| r.gpu_ms_median = 14.0);
         assert!(!holds(&c, "auto walk"));
         // Deferred walking worse than SSAA 3 x 3 on one scene.
-        let mut rows = run(24.0, 12.0);
-        rows.iter_mut()
-            .find(|r| r.scene == "bunny" && r.method == "deferred walk K=16")
-            .unwrap()
-            .metrics
-            .rmse = 0.005;
-        let c = criteria(&rows).unwrap();
+        let c = edited("bunny", "deferred walk K=16", |r| r.metrics.rmse = 0.005);
         assert!(!holds(&c, "lower whole-image RMSE"));
         assert!(holds(&c, "at most 0.35x"));
         // Deferred hybrid off forward hybrid by more than 1e-4.
-        let mut rows = run(24.0, 12.0);
-        rows.iter_mut()
-            .find(|r| r.scene == "teapot" && r.method == "deferred hybrid K=16")
-            .unwrap()
-            .metrics
-            .rmse = 0.0152;
-        assert!(!holds(&criteria(&rows).unwrap(), "deferred hybrid"));
+        let c = edited("teapot", "deferred hybrid K=16", |r| {
+            r.metrics.rmse = 0.0152
+        });
+        assert!(!holds(&c, "deferred hybrid"));
     }
 
     #[test]
