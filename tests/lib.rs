@@ -23,6 +23,11 @@ pub fn scenes_dir() -> PathBuf {
 /// Two objects (a builtin sphere, the teapot) under two lights: a scene of several draws.
 pub const SPHERE_AND_TEAPOT: &str = include_str!("scenes/sphere-and-teapot.toml");
 
+/// The shipped scene `name` (samples/scenes/NAME.toml).
+pub fn load_shipped(name: &str) -> Scene {
+    Scene::load(&scenes_dir().join(format!("{name}.toml"))).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Parse a scene from TOML text; mesh paths resolve against samples/models.
 pub fn scene(text: &str) -> Scene {
     Scene::parse(text, Path::new("test-scene.toml"), &models_dir())

@@ -15,6 +15,7 @@ fn main() {
     sweeps::viewing_angle(r, &mut rows);
     sweeps::triangle_size(r, &mut rows);
     sweeps::far_from_origin(r, &mut rows);
+    sweeps::coordinate_range(r, &mut rows);
     sweeps::normals(r, &mut rows);
     sweeps::shading(r, &mut rows);
     sweeps::clip_planes(r, &mut rows);

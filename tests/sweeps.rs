@@ -494,6 +494,76 @@ pub fn far_from_origin(r: &Renderer, rows: &mut Vec<Row>) {
     }
 }
 
+/// The rippled square scaled so that its extent (its bounding sphere's diameter, in its own
+/// coordinates) is `extent`, placed by the object's scale at its unit size in the world.
+fn ripple_of_extent(extent: f64) -> (Mesh, DMat4) {
+    let mut m = ripple(0.5, 8);
+    let (_, r) = anisophong::scene::range::bounding_sphere(&m.positions);
+    let k = extent / (2.0 * r);
+    for p in &mut m.positions {
+        *p *= k;
+    }
+    // The mesh only, not the analytic surface it tessellates (the subdivision pre-pass would
+    // place new vertices on that surface, at its own size).
+    m.surface = None;
+    (m, DMat4::from_scale(DVec3::splat(1.0 / k)))
+}
+
+/// The range the GPU's f32 holds (scene/range.rs), at its bounds: an object whose extent in
+/// its own coordinates is the largest (2^30) and the smallest (2^-20) accepted, each seen from
+/// as near and as far as its bounds allow; and one whose farthest point is 2^30 of its own
+/// units from the eye (the smallest extent seen from 1020 world units through a 0.08 degree
+/// field of view). Each renders the same rippled square as at unit size, in every mode.
+/// Just beyond each bound the scene is refused (tests/tests/range.rs).
+pub fn coordinate_range(r_: &Renderer, rows: &mut Vec<Row>) {
+    use anisophong::scene::range::{MAX_LENGTH, MIN_EXTENT};
+    // 1e-9 inside each bound: the bounding sphere is recomputed from the scaled positions.
+    let lights = || vec![light(DVec3::new(0.3, 1.0, 0.5))];
+    for (case, extent) in [
+        ("extent 2^30", MAX_LENGTH * (1.0 - 1e-9)),
+        ("extent 1", 1.0),
+        ("extent 2^-20", MIN_EXTENT * (1.0 + 1e-9)),
+    ] {
+        let (mesh, transform) = ripple_of_extent(extent);
+        // Within half its extent of its centre, so that its farthest point is within 2^30 of
+        // its units from the eye at the largest extent.
+        let cam = camera(
+            DVec3::new(0.0, 0.3, 0.35),
+            DVec3::ZERO,
+            DVec3::Y,
+            0.01,
+            10.0,
+        );
+        let mut cam = cam;
+        cam.fov_y_deg = 90.0;
+        let s = one_object_scene(mesh, cam, lights(), material(200.0), transform);
+        run_case(r_, "coordinate range", case, &s, (64, 64), rows);
+    }
+    // Object units small in the world (an extent of 2^20 placed at unit size), seen from
+    // 2^30 of them: 1448 world units, through a field of view the square fills.
+    let (mesh, transform) = ripple_of_extent((1u64 << 20) as f64);
+    let unit = 1.0 / transform.x_axis.x;
+    let r = anisophong::scene::range::bounding_sphere(&mesh.positions).1 / unit;
+    let d = (MAX_LENGTH / unit - r) * (1.0 - 1e-6);
+    let mut cam = camera(
+        DVec3::new(0.0, 0.6 * d, 0.8 * d),
+        DVec3::ZERO,
+        DVec3::Y,
+        1.0,
+        2.0 * d,
+    );
+    cam.fov_y_deg = 2.0 * (0.75 / d).atan().to_degrees();
+    let s = one_object_scene(mesh, cam, lights(), material(200.0), transform);
+    run_case(
+        r_,
+        "coordinate range",
+        "2^30 of its units from the eye (extent 2^20 at 1448)",
+        &s,
+        (64, 64),
+        rows,
+    );
+}
+
 /// Vertex normals equal, opposite, nearly opposite, non-unit.
 pub fn normals(r: &Renderer, rows: &mut Vec<Row>) {
     let cam = axis_camera();

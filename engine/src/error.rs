@@ -60,6 +60,10 @@ pub enum EngineError {
     /// `Display`), or with the command line's flags ([`OptionError::with_flags`]).
     #[error("{}", .0.library())]
     Option(OptionError),
+    /// A rendered image held a NaN or an infinity: the net under the scene's range checks
+    /// (scene/range.rs), so that no non-finite pixel leaves the renderer silently.
+    #[error("{0}")]
+    NonFinite(String),
     /// An invariant of the engine's own did not hold (a bug, not the caller's input).
     #[error("internal error: {0}")]
     Internal(String),

@@ -318,6 +318,38 @@ impl ShadingOptions {
         }
     }
 
+    /// The mode and the options that pick its shader, as the command line writes them
+    /// (`--mode aniso --pipeline deferred --edge walk --samples 16`): how an error names the
+    /// render it is about.
+    pub fn summary(&self) -> String {
+        let mut s = format!("--mode {}", self.mode);
+        if self.deferred() {
+            s += " --pipeline deferred";
+        }
+        if self.uses_footprint_pipeline() {
+            s += &format!(" --normals {} --edge {}", self.normals, self.edge);
+            if self.stage == Stage::Storage {
+                s += " --stage storage";
+            }
+        } else if self.normals != Normals::Linear {
+            s += &format!(" --normals {}", self.normals);
+        }
+        if self.mode == Mode::Aniso || self.mode == Mode::Ssaa {
+            if self.adaptive {
+                s += &format!(" --samples auto --max-samples {}", self.samples);
+            } else {
+                s += &format!(" --samples {}", self.samples);
+            }
+        }
+        if self.msaa > 1 {
+            s += &format!(" --msaa {}", self.msaa);
+        }
+        if self.taa.is_some() {
+            s += " --taa";
+        }
+        s
+    }
+
     /// Render-target scale per axis (the supersampling factor for ssaa, else 1).
     pub fn scale(&self) -> u32 {
         if self.mode == Mode::Ssaa {

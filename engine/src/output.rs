@@ -80,17 +80,133 @@ fn target(path: &Path) -> Result<(PathBuf, PathBuf, Permissions)> {
     Ok((target, dir, mode))
 }
 
-/// A new empty temporary file beside the target, `O_EXCL` under an unpredictable name.
-fn temp_in(dir: &Path, path: &Path) -> Result<tempfile::NamedTempFile> {
+/// The temporary files staged and not yet renamed or removed, for the signal thread
+/// ([`remove_staged_outputs_on_signals`]): it removes them all, holding the lock, and ends the
+/// process, so that no file is added or renamed while it cleans up.
+static STAGED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// The staged list, whatever a panic elsewhere left it as (a path list has no invariant).
+fn staged() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    STAGED
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// A temporary file beside its target, listed in [`STAGED`] from its creation until it is
+/// renamed into place or removed (on drop).
+struct Staged {
+    path: Option<tempfile::TempPath>,
+}
+
+impl Staged {
+    fn path(&self) -> &Path {
+        self.path.as_deref().unwrap_or(Path::new(""))
+    }
+
+    /// Rename it to `target`, unlisted under the same lock.
+    fn persist(mut self, target: &Path) -> std::result::Result<(), std::io::Error> {
+        let mut list = staged();
+        let Some(tmp) = self.path.take() else {
+            return Ok(());
+        };
+        let listed = tmp.to_path_buf();
+        list.retain(|p| *p != listed);
+        tmp.persist(target).map_err(|e| {
+            // Not renamed: listed again, so that a signal still removes it.
+            list.push(listed);
+            self.path = Some(e.path);
+            e.error
+        })
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if let Some(tmp) = self.path.take() {
+            let mut list = staged();
+            let listed = tmp.to_path_buf();
+            // Removed (by TempPath's drop) before it is unlisted: a signal in between finds
+            // it listed and removes it (a no-op by then), never a file left unlisted.
+            drop(tmp);
+            list.retain(|p| *p != listed);
+        }
+    }
+}
+
+/// A new empty temporary file beside the target, `O_EXCL` under an unpredictable name, listed
+/// for the signal thread before anything is written to it.
+fn temp_in(dir: &Path, path: &Path) -> Result<Staged> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    tempfile::Builder::new()
+    // Created and listed under one lock: a signal cannot come between the two.
+    let mut list = staged();
+    let tmp = tempfile::Builder::new()
         .prefix(&format!(".{name}."))
         .suffix(".tmp")
         .tempfile_in(dir)
-        .map_err(|e| EngineError::io(path, format!("cannot write output: {e}")))
+        .map_err(|e| EngineError::io(path, format!("cannot write output: {e}")))?
+        .into_temp_path();
+    list.push(tmp.to_path_buf());
+    Ok(Staged { path: Some(tmp) })
+}
+
+/// Make SIGINT, SIGTERM and SIGHUP remove every staged output's temporary file before they end
+/// the process (issue 38: a render interrupted while writing left `.tmp` files beside its
+/// outputs). The signals are blocked in the calling thread, and so in every thread it starts
+/// afterwards, and a thread of their own waits for them: it removes the files, holding the
+/// staged list's lock so that none is added or renamed meanwhile, and then ends the process
+/// by the same signal (its default action). Call it first in `main`, before any thread is
+/// started: a thread started before it would take the signal in the default way. Child
+/// processes (`std::process::Command`) start with an empty signal mask.
+pub fn remove_staged_outputs_on_signals() -> Result<()> {
+    let signals = [libc::SIGINT, libc::SIGTERM, libc::SIGHUP];
+    // SAFETY: sigset_t is plain data, initialised by sigemptyset before use; the calls take
+    // valid pointers to it and change only this thread's signal mask.
+    let set = unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        for s in signals {
+            libc::sigaddset(&mut set, s);
+        }
+        let r = libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut());
+        if r != 0 {
+            return Err(EngineError::Internal(format!(
+                "pthread_sigmask failed ({})",
+                std::io::Error::from_raw_os_error(r)
+            )));
+        }
+        set
+    };
+    std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || loop {
+            let mut sig: libc::c_int = 0;
+            // SAFETY: `set` is a valid signal set and `sig` a valid place for the result.
+            if unsafe { libc::sigwait(&set, &mut sig) } != 0 {
+                continue;
+            }
+            let list = staged();
+            for p in list.iter() {
+                let _ = std::fs::remove_file(p);
+            }
+            // SAFETY: restoring the default action and raising the signal in this thread,
+            // where it is unblocked, ends the process as the signal would have; the lock is
+            // held to the end, so no output is staged or renamed after the clean-up.
+            unsafe {
+                libc::signal(sig, libc::SIG_DFL);
+                let mut one: libc::sigset_t = std::mem::zeroed();
+                libc::sigemptyset(&mut one);
+                libc::sigaddset(&mut one, sig);
+                libc::pthread_sigmask(libc::SIG_UNBLOCK, &one, std::ptr::null_mut());
+                libc::raise(sig);
+                // Not reached with a default action that terminates; the shell's convention.
+                libc::_exit(128 + sig);
+            }
+        })
+        .map(drop)
+        .map_err(|e| EngineError::Internal(format!("cannot start the signal thread: {e}")))
 }
 
 /// Check, before any GPU work, that `path` can be written: its folder exists and takes a new
@@ -132,7 +248,7 @@ pub fn check_distinct(outputs: &[(&str, &Path)]) -> Result<()> {
 /// [`Outputs::commit`]; dropped without it, the temporaries are removed and no target changes.
 #[derive(Default)]
 pub struct Outputs {
-    staged: Vec<(tempfile::TempPath, PathBuf, PathBuf)>,
+    staged: Vec<(Staged, PathBuf, PathBuf)>,
 }
 
 impl Outputs {
@@ -148,9 +264,9 @@ impl Outputs {
         write: impl FnOnce(&Path) -> std::result::Result<(), E>,
     ) -> Result<()> {
         let (target, dir, mode) = target(path)?;
-        let tmp = temp_in(&dir, path)?.into_temp_path();
-        write(&tmp).map_err(|e| EngineError::io(path, e))?;
-        std::fs::set_permissions(&tmp, mode).map_err(|e| EngineError::io(path, e))?;
+        let tmp = temp_in(&dir, path)?;
+        write(tmp.path()).map_err(|e| EngineError::io(path, e))?;
+        std::fs::set_permissions(tmp.path(), mode).map_err(|e| EngineError::io(path, e))?;
         self.staged.push((tmp, target, path.to_path_buf()));
         Ok(())
     }
@@ -189,7 +305,7 @@ impl Outputs {
             // The target may have become something else since it was checked.
             target_kind_unchanged(&target, &path)?;
             tmp.persist(&target)
-                .map_err(|e| EngineError::io(&path, e.error))?;
+                .map_err(|e| EngineError::io(&path, e))?;
         }
         Ok(())
     }

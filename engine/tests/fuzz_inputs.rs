@@ -9,7 +9,10 @@ use proptest::prelude::*;
 
 fn config() -> ProptestConfig {
     ProptestConfig {
-        cases: 400,
+        cases: std::env::var("FUZZ_CASES")
+            .ok()
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(400),
         max_shrink_iters: 200,
         ..ProptestConfig::default()
     }
@@ -172,4 +175,245 @@ fn regression_seeds() {
     )
     .unwrap();
     assert!(m.normals.iter().all(|n| (n.z.abs() - 1.0).abs() < 1e-12));
+}
+
+/// The glTF loader (issue 38): the shipped BoxTextured.gltf with some of its numbers (indices,
+/// counts, offsets, lengths) replaced by values near and far out of range, keys dropped or
+/// arrays emptied; and arbitrary bytes behind a GLB header. Never a panic, and never one that
+/// the loader's net (`scene::input::guard`) had to catch: every refusal is one sentence of
+/// the loader's own checks, naming the file.
+mod gltf_fuzz {
+    use super::*;
+    use anisophong::scene::gltf_file;
+    use serde_json::Value;
+
+    const BOX: &str = include_str!("../../samples/models/BoxTextured.gltf");
+
+    /// Every place in `v` where a mutation may go: paths to numbers, arrays and objects.
+    fn places(v: &Value, path: &mut Vec<PathStep>, out: &mut Vec<Vec<PathStep>>) {
+        match v {
+            Value::Number(_) => out.push(path.clone()),
+            Value::Array(a) => {
+                out.push(path.clone());
+                // The long numeric arrays (matrices, min/max) are not walked into one by one.
+                for (i, x) in a.iter().enumerate().take(4) {
+                    path.push(PathStep::Index(i));
+                    places(x, path, out);
+                    path.pop();
+                }
+            }
+            Value::Object(o) => {
+                out.push(path.clone());
+                for (k, x) in o {
+                    // The data URIs are long strings: not mutated here (base64 has its test).
+                    path.push(PathStep::Key(k.clone()));
+                    places(x, path, out);
+                    path.pop();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    #[derive(Clone, Debug)]
+    enum PathStep {
+        Key(String),
+        Index(usize),
+    }
+
+    fn at<'a>(v: &'a mut Value, path: &[PathStep]) -> Option<&'a mut Value> {
+        path.iter().try_fold(v, |v, step| match step {
+            PathStep::Key(k) => v.get_mut(k),
+            PathStep::Index(i) => v.get_mut(*i),
+        })
+    }
+
+    #[derive(Clone, Debug)]
+    enum Mutation {
+        /// A number replaced by this one.
+        Number(i64),
+        /// An array emptied, an object's first key removed.
+        Empty,
+        /// An array given a copy of its first element (a child listed twice).
+        Duplicate,
+    }
+
+    fn mutation() -> impl Strategy<Value = Mutation> {
+        prop_oneof![
+            prop_oneof![
+                -2i64..40,
+                Just(255i64),
+                Just(65_535),
+                Just(u32::MAX as i64),
+                Just(i64::MAX),
+                Just(1 << 40),
+            ]
+            .prop_map(Mutation::Number),
+            Just(Mutation::Empty),
+            Just(Mutation::Duplicate),
+        ]
+    }
+
+    fn mutate(v: &mut Value, m: &Mutation) {
+        match (v, m) {
+            (Value::Number(n), Mutation::Number(x)) => *n = (*x).into(),
+            (Value::Array(a), Mutation::Empty) => a.clear(),
+            (Value::Array(a), Mutation::Duplicate) => {
+                if let Some(first) = a.first().cloned() {
+                    a.push(first);
+                }
+            }
+            (Value::Object(o), Mutation::Empty) => {
+                if let Some(k) = o.keys().next().cloned() {
+                    o.remove(&k);
+                }
+            }
+            (v, Mutation::Number(x)) => *v = (*x).into(),
+            _ => {}
+        }
+    }
+
+    fn load(bytes: &[u8]) -> anisophong::Result<usize> {
+        let no_file = |p: &Path| -> anisophong::Result<Vec<u8>> {
+            Err(anisophong::EngineError::Scene(format!(
+                "{}: not here",
+                p.display()
+            )))
+        };
+        let no_texture =
+            |p: &Path| -> anisophong::Result<std::sync::Arc<anisophong::scene::texture::Texture>> {
+                Err(anisophong::EngineError::Scene(format!(
+                    "{}: not here",
+                    p.display()
+                )))
+            };
+        gltf_file::parse(bytes, Path::new("fuzz.gltf"), &no_file, &no_texture)
+            .map(|f| f.parts.len())
+    }
+
+    fn check(result: anisophong::Result<usize>) {
+        if let Err(e) = result {
+            let msg = e.to_string();
+            assert!(
+                !msg.contains("failed on this file"),
+                "a panic inside a dependency, caught by the net: {msg}"
+            );
+            check_message(&e, "fuzz.gltf");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(config())]
+
+        #[test]
+        fn mutated_gltf_files_never_panic(
+            picks in prop::collection::vec((any::<prop::sample::Index>(), mutation()), 1..4)
+        ) {
+            let mut doc: Value = serde_json::from_str(BOX).unwrap();
+            let mut all = Vec::new();
+            places(&doc, &mut Vec::new(), &mut all);
+            for (pick, m) in &picks {
+                let path = pick.get(&all).clone();
+                if let Some(v) = at(&mut doc, &path) {
+                    mutate(v, m);
+                }
+            }
+            check(load(serde_json::to_string(&doc).unwrap().as_bytes()));
+        }
+
+        #[test]
+        fn glb_bytes_never_panic(
+            body in prop::collection::vec(any::<u8>(), 0..200),
+            length in prop_oneof![0u32..300, Just(u32::MAX)],
+            json_length in prop_oneof![0u32..200, Just(u32::MAX)],
+        ) {
+            let mut bytes = b"glTF".to_vec();
+            bytes.extend(2u32.to_le_bytes());
+            bytes.extend(length.to_le_bytes());
+            bytes.extend(json_length.to_le_bytes());
+            bytes.extend(b"JSON");
+            bytes.extend(&body);
+            check(load(&bytes));
+        }
+    }
+
+    /// The cases of issue 38's audit, each its own sentence.
+    #[test]
+    fn the_audits_gltf_cases_are_sentences_of_their_own() {
+        let with = |f: &dyn Fn(&mut Value)| {
+            let mut doc: Value = serde_json::from_str(BOX).unwrap();
+            f(&mut doc);
+            load(serde_json::to_string(&doc).unwrap().as_bytes())
+                .unwrap_err()
+                .to_string()
+        };
+        let attributes = |d: &mut Value| d["meshes"][0]["primitives"][0]["attributes"].clone();
+        // POSITION naming an accessor that does not exist: gltf-json's own check indexed it.
+        let e = with(&|d| d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 99.into());
+        assert!(
+            e.contains("POSITION names accessor 99") && e.contains("4 accessor"),
+            "{e}"
+        );
+        for key in ["NORMAL", "TEXCOORD_0"] {
+            let e = with(&|d| {
+                let mut a = attributes(d);
+                a[key] = 99.into();
+                d["meshes"][0]["primitives"][0]["attributes"] = a;
+            });
+            assert!(e.contains(&format!("{key} names accessor 99")), "{e}");
+        }
+        let e = with(&|d| d["meshes"][0]["primitives"][0]["indices"] = 7.into());
+        assert!(e.contains("indices names accessor 7"), "{e}");
+        let e = with(&|d| {
+            d["meshes"][0]["primitives"][0]["targets"] = serde_json::json!([{"POSITION": 12}])
+        });
+        assert!(
+            e.contains("morph target 0's POSITION names accessor 12"),
+            "{e}"
+        );
+        // A node with two parents: said as such, not as a node that is its own ancestor.
+        let e = with(&|d| d["nodes"][1]["children"] = serde_json::json!([2]));
+        assert!(
+            e.contains("node 2 is a child of both node 0 and node 1"),
+            "{e}"
+        );
+        let e = with(&|d| d["nodes"][0]["children"] = serde_json::json!([2, 2]));
+        assert!(
+            e.contains("node 2 is listed twice among node 0's children"),
+            "{e}"
+        );
+        let e = with(&|d| d["nodes"][2]["children"] = serde_json::json!([0]));
+        assert!(e.contains("is its own ancestor"), "{e}");
+        let e = with(&|d| d["scenes"][0]["nodes"] = serde_json::json!([0, 2]));
+        assert!(
+            e.contains("node 2 is a root of scene 0 and a child of node 0"),
+            "{e}"
+        );
+        // An accessor count whose byte span wraps usize.
+        let e = with(&|d| d["accessors"][2]["count"] = (u64::MAX / 8).into());
+        assert!(e.contains("accessor 2"), "{e}");
+        // A name of 30 MiB is not echoed whole.
+        let long = "m".repeat(30 << 20);
+        let mut doc: Value = serde_json::from_str(BOX).unwrap();
+        doc["meshes"][0]["name"] = long.clone().into();
+        doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 2.into();
+        doc["extensionsUsed"] = serde_json::json!([long]);
+        let no_file = |_: &Path| -> anisophong::Result<Vec<u8>> { unreachable!() };
+        let no_texture = |_: &Path| -> anisophong::Result<
+            std::sync::Arc<anisophong::scene::texture::Texture>,
+        > { unreachable!() };
+        let f = gltf_file::parse(
+            serde_json::to_string(&doc).unwrap().as_bytes(),
+            Path::new("long.gltf"),
+            &no_file,
+            &no_texture,
+        )
+        .unwrap();
+        assert!(
+            f.notes.iter().all(|n| n.len() < 400),
+            "{:?}",
+            f.notes.iter().map(|n| n.len()).collect::<Vec<_>>()
+        );
+        assert!(f.parts.iter().all(|p| p.name.len() < 400));
+    }
 }

@@ -422,3 +422,33 @@ fn the_gpu_counts_the_candidate_walk_as_the_twin_does() {
     f.pipeline = anisophong::RenderPath::Forward;
     assert!(h.render(&s, &f, size).1.counted_candidates.is_none());
 }
+
+/// What the README says of the deferred image against the forward one (issue 38, item 8;
+/// docs/deferred-vs-forward.md has every shipped scene): on the shipped teapot at its size,
+/// the footprint shading on the quadratic field is the forward image bit for bit, and Phong on
+/// the linear field is not, by at most 1.2e-4; on the textured box with the trilinear filter,
+/// Phong on the quadratic field is bit for bit too.
+#[test]
+fn the_readmes_deferred_claims_hold_on_the_shipped_scenes() {
+    let h = Harness::new();
+    let teapot = anisophong_tests::load_shipped("teapot");
+    let size = (teapot.width, teapot.height);
+    let pair = |s: &anisophong::Scene, o: ShadingOptions| {
+        let (f, _, _) = h.render(s, &o, size);
+        let (d, _, _) = h.render(s, &deferred(o), size);
+        anisophong_tests::max_abs_difference(&f.radiance, &d.radiance)
+    };
+    let mut hybrid = ShadingOptions::new(Mode::Aniso);
+    hybrid.edge = Edge::Hybrid;
+    assert_eq!(pair(&teapot, hybrid), 0.0);
+    let phong = pair(&teapot, ShadingOptions::new(Mode::Phong));
+    assert!(phong > 0.0 && phong <= 1.2e-4, "{phong:e}");
+    let boxed = anisophong_tests::load_shipped("box-textured");
+    let size = (boxed.width, boxed.height);
+    let mut q = ShadingOptions::new(Mode::Phong);
+    q.normals = anisophong::Normals::Quadratic;
+    q.texture_filter = anisophong::TextureFilter::Trilinear;
+    let (f, _, _) = h.render(&boxed, &q, size);
+    let (d, _, _) = h.render(&boxed, &deferred(q), size);
+    assert!(f.radiance == d.radiance);
+}

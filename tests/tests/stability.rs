@@ -87,6 +87,17 @@ fn triangle_size_and_sliver_sweep() {
 }
 
 #[test]
+fn coordinate_range_sweep() {
+    let h = Harness::new();
+    let mut rows = Vec::new();
+    sweeps::coordinate_range(h.renderer(), &mut rows);
+    // At the bounds of scene/range.rs every mode is finite and agrees with its f64 twin as at
+    // unit size.
+    check(&rows, |_| Some(2e-3));
+    assert!(rows.iter().all(|r| r.covered > 500), "{rows:?}");
+}
+
+#[test]
 fn far_from_origin_sweep() {
     let h = Harness::new();
     let mut rows = Vec::new();

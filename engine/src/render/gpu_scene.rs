@@ -104,7 +104,7 @@ impl GpuScene {
                 bounds.push(*sphere);
                 continue;
             }
-            let sphere = bounding_sphere(&m.positions);
+            let sphere = scene.bounds[bounds.len()];
             bounds.push(sphere);
             let vertex_offset = vertices.len() as i32;
             let first_index = indices.len() as u32;
@@ -244,23 +244,6 @@ impl GpuScene {
     pub fn triangles(&self) -> usize {
         self.scene.triangle_count()
     }
-}
-
-/// A sphere holding every point of `positions`: the centre of their box, and the largest
-/// distance from it.
-fn bounding_sphere(positions: &[DVec3]) -> (DVec3, f64) {
-    let lo = positions
-        .iter()
-        .fold(DVec3::splat(f64::MAX), |a, &p| a.min(p));
-    let hi = positions
-        .iter()
-        .fold(DVec3::splat(f64::MIN), |a, &p| a.max(p));
-    let centre = (lo + hi) * 0.5;
-    let radius = positions
-        .iter()
-        .map(|p| p.distance(centre))
-        .fold(0.0, f64::max);
-    (centre, radius)
 }
 
 /// How a scene's per-triangle records are split, so that no descriptor range exceeds a device

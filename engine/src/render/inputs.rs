@@ -61,8 +61,9 @@ impl<'a> FrameInputs<'a> {
 
     /// Check the inputs against `scene` as a scene file's values are checked: one state per
     /// object, at most [`MAX_LIGHTS`] lights, every number finite as the f32 the GPU gets,
-    /// intensities and material coefficients not negative, transforms invertible. A refusal
-    /// names the field and the index.
+    /// intensities and material coefficients not negative, transforms invertible; and the
+    /// frame within the range the shaders' f32 holds (`scene::range`). A refusal names the
+    /// field and the index, or the object or light.
     pub fn check(&self, scene: &PreparedScene) -> Result<()> {
         let bad = |what: String| Err(EngineError::Options(format!("FrameInputs: {what}")));
         let finite = |xs: &[f64]| xs.iter().all(|&x| (x as f32).is_finite());
@@ -139,6 +140,10 @@ impl<'a> FrameInputs<'a> {
                 return bad("ambient must be finite and not negative".into());
             }
         }
-        Ok(())
+        // The range the shaders' f32 holds (scene/range.rs) for this frame: a camera moved far
+        // from an object, an object scaled, a brighter light.
+        scene
+            .check_range(self.camera, Some(self))
+            .map_err(|e| EngineError::Scene(format!("this frame's camera and inputs: {e}")))
     }
 }

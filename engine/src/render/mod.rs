@@ -109,6 +109,39 @@ impl FramePlan {
     }
 }
 
+/// The net under the scene's range checks (scene/range.rs): a read-back image with a NaN or
+/// an infinity in any channel is an error naming the render (`o`) and the frame (`frame`: its
+/// index among `of`), never an image written as if it were right.
+fn check_finite(
+    radiance: &[[f32; 4]],
+    width: u32,
+    o: &ShadingOptions,
+    (frame, of): (usize, usize),
+) -> Result<()> {
+    let bad = radiance
+        .iter()
+        .filter(|p| !p.iter().all(|c| c.is_finite()))
+        .count();
+    let Some(first) = radiance
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    else {
+        return Ok(());
+    };
+    let (x, y) = (first as u32 % width.max(1), first as u32 / width.max(1));
+    let which = if of > 1 {
+        format!(" in frame {frame} of {of}")
+    } else {
+        String::new()
+    };
+    Err(EngineError::NonFinite(format!(
+        "the render ({}) wrote {bad} non-finite pixel(s) (NaN or infinity; the first at x {x}, \
+         y {y}){which}; nothing is written: the scene passed the range checks, so this is a \
+         bug in the engine, please report it with the scene",
+        o.summary()
+    )))
+}
+
 /// The pipelines of the passes after a draw: SSAA's downsample or the deferred shading pass,
 /// and TAA's resolve (None: not drawn).
 type PassPipelines = (Option<Arc<Pipeline>>, Option<Arc<Pipeline>>);
@@ -445,6 +478,13 @@ impl Renderer {
             .map(|c| c.1);
         drained?;
         let (w, h) = (prepared.width, prepared.height);
+        // A renderer with guards compiled out (tests/guards.rs) renders what they prevent: its
+        // NaNs are the test's finding, not an error.
+        if self.desc.instrumentation.removed_guards.is_empty() {
+            for (i, image) in images.iter().enumerate() {
+                check_finite(image, w, t.options(), (i, images.len()))?;
+            }
+        }
         Ok((
             images
                 .into_iter()
@@ -573,6 +613,8 @@ impl Renderer {
                     key.scale,
                 )
             });
+            // This frame's camera (an orbit moves it) within the range the shaders hold.
+            FrameInputs::camera(&camera).check(prepared)?;
             previous = Some(camera);
             let size = (key.width * key.scale, key.height * key.scale);
             let slot = &mut s.slots[k];
@@ -640,5 +682,28 @@ impl Renderer {
             images.push(offscreen::read_pixels(&targets.readback)?);
         }
         Ok((images, times, records, (pipeline_stats, counted)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_non_finite_pixel_is_an_error_naming_the_render_and_where() {
+        let o = ShadingOptions::new(crate::Mode::Aniso);
+        let mut image = vec![[0.5f32, 0.5, 0.5, 1.0]; 12];
+        assert!(check_finite(&image, 4, &o, (0, 1)).is_ok());
+        image[6][1] = f32::NAN;
+        image[9][3] = f32::INFINITY;
+        let e = check_finite(&image, 4, &o, (2, 5)).unwrap_err().to_string();
+        assert!(
+            e.contains("--mode aniso")
+                && e.contains("--samples 16")
+                && e.contains("2 non-finite pixel(s)")
+                && e.contains("x 2, y 1")
+                && e.contains("frame 2 of 5"),
+            "{e}"
+        );
     }
 }

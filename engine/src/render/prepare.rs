@@ -8,6 +8,7 @@ use glam::{DMat4, DVec3};
 use crate::error::{EngineError, Result};
 use crate::options::ShadingOptions;
 use crate::render::subdivide::{subdivide, SubdivStats};
+use crate::scene::range;
 use crate::scene::texture::Texture;
 use crate::scene::{Camera, Light, Object, Scene, MAX_IMAGE_SIDE};
 
@@ -40,6 +41,9 @@ pub struct PreparedScene {
     pub textures: Vec<Arc<Texture>>,
     /// Each object's layer in `textures` (None: untextured).
     pub texture_layers: Vec<Option<u32>>,
+    /// Each object's bounding sphere in object space (centre, radius; `scene::range`): frustum
+    /// culling and the range checks of every frame.
+    pub bounds: Vec<(DVec3, f64)>,
 }
 
 impl PreparedScene {
@@ -51,6 +55,33 @@ impl PreparedScene {
             view: camera.view(),
             ..self.clone()
         }
+    }
+
+    /// Check the scene seen from `camera` (with `inputs`' objects, lights and ambient light
+    /// where given) against the range the GPU's f32 arithmetic holds (`scene::range`): every
+    /// object's extent and distance from the eye, every point light's distance, the radiance.
+    /// `Err` is a sentence naming the object or light.
+    pub(crate) fn check_range(
+        &self,
+        camera: &Camera,
+        inputs: Option<&crate::render::FrameInputs>,
+    ) -> std::result::Result<(), String> {
+        let object = |i: usize| match inputs {
+            Some(f) => f.object(self, i),
+            None => (self.objects[i].transform, self.objects[i].material),
+        };
+        for (i, o) in self.objects.iter().enumerate() {
+            range::check_object(self.bounds[i], &object(i).0, camera.eye)
+                .map_err(|e| format!("object '{}' (objects[{i}]): {e}", o.name))?;
+        }
+        let lights = inputs.map_or(&self.lights[..], |f| f.lights_of(self));
+        let ambient = inputs.map_or(self.ambient, |f| f.ambient_of(self));
+        range::check_lights(lights, camera.eye)?;
+        range::check_radiance(
+            ambient,
+            lights,
+            (0..self.objects.len()).map(|i| (self.objects[i].name.as_str(), object(i).1)),
+        )
     }
 
     /// Whether an object has a texture.
@@ -151,6 +182,22 @@ pub fn prepare(
             }
         }
     }
+    // Each mesh's sphere once, however many objects share it.
+    let mut spheres: Vec<(*const crate::scene::mesh::Mesh, (DVec3, f64))> = Vec::new();
+    let bounds: Vec<(DVec3, f64)> = objects
+        .iter()
+        .map(|o| {
+            let key = Arc::as_ptr(&o.mesh);
+            match spheres.iter().find(|(k, _)| *k == key) {
+                Some((_, b)) => *b,
+                None => {
+                    let b = range::bounding_sphere(&o.mesh.positions);
+                    spheres.push((key, b));
+                    b
+                }
+            }
+        })
+        .collect();
     let mut prepared = PreparedScene {
         width,
         height,
@@ -163,7 +210,11 @@ pub fn prepare(
         subdivision: opts.subdivides().then_some(opts.max_subdiv),
         textures,
         texture_layers,
+        bounds,
     };
     prepared.subdiv.output_triangles = prepared.triangle_count();
+    prepared
+        .check_range(&prepared.camera, None)
+        .map_err(|e| EngineError::Scene(format!("{}: {e}", scene.path.display())))?;
     Ok(Arc::new(prepared))
 }

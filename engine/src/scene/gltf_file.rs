@@ -21,6 +21,7 @@ use glam::{DMat3, DMat4, DVec2, DVec3};
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use super::input::clip;
 use super::mesh::{Mesh, ObjFile, ObjMaterial, ObjPart};
 use super::texture::Texture;
 use crate::error::{EngineError, Result};
@@ -38,9 +39,20 @@ pub fn parse(
     read_file: &dyn Fn(&Path) -> Result<Vec<u8>>,
     read_texture: &dyn Fn(&Path) -> Result<Arc<Texture>>,
 ) -> Result<ObjFile> {
+    // The `gltf` crate's reader can panic on data its validation lets through: the net.
+    super::input::guard(&format!("{}: the glTF reader", path.display()), || {
+        parse_file(bytes, path, read_file, read_texture)
+    })
+}
+
+fn parse_file(
+    bytes: &[u8],
+    path: &Path,
+    read_file: &dyn Fn(&Path) -> Result<Vec<u8>>,
+    read_texture: &dyn Fn(&Path) -> Result<Arc<Texture>>,
+) -> Result<ObjFile> {
     let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
-    let gltf =
-        gltf::Gltf::from_slice(bytes).map_err(|e| fail(format!("not a valid glTF file: {e}")))?;
+    let gltf = validated(bytes, &fail)?;
     let base = path.parent().unwrap_or(Path::new(""));
     let mut buffers: Vec<Vec<u8>> = Vec::new();
     for b in gltf.buffers() {
@@ -78,7 +90,7 @@ pub fn parse(
     }
     let mut notes = Vec::new();
     for e in gltf.extensions_used() {
-        notes.push(format!("{}: extension {e} ignored", path.display()));
+        notes.push(format!("{}: extension {} ignored", path.display(), clip(e)));
     }
     if gltf.skins().next().is_some() {
         notes.push(format!(
@@ -97,8 +109,8 @@ pub fn parse(
     stack.reverse();
     let mut seen = 0usize;
     while let Some((node, parent)) = stack.pop() {
-        // The nodes form a forest by the spec, each visited once; a file that makes a node its
-        // own ancestor would loop for ever.
+        // The nodes form a forest (`validated` refused a node with two parents and a root
+        // with a parent, so no node is reached twice); this bounds the walk regardless.
         seen += 1;
         if seen > gltf.nodes().count() {
             return Err(fail(
@@ -116,7 +128,7 @@ pub fn parse(
             let name = format!(
                 "{}[{pi}]",
                 mesh.name()
-                    .map_or(format!("mesh {}", mesh.index()), String::from)
+                    .map_or(format!("mesh {}", mesh.index()), |n| clip(n).into_owned())
             );
             if prim.mode() != gltf::mesh::Mode::Triangles {
                 notes.push(format!(
@@ -178,7 +190,140 @@ pub fn parse(
     if parts.is_empty() {
         return Err(fail("its scene has no triangle primitive".into()));
     }
-    Ok(ObjFile { parts, notes })
+    Ok(ObjFile {
+        parts,
+        notes,
+        missing_materials: Vec::new(),
+    })
+}
+
+/// The glTF document of `bytes` (JSON or binary), validated: first what the `gltf` crate's
+/// validation would panic on or misreport (issue 38: a `POSITION` naming an accessor that does
+/// not exist panicked inside gltf-json's own check; a node with two parents was reported as its
+/// own ancestor), then the crate's validation of every index and value.
+fn validated(bytes: &[u8], fail: &dyn Fn(String) -> EngineError) -> Result<gltf::Gltf> {
+    let invalid = |e: gltf::Error| fail(format!("not a valid glTF file: {}", clip(&e.to_string())));
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(invalid)?;
+    let json = document.into_json();
+    let accessors = json.accessors.len();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let named = prim.attributes.iter().map(|(k, v)| {
+                let name = match k {
+                    gltf::json::validation::Checked::Valid(s) => s.to_string(),
+                    gltf::json::validation::Checked::Invalid => "attribute".into(),
+                };
+                (name, v.value())
+            });
+            let targets = prim
+                .targets
+                .iter()
+                .flatten()
+                .enumerate()
+                .flat_map(|(t, target)| {
+                    [
+                        ("POSITION", target.positions),
+                        ("NORMAL", target.normals),
+                        ("TANGENT", target.tangents),
+                    ]
+                    .into_iter()
+                    .filter_map(move |(n, i)| Some((format!("morph target {t}'s {n}"), i?.value())))
+                });
+            let indices = prim.indices.map(|i| ("indices".to_string(), i.value()));
+            for (what, i) in named.chain(targets).chain(indices) {
+                if i >= accessors {
+                    return Err(fail(format!(
+                        "mesh {m} primitive {p}: its {} names accessor {i}, but the file has \
+                         {accessors} accessor(s)",
+                        clip(&what)
+                    )));
+                }
+            }
+        }
+    }
+    // An image's source (gltf's `Image::source` unwraps both): a URI or a buffer view, and
+    // with a buffer view its MIME type (glTF 2.0, 5.18: "required if bufferView is defined").
+    for (i, image) in json.images.iter().enumerate() {
+        match (&image.uri, &image.buffer_view, &image.mime_type) {
+            (None, None, _) => {
+                return Err(fail(format!(
+                    "image {i} has neither a uri nor a bufferView"
+                )))
+            }
+            (_, Some(_), None) => {
+                return Err(fail(format!(
+                    "image {i} is in a bufferView but has no mimeType (glTF requires one there)"
+                )))
+            }
+            _ => {}
+        }
+    }
+    // The node hierarchy: each node the child of at most one node, a scene's roots of none
+    // (glTF 2.0, 3.5.3: "the node hierarchy must be a set of disjoint strict trees").
+    let nodes = json.nodes.len();
+    let mut parent: Vec<Option<usize>> = vec![None; nodes];
+    for (n, node) in json.nodes.iter().enumerate() {
+        for c in node.children.iter().flatten().map(|c| c.value()) {
+            if c >= nodes {
+                return Err(fail(format!(
+                    "node {n} names child node {c}, but the file has {nodes} node(s)"
+                )));
+            }
+            match parent[c] {
+                Some(p) if p == n => {
+                    return Err(fail(format!(
+                        "node {c} is listed twice among node {n}'s children (a glTF node has \
+                         one parent)"
+                    )))
+                }
+                Some(p) => {
+                    return Err(fail(format!(
+                        "node {c} is a child of both node {p} and node {n} (a glTF node has one \
+                         parent: the hierarchy must be a set of trees)"
+                    )))
+                }
+                None => parent[c] = Some(n),
+            }
+        }
+    }
+    // With one parent each, a node is its own ancestor only on a cycle of parents: each
+    // chain of parents is followed once (0 unseen, 1 on the chain being followed, 2 done).
+    let mut state = vec![0u8; nodes];
+    for start in 0..nodes {
+        let mut chain = Vec::new();
+        let mut at = Some(start);
+        while let Some(n) = at {
+            match state[n] {
+                1 => {
+                    return Err(fail(format!(
+                        "node {n} is its own ancestor: the node hierarchy is not a tree"
+                    )))
+                }
+                2 => break,
+                _ => {
+                    state[n] = 1;
+                    chain.push(n);
+                    at = parent[n];
+                }
+            }
+        }
+        for n in chain {
+            state[n] = 2;
+        }
+    }
+    for (s, scene) in json.scenes.iter().enumerate() {
+        for r in scene.nodes.iter().map(|r| r.value()) {
+            if let Some(Some(p)) = parent.get(r) {
+                return Err(fail(format!(
+                    "node {r} is a root of scene {s} and a child of node {p} (a scene's nodes \
+                     must be roots)"
+                )));
+            }
+        }
+    }
+    let document = gltf::Document::from_json(json).map_err(invalid)?;
+    Ok(gltf::Gltf { document, blob })
 }
 
 /// `mesh` with `transform` applied (positions, and normals by its inverse transpose): the
@@ -238,9 +383,16 @@ fn check_accessor(
             "accessor {i} ({what}) has no elements or a stride below its element's size"
         )));
     }
-    let end = accessor.offset() + stride * (accessor.count() - 1) + size;
+    // Checked sums and products: a count or offset near usize's top would wrap past the
+    // comparison (the file's numbers are u64s of its choosing).
+    let end = stride
+        .checked_mul(accessor.count() - 1)
+        .and_then(|x| x.checked_add(accessor.offset()))
+        .and_then(|x| x.checked_add(size))
+        .unwrap_or(usize::MAX);
+    let view_end = view.offset().saturating_add(view.length());
     let buffer = buffers.get(view.buffer().index()).map_or(0, Vec::len);
-    if end > view.length() || view.offset() + view.length() > buffer {
+    if end > view.length() || view_end > buffer {
         return Err(fail(format!(
             "accessor {i} ({what}) reaches past its buffer view or buffer (byte {} of a view of {} at {} in a buffer of {buffer})",
             end,
@@ -391,7 +543,7 @@ fn material(m: &gltf::Material, path: &Path, part: &str, notes: &mut Vec<String>
             Some(i) => format!("material {i}"),
             None => "the default material".into(),
         },
-        String::from,
+        |n| clip(n).into_owned(),
     );
     if !ignored.is_empty() {
         notes.push(format!(

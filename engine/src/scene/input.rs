@@ -58,6 +58,60 @@ fn bytes(n: u64) -> String {
     }
 }
 
+/// The most characters of a file's own text (a name, a word, a key) that a message or a note
+/// repeats: a 30 MiB line is not echoed whole to stderr and into the stats (issue 38).
+pub const MAX_ECHO: usize = 200;
+
+/// `text` as a message repeats it: at most [`MAX_ECHO`] characters, the rest counted.
+pub fn clip(text: &str) -> std::borrow::Cow<'_, str> {
+    match text.char_indices().nth(MAX_ECHO) {
+        None => text.into(),
+        Some((end, _)) => format!(
+            "{}... ({} more characters)",
+            &text[..end],
+            text[end..].chars().count()
+        )
+        .into(),
+    }
+}
+
+thread_local! {
+    /// Whether this thread is inside [`guard`]: the quiet panic hook's test.
+    static GUARDED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Run `read`, a dependency's parser on a file's bytes (`what` names the file and the reader),
+/// turning a panic inside it into the file's sentence: the net under the checks made before
+/// calling it (issue 38: no panic on any input). With [`quiet_panics`] installed, such a
+/// panic prints nothing of its own.
+pub fn guard<T>(what: &str, read: impl FnOnce() -> Result<T>) -> Result<T> {
+    let was = GUARDED.with(|g| g.replace(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(read));
+    GUARDED.with(|g| g.set(was));
+    result.unwrap_or_else(|panic| {
+        let why = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "no message".into());
+        Err(EngineError::Scene(format!(
+            "{what} failed on this file ({}); it is malformed",
+            clip(&why)
+        )))
+    })
+}
+
+/// Install a panic hook that prints nothing for a panic [`guard`] turns into a sentence, and
+/// what the hook before it printed for any other (a program's `main` calls it once).
+pub fn quiet_panics() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !GUARDED.with(|g| g.get()) {
+            previous(info);
+        }
+    }));
+}
+
 /// Read `path` (`what`: "scene file", "mesh") as UTF-8 text of at most `cap` bytes; `how`
 /// says how to raise the cap. Every refusal is one sentence naming the file.
 pub fn read_text(path: &Path, what: &str, cap: u64, how: &str) -> Result<String> {

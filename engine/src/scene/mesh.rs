@@ -3,6 +3,7 @@ use std::path::Path;
 
 use glam::{DVec2, DVec3};
 
+use super::input::clip;
 use crate::error::{EngineError, Result};
 
 /// An indexed triangle mesh. `position_ids` names the geometric position each vertex stands
@@ -78,24 +79,41 @@ impl ObjMaterial {
             if words.len() > 1 {
                 ignored.push(format!(
                     "map_Kd's options '{}'",
-                    words[..words.len() - 1].join(" ")
+                    clip(&words[..words.len() - 1].join(" "))
                 ));
             }
             albedo = Some(texture(words.last().copied().unwrap_or(""))?);
         }
-        let mut unknown: Vec<&String> = m.unknown_param.keys().collect();
+        // MTL, as OBJ, takes a line that begins with '#' for a comment (tobj knows only "# ",
+        // and files "#like this" it reads as a term of that name).
+        let mut unknown: Vec<&String> = m
+            .unknown_param
+            .keys()
+            .filter(|k| !k.starts_with('#'))
+            .collect();
         unknown.sort();
-        ignored.extend(unknown.into_iter().cloned());
+        // At most MAX_TERMS terms named, each cut to MAX_ECHO characters.
+        const MAX_TERMS: usize = 12;
+        let more = unknown.len().saturating_sub(MAX_TERMS);
+        ignored.extend(
+            unknown
+                .into_iter()
+                .take(MAX_TERMS)
+                .map(|k| clip(k).into_owned()),
+        );
+        if more > 0 {
+            ignored.push(format!("{more} more terms"));
+        }
         if !ignored.is_empty() {
             notes.push(format!(
                 "{}: material '{}': {} ignored",
                 path.display(),
-                m.name,
+                clip(&m.name),
                 ignored.join(", ")
             ));
         }
         Ok(ObjMaterial {
-            name: m.name.clone(),
+            name: clip(&m.name).into_owned(),
             ka: v(m.ambient),
             kd: v(m.diffuse),
             ks: v(m.specular),
@@ -121,8 +139,12 @@ pub struct ObjPart {
 pub struct ObjFile {
     /// Its parts, in the file's order (at least one).
     pub parts: Vec<ObjPart>,
-    /// What of its materials the engine does not shade with, one line per material.
+    /// What of its materials the engine does not shade with, one line per material, and the
+    /// material files it names that are missing.
     pub notes: Vec<String>,
+    /// The material files (`mtllib`) it names that do not exist: its parts then have no
+    /// material of their own, and the scene's is used (refused where the scene gives none).
+    pub missing_materials: Vec<std::path::PathBuf>,
 }
 
 /// How tobj reads an OBJ file: polygons triangulated (fans), each attribute indexed by itself
@@ -190,15 +212,13 @@ impl Mesh {
 
     /// Parse OBJ text; `path` names it in messages.
     pub fn parse_obj(text: &str, path: &Path) -> Result<Mesh> {
-        prescan_obj(path, text)?;
-        let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &OBJ_OPTIONS, |_| {
-            Err(tobj::LoadError::OpenFileFailed)
-        })
-        .map_err(|e| {
-            EngineError::Scene(format!("{}: not a valid OBJ file: {e}", path.display()))
+        let text = with_sentinels(text, prescan_obj(path, text)?);
+        let (models, _) = guard_tobj(path, || {
+            tobj::load_obj_buf(&mut text.as_bytes(), &OBJ_OPTIONS, |_| {
+                Err(tobj::LoadError::OpenFileFailed)
+            })
         })?;
-
-        Mesh::of_models(&models.iter().collect::<Vec<_>>(), path)
+        Ok(Mesh::of_models(&models.iter().collect::<Vec<_>>(), path)?.0)
     }
 
     /// Parse OBJ text into its parts: each `o` / `g` group (split again where its `usemtl`
@@ -209,38 +229,56 @@ impl Mesh {
     pub fn parse_obj_parts(
         text: &str,
         path: &Path,
-        read_mtl: &dyn Fn(&Path) -> Result<String>,
+        read_mtl: &dyn Fn(&Path) -> Result<Option<String>>,
         read_texture: &dyn Fn(&Path) -> Result<std::sync::Arc<super::texture::Texture>>,
     ) -> Result<ObjFile> {
-        prescan_obj(path, text)?;
+        let text = with_sentinels(text, prescan_obj(path, text)?);
         // tobj's loader can only answer with its own error: ours is kept here.
         let failed: std::cell::RefCell<Option<EngineError>> = Default::default();
+        let missing: std::cell::RefCell<Vec<std::path::PathBuf>> = Default::default();
         let base = path.parent().unwrap_or(Path::new(""));
-        let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &OBJ_OPTIONS, |mtl| {
-            let file = base.join(mtl);
-            let text = read_mtl(&file).map_err(|e| {
-                *failed.borrow_mut() = Some(e);
-                tobj::LoadError::OpenFileFailed
-            })?;
-            tobj::load_mtl_buf(&mut text.as_bytes()).inspect_err(|e| {
-                *failed.borrow_mut() = Some(EngineError::Scene(format!(
-                    "{}: not a valid MTL file: {e}",
-                    file.display()
-                )));
+        let (models, materials) = guard_tobj(path, || {
+            tobj::load_obj_buf(&mut text.as_bytes(), &OBJ_OPTIONS, |mtl| {
+                let file = base.join(mtl);
+                let text = match read_mtl(&file) {
+                    Ok(Some(text)) => text,
+                    // A material file that is not there (downloaded models often name one
+                    // that did not come with them): noted, and the scene's material used.
+                    Ok(None) => {
+                        missing.borrow_mut().push(file);
+                        return Err(tobj::LoadError::OpenFileFailed);
+                    }
+                    Err(e) => {
+                        *failed.borrow_mut() = Some(e);
+                        return Err(tobj::LoadError::OpenFileFailed);
+                    }
+                };
+                tobj::load_mtl_buf(&mut text.as_bytes()).inspect_err(|e| {
+                    *failed.borrow_mut() = Some(EngineError::Scene(format!(
+                        "{}: not a valid MTL file: {e}",
+                        file.display()
+                    )));
+                })
             })
         })
-        .map_err(|e| {
-            failed.borrow_mut().take().unwrap_or_else(|| {
-                EngineError::Scene(format!("{}: not a valid OBJ file: {e}", path.display()))
-            })
-        })?;
+        .map_err(|e| failed.borrow_mut().take().unwrap_or(e))?;
         // tobj goes on past a material file it could not load (its result is then an error
-        // beside the models): that is refused too.
+        // beside the models): that is refused too, unless the file is missing.
         if let Some(e) = failed.borrow_mut().take() {
             return Err(e);
         }
+        let missing = missing.into_inner();
         let materials = materials.unwrap_or_default();
-        let mut notes = Vec::new();
+        let mut notes: Vec<String> = missing
+            .iter()
+            .map(|m| {
+                format!(
+                    "{}: its material file '{}' is missing; the scene's material is used",
+                    path.display(),
+                    m.display()
+                )
+            })
+            .collect();
         let texture = |file: &str| read_texture(&base.join(file));
         let converted: Vec<ObjMaterial> = materials
             .iter()
@@ -259,15 +297,22 @@ impl Mesh {
                 &material,
                 models.iter().filter(|m| m.name == model.name).count(),
             ) {
-                (Some(m), n) if n > 1 => format!("{} ({})", model.name, m.name),
-                _ => model.name.clone(),
+                (Some(m), n) if n > 1 => format!("{} ({})", clip(&model.name), m.name),
+                _ => clip(&model.name).into_owned(),
             };
-            let mesh = Mesh::of_models(&[model], path)?;
-            if material.as_ref().is_some_and(|m| m.texture.is_some()) && mesh.texcoords.is_empty() {
+            let (mesh, without_uvs) = Mesh::of_models(&[model], path)?;
+            if material.as_ref().is_some_and(|m| m.texture.is_some()) && without_uvs > 0 {
+                let some = match without_uvs == mesh.triangle_count() {
+                    true => "its faces have".to_string(),
+                    false => format!(
+                        "{without_uvs} of its {} triangles have",
+                        mesh.triangle_count()
+                    ),
+                };
                 return Err(EngineError::Scene(format!(
-                    "{}: the group '{name}' has a texture (map_Kd) but its faces have no \
-                     texture coordinates (vt)",
-                    path.display()
+                    "{}: the group '{name}' has a texture (map_Kd) but {some} no texture \
+                     coordinates (vt)",
+                    path.display(),
                 )));
             }
             parts.push(ObjPart {
@@ -282,14 +327,22 @@ impl Mesh {
                 path.display()
             )));
         }
-        Ok(ObjFile { parts, notes })
+        Ok(ObjFile {
+            parts,
+            notes,
+            missing_materials: missing,
+        })
     }
 
-    /// One mesh of the faces of `models` (of the file `path`).
-    fn of_models(models: &[&tobj::Model], path: &Path) -> Result<Mesh> {
+    /// One mesh of the faces of `models` (of the file `path`), and how many of its triangles
+    /// have no texture coordinates: where some do and some do not, the mesh has none (a
+    /// texture over a part of the faces would have no coordinates on the rest). A corner
+    /// whose `vt` or `vn` the file leaves out reads the sentinel `with_sentinels` gave it.
+    fn of_models(models: &[&tobj::Model], path: &Path) -> Result<(Mesh, usize)> {
         let mut mesh = Mesh::default();
         let mut all_have_normals = true;
         let mut all_have_uvs = true;
+        let mut without_uvs = 0usize;
         let mut key_to_vertex = std::collections::HashMap::new();
         for &model in models {
             let m = &model.mesh;
@@ -298,7 +351,28 @@ impl Mesh {
             all_have_normals &= has_normals;
             let has_uvs = !m.texcoords.is_empty() && m.texcoord_indices.len() == m.indices.len();
             all_have_uvs &= has_uvs;
+            // A corner without its own vt or vn (the file's other faces have them): tobj
+            // would have given it the previous corner's; it reads the NaN sentinel instead.
+            let lacks = |values: &[f32], indices: &[u32], corner: usize, n: usize| {
+                values[n * indices[corner] as usize].is_nan()
+            };
             for tri in 0..m.indices.len() / 3 {
+                let corners = tri * 3..tri * 3 + 3;
+                if !has_uvs
+                    || corners
+                        .clone()
+                        .any(|c| lacks(&m.texcoords, &m.texcoord_indices, c, 2))
+                {
+                    without_uvs += 1;
+                    all_have_uvs = false;
+                }
+                if has_normals
+                    && corners
+                        .clone()
+                        .any(|c| lacks(&m.normals, &m.normal_indices, c, 3))
+                {
+                    all_have_normals = false;
+                }
                 let mut out = [0u32; 3];
                 for (k, slot) in out.iter_mut().enumerate() {
                     let corner = tri * 3 + k;
@@ -379,7 +453,7 @@ impl Mesh {
             }
             mesh.compute_normals();
         }
-        Ok(mesh)
+        Ok((mesh, without_uvs))
     }
 
     /// Check that the mesh is usable: finite numbers, indices in range, at least one face.
@@ -438,13 +512,96 @@ fn compact_position_ids(mesh: &mut Mesh) {
     }
 }
 
+/// Which corners of an OBJ file's faces leave out their `vt` or `vn` while the file has such
+/// lines: tobj then gives such a corner the previous corner's (so a texture would be accepted
+/// on faces without coordinates, issue 38), and [`with_sentinels`] gives it a NaN instead.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sparse {
+    /// Some corner has no `vt`, and the file has `vt` lines.
+    texcoords: bool,
+    /// Some corner has no `vn`, and the file has `vn` lines.
+    normals: bool,
+}
+
+/// `text` with a NaN `vt` and `vn` first where `sparse` says corners leave them out, and every
+/// face corner pointing at them where it has none (positive indices shifted by one; relative
+/// ones count back from the corner and are unchanged). The prescan has refused every
+/// non-finite number of the file, so a NaN can only be the sentinel.
+fn with_sentinels(text: &str, sparse: Sparse) -> std::borrow::Cow<'_, str> {
+    if !sparse.texcoords && !sparse.normals {
+        return text.into();
+    }
+    let mut out = String::with_capacity(text.len() + text.len() / 8);
+    if sparse.texcoords {
+        out.push_str("vt nan nan\n");
+    }
+    if sparse.normals {
+        out.push_str("vn nan nan nan\n");
+    }
+    let slot = |given: Option<&str>, shifted: bool| -> Option<String> {
+        match given.filter(|g| !g.is_empty()) {
+            None if shifted => Some("1".into()),
+            None => None,
+            Some(g) if shifted && !g.starts_with('-') => Some(
+                g.parse::<u64>()
+                    .map_or(g.to_string(), |i| (i + 1).to_string()),
+            ),
+            Some(g) => Some(g.to_string()),
+        }
+    };
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        if words.next() != Some("f") {
+            out.push_str(line);
+            out.push('\n');
+            continue;
+        }
+        out.push('f');
+        for w in words {
+            let mut parts = w.split('/');
+            let v = parts.next().unwrap_or("");
+            let vt = slot(parts.next(), sparse.texcoords);
+            let vn = slot(parts.next(), sparse.normals);
+            out.push(' ');
+            out.push_str(v);
+            match (vt, vn) {
+                (Some(t), Some(n)) => out.push_str(&format!("/{t}/{n}")),
+                (Some(t), None) => out.push_str(&format!("/{t}")),
+                (None, Some(n)) => out.push_str(&format!("//{n}")),
+                (None, None) => {}
+            }
+        }
+        out.push('\n');
+    }
+    out.into()
+}
+
+/// What tobj's OBJ loader gives: the models, and the materials or why there are none.
+type ObjModels = (
+    Vec<tobj::Model>,
+    std::result::Result<Vec<tobj::Material>, tobj::LoadError>,
+);
+
+/// Run tobj's OBJ loader under [`guard`](super::input::guard), its error as the file's
+/// sentence.
+fn guard_tobj(path: &Path, load: impl FnOnce() -> tobj::LoadResult) -> Result<ObjModels> {
+    super::input::guard(&format!("{}: the OBJ reader", path.display()), || {
+        load().map_err(|e| {
+            EngineError::Scene(format!("{}: not a valid OBJ file: {e}", path.display()))
+        })
+    })
+}
+
 /// A line-by-line check of an OBJ file for what tobj reports without a line number:
-/// non-finite numbers in `v`/`vn`, face indices out of range, and absurd sizes.
-fn prescan_obj(path: &Path, text: &str) -> Result<()> {
+/// non-finite numbers in `v`/`vn`, face indices out of range, and absurd sizes; and which
+/// corners leave out their `vt` or `vn` while others have them.
+fn prescan_obj(path: &Path, text: &str) -> Result<Sparse> {
     let err = |line: usize, msg: String| {
         EngineError::Scene(format!("{}:{}: {msg}", path.display(), line + 1))
     };
     let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
+    // Corners without a vt / vn, and whether any vt / vn line was seen.
+    let (mut no_vt, mut no_vn) = (false, false);
     for (ln, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
         let Some(tag) = words.next() else { continue };
@@ -472,8 +629,9 @@ fn prescan_obj(path: &Path, text: &str) -> Result<()> {
                             return Err(err(
                                 ln,
                                 format!(
-                                    "'{w}' in 'vt' is beyond +-{:e}, where an f32 texture \
+                                    "'{}' in 'vt' is beyond +-{:e}, where an f32 texture \
                                      coordinate cannot address a texel",
+                                    clip(w),
                                     super::texture::MAX_TEXCOORD
                                 ),
                             ))
@@ -482,13 +640,16 @@ fn prescan_obj(path: &Path, text: &str) -> Result<()> {
                         Ok(x) if x.is_finite() => {
                             return Err(err(
                                 ln,
-                                format!("'{w}' in '{tag}' is beyond f32's range (3.4e38)"),
+                                format!("'{}' in '{tag}' is beyond f32's range (3.4e38)", clip(w)),
                             ))
                         }
                         Ok(_) => {
-                            return Err(err(ln, format!("non-finite number '{w}' in '{tag}'")))
+                            return Err(err(
+                                ln,
+                                format!("non-finite number '{}' in '{tag}'", clip(w)),
+                            ))
                         }
-                        Err(_) => return Err(err(ln, format!("'{w}' is not a number"))),
+                        Err(_) => return Err(err(ln, format!("'{}' is not a number", clip(w)))),
                     }
                 }
                 match tag {
@@ -501,13 +662,17 @@ fn prescan_obj(path: &Path, text: &str) -> Result<()> {
                 let mut corners = 0;
                 for w in words {
                     corners += 1;
+                    let mut given = [false; 3];
                     for (slot, part) in w.split('/').enumerate() {
                         if part.is_empty() {
                             continue;
                         }
+                        if let Some(g) = given.get_mut(slot) {
+                            *g = true;
+                        }
                         let count = [nv, nvt, nvn].get(slot).copied().unwrap_or(0);
                         let idx: i64 = part.parse().map_err(|_| {
-                            err(ln, format!("face index '{part}' is not an integer"))
+                            err(ln, format!("face index '{}' is not an integer", clip(part)))
                         })?;
                         let ok = (idx > 0 && idx as usize <= count)
                             || (idx < 0 && idx.unsigned_abs() as usize <= count);
@@ -519,6 +684,8 @@ fn prescan_obj(path: &Path, text: &str) -> Result<()> {
                             ));
                         }
                     }
+                    no_vt |= !given[1];
+                    no_vn |= !given[2];
                 }
                 if corners < 3 {
                     return Err(err(
@@ -533,5 +700,8 @@ fn prescan_obj(path: &Path, text: &str) -> Result<()> {
             return Err(err(ln, format!("more than {MAX_ELEMENTS} vertices")));
         }
     }
-    Ok(())
+    Ok(Sparse {
+        texcoords: no_vt && nvt > 0,
+        normals: no_vn && nvn > 0,
+    })
 }

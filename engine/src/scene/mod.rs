@@ -12,6 +12,7 @@ pub mod builtin;
 pub mod gltf_file;
 pub mod input;
 pub mod mesh;
+pub mod range;
 pub mod surface;
 pub mod texture;
 
@@ -396,9 +397,27 @@ impl MeshFiles<'_> {
         Mesh::parse_obj_parts(
             &text,
             path,
-            &|mtl| self.text(mtl, "material file"),
+            &|mtl| match self.exists(mtl) {
+                true => self.text(mtl, "material file").map(Some),
+                false => Ok(None),
+            },
             &texture,
         )
+    }
+
+    /// Whether `path` is there to be read (a file, or an embedded model's name); a file that
+    /// is there but cannot be read is read, and refused in its own words.
+    fn exists(&self, path: &Path) -> bool {
+        match *self {
+            MeshFiles::Disk { .. } => !matches!(
+                std::fs::metadata(path),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound
+            ),
+            MeshFiles::Embedded(texts) => {
+                let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                texts.iter().any(|(n, _)| *n == name)
+            }
+        }
     }
 }
 
@@ -625,7 +644,8 @@ impl Checker {
         let mut objects = Vec::new();
         let mut notes = Vec::new();
         // Each file (or builtin with its parameters) once: its parts.
-        type Parts = Vec<(String, Arc<Mesh>, Option<ObjMaterial>)>;
+        // With the material files the mesh file names that are missing.
+        type Parts = (Vec<(String, Arc<Mesh>, Option<ObjMaterial>)>, Vec<PathBuf>);
         let mut cache: Vec<(String, String, Parts)> = Vec::new();
         let textures = TextureFiles::default();
         for (i, o) in raw.iter().enumerate() {
@@ -644,10 +664,14 @@ impl Checker {
                 * DMat4::from_scale(DVec3::splat(scale));
 
             let params_key = format!("{:?}", o.params);
-            let what = format!("{}: objects[{i}].mesh '{}'", self.file, o.mesh);
+            let what = format!(
+                "{}: objects[{i}].mesh '{}'",
+                self.file,
+                input::clip(&o.mesh)
+            );
             let parts: Parts = if let Some(given) = &o.given {
                 given.validate(&what)?;
-                vec![(o.mesh.clone(), given.clone(), None)]
+                (vec![(o.mesh.clone(), given.clone(), None)], Vec::new())
             } else if let Some((_, _, p)) = cache
                 .iter()
                 .find(|(n, p, _)| *n == o.mesh && *p == params_key)
@@ -660,7 +684,7 @@ impl Checker {
                         &o.params.clone().unwrap_or_default(),
                         &format!("{}: objects[{i}]", self.file),
                     )?;
-                    vec![(o.mesh.clone(), Arc::new(mesh), None)]
+                    (vec![(o.mesh.clone(), Arc::new(mesh), None)], Vec::new())
                 } else {
                     if o.params.is_some() {
                         return Err(
@@ -670,7 +694,8 @@ impl Checker {
                     let file = meshes.load(&base.join(&o.mesh), &textures)?;
                     notes.extend(file.notes);
                     let single = file.parts.len() == 1;
-                    file.parts
+                    let parts = file
+                        .parts
                         .into_iter()
                         .map(|part| {
                             // One part: the object keeps the file's name; several: each its
@@ -681,17 +706,23 @@ impl Checker {
                             };
                             (name, Arc::new(part.mesh), part.material)
                         })
-                        .collect()
+                        .collect();
+                    (parts, file.missing_materials)
                 };
-                for (_, mesh, _) in &parts {
+                for (_, mesh, _) in &parts.0 {
                     mesh.validate(&what)?;
                 }
                 cache.push((o.mesh.clone(), params_key, parts.clone()));
                 parts
             };
+            let (parts, missing) = parts;
             for (name, mesh, file_material) in parts {
-                let material =
-                    self.material(&k, o.material.as_ref(), file_material.as_ref(), &name)?;
+                let material = self.material(
+                    &k,
+                    o.material.as_ref(),
+                    (file_material.as_ref(), &missing),
+                    &name,
+                )?;
                 let key = k("material.texture");
                 let texture = match o.material.as_ref().and_then(|m| m.texture.as_ref()) {
                     Some(file) => Some(textures.get(meshes, &base.join(file)).map_err(|e| {
@@ -749,20 +780,29 @@ impl Checker {
         &self,
         k: &dyn Fn(&str) -> String,
         raw: Option<&RawMaterial>,
-        file: Option<&ObjMaterial>,
+        (file, missing_files): (Option<&ObjMaterial>, &[PathBuf]),
         part: &str,
     ) -> Result<Material> {
+        let part = input::clip(part);
         let missing = |term: &str| {
             let key = k(&format!("material.{term}"));
-            match file {
-                None => self.key_err(
+            match (file, missing_files.first()) {
+                (None, Some(mtl)) => self.key_err(
+                    &key,
+                    format!(
+                        "is missing, and the mesh '{part}' has no material of its own: the \
+                         material file '{}' it names is missing",
+                        input::clip(&mtl.display().to_string())
+                    ),
+                ),
+                (None, None) => self.key_err(
                     &key,
                     format!(
                         "is missing, and the mesh '{part}' has no material of its own (an OBJ \
                          file's mtllib / usemtl)"
                     ),
                 ),
-                Some(m) => self.key_err(
+                (Some(m), _) => self.key_err(
                     &key,
                     format!("is missing, and the file's material '{}' has none", m.name),
                 ),
@@ -893,7 +933,7 @@ impl Scene {
     pub fn parse_from(text: &str, path: &Path, base: &Path, meshes: &MeshFiles) -> Result<Scene> {
         let file = path.display().to_string();
         let raw: RawScene = toml::from_str(text).map_err(|e| {
-            let msg = e.message().trim().replace('\n', " ");
+            let msg = input::clip(&e.message().trim().replace('\n', " ")).into_owned();
             match e.span() {
                 Some(span) => {
                     let line = text[..span.start.min(text.len())].matches('\n').count() + 1;

@@ -41,8 +41,16 @@ pub struct Texture {
     pub levels: Vec<Level>,
 }
 
-/// The sRGB transfer function's inverse: an 8-bit code to linear [0, 1] (IEC 61966-2-1).
+/// The sRGB transfer function's inverse: an 8-bit code to linear [0, 1] (IEC 61966-2-1),
+/// from a table of the 256 codes made once by the formula (the mip chain of a 16384^2 texture
+/// decodes 1.1e9 codes: 20 s of `powf` on this machine).
 pub fn srgb_to_linear(code: u8) -> f64 {
+    static TABLE: std::sync::OnceLock<[f64; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| std::array::from_fn(|i| srgb_code_to_linear(i as u8)))[code as usize]
+}
+
+/// [`srgb_to_linear`]'s formula.
+fn srgb_code_to_linear(code: u8) -> f64 {
     let c = code as f64 / 255.0;
     if c <= 0.04045 {
         c / 12.92
@@ -66,10 +74,30 @@ impl Texture {
     /// Decode a PNG or JPEG image (`bytes`; the format from its contents) named `name` in
     /// messages.
     pub fn decode(bytes: &[u8], name: &str) -> Result<Texture> {
+        // The image crate's decoders are the boundary: a panic in one is the file's sentence.
+        super::input::guard(&format!("{name}: the image decoder"), || {
+            Texture::decode_unguarded(bytes, name)
+        })
+    }
+
+    fn decode_unguarded(bytes: &[u8], name: &str) -> Result<Texture> {
         let fail = |why: String| EngineError::Scene(format!("{name}: {why}"));
-        let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
-            .with_guessed_format()
-            .map_err(|e| fail(format!("cannot read the texture: {e}")))?;
+        // The decoder's allocation limit is the documented size's (issue 38: its default, 512
+        // MiB, refused a 16384 x 16384 texture in its own words): what an image of
+        // MAX_TEXTURE_SIDE per side needs at the largest texel the decoders give (RGBA, 16
+        // bits a channel). The sides are checked below, from the header, in this module's
+        // words; what the GPU's heap cannot hold is refused before any GPU work by the memory
+        // check (render/checks.rs, texture_bytes).
+        let mut limits = image::Limits::no_limits();
+        limits.max_alloc = Some(MAX_TEXTURE_SIDE as u64 * MAX_TEXTURE_SIDE as u64 * 8);
+        let new_reader = || {
+            let mut r = image::ImageReader::new(std::io::Cursor::new(bytes))
+                .with_guessed_format()
+                .map_err(|e| fail(format!("cannot read the texture: {e}")))?;
+            r.limits(limits.clone());
+            Ok::<_, EngineError>(r)
+        };
+        let reader = new_reader()?;
         match reader.format() {
             Some(image::ImageFormat::Png) | Some(image::ImageFormat::Jpeg) => {}
             Some(f) => {
@@ -91,7 +119,8 @@ impl Texture {
                 "the texture is {w} x {h} texels; each side must be 1 to {MAX_TEXTURE_SIDE}"
             )));
         }
-        let img = image::load_from_memory(bytes)
+        let img = new_reader()?
+            .decode()
             .map_err(|e| fail(format!("the texture cannot be decoded: {e}")))?
             .to_rgba8();
         let level = Level {
