@@ -150,6 +150,183 @@ pub fn load_scene(scene: &str) -> Result<Scene, EngineError> {
     resolve_scene(scene)?.load(&InputLimits::default())
 }
 
+/// A usage error: the command line itself is wrong (an unknown flag, a missing or malformed
+/// value, a number out of its range, a flag that does not apply to the mode). `anisophong`
+/// exits with status 2 for it, and 1 for every other error (a scene, a file, the device).
+#[derive(Debug)]
+pub struct Usage(pub String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
+/// `e` (an option's refusal) as a usage error, in the command line's words.
+pub fn usage(e: impl Into<anyhow::Error>) -> anyhow::Error {
+    let e = e.into();
+    anyhow::Error::new(Usage(cli_words(&e)))
+}
+
+/// A usage error of `message` (a flag's range check).
+pub fn usage_error(message: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(Usage(message.into()))
+}
+
+/// The exit status of a usage error.
+pub const USAGE_EXIT: u8 = 2;
+
+/// Whether `e` is a usage error: a [`Usage`], or the engine's refusal of an option or an image
+/// size (worded with the flags by [`cli_words`]).
+pub fn is_usage_error(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<Usage>().is_some()
+        || matches!(
+            e.downcast_ref::<EngineError>(),
+            Some(EngineError::Option(_) | EngineError::Options(_))
+        )
+}
+
+/// Every value-taking flag of `cmd` and its subcommands takes a negative number as its value
+/// (`--orbit -30`, `--samples -1`: clap reads them as flags otherwise), which the flag's own
+/// range check then accepts or refuses in a sentence.
+fn negative_numbers(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(|a| a.allow_negative_numbers(true))
+        .mut_subcommands(negative_numbers)
+}
+
+/// Parse the process's arguments into `T`: `--help` and `--version` print and exit 0; any
+/// other error of the command line prints one sentence (clap's first line, its tips, and where
+/// to find the flags) and exits with [`USAGE_EXIT`].
+pub fn parse_command_line<T: clap::Parser>() -> T {
+    match parse_args(std::env::args_os()) {
+        Ok(t) => t,
+        Err(Parsed::Printed(code)) => std::process::exit(code),
+        Err(Parsed::Usage(sentence)) => {
+            eprintln!("error: {sentence}");
+            std::process::exit(USAGE_EXIT.into())
+        }
+    }
+}
+
+/// What parsing a command line gave besides its values.
+#[derive(Debug)]
+pub enum Parsed {
+    /// Help or the version was printed: exit with this status.
+    Printed(i32),
+    /// A usage error, as one sentence.
+    Usage(String),
+}
+
+/// [`parse_command_line`] of `args` (the program's name first), without exiting.
+pub fn parse_args<T: clap::Parser, I, A>(args: I) -> Result<T, Parsed>
+where
+    I: IntoIterator<Item = A>,
+    A: Into<std::ffi::OsString> + Clone,
+{
+    let mut cmd = negative_numbers(T::command());
+    let args: Vec<std::ffi::OsString> = args.into_iter().map(Into::into).collect();
+    // The subcommand given (the first argument that names one), for the sentence's pointer
+    // to its --help where clap's text has no usage line.
+    let named = args
+        .iter()
+        .skip(1)
+        .filter_map(|a| a.to_str())
+        .find(|a| cmd.get_subcommands().any(|c| c.get_name() == *a))
+        .map_or(cmd.get_name().to_string(), |sub| {
+            format!("{} {sub}", cmd.get_name())
+        });
+    let matches = cmd.try_get_matches_from_mut(args);
+    let e = match matches.and_then(|m| T::from_arg_matches(&m)) {
+        Ok(t) => return Ok(t),
+        Err(e) => e.format(&mut cmd),
+    };
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            let _ = e.print();
+            Err(Parsed::Printed(0))
+        }
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => Err(Parsed::Usage(format!(
+            "a subcommand is missing (`{} --help` lists them)",
+            cmd.get_name()
+        ))),
+        _ => Err(Parsed::Usage(usage_sentence(
+            &e.render().to_string(),
+            &named,
+        ))),
+    }
+}
+
+/// One sentence of clap's error text: its first line (a flag's refused value worded as the
+/// project's range checks word it, `--width -5 is out of range; ...`), the arguments it lists,
+/// its tips, and the command whose `--help` lists the flags (from its usage line).
+fn usage_sentence(text: &str, named: &str) -> String {
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    let first = lines
+        .next()
+        .unwrap_or("the command line is not valid")
+        .trim_start_matches("error:")
+        .trim()
+        .to_string();
+    let mut sentence = flag_value_sentence(&first).unwrap_or(first);
+    sentence = sentence.trim_end_matches('.').to_string();
+    let mut command = None;
+    for l in lines {
+        if let Some(tip) = l.strip_prefix("tip:") {
+            sentence += &format!("; {}", tip.trim().trim_end_matches('.'));
+        } else if let Some(u) = l.strip_prefix("Usage:") {
+            let words: Vec<&str> = u
+                .split_whitespace()
+                .take_while(|w| !w.starts_with(['[', '<', '-']))
+                .collect();
+            command = Some(words.join(" "));
+        } else if l.starts_with('<') || l.starts_with("--") {
+            // A missing argument clap lists on a line of its own.
+            sentence += &format!(" {l}");
+        }
+    }
+    let command = command.unwrap_or_else(|| named.to_string());
+    let sentence = anisophong::scene::input::clip(&sentence).into_owned();
+    format!("{sentence} (`{command} --help` lists the flags)")
+}
+
+/// clap's "invalid value 'V' for '--flag <NAME>': V is out of range; ..." as "--flag V is out
+/// of range; ...", where the reason begins with the value (the project's value parsers'
+/// words, [`whole`]).
+fn flag_value_sentence(first: &str) -> Option<String> {
+    let rest = first.strip_prefix("invalid value '")?;
+    let (value, rest) = rest.split_once("' for '")?;
+    let (flag, reason) = rest.split_once("': ")?;
+    let flag = flag.split_whitespace().next()?;
+    reason
+        .starts_with(value)
+        .then(|| format!("{flag} {reason}"))
+}
+
+/// A whole-number flag's value parser: any integer the command line gives, negative ones too
+/// (`--width -5`), refused in the project's words where it is outside `LO..=HI`.
+pub fn whole<T: TryFrom<i64>, const LO: i64, const HI: i64>(s: &str) -> Result<T, String> {
+    let v: i64 = match s.trim().parse() {
+        Ok(v) => v,
+        // Beyond i64 either way: out of range as well, if it is a number at all.
+        Err(_)
+            if s.trim()
+                .trim_start_matches('-')
+                .bytes()
+                .all(|b| b.is_ascii_digit()) =>
+        {
+            return Err(format!("{s} is out of range; it must be from {LO} to {HI}"))
+        }
+        Err(_) => return Err(format!("{s} is not a whole number")),
+    };
+    if !(LO..=HI).contains(&v) {
+        return Err(format!("{s} is out of range; it must be from {LO} to {HI}"));
+    }
+    T::try_from(v).map_err(|_| format!("{s} is out of range; it must be from {LO} to {HI}"))
+}
+
 /// An error in the command line's words: an option named by its flag (`--samples 100 is out
 /// of range`), where the library names the field (`ShadingOptions::samples 100 ...`).
 pub fn cli_words(e: &anyhow::Error) -> String {
@@ -191,7 +368,7 @@ pub struct ShadingArgs {
     pub samples: Option<String>,
     /// --samples auto: the most samples a pixel may take, 1..=64 (K is a power of two;
     /// default 64).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::whole::<u32, 1, 64>)]
     pub max_samples: Option<u32>,
     /// --samples auto: the estimated error allowed per pixel, in radiance units (the
     /// shading's range over the footprint divided by K; default 0.04).
@@ -207,7 +384,7 @@ pub struct ShadingArgs {
     #[arg(long)]
     pub edge: Option<String>,
     /// --edge walk: the most edge crossings of one sample, 1..=64 (default 16).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::whole::<u32, 1, 64>)]
     pub max_walk: Option<u32>,
     /// --edge walk: where a walk ends early (a boundary, the cap, a silhouette no track
     /// passes): enlarged (the start triangle's enlarged field; the default), extrapolate (the
@@ -224,7 +401,7 @@ pub struct ShadingArgs {
     /// averaged (the EXR's alpha is the coverage). For gouraud, phong, aniso and specaa
     /// (default 1). With --pipeline deferred --edge walk: N visibility samples per pixel (a
     /// second, multisampled visibility pass), whose triangles join the pixel's candidates.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::whole::<u32, 1, 8>)]
     pub msaa: Option<u32>,
     /// aniso with --msaa: limit the footprint's samples to the part of the pixel the fragment
     /// covers (the nearest rasterisation sample in gl_SampleMaskIn): true (default) or false
@@ -271,7 +448,7 @@ pub struct ShadingArgs {
     pub max_anisotropy: Option<f64>,
     /// Subdivision depth limit for the pre-pass of the footprint pipeline (0 turns it off;
     /// default 4).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::whole::<u32, 0, 8>)]
     pub max_subdiv: Option<u32>,
     /// specaa parameters as a named preset: tk21 (default), filament or godot.
     #[arg(long)]
@@ -323,9 +500,22 @@ impl ShadingArgs {
                 o.samples = self.max_samples.unwrap_or(anisophong::options::MAX_SAMPLES);
             }
             Some(k) => {
-                o.samples = k.parse().map_err(|_| {
-                    EngineError::Options(format!("--samples '{k}' is neither a count nor 'auto'"))
-                })?;
+                o.samples = match k.parse::<i64>() {
+                    Ok(n) => u32::try_from(n).map_err(|_| {
+                        EngineError::Options(format!(
+                            "--samples {k} is out of range; it must be a count (K from 1 to {}, \
+                             ssaa's s from 1 to {}) or 'auto'",
+                            anisophong::options::MAX_SAMPLES,
+                            anisophong::options::MAX_SSAA
+                        ))
+                    })?,
+                    Err(_) => {
+                        return Err(EngineError::Options(format!(
+                            "--samples '{}' is neither a count nor 'auto'",
+                            anisophong::scene::input::clip(k)
+                        )))
+                    }
+                };
             }
             None => {}
         }

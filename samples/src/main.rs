@@ -16,7 +16,7 @@ struct Cli {
     #[command(subcommand)]
     command: Command,
     /// The largest mesh file read, in MiB (default 4096); a scene file is capped at 16 MiB.
-    #[arg(long, global = true)]
+    #[arg(long, global = true, value_parser = anisophong_samples::whole::<u64, 1, { i64::MAX }>)]
     max_mesh_mib: Option<u64>,
 }
 
@@ -45,7 +45,11 @@ enum Command {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     let limits = match cli.max_mesh_mib {
-        Some(0) => anyhow::bail!("--max-mesh-mib 0 is out of range; it must be at least 1"),
+        Some(0) => {
+            return Err(anisophong_samples::usage(anyhow::anyhow!(
+                "--max-mesh-mib 0 is out of range; it must be at least 1"
+            )))
+        }
         Some(mib) => InputLimits {
             mesh_bytes: mib.saturating_mul(1 << 20),
             ..Default::default()
@@ -63,13 +67,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
+    // First, before any thread starts: a SIGINT, SIGTERM or SIGHUP removes the outputs
+    // staged so far (no `.tmp` file is left beside them) and then ends the process.
+    if let Err(e) = anisophong::output::remove_staged_outputs_on_signals() {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    anisophong::scene::input::quiet_panics();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let cli = Cli::parse();
+    let cli: Cli = anisophong_samples::parse_command_line();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", anisophong_samples::cli_words(&e));
-            ExitCode::FAILURE
+            match anisophong_samples::is_usage_error(&e) {
+                true => ExitCode::from(anisophong_samples::USAGE_EXIT),
+                false => ExitCode::FAILURE,
+            }
         }
     }
 }

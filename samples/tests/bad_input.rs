@@ -46,8 +46,25 @@ impl Case {
     }
 
     /// Run `anisophong render SCENE --out out/x.png --exr out/x.exr` plus `extra`; expect
-    /// failure with every needle in the one-line message, and an empty out/.
+    /// exit status 1 (bad input other than the command line's) with every needle in the
+    /// one-line message, and an empty out/.
     fn expect_error(&self, scene: &Path, extra: &[&str], env: &[(&str, &str)], needles: &[&str]) {
+        self.expect_exit(scene, extra, env, needles, 1)
+    }
+
+    /// [`Case::expect_error`] for a usage error (the command line is wrong): exit status 2.
+    fn expect_usage_error(&self, scene: &Path, extra: &[&str], needles: &[&str]) {
+        self.expect_exit(scene, extra, &[], needles, 2)
+    }
+
+    fn expect_exit(
+        &self,
+        scene: &Path,
+        extra: &[&str],
+        env: &[(&str, &str)],
+        needles: &[&str],
+        code: i32,
+    ) {
         let out = self.dir.join("out");
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_anisophong"));
         cmd.arg("render").arg(scene);
@@ -65,11 +82,16 @@ impl Case {
         let result = cmd.output().unwrap();
         let stderr = String::from_utf8_lossy(&result.stderr);
         let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error")).collect();
-        assert!(
-            !result.status.success(),
-            "expected failure; stderr: {stderr}"
+        assert_eq!(
+            result.status.code(),
+            Some(code),
+            "expected exit status {code}; stderr: {stderr}"
         );
         assert_eq!(lines.len(), 1, "expected one error line, got: {stderr}");
+        assert!(
+            !stderr.contains("Usage:") && !stderr.contains("panicked"),
+            "{stderr}"
+        );
         for n in needles {
             assert!(
                 lines[0].contains(n),
@@ -329,13 +351,12 @@ fn unwritable_output() {
 fn bad_options() {
     let c = Case::new("opts");
     let p = c.scene_with("s.toml", "shininess = 200.0", "shininess = 200.0");
-    c.expect_error(
+    c.expect_usage_error(
         &p,
         &["--mode", "aniso", "--samples", "65"],
-        &[],
         &["--samples 65", "1 to 64"],
     );
-    c.expect_error(&p, &["--mode", "fancy"], &[], &["unknown mode 'fancy'"]);
+    c.expect_usage_error(&p, &["--mode", "fancy"], &["unknown mode 'fancy'"]);
     // A flag that does not apply to the mode is refused, naming both (issue 24).
     for (args, needles) in [
         (
@@ -371,17 +392,16 @@ fn bad_options() {
         (&["--taa", "--taa-alpha", "0"], &["--taa-alpha 0", "(0, 1]"]),
         (&["--taa", "--taa-gamma=-1"], &["--taa-gamma -1", ">= 0"]),
     ] {
-        c.expect_error(&p, args, &[], needles);
+        c.expect_usage_error(&p, args, needles);
     }
-    c.expect_error(&p, &["--width", "0"], &[], &["--width 0"]);
+    c.expect_usage_error(&p, &["--width", "0"], &["--width 0"]);
     // --adaptive chooses how --samples auto picks K: without auto, or unknown, refused.
-    c.expect_error(
+    c.expect_usage_error(
         &p,
         &["--mode", "aniso", "--adaptive", "two-stage"],
-        &[],
         &["--adaptive two-stage", "--samples auto"],
     );
-    c.expect_error(
+    c.expect_usage_error(
         &p,
         &[
             "--mode",
@@ -391,7 +411,6 @@ fn bad_options() {
             "--adaptive",
             "bogus",
         ],
-        &[],
         &["unknown adaptive 'bogus'", "estimate, two-stage"],
     );
 }
@@ -406,4 +425,165 @@ fn no_vulkan_device() {
         ("ANISOPHONG_VALIDATION", "0"),
     ];
     c.expect_error(&p, &[], &env, &["mesa-vulkan-drivers"]);
+}
+
+/// Issue 38: the audit's cases on the command line. Each was a panic (exit 101), NaN pixels
+/// written with exit 0, a silent acceptance, a surprise refusal, clap's page or a wrong word.
+#[test]
+fn the_audits_cases_are_one_sentence_each() {
+    let c = Case::new("audit");
+    // A glTF whose POSITION names an accessor that does not exist (a panic in gltf-json).
+    let boxed = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("models/BoxTextured.gltf"),
+    )
+    .unwrap();
+    let bad = boxed.replacen("\"POSITION\": 2", "\"POSITION\": 99", 1);
+    assert_ne!(bad, boxed);
+    c.write("p.gltf", &bad);
+    let p = c.write("g.toml", &GOOD.replace("MESH", "p.gltf"));
+    c.expect_error(&p, &[], &[], &["p.gltf", "POSITION names accessor 99"]);
+    // Coordinates of 1e22 placed at unit size: NaN pixels with exit 0; now refused naming the
+    // object and its extent, with no output.
+    c.write(
+        "big.obj",
+        "v -1e22 -1e22 0\nv 1e22 -1e22 0\nv 0 1e22 0\nf 1 2 3\n",
+    );
+    let big = GOOD
+        .replace("MESH", "big.obj")
+        .replace("[objects.material]", "scale = 1e-22\n[objects.material]");
+    let p = c.write("big.toml", &big);
+    for mode in ["aniso", "phong"] {
+        c.expect_error(
+            &p,
+            &["--mode", mode],
+            &[],
+            &["big.toml", "object 'big.obj'", "extent", "beyond 2^30"],
+        );
+    }
+    // Lights whose intensities are each finite but whose sum overflows (inf pixels).
+    let bright = GOOD.replace(
+        "intensity = [1.0, 1.0, 1.0]",
+        "intensity = [3e38, 3e38, 3e38]\n[[lights]]\ntype = \"directional\"\n\
+         direction = [0.0, 1.0, 0.0]\nintensity = [3e38, 3e38, 3e38]",
+    );
+    c.write("tri.obj", TRI_OBJ);
+    let p = c.write("bright.toml", &bright.replace("MESH", "tri.obj"));
+    c.expect_error(&p, &[], &[], &["bright.toml", "radiance", "beyond 2^60"]);
+    // A texture on faces without vt, in a file with vt elsewhere: refused.
+    c.write(
+        "half.obj",
+        "mtllib half.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n\
+         usemtl t\nf 1/1 2/2 3/3\nf 2 4 3\n",
+    );
+    c.write(
+        "half.mtl",
+        "newmtl t\nKa 0 0 0\nKd 1 1 1\nKs 0 0 0\nNs 1\nmap_Kd c.png\n",
+    );
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("models/checker.png"),
+        c.dir.join("c.png"),
+    )
+    .unwrap();
+    let p = c.write("half.toml", &GOOD.replace("MESH", "half.obj"));
+    c.expect_error(&p, &[], &[], &["half.obj", "no texture coordinates (vt)"]);
+    // Usage errors: one sentence, exit 2, not clap's page.
+    let p = c.scene_with("u.toml", "shininess = 200.0", "shininess = 200.0");
+    c.expect_usage_error(
+        &p,
+        &["--frobnicate"],
+        &["unexpected argument '--frobnicate'"],
+    );
+    c.expect_usage_error(
+        &p,
+        &["--width", "abc"],
+        &["--width abc is not a whole number"],
+    );
+    // Negative numbers are values, refused by their range checks in the project's words.
+    c.expect_usage_error(
+        &p,
+        &["--width", "-5"],
+        &["--width -5 is out of range", "1 to 16384"],
+    );
+    c.expect_usage_error(
+        &p,
+        &["--mode", "aniso", "--samples", "-1"],
+        &["--samples -1 is out of range"],
+    );
+    c.expect_usage_error(
+        &p,
+        &["--mode", "aniso", "--edge", "walk", "--max-walk", "-3"],
+        &["--max-walk -3 is out of range", "1 to 64"],
+    );
+}
+
+#[test]
+fn a_negative_orbit_renders_and_a_missing_material_file_is_a_note() {
+    let c = Case::new("orbit");
+    // The material file the OBJ names is not there; the scene gives the material.
+    c.write("m.obj", &format!("mtllib gone.mtl\nusemtl x\n{TRI_OBJ}"));
+    let p = c.write("o.toml", &GOOD.replace("MESH", "m.obj"));
+    let stats = c.dir.join("out/s.json");
+    let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
+        .args(["render"])
+        .arg(&p)
+        .args([
+            "--width", "16", "--height", "16", "--orbit", "-30", "--frames", "2",
+        ])
+        .arg("--stats")
+        .arg(&stats)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["orbit_deg"], -30.0);
+    let notes = json["notes"].to_string();
+    assert!(
+        notes.contains("gone.mtl") && notes.contains("missing"),
+        "{notes}"
+    );
+    assert!(
+        stderr.contains("note:") && stderr.contains("gone.mtl"),
+        "{stderr}"
+    );
+    // Without the scene's material: refused, naming the key and the missing file.
+    let bare = GOOD.replace("MESH", "m.obj");
+    let bare = &bare[..bare.find("[objects.material]").unwrap()];
+    let p = c.write("bare.toml", bare);
+    std::fs::remove_file(&stats).unwrap();
+    c.expect_error(&p, &[], &[], &["material.ka", "gone.mtl", "missing"]);
+}
+
+#[test]
+fn usage_errors_of_every_command_are_one_sentence_and_exit_2() {
+    for args in [
+        &[][..],
+        &["frobnicate"],
+        &["render"],
+        &["render", "teapot", "--sample", "3"],
+        &["view", "teapot", "--frames", "-2"],
+        &["reference", "teapot", "--spp", "-4"],
+        &["profile", "teapot", "--frames", "0"],
+        &["cpu", "teapot", "--mode", "phong", "--samples", "4"],
+        &["--max-mesh-mib", "-1", "render", "teapot"],
+    ] {
+        let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
+            .args(args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
+    }
+    // Help and the version are not errors.
+    for args in [&["--help"][..], &["render", "--help"], &["--version"]] {
+        let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(r.status.code(), Some(0), "{args:?}");
+        assert!(!r.stdout.is_empty());
+    }
 }

@@ -25,8 +25,10 @@ struct Args {
 }
 
 fn main() -> anyhow::Result<()> {
+    // Before any thread: an interrupted run leaves no staged `.tmp` output behind.
+    anisophong::output::remove_staged_outputs_on_signals()?;
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let args = Args::parse();
+    let args: Args = anisophong_samples::parse_command_line();
     check_writable(&args.out)?;
     let scene = anisophong_samples::load_scene("wavy-grazing")?;
     let renderer = Renderer::new(Gpu::new(&GpuDesc {

@@ -20,10 +20,10 @@ pub struct ImageArgs {
     /// Scene file, or the name of a shipped scene (samples/scenes/NAME.toml).
     scene: String,
     /// Image width (overrides the scene's).
-    #[arg(long)]
+    #[arg(long, value_parser = anisophong_samples::whole::<u32, 1, 16384>)]
     width: Option<u32>,
     /// Image height (overrides the scene's).
-    #[arg(long)]
+    #[arg(long, value_parser = anisophong_samples::whole::<u32, 1, 16384>)]
     height: Option<u32>,
     /// Write an sRGB PNG (clamped to [0, 1]).
     #[arg(long)]
@@ -76,7 +76,7 @@ impl ImageArgs {
         &self,
         more: &[(&str, &Option<PathBuf>)],
     ) -> anyhow::Result<(ShadingOptions, SceneSource)> {
-        let opts = self.shading.options()?;
+        let opts = self.shading.options().map_err(anisophong_samples::usage)?;
         let source = resolve_scene(&self.scene)?;
         let mut outputs = vec![
             ("--out", &self.out),
@@ -126,6 +126,6 @@ fn check_outputs(outputs: &[(&str, &Option<PathBuf>)]) -> anyhow::Result<()> {
     for (_, p) in &given {
         check_writable(p)?;
     }
-    check_distinct(&given)?;
+    check_distinct(&given).map_err(anisophong_samples::usage)?;
     Ok(())
 }

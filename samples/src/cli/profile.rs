@@ -11,11 +11,11 @@ pub struct Args {
     #[arg(long, default_value = "out/profile")]
     out: PathBuf,
     /// Timed frames per configuration, after one warm-up frame.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = anisophong_samples::whole::<usize, 1, 1000>)]
     frames: usize,
-    #[arg(long)]
+    #[arg(long, value_parser = anisophong_samples::whole::<u32, 1, 16384>)]
     width: Option<u32>,
-    #[arg(long)]
+    #[arg(long, value_parser = anisophong_samples::whole::<u32, 1, 16384>)]
     height: Option<u32>,
     #[command(flatten)]
     gpu: DeviceArgs,
@@ -33,7 +33,9 @@ pub fn run(
     limits: &InputLimits,
 ) -> anyhow::Result<()> {
     if !(1..=1000).contains(&frames) {
-        anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 1000");
+        return Err(anisophong_samples::usage_error(format!(
+            "--frames {frames} is out of range; it must be from 1 to 1000"
+        )));
     }
     let source = resolve_scene(&scene)?;
     std::fs::create_dir_all(&out)

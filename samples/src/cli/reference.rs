@@ -10,11 +10,11 @@ pub struct Args {
     /// N: samples per pixel, 1..=65536. The box filter cuts the pixel into N equal-area
     /// strata in floor(sqrt N) rows (the N = S x S grid when N is a square) and jitters one
     /// sample in each; the disk filter places N on the antithetic spiral.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, value_parser = anisophong_samples::whole::<u32, 1, 65536>)]
     spp: u32,
     /// Render the truth on the mesh after the subdivision pre-pass of this depth (what the
     /// footprint pipeline draws with --max-subdiv D); 0 (default): the mesh as loaded.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = anisophong_samples::whole::<u32, 0, 8>)]
     max_subdiv: u32,
     /// Normal field of the truth: linear, quadratic or analytic (builtin surfaces).
     #[arg(long, default_value = "quadratic")]
@@ -30,11 +30,11 @@ pub struct Args {
     #[arg(long)]
     no_jitter: bool,
     /// Seed of the jitter.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = anisophong_samples::whole::<u64, 0, { i64::MAX }>)]
     seed: u64,
-    #[arg(long)]
+    #[arg(long, value_parser = anisophong_samples::whole::<u32, 1, 16384>)]
     width: Option<u32>,
-    #[arg(long)]
+    #[arg(long, value_parser = anisophong_samples::whole::<u32, 1, 16384>)]
     height: Option<u32>,
     /// Write the linear radiance as OpenEXR float (alpha = coverage).
     #[arg(long)]
@@ -69,8 +69,8 @@ pub fn run(
     check_outputs(&[("--out", &out), ("--exr", &exr), ("--stats", &stats)])?;
     let mut o = anisophong::eval::truth::TruthOptions {
         spp,
-        filter: filter.parse()?,
-        normals: truth.parse()?,
+        filter: filter.parse().map_err(anisophong_samples::usage)?,
+        normals: truth.parse().map_err(anisophong_samples::usage)?,
         jitter: !no_jitter,
         seed,
         ..Default::default()

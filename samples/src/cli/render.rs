@@ -11,7 +11,7 @@ pub struct Args {
     #[arg(long)]
     k_map: Option<PathBuf>,
     /// Timed frames after one warm-up frame.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = anisophong_samples::whole::<usize, 1, 10000>)]
     frames: usize,
     /// Turn the camera by DEG degrees over the timed frames, about the axis through the
     /// target along `up` (counter-clockwise seen from above); frame i of N is at
@@ -35,10 +35,14 @@ pub fn run(
     let (mut opts, source) = image.begin(&[("--k-map", &k_map)])?;
     let stats = &image.stats;
     if k_map.is_some() && !opts.adaptive {
-        anyhow::bail!("--k-map needs --samples auto (a fixed K is the same everywhere)");
+        return Err(anisophong_samples::usage_error(
+            "--k-map needs --samples auto (a fixed K is the same everywhere)",
+        ));
     }
     if !(1..=10_000).contains(&frames) {
-        anyhow::bail!("--frames {frames} is out of range; it must be from 1 to 10000");
+        return Err(anisophong_samples::usage_error(format!(
+            "--frames {frames} is out of range; it must be from 1 to 10000"
+        )));
     }
     let scene = source.load(limits)?;
     let gpu = device.gpu()?;

@@ -10,10 +10,10 @@ pub struct Args {
     /// Scene file, or the name of a shipped scene (samples/scenes/NAME.toml).
     scene: String,
     /// Window width (the scene's by default).
-    #[arg(long)]
+    #[arg(long, value_parser = anisophong_samples::whole::<u32, 1, 16384>)]
     width: Option<u32>,
     /// Window height (the scene's by default).
-    #[arg(long)]
+    #[arg(long, value_parser = anisophong_samples::whole::<u32, 1, 16384>)]
     height: Option<u32>,
     #[command(flatten)]
     shading: ShadingArgs,
@@ -22,7 +22,7 @@ pub struct Args {
     #[arg(long, default_value = "fifo")]
     present: String,
     /// Present N frames and exit (no person needed).
-    #[arg(long)]
+    #[arg(long, value_parser = anisophong_samples::whole::<usize, 1, 1_000_000>)]
     frames: Option<usize>,
     /// With --frames N: turn the camera by DEG over the frames as `render --orbit` does
     /// (frame i of N at DEG * i / N).
@@ -64,10 +64,12 @@ pub fn run(
 ) -> anyhow::Result<()> {
     if let Some(n) = frames {
         if !(1..=1_000_000).contains(&n) {
-            anyhow::bail!("--frames {n} is out of range; it must be from 1 to 1000000");
+            return Err(anisophong_samples::usage_error(format!(
+                "--frames {n} is out of range; it must be from 1 to 1000000"
+            )));
         }
     }
-    let options = shading.options()?;
+    let options = shading.options().map_err(anisophong_samples::usage)?;
     let source = resolve_scene(&scene)?;
     check_outputs(&[("--screenshot", &screenshot), ("--stats", &stats)])?;
     // The scene is read here first, so that a bad file gets the sentence `render`
@@ -78,11 +80,10 @@ pub fn run(
         height.unwrap_or(loaded.height),
     );
     if size.0 == 0 || size.1 == 0 || size.0 > 16384 || size.1 > 16384 {
-        anyhow::bail!(
+        return Err(anisophong_samples::usage_error(format!(
             "window size {}x{} is out of range; each side must be from 1 to 16384",
-            size.0,
-            size.1
-        );
+            size.0, size.1
+        )));
     }
     anisophong_samples::viewer::run(anisophong_samples::viewer::ViewConfig {
         scene: loaded,

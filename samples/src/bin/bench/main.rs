@@ -447,8 +447,10 @@ struct Bench<'a> {
 }
 
 fn main() -> anyhow::Result<()> {
+    // Before any thread: an interrupted run leaves no staged `.tmp` output behind.
+    anisophong::output::remove_staged_outputs_on_signals()?;
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let mut args = Args::parse();
+    let mut args: Args = anisophong_samples::parse_command_line();
     if args.deferred_check {
         args.only = verdict::SELECTION.split(',').map(String::from).collect();
         args.scenes = verdict::SCENES.iter().map(|s| s.to_string()).collect();
