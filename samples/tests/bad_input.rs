@@ -587,3 +587,140 @@ fn usage_errors_of_every_command_are_one_sentence_and_exit_2() {
         assert!(!r.stdout.is_empty());
     }
 }
+
+/// Issue 38's classes on cases written anew: every shipped kind of input file (scene, OBJ, MTL,
+/// glTF, GLB, PNG, JPEG) cut short at several lengths and with bytes overwritten at several
+/// places, rendered with the footprint method: never exit 101 (a panic) and never a message of
+/// more than one line; where a damaged file still loads and renders (exit 0), its image has no
+/// NaN (the EXR is read back).
+#[test]
+fn damaged_files_of_every_kind_never_panic_nor_render_a_non_finite_pixel() {
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+    let read = |f: &str| std::fs::read(models.join(f)).unwrap();
+    let checker = read("checker.png");
+    let jpeg = {
+        let img = image::load_from_memory(&checker).unwrap();
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.to_rgb8()
+            .write_to(&mut out, image::ImageFormat::Jpeg)
+            .unwrap();
+        out.into_inner()
+    };
+    let gltf = read("BoxTextured.gltf");
+    let glb = {
+        let mut json = gltf.clone();
+        while json.len() % 4 != 0 {
+            json.push(b' ');
+        }
+        let mut b = b"glTF".to_vec();
+        b.extend(2u32.to_le_bytes());
+        b.extend((12 + 8 + json.len() as u32).to_le_bytes());
+        b.extend((json.len() as u32).to_le_bytes());
+        b.extend(b"JSON");
+        b.extend(&json);
+        b
+    };
+    let obj = read("checker-plane.obj");
+    let mtl = read("checker-plane.mtl");
+    // Each kind: the file's name, its intact bytes, and the scene's mesh.
+    let kinds: [(&str, &[u8], &str); 7] = [
+        ("plane.obj", &obj, "plane.obj"),
+        ("checker-plane.mtl", &mtl, "plane.obj"),
+        ("checker.png", &checker, "plane.obj"),
+        ("box.gltf", &gltf, "box.gltf"),
+        ("box.glb", &glb, "box.glb"),
+        ("logo.jpg", &jpeg, "jpeg.obj"),
+        ("s.toml", b"", "plane.obj"),
+    ];
+    let c = Case::new("damaged");
+    let scene = GOOD.replace(
+        "[objects.material]",
+        "[objects.material]\ntexture = \"TEXTURE\"",
+    );
+    let (mut runs, mut rendered) = (0, 0);
+    for (file, intact, mesh) in kinds {
+        let texture = if mesh == "jpeg.obj" {
+            "logo.jpg"
+        } else {
+            "checker.png"
+        };
+        let scene_text = scene.replace("MESH", mesh).replace("TEXTURE", texture);
+        let intact: Vec<u8> = if file == "s.toml" {
+            scene_text.clone().into_bytes()
+        } else {
+            intact.to_vec()
+        };
+        let n = intact.len();
+        let mut damaged: Vec<Vec<u8>> = [n / 7, n / 3, n / 2, n - n / 5, n - 1]
+            .iter()
+            .map(|&cut| intact[..cut].to_vec())
+            .collect();
+        for (at, byte) in [
+            (n / 9, 0xffu8),
+            (n / 4, b'9'),
+            (n / 2, 0),
+            (n - n / 3, b'-'),
+        ] {
+            let mut d = intact.clone();
+            d[at] = byte;
+            d[at + 1..(at + 3).min(n)].fill(byte);
+            damaged.push(d);
+        }
+        for d in damaged {
+            // The intact files, then the damaged one over its own.
+            c.write("plane.obj", std::str::from_utf8(&obj).unwrap());
+            c.write(
+                "jpeg.obj",
+                &String::from_utf8_lossy(&obj).replace("checker-plane.mtl", "jpeg.mtl"),
+            );
+            c.write("checker-plane.mtl", std::str::from_utf8(&mtl).unwrap());
+            c.write(
+                "jpeg.mtl",
+                &String::from_utf8_lossy(&mtl).replace("checker.png", "logo.jpg"),
+            );
+            std::fs::write(c.dir.join("checker.png"), &checker).unwrap();
+            std::fs::write(c.dir.join("logo.jpg"), &jpeg).unwrap();
+            std::fs::write(c.dir.join("box.gltf"), &gltf).unwrap();
+            std::fs::write(c.dir.join("box.glb"), &glb).unwrap();
+            std::fs::write(c.dir.join("s.toml"), &scene_text).unwrap();
+            std::fs::write(c.dir.join(file), &d).unwrap();
+            let exr = c.dir.join("out/x.exr");
+            let _ = std::fs::remove_file(&exr);
+            let r = Command::new(env!("CARGO_BIN_EXE_anisophong"))
+                .arg("render")
+                .arg(c.dir.join("s.toml"))
+                .args([
+                    "--width",
+                    "24",
+                    "--height",
+                    "16",
+                    "--mode",
+                    "aniso",
+                    "--samples",
+                    "4",
+                ])
+                .arg("--exr")
+                .arg(&exr)
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&r.stderr);
+            let errors = stderr.lines().filter(|l| l.starts_with("error")).count();
+            runs += 1;
+            match r.status.code() {
+                Some(0) => {
+                    rendered += 1;
+                    let img = image::open(&exr).unwrap().into_rgba32f();
+                    assert!(
+                        img.pixels().all(|p| p.0.iter().all(|c| c.is_finite())),
+                        "{file} damaged: a non-finite pixel with exit 0"
+                    );
+                }
+                Some(1) => assert_eq!(errors, 1, "{file} damaged: {stderr}"),
+                other => panic!("{file} damaged: exit {other:?}: {stderr}"),
+            }
+            assert!(!stderr.contains("panicked"), "{file}: {stderr}");
+        }
+    }
+    assert_eq!(runs, 63);
+    println!("{rendered} of {runs} damaged files rendered, the others refused in one sentence");
+}

@@ -48,6 +48,16 @@ fn parse(dir: &Path, text: &str) -> anisophong::Result<Scene> {
     Scene::parse(text, &dir.join("s.toml"), dir)
 }
 
+/// The refusal of a scene that must be refused (an accepted one is not printed: its Debug
+/// holds every texel).
+#[track_caller]
+fn refused(r: anisophong::Result<Scene>) -> String {
+    match r {
+        Ok(_) => panic!("the scene was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
 /// Two quads, the first with texture coordinates, the second's faces without (`f v//vn`), in
 /// groups `GROUP_A` and `GROUP_B`, the second's material `MTL_B`.
 fn two_quads(group_b: &str, mtl_b: &str) -> String {
@@ -102,7 +112,7 @@ fn a_texture_on_faces_without_texture_coordinates_is_refused_when_other_faces_ha
             ("checker.png", CHECKER),
         ],
     );
-    let e = parse(&d, &scene("q.obj", "")).unwrap_err().to_string();
+    let e = refused(parse(&d, &scene("q.obj", "")));
     assert!(
         e.contains("q.obj") && e.contains("'b'") && e.contains("no texture coordinates"),
         "{e}"
@@ -116,7 +126,7 @@ fn a_texture_on_faces_without_texture_coordinates_is_refused_when_other_faces_ha
             ("checker.png", CHECKER),
         ],
     );
-    let e = parse(&d2, &scene("q.obj", "")).unwrap_err().to_string();
+    let e = refused(parse(&d2, &scene("q.obj", "")));
     assert!(
         e.contains("2 of its 4 triangles have no texture coordinates"),
         "{e}"
@@ -140,7 +150,7 @@ fn a_texture_on_faces_without_texture_coordinates_is_refused_when_other_faces_ha
         &[("q.obj", plain.as_bytes()), ("checker.png", CHECKER)],
     );
     let text = scene("q.obj", &format!("{MATERIAL}texture = \"checker.png\"\n"));
-    let e = parse(&d4, &text).unwrap_err().to_string();
+    let e = refused(parse(&d4, &text));
     assert!(
         e.contains("material.texture") && e.contains("no texture coordinates"),
         "{e}"
@@ -173,16 +183,14 @@ fn a_missing_material_file_is_a_note_where_the_scene_gives_the_material() {
         s.notes
     );
     // Without the scene's material: refused, naming the key and the missing file.
-    let e = parse(&d, &scene("t.obj", "")).unwrap_err().to_string();
+    let e = refused(parse(&d, &scene("t.obj", "")));
     assert!(
         e.contains("objects[0].material.ka") && e.contains("gone.mtl") && e.contains("missing"),
         "{e}"
     );
     // A material file that is there but cannot be read is still refused in its own words.
     std::fs::create_dir(d.join("gone.mtl")).unwrap();
-    let e = parse(&d, &scene("t.obj", MATERIAL))
-        .unwrap_err()
-        .to_string();
+    let e = refused(parse(&d, &scene("t.obj", MATERIAL)));
     assert!(e.contains("gone.mtl") && e.contains("folder"), "{e}");
     let _ = std::fs::remove_dir_all(&d);
 }
@@ -218,16 +226,16 @@ fn mtl_comments_are_comments_and_no_line_is_echoed_whole() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("w.obj:1:") && e.len() < 400, "{} bytes", e.len());
-    let e = parse(&d, &format!("{long} = 1\n")).unwrap_err().to_string();
+    let e = refused(parse(&d, &format!("{long} = 1\n")));
     assert!(e.contains("s.toml") && e.len() < 600, "{} bytes", e.len());
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// A grey `side` x 1 or `side` x `side` PNG (8-bit grey, quickly compressed).
-fn grey_png(width: u32, height: u32) -> Vec<u8> {
+/// A `width` x `height` RGB PNG (8 bits a channel, quickly compressed).
+fn rgb_png(width: u32, height: u32) -> Vec<u8> {
     use image::ImageEncoder;
-    let pixels: Vec<u8> = (0..width as usize * height as usize)
-        .map(|i| (i % 251) as u8)
+    let pixels: Vec<u8> = (0..3 * width as usize * height as usize)
+        .map(|i| (i / 3 % 251) as u8)
         .collect();
     let mut out = Vec::new();
     image::codecs::png::PngEncoder::new_with_quality(
@@ -235,20 +243,20 @@ fn grey_png(width: u32, height: u32) -> Vec<u8> {
         image::codecs::png::CompressionType::Fast,
         image::codecs::png::FilterType::NoFilter,
     )
-    .write_image(&pixels, width, height, image::ExtendedColorType::L8)
+    .write_image(&pixels, width, height, image::ExtendedColorType::Rgb8)
     .unwrap();
     out
 }
 
 #[test]
 fn the_documented_largest_texture_decodes_and_one_texel_more_is_refused_in_one_sentence() {
-    // 16384 x 16384 (1 GiB as RGBA8): the image crate's default limit (512 MiB) refused it.
+    // 16384 x 16384 RGB (768 MiB decoded): the image crate's default limit (512 MiB) refused it.
     let side = MAX_TEXTURE_SIDE;
-    let t = Texture::decode(&grey_png(side, side), "big.png").unwrap_or_else(|e| panic!("{e}"));
+    let t = Texture::decode(&rgb_png(side, side), "big.png").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!((t.width(), t.height(), t.levels.len()), (side, side, 15));
     assert_eq!(t.levels[0].texels[300], [49, 49, 49, 255]);
     drop(t);
-    let e = Texture::decode(&grey_png(side + 1, 1), "wide.png")
+    let e = Texture::decode(&rgb_png(side + 1, 1), "wide.png")
         .unwrap_err()
         .to_string();
     assert!(
