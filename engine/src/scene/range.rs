@@ -25,9 +25,12 @@
 //! below 2^-126 flushes to zero (llvmpipe flushes denormals): every triangle then reads as
 //! having no plane and the footprint as a point, a wrong image without a NaN. The footprint's
 //! size is the distance times the pixel's angle (about 2^-9 at 512 pixels), so the extent is at
-//! least [`MIN_EXTENT`] = 2^-20 (measured on a square seen from twice its size at 64 x 48: its
-//! image equals the unit square's to 1e-7 down to an extent of 3e-8, and is 0.07 off at 3e-10;
-//! it is NaN from 1e-18, and above, 0.07 off from an extent of 3e10 and NaN from 3e15).
+//! least [`MIN_EXTENT`] = 2^-20. Measured before these checks (at dce2a73; a square of
+//! half-width h scaled to unit size by its object's `scale`, seen from 3.2 units at 64 x 48,
+//! `--mode aniso` against the unit square's image): within 1e-7 for extents from 2.8e-8 to
+//! 2.8e9; 8.9e-4 off at 2.8e-9; 0.07 off at 2.8e-10 and at 2.8e10; NaN pixels at 2.8e-19 and
+//! from 2.8e15. At the bounds every mode is within 1.2e-7 of its f64 twin (docs/stability.md,
+//! "coordinate range").
 //!
 //! **View-space distances.** Shading (shading.glsl) squares view-space vectors: `V =
 //! normalize(-P)` and a point light's `d = light - P`, `d . d`. The object's farthest point and
