@@ -20,6 +20,9 @@ use crate::method::shading::{shade, ViewLight};
 use crate::method::walk::{self, WalkMesh, WalkStats};
 use crate::options::{Normals, Pattern, ShadingOptions};
 use crate::render::prepare::PreparedScene;
+/// The counts of the candidate walks: the GPU's counters and this twin's, one type (it lives
+/// with the renderer's statistics).
+pub use crate::render::CandidateStats;
 use crate::scene::Material;
 
 /// The most candidates a pixel's 3 x 3 centres give (the distinct triangles they saw); with
@@ -131,45 +134,6 @@ impl Visibility {
     fn at(&self, x: i64, y: i64) -> Option<Option<Seen>> {
         (x >= 0 && y >= 0 && x < self.width as i64 && y < self.height as i64)
             .then(|| self.seen[(y * self.width as i64 + x) as usize])
-    }
-}
-
-/// What the candidate walks of a render did (the GPU's counters, summed over pixels).
-#[derive(Clone, Debug, Default, serde::Serialize)]
-pub struct CandidateStats {
-    /// Pixels shaded (a surface among their 3 x 3 centres).
-    pub pixels: u64,
-    /// Candidates, summed over those pixels.
-    pub candidates: u64,
-    /// The most candidates of one pixel.
-    pub max_candidates: u32,
-    /// Pixels whose footprint is mixed (background, two objects or an occlusion contour among
-    /// the 3 x 3 centres).
-    pub mixed: u64,
-    /// Footprint samples taken.
-    pub samples: u64,
-    /// Samples whose surface is a candidate they lie inside (no walk found one nearer).
-    pub direct: u64,
-    /// Walks run (from candidates a sample lay outside of).
-    pub walks: u64,
-    /// Samples whose surface a walk found (direct + walked_hits + background = samples).
-    pub walked_hits: u64,
-    /// Samples that saw the background.
-    pub background: u64,
-}
-
-impl CandidateStats {
-    /// Add another render's (or thread's) counts.
-    pub fn merge(&mut self, o: &CandidateStats) {
-        self.pixels += o.pixels;
-        self.candidates += o.candidates;
-        self.max_candidates = self.max_candidates.max(o.max_candidates);
-        self.mixed += o.mixed;
-        self.samples += o.samples;
-        self.direct += o.direct;
-        self.walks += o.walks;
-        self.walked_hits += o.walked_hits;
-        self.background += o.background;
     }
 }
 

@@ -109,10 +109,10 @@ impl FrameData {
     }
 
     /// What the last frame's deferred candidate walk did (see [`FrameData::counted`]).
-    pub(crate) fn counted_candidates(&self) -> crate::eval::deferred::CandidateStats {
+    pub(crate) fn counted_candidates(&self) -> super::stats::CandidateStats {
         let [_, pixels, candidates, max_candidates, mixed, samples, walked, background, walks] =
             self.counted();
-        crate::eval::deferred::CandidateStats {
+        super::stats::CandidateStats {
             pixels,
             candidates,
             max_candidates: max_candidates as u32,

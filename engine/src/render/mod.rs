@@ -21,6 +21,7 @@ pub mod provoking;
 pub mod shaders;
 mod stats;
 pub mod subdivide;
+pub mod survey;
 pub mod taa;
 mod targets;
 pub mod technique;
@@ -50,7 +51,7 @@ pub use offscreen::OffscreenTarget;
 use prepare::PreparedScene;
 pub use present::{Presented, Presenter};
 use stats::median_timing;
-pub use stats::{FrameRecord, RenderStats, SetupStats, TextureStats, Timing};
+pub use stats::{CandidateStats, FrameRecord, RenderStats, SetupStats, TextureStats, Timing};
 use targets::{TargetKey, Targets};
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT};
 pub use technique::Technique;
@@ -536,10 +537,7 @@ impl Renderer {
         Vec<Vec<[f32; 4]>>,
         Vec<(f64, f64)>,
         Vec<FrameRecord>,
-        (
-            Option<PipelineStats>,
-            Option<(u64, crate::eval::deferred::CandidateStats)>,
-        ),
+        (Option<PipelineStats>, Option<(u64, stats::CandidateStats)>),
     )> {
         let prepared = scene.scene();
         let key = TargetKey {

@@ -74,7 +74,7 @@ pub struct RenderStats {
     pub counted_fragments: Option<u64>,
     /// What the deferred candidate walk did in the last frame, counted on the GPU (the same
     /// renderers; `--pipeline deferred --edge walk`, K > 1; the twin's `CandidateStats`).
-    pub counted_candidates: Option<crate::eval::deferred::CandidateStats>,
+    pub counted_candidates: Option<CandidateStats>,
     /// The scene's textures on the GPU (None: untextured).
     pub textures: Option<TextureStats>,
 }
@@ -113,4 +113,44 @@ pub(crate) fn median_timing(times: Vec<f64>) -> Option<Timing> {
         frames: n,
         samples_ms: times,
     })
+}
+
+/// What the candidate walks of a render did: the GPU's counters summed over pixels
+/// (`RenderStats::counted_candidates`), or the CPU twin's (eval/deferred.rs) for the same render.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct CandidateStats {
+    /// Pixels shaded (a surface among their 3 x 3 centres).
+    pub pixels: u64,
+    /// Candidates, summed over those pixels.
+    pub candidates: u64,
+    /// The most candidates of one pixel.
+    pub max_candidates: u32,
+    /// Pixels whose footprint is mixed (background, two objects or an occlusion contour among
+    /// the 3 x 3 centres).
+    pub mixed: u64,
+    /// Footprint samples taken.
+    pub samples: u64,
+    /// Samples whose surface is a candidate they lie inside (no walk found one nearer).
+    pub direct: u64,
+    /// Walks run (from candidates a sample lay outside of).
+    pub walks: u64,
+    /// Samples whose surface a walk found (direct + walked_hits + background = samples).
+    pub walked_hits: u64,
+    /// Samples that saw the background.
+    pub background: u64,
+}
+
+impl CandidateStats {
+    /// Add another render's (or thread's) counts.
+    pub fn merge(&mut self, o: &CandidateStats) {
+        self.pixels += o.pixels;
+        self.candidates += o.candidates;
+        self.max_candidates = self.max_candidates.max(o.max_candidates);
+        self.mixed += o.mixed;
+        self.samples += o.samples;
+        self.direct += o.direct;
+        self.walks += o.walks;
+        self.walked_hits += o.walked_hits;
+        self.background += o.background;
+    }
 }

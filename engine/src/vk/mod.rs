@@ -11,7 +11,6 @@ pub mod pipeline;
 pub mod query;
 pub mod sampler;
 pub mod shader;
-pub mod survey;
 pub mod swapchain;
 
 /// Fault injection for tests (feature `fault-injection`): make the next GPU allocations whose

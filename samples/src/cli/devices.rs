@@ -12,7 +12,7 @@ pub struct Args {
 
 pub fn run(Args { json }: Args, _limits: &InputLimits) -> anyhow::Result<()> {
     check_outputs(&[("--json", &json)])?;
-    let reports = anisophong::vk::survey::survey()?;
+    let reports = anisophong::render::survey::survey()?;
     if reports.is_empty() {
         println!("no Vulkan device found (run `make deps` for lavapipe)");
     }

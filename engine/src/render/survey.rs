@@ -1,12 +1,15 @@
 //! Every physical device, with the features and limits the engine uses and what each mode
-//! needs of them (`anisophong devices`). Reads properties only: no logical device is made.
+//! needs of them (`anisophong devices`). Reads properties only: no logical device is made. It
+//! lives with the renderer, whose needs (the record chunks) it reports; vk/ knows nothing above
+//! it.
 use ash::vk;
 use serde::Serialize;
 
-use super::device::{driver_and_buffer_limits, feature_mask, offered, Features};
-use super::instance::Instance;
+use super::gpu_scene::MAX_RECORD_CHUNKS;
+use super::RecordChunks;
 use crate::error::{EngineError, Result};
-use crate::render::RecordChunks;
+use crate::vk::device::{driver_and_buffer_limits, feature_mask, offered, Features};
+use crate::vk::instance::Instance;
 
 /// One physical device as the engine sees it.
 #[derive(Clone, Debug, Serialize)]
@@ -173,8 +176,7 @@ pub fn survey() -> Result<Vec<DeviceReport>> {
             None,
         );
         let per = chunks.map_or(0, |c| c.per_chunk() as u64);
-        let most = crate::render::gpu_scene::MAX_RECORD_CHUNKS
-            .min(l.max_per_stage_descriptor_sampled_images) as u64;
+        let most = MAX_RECORD_CHUNKS.min(l.max_per_stage_descriptor_sampled_images) as u64;
         reports.push(DeviceReport {
             device_type: format!("{:?}", props.device_type),
             api_version: version(props.api_version),
