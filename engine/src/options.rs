@@ -2,7 +2,7 @@
 //! shaders/anisotropic.frag) or a push constant; none needs its own shader copy.
 use serde::Serialize;
 
-use crate::error::{EngineError, Result};
+use crate::error::{EngineError, OptionError, Result};
 
 choice!(
     /// The shading method.
@@ -272,6 +272,87 @@ pub struct ShadingOptions {
     pub texture_filter: TextureFilter,
 }
 
+/// One rule of which options apply: its fields, whether they apply to given options, what
+/// they are for and what of the options makes them not apply where the mode alone does not
+/// say it (templates of [`OptionError`]).
+pub struct Applicability {
+    /// The fields (and `max_samples`, the command line's `--max-samples`).
+    pub fields: &'static [&'static str],
+    /// Whether they apply.
+    pub applies: fn(&ShadingOptions) -> bool,
+    /// What they are for.
+    pub what: fn(&ShadingOptions) -> String,
+    /// What of the options, besides the mode, they do not apply with (or nothing).
+    pub with: fn(&ShadingOptions) -> String,
+}
+
+/// The modes of the footprint pipeline, as a sentence says them.
+const FOOTPRINT_MODES: &str = "aniso, or phong, ssaa and specaa with {normals} quadratic";
+
+/// Which option applies to which mode: the one place of the rules, read by
+/// [`ShadingOptions::validate`] (a field that does not apply and is not the mode's default is
+/// refused) and by the command line (a flag given for a mode it does not apply to is refused).
+pub const APPLICABILITY: &[Applicability] = &[
+    Applicability {
+        fields: &["samples"],
+        applies: |o| matches!(o.mode, Mode::Aniso | Mode::Ssaa),
+        what: |_| "{mode} aniso (K) and ssaa (s)".into(),
+        with: |_| String::new(),
+    },
+    Applicability {
+        fields: &["max_samples", "tolerance", "adaptive_mode"],
+        applies: |o| o.mode == Mode::Aniso && o.adaptive,
+        what: |_| "{mode} aniso with {adaptive|--samples auto}".into(),
+        with: |o| match o.mode {
+            Mode::Aniso => " and a fixed K".into(),
+            _ => String::new(),
+        },
+    },
+    Applicability {
+        fields: &[
+            "edge",
+            "footprint",
+            "pattern",
+            "radius",
+            "bary",
+            "bary_eps",
+            "max_anisotropy",
+            "max_subdiv",
+            "stage",
+        ],
+        applies: |o| o.uses_footprint_pipeline(),
+        what: |_| FOOTPRINT_MODES.into(),
+        with: |_| String::new(),
+    },
+    Applicability {
+        fields: &["max_walk", "walk_fallback", "walk_silhouette"],
+        applies: |o| o.uses_footprint_pipeline() && o.edge == Edge::Walk,
+        what: |o| match o.uses_footprint_pipeline() {
+            true => "{edge} walk".into(),
+            false => format!("{{edge}} walk, in {FOOTPRINT_MODES}"),
+        },
+        with: |o| match o.uses_footprint_pipeline() {
+            true => format!(" and {{edge}} {}", o.edge),
+            false => String::new(),
+        },
+    },
+    Applicability {
+        fields: &["footprint_coverage"],
+        applies: |o| o.mode == Mode::Aniso && o.msaa > 1,
+        what: |_| "{mode} aniso with {msaa} 2, 4 or 8".into(),
+        with: |o| match o.mode {
+            Mode::Aniso => " and {msaa} 1".into(),
+            _ => String::new(),
+        },
+    },
+    Applicability {
+        fields: &["specaa_preset", "specaa_sigma2", "specaa_kappa"],
+        applies: |o| o.mode == Mode::Specaa,
+        what: |_| "{mode} specaa".into(),
+        with: |_| String::new(),
+    },
+];
+
 impl ShadingOptions {
     /// The defaults of `mode`: every default of every option is here.
     pub fn new(mode: Mode) -> ShadingOptions {
@@ -409,6 +490,98 @@ impl ShadingOptions {
     /// at K = 1 with hybrid, and clip draw the mesh as loaded.
     pub fn subdivides(&self) -> bool {
         self.uses_enlarged_field() && self.max_subdiv > 0
+    }
+
+    /// `Err` where option `field` (a field's name, or `max_samples`, the cap `--max-samples`
+    /// sets in `samples` with `--samples auto`) does not apply to these options: the one
+    /// place of the rules of which option applies to which mode ([`APPLICABILITY`]). `flag`
+    /// names the option as the command line does (`{field|flag}` of [`OptionError`]); None:
+    /// `--field-with-dashes`. The sentence is the command line's: `--samples does not apply to
+    /// --mode phong; it is for --mode aniso (K) and ssaa (s)` (`with_flags`), or the library's
+    /// with the fields' names.
+    pub fn applies(&self, field: &str, flag: Option<&str>) -> std::result::Result<(), OptionError> {
+        let Some(rule) = APPLICABILITY.iter().find(|r| r.fields.contains(&field)) else {
+            return Ok(());
+        };
+        if (rule.applies)(self) {
+            return Ok(());
+        }
+        let token = match flag {
+            Some(f) => format!("{{{field}|{f}}}"),
+            None => format!("{{{field}}}"),
+        };
+        Err(OptionError::new(format!(
+            "{token} does not apply to {{mode}} {}{}; it is for {}",
+            self.mode,
+            (rule.with)(self),
+            (rule.what)(self)
+        )))
+    }
+
+    /// A field whose value is not the mode's default and does not apply to these options (a
+    /// library caller's `samples = 16` on Phong), refused as the command line refuses the flag.
+    fn check_applicable(&self) -> Result<()> {
+        let d = ShadingOptions::new(self.mode);
+        let differs = |field: &str| match field {
+            "samples" => self.samples != d.samples,
+            "tolerance" => self.tolerance != d.tolerance,
+            "adaptive_mode" => self.adaptive_mode != d.adaptive_mode,
+            "edge" => self.edge != d.edge,
+            "footprint" => self.footprint != d.footprint,
+            "pattern" => self.pattern != d.pattern,
+            "radius" => self.radius != d.radius,
+            "bary" => self.bary != d.bary,
+            "bary_eps" => self.bary_eps != d.bary_eps,
+            "max_anisotropy" => self.max_anisotropy != d.max_anisotropy,
+            "max_subdiv" => self.max_subdiv != d.max_subdiv,
+            "stage" => self.stage != d.stage,
+            "max_walk" => self.max_walk != d.max_walk,
+            "walk_fallback" => self.walk_fallback != d.walk_fallback,
+            "walk_silhouette" => self.walk_silhouette != d.walk_silhouette,
+            "footprint_coverage" => self.footprint_coverage != d.footprint_coverage,
+            "specaa_sigma2" => self.specaa_sigma2 != d.specaa_sigma2,
+            "specaa_kappa" => self.specaa_kappa != d.specaa_kappa,
+            _ => false,
+        };
+        for rule in APPLICABILITY {
+            for field in rule.fields.iter().filter(|f| differs(f)) {
+                self.applies(field, None).map_err(EngineError::Option)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// These options with every field that does not apply to them set back to the mode's
+    /// default: a viewer switching mode keeps what carries over and drops the rest.
+    pub fn without_inapplicable(&self) -> ShadingOptions {
+        let d = ShadingOptions::new(self.mode);
+        let mut o = self.clone();
+        let off = |field: &str| self.applies(field, None).is_err();
+        if off("samples") {
+            o.samples = d.samples;
+        }
+        if off("tolerance") {
+            o.tolerance = d.tolerance;
+        }
+        if off("adaptive_mode") {
+            o.adaptive_mode = d.adaptive_mode;
+        }
+        if off("edge") {
+            (o.edge, o.footprint, o.pattern, o.radius) = (d.edge, d.footprint, d.pattern, d.radius);
+            (o.bary, o.bary_eps, o.max_anisotropy) = (d.bary, d.bary_eps, d.max_anisotropy);
+            (o.max_subdiv, o.stage) = (d.max_subdiv, d.stage);
+        }
+        if o.applies("max_walk", None).is_err() {
+            (o.max_walk, o.walk_fallback, o.walk_silhouette) =
+                (d.max_walk, d.walk_fallback, d.walk_silhouette);
+        }
+        if off("footprint_coverage") {
+            o.footprint_coverage = d.footprint_coverage;
+        }
+        if off("specaa_sigma2") {
+            (o.specaa_sigma2, o.specaa_kappa) = (d.specaa_sigma2, d.specaa_kappa);
+        }
+        o
     }
 
     /// Check ranges and combinations (those that need no device).
@@ -556,6 +729,68 @@ impl ShadingOptions {
                 self.max_subdiv
             )));
         }
+        self.check_applicable()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn refusal(o: &ShadingOptions) -> OptionError {
+        match o.validate() {
+            Err(EngineError::Option(e)) => e,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_library_callers_inapplicable_option_is_refused_in_the_command_lines_sentence() {
+        // Phong with samples = 16: what `--mode phong --samples 16` is refused with.
+        let mut phong = ShadingOptions::new(Mode::Phong);
+        phong.samples = 16;
+        let e = refusal(&phong);
+        assert_eq!(
+            e.with_flags(),
+            "--samples does not apply to --mode phong; it is for --mode aniso (K) and ssaa (s)"
+        );
+        assert!(e
+            .library()
+            .starts_with("ShadingOptions::samples does not apply"));
+        // Walking on Phong's interpolated pipeline, a walk's cap without walking, specaa's
+        // terms elsewhere.
+        let mut walk = ShadingOptions::new(Mode::Phong);
+        walk.edge = Edge::Walk;
+        assert!(refusal(&walk)
+            .with_flags()
+            .starts_with("--edge does not apply to --mode phong"));
+        let mut cap = ShadingOptions::new(Mode::Aniso);
+        cap.max_walk = 8;
+        assert_eq!(
+            refusal(&cap).with_flags(),
+            "--max-walk does not apply to --mode aniso and --edge hybrid; it is for --edge walk"
+        );
+        let mut kappa = ShadingOptions::new(Mode::Phong);
+        kappa.specaa_kappa = 0.5;
+        assert!(refusal(&kappa)
+            .with_flags()
+            .contains("it is for --mode specaa"));
+        // The mode's defaults, and options that apply, are accepted; a mode switch drops what
+        // does not carry over.
+        for mode in Mode::ALL {
+            ShadingOptions::new(*mode).validate().unwrap();
+        }
+        let mut aniso = ShadingOptions::new(Mode::Aniso);
+        (aniso.edge, aniso.max_walk, aniso.samples) = (Edge::Walk, 8, 4);
+        aniso.validate().unwrap();
+        let mut switched = aniso.clone();
+        (switched.mode, switched.normals) = (Mode::Phong, Normals::Linear);
+        let switched = switched.without_inapplicable();
+        switched.validate().unwrap();
+        assert_eq!(
+            (switched.edge, switched.max_walk, switched.samples),
+            (Edge::Hybrid, 16, 1)
+        );
     }
 }

@@ -480,10 +480,6 @@ pub struct ShadingArgs {
     pub taa_jitter: Option<bool>,
 }
 
-/// Flags (name, given), whether they apply to the options, what they are for, and what of the
-/// options makes them not apply where the mode alone does not say it.
-type FlagGroup<'a> = (&'a [(&'a str, bool)], bool, &'a str, &'a str);
-
 impl ShadingArgs {
     /// The options these flags give: `ShadingOptions::new(mode)` (the one place of every
     /// default) with each given flag applied, validated, and refused in one sentence where a
@@ -606,88 +602,68 @@ impl ShadingArgs {
                 "{flag} sets temporal antialiasing; give --taa"
             )));
         }
-        o.validate()?;
+        // The flags first, each named as given; then the values.
         self.refuse_flags_that_do_not_apply(&o)?;
+        o.validate()?;
         Ok(o)
     }
 
-    /// A flag given for a mode it does not apply to is refused, naming both (the options are
-    /// already valid, so `o` says which mode and pipeline the flags meet).
+    /// A flag given for a mode it does not apply to is refused, naming both: the engine's rules
+    /// (`ShadingOptions::applies`, which reads only the mode, pipeline, edge policy, `--samples
+    /// auto` and `--msaa` of `o`), each flag mapped to the field it sets.
     fn refuse_flags_that_do_not_apply(&self, o: &ShadingOptions) -> Result<(), EngineError> {
-        let aniso = o.mode == Mode::Aniso;
-        let footprint = o.uses_footprint_pipeline();
-        let footprint_modes = "aniso, or phong, ssaa and specaa with --normals quadratic";
-        let walk_modes = format!("--edge walk, in {footprint_modes}");
-        let edge = format!(" and --edge {}", o.edge);
-        let groups: [FlagGroup; 6] = [
+        let flags: [(&str, &str, bool); 19] = [
+            ("--samples", "samples", self.samples.is_some()),
+            ("--max-samples", "max_samples", self.max_samples.is_some()),
+            ("--tolerance", "tolerance", self.tolerance.is_some()),
+            ("--edge", "edge", self.edge.is_some()),
+            ("--footprint", "footprint", self.footprint.is_some()),
+            ("--pattern", "pattern", self.pattern.is_some()),
+            ("--radius", "radius", self.radius.is_some()),
+            ("--bary", "bary", self.bary.is_some()),
+            ("--bary-eps", "bary_eps", self.bary_eps.is_some()),
             (
-                &[("--samples", self.samples.is_some())],
-                aniso || o.mode == Mode::Ssaa,
-                "--mode aniso (K) and ssaa (s)",
-                "",
+                "--max-anisotropy",
+                "max_anisotropy",
+                self.max_anisotropy.is_some(),
+            ),
+            ("--max-subdiv", "max_subdiv", self.max_subdiv.is_some()),
+            ("--stage", "stage", self.stage.is_some()),
+            ("--max-walk", "max_walk", self.max_walk.is_some()),
+            (
+                "--walk-fallback",
+                "walk_fallback",
+                self.walk_fallback.is_some(),
             ),
             (
-                &[
-                    ("--max-samples", self.max_samples.is_some()),
-                    ("--tolerance", self.tolerance.is_some()),
-                ],
-                aniso && o.adaptive,
-                "--mode aniso with --samples auto",
-                if aniso { " and a fixed K" } else { "" },
+                "--walk-silhouette",
+                "walk_silhouette",
+                self.walk_silhouette.is_some(),
             ),
             (
-                &[
-                    ("--edge", self.edge.is_some()),
-                    ("--footprint", self.footprint.is_some()),
-                    ("--pattern", self.pattern.is_some()),
-                    ("--radius", self.radius.is_some()),
-                    ("--bary", self.bary.is_some()),
-                    ("--bary-eps", self.bary_eps.is_some()),
-                    ("--max-anisotropy", self.max_anisotropy.is_some()),
-                    ("--max-subdiv", self.max_subdiv.is_some()),
-                    ("--stage", self.stage.is_some()),
-                ],
-                footprint,
-                footprint_modes,
-                "",
+                "--footprint-coverage",
+                "footprint_coverage",
+                self.footprint_coverage.is_some(),
             ),
             (
-                &[
-                    ("--max-walk", self.max_walk.is_some()),
-                    ("--walk-fallback", self.walk_fallback.is_some()),
-                    ("--walk-silhouette", self.walk_silhouette.is_some()),
-                ],
-                footprint && o.edge == Edge::Walk,
-                if footprint {
-                    "--edge walk"
-                } else {
-                    &walk_modes
-                },
-                if footprint { &edge } else { "" },
+                "--specaa-preset",
+                "specaa_preset",
+                self.specaa_preset.is_some(),
             ),
             (
-                &[("--footprint-coverage", self.footprint_coverage.is_some())],
-                aniso && o.msaa > 1,
-                "--mode aniso with --msaa 2, 4 or 8",
-                if aniso { " and --msaa 1" } else { "" },
+                "--specaa-sigma2",
+                "specaa_sigma2",
+                self.specaa_sigma2.is_some(),
             ),
             (
-                &[
-                    ("--specaa-preset", self.specaa_preset.is_some()),
-                    ("--specaa-sigma2", self.specaa_sigma2.is_some()),
-                    ("--specaa-kappa", self.specaa_kappa.is_some()),
-                ],
-                o.mode == Mode::Specaa,
-                "--mode specaa",
-                "",
+                "--specaa-kappa",
+                "specaa_kappa",
+                self.specaa_kappa.is_some(),
             ),
         ];
-        for (flags, applies, what, with) in groups {
-            if let Some((flag, _)) = flags.iter().find(|(_, given)| *given && !applies) {
-                return Err(EngineError::Options(format!(
-                    "{flag} does not apply to --mode {}{with}; it is for {what}",
-                    o.mode
-                )));
+        for (flag, field, given) in flags {
+            if given {
+                o.applies(field, Some(flag)).map_err(EngineError::Option)?;
             }
         }
         Ok(())

@@ -581,3 +581,24 @@ fn msaa_methods() -> Vec<Method> {
     ));
     v
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every method the bench and the profile run is one the engine takes: valid options,
+    /// no field set that does not apply to its mode (`ShadingOptions::applies`).
+    #[test]
+    fn every_methods_options_are_valid() {
+        for m in all()
+            .into_iter()
+            .chain(extras())
+            .chain(motion_methods())
+            .chain(texture_methods())
+        {
+            m.opts
+                .validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", m.label));
+        }
+    }
+}

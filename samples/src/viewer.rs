@@ -474,10 +474,9 @@ impl Viewer {
                 if mode == Mode::Ssaa {
                     n.samples = 2;
                 }
-                if n.stage == Stage::Storage && !n.uses_footprint_pipeline() {
-                    n.stage = Stage::Geometry;
-                }
-                o = n;
+                // What does not apply to the new mode (the edge policy and stage on Phong's
+                // interpolated pipeline) goes back to its default.
+                o = n.without_inapplicable();
             }
             "k" => o.samples = (o.samples * 2).min(if o.mode == Mode::Ssaa { 8 } else { 64 }),
             "j" => o.samples = (o.samples / 2).max(1),

@@ -108,7 +108,9 @@ fn shipped_scenes_render() {
         let s = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
         for mode in [Mode::Gouraud, Mode::Phong, Mode::Aniso] {
             let mut opts = ShadingOptions::new(mode);
-            opts.samples = 4;
+            if mode == Mode::Aniso {
+                opts.samples = 4;
+            }
             let (frame, stats, _) = h.render(&s, &opts, (96, 72));
             let covered = frame.radiance.iter().filter(|p| p[3] > 0.0).count();
             assert!(

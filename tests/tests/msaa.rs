@@ -26,12 +26,21 @@ fn modes() -> Vec<(String, ShadingOptions)> {
             (o.edge, o.samples) = (*edge, k);
             v.push((format!("aniso {edge} K={k}"), o.clone()));
             if k == 16 && *edge == Edge::Walk {
-                o.footprint_coverage = false;
+                // The whole footprint under MSAA (footprint_coverage applies with --msaa only:
+                // `with_msaa` sets it).
                 v.push((format!("aniso {edge} K={k} whole footprint"), o));
             }
         }
     }
     v
+}
+
+/// Mode `label`'s options `o` with `--msaa 4` (the whole footprint where its label says so).
+fn with_msaa(label: &str, o: &ShadingOptions) -> ShadingOptions {
+    let mut m = o.clone();
+    m.msaa = 4;
+    m.footprint_coverage = !label.ends_with("whole footprint");
+    m
 }
 
 #[test]
@@ -48,8 +57,7 @@ fn fully_covered_pixels_equal_the_render_without_msaa() {
         let cpu =
             anisophong::eval::reference::render(&p, &ShadingOptions::new(Mode::Phong)).unwrap();
         let (single, _, _) = h.render(&s, &o, size);
-        let mut m = o.clone();
-        m.msaa = 4;
+        let m = with_msaa(&label, &o);
         let (multi, _, _) = h.render(&s, &m, size);
         let mut compared = 0;
         let mut worst = 0.0f32;
@@ -187,8 +195,7 @@ fn msaa_shades_at_most_one_and_a_half_times_as_many_fragments() {
         ("sphere", &sphere, (96, 96)),
     ] {
         for (label, o) in modes() {
-            let mut m = o.clone();
-            m.msaa = 4;
+            let m = with_msaa(&label, &o);
             let p = prepare(s, &o, Some(size)).unwrap();
             let (_, one) = counting.render(&p, &o, FrameCount(1)).unwrap();
             let (_, four) = counting.render(&p, &m, FrameCount(1)).unwrap();

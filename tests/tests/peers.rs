@@ -23,7 +23,10 @@ fn ssaa_8_and_the_cpu_truth_at_the_same_positions_agree() {
         let mut o = ShadingOptions::new(Mode::Ssaa);
         o.samples = 8;
         o.normals = normals;
-        o.max_subdiv = 0;
+        // The mesh as loaded (the quadratic field's pre-pass off; the linear one has none).
+        if normals == Normals::Quadratic {
+            o.max_subdiv = 0;
+        }
         let (gpu, _, prepared) = h.render(&s, &o, (48, 48));
         let t = TruthOptions {
             spp: 64,
@@ -71,8 +74,7 @@ fn every_method_is_exact_where_the_normal_is_constant() {
         normals: TruthNormals::Analytic,
         ..Default::default()
     };
-    let mut plain = ShadingOptions::new(Mode::Phong);
-    plain.max_subdiv = 0;
+    let plain = ShadingOptions::new(Mode::Phong);
     let truth = truth_frame(
         truth::render(
             &anisophong::prepare(&s, &plain, Some((64, 48))).unwrap(),
@@ -115,8 +117,7 @@ fn every_method_is_exact_where_the_normal_is_constant() {
 #[test]
 fn truth_is_deterministic_and_the_analytic_normal_is_close_to_the_quadratic_field() {
     let s = scene(SPHERES);
-    let mut plain = ShadingOptions::new(Mode::Phong);
-    plain.max_subdiv = 0;
+    let plain = ShadingOptions::new(Mode::Phong);
     let p = anisophong::prepare(&s, &plain, Some((40, 40))).unwrap();
     let a = TruthOptions {
         spp: 16,

@@ -179,12 +179,16 @@ pub fn prepare_mesh(
     max_subdiv: u32,
     size: (u32, u32),
 ) -> Result<Arc<PreparedScene>> {
+    // Phong's interpolated pipeline draws the mesh as loaded; the footprint pipeline's default
+    // policy runs the pre-pass to `max_subdiv`.
     let mut o = ShadingOptions::new(if max_subdiv == 0 {
         Mode::Phong
     } else {
         Mode::Aniso
     });
-    o.max_subdiv = max_subdiv;
+    if max_subdiv > 0 {
+        o.max_subdiv = max_subdiv;
+    }
     prepare(scene, &o, Some(size))
 }
 
