@@ -336,6 +336,66 @@ pub fn cli_words(e: &anyhow::Error) -> String {
     }
 }
 
+/// The pipeline cache file (vk/pipeline_cache.rs) of `--pipeline-cache`: the path given,
+/// none for `none`, and by default `$XDG_CACHE_HOME/anisophong/pipelines.bin` (else
+/// `$HOME/.cache/anisophong/pipelines.bin`; none where neither is set).
+pub fn pipeline_cache_path(flag: Option<&str>) -> Option<PathBuf> {
+    match flag {
+        Some("none") => None,
+        Some(path) => Some(PathBuf::from(path)),
+        None => std::env::var_os("XDG_CACHE_HOME")
+            .filter(|d| !d.is_empty())
+            .map(PathBuf::from)
+            .or_else(|| {
+                std::env::var_os("HOME")
+                    .filter(|d| !d.is_empty())
+                    .map(|h| PathBuf::from(h).join(".cache"))
+            })
+            .map(|d| d.join("anisophong").join("pipelines.bin")),
+    }
+}
+
+/// Load the pipeline cache file `path` into `gpu` (and the process's SPIR-V cache): a note
+/// where it is not used (other sources, damaged); an error only where it cannot be read.
+pub fn load_pipeline_cache(
+    gpu: &anisophong::Gpu,
+    path: Option<&Path>,
+) -> Result<Vec<String>, EngineError> {
+    use anisophong::vk::pipeline_cache::{load, Loaded};
+    let Some(path) = path else {
+        return Ok(Vec::new());
+    };
+    Ok(
+        match load(gpu, path, anisophong::render::shaders::LIBRARY)? {
+            Loaded::Unused(why) => vec![format!(
+                "{}: the pipeline cache is not used ({why}); it is written anew",
+                path.display()
+            )],
+            Loaded::Missing | Loaded::Used { .. } => Vec::new(),
+        },
+    )
+}
+
+/// Write `gpu`'s pipeline cache (and the SPIR-V this process compiled) to `path`, atomically,
+/// its folder made where it is missing: a note where it cannot be written (a cache is not
+/// worth failing a run for).
+pub fn save_pipeline_cache(gpu: &anisophong::Gpu, path: Option<&Path>) -> Option<String> {
+    let path = path?;
+    let write = || -> Result<(), EngineError> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| EngineError::io(dir, e))?;
+        }
+        let bytes =
+            anisophong::vk::pipeline_cache::contents(gpu, anisophong::render::shaders::LIBRARY)?;
+        anisophong::output::write_atomic(path, |tmp| {
+            std::fs::write(tmp, &bytes).map_err(|e| EngineError::io(tmp, e))
+        })
+    };
+    write()
+        .err()
+        .map(|e| format!("the pipeline cache was not saved: {e}"))
+}
+
 /// Fail where the validation layer said anything (a warning or an error): the bench's and
 /// the viewer's end-of-run check.
 pub fn fail_on_validation_messages(

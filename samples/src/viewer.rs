@@ -49,6 +49,9 @@ pub struct ViewConfig {
     pub keys: String,
     pub validation: bool,
     pub device: Option<String>,
+    /// The pipeline cache file (`--pipeline-cache`; None: none), loaded when the device is
+    /// made and saved when the run ends.
+    pub pipeline_cache: Option<PathBuf>,
 }
 
 /// What the run did (`--stats`).
@@ -331,6 +334,9 @@ impl Viewer {
             device: config.device.clone(),
             display: Some(display),
         })?;
+        for note in crate::load_pipeline_cache(&gpu, config.pipeline_cache.as_deref())? {
+            log::warn!("{note}");
+        }
         // SAFETY: the window lives in the viewer, which drops the presenter (and with it the
         // surface) first.
         let surface = unsafe { Surface::new(&gpu, display, window.window_handle()?.as_raw())? };
@@ -568,7 +574,12 @@ impl Viewer {
             outputs.json(&self.stats, path)?;
         }
         crate::fail_on_validation_messages(&counts)?;
-        Ok(outputs.commit()?)
+        outputs.commit()?;
+        if let Some(note) = crate::save_pipeline_cache(&self.gpu, config.pipeline_cache.as_deref())
+        {
+            log::warn!("{note}");
+        }
+        Ok(())
     }
 }
 

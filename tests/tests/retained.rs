@@ -513,3 +513,91 @@ fn gpu_scenes_drawn_over_one_another_compose_and_one_can_be_dropped() {
         assert_eq!(layered(&[&back_gpu]), alone.radiance, "{}", o.mode);
     }
 }
+
+/// Two spheres of one mesh, the scene's camera looking away from them.
+const TWO_SPHERES_BEHIND: &str = r#"
+[camera]
+eye = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 6.0]
+up = [0.0, 1.0, 0.0]
+fov_y_deg = 40.0
+[[lights]]
+type = "directional"
+direction = [0.4, 0.8, 0.6]
+intensity = [0.9, 0.9, 0.9]
+[[objects]]
+mesh = "builtin:sphere"
+params = { segments = 12, size = 0.5 }
+translate = [-0.6, 0.0, 0.0]
+[objects.material]
+ka = [0.2, 0.2, 0.2]
+kd = [0.5, 0.4, 0.3]
+ks = [0.6, 0.6, 0.6]
+shininess = 60.0
+[[objects]]
+mesh = "builtin:sphere"
+params = { segments = 12, size = 0.5 }
+translate = [0.6, 0.0, 0.0]
+[objects.material]
+ka = [0.2, 0.2, 0.2]
+kd = [0.5, 0.4, 0.3]
+ks = [0.6, 0.6, 0.6]
+shininess = 60.0
+"#;
+
+/// Issue 39, item 1: after `Renderer::warm`, a frame recorded into a caller's target builds no
+/// pipeline, for every kind of technique (each pass: SSAA's downsample, the deferred passes,
+/// TAA's resolve, MSAA), at another size than warm's scratch frame, and with the spheres'
+/// instanced draw though warm's camera saw neither.
+#[test]
+fn after_warm_a_recorded_frame_builds_no_pipeline() {
+    let h = Harness::new();
+    let r = h.renderer();
+    let s = scene(TWO_SPHERES_BEHIND);
+    let mut techniques: Vec<ShadingOptions> = [Mode::Gouraud, Mode::Phong, Mode::Specaa]
+        .into_iter()
+        .map(ShadingOptions::new)
+        .collect();
+    let mut aniso = ShadingOptions::new(Mode::Aniso);
+    aniso.samples = 4;
+    techniques.push(aniso.clone());
+    let mut msaa = aniso.clone();
+    msaa.msaa = 4;
+    techniques.push(msaa);
+    let mut deferred = aniso.clone();
+    (deferred.pipeline, deferred.edge) = (anisophong::RenderPath::Deferred, anisophong::Edge::Walk);
+    techniques.push(deferred);
+    let mut ssaa = ShadingOptions::new(Mode::Ssaa);
+    ssaa.samples = 2;
+    techniques.push(ssaa);
+    let mut taa = ShadingOptions::new(Mode::Phong);
+    taa.taa = Some(Default::default());
+    techniques.push(taa);
+    let seeing_both = Camera {
+        target: glam::DVec3::ZERO,
+        ..s.camera.clone()
+    };
+    for o in techniques {
+        let label = o.summary();
+        let p = prepare(&s, &o, Some((40, 30))).unwrap();
+        let up = r.upload(&p).unwrap();
+        let t = Technique::new(&o).unwrap();
+        let formats = (
+            anisophong::render::COLOR_FORMAT,
+            anisophong::render::DEPTH_FORMAT,
+        );
+        let built = r.warm(&up, &t, formats).unwrap();
+        assert!(built > 0, "{label}: warm built nothing");
+        // Twice is nothing more.
+        assert_eq!(r.warm(&up, &t, formats).unwrap(), 0, "{label}");
+        let before = r.setup_stats().pipelines_built;
+        let frame = caller_frame(r, &up, &t, &seeing_both, (40, 30));
+        frame.commands.submit_and_wait().unwrap();
+        assert_eq!(
+            r.setup_stats().pipelines_built,
+            before,
+            "{label}: the frame built a pipeline after warm"
+        );
+        assert_eq!(frame.stats.drawn, 2, "{label}");
+    }
+}

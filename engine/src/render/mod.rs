@@ -26,6 +26,7 @@ pub mod taa;
 mod targets;
 pub mod technique;
 pub mod variant;
+mod warm;
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -185,6 +186,9 @@ struct State {
     taa: HashMap<bool, Arc<Pipeline>>,
     /// `record`'s TAA: its own targets and history.
     record_taa: Option<draw::RecordTaa>,
+    /// While `Renderer::warm` records its scratch frame: the draws' instanced pipelines are
+    /// built whether or not that frame's camera shows runs of one mesh.
+    every_variant: bool,
     setup: SetupStats,
 }
 
@@ -280,7 +284,7 @@ impl Renderer {
             return Ok((p.clone(), Some(p)));
         }
         let single = self.pipeline(s, t, (formats, samples), set_layouts, (shape, false))?;
-        let instanced = match instanced {
+        let instanced = match instanced || s.every_variant {
             true => Some(self.pipeline(s, t, (formats, samples), set_layouts, (shape, true))?),
             false => None,
         };

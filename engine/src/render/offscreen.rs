@@ -31,20 +31,31 @@ pub struct OffscreenTarget {
 }
 
 impl OffscreenTarget {
-    /// Images for `t` at `width` x `height`.
-    pub fn new(gpu: &Arc<Gpu>, t: &Technique, (width, height): (u32, u32)) -> Result<Self> {
-        let mut desc = ImageDesc::color_target(width, height, COLOR_FORMAT);
+    /// Images for `t` at `width` x `height` (RGBA f32 colour, the renderer's depth format).
+    pub fn new(gpu: &Arc<Gpu>, t: &Technique, size: (u32, u32)) -> Result<Self> {
+        OffscreenTarget::with_formats(gpu, t, size, (COLOR_FORMAT, DEPTH_FORMAT))
+    }
+
+    /// Images for `t` at `width` x `height` in the colour and depth `formats` (a caller's own,
+    /// such as a swapchain's: what `Renderer::warm` builds the pipelines for).
+    pub fn with_formats(
+        gpu: &Arc<Gpu>,
+        t: &Technique,
+        (width, height): (u32, u32),
+        (color_format, depth_format): (vk::Format, vk::Format),
+    ) -> Result<Self> {
+        let mut desc = ImageDesc::color_target(width, height, color_format);
         desc.usage |= vk::ImageUsageFlags::TRANSFER_DST;
         let color = Image::new(gpu, "offscreen colour", desc)?;
         let multisampled = if t.samples != vk::SampleCountFlags::TYPE_1 {
-            let mut desc = ImageDesc::color_target(width, height, COLOR_FORMAT);
+            let mut desc = ImageDesc::color_target(width, height, color_format);
             (desc.samples, desc.usage) = (t.samples, vk::ImageUsageFlags::COLOR_ATTACHMENT);
             Some(Image::new(gpu, "offscreen multisampled colour", desc)?)
         } else {
             None
         };
         let mut desc = ImageDesc::depth_target(width, height);
-        desc.samples = t.samples;
+        (desc.samples, desc.format) = (t.samples, depth_format);
         let depth = Image::new(gpu, "offscreen depth", desc)?;
         Ok(OffscreenTarget {
             color,
@@ -62,9 +73,9 @@ impl OffscreenTarget {
         DrawTarget {
             color: drawn.view,
             color_image: drawn.raw,
-            color_format: COLOR_FORMAT,
+            color_format: drawn.desc.format,
             depth: self.depth.view,
-            depth_format: DEPTH_FORMAT,
+            depth_format: self.depth.desc.format,
             extent: self.extent,
             samples: drawn.desc.samples,
             resolve: self.multisampled.as_ref().map(|_| self.color.view),

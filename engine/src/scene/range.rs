@@ -187,14 +187,18 @@ pub fn check_lights(lights: &[Light], eye: DVec3) -> Result<(), String> {
     Ok(())
 }
 
+/// The lights' intensities at their largest falloffs, summed per channel.
+fn largest_light(lights: &[Light]) -> DVec3 {
+    lights
+        .iter()
+        .map(|l| l.intensity * largest_falloff(l))
+        .sum()
+}
+
 /// The largest radiance formula (1) can give a surface of material `m` under `ambient` and
 /// `lights`, per channel (the module's bound), in f64.
 pub fn largest_radiance(ambient: DVec3, lights: &[Light], m: &Material) -> DVec3 {
-    let lit: DVec3 = lights
-        .iter()
-        .map(|l| l.intensity * largest_falloff(l))
-        .sum();
-    ambient * m.ka + lit * (m.kd + m.ks)
+    ambient * m.ka + largest_light(lights) * (m.kd + m.ks)
 }
 
 /// Check that no object's radiance can pass [`MAX_RADIANCE`]: `materials` gives each object's
@@ -204,8 +208,10 @@ pub fn check_radiance<'a>(
     lights: &[Light],
     materials: impl Iterator<Item = (&'a str, Material)>,
 ) -> Result<(), String> {
+    // The lights summed once (a frame checks every object).
+    let lit = largest_light(lights);
     let worst = materials
-        .map(|(name, m)| (name, largest_radiance(ambient, lights, &m).max_element()))
+        .map(|(name, m)| (name, (ambient * m.ka + lit * (m.kd + m.ks)).max_element()))
         .fold(None::<(&str, f64)>, |w, (name, b)| match w {
             // NaN cannot arise (every term is finite and not negative), but a NaN bound is
             // kept as the worst, so that it is refused rather than compared away.

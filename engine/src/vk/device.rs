@@ -173,6 +173,9 @@ pub struct Gpu {
     /// VK_KHR_swapchain is enabled (a display was given and the device has it).
     pub presentation: bool,
     debug_utils: Option<debug_utils::Device>,
+    /// The one pipeline cache every pipeline is created through (vk/pipeline_cache.rs: a
+    /// file can fill it and keep it between runs).
+    pipeline_cache: vk::PipelineCache,
     /// Destructions of dropped objects waiting for the submissions that may use them.
     deferred: Deferred,
     allocator: ManuallyDrop<Mutex<Allocator>>,
@@ -316,11 +319,22 @@ impl Gpu {
             .map_err(EngineError::vk("vkCreateDevice"))?;
         // SAFETY: family `queue_family`, index 0 was created with the device.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
-        let deferred = match Deferred::new(&device) {
-            Ok(d) => d,
+        let pipeline_cache = match super::pipeline_cache::create(&device, &[]) {
+            Ok(c) => c,
             Err(e) => {
                 // SAFETY: nothing was made on the device yet.
                 unsafe { device.destroy_device(None) };
+                return Err(e);
+            }
+        };
+        let deferred = match Deferred::new(&device) {
+            Ok(d) => d,
+            Err(e) => {
+                // SAFETY: only the pipeline cache was made on the device.
+                unsafe {
+                    device.destroy_pipeline_cache(pipeline_cache, None);
+                    device.destroy_device(None);
+                }
                 return Err(e);
             }
         };
@@ -354,10 +368,17 @@ impl Gpu {
             driver,
             presentation,
             debug_utils,
+            pipeline_cache,
             deferred,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             instance,
         }))
+    }
+
+    /// The pipeline cache every pipeline is created through (internally synchronised: it may
+    /// be used from several threads at once).
+    pub fn pipeline_cache(&self) -> vk::PipelineCache {
+        self.pipeline_cache
     }
 
     /// The allocator, locked. A poisoned lock (a panic elsewhere) is recovered: the allocator's
@@ -511,6 +532,8 @@ impl Drop for Gpu {
                 .unwrap_or_else(|p| p.into_inner())
                 .report_memory_leaks(log::Level::Warn);
             drop(allocator);
+            self.device
+                .destroy_pipeline_cache(self.pipeline_cache, None);
             self.device.destroy_device(None);
         }
     }

@@ -8,6 +8,7 @@ pub mod device;
 pub mod image;
 pub mod instance;
 pub mod pipeline;
+pub mod pipeline_cache;
 pub mod query;
 pub mod sampler;
 pub mod shader;

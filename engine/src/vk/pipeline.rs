@@ -248,7 +248,7 @@ impl Pipeline {
         // has the features the stages need (checked by the renderer).
         let created = unsafe {
             gpu.device
-                .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
+                .create_graphics_pipelines(gpu.pipeline_cache(), &info, None)
         };
         pipeline.raw =
             created.map_err(|(_, e)| EngineError::vk("vkCreateGraphicsPipelines")(e))?[0];
@@ -368,7 +368,7 @@ impl Pipeline {
         // SAFETY: the module and layout are alive across the call.
         let created = unsafe {
             gpu.device
-                .create_compute_pipelines(vk::PipelineCache::null(), &info, None)
+                .create_compute_pipelines(gpu.pipeline_cache(), &info, None)
         };
         pipeline.raw = created.map_err(|(_, e)| EngineError::vk("vkCreateComputePipelines")(e))?[0];
         gpu.set_name(pipeline.raw, shader);

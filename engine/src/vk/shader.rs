@@ -4,8 +4,8 @@
 //! Run-time compilation (rather than build-time) keeps one source of truth that is also what
 //! the library ships: the sources are embedded in the binary, `#include` resolves against the
 //! same embedded table, and compile errors name the file and line. A compile costs ~0.1 s per
-//! shader on lavapipe, paid once per process (SPIR-V cache) and once per renderer (pipeline
-//! cache).
+//! shader on lavapipe, paid once per process (SPIR-V cache), or once for as long as a pipeline
+//! cache file keeps it (vk/pipeline_cache.rs), and once per renderer (its pipelines).
 use std::sync::Arc;
 
 use ash::vk;
@@ -21,7 +21,36 @@ fn source(library: ShaderLibrary, name: &str) -> Option<&'static str> {
     library.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
 
+/// One compiled shader: (its name, its defines) and its SPIR-V words.
+pub type SpirvEntry = ((String, Vec<String>), Vec<u32>);
+
 type SpirvCache = std::sync::Mutex<std::collections::HashMap<(String, Vec<String>), Vec<u32>>>;
+
+/// How many shaders shaderc compiled in this process (the SPIR-V cache's misses).
+static COMPILED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// How many shaders shaderc has compiled in this process: 0 after a pipeline cache file
+/// (vk::pipeline_cache) gave every one a run needs.
+pub fn compiled() -> usize {
+    COMPILED.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Every entry of the process's SPIR-V cache, sorted (the pipeline cache file's contents).
+pub fn export_spirv() -> Vec<SpirvEntry> {
+    let cache = spirv_cache().lock().unwrap_or_else(|p| p.into_inner());
+    let mut v: Vec<SpirvEntry> = cache.iter().map(|(k, w)| (k.clone(), w.clone())).collect();
+    v.sort();
+    v
+}
+
+/// Add `entries` (a pipeline cache file's) to the process's SPIR-V cache; what is compiled
+/// already stays.
+pub fn import_spirv(entries: Vec<SpirvEntry>) {
+    let mut cache = spirv_cache().lock().unwrap_or_else(|p| p.into_inner());
+    for (k, w) in entries {
+        cache.entry(k).or_insert(w);
+    }
+}
 
 /// SPIR-V of every (shader, defines) compiled in this process: the sources are embedded, so a
 /// result never goes stale, and repeated renders (benchmarks, sequences) skip shaderc.
@@ -45,6 +74,7 @@ pub fn compile(library: ShaderLibrary, name: &str, defines: &[&str]) -> Result<V
         return Ok(words.clone());
     }
     let words = compile_uncached(library, name, defines)?;
+    COMPILED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     spirv_cache()
         .lock()
         .unwrap_or_else(|p| p.into_inner())

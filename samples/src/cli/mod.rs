@@ -50,6 +50,11 @@ pub struct DeviceArgs {
     /// reports makes the command fail (in `view`, any message).
     #[arg(long)]
     validation: bool,
+    /// The pipeline cache file (compiled shaders and the driver's pipeline cache, kept between
+    /// runs), or `none`; default `$XDG_CACHE_HOME/anisophong/pipelines.bin` (or under
+    /// `~/.cache`).
+    #[arg(long)]
+    pipeline_cache: Option<String>,
 }
 
 impl DeviceArgs {
@@ -60,6 +65,16 @@ impl DeviceArgs {
             device: self.device.clone(),
             display: None,
         })
+    }
+
+    /// The pipeline cache file these flags name (None: none), checked writable where one was
+    /// given (the default's folder is made when it is saved).
+    fn pipeline_cache(&self) -> anyhow::Result<Option<PathBuf>> {
+        let path = anisophong_samples::pipeline_cache_path(self.pipeline_cache.as_deref());
+        if let (Some(p), Some(_)) = (&path, &self.pipeline_cache) {
+            check_writable(p)?;
+        }
+        Ok(path)
     }
 
     /// Whether the validation layer is on (the flag or the environment).

@@ -43,7 +43,11 @@ pub fn run(
     check_writable(&out.join("profile.csv"))?;
     let s = source.load(limits)?;
     let size = (width.unwrap_or(s.width), height.unwrap_or(s.height));
+    let cache = device.pipeline_cache()?;
     let gpu = device.gpu()?;
+    for note in anisophong_samples::load_pipeline_cache(&gpu, cache.as_deref())? {
+        eprintln!("note: {note}");
+    }
     let counts = gpu.validation_counts();
     let renderer = Renderer::new(gpu);
     eprintln!(
@@ -68,9 +72,12 @@ pub fn run(
         out.display()
     );
     drop(warm);
-    drop(renderer);
     if counts.errors() > 0 {
         anyhow::bail!("the validation layer reported {} error(s)", counts.errors());
     }
+    if let Some(note) = anisophong_samples::save_pipeline_cache(renderer.gpu(), cache.as_deref()) {
+        eprintln!("note: {note}");
+    }
+    drop(renderer);
     Ok(())
 }

@@ -44,10 +44,14 @@ pub fn run(
             "--frames {frames} is out of range; it must be from 1 to 10000"
         )));
     }
+    let cache = device.pipeline_cache()?;
     let scene = source.load(limits)?;
     let gpu = device.gpu()?;
     // What the device and the scene's files leave out, said in the stats.
     let mut notes: Vec<String> = scene.notes.clone();
+    let cache_notes = anisophong_samples::load_pipeline_cache(&gpu, cache.as_deref())?;
+    notes.extend(cache_notes);
+    let compiled_before = anisophong::vk::shader::compiled();
     notes.extend(anisophong_samples::fit_stage(
         &mut opts,
         image.shading.stage.is_some(),
@@ -125,6 +129,8 @@ pub fn run(
             "setup": render_stats.setup,
             "frames": render_stats.frames,
             "masked_features": masked,
+            "pipeline_cache": { "file": cache,
+                                "shaders_compiled": anisophong::vk::shader::compiled() - compiled_before },
             "validation": { "enabled": device.validation_on(),
                             "warnings": counts.warnings(), "errors": counts.errors() },
         });
@@ -133,7 +139,6 @@ pub fn run(
         outputs.json(&json, p)?;
     }
     drop(uploaded);
-    drop(renderer);
     if counts.errors() > 0 {
         anyhow::bail!(
             "the validation layer reported {} error(s); no output was written",
@@ -141,6 +146,10 @@ pub fn run(
         );
     }
     outputs.commit()?;
+    if let Some(note) = anisophong_samples::save_pipeline_cache(renderer.gpu(), cache.as_deref()) {
+        eprintln!("note: {note}");
+    }
+    drop(renderer);
     Ok(())
 }
 

@@ -101,6 +101,7 @@ pub fn run(
             .transpose()?,
         keys,
         validation: device.validation,
+        pipeline_cache: device.pipeline_cache()?,
         device: device.device,
     })?;
     Ok(())

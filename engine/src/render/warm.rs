@@ -1,0 +1,52 @@
+//! `Renderer::warm`: every pipeline a caller's frames will use, made before the first of them
+//! (issue 39, item 1). A game's first frame otherwise builds them inside `record_inputs`: on
+//! lavapipe 0.3 s for Phong and about 1 s for deferred walking without a pipeline cache file
+//! (BENCHMARKS.md, "Pipelines: the cache file").
+use ash::vk;
+
+use super::inputs::FrameInputs;
+use super::offscreen::OffscreenTarget;
+use super::{GpuScene, Renderer, Technique};
+use crate::error::Result;
+use crate::vk::commands::Commands;
+
+impl Renderer {
+    /// Create every pipeline that recording frames of `t` drawing `scene` into a caller's
+    /// targets of the colour and depth `formats` (with `t`'s samples) uses, so that no
+    /// [`Renderer::record_inputs`] of it builds one: one frame is recorded into a scratch
+    /// 8 x 8 target of those formats from the scene's camera, with every pass the technique
+    /// has (the draw, SSAA's downsample, the deferred visibility and shading passes, TAA's
+    /// resolve), submitted and waited for; its draws' instanced pipelines are built whatever
+    /// that camera culls. Returns the number of pipelines built (0 when all were there).
+    pub fn warm(
+        &self,
+        scene: &GpuScene,
+        t: &Technique,
+        formats: (vk::Format, vk::Format),
+    ) -> Result<usize> {
+        let before = self.setup_stats().pipelines_built;
+        let target = OffscreenTarget::with_formats(&self.gpu, t, (8, 8), formats)?;
+        let mut data = self.frame_data(scene)?;
+        let commands = Commands::new(&self.gpu, "warm-up frame")?;
+        commands.begin()?;
+        target.begin(commands.cmd);
+        let camera = scene.scene().camera.clone();
+        self.lock().every_variant = true;
+        let recorded = self.record_inputs(
+            commands.cmd,
+            scene,
+            t,
+            &FrameInputs::camera(&camera),
+            &target.draw_target(),
+            &mut data,
+        );
+        self.lock().every_variant = false;
+        recorded?;
+        commands.end()?;
+        // Waited for: the scratch target and frame data are dropped (destroyed) after it.
+        commands.submit_and_wait()?;
+        // A TAA history restarts at the caller's first frame, not at this one.
+        self.restart_history();
+        Ok(self.setup_stats().pipelines_built - before)
+    }
+}
