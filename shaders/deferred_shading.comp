@@ -41,6 +41,12 @@ layout(set = 2, binding = 2) uniform utexture2DMS visibility_samples;
 // visibility samples saw (a part smaller than a pixel that no centre sees: a thin handle or
 // rim in a far view; BENCHMARKS.md, "Deferred shading").
 const int MAX_CANDIDATES = 9 + (MSAA > 1 ? MSAA : 0);
+
+// A neighbour of the same object is another surface (an occlusion contour) where its depth is
+// off the first candidate's plane at its centre by more than this fraction of the depth (a
+// pixel's step along a smooth surface is far less, except edge-on). The CPU twin's is the same
+// constant: engine/src/render/interface.rs, CONTOUR_DEPTH (checked by tests/tests/interface.rs).
+const float CONTOUR_DEPTH = 0.02;
 // A sample inside a candidate still walks from the candidates whose planes its ray meets in
 // front of that hit by more than this fraction of the depth: a surface in front that no
 // pixel centre saw (a thin rim, an ear edge-on) is reached by walking from a candidate
@@ -139,13 +145,12 @@ int gather_candidates(ivec2 p, out bool mixed) {
         mixed = mixed || (n > 0 && c.x != cand[0].x);
         if (n > 0 && !mixed) {
             // Another surface of the same object (an occlusion contour): the neighbour's depth
-            // is not where the first candidate's plane puts its centre (2% of the depth; a
-            // pixel's step along a smooth surface is far less, except edge-on).
+            // is not where the first candidate's plane puts its centre (CONTOUR_DEPTH).
             // (The view depth, -z, of the neighbour's fragment: rasterised_position's z.)
             float depth = frame.proj[3][2] / (uintBitsToFloat(seen.z) + frame.proj[2][2]);
             float t;
             vec3 unused;
-            mixed = !candidate_point(0, vec2(q - p), t, unused) || abs(t - depth) > 0.02 * depth;
+            mixed = !candidate_point(0, vec2(q - p), t, unused) || abs(t - depth) > CONTOUR_DEPTH * depth;
         }
         add_candidate(n, c, dv0);
     }

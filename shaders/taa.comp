@@ -52,11 +52,23 @@ layout(set = 0, binding = 3, rgba32f) uniform readonly image2D history_depth;
 layout(set = 0, binding = 4, rgba32f) uniform writeonly image2D result;
 layout(set = 0, binding = 5, rgba32f) uniform writeonly image2D result_depth;
 
+// A pixel reprojects the nearest depth of its 3 x 3 neighbourhood, not its own, where its own
+// is more than this many times the nearest (10% farther: a silhouette or occlusion contour).
+// engine/src/render/taa.rs, DILATE_DEPTH (checked by tests/tests/interface.rs).
+const float DILATE_DEPTH = 1.1;
+
+// engine/src/render/interface.rs, TaaPush (its layout checked against this block).
 layout(push_constant) uniform Push {
-    mat4 reproject; // this frame's NDC (x, y, depth, 1) -> the previous frame's clip space,
-                    // divided by the point's view depth now
-    vec4 params;    // alpha, history valid (0 / 1), the depth target's scale s, clip (0 / 1)
-    vec4 params2;   // near, far, the depth agreement allowed (relative), gamma
+    mat4 reproject;        // this frame's NDC (x, y, depth, 1) -> the previous frame's clip
+                           // space, divided by the point's view depth now
+    float alpha;           // the current frame's weight
+    float near;
+    float far;
+    float depth_agreement; // the depth agreement allowed (relative)
+    float gamma;           // the variance box's half-width, standard deviations
+    uint history_valid;    // 1: a history exists; 0: the first frame
+    uint depth_scale;      // the depth target's scale s per axis
+    uint clip;             // 1: clamp the history into the variance box
 } push;
 
 vec3 to_ycocg(vec3 c) {
@@ -74,7 +86,7 @@ float ndc_depth(ivec2 p) {
 #ifdef DEPTH_MULTISAMPLED
     return texelFetch(depth_image, p, 0).r;
 #else
-    int s = int(push.params.z);
+    int s = int(push.depth_scale);
     return texelFetch(depth_image, p * s + s / 2, 0).r;
 #endif
 }
@@ -83,7 +95,7 @@ float ndc_depth(ivec2 p) {
 // z = f (D - n) / ((f - n) D). The denominator is f - z (f - n) >= n > 0 for z in [0, 1]:
 // no guard needed (the background, z = 1, is at the far plane, D = f).
 float view_depth(float z) {
-    float n = push.params2.x, f = push.params2.y;
+    float n = push.near, f = push.far;
     return n * f / (f - z * (f - n));
 }
 
@@ -127,8 +139,8 @@ void main() {
         }
     }
     float lo = view_depth(z_near), hi = view_depth(z_far), own = view_depth(z_own);
-    float alpha = push.params.x;
-    if (push.params.y == 0.0) {
+    float alpha = push.alpha;
+    if (push.history_valid == 0u) {
         imageStore(result, p, c);
         imageStore(result_depth, p, vec4(lo, hi, 1.0, 0.0));
         return;
@@ -139,9 +151,9 @@ void main() {
     // frame's clip w): times that depth, the previous frame's clip coordinates, whose w is
     // the point's view depth then.
     vec2 ndc = (vec2(p) + 0.5) / vec2(size) * 2.0 - 1.0;
-    // The pixel's own depth, or where the neighbourhood reaches more than 10% nearer (a
-    // silhouette, an occlusion contour) the nearest (step 1).
-    bool dilate = own > 1.1 * lo;
+    // The pixel's own depth, or where the neighbourhood reaches nearer than its own depth over
+    // DILATE_DEPTH (a silhouette, an occlusion contour) the nearest (step 1).
+    bool dilate = own > DILATE_DEPTH * lo;
     vec4 prev = push.reproject * vec4(ndc, dilate ? z_near : z_own, 1.0) * (dilate ? lo : own);
     vec2 q = (prev.xy / prev.w * 0.5 + 0.5) * vec2(size) - 0.5;
     // p's own surface point's view depth in the previous frame.
@@ -159,7 +171,7 @@ void main() {
     vec2 f = q - vec2(q0);
     vec4 sum = vec4(0.0);
     float weight = 0.0, frames = 0.0;
-    float agree = push.params2.z;
+    float agree = push.depth_agreement;
     for (int j = 0; j < 2; ++j) {
         for (int i = 0; i < 2; ++i) {
             ivec2 t = q0 + ivec2(i, j);
@@ -193,7 +205,7 @@ void main() {
     }
 
     // 3. Variance clipping in YCoCg against this frame's 3 x 3 neighbourhood.
-    if (push.params.w != 0.0) {
+    if (push.clip != 0u) {
         vec3 m1 = vec3(0.0), m2 = vec3(0.0);
         float amin = c.a, amax = c.a;
         for (int j = -1; j <= 1; ++j) {
@@ -209,7 +221,7 @@ void main() {
         m1 /= 9.0;
         // max(0, ...): rounding can make the variance of equal colours slightly negative.
         vec3 sigma = sqrt(max(m2 / 9.0 - m1 * m1, vec3(0.0)));
-        float gamma = push.params2.w;
+        float gamma = push.gamma;
         vec3 y = to_ycocg(c.rgb);
         vec3 box_lo = min(m1 - gamma * sigma, y), box_hi = max(m1 + gamma * sigma, y);
         h.rgb = from_ycocg(clamp(to_ycocg(h.rgb), box_lo, box_hi));

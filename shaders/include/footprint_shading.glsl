@@ -30,7 +30,7 @@ layout(constant_id = 7) const int MAX_WALK = 0;  // --edge walk: the step cap, 1
 layout(constant_id = 8) const int WALK_FALLBACK = 1; // 0 = enlarged, 1 = extrapolate, 2 = drop
 layout(constant_id = 9) const int MSAA = 1;      // --msaa N: rasterisation samples, 1..8
 layout(constant_id = 10) const int COVERAGE = 0; // 1 = footprint samples limited to coverage
-layout(constant_id = 11) const int ADAPTIVE = 0; // auto: 1 = estimate, 2 = two-stage
+layout(constant_id = 11) const int ADAPTIVE = 0; // 1 = estimate, 2 = two-stage (0: a fixed K)
 layout(constant_id = 12) const int WALK_SILHOUETTE = 0; // 0 = crest, 1 = fallback
 // (and constant 13, TEXTURE_FILTER, in texture.glsl)
 #include "texture.glsl"

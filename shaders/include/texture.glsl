@@ -11,7 +11,7 @@
 // it has none), 2 = auto: anisotropic for a pixel's one fetch, trilinear for each of a
 // footprint's samples. A constant of every pipeline that fetches (FootprintConstants and
 // InterpolatedConstants share its id).
-layout(constant_id = 13) const int TEXTURE_FILTER = 2;
+layout(constant_id = 13) const int TEXTURE_FILTER = 2; // 0 = trilinear, 1 = anisotropic, 2 = auto
 
 #ifdef TEXTURED
 layout(set = 1, binding = 16) uniform samplerBuffer triangle_uvs;

@@ -130,6 +130,14 @@ fn option_codes_match_the_shader_comments() {
     check_codes::<Footprint>("FOOTPRINT", codes::footprint, 2);
     check_codes::<Pattern>("PATTERN", codes::pattern, 2);
     check_codes::<Bary>("BARY", codes::bary, 2);
+    // `--samples auto`'s choice (0, a fixed K, has no option value) and the texture filter,
+    // which interpolated.frag reads too.
+    check_codes::<anisophong::Adaptive>("ADAPTIVE", codes::adaptive, 2);
+    check_codes::<anisophong::TextureFilter>("TEXTURE_FILTER", codes::texture_filter, 3);
+    assert_eq!(
+        codes_in("interpolated.frag", "TEXTURE_FILTER"),
+        codes_in("anisotropic.frag", "TEXTURE_FILTER")
+    );
     let modes = codes_in("interpolated.frag", "MODE");
     let rust = [
         (InterpolatedMode::Gouraud, "gouraud"),
@@ -162,6 +170,83 @@ fn the_push_constant_block_has_the_rust_size() {
         })
         .count();
     assert_eq!(4 * fields, std::mem::size_of::<PushConstants>());
+}
+
+/// (name, offset, size) of each member of the push-constant block of `shader` (std430 rules
+/// for the types the engine's blocks use: mat4, vec4 and 4-byte scalars).
+fn push_block(shader: &str) -> Vec<(String, usize, usize)> {
+    let text = source(shader);
+    let start = text
+        .find("layout(push_constant) uniform Push {")
+        .expect("push block");
+    let end = start + text[start..].find("} push;").expect("end of push block");
+    let mut offset = 0usize;
+    text[start..end]
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let code = l.split("//").next()?.trim();
+            let (ty, name) = code.strip_suffix(';')?.split_once(' ')?;
+            let (size, align) = match ty {
+                "mat4" => (64, 16),
+                "vec4" => (16, 16),
+                "float" | "uint" | "int" => (4, 4),
+                other => panic!("{shader}: push member of type {other}"),
+            };
+            offset = offset.div_ceil(align) * align;
+            let member = (name.trim().to_string(), offset, size);
+            offset += size;
+            Some(member)
+        })
+        .collect()
+}
+
+/// TAA's push constants: every member of taa.comp's block at the offset, and of the size, of
+/// the Rust field of the same name (issue 39, item 4: it was two vec4s of packed values).
+#[test]
+fn the_taa_push_constants_match_the_glsl_block_field_by_field() {
+    use anisophong::render::interface::TaaPush;
+    use std::mem::{offset_of, size_of};
+    let rust = [
+        ("reproject", offset_of!(TaaPush, reproject), 64),
+        ("alpha", offset_of!(TaaPush, alpha), 4),
+        ("near", offset_of!(TaaPush, near), 4),
+        ("far", offset_of!(TaaPush, far), 4),
+        ("depth_agreement", offset_of!(TaaPush, depth_agreement), 4),
+        ("gamma", offset_of!(TaaPush, gamma), 4),
+        ("history_valid", offset_of!(TaaPush, history_valid), 4),
+        ("depth_scale", offset_of!(TaaPush, depth_scale), 4),
+        ("clip", offset_of!(TaaPush, clip), 4),
+    ]
+    .map(|(n, o, s)| (n.to_string(), o, s));
+    assert_eq!(push_block("taa.comp"), rust.to_vec());
+    let last = rust.last().unwrap();
+    assert_eq!(size_of::<TaaPush>(), last.1 + last.2);
+}
+
+/// The value of `const float NAME = V;` in a GLSL source.
+fn float_constant(text: &str, name: &str) -> f64 {
+    let decl = format!("const float {name} = ");
+    let at = text.find(&decl).unwrap_or_else(|| panic!("no {decl}")) + decl.len();
+    let rest = &text[at..];
+    rest[..rest.find(';').expect("end")]
+        .trim()
+        .parse()
+        .expect("a number")
+}
+
+/// The thresholds a shader and its CPU twin (or the renderer) share are one value each: the
+/// GLSL constants equal the Rust ones (issue 39, item 4).
+#[test]
+fn named_thresholds_are_the_same_in_the_shaders_and_the_engine() {
+    assert_eq!(
+        float_constant(source("deferred_shading.comp"), "CONTOUR_DEPTH"),
+        anisophong::render::interface::CONTOUR_DEPTH
+    );
+    assert_eq!(
+        float_constant(source("taa.comp"), "DILATE_DEPTH"),
+        anisophong::render::taa::DILATE_DEPTH
+    );
 }
 
 /// The `const int NAME = V, ...;` integers of a GLSL source (a declaration may span lines).

@@ -19,6 +19,7 @@ use crate::method::pattern::{disk_sample, pixel_rotation};
 use crate::method::shading::{shade, ViewLight};
 use crate::method::walk::{self, WalkMesh, WalkStats};
 use crate::options::{Normals, Pattern, ShadingOptions};
+use crate::render::interface::CONTOUR_DEPTH;
 use crate::render::prepare::PreparedScene;
 /// The counts of the candidate walks: the GPU's counters and this twin's, one type (it lives
 /// with the renderer's statistics).
@@ -196,13 +197,13 @@ impl DeferredScene<'_> {
             mixed = mixed || (!out.is_empty() && object != out[0].object);
             if !out.is_empty() && !mixed {
                 // Another surface of the same object: the neighbour's depth off the first
-                // candidate's plane at its centre by more than 2% of the depth.
+                // candidate's plane at its centre by more than CONTOUR_DEPTH of the depth.
                 let first = &self.tris[out[0].triangle as usize].prepared;
                 let d = self
                     .screen
                     .ray(DVec2::new((px + dx) as f64 + 0.5, (py + dy) as f64 + 0.5));
                 mixed = match backproject_ray(d, first.p[0], first.face) {
-                    Some(q) => (-q.z - seen.depth).abs() > 0.02 * seen.depth,
+                    Some(q) => (-q.z - seen.depth).abs() > CONTOUR_DEPTH * seen.depth,
                     None => true,
                 };
             }

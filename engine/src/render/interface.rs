@@ -65,6 +65,51 @@ pub struct GpuObject {
     pub ks_shininess: Vec4,
 }
 
+/// The deferred candidate walk's occlusion-contour rule: a neighbour of the same object is
+/// another surface where its view depth is off the first candidate's plane at its centre by
+/// more than this fraction of it. deferred_shading.comp's `CONTOUR_DEPTH` and the CPU twin's
+/// (eval/deferred.rs) are this one value (tests/tests/interface.rs checks the GLSL's).
+pub const CONTOUR_DEPTH: f64 = 0.02;
+
+/// taa.comp's push constants (`Push` there; `render::taa` makes them for a frame). Its layout
+/// is checked against the GLSL block, field by field (tests/tests/interface.rs).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct TaaPush {
+    /// This frame's NDC (x, y, depth, 1) to the previous frame's clip space (both unjittered;
+    /// computed in f64), divided by the point's view depth now.
+    pub reproject: Mat4,
+    /// The current frame's weight in the blend (`--taa-alpha`).
+    pub alpha: f32,
+    /// The camera's near plane distance.
+    pub near: f32,
+    /// Its far plane distance.
+    pub far: f32,
+    /// The relative depth agreement a history sample must have (`taa::DEPTH_AGREEMENT`).
+    pub depth_agreement: f32,
+    /// The variance box's half-width in standard deviations (`--taa-gamma`).
+    pub gamma: f32,
+    /// 1 where a history from an earlier frame exists, 0 for the first frame of a sequence.
+    pub history_valid: u32,
+    /// The depth target's scale s per axis (SSAA's).
+    pub depth_scale: u32,
+    /// 1: clamp the history into the variance box (`--taa-clip`); 0: not.
+    pub clip: u32,
+}
+
+impl TaaPush {
+    /// The bytes to push.
+    pub fn bytes(&self) -> &[u8] {
+        // SAFETY: a `#[repr(C)]` struct of a Mat4 and eight 4-byte scalars: no padding.
+        unsafe {
+            std::slice::from_raw_parts(
+                self as *const TaaPush as *const u8,
+                std::mem::size_of::<TaaPush>(),
+            )
+        }
+    }
+}
+
 /// One triangle's corners, the input of triangle_setup.comp (object space).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]

@@ -27,8 +27,9 @@
 use std::sync::Arc;
 
 use ash::vk;
-use glam::{DMat4, Mat4, Vec4};
+use glam::DMat4;
 
+pub use super::interface::TaaPush;
 use super::{Renderer, State};
 use crate::error::Result;
 use crate::options::Taa;
@@ -56,6 +57,11 @@ pub const JITTER_CYCLE: usize = 16;
 /// covers the sub-pixel jitter between the frames (chosen by measurement: BENCHMARKS.md,
 /// "Temporal antialiasing").
 pub const DEPTH_AGREEMENT: f64 = 0.02;
+
+/// taa.comp's `DILATE_DEPTH`: a pixel reprojects its neighbourhood's nearest depth where its
+/// own is more than this many times it (a silhouette, an occlusion contour); checked against the
+/// GLSL by tests/tests/interface.rs.
+pub const DILATE_DEPTH: f64 = 1.1;
 
 /// The radical inverse of `index` in `base` (the Halton sequence's coordinate), in [0, 1).
 pub fn halton(mut index: u32, base: u32) -> f64 {
@@ -116,19 +122,6 @@ pub fn view_projection(camera: &Camera, (w, h): (u32, u32)) -> DMat4 {
     camera.projection(w, h) * camera.view()
 }
 
-/// taa.comp's push constants (`Push` there).
-#[repr(C)]
-#[derive(Clone, Copy, Debug)]
-pub struct TaaPush {
-    /// This frame's NDC (x, y, depth, 1) to the previous frame's clip space (both unjittered;
-    /// computed in f64).
-    pub reproject: Mat4,
-    /// alpha, history valid (0 / 1), the depth target's scale s, clamp (0 / 1).
-    pub params: Vec4,
-    /// near, far, the depth agreement ([`DEPTH_AGREEMENT`]), gamma.
-    pub params2: Vec4,
-}
-
 impl TaaPush {
     /// The resolve of a frame seen from `camera` (unjittered) after one seen from
     /// `previous` (None: the first frame, which starts the history), `size` pixels, with a
@@ -146,29 +139,14 @@ impl TaaPush {
         };
         TaaPush {
             reproject: reproject.as_mat4(),
-            params: Vec4::new(
-                o.alpha as f32,
-                previous.is_some() as u32 as f32,
-                scale as f32,
-                o.clip as u32 as f32,
-            ),
-            params2: Vec4::new(
-                camera.near as f32,
-                camera.far as f32,
-                DEPTH_AGREEMENT as f32,
-                o.gamma as f32,
-            ),
-        }
-    }
-
-    /// The bytes to push.
-    pub fn bytes(&self) -> &[u8] {
-        // SAFETY: a `#[repr(C)]` struct of a Mat4 and two Vec4 (f32 only, no padding).
-        unsafe {
-            std::slice::from_raw_parts(
-                self as *const TaaPush as *const u8,
-                std::mem::size_of::<TaaPush>(),
-            )
+            alpha: o.alpha as f32,
+            near: camera.near as f32,
+            far: camera.far as f32,
+            depth_agreement: DEPTH_AGREEMENT as f32,
+            gamma: o.gamma as f32,
+            history_valid: previous.is_some() as u32,
+            depth_scale: scale,
+            clip: o.clip as u32,
         }
     }
 }
@@ -259,7 +237,7 @@ pub(super) fn resolve(
     let (next, prev) = (f.index % 2, 1 - f.index % 2);
     // The previous frame's history (its writes, and its readback copy); the first frame of a
     // sequence reads none (the shader's `valid` is 0), its contents discarded.
-    let prev_from = if f.push.params.y != 0.0 {
+    let prev_from = if f.push.history_valid != 0 {
         COMPUTE_WRITTEN
     } else {
         EARLIER_FRAME
@@ -317,7 +295,7 @@ impl Renderer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::{DVec3, DVec4};
+    use glam::{DVec3, DVec4, Mat4};
 
     #[test]
     fn the_jitter_is_halton_2_3_within_half_a_pixel() {
