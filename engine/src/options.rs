@@ -586,6 +586,13 @@ impl ShadingOptions {
 
     /// Check ranges and combinations (those that need no device).
     pub fn validate(&self) -> Result<()> {
+        self.check_combinations()?;
+        self.check_values()?;
+        self.check_applicable()
+    }
+
+    /// The options that do not go together with the mode or with each other.
+    fn check_combinations(&self) -> Result<()> {
         if self.mode == Mode::Gouraud && self.normals == Normals::Quadratic {
             return Err(EngineError::option(
                 "{normals} quadratic needs a per-pixel mode (phong or aniso); gouraud shades at \
@@ -632,6 +639,11 @@ impl ShadingOptions {
                 self.mode
             )));
         }
+        Ok(())
+    }
+
+    /// Each value within its range (and the two combinations that read the values).
+    fn check_values(&self) -> Result<()> {
         if self.mode == Mode::Ssaa && !(1..=MAX_SSAA).contains(&self.samples) {
             return Err(EngineError::option(format!(
                 "{{samples}} {} is out of range for ssaa; the factor s must be from 1 to \
@@ -729,7 +741,6 @@ impl ShadingOptions {
                 self.max_subdiv
             )));
         }
-        self.check_applicable()?;
         Ok(())
     }
 }

@@ -550,42 +550,7 @@ impl ShadingArgs {
         if let Some(n) = &self.normals {
             o.normals = n.parse::<Normals>()?;
         }
-        match self.samples.as_deref() {
-            Some("auto") => {
-                o.adaptive = true;
-                o.samples = self.max_samples.unwrap_or(anisophong::options::MAX_SAMPLES);
-            }
-            Some(k) => {
-                o.samples = match k.parse::<i64>() {
-                    Ok(n) => u32::try_from(n).map_err(|_| {
-                        EngineError::Options(format!(
-                            "--samples {k} is out of range; it must be a count (K from 1 to {}, \
-                             ssaa's s from 1 to {}) or 'auto'",
-                            anisophong::options::MAX_SAMPLES,
-                            anisophong::options::MAX_SSAA
-                        ))
-                    })?,
-                    Err(_) => {
-                        return Err(EngineError::Options(format!(
-                            "--samples '{}' is neither a count nor 'auto'",
-                            anisophong::scene::input::clip(k)
-                        )))
-                    }
-                };
-            }
-            None => {}
-        }
-        if let Some(t) = self.tolerance {
-            o.tolerance = t;
-        }
-        if let Some(a) = &self.adaptive {
-            if !o.adaptive {
-                return Err(EngineError::Options(format!(
-                    "--adaptive {a} chooses how --samples auto picks K; give --samples auto"
-                )));
-            }
-            o.adaptive_mode = a.parse::<anisophong::Adaptive>()?;
-        }
+        self.apply_samples(&mut o)?;
         if let Some(m) = self.max_anisotropy {
             o.max_anisotropy = m;
         }
@@ -643,6 +608,56 @@ impl ShadingArgs {
         if let Some(d) = self.max_subdiv {
             o.max_subdiv = d;
         }
+        self.apply_taa(&mut o)?;
+        // The flags first, each named as given; then the values.
+        self.refuse_flags_that_do_not_apply(&o)?;
+        o.validate()?;
+        Ok(o)
+    }
+
+    /// `--samples` (a count or `auto`, with `--max-samples`), `--tolerance` and `--adaptive`.
+    fn apply_samples(&self, o: &mut ShadingOptions) -> Result<(), EngineError> {
+        match self.samples.as_deref() {
+            Some("auto") => {
+                o.adaptive = true;
+                o.samples = self.max_samples.unwrap_or(anisophong::options::MAX_SAMPLES);
+            }
+            Some(k) => {
+                o.samples = match k.parse::<i64>() {
+                    Ok(n) => u32::try_from(n).map_err(|_| {
+                        EngineError::Options(format!(
+                            "--samples {k} is out of range; it must be a count (K from 1 to {}, \
+                             ssaa's s from 1 to {}) or 'auto'",
+                            anisophong::options::MAX_SAMPLES,
+                            anisophong::options::MAX_SSAA
+                        ))
+                    })?,
+                    Err(_) => {
+                        return Err(EngineError::Options(format!(
+                            "--samples '{}' is neither a count nor 'auto'",
+                            anisophong::scene::input::clip(k)
+                        )))
+                    }
+                };
+            }
+            None => {}
+        }
+        if let Some(t) = self.tolerance {
+            o.tolerance = t;
+        }
+        if let Some(a) = &self.adaptive {
+            if !o.adaptive {
+                return Err(EngineError::Options(format!(
+                    "--adaptive {a} chooses how --samples auto picks K; give --samples auto"
+                )));
+            }
+            o.adaptive_mode = a.parse::<anisophong::Adaptive>()?;
+        }
+        Ok(())
+    }
+
+    /// `--taa` and its knobs (each refused without it).
+    fn apply_taa(&self, o: &mut ShadingOptions) -> Result<(), EngineError> {
         let taa_flags = [
             ("--taa-alpha", self.taa_alpha.is_some()),
             ("--taa-gamma", self.taa_gamma.is_some()),
@@ -662,10 +677,7 @@ impl ShadingArgs {
                 "{flag} sets temporal antialiasing; give --taa"
             )));
         }
-        // The flags first, each named as given; then the values.
-        self.refuse_flags_that_do_not_apply(&o)?;
-        o.validate()?;
-        Ok(o)
+        Ok(())
     }
 
     /// A flag given for a mode it does not apply to is refused, naming both: the engine's rules

@@ -105,6 +105,13 @@ impl Renderer {
         let meshes = scene.distinct_meshes();
         let triangles: usize = meshes.iter().map(|m| m.triangle_count()).sum();
         RecordChunks::for_device(&self.gpu, triangles, self.desc.max_records_per_chunk)?;
+        // The texture array's limits (its size, its layers, the triangles' coordinates).
+        if scene.textured() {
+            let given: Vec<&crate::scene::texture::Texture> =
+                scene.textures.iter().map(|t| t.as_ref()).collect();
+            let uv_texels = triangles * super::gpu_textures::UV_TEXELS;
+            super::gpu_textures::check_limits(&self.gpu.properties.limits, &given, uv_texels)?;
+        }
         let vertices: usize = meshes.iter().map(|m| m.positions.len()).sum();
         let mesh_bytes = upload_bytes(vertices as u64, triangles as u64);
         let samples = t.samples.as_raw() as u64;

@@ -20,7 +20,7 @@ use super::prepare::PreparedScene;
 use crate::error::{EngineError, Result};
 use crate::scene::texture::{Level, Texture};
 use crate::vk::buffer::{Buffer, BufferView};
-use crate::vk::commands::Commands;
+use crate::vk::commands::{image_range_barrier, Commands};
 use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
 use crate::vk::sampler::Sampler;
@@ -83,154 +83,22 @@ impl GpuTextures {
         triangle_uvs: &[[f32; 4]],
     ) -> Result<GpuTextures> {
         let limits = &gpu.properties.limits;
-        let white = Texture::with_mips(
-            "white".into(),
-            Level {
-                width: 1,
-                height: 1,
-                texels: vec![[255; 4]],
-            },
-        );
+        let white = white();
         let given: Vec<&Texture> = if scene.textured() {
             scene.textures.iter().map(|t| t.as_ref()).collect()
         } else {
             vec![&white]
         };
-        // One size (prepare scaled the textures to it).
+        let uv_texels = if scene.textured() {
+            triangle_uvs.len()
+        } else {
+            0
+        };
+        check_limits(limits, &given, uv_texels)?;
         let (width, height) = (given[0].width(), given[0].height());
-        if given
-            .iter()
-            .any(|t| (t.width(), t.height()) != (width, height))
-        {
-            return Err(EngineError::Internal(
-                "the scene's textures were not scaled to one size when it was prepared".into(),
-            ));
-        }
-        if width.max(height) > limits.max_image_dimension2_d {
-            return Err(EngineError::Scene(format!(
-                "the texture '{}' is {width} x {height} texels, more than this device's \
-                 maxImageDimension2D of {}",
-                given[0].name, limits.max_image_dimension2_d
-            )));
-        }
-        let layers = given.len() as u32;
-        if layers > limits.max_image_array_layers {
-            return Err(EngineError::Scene(format!(
-                "the scene has {layers} textures, more than this device's maxImageArrayLayers \
-                 of {}",
-                limits.max_image_array_layers
-            )));
-        }
-        let texel_limit = limits.max_texel_buffer_elements as usize;
-        if scene.textured() && triangle_uvs.len() > texel_limit {
-            return Err(EngineError::Scene(format!(
-                "the scene's {} triangles need {} texels of texture coordinates, more than \
-                 this device's maxTexelBufferElements of {texel_limit}",
-                triangle_uvs.len() / UV_TEXELS,
-                triangle_uvs.len()
-            )));
-        }
-        let levels = given[0].levels.len() as u32;
-        // Every level of every layer, tightly packed, in the copy's order (layer, level).
-        let mut bytes: Vec<u8> = Vec::new();
-        let mut regions = Vec::new();
-        for (layer, t) in given.iter().enumerate() {
-            for (level, l) in t.levels.iter().enumerate() {
-                regions.push(vk::BufferImageCopy {
-                    buffer_offset: bytes.len() as u64,
-                    buffer_row_length: 0,
-                    buffer_image_height: 0,
-                    image_subresource: vk::ImageSubresourceLayers {
-                        aspect_mask: vk::ImageAspectFlags::COLOR,
-                        mip_level: level as u32,
-                        base_array_layer: layer as u32,
-                        layer_count: 1,
-                    },
-                    image_offset: vk::Offset3D::default(),
-                    image_extent: vk::Extent3D {
-                        width: l.width,
-                        height: l.height,
-                        depth: 1,
-                    },
-                });
-                bytes.extend(l.texels.iter().flatten());
-            }
-        }
-        let staging = Buffer::with_data(
-            gpu,
-            "texture staging",
-            &bytes,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-        )?;
-        let desc = ImageDesc {
-            width,
-            height,
-            format: vk::Format::R8G8B8A8_SRGB,
-            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-            aspect: vk::ImageAspectFlags::COLOR,
-            samples: vk::SampleCountFlags::TYPE_1,
-        };
-        let image = Image::with_levels(gpu, "albedo textures", desc, (levels, layers.max(2)))?;
-        let commands = Commands::new(gpu, "texture upload")?;
-        commands.begin()?;
-        let range = vk::ImageSubresourceRange {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            base_mip_level: 0,
-            level_count: levels,
-            base_array_layer: 0,
-            layer_count: layers.max(2),
-        };
-        let barrier =
-            |src: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
-             dst: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout)| {
-                let b = [vk::ImageMemoryBarrier2::default()
-                    .src_stage_mask(src.0)
-                    .src_access_mask(src.1)
-                    .old_layout(src.2)
-                    .dst_stage_mask(dst.0)
-                    .dst_access_mask(dst.1)
-                    .new_layout(dst.2)
-                    .image(image.raw)
-                    .subresource_range(range)];
-                let dep = vk::DependencyInfo::default().image_memory_barriers(&b);
-                // SAFETY: the command buffer is recording; the barrier names this live image.
-                unsafe { gpu.device.cmd_pipeline_barrier2(commands.cmd, &dep) };
-            };
-        let transfer = vk::PipelineStageFlags2::TRANSFER;
-        let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
-        barrier(
-            (
-                vk::PipelineStageFlags2::NONE,
-                vk::AccessFlags2::NONE,
-                vk::ImageLayout::UNDEFINED,
-            ),
-            (transfer, vk::AccessFlags2::TRANSFER_WRITE, dst),
-        );
-        // SAFETY: recording outside rendering; the regions lie within the staging buffer and
-        // the image (built from the same levels), which is in TRANSFER_DST_OPTIMAL.
-        unsafe {
-            gpu.device
-                .cmd_copy_buffer_to_image(commands.cmd, staging.raw, image.raw, dst, &regions)
-        };
-        // A one-layer scene's array has a second, unwritten layer (an array view of one
-        // layer would be a different view type from a many-layer scene's: every scene set of
-        // one layout binds the same kind of view); it is never read.
-        barrier(
-            (transfer, vk::AccessFlags2::TRANSFER_WRITE, dst),
-            (
-                vk::PipelineStageFlags2::ALL_COMMANDS,
-                vk::AccessFlags2::SHADER_SAMPLED_READ,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            ),
-        );
-        commands.end()?;
-        // Not waited for (as the per-triangle pass: a frame in flight goes on): the draws that
-        // sample the array are submitted after this on the one queue, which the barrier above
-        // orders; the staging buffer and the commands are destroyed once it has run
-        // (deferred deletion).
-        commands.submit()?;
-        drop(staging);
-        drop(commands);
+        let (layers, levels) = (given.len() as u32, given[0].levels.len() as u32);
+        let (bytes, regions) = pack(&given);
+        let image = upload_array(gpu, (width, height), (levels, layers), &bytes, &regions)?;
         let trilinear = Sampler::repeat_trilinear(gpu, "albedo trilinear", 1.0)?;
         let anisotropy = if gpu.features.sampler_anisotropy {
             MAX_ANISOTROPY.min(limits.max_sampler_anisotropy)
@@ -272,5 +140,236 @@ impl GpuTextures {
             size: (width, height),
             levels,
         })
+    }
+}
+
+/// The one white texel an untextured scene's array holds (never read: no object has a layer).
+fn white() -> Texture {
+    Texture::with_mips(
+        "white".into(),
+        Level {
+            width: 1,
+            height: 1,
+            texels: vec![[255; 4]],
+        },
+    )
+}
+
+/// The textures `given` (one size: prepare scaled them) and `uv_texels` texels of triangle
+/// texture coordinates against the device's `limits`: each refusal one sentence.
+pub(crate) fn check_limits(
+    limits: &vk::PhysicalDeviceLimits,
+    given: &[&Texture],
+    uv_texels: usize,
+) -> Result<()> {
+    let (width, height) = (given[0].width(), given[0].height());
+    if given
+        .iter()
+        .any(|t| (t.width(), t.height()) != (width, height))
+    {
+        return Err(EngineError::Internal(
+            "the scene's textures were not scaled to one size when it was prepared".into(),
+        ));
+    }
+    if width.max(height) > limits.max_image_dimension2_d {
+        return Err(EngineError::Scene(format!(
+            "the texture '{}' is {width} x {height} texels, more than this device's \
+             maxImageDimension2D of {}",
+            given[0].name, limits.max_image_dimension2_d
+        )));
+    }
+    let layers = given.len() as u32;
+    if layers > limits.max_image_array_layers {
+        return Err(EngineError::Scene(format!(
+            "the scene has {layers} textures, more than this device's maxImageArrayLayers \
+             of {}",
+            limits.max_image_array_layers
+        )));
+    }
+    let texel_limit = limits.max_texel_buffer_elements as usize;
+    if uv_texels > texel_limit {
+        return Err(EngineError::Scene(format!(
+            "the scene's {} triangles need {uv_texels} texels of texture coordinates, more \
+             than this device's maxTexelBufferElements of {texel_limit}",
+            uv_texels / UV_TEXELS
+        )));
+    }
+    Ok(())
+}
+
+/// Every level of every layer of `given`, tightly packed in the copy's order (layer, level),
+/// and the copy's region of each.
+fn pack(given: &[&Texture]) -> (Vec<u8>, Vec<vk::BufferImageCopy>) {
+    let mut bytes: Vec<u8> = Vec::new();
+    let mut regions = Vec::new();
+    for (layer, t) in given.iter().enumerate() {
+        for (level, l) in t.levels.iter().enumerate() {
+            regions.push(vk::BufferImageCopy {
+                buffer_offset: bytes.len() as u64,
+                buffer_row_length: 0,
+                buffer_image_height: 0,
+                image_subresource: vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: level as u32,
+                    base_array_layer: layer as u32,
+                    layer_count: 1,
+                },
+                image_offset: vk::Offset3D::default(),
+                image_extent: vk::Extent3D {
+                    width: l.width,
+                    height: l.height,
+                    depth: 1,
+                },
+            });
+            bytes.extend(l.texels.iter().flatten());
+        }
+    }
+    (bytes, regions)
+}
+
+/// The texture array of `levels` mip levels and `layers` layers (at least 2: a one-layer
+/// scene's array has a second, unwritten layer, so that every scene set of one layout binds
+/// the same kind of view; it is never read), filled from `bytes` by `regions` and left
+/// ready to sample. The copy is submitted, not waited for (as the per-triangle pass: a frame
+/// in flight goes on): the draws that sample the array are submitted after it on the one
+/// queue, which its barrier orders; the staging buffer and the commands are destroyed once it
+/// has run (deferred deletion).
+fn upload_array(
+    gpu: &Arc<Gpu>,
+    (width, height): (u32, u32),
+    (levels, layers): (u32, u32),
+    bytes: &[u8],
+    regions: &[vk::BufferImageCopy],
+) -> Result<Image> {
+    let staging = Buffer::with_data(
+        gpu,
+        "texture staging",
+        bytes,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+    )?;
+    let desc = ImageDesc {
+        width,
+        height,
+        format: vk::Format::R8G8B8A8_SRGB,
+        usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        aspect: vk::ImageAspectFlags::COLOR,
+        samples: vk::SampleCountFlags::TYPE_1,
+    };
+    let image = Image::with_levels(gpu, "albedo textures", desc, (levels, layers.max(2)))?;
+    let commands = Commands::new(gpu, "texture upload")?;
+    commands.begin()?;
+    let range = vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        base_mip_level: 0,
+        level_count: levels,
+        base_array_layer: 0,
+        layer_count: layers.max(2),
+    };
+    let transfer = vk::PipelineStageFlags2::TRANSFER;
+    let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+    let written = (transfer, vk::AccessFlags2::TRANSFER_WRITE, dst);
+    let nothing = (
+        vk::PipelineStageFlags2::NONE,
+        vk::AccessFlags2::NONE,
+        vk::ImageLayout::UNDEFINED,
+    );
+    image_range_barrier(gpu, commands.cmd, (image.raw, range), nothing, written);
+    // SAFETY: recording outside rendering; the regions lie within the staging buffer and the
+    // image (built from the same levels), which is in TRANSFER_DST_OPTIMAL.
+    unsafe {
+        gpu.device
+            .cmd_copy_buffer_to_image(commands.cmd, staging.raw, image.raw, dst, regions)
+    };
+    let sampled = (
+        vk::PipelineStageFlags2::ALL_COMMANDS,
+        vk::AccessFlags2::SHADER_SAMPLED_READ,
+        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+    );
+    image_range_barrier(gpu, commands.cmd, (image.raw, range), written, sampled);
+    commands.end()?;
+    commands.submit()?;
+    Ok(image)
+}
+
+#[cfg(test)]
+mod packing_tests {
+    use super::*;
+
+    fn texture(name: &str, side: u32, value: u8) -> Texture {
+        Texture::with_mips(
+            name.into(),
+            Level {
+                width: side,
+                height: side,
+                texels: vec![[value; 4]; (side * side) as usize],
+            },
+        )
+    }
+
+    #[test]
+    fn every_level_of_every_layer_is_packed_in_the_copys_order() {
+        let (a, b) = (texture("a", 4, 10), texture("b", 4, 20));
+        let (bytes, regions) = pack(&[&a, &b]);
+        // 4x4, 2x2, 1x1 per layer: 21 texels of 4 bytes each.
+        assert_eq!(bytes.len(), 2 * 21 * 4);
+        let layout: Vec<(u32, u32, u64, u32)> = regions
+            .iter()
+            .map(|r| {
+                (
+                    r.image_subresource.base_array_layer,
+                    r.image_subresource.mip_level,
+                    r.buffer_offset,
+                    r.image_extent.width,
+                )
+            })
+            .collect();
+        assert_eq!(
+            layout,
+            [
+                (0, 0, 0, 4),
+                (0, 1, 64, 2),
+                (0, 2, 80, 1),
+                (1, 0, 84, 4),
+                (1, 1, 148, 2),
+                (1, 2, 164, 1)
+            ]
+        );
+        assert!(bytes[..84].iter().all(|&x| x == 10) && bytes[84..].iter().all(|&x| x == 20));
+    }
+
+    #[test]
+    fn the_limits_refuse_what_the_device_cannot_hold_in_one_sentence() {
+        let mut limits = vk::PhysicalDeviceLimits {
+            max_image_dimension2_d: 16384,
+            max_image_array_layers: 2048,
+            max_texel_buffer_elements: 1 << 20,
+            ..Default::default()
+        };
+        let t = texture("logo.png", 8, 1);
+        assert!(check_limits(&limits, &[&t], 64).is_ok());
+        limits.max_image_dimension2_d = 4;
+        let e = check_limits(&limits, &[&t], 64).unwrap_err().to_string();
+        assert!(
+            e.contains("'logo.png' is 8 x 8") && e.contains("maxImageDimension2D of 4"),
+            "{e}"
+        );
+        limits.max_image_dimension2_d = 16384;
+        limits.max_image_array_layers = 1;
+        let e = check_limits(&limits, &[&t, &t], 64)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("2 textures") && e.contains("maxImageArrayLayers of 1"),
+            "{e}"
+        );
+        limits.max_image_array_layers = 2048;
+        limits.max_texel_buffer_elements = 63;
+        let e = check_limits(&limits, &[&t], 64).unwrap_err().to_string();
+        assert!(e.contains("maxTexelBufferElements of 63"), "{e}");
+        let small = texture("small.png", 4, 1);
+        assert!(matches!(
+            check_limits(&limits, &[&t, &small], 0),
+            Err(EngineError::Internal(_))
+        ));
     }
 }

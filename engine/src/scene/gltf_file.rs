@@ -53,41 +53,7 @@ fn parse_file(
 ) -> Result<ObjFile> {
     let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
     let gltf = validated(bytes, &fail)?;
-    let base = path.parent().unwrap_or(Path::new(""));
-    let mut buffers: Vec<Vec<u8>> = Vec::new();
-    for b in gltf.buffers() {
-        let data = match b.source() {
-            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| {
-                fail(format!(
-                    "buffer {} is the GLB's binary chunk, which it lacks",
-                    b.index()
-                ))
-            })?,
-            gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:") {
-                Some(rest) => {
-                    let (_, payload) = rest.split_once(";base64,").ok_or_else(|| {
-                        fail(format!("buffer {}'s data URI is not base64", b.index()))
-                    })?;
-                    base64(payload).ok_or_else(|| {
-                        fail(format!(
-                            "buffer {}'s data URI is not valid base64",
-                            b.index()
-                        ))
-                    })?
-                }
-                None => read_file(&base.join(uri))?,
-            },
-        };
-        if data.len() < b.length() {
-            return Err(fail(format!(
-                "buffer {} has {} bytes; its byteLength says {}",
-                b.index(),
-                data.len(),
-                b.length()
-            )));
-        }
-        buffers.push(data);
-    }
+    let buffers = load_buffers(&gltf, path, read_file, &fail)?;
     let mut notes = Vec::new();
     for e in gltf.extensions_used() {
         notes.push(format!("{}: extension {} ignored", path.display(), clip(e)));
@@ -143,43 +109,14 @@ fn parse_file(
             }
             let part = primitive(&prim, &buffers, &name, &fail)?;
             let mut material = material(&prim.material(), path, &name, &mut notes);
-            let texture = prim
-                .material()
-                .pbr_metallic_roughness()
-                .base_color_texture();
-            if let Some(info) = texture {
-                if info.tex_coord() != 0 {
-                    notes.push(format!(
-                        "{}: {name}: baseColorTexture on UV set {} ignored (set 0 only)",
-                        path.display(),
-                        info.tex_coord()
-                    ));
-                } else if part.texcoords.is_empty() {
-                    return Err(fail(format!(
-                        "{name} has a baseColorTexture but no TEXCOORD_0"
-                    )));
-                } else {
-                    let tex = info.texture();
-                    let sampler = tex.sampler();
-                    use gltf::texture::WrappingMode::Repeat;
-                    if sampler.wrap_s() != Repeat || sampler.wrap_t() != Repeat {
-                        notes.push(format!(
-                            "{}: {name}: the texture's wrapping is not repeat (sampled as repeat)",
-                            path.display()
-                        ));
-                    }
-                    let image = tex.source();
-                    let decoded = match images.get(&image.index()) {
-                        Some(t) => t.clone(),
-                        None => {
-                            let t = decode_image(&image, &buffers, path, read_texture)?;
-                            images.insert(image.index(), t.clone());
-                            t
-                        }
-                    };
-                    material.texture = Some(decoded);
-                }
-            }
+            material.texture = base_color_texture(
+                &prim,
+                (&part, &name),
+                (&buffers, &mut images),
+                (path, read_texture),
+                &mut notes,
+                &fail,
+            )?;
             parts.push(ObjPart {
                 name,
                 mesh: bake(part, world),
@@ -324,6 +261,101 @@ fn validated(bytes: &[u8], fail: &dyn Fn(String) -> EngineError) -> Result<gltf:
     }
     let document = gltf::Document::from_json(json).map_err(invalid)?;
     Ok(gltf::Gltf { document, blob })
+}
+
+/// The buffers of `gltf` (its GLB chunk, data URIs, files beside `path` through `read_file`),
+/// each at least as long as its byteLength says.
+fn load_buffers(
+    gltf: &gltf::Gltf,
+    path: &Path,
+    read_file: &dyn Fn(&Path) -> Result<Vec<u8>>,
+    fail: &dyn Fn(String) -> EngineError,
+) -> Result<Vec<Vec<u8>>> {
+    let base = path.parent().unwrap_or(Path::new(""));
+    let mut buffers: Vec<Vec<u8>> = Vec::new();
+    for b in gltf.buffers() {
+        let data = match b.source() {
+            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| {
+                fail(format!(
+                    "buffer {} is the GLB's binary chunk, which it lacks",
+                    b.index()
+                ))
+            })?,
+            gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:") {
+                Some(rest) => {
+                    let (_, payload) = rest.split_once(";base64,").ok_or_else(|| {
+                        fail(format!("buffer {}'s data URI is not base64", b.index()))
+                    })?;
+                    base64(payload).ok_or_else(|| {
+                        fail(format!(
+                            "buffer {}'s data URI is not valid base64",
+                            b.index()
+                        ))
+                    })?
+                }
+                None => read_file(&base.join(uri))?,
+            },
+        };
+        if data.len() < b.length() {
+            return Err(fail(format!(
+                "buffer {} has {} bytes; its byteLength says {}",
+                b.index(),
+                data.len(),
+                b.length()
+            )));
+        }
+        buffers.push(data);
+    }
+    Ok(buffers)
+}
+
+/// The base colour texture of `prim` (named `name`, its mesh `part`): None where it has none
+/// (or one on another UV set, noted); refused where the primitive has no TEXCOORD_0. Each
+/// image is decoded once (`images`, by index).
+fn base_color_texture(
+    prim: &gltf::Primitive,
+    (part, name): (&Mesh, &str),
+    (buffers, images): (&[Vec<u8>], &mut HashMap<usize, Arc<Texture>>),
+    (path, read_texture): (&Path, &dyn Fn(&Path) -> Result<Arc<Texture>>),
+    notes: &mut Vec<String>,
+    fail: &dyn Fn(String) -> EngineError,
+) -> Result<Option<Arc<Texture>>> {
+    let Some(info) = prim
+        .material()
+        .pbr_metallic_roughness()
+        .base_color_texture()
+    else {
+        return Ok(None);
+    };
+    if info.tex_coord() != 0 {
+        notes.push(format!(
+            "{}: {name}: baseColorTexture on UV set {} ignored (set 0 only)",
+            path.display(),
+            info.tex_coord()
+        ));
+        return Ok(None);
+    }
+    if part.texcoords.is_empty() {
+        return Err(fail(format!(
+            "{name} has a baseColorTexture but no TEXCOORD_0"
+        )));
+    }
+    let tex = info.texture();
+    let sampler = tex.sampler();
+    use gltf::texture::WrappingMode::Repeat;
+    if sampler.wrap_s() != Repeat || sampler.wrap_t() != Repeat {
+        notes.push(format!(
+            "{}: {name}: the texture's wrapping is not repeat (sampled as repeat)",
+            path.display()
+        ));
+    }
+    let image = tex.source();
+    if let Some(t) = images.get(&image.index()) {
+        return Ok(Some(t.clone()));
+    }
+    let t = decode_image(&image, buffers, path, read_texture)?;
+    images.insert(image.index(), t.clone());
+    Ok(Some(t))
 }
 
 /// `mesh` with `transform` applied (positions, and normals by its inverse transpose): the

@@ -136,12 +136,25 @@ impl Drop for Commands {
     }
 }
 
-/// An image layout transition (synchronization2).
+/// An image layout transition (synchronization2) of the first mip level and layer.
 pub fn image_barrier(
     gpu: &Gpu,
     cmd: vk::CommandBuffer,
     image: vk::Image,
     aspect: vk::ImageAspectFlags,
+    src: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+    dst: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+) {
+    let range = super::image::Image::range(aspect);
+    image_range_barrier(gpu, cmd, (image, range), src, dst);
+}
+
+/// An image layout transition (synchronization2) of the subresources `range` (every level and
+/// layer of a texture array, say).
+pub fn image_range_barrier(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    (image, range): (vk::Image, vk::ImageSubresourceRange),
     (src_stage, src_access, old): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
     (dst_stage, dst_access, new): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
 ) {
@@ -153,7 +166,7 @@ pub fn image_barrier(
         .dst_access_mask(dst_access)
         .new_layout(new)
         .image(image)
-        .subresource_range(super::image::Image::range(aspect))];
+        .subresource_range(range)];
     let dep = vk::DependencyInfo::default().image_memory_barriers(&barrier);
     // SAFETY: `cmd` is recording; the barrier names a live image of this device.
     unsafe { gpu.device.cmd_pipeline_barrier2(cmd, &dep) };
