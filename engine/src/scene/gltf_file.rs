@@ -263,6 +263,9 @@ fn validated(bytes: &[u8], fail: &dyn Fn(String) -> EngineError) -> Result<gltf:
     Ok(gltf::Gltf { document, blob })
 }
 
+/// How a texture file beside the glTF file is read and decoded.
+type ReadTexture<'a> = &'a dyn Fn(&Path) -> Result<Arc<Texture>>;
+
 /// The buffers of `gltf` (its GLB chunk, data URIs, files beside `path` through `read_file`),
 /// each at least as long as its byteLength says.
 fn load_buffers(
@@ -316,7 +319,7 @@ fn base_color_texture(
     prim: &gltf::Primitive,
     (part, name): (&Mesh, &str),
     (buffers, images): (&[Vec<u8>], &mut HashMap<usize, Arc<Texture>>),
-    (path, read_texture): (&Path, &dyn Fn(&Path) -> Result<Arc<Texture>>),
+    (path, read_texture): (&Path, ReadTexture),
     notes: &mut Vec<String>,
     fail: &dyn Fn(String) -> EngineError,
 ) -> Result<Option<Arc<Texture>>> {
