@@ -79,128 +79,52 @@ impl GpuScene {
         setup_pipeline: &dyn Fn(vk::DescriptorSetLayout) -> Result<Arc<Pipeline>>,
     ) -> Result<GpuScene> {
         let start = std::time::Instant::now();
-        let mut vertices = Vec::new();
-        // The texture coordinates, per vertex and per triangle (render/gpu_textures.rs),
-        // where the scene is textured: a mesh without them gets zeros (never read: its objects
-        // have no texture).
-        let textured = scene.textured();
-        let mut vertex_uvs: Vec<[f32; 2]> = Vec::new();
-        let mut triangle_uvs: Vec<[f32; 4]> = Vec::new();
-        let mut indices: Vec<u32> = Vec::new();
-        let mut corners = Vec::new();
-        let mut draws = Vec::new();
-        let mut storage_vertices = Vec::new();
-        let mut storage_indices: Vec<u32> = Vec::new();
-        let mut storage_draws = Vec::new();
+        let mut streams = Streams::default();
+        let (mut draws, mut storage_draws, mut bounds) = (Vec::new(), Vec::new(), Vec::new());
         // A mesh shared by several objects (one `Arc`) is uploaded once: its draws, records
         // and adjacency serve every object that uses it (the records are in object space).
-        let mut uploaded: HashMap<*const Mesh, (Draw, Draw, (DVec3, f64))> = HashMap::new();
-        let mut bounds = Vec::new();
-        for obj in &scene.objects {
-            let m = &obj.mesh;
-            if let Some((draw, storage, sphere)) = uploaded.get(&Arc::as_ptr(m)) {
-                draws.push(*draw);
-                storage_draws.push(*storage);
-                bounds.push(*sphere);
-                continue;
-            }
-            let sphere = scene.bounds[bounds.len()];
-            bounds.push(sphere);
-            let vertex_offset = vertices.len() as i32;
-            let first_index = indices.len() as u32;
-            let first_triangle = corners.len() as u32;
-            let adjacency = walk::adjacency(&m.positions, &m.indices);
-            for (t, a) in m.indices.iter().zip(&adjacency) {
-                let global = |n: u32| {
-                    if n == walk::NONE {
-                        n
-                    } else {
-                        first_triangle + n
-                    }
-                };
-                corners.push(GpuCorners {
-                    p: t.map(|i| m.positions[i as usize].as_vec3().extend(0.0)),
-                    n: t.map(|i| m.normals[i as usize].as_vec3().extend(0.0)),
-                    adjacency: [global(a[0]), global(a[1]), global(a[2]), 0],
-                });
-            }
-            if textured {
-                let uv = |v: u32| {
-                    m.texcoords
-                        .get(v as usize)
-                        .map_or([0.0; 2], |t| t.as_vec2().to_array())
-                };
-                vertex_uvs.extend((0..m.positions.len() as u32).map(uv));
-                for t in &m.indices {
-                    let [a, b, c] = t.map(uv);
-                    triangle_uvs.push([a[0], a[1], b[0], b[1]]);
-                    triangle_uvs.push([c[0], c[1], 0.0, 0.0]);
+        let mut uploaded: HashMap<*const Mesh, (Draw, Draw)> = HashMap::new();
+        for (obj, sphere) in scene.objects.iter().zip(&scene.bounds) {
+            let key = Arc::as_ptr(&obj.mesh);
+            let (draw, storage) = match uploaded.get(&key) {
+                Some(d) => *d,
+                None => {
+                    let d = streams.add(&obj.mesh, scene.textured());
+                    uploaded.insert(key, d);
+                    d
                 }
-            }
-            vertices.extend(m.positions.iter().zip(&m.normals).map(|(p, n)| GpuVertex {
-                position: p.as_vec3().to_array(),
-                normal: n.as_vec3().to_array(),
-            }));
-            indices.extend(m.indices.iter().flatten());
-            let draw = Draw {
-                first_index,
-                first_triangle,
-                index_count: (m.indices.len() * 3) as u32,
-                vertex_offset,
             };
             draws.push(draw);
-            let stream = provoking::provoking_stream(m.positions.len(), &m.indices);
-            let storage = Draw {
-                first_index: storage_indices.len() as u32,
-                first_triangle,
-                index_count: (stream.indices.len() * 3) as u32,
-                vertex_offset: storage_vertices.len() as i32,
-            };
             storage_draws.push(storage);
-            storage_vertices.extend(stream.source.iter().zip(&stream.triangle).map(|(&v, &t)| {
-                GpuStorageVertex {
-                    position: m.positions[v as usize].as_vec3().to_array(),
-                    normal: m.normals[v as usize].as_vec3().to_array(),
-                    triangle: if t == provoking::NONE {
-                        t
-                    } else {
-                        first_triangle + t
-                    },
-                }
-            }));
-            storage_indices.extend(stream.indices.iter().flatten());
-            uploaded.insert(Arc::as_ptr(m), (draw, storage, sphere));
+            bounds.push(*sphere);
         }
-        let mesh_uploads = uploaded.len();
-        let vertices = Buffer::with_data(
-            gpu,
-            "vertices",
-            &vertices,
+        let (vertex, index) = (
             vk::BufferUsageFlags::VERTEX_BUFFER,
-        )?;
-        let indices =
-            Buffer::with_data(gpu, "indices", &indices, vk::BufferUsageFlags::INDEX_BUFFER)?;
+            vk::BufferUsageFlags::INDEX_BUFFER,
+        );
+        let vertices = Buffer::with_data(gpu, "vertices", &streams.vertices, vertex)?;
+        let indices = Buffer::with_data(gpu, "indices", &streams.indices, index)?;
         let storage_vertices = Buffer::with_data(
             gpu,
             "storage-stage vertices",
-            &storage_vertices,
-            vk::BufferUsageFlags::VERTEX_BUFFER,
+            &streams.storage_vertices,
+            vertex,
         )?;
         let storage_indices = Buffer::with_data(
             gpu,
             "storage-stage indices",
-            &storage_indices,
-            vk::BufferUsageFlags::INDEX_BUFFER,
+            &streams.storage_indices,
+            index,
         )?;
-        let chunks = RecordChunks::for_device(gpu, corners.len(), max_chunk)?;
+        let chunks = RecordChunks::for_device(gpu, streams.corners.len(), max_chunk)?;
         let setup_start = std::time::Instant::now();
-        let triangles = triangle_setup(gpu, &corners, chunks, setup_pipeline)?;
+        let triangles = triangle_setup(gpu, &streams.corners, chunks, setup_pipeline)?;
         let triangle_setup_ms = setup_start.elapsed().as_secs_f64() * 1e3;
         let views = triangles
             .iter()
             .map(|b| BufferView::new(gpu, b, vk::Format::R32G32B32A32_UINT))
             .collect::<Result<Vec<_>>>()?;
-        let textures = GpuTextures::upload(gpu, scene, &vertex_uvs, &triangle_uvs)?;
+        let textures = GpuTextures::upload(gpu, scene, &streams.vertex_uvs, &streams.triangle_uvs)?;
         let set = interface::scene_set(gpu, &views, &textures)?;
         Ok(GpuScene {
             vertices,
@@ -216,7 +140,7 @@ impl GpuScene {
             textures,
             _triangles: triangles,
             scene: scene.clone(),
-            mesh_uploads,
+            mesh_uploads: uploaded.len(),
             upload_ms: start.elapsed().as_secs_f64() * 1e3,
             triangle_setup_ms,
         })
@@ -243,6 +167,95 @@ impl GpuScene {
     /// The triangles drawn (every object's).
     pub fn triangles(&self) -> usize {
         self.scene.triangle_count()
+    }
+}
+
+/// What an upload writes, mesh after mesh: the vertices and indices of the interpolated and
+/// footprint pipelines' draws, the storage stage's stream (render::provoking), the
+/// per-triangle corners of the set-up pass, and in a textured scene the texture coordinates
+/// per vertex and per triangle (render/gpu_textures.rs; a mesh without them gets zeros, never
+/// read: its objects have no texture).
+#[derive(Default)]
+struct Streams {
+    vertices: Vec<GpuVertex>,
+    indices: Vec<u32>,
+    corners: Vec<GpuCorners>,
+    storage_vertices: Vec<GpuStorageVertex>,
+    storage_indices: Vec<u32>,
+    vertex_uvs: Vec<[f32; 2]>,
+    triangle_uvs: Vec<[f32; 4]>,
+}
+
+impl Streams {
+    /// Append mesh `m`; its draw and its storage-stage draw.
+    fn add(&mut self, m: &Mesh, textured: bool) -> (Draw, Draw) {
+        let vertex_offset = self.vertices.len() as i32;
+        let first_index = self.indices.len() as u32;
+        let first_triangle = self.corners.len() as u32;
+        // A neighbour or provoking triangle index into the scene's records (no neighbour and
+        // not provoking are both u32::MAX, kept as they are).
+        let global = |n: u32| {
+            if n == walk::NONE || n == provoking::NONE {
+                n
+            } else {
+                first_triangle + n
+            }
+        };
+        let adjacency = walk::adjacency(&m.positions, &m.indices);
+        for (t, a) in m.indices.iter().zip(&adjacency) {
+            self.corners.push(GpuCorners {
+                p: t.map(|i| m.positions[i as usize].as_vec3().extend(0.0)),
+                n: t.map(|i| m.normals[i as usize].as_vec3().extend(0.0)),
+                adjacency: [global(a[0]), global(a[1]), global(a[2]), 0],
+            });
+        }
+        if textured {
+            let uv = |v: u32| {
+                m.texcoords
+                    .get(v as usize)
+                    .map_or([0.0; 2], |t| t.as_vec2().to_array())
+            };
+            self.vertex_uvs
+                .extend((0..m.positions.len() as u32).map(uv));
+            for t in &m.indices {
+                let [a, b, c] = t.map(uv);
+                self.triangle_uvs.push([a[0], a[1], b[0], b[1]]);
+                self.triangle_uvs.push([c[0], c[1], 0.0, 0.0]);
+            }
+        }
+        self.vertices
+            .extend(m.positions.iter().zip(&m.normals).map(|(p, n)| GpuVertex {
+                position: p.as_vec3().to_array(),
+                normal: n.as_vec3().to_array(),
+            }));
+        self.indices.extend(m.indices.iter().flatten());
+        let draw = Draw {
+            first_index,
+            first_triangle,
+            index_count: (m.indices.len() * 3) as u32,
+            vertex_offset,
+        };
+        let stream = provoking::provoking_stream(m.positions.len(), &m.indices);
+        let storage = Draw {
+            first_index: self.storage_indices.len() as u32,
+            first_triangle,
+            index_count: (stream.indices.len() * 3) as u32,
+            vertex_offset: self.storage_vertices.len() as i32,
+        };
+        self.storage_vertices
+            .extend(
+                stream
+                    .source
+                    .iter()
+                    .zip(&stream.triangle)
+                    .map(|(&v, &t)| GpuStorageVertex {
+                        position: m.positions[v as usize].as_vec3().to_array(),
+                        normal: m.normals[v as usize].as_vec3().to_array(),
+                        triangle: global(t),
+                    }),
+            );
+        self.storage_indices.extend(stream.indices.iter().flatten());
+        (draw, storage)
     }
 }
 

@@ -231,92 +231,16 @@ impl Gpu {
             || std::env::var("ANISOPHONG_VALIDATION").is_ok_and(|v| v == "1" || v == "true");
         let instance = Instance::new(validation, desc.display)?;
         let raw = &instance.raw;
-        // SAFETY: plain queries on a live instance.
-        let physicals = unsafe { raw.enumerate_physical_devices() }
-            .map_err(EngineError::vk("vkEnumeratePhysicalDevices"))?;
         let mask = feature_mask()?;
-        let mut candidates = Vec::new();
-        for pd in physicals {
-            // SAFETY: `pd` was returned by this instance.
-            let props = unsafe { raw.get_physical_device_properties(pd) };
-            let name = props
-                .device_name_as_c_str()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            if props.api_version < vk::API_VERSION_1_3 {
-                log::info!("skipping '{name}': Vulkan 1.3 not supported");
-                continue;
-            }
-            if let Some(want) = &desc.device {
-                if !name.to_lowercase().contains(&want.to_lowercase()) {
-                    continue;
-                }
-            }
-            let offer = offered(raw, pd);
-            let Some(family) = offer.graphics_family else {
-                continue;
-            };
-            if !offer.dynamic_rendering {
-                log::info!("skipping '{name}': no dynamic rendering / synchronization2");
-                continue;
-            }
-            let features = offer.features.without(&mask);
-            candidates.push((pd, props, name, family as u32, features));
-        }
-        candidates.sort_by_key(|c| device_type_rank(c.1.device_type));
-        let Some((physical, properties, name, queue_family, features)) =
-            candidates.into_iter().next()
-        else {
-            return Err(EngineError::NoDevice(match &desc.device {
-                Some(want) => format!(
-                    "no Vulkan 1.3 device with graphics and dynamic rendering matches '{want}'"
-                ),
-                None => "no Vulkan 1.3 device with graphics and dynamic rendering was found; \
-                         install the Debian package mesa-vulkan-drivers (lavapipe) or your \
-                         GPU's driver (run `make deps`)"
-                    .into(),
-            }));
-        };
-
+        let (physical, properties, name, queue_family, features) =
+            choose_device(raw, desc.device.as_deref(), &mask)?;
         let (driver, buffer_limits) = driver_and_buffer_limits(raw, physical);
-        let priorities = [1.0f32];
-        let queue_info = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(queue_family)
-            .queue_priorities(&priorities)];
-        let base = vk::PhysicalDeviceFeatures::default()
-            .geometry_shader(features.geometry_shader)
-            .pipeline_statistics_query(features.pipeline_statistics)
-            .sample_rate_shading(features.sample_rate_shading)
-            .fragment_stores_and_atomics(features.fragment_stores)
-            .sampler_anisotropy(features.sampler_anisotropy);
-        // Timeline semaphores (deferred deletion's clock) are a Vulkan 1.2 core feature that
-        // every 1.3 device offers.
-        let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
-            .dynamic_rendering(true)
-            .synchronization2(true)
-            .maintenance4(features.maintenance4);
-        // SAFETY: plain enumeration on a live physical device.
-        let device_exts = unsafe { raw.enumerate_device_extension_properties(physical) }
-            .map_err(EngineError::vk("vkEnumerateDeviceExtensionProperties"))?;
-        let presentation = desc.display.is_some()
-            && device_exts
-                .iter()
-                .any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::swapchain::NAME));
-        let device_ext_names = if presentation {
-            vec![ash::khr::swapchain::NAME.as_ptr()]
-        } else {
-            vec![]
-        };
-        let info = vk::DeviceCreateInfo::default()
-            .queue_create_infos(&queue_info)
-            .enabled_extension_names(&device_ext_names)
-            .enabled_features(&base)
-            .push_next(&mut f12)
-            .push_next(&mut f13);
-        // SAFETY: the features requested were reported supported above; pointers are locals.
-        let device = unsafe { raw.create_device(physical, &info, None) }
-            .map_err(EngineError::vk("vkCreateDevice"))?;
+        let (device, presentation) = create_device(
+            raw,
+            (physical, queue_family),
+            &features,
+            desc.display.is_some(),
+        )?;
         // SAFETY: family `queue_family`, index 0 was created with the device.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let pipeline_cache = match super::pipeline_cache::create(&device, &[]) {
@@ -516,6 +440,115 @@ impl Gpu {
         // nothing to wait for.
         let _ = unsafe { self.device.device_wait_idle() };
     }
+}
+
+/// A physical device the engine can use (Vulkan 1.3, a graphics queue, dynamic rendering),
+/// whose name contains `want` where given, the discrete kind first; with its properties, name,
+/// graphics queue family and the features it offers less `mask`.
+fn choose_device(
+    raw: &ash::Instance,
+    want: Option<&str>,
+    mask: &[&'static str],
+) -> Result<(
+    vk::PhysicalDevice,
+    vk::PhysicalDeviceProperties,
+    String,
+    u32,
+    Features,
+)> {
+    // SAFETY: plain queries on a live instance.
+    let physicals = unsafe { raw.enumerate_physical_devices() }
+        .map_err(EngineError::vk("vkEnumeratePhysicalDevices"))?;
+    let mut candidates = Vec::new();
+    for pd in physicals {
+        // SAFETY: `pd` was returned by this instance.
+        let props = unsafe { raw.get_physical_device_properties(pd) };
+        let name = props
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if props.api_version < vk::API_VERSION_1_3 {
+            log::info!("skipping '{name}': Vulkan 1.3 not supported");
+            continue;
+        }
+        if let Some(want) = want {
+            if !name.to_lowercase().contains(&want.to_lowercase()) {
+                continue;
+            }
+        }
+        let offer = offered(raw, pd);
+        let Some(family) = offer.graphics_family else {
+            continue;
+        };
+        if !offer.dynamic_rendering {
+            log::info!("skipping '{name}': no dynamic rendering / synchronization2");
+            continue;
+        }
+        let features = offer.features.without(mask);
+        candidates.push((pd, props, name, family as u32, features));
+    }
+    candidates.sort_by_key(|c| device_type_rank(c.1.device_type));
+    candidates.into_iter().next().ok_or_else(|| {
+        EngineError::NoDevice(match want {
+            Some(want) => {
+                format!("no Vulkan 1.3 device with graphics and dynamic rendering matches '{want}'")
+            }
+            None => "no Vulkan 1.3 device with graphics and dynamic rendering was found; \
+                         install the Debian package mesa-vulkan-drivers (lavapipe) or your \
+                         GPU's driver (run `make deps`)"
+                .into(),
+        })
+    })
+}
+
+/// The logical device on `physical` with one queue of `queue_family`, `features` enabled (and
+/// Vulkan 1.2's timeline semaphores, 1.3's dynamic rendering and synchronization2), and
+/// VK_KHR_swapchain where a `display` is wanted and the device has it (the second value).
+fn create_device(
+    raw: &ash::Instance,
+    (physical, queue_family): (vk::PhysicalDevice, u32),
+    features: &Features,
+    display: bool,
+) -> Result<(ash::Device, bool)> {
+    let priorities = [1.0f32];
+    let queue_info = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(queue_family)
+        .queue_priorities(&priorities)];
+    let base = vk::PhysicalDeviceFeatures::default()
+        .geometry_shader(features.geometry_shader)
+        .pipeline_statistics_query(features.pipeline_statistics)
+        .sample_rate_shading(features.sample_rate_shading)
+        .fragment_stores_and_atomics(features.fragment_stores)
+        .sampler_anisotropy(features.sampler_anisotropy);
+    // Timeline semaphores (deferred deletion's clock) are a Vulkan 1.2 core feature that
+    // every 1.3 device offers.
+    let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+        .dynamic_rendering(true)
+        .synchronization2(true)
+        .maintenance4(features.maintenance4);
+    // SAFETY: plain enumeration on a live physical device.
+    let device_exts = unsafe { raw.enumerate_device_extension_properties(physical) }
+        .map_err(EngineError::vk("vkEnumerateDeviceExtensionProperties"))?;
+    let presentation = display
+        && device_exts
+            .iter()
+            .any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::swapchain::NAME));
+    let device_ext_names = if presentation {
+        vec![ash::khr::swapchain::NAME.as_ptr()]
+    } else {
+        vec![]
+    };
+    let info = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&queue_info)
+        .enabled_extension_names(&device_ext_names)
+        .enabled_features(&base)
+        .push_next(&mut f12)
+        .push_next(&mut f13);
+    // SAFETY: the features requested were reported supported above; pointers are locals.
+    let device = unsafe { raw.create_device(physical, &info, None) }
+        .map_err(EngineError::vk("vkCreateDevice"))?;
+    Ok((device, presentation))
 }
 
 impl Drop for Gpu {

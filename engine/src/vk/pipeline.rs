@@ -157,46 +157,9 @@ impl Pipeline {
             })
             .collect();
 
-        let all_bindings = [
-            vk::VertexInputBindingDescription {
-                binding: 0,
-                stride: if desc.triangle_attribute { 28 } else { 24 },
-                input_rate: vk::VertexInputRate::VERTEX,
-            },
-            vk::VertexInputBindingDescription {
-                binding: 1,
-                stride: 8,
-                input_rate: vk::VertexInputRate::VERTEX,
-            },
-        ];
-        let bindings = &all_bindings[..if desc.uv_attribute { 2 } else { 1 }];
-        let attribute =
-            |location: u32, format: vk::Format, offset: u32| vk::VertexInputAttributeDescription {
-                location,
-                binding: 0,
-                format,
-                offset,
-            };
-        let all_attributes = [
-            attribute(0, vk::Format::R32G32B32_SFLOAT, 0),
-            attribute(1, vk::Format::R32G32B32_SFLOAT, 12),
-            attribute(2, vk::Format::R32_UINT, 24),
-        ];
-        let mut attributes: Vec<_> = all_attributes[..if desc.triangle_attribute { 3 } else { 2 }]
-            .iter()
-            .filter(|a| a.location != 1 || desc.normal_attribute)
-            .copied()
-            .collect();
-        if desc.uv_attribute {
-            attributes.push(vk::VertexInputAttributeDescription {
-                location: 3,
-                binding: 1,
-                format: vk::Format::R32G32_SFLOAT,
-                offset: 0,
-            });
-        }
+        let (bindings, attributes) = vertex_layout(desc);
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
-            .vertex_binding_descriptions(bindings)
+            .vertex_binding_descriptions(&bindings)
             .vertex_attribute_descriptions(&attributes);
         let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
             .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
@@ -301,6 +264,56 @@ impl Drop for Pipeline {
             gpu.device.destroy_pipeline_layout(layout, None);
         });
     }
+}
+
+/// The vertex buffers a graphics pipeline of `desc` reads: binding 0 the interleaved vertex
+/// (position, normal where the stage reads it, and the storage stage's triangle index),
+/// binding 1 the texture coordinates where it reads them.
+fn vertex_layout(
+    desc: &PipelineDesc,
+) -> (
+    Vec<vk::VertexInputBindingDescription>,
+    Vec<vk::VertexInputAttributeDescription>,
+) {
+    let all_bindings = [
+        vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: if desc.triangle_attribute { 28 } else { 24 },
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+        vk::VertexInputBindingDescription {
+            binding: 1,
+            stride: 8,
+            input_rate: vk::VertexInputRate::VERTEX,
+        },
+    ];
+    let bindings = all_bindings[..if desc.uv_attribute { 2 } else { 1 }].to_vec();
+    let attribute =
+        |location: u32, format: vk::Format, offset: u32| vk::VertexInputAttributeDescription {
+            location,
+            binding: 0,
+            format,
+            offset,
+        };
+    let all_attributes = [
+        attribute(0, vk::Format::R32G32B32_SFLOAT, 0),
+        attribute(1, vk::Format::R32G32B32_SFLOAT, 12),
+        attribute(2, vk::Format::R32_UINT, 24),
+    ];
+    let mut attributes: Vec<_> = all_attributes[..if desc.triangle_attribute { 3 } else { 2 }]
+        .iter()
+        .filter(|a| a.location != 1 || desc.normal_attribute)
+        .copied()
+        .collect();
+    if desc.uv_attribute {
+        attributes.push(vk::VertexInputAttributeDescription {
+            location: 3,
+            binding: 1,
+            format: vk::Format::R32G32_SFLOAT,
+            offset: 0,
+        });
+    }
+    (bindings, attributes)
 }
 
 /// A pipeline layout with descriptor sets `set_layouts` and one push-constant block of
