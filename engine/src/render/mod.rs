@@ -18,6 +18,7 @@ mod passes;
 pub mod prepare;
 pub mod present;
 pub mod provoking;
+mod record;
 pub mod shaders;
 mod stats;
 pub mod subdivide;
@@ -144,6 +145,17 @@ fn check_finite(
     )))
 }
 
+/// What a sequence of frames gave: the images read back, each timed frame's GPU ms (the draw,
+/// and the whole frame), each frame's CPU record, and the last frame's pipeline statistics and
+/// counters (fragments, and the candidate walk's counts).
+struct Sequence {
+    images: Vec<Vec<[f32; 4]>>,
+    times: Vec<(f64, f64)>,
+    records: Vec<FrameRecord>,
+    pipeline: Option<PipelineStats>,
+    counted: Option<(u64, stats::CandidateStats)>,
+}
+
 /// The pipelines of the passes after a draw: SSAA's downsample or the deferred shading pass,
 /// and TAA's resolve (None: not drawn).
 type PassPipelines = (Option<Arc<Pipeline>>, Option<Arc<Pipeline>>);
@@ -185,7 +197,7 @@ struct State {
     /// TAA's resolve, by whether it reads a multisampled depth target.
     taa: HashMap<bool, Arc<Pipeline>>,
     /// `record`'s TAA: its own targets and history.
-    record_taa: Option<draw::RecordTaa>,
+    record_taa: Option<record::RecordTaa>,
     /// While `Renderer::warm` records its scratch frame: the draws' instanced pipelines are
     /// built whether or not that frame's camera shows runs of one mesh.
     every_variant: bool,
@@ -476,7 +488,13 @@ impl Renderer {
         let result = self.run_frames(s, scene, t, plan, every);
         // Whatever happened, nothing this call submitted is left running.
         let drained = self.drain(s);
-        let (images, times, records, (pipeline, counted)) = result?;
+        let Sequence {
+            images,
+            times,
+            records,
+            pipeline,
+            counted,
+        } = result?;
         let counted_fragments = counted.as_ref().map(|c| c.0);
         let counted_candidates = counted
             .filter(|_| t.options().candidate_walk())
@@ -529,7 +547,6 @@ impl Renderer {
         first_error.map_or(Ok(()), Err)
     }
 
-    #[allow(clippy::type_complexity)]
     fn run_frames(
         &self,
         s: &mut State,
@@ -537,12 +554,7 @@ impl Renderer {
         t: &Technique,
         plan: &FramePlan,
         every: bool,
-    ) -> Result<(
-        Vec<Vec<[f32; 4]>>,
-        Vec<(f64, f64)>,
-        Vec<FrameRecord>,
-        (Option<PipelineStats>, Option<(u64, stats::CandidateStats)>),
-    )> {
+    ) -> Result<Sequence> {
         let prepared = scene.scene();
         let key = TargetKey {
             width: prepared.width,
@@ -558,121 +570,33 @@ impl Renderer {
             // destroyed by the device when those frames are done (deferred deletion).
             s.targets = Some(Targets::new(&self.gpu, key)?);
         }
-        let objects = prepared.objects.len();
         let total = plan.timed + 1;
-        let mut times = Vec::with_capacity(plan.timed);
-        let mut records = Vec::with_capacity(total);
+        let mut seq = Sequence {
+            images: Vec::new(),
+            times: Vec::with_capacity(plan.timed),
+            records: Vec::with_capacity(total),
+            pipeline: None,
+            counted: None,
+        };
         let mut last_slot = 0;
-        let mut images = Vec::new();
-        let taa_options = t.options().taa;
         // TAA: the previous frame's unjittered camera (None: this frame starts the history).
         let mut previous: Option<Camera> = None;
         for i in 0..total {
-            let k = i % self.desc.frames_in_flight;
-            if s.slots.len() <= k {
-                s.slots.push(Slot::new(&self.gpu, objects)?);
-            }
-            // The slot's previous frame: wait for it and take its time.
-            finish_slot(s, k, &mut times)?;
-            let start = Instant::now();
-            if !s.slots[k].data.fits(objects) {
-                s.slots[k].data = FrameData::new(&self.gpu, objects)?;
-            }
-            let layouts = [s.slots[k].data.set.layout, scene.set.layout];
-            let formats = (COLOR_FORMAT, DEPTH_FORMAT);
-            // The renderer's own frames draw each object by itself, as their GPU time is what
-            // they measure: an instanced draw's fragments read their record by texel fetches,
-            // per lane on llvmpipe, which costs GPU time (BENCHMARKS.md, "A game loop");
-            // `record`, whose callers pay for every call on the CPU, instances. The
-            // deferred visibility pass draws every run instanced (its fragments write the
-            // instance's record index).
-            let (pipeline, instanced) = self.pipelines(
+            last_slot = self.run_frame(
                 s,
-                t,
-                (formats, t.samples),
-                layouts,
-                scene.shape(),
-                t.deferred,
+                (scene, t, key),
+                (plan, i, every),
+                &mut previous,
+                &mut seq,
             )?;
-            let samples =
-                self.visibility_samples_pipeline(s, t, formats, layouts, scene.shape())?;
-            let pass_layouts = s.targets.as_ref().map(Targets::pass_layouts);
-            let (post, taa_pipeline) = self.pass_pipelines(
-                s,
-                t,
-                pass_layouts.unwrap_or_default(),
-                layouts,
-                scene.shape(),
-            )?;
-            let camera = plan.camera(&prepared.camera, i);
-            let drawn =
-                taa::drawn_camera(taa_options.as_ref(), &camera, i, (key.width, key.height));
-            let taa_push = taa_options.map(|o| {
-                taa::TaaPush::new(
-                    &o,
-                    (previous.as_ref(), &camera),
-                    (key.width, key.height),
-                    key.scale,
-                )
-            });
-            // This frame's camera (an orbit moves it) within the range the shaders hold.
-            FrameInputs::camera(&camera).check(prepared)?;
-            previous = Some(camera);
-            let size = (key.width * key.scale, key.height * key.scale);
-            let slot = &mut s.slots[k];
-            let order: Vec<usize> = (0..objects).collect();
-            slot.data
-                .write(prepared, &FrameInputs::camera(&drawn), size, &order)?;
-            let targets = s.targets.as_ref().ok_or_else(|| {
-                EngineError::Options("internal: render targets are missing".into())
-            })?;
-            let taa = match (&targets.taa, &taa_pipeline, taa_push) {
-                (Some(history), Some(pipeline), Some(push)) => Some(taa::TaaFrame {
-                    pipeline,
-                    history,
-                    index: i,
-                    push,
-                }),
-                _ => None,
-            };
-            self.record_frame(
-                slot,
-                targets,
-                scene,
-                t,
-                (
-                    DrawPipelines {
-                        single: &pipeline,
-                        instanced: instanced.as_deref(),
-                        every_run: t.deferred,
-                        samples: samples.as_deref(),
-                    },
-                    post.as_deref(),
-                ),
-                (taa.as_ref(), every || i + 1 == total),
-            )?;
-            slot.commands.submit()?;
-            slot.pending = Some(InFlight { index: i });
-            records.push(FrameRecord {
-                cpu_ms: start.elapsed().as_secs_f64() * 1e3,
-                allocations: self.gpu.live_allocations(),
-            });
-            last_slot = k;
-            if every {
-                // One readback buffer: this frame's image is read before the next is drawn.
-                finish_slot(s, k, &mut times)?;
-                if let Some(tg) = &s.targets {
-                    images.push(offscreen::read_pixels(&tg.readback)?);
-                }
-            }
         }
         // The remaining frames, oldest first.
         let n = s.slots.len();
         for j in 1..=n {
-            finish_slot(s, (last_slot + j) % n, &mut times)?;
+            finish_slot(s, (last_slot + j) % n, &mut seq.times)?;
         }
-        let pipeline_stats = s.slots[last_slot].queries.read_stats()?;
-        let counted = self.desc.instrumentation.count_fragments.then(|| {
+        seq.pipeline = s.slots[last_slot].queries.read_stats()?;
+        seq.counted = self.desc.instrumentation.count_fragments.then(|| {
             let data = &s.slots[last_slot].data;
             (data.counted_fragments(), data.counted_candidates())
         });
@@ -681,9 +605,123 @@ impl Renderer {
             .as_ref()
             .ok_or_else(|| EngineError::Options("internal: render targets are missing".into()))?;
         if !every {
-            images.push(offscreen::read_pixels(&targets.readback)?);
+            seq.images.push(offscreen::read_pixels(&targets.readback)?);
         }
-        Ok((images, times, records, (pipeline_stats, counted)))
+        Ok(seq)
+    }
+
+    /// Frame `i` of `plan` (of `t` drawing `scene` into the targets of `key`): wait for its
+    /// slot's previous frame, write its inputs, record and submit it, and with `every` read it
+    /// back (its time then too). `previous` is the last frame's camera (TAA's reprojection).
+    /// Returns the slot it was recorded in.
+    fn run_frame(
+        &self,
+        s: &mut State,
+        (scene, t, key): (&GpuScene, &Technique, TargetKey),
+        (plan, i, every): (&FramePlan, usize, bool),
+        previous: &mut Option<Camera>,
+        seq: &mut Sequence,
+    ) -> Result<usize> {
+        let prepared = scene.scene();
+        let objects = prepared.objects.len();
+        let total = plan.timed + 1;
+        let taa_options = t.options().taa;
+        let k = i % self.desc.frames_in_flight;
+        if s.slots.len() <= k {
+            s.slots.push(Slot::new(&self.gpu, objects)?);
+        }
+        // The slot's previous frame: wait for it and take its time.
+        finish_slot(s, k, &mut seq.times)?;
+        let start = Instant::now();
+        if !s.slots[k].data.fits(objects) {
+            s.slots[k].data = FrameData::new(&self.gpu, objects)?;
+        }
+        let layouts = [s.slots[k].data.set.layout, scene.set.layout];
+        let formats = (COLOR_FORMAT, DEPTH_FORMAT);
+        // The renderer's own frames draw each object by itself, as their GPU time is what
+        // they measure: an instanced draw's fragments read their record by texel fetches,
+        // per lane on llvmpipe, which costs GPU time (BENCHMARKS.md, "A game loop");
+        // `record`, whose callers pay for every call on the CPU, instances. The
+        // deferred visibility pass draws every run instanced (its fragments write the
+        // instance's record index).
+        let (pipeline, instanced) = self.pipelines(
+            s,
+            t,
+            (formats, t.samples),
+            layouts,
+            scene.shape(),
+            t.deferred,
+        )?;
+        let samples = self.visibility_samples_pipeline(s, t, formats, layouts, scene.shape())?;
+        let pass_layouts = s.targets.as_ref().map(Targets::pass_layouts);
+        let (post, taa_pipeline) = self.pass_pipelines(
+            s,
+            t,
+            pass_layouts.unwrap_or_default(),
+            layouts,
+            scene.shape(),
+        )?;
+        let camera = plan.camera(&prepared.camera, i);
+        let drawn = taa::drawn_camera(taa_options.as_ref(), &camera, i, (key.width, key.height));
+        let taa_push = taa_options.map(|o| {
+            taa::TaaPush::new(
+                &o,
+                (previous.as_ref(), &camera),
+                (key.width, key.height),
+                key.scale,
+            )
+        });
+        // This frame's camera (an orbit moves it) within the range the shaders hold.
+        FrameInputs::camera(&camera).check(prepared)?;
+        *previous = Some(camera);
+        let size = (key.width * key.scale, key.height * key.scale);
+        let slot = &mut s.slots[k];
+        let order: Vec<usize> = (0..objects).collect();
+        slot.data
+            .write(prepared, &FrameInputs::camera(&drawn), size, &order)?;
+        let targets = s
+            .targets
+            .as_ref()
+            .ok_or_else(|| EngineError::Options("internal: render targets are missing".into()))?;
+        let taa = match (&targets.taa, &taa_pipeline, taa_push) {
+            (Some(history), Some(pipeline), Some(push)) => Some(taa::TaaFrame {
+                pipeline,
+                history,
+                index: i,
+                push,
+            }),
+            _ => None,
+        };
+        self.record_frame(
+            slot,
+            targets,
+            scene,
+            t,
+            (
+                DrawPipelines {
+                    single: &pipeline,
+                    instanced: instanced.as_deref(),
+                    every_run: t.deferred,
+                    samples: samples.as_deref(),
+                },
+                post.as_deref(),
+            ),
+            (taa.as_ref(), every || i + 1 == total),
+        )?;
+        slot.commands.submit()?;
+        slot.pending = Some(InFlight { index: i });
+        seq.records.push(FrameRecord {
+            cpu_ms: start.elapsed().as_secs_f64() * 1e3,
+            allocations: self.gpu.live_allocations(),
+        });
+        if every {
+            // One readback buffer: this frame's image is read before the next is drawn.
+            finish_slot(s, k, &mut seq.times)?;
+            if let Some(tg) = &s.targets {
+                seq.images.push(offscreen::read_pixels(&tg.readback)?);
+            }
+        }
+        Ok(k)
     }
 }
 

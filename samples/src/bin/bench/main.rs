@@ -9,6 +9,7 @@
 //! tables of BENCHMARKS.md.
 mod motion;
 mod pictures;
+mod runs;
 mod tables;
 mod textures;
 mod verdict;
@@ -23,6 +24,7 @@ use anisophong_samples::measure::{measure, measure_time, WarmScene};
 use anisophong_samples::methods::{self, Method};
 use clap::Parser;
 use pictures::Panel;
+use runs::{read_run, replot, verdict_of, write_plots, write_verdict};
 use serde::Serialize;
 
 #[derive(Parser)]
@@ -83,83 +85,6 @@ struct Args {
     /// block of BENCHMARKS.md (the full run does it too).
     #[arg(long)]
     textures: bool,
-}
-
-/// The two plots of a run: whole-image and interior RMSE against GPU time.
-fn write_plots(
-    out_dir: &std::path::Path,
-    rows: &[Row],
-    scenes: &[SceneSpec],
-    device: &str,
-) -> anyhow::Result<()> {
-    let plots: [(&str, pictures::Metric); 2] = [
-        ("tradeoff.png", ("RMSE", |r| r.metrics.rmse)),
-        (
-            "tradeoff-interior.png",
-            ("interior RMSE", |r| r.metrics.interior_rmse),
-        ),
-    ];
-    for (file, metric) in plots {
-        pictures::plot(&out_dir.join(file), rows, scenes, device, metric)?;
-    }
-    Ok(())
-}
-
-/// A run's tradeoff.json, as `--replot` and `--verdict` read it.
-#[derive(serde::Deserialize)]
-struct Run {
-    device: String,
-    rows: Vec<Row>,
-    #[serde(default)]
-    motion: Vec<motion::MotionRow>,
-}
-
-fn read_run(out_dir: &std::path::Path) -> anyhow::Result<Run> {
-    let path = out_dir.join("tradeoff.json");
-    let text =
-        std::fs::read_to_string(&path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}: not a bench run's JSON: {e}", path.display()))
-}
-
-/// The deferred criteria of the out dir's run (`rows`, measured on `device`), or the reason
-/// they cannot be read from it (a row or scene they need is missing).
-fn verdict_of(out_dir: &std::path::Path, rows: &[Row], device: &str) -> anyhow::Result<String> {
-    let source = out_dir.join("tradeoff.json");
-    verdict::report(rows, device, &source.display().to_string())
-        .map_err(|e| anyhow::anyhow!("{}: {e}", source.display()))
-}
-
-/// The verdict `text` written to the out dir's deferred-verdict.md and printed.
-fn write_verdict(out_dir: &std::path::Path, text: &str) -> anyhow::Result<()> {
-    let path = out_dir.join("deferred-verdict.md");
-    std::fs::write(&path, text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    println!("{text}");
-    eprintln!("bench: wrote {}", path.display());
-    Ok(())
-}
-
-/// `--replot`: the plots again from a run's JSON.
-fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()> {
-    let run = read_run(out_dir)?;
-    let scenes: Vec<SceneSpec> = scenes
-        .iter()
-        .filter(|s| run.rows.iter().any(|r| r.scene == s.name))
-        .cloned()
-        .collect();
-    let plotted: Vec<Row> = run
-        .rows
-        .iter()
-        .cloned()
-        .chain(motion::plot_rows(&run.motion))
-        .collect();
-    write_plots(out_dir, &plotted, &scenes, &run.device)?;
-    eprintln!(
-        "bench --replot: {} rows; wrote the plots in {}",
-        run.rows.len(),
-        out_dir.display()
-    );
-    Ok(())
 }
 
 /// The k-map's file name of an adaptive method: `kmap-SCENE-T.png` for the forward estimate

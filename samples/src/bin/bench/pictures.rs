@@ -289,40 +289,50 @@ pub fn plot(
             chart.draw_series(LineSeries::new(fp.clone(), BLACK.stroke_width(1)))?;
             chart.draw_series(fp.iter().map(|&p| Circle::new(p, 7, BLACK.stroke_width(1))))?;
         }
-        // The legend: family colour, option marker, in table order.
-        let font = ("sans-serif", 13).into_font();
-        for (i, (name, color, oi)) in legend.iter().enumerate() {
-            let (x, y) = (12, 40 + 22 * i as i32);
-            legend_area.draw(&PathElement::new(
-                vec![(x, y), (x + 28, y)],
-                color.stroke_width(2),
-            ))?;
-            let at = (x + 14, y);
-            macro_rules! on_legend {
-                ($shape:expr) => {{
-                    legend_area.draw(&(EmptyElement::at(at) + $shape))?;
-                }};
-            }
-            with_marker!(*oi, *color, on_legend);
-            legend_area.draw(&Text::new(name.clone(), (x + 36, y - 8), font.clone()))?;
-        }
-        let y = 40 + 22 * legend.len() as i32;
-        legend_area.draw(&PathElement::new(
-            vec![(12, y), (40, y)],
-            BLACK.stroke_width(1),
-        ))?;
-        legend_area.draw(&Circle::new((26, y), 7, BLACK.stroke_width(1)))?;
-        legend_area.draw(&Text::new("Pareto front", (48, y - 8), font.clone()))?;
-        legend_area.draw(&Text::new(
-            "colour: family, marker: option",
-            (12, y + 24),
-            ("sans-serif", 12).into_font(),
-        ))?;
+        draw_legend(&legend_area, &legend)?;
         root.present()?;
     }
     let img =
         RgbImage::from_raw(pw, ph, buffer).ok_or_else(|| anyhow::anyhow!("plot buffer size"))?;
     write_rgb_png(&img, path)?;
+    Ok(())
+}
+
+/// The plots' legend in its column: each family's colour and option's marker, in table order,
+/// and the Pareto front's.
+fn draw_legend(
+    legend_area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    legend: &[(String, RGBColor, usize)],
+) -> anyhow::Result<()> {
+    // The legend: family colour, option marker, in table order.
+    let font = ("sans-serif", 13).into_font();
+    for (i, (name, color, oi)) in legend.iter().enumerate() {
+        let (x, y) = (12, 40 + 22 * i as i32);
+        legend_area.draw(&PathElement::new(
+            vec![(x, y), (x + 28, y)],
+            color.stroke_width(2),
+        ))?;
+        let at = (x + 14, y);
+        macro_rules! on_legend {
+            ($shape:expr) => {{
+                legend_area.draw(&(EmptyElement::at(at) + $shape))?;
+            }};
+        }
+        with_marker!(*oi, *color, on_legend);
+        legend_area.draw(&Text::new(name.clone(), (x + 36, y - 8), font.clone()))?;
+    }
+    let y = 40 + 22 * legend.len() as i32;
+    legend_area.draw(&PathElement::new(
+        vec![(12, y), (40, y)],
+        BLACK.stroke_width(1),
+    ))?;
+    legend_area.draw(&Circle::new((26, y), 7, BLACK.stroke_width(1)))?;
+    legend_area.draw(&Text::new("Pareto front", (48, y - 8), font.clone()))?;
+    legend_area.draw(&Text::new(
+        "colour: family, marker: option",
+        (12, y + 24),
+        ("sans-serif", 12).into_font(),
+    ))?;
     Ok(())
 }
 

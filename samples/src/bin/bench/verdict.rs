@@ -51,26 +51,48 @@ pub fn criteria(rows: &[Row]) -> Result<Vec<Criterion>, String> {
             SCENES.join(",")
         ));
     }
-    let scenes = SCENES;
-    let find = |scene: &str, method: &str| -> Result<&Row, String> {
-        rows.iter()
+    let run = Run { rows };
+    let mut out = Vec::new();
+    out.extend(walking_criteria(&run)?);
+    out.extend(auto_criteria(&run)?);
+    out.extend(forward_criteria(&run)?);
+    Ok(out)
+}
+
+/// A run's rows, found by scene and method.
+struct Run<'a> {
+    rows: &'a [Row],
+}
+
+impl Run<'_> {
+    /// The row of `method` on `scene`; a missing one is named with the bench command that
+    /// makes it.
+    fn find(&self, scene: &str, method: &str) -> Result<&Row, String> {
+        self.rows
+            .iter()
             .find(|r| r.scene == scene && r.method == method)
             .ok_or_else(|| {
                 format!("the run has no row \"{method}\" on {scene} (bench --only \"{SELECTION}\")")
             })
-    };
-    // SSAA n x n: the lower error of either normal field, where the run has both.
-    let ssaa = |scene: &str, n: u32| -> Result<&Row, String> {
-        rows.iter()
+    }
+
+    /// SSAA n x n on `scene`: the lower error of either normal field, where the run has both.
+    fn ssaa(&self, scene: &str, n: u32) -> Result<&Row, String> {
+        self.rows
+            .iter()
             .filter(|r| r.scene == scene && r.family == "ssaa" && r.param == n * n)
             .min_by(|a, b| a.metrics.rmse.total_cmp(&b.metrics.rmse))
             .ok_or_else(|| format!("the run has no SSAA {n}x{n} row on {scene}"))
-    };
-    let mut out = Vec::new();
+    }
+}
 
+/// Criterion 1: deferred walking at K = 16 (and with visibility samples, where the run has them) against SSAA 3 x 3's error and forward walking's time.
+fn walking_criteria(run: &Run) -> Result<Vec<Criterion>, String> {
+    let scenes = SCENES;
+    let mut out = Vec::new();
     // 1. Deferred walking at K = 16 (and, where the run has it, with visibility samples).
     for method in ["deferred walk K=16", "deferred walk K=16 msaa4"] {
-        if method.ends_with("msaa4") && !rows.iter().any(|r| r.method == method) {
+        if method.ends_with("msaa4") && !run.rows.iter().any(|r| r.method == method) {
             continue;
         }
         let mut table = String::from(
@@ -79,9 +101,9 @@ pub fn criteria(rows: &[Row]) -> Result<Vec<Criterion>, String> {
         let (mut error, mut time) = (true, true);
         let (mut interior, mut interior_ssaa) = (0.0, 0.0);
         for s in &scenes {
-            let d = find(s, method)?;
-            let f = find(s, "aniso walk K=16 extrapolate")?;
-            let q = ssaa(s, 3)?;
+            let d = run.find(s, method)?;
+            let f = run.find(s, "aniso walk K=16 extrapolate")?;
+            let q = run.ssaa(s, 3)?;
             let ratio = d.gpu_ms_median / f.gpu_ms_median;
             error &= d.metrics.rmse < q.metrics.rmse;
             time &= ratio <= WALK_TIME_RATIO;
@@ -123,8 +145,16 @@ pub fn criteria(rows: &[Row]) -> Result<Vec<Criterion>, String> {
         });
     }
 
+    Ok(out)
+}
+
+/// Criterion 2: some deferred `--samples auto` walk below SSAA 2 x 2 in no more than SSAA 3 x 3's time.
+fn auto_criteria(run: &Run) -> Result<Vec<Criterion>, String> {
+    let scenes = SCENES;
+    let mut out = Vec::new();
     // 2. Some deferred --samples auto walk: below SSAA 2 x 2 in no more than SSAA 3 x 3's time.
-    let mut autos: Vec<&str> = rows
+    let mut autos: Vec<&str> = run
+        .rows
         .iter()
         .filter(|r| r.family == "deferred" && r.option.starts_with("walk auto"))
         .map(|r| r.method.as_str())
@@ -143,8 +173,8 @@ pub fn criteria(rows: &[Row]) -> Result<Vec<Criterion>, String> {
     for method in &autos {
         let mut all = true;
         for s in &scenes {
-            let a = find(s, method)?;
-            let (two, three) = (ssaa(s, 2)?, ssaa(s, 3)?);
+            let a = run.find(s, method)?;
+            let (two, three) = (run.ssaa(s, 2)?, run.ssaa(s, 3)?);
             let ratio = a.gpu_ms_median / three.gpu_ms_median;
             let both = a.metrics.rmse < two.metrics.rmse && ratio <= 1.0;
             all &= both;
@@ -174,16 +204,23 @@ pub fn criteria(rows: &[Row]) -> Result<Vec<Criterion>, String> {
         table,
     });
 
+    Ok(out)
+}
+
+/// Criterion 3: deferred Phong and hybrid against forward.
+fn forward_criteria(run: &Run) -> Result<Vec<Criterion>, String> {
+    let scenes = SCENES;
+    let mut out = Vec::new();
     // 3. Deferred Phong and hybrid against forward.
     let mut table = String::from(
         "| scene | deferred Phong ms | Phong ms | ratio | interior RMSE (deferred / forward) | hybrid K=16 RMSE (deferred / forward) |\n|---|---|---|---|---|---|\n",
     );
     let (mut phong_time, mut phong_equal, mut hybrid_equal) = (true, true, true);
     for s in &scenes {
-        let (dp, fp) = (find(s, "deferred phong")?, find(s, "phong linear")?);
+        let (dp, fp) = (run.find(s, "deferred phong")?, run.find(s, "phong linear")?);
         let (dh, fh) = (
-            find(s, "deferred hybrid K=16")?,
-            find(s, "aniso hybrid K=16")?,
+            run.find(s, "deferred hybrid K=16")?,
+            run.find(s, "aniso hybrid K=16")?,
         );
         let ratio = dp.gpu_ms_median / fp.gpu_ms_median;
         phong_time &= ratio <= PHONG_TIME_RATIO;
