@@ -67,11 +67,14 @@ stability: build
 fmt:
 	$(CARGO) fmt --all -- --check
 
+# The workspace with every feature (the tests' engine internals, the research examples), and
+# the engine alone as a library caller gets it (its default features).
 clippy:
-	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
+	$(CARGO) clippy --release --workspace --all-targets --all-features -- -D warnings
+	$(CARGO) clippy --release -p anisophong --lib -- -D warnings
 
 test: deps fmt clippy
-	ANISOPHONG_VALIDATION=1 $(CARGO) test --release --workspace
+	ANISOPHONG_VALIDATION=1 $(CARGO) test --release --workspace --all-features
 	$(MAKE) --no-print-directory bench-quick
 	@rows=$$(tail -n +2 out/bench-quick/tradeoff.csv | wc -l); \
 	if [ "$$rows" -lt 68 ]; then echo "bench-quick: $$rows rows in out/bench-quick/tradeoff.csv, expected one per method (68)"; exit 1; fi; \

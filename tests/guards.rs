@@ -106,6 +106,19 @@ fn finite3(v: Vec3) -> bool {
 }
 
 /// Holds when every item passes; the detail names the first that does not.
+/// Every probed vector finite and within `tol` of `want`.
+fn all_near<T: std::fmt::Debug>(
+    rows: &[(T, Vec3)],
+    (want, tol): (Vec3, f32),
+    what: &str,
+) -> Outcome {
+    all(
+        rows,
+        |(_, m)| finite3(*m) && (*m - want).length() < tol,
+        what,
+    )
+}
+
 fn all<T: std::fmt::Debug>(items: &[T], pass: impl Fn(&T) -> bool, what: &str) -> Outcome {
     match items.iter().find(|i| !pass(i)) {
         None => Outcome {
@@ -188,9 +201,9 @@ fn unit_normal(r: &Renderer) -> Outcome {
         |n| (vec![n, fallback], vec![]),
         r0,
     );
-    all(
+    all_near(
         &rows,
-        |(_, m)| finite3(*m) && (*m - fallback).length() < 1e-6,
+        (fallback, 1e-6),
         "unit_normal of a vanishing (0, 1e-30, 1e-25) or NaN field is the fallback",
     )
 }
@@ -216,9 +229,9 @@ fn zero_area(r: &Renderer) -> Outcome {
     let face = |t: [Vec3; 3]| (vec![t[0], t[1], t[2], nsum, Vec3::Z], vec![]);
     let rows = probe_each(r, Function::Face, &tris, face, r0);
     let want = nsum.normalize();
-    all(
+    all_near(
         &rows,
-        |(_, m)| finite3(*m) && (*m - want).length() < 1e-5,
+        (want, 1e-5),
         "face_normal of a collinear, coincident or underflowing triangle is the mean vertex normal",
     )
 }
@@ -240,15 +253,6 @@ fn half_vector(r: &Renderer) -> Outcome {
         &rows,
         |(_, s)| *s == 0.0,
         "blinn_phong_specular with L + V = 0 or |L + V| = 1e-7 is 0 (no highlight)",
-    )
-}
-
-fn half_vector_scene(r: &Renderer) -> Outcome {
-    sweep_case(
-        r,
-        sweeps::shading,
-        "L + V of length 1e-7 (H undefined in f32)",
-        2e-3 + 2f64.powi(-23),
     )
 }
 
@@ -287,15 +291,6 @@ fn light_distance(r: &Renderer) -> Outcome {
         |(c, il)| ((*il as f64) - want(*c)).abs() <= 1e-5 * want(*c),
         "light_at's inverse-square factor at d = 1e-3, 1e-6, 1e-11 (1e4) and 0.5 with range 1 \
          is the f64 twin's (relative 1e-5)",
-    )
-}
-
-fn light_distance_scene(r: &Renderer) -> Outcome {
-    sweep_case(
-        r,
-        sweeps::shading,
-        "inverse-square light 1e-3 from the surface",
-        2e-3 + 2f64.powi(-23),
     )
 }
 
@@ -724,6 +719,11 @@ fn empty_footprint_scene(r: &Renderer) -> Outcome {
 }
 
 /// Run one sweep case in every mode: finite everywhere, GPU within `bound` of the f64 twin.
+/// A case of the shading sweep, within 2e-3 and the f32 step at 1.
+fn shading_case(r: &Renderer, case: &str) -> Outcome {
+    sweep_case(r, sweeps::shading, case, 2e-3 + 2f64.powi(-23))
+}
+
 fn sweep_case(
     r: &Renderer,
     sweep: fn(&Renderer, &mut Vec<Row>),
@@ -814,7 +814,7 @@ pub const GUARDS: &[Guard] = &[
             },
             Check {
                 what: "sweep: shading, |L + V| = 1e-7",
-                run: half_vector_scene,
+                run: |r| shading_case(r, "L + V of length 1e-7 (H undefined in f32)"),
             },
         ],
     },
@@ -838,7 +838,7 @@ pub const GUARDS: &[Guard] = &[
             },
             Check {
                 what: "sweep: shading, a light 1e-3 from the surface",
-                run: light_distance_scene,
+                run: |r| shading_case(r, "inverse-square light 1e-3 from the surface"),
             },
         ],
     },

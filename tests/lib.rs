@@ -34,6 +34,51 @@ pub fn scene(text: &str) -> Scene {
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The vertices of two unit quads side by side in z = 0, OBJ lines 1-4 (x from -1 to 0) and
+/// 5-8 (0 to 1), for the tests' OBJ files.
+pub const TWO_QUADS_VERTICES: &str =
+    "v -1 0 0\nv 0 0 0\nv 0 1 0\nv -1 1 0\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+
+/// A scene file's camera (`eye` looking at `target`, y up, `fov` degrees) and one
+/// directional light (towards `direction`, white of `intensity`).
+pub fn camera_and_light(
+    (eye, target, fov): ([f64; 3], [f64; 3], f64),
+    (direction, intensity): ([f64; 3], f64),
+) -> String {
+    format!(
+        "[camera]\neye = {eye:?}\ntarget = {target:?}\nup = [0.0, 1.0, 0.0]\nfov_y_deg = {fov:?}\n\
+         [[lights]]\ntype = \"directional\"\ndirection = {direction:?}\nintensity = {:?}\n",
+        [intensity; 3]
+    )
+}
+
+/// A scene file's text: `width` x `height`, the camera 3 in front of (0, 0.5, 0) looking at
+/// it, one white directional light, and one object of `mesh` followed by `rest` (its
+/// material, more keys).
+pub fn one_mesh_scene((width, height): (u32, u32), mesh: &str, rest: &str) -> String {
+    let view = camera_and_light(
+        ([0.0, 0.5, 3.0], [0.0, 0.5, 0.0], 45.0),
+        ([0.3, 0.5, 1.0], 1.0),
+    );
+    format!("width = {width}\nheight = {height}\n{view}[[objects]]\nmesh = \"{mesh}\"\n{rest}")
+}
+
+/// Largest channel difference over the pixels both images cover fully, and how many there
+/// are.
+pub fn max_diff_covered(a: &Frame, b: &Frame) -> (f32, usize) {
+    let mut worst = 0.0f32;
+    let mut n = 0;
+    for (p, q) in a.radiance.iter().zip(&b.radiance) {
+        if p[3] == 1.0 && q[3] == 1.0 {
+            n += 1;
+            for c in 0..3 {
+                worst = worst.max((p[c] - q[c]).abs());
+            }
+        }
+    }
+    (worst, n)
+}
+
 /// A renderer with validation on. Dropping it destroys every Vulkan object and then asserts
 /// that the validation layer said nothing, creation to teardown.
 pub struct Harness {
@@ -72,6 +117,18 @@ impl Harness {
 
     pub fn renderer(&self) -> &Renderer {
         self.renderer.as_ref().expect("renderer alive")
+    }
+
+    /// Another renderer on this one's device, its shaders instrumented as `instrumentation`
+    /// says (the validation counts stay this harness's).
+    pub fn instrumented(&self, instrumentation: anisophong::render::Instrumentation) -> Renderer {
+        Renderer::with_desc(
+            self.renderer().gpu().clone(),
+            anisophong::render::RendererDesc {
+                instrumentation,
+                ..Default::default()
+            },
+        )
     }
 
     pub fn render(

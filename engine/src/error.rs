@@ -52,9 +52,6 @@ pub enum EngineError {
     /// The scene file (or a mesh it names) is malformed.
     #[error("{0}")]
     Scene(String),
-    /// A render option or size is out of range.
-    #[error("{0}")]
-    Options(String),
     /// A shading option (a field of `ShadingOptions`, or a render size) out of range, or two
     /// that do not go together: worded with the fields' names ([`OptionError::library`], the
     /// `Display`), or with the command line's flags ([`OptionError::with_flags`]).
@@ -84,6 +81,8 @@ pub enum EngineError {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct OptionError {
     template: String,
+    /// A message without options in braces (its braces are text).
+    literal: bool,
 }
 
 impl OptionError {
@@ -91,6 +90,16 @@ impl OptionError {
     pub fn new(template: impl Into<String>) -> OptionError {
         OptionError {
             template: template.into(),
+            literal: false,
+        }
+    }
+
+    /// A message that names no option in braces (the same in both wordings; braces in it are
+    /// text): a value out of range that has no field, as a render size in a viewer's words.
+    pub fn message(text: impl Into<String>) -> OptionError {
+        OptionError {
+            template: text.into(),
+            literal: true,
         }
     }
 
@@ -115,6 +124,9 @@ impl OptionError {
     }
 
     fn render(&self, name: impl Fn(&str, Option<&str>) -> String) -> String {
+        if self.literal {
+            return self.template.clone();
+        }
         let mut out = String::new();
         let mut rest = self.template.as_str();
         while let Some(start) = rest.find('{') {
@@ -140,6 +152,11 @@ impl EngineError {
     /// An [`EngineError::Option`] from a message template (see [`OptionError`]).
     pub fn option(template: impl Into<String>) -> EngineError {
         EngineError::Option(OptionError::new(template))
+    }
+
+    /// An [`EngineError::Option`] with a plain message (see [`OptionError::message`]).
+    pub fn options(text: impl Into<String>) -> EngineError {
+        EngineError::Option(OptionError::message(text))
     }
 
     /// Wrap a `vk::Result` with the name of the call that returned it.

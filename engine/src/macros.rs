@@ -17,7 +17,7 @@ macro_rules! choice {
         impl std::str::FromStr for $name {
             type Err = $crate::error::EngineError;
             fn from_str(s: &str) -> $crate::error::Result<$name> {
-                match s { $($s => Ok($name::$var),)+ _ => Err($crate::error::EngineError::Options(format!(
+                match s { $($s => Ok($name::$var),)+ _ => Err($crate::error::EngineError::options(format!(
                     "unknown {} '{}'; expected one of: {}", stringify!($name).to_lowercase(), s,
                     [$($s),+].join(", ")))) }
             }
@@ -26,4 +26,19 @@ macro_rules! choice {
             fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result { f.write_str(self.name()) }
         }
     };
+}
+
+/// Declares modules that are `pub` with the feature `internals` and private to the crate
+/// without it. The project's own tests, benchmarks and tools turn the feature on to reach the
+/// engine's parts (the shaders' interface, the f64 twins, the Vulkan owners); a library caller
+/// sees only what the re-exports beside each declaration name, the API that is kept stable.
+macro_rules! internal {
+    ($($name:ident),+ $(,)?) => { $(
+        #[cfg(feature = "internals")]
+        pub mod $name;
+        // Without the feature, what only the tests and tools call is unused here.
+        #[cfg(not(feature = "internals"))]
+        #[allow(dead_code)]
+        pub(crate) mod $name;
+    )+ };
 }

@@ -200,7 +200,7 @@ pub fn specaa_preset(name: &str) -> Result<(f64, f64)> {
         "tk21" => Ok((1.0 / (2.0 * std::f64::consts::PI), 0.18)),
         "filament" => Ok((2.0 * 0.15, 0.2)),
         "godot" => Ok((0.25, 0.18)),
-        _ => Err(EngineError::Options(format!(
+        _ => Err(EngineError::options(format!(
             "unknown --specaa-preset '{name}'; expected one of: tk21, filament, godot"
         ))),
     }
@@ -275,7 +275,7 @@ pub struct ShadingOptions {
 /// One rule of which options apply: its fields, whether they apply to given options, what
 /// they are for and what of the options makes them not apply where the mode alone does not
 /// say it (templates of [`OptionError`]).
-pub struct Applicability {
+pub(crate) struct Applicability {
     /// The fields (and `max_samples`, the command line's `--max-samples`).
     pub fields: &'static [&'static str],
     /// Whether they apply.
@@ -292,7 +292,7 @@ const FOOTPRINT_MODES: &str = "aniso, or phong, ssaa and specaa with {normals} q
 /// Which option applies to which mode: the one place of the rules, read by
 /// [`ShadingOptions::validate`] (a field that does not apply and is not the mode's default is
 /// refused) and by the command line (a flag given for a mode it does not apply to is refused).
-pub const APPLICABILITY: &[Applicability] = &[
+pub(crate) const APPLICABILITY: &[Applicability] = &[
     Applicability {
         fields: &["samples"],
         applies: |o| matches!(o.mode, Mode::Aniso | Mode::Ssaa),

@@ -234,7 +234,7 @@ pub fn check_distinct(outputs: &[(&str, &Path)]) -> Result<()> {
             _ => resolved.clone(),
         };
         if let Some((other, _)) = seen.iter().find(|(_, k)| *k == key) {
-            return Err(EngineError::Options(format!(
+            return Err(EngineError::options(format!(
                 "{other} and {flag} name the same file '{}'; give each output its own",
                 path.display()
             )));

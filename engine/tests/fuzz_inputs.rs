@@ -181,7 +181,9 @@ fn regression_seeds() {
 /// counts, offsets, lengths) replaced by values near and far out of range, keys dropped or
 /// arrays emptied; and arbitrary bytes behind a GLB header. Never a panic, and never one that
 /// the loader's net (`scene::input::guard`) had to catch: every refusal is one sentence of
-/// the loader's own checks, naming the file.
+/// the loader's own checks, naming the file. (It calls the loader directly: feature `internals`,
+/// which `make test` turns on.)
+#[cfg(feature = "internals")]
 mod gltf_fuzz {
     use super::*;
     use anisophong::scene::gltf_file;

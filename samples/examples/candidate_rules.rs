@@ -11,20 +11,13 @@ use anisophong::eval::deferred::{CandidateStats, DeferredInputs, SampleHit};
 use anisophong::glam::DVec3;
 use anisophong::scene::Material;
 use anisophong::{prepare, Edge, Mode, RenderPath, ShadingOptions};
-use anyhow::{bail, Context};
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let [name, w, h, k] = args.as_slice() else {
-        bail!("usage: candidate_rules SCENE WIDTH HEIGHT K");
-    };
-    let size: (u32, u32) = (
-        w.parse().context("WIDTH must be a whole number")?,
-        h.parse().context("HEIGHT must be a whole number")?,
-    );
-    let scene = anisophong_samples::load_scene(name)?;
+    let (name, size, k) =
+        anisophong_samples::scene_size_k_args("candidate_rules SCENE WIDTH HEIGHT K")?;
+    let scene = anisophong_samples::load_scene(&name)?;
     let mut o = ShadingOptions::new(Mode::Aniso);
-    o.samples = k.parse().context("K must be a whole number")?;
+    o.samples = k;
     o.edge = Edge::Walk;
     o.pipeline = RenderPath::Deferred;
     let prepared = prepare(&scene, &o, Some(size))?;

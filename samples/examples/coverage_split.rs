@@ -13,19 +13,11 @@ use anisophong::eval::reference;
 use anisophong::eval::truth;
 use anisophong::{prepare, Edge, Mode, ShadingOptions};
 use anisophong_samples::measure::box_truth_options;
-use anyhow::{bail, Context};
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let [name, w, h, k] = args.as_slice() else {
-        bail!("usage: coverage_split SCENE WIDTH HEIGHT K");
-    };
-    let size: (u32, u32) = (
-        w.parse().context("WIDTH must be a whole number")?,
-        h.parse().context("HEIGHT must be a whole number")?,
-    );
-    let k: u32 = k.parse().context("K must be a whole number")?;
-    let scene = anisophong_samples::load_scene(name)?;
+    let (name, size, k) =
+        anisophong_samples::scene_size_k_args("coverage_split SCENE WIDTH HEIGHT K")?;
+    let scene = anisophong_samples::load_scene(&name)?;
     let mut opts = ShadingOptions::new(Mode::Aniso);
     opts.samples = k;
     let topts = box_truth_options(&scene, 256);

@@ -284,7 +284,12 @@ fn main() -> anyhow::Result<()> {
         slot.queries.timestamp(cmd, 0, ts);
         slot.target.begin(cmd);
         let target = slot.target.draw_target();
-        record = renderer.record_inputs(cmd, &uploaded, &t, &inputs, &target, &mut slot.data)?;
+        // SAFETY: the slot's command buffer is of this device and begun; it is submitted on
+        // the renderer's queue below, and the slot's images outlive it (its fence is waited
+        // for before the slot is reused or dropped).
+        record = unsafe {
+            renderer.record_inputs(cmd, &uploaded, &t, &inputs, &target, &mut slot.data)?
+        };
         slot.queries.timestamp(cmd, 1, ts);
         if f + 1 == args.frames {
             slot.target.copy_to(cmd, &readback);

@@ -184,7 +184,7 @@ pub fn is_usage_error(e: &anyhow::Error) -> bool {
     e.downcast_ref::<Usage>().is_some()
         || matches!(
             e.downcast_ref::<EngineError>(),
-            Some(EngineError::Option(_) | EngineError::Options(_))
+            Some(EngineError::Option(_))
         )
 }
 
@@ -355,25 +355,42 @@ pub fn pipeline_cache_path(flag: Option<&str>) -> Option<PathBuf> {
     }
 }
 
+/// The arguments `SCENE WIDTH HEIGHT K` of the research examples (their `usage` line where
+/// they are not four, a sentence naming the one that is not a whole number).
+pub fn scene_size_k_args(usage: &str) -> anyhow::Result<(String, (u32, u32), u32)> {
+    use anyhow::Context;
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [name, w, h, k] = args.as_slice() else {
+        anyhow::bail!("usage: {usage}");
+    };
+    let whole = |s: &String, what: &str| -> anyhow::Result<u32> {
+        s.parse()
+            .with_context(|| format!("{what} must be a whole number"))
+    };
+    Ok((
+        name.clone(),
+        (whole(w, "WIDTH")?, whole(h, "HEIGHT")?),
+        whole(k, "K")?,
+    ))
+}
+
 /// Load the pipeline cache file `path` into `gpu` (and the process's SPIR-V cache): a note
 /// where it is not used (other sources, damaged); an error only where it cannot be read.
 pub fn load_pipeline_cache(
     gpu: &anisophong::Gpu,
     path: Option<&Path>,
 ) -> Result<Vec<String>, EngineError> {
-    use anisophong::vk::pipeline_cache::{load, Loaded};
+    use anisophong::render::{load_pipeline_cache, PipelineCacheLoad as Loaded};
     let Some(path) = path else {
         return Ok(Vec::new());
     };
-    Ok(
-        match load(gpu, path, anisophong::render::shaders::LIBRARY)? {
-            Loaded::Unused(why) => vec![format!(
-                "{}: the pipeline cache is not used ({why}); it is written anew",
-                path.display()
-            )],
-            Loaded::Missing | Loaded::Used { .. } => Vec::new(),
-        },
-    )
+    Ok(match load_pipeline_cache(gpu, path)? {
+        Loaded::Unused(why) => vec![format!(
+            "{}: the pipeline cache is not used ({why}); it is written anew",
+            path.display()
+        )],
+        Loaded::Missing | Loaded::Used { .. } => Vec::new(),
+    })
 }
 
 /// Write `gpu`'s pipeline cache (and the SPIR-V this process compiled) to `path`, atomically,
@@ -385,8 +402,7 @@ pub fn save_pipeline_cache(gpu: &anisophong::Gpu, path: Option<&Path>) -> Option
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| EngineError::io(dir, e))?;
         }
-        let bytes =
-            anisophong::vk::pipeline_cache::contents(gpu, anisophong::render::shaders::LIBRARY)?;
+        let bytes = anisophong::render::pipeline_cache_contents(gpu)?;
         anisophong::output::write_atomic(path, |tmp| {
             std::fs::write(tmp, &bytes).map_err(|e| EngineError::io(tmp, e))
         })
@@ -399,7 +415,7 @@ pub fn save_pipeline_cache(gpu: &anisophong::Gpu, path: Option<&Path>) -> Option
 /// Fail where the validation layer said anything (a warning or an error): the bench's and
 /// the viewer's end-of-run check.
 pub fn fail_on_validation_messages(
-    counts: &anisophong::vk::instance::ValidationCounts,
+    counts: &anisophong::vk::ValidationCounts,
 ) -> anyhow::Result<()> {
     if counts.warnings() + counts.errors() > 0 {
         anyhow::bail!(
@@ -625,7 +641,7 @@ impl ShadingArgs {
             Some(k) => {
                 o.samples = match k.parse::<i64>() {
                     Ok(n) => u32::try_from(n).map_err(|_| {
-                        EngineError::Options(format!(
+                        EngineError::options(format!(
                             "--samples {k} is out of range; it must be a count (K from 1 to {}, \
                              ssaa's s from 1 to {}) or 'auto'",
                             anisophong::options::MAX_SAMPLES,
@@ -633,7 +649,7 @@ impl ShadingArgs {
                         ))
                     })?,
                     Err(_) => {
-                        return Err(EngineError::Options(format!(
+                        return Err(EngineError::options(format!(
                             "--samples '{}' is neither a count nor 'auto'",
                             anisophong::scene::input::clip(k)
                         )))
@@ -647,7 +663,7 @@ impl ShadingArgs {
         }
         if let Some(a) = &self.adaptive {
             if !o.adaptive {
-                return Err(EngineError::Options(format!(
+                return Err(EngineError::options(format!(
                     "--adaptive {a} chooses how --samples auto picks K; give --samples auto"
                 )));
             }
@@ -673,7 +689,7 @@ impl ShadingArgs {
                 jitter: self.taa_jitter.unwrap_or(d.jitter),
             });
         } else if let Some((flag, _)) = taa_flags.iter().find(|(_, given)| *given) {
-            return Err(EngineError::Options(format!(
+            return Err(EngineError::options(format!(
                 "{flag} sets temporal antialiasing; give --taa"
             )));
         }
@@ -757,7 +773,7 @@ pub fn fit_stage(
         return Ok(None);
     }
     if given {
-        return Err(EngineError::Options(format!(
+        return Err(EngineError::options(format!(
             "--stage geometry needs geometry shaders, which '{}' lacks; use --stage storage \
              (the same image without a geometry stage)",
             gpu.name

@@ -8,13 +8,13 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anisophong::ash::vk;
-use anisophong::render::gpu_scene::GpuScene;
-use anisophong::render::technique::Technique;
+use anisophong::render::GpuScene;
 use anisophong::render::Presenter;
+use anisophong::render::Technique;
 use anisophong::scene::Camera;
-use anisophong::vk::device::{Gpu, GpuDesc};
-use anisophong::vk::swapchain::Surface;
+use anisophong::vk::Surface;
 use anisophong::{prepare, Edge, EngineError, Mode, Renderer, Scene, ShadingOptions, Stage};
+use anisophong::{Gpu, GpuDesc};
 use glam::{DMat3, DVec3};
 use serde::Serialize;
 use winit::application::ApplicationHandler;
@@ -82,7 +82,7 @@ pub fn present_mode(name: &str) -> Result<vk::PresentModeKHR, EngineError> {
         "fifo" => Ok(vk::PresentModeKHR::FIFO),
         "mailbox" => Ok(vk::PresentModeKHR::MAILBOX),
         "immediate" => Ok(vk::PresentModeKHR::IMMEDIATE),
-        _ => Err(EngineError::Options(format!(
+        _ => Err(EngineError::options(format!(
             "unknown --present '{name}'; expected one of: fifo, mailbox, immediate"
         ))),
     }
@@ -91,7 +91,7 @@ pub fn present_mode(name: &str) -> Result<vk::PresentModeKHR, EngineError> {
 /// Parse `--resize-at FRAME:WxH`.
 pub fn resize_at(text: &str) -> Result<(usize, u32, u32), EngineError> {
     let bad = || {
-        EngineError::Options(format!(
+        EngineError::options(format!(
             "--resize-at '{text}' must be FRAME:WIDTHxHEIGHT, e.g. 10:200x150"
         ))
     };
@@ -372,7 +372,7 @@ impl Viewer {
                 device: gpu.name.clone(),
                 present_mode: format!("{:?}", config.present),
                 validation: Validation {
-                    enabled: gpu.instance.validation,
+                    enabled: gpu.validation(),
                     ..Default::default()
                 },
                 ..Default::default()

@@ -2,22 +2,23 @@
 //! motion sequences' CSV and strip, and `bench --replot` redraws its plots from its JSON.
 use std::process::Command;
 
+mod common;
+
 #[test]
 fn quick_benchmark_has_a_row_per_method() {
     let dir = std::env::temp_dir().join(format!("anisophong-bench-quick-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     // With the validation layer on: the bench fails on any validation message.
-    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
-        .env("ANISOPHONG_VALIDATION", "1")
-        .arg("--quick")
-        .arg("--out-dir")
-        .arg(dir.join("out"))
-        .arg("--cache")
-        .arg(dir.join("cache"))
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+    common::run_ok(
+        "bench --quick",
+        Command::new(env!("CARGO_BIN_EXE_bench"))
+            .env("ANISOPHONG_VALIDATION", "1")
+            .arg("--quick")
+            .arg("--out-dir")
+            .arg(dir.join("out"))
+            .arg("--cache")
+            .arg(dir.join("cache")),
+    );
     let csv = std::fs::read_to_string(dir.join("out/tradeoff.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap_or("").split(',').collect();
     let column = |name: &str| {

@@ -2,6 +2,8 @@
 //! `anisophong profile` writes its table and plot with a row per configuration.
 use std::process::Command;
 
+mod common;
+
 fn dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("anisophong-cli-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -12,24 +14,19 @@ fn dir(name: &str) -> std::path::PathBuf {
 #[test]
 fn an_orbit_uploads_once_and_builds_one_pipeline() {
     let d = dir("orbit");
-    let out = Command::new(env!("CARGO_BIN_EXE_anisophong"))
-        .args([
-            "render", "teapot", "--mode", "aniso", "--width", "64", "--height", "48",
-        ])
-        .args(["--frames", "30", "--orbit", "60", "--validation"])
-        .arg("--stats")
-        .arg(d.join("s.json"))
-        .arg("--exr")
-        .arg(d.join("last.exr"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    common::run_ok(
+        "render --orbit",
+        Command::new(env!("CARGO_BIN_EXE_anisophong"))
+            .args([
+                "render", "teapot", "--mode", "aniso", "--width", "64", "--height", "48",
+            ])
+            .args(["--frames", "30", "--orbit", "60", "--validation"])
+            .arg("--stats")
+            .arg(d.join("s.json"))
+            .arg("--exr")
+            .arg(d.join("last.exr")),
     );
-    let stats: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("s.json")).unwrap()).unwrap();
+    let stats = common::read_json(&d.join("s.json"));
     assert_eq!(stats["setup"]["scene_uploads"], 1, "{}", stats["setup"]);
     assert_eq!(stats["setup"]["pipelines_built"], 1, "{}", stats["setup"]);
     assert_eq!(stats["frames"].as_array().map(|f| f.len()), Some(31));

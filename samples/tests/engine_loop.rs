@@ -4,6 +4,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+mod common;
+
 /// The example's binary, which `cargo test` builds beside this test's (target/*/examples).
 fn example() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
@@ -32,32 +34,27 @@ fn the_loop_moves_every_instance_without_an_upload_and_ends_as_a_fresh_render() 
             dir.join(format!("{name}.png")),
             dir.join(format!("{name}.json")),
         );
-        let out = Command::new(example())
-            .args([
-                "--instances",
-                "24",
-                "--frames",
-                "8",
-                "--width",
-                "96",
-                "--height",
-                "72",
-            ])
-            .args(mode)
-            .arg("--validation")
-            .arg("--out")
-            .arg(&png)
-            .arg("--stats")
-            .arg(&json)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
+        common::run_ok(
+            name,
+            Command::new(example())
+                .args([
+                    "--instances",
+                    "24",
+                    "--frames",
+                    "8",
+                    "--width",
+                    "96",
+                    "--height",
+                    "72",
+                ])
+                .args(mode)
+                .arg("--validation")
+                .arg("--out")
+                .arg(&png)
+                .arg("--stats")
+                .arg(&json),
         );
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let s = common::read_json(&json);
         assert_eq!(s["instances"], 24, "{s}");
         assert_eq!(s["frames"], 8, "{s}");
         assert_eq!(s["mesh_uploads"], 2, "{name}: {s}");

@@ -7,10 +7,10 @@ use anisophong::eval::metrics::compare;
 use anisophong::eval::reference;
 use anisophong::eval::truth::{self, Filter, TruthNormals, TruthOptions};
 use anisophong::glam::DVec3;
-use anisophong::render::{Instrumentation, RendererDesc};
+use anisophong::render::Instrumentation;
 use anisophong::scene::{builtin::BuiltinParams, Material, ObjectDesc, SceneBuilder};
 use anisophong::{
-    prepare, Adaptive, Edge, Footprint, FrameCount, Mode, Renderer, Scene, ShadingOptions, Stage,
+    prepare, Adaptive, Edge, Footprint, FrameCount, Mode, Scene, ShadingOptions, Stage,
 };
 use anisophong_tests::{scenes_dir, Harness};
 
@@ -23,16 +23,10 @@ fn auto() -> ShadingOptions {
 
 /// The K each pixel took on the GPU (0 where nothing is drawn).
 fn k_map(h: &Harness, s: &Scene, o: &ShadingOptions, size: (u32, u32)) -> Vec<u32> {
-    let writing_k = Renderer::with_desc(
-        h.renderer().gpu().clone(),
-        RendererDesc {
-            instrumentation: Instrumentation {
-                sample_count_output: true,
-                ..Default::default()
-            },
-            ..Default::default()
-        },
-    );
+    let writing_k = h.instrumented(Instrumentation {
+        sample_count_output: true,
+        ..Default::default()
+    });
     let p = prepare(s, o, Some(size)).unwrap();
     let (f, _) = writing_k.render(&p, o, FrameCount(1)).unwrap();
     f.radiance

@@ -58,7 +58,7 @@ fn a_failed_write_leaves_no_file() {
     let target = dir.join("image.png");
     let r = write_atomic(&target, |tmp| {
         std::fs::write(tmp, b"half an image").unwrap();
-        Err(EngineError::Options("disk full (simulated)".into()))
+        Err(EngineError::options("disk full (simulated)"))
     });
     assert!(r.is_err());
     assert_eq!(

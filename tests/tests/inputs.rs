@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anisophong::scene::texture::{Texture, MAX_TEXTURE_SIDE};
 use anisophong::Scene;
+use anisophong_tests::TWO_QUADS_VERTICES;
 
 fn folder(name: &str, files: &[(&str, &[u8])]) -> PathBuf {
     let d = std::env::temp_dir().join(format!("anisophong-inputs-{name}-{}", std::process::id()));
@@ -19,22 +20,7 @@ fn folder(name: &str, files: &[(&str, &[u8])]) -> PathBuf {
 const CHECKER: &[u8] = include_bytes!("../../samples/models/checker.png");
 
 fn scene(mesh: &str, material: &str) -> String {
-    format!(
-        "width = 32
-height = 32
-[camera]
-eye = [0.0, 0.5, 3.0]
-target = [0.0, 0.5, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 45.0
-[[lights]]
-type = \"directional\"
-direction = [0.3, 0.5, 1.0]
-intensity = [1.0, 1.0, 1.0]
-[[objects]]
-mesh = \"{mesh}\"
-{material}"
-    )
+    anisophong_tests::one_mesh_scene((32, 32), mesh, material)
 }
 
 const MATERIAL: &str = "[objects.material]
@@ -63,15 +49,7 @@ fn refused(r: anisophong::Result<Scene>) -> String {
 fn two_quads(group_b: &str, mtl_b: &str) -> String {
     format!(
         "mtllib m.mtl
-v -1 0 0
-v 0 0 0
-v 0 1 0
-v -1 1 0
-v 0 0 0
-v 1 0 0
-v 1 1 0
-v 0 1 0
-vt 0 0
+{TWO_QUADS_VERTICES}vt 0 0
 vt 1 0
 vt 1 1
 vt 0 1
@@ -99,47 +77,39 @@ Ks 0 0 0
 Ns 10
 ";
 
+/// A folder `name` with `two_quads(group_b, mtl_b)` as q.obj, MTL and the checker texture.
+fn quads_folder(name: &str, group_b: &str, mtl_b: &str) -> PathBuf {
+    let obj = two_quads(group_b, mtl_b);
+    folder(
+        name,
+        &[
+            ("q.obj", obj.as_bytes()),
+            ("m.mtl", MTL.as_bytes()),
+            ("checker.png", CHECKER),
+        ],
+    )
+}
+
 #[test]
 fn a_texture_on_faces_without_texture_coordinates_is_refused_when_other_faces_have_them() {
     // The textured material on the second group too, whose faces have no vt: tobj would have
     // given them the first group's last coordinates (the file has vt lines), and the texture
     // was accepted.
-    let d = folder(
-        "vt",
-        &[
-            ("q.obj", two_quads("g b", "tex").as_bytes()),
-            ("m.mtl", MTL.as_bytes()),
-            ("checker.png", CHECKER),
-        ],
-    );
+    let d = quads_folder("vt", "g b", "tex");
     let e = refused(parse(&d, &scene("q.obj", "")));
     assert!(
         e.contains("q.obj") && e.contains("'b'") && e.contains("no texture coordinates"),
         "{e}"
     );
     // One group mixing faces with and without them: refused, counting them.
-    let d2 = folder(
-        "vt-mixed",
-        &[
-            ("q.obj", two_quads("", "tex").as_bytes()),
-            ("m.mtl", MTL.as_bytes()),
-            ("checker.png", CHECKER),
-        ],
-    );
+    let d2 = quads_folder("vt-mixed", "", "tex");
     let e = refused(parse(&d2, &scene("q.obj", "")));
     assert!(
         e.contains("2 of its 4 triangles have no texture coordinates"),
         "{e}"
     );
     // The untextured material there: accepted, each group as it is.
-    let d3 = folder(
-        "vt-plain",
-        &[
-            ("q.obj", two_quads("g b", "plain").as_bytes()),
-            ("m.mtl", MTL.as_bytes()),
-            ("checker.png", CHECKER),
-        ],
-    );
+    let d3 = quads_folder("vt-plain", "g b", "plain");
     let s = parse(&d3, &scene("q.obj", "")).unwrap_or_else(|e| panic!("{e}"));
     assert!(s.objects[0].texture.is_some() && !s.objects[0].mesh.texcoords.is_empty());
     assert!(s.objects[1].texture.is_none() && s.objects[1].mesh.texcoords.is_empty());

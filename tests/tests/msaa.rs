@@ -3,8 +3,8 @@
 //! analytic area; the fragment shader runs at most 1.5x as often as without (counted by the
 //! shaders themselves: lavapipe's pipeline statistic counts every covered sample); an
 //! unsupported count gets one sentence. Validation is on throughout (the harness).
-use anisophong::render::{Instrumentation, RendererDesc};
-use anisophong::{prepare, Edge, FrameCount, Mode, Normals, Renderer, ShadingOptions};
+use anisophong::render::Instrumentation;
+use anisophong::{prepare, Edge, FrameCount, Mode, Normals, ShadingOptions};
 use anisophong_tests::sweeps;
 use anisophong_tests::{scene, scenes_dir, Harness};
 use glam::{DMat4, DVec2, DVec3};
@@ -178,16 +178,10 @@ fn a_triangles_resolved_coverage_matches_its_area() {
 #[test]
 fn msaa_shades_at_most_one_and_a_half_times_as_many_fragments() {
     let h = Harness::new();
-    let counting = Renderer::with_desc(
-        h.renderer().gpu().clone(),
-        RendererDesc {
-            instrumentation: Instrumentation {
-                count_fragments: true,
-                ..Default::default()
-            },
-            ..Default::default()
-        },
-    );
+    let counting = h.instrumented(Instrumentation {
+        count_fragments: true,
+        ..Default::default()
+    });
     let teapot = anisophong::Scene::load(&scenes_dir().join("teapot.toml")).unwrap();
     let sphere = scene(SPHERE);
     for (name, s, size) in [

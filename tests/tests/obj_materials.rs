@@ -6,26 +6,22 @@
 use std::path::{Path, PathBuf};
 
 use anisophong::{Mode, Scene, ShadingOptions};
-use anisophong_tests::Harness;
+use anisophong_tests::{Harness, TWO_QUADS_VERTICES};
 use glam::DVec3;
 
 /// Two quads, each its own group with its own material.
-const TWO_GROUPS: &str = "mtllib two.mtl
-v -1 0 0
-v 0 0 0
-v 0 1 0
-v -1 1 0
-v 0 0 0
-v 1 0 0
-v 1 1 0
-v 0 1 0
-g left
+fn two_groups() -> String {
+    format!(
+        "mtllib two.mtl
+{TWO_QUADS_VERTICES}g left
 usemtl red
 f 1 2 3 4
 g right
 usemtl shiny
 f 5 6 7 8
-";
+"
+    )
+}
 
 const TWO_MTL: &str = "newmtl red
 Ka 0.1 0 0
@@ -43,22 +39,7 @@ map_Ks shine.png
 ";
 
 fn scene_text(material: &str) -> String {
-    format!(
-        "width = 64
-height = 48
-[camera]
-eye = [0.0, 0.5, 3.0]
-target = [0.0, 0.5, 0.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 45.0
-[[lights]]
-type = \"directional\"
-direction = [0.3, 0.5, 1.0]
-intensity = [1.0, 1.0, 1.0]
-[[objects]]
-mesh = \"two.obj\"
-{material}"
-    )
+    anisophong_tests::one_mesh_scene((64, 48), "two.obj", material)
 }
 
 fn folder(name: &str, files: &[(&str, &str)]) -> PathBuf {
@@ -77,7 +58,10 @@ fn parse(dir: &Path, text: &str) -> anisophong::Result<Scene> {
 
 #[test]
 fn groups_are_objects_with_their_files_materials() {
-    let d = folder("groups", &[("two.obj", TWO_GROUPS), ("two.mtl", TWO_MTL)]);
+    let d = folder(
+        "groups",
+        &[("two.obj", &*two_groups()), ("two.mtl", TWO_MTL)],
+    );
     let s = parse(&d, &scene_text("")).unwrap_or_else(|e| panic!("{e}"));
     let names: Vec<&str> = s.objects.iter().map(|o| o.name.as_str()).collect();
     assert_eq!(names, ["two.obj:left", "two.obj:right"]);
@@ -101,7 +85,10 @@ fn groups_are_objects_with_their_files_materials() {
 
 #[test]
 fn the_scenes_material_overrides_the_files_terms() {
-    let d = folder("override", &[("two.obj", TWO_GROUPS), ("two.mtl", TWO_MTL)]);
+    let d = folder(
+        "override",
+        &[("two.obj", &*two_groups()), ("two.mtl", TWO_MTL)],
+    );
     let text = scene_text("[objects.material]\nkd = [0.2, 0.3, 0.4]\ndouble_sided = false\n");
     let s = parse(&d, &text).unwrap_or_else(|e| panic!("{e}"));
     for o in &s.objects {
@@ -126,7 +113,7 @@ fn a_material_is_needed_where_the_file_gives_none_and_a_bad_mtl_is_one_sentence(
     let d2 = folder(
         "partial",
         &[
-            ("two.obj", TWO_GROUPS),
+            ("two.obj", &*two_groups()),
             ("two.mtl", &TWO_MTL.replace("Ns 10\n", "")),
         ],
     );
@@ -136,14 +123,14 @@ fn a_material_is_needed_where_the_file_gives_none_and_a_bad_mtl_is_one_sentence(
         "{e}"
     );
     // The MTL file missing: its path, in one sentence.
-    let d3 = folder("nomtl", &[("two.obj", TWO_GROUPS)]);
+    let d3 = folder("nomtl", &[("two.obj", &*two_groups())]);
     let e = parse(&d3, &scene_text("")).unwrap_err().to_string();
     assert!(e.contains("two.mtl") && e.lines().count() == 1, "{e}");
     // A term that is not a finite number.
     let d4 = folder(
         "nan",
         &[
-            ("two.obj", TWO_GROUPS),
+            ("two.obj", &*two_groups()),
             (
                 "two.mtl",
                 &TWO_MTL.replace("Kd 0.8 0.1 0.1", "Kd nan 0.1 0.1"),
@@ -159,7 +146,10 @@ fn a_material_is_needed_where_the_file_gives_none_and_a_bad_mtl_is_one_sentence(
 
 #[test]
 fn a_two_group_file_renders_each_part_in_its_colour() {
-    let d = folder("render", &[("two.obj", TWO_GROUPS), ("two.mtl", TWO_MTL)]);
+    let d = folder(
+        "render",
+        &[("two.obj", &*two_groups()), ("two.mtl", TWO_MTL)],
+    );
     let s = parse(&d, &scene_text("")).unwrap_or_else(|e| panic!("{e}"));
     let h = Harness::new();
     let (frame, _, _) = h.render(&s, &ShadingOptions::new(Mode::Phong), (64, 48));

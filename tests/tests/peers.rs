@@ -40,16 +40,7 @@ fn ssaa_8_and_the_cpu_truth_at_the_same_positions_agree() {
             ..Default::default()
         };
         let cpu = truth_frame(truth::render(&prepared, &t, false).unwrap());
-        let mut worst = 0.0f32;
-        let mut n = 0;
-        for (a, b) in gpu.radiance.iter().zip(&cpu.radiance) {
-            if a[3] == 1.0 && b[3] == 1.0 {
-                n += 1;
-                for c in 0..3 {
-                    worst = worst.max((a[c] - b[c]).abs());
-                }
-            }
-        }
+        let (worst, n) = anisophong_tests::max_diff_covered(&gpu, &cpu);
         println!("ssaa 8x8 {normals} vs truth S=8 at the same positions: max |diff| = {worst:.2e} over {n} pixels");
         assert!(n > 800);
         assert!(worst < 2e-5, "{normals}: {worst}");

@@ -8,25 +8,12 @@ use anisophong::render::{FrameData, FramePlan, GpuScene, OffscreenTarget, Record
 use anisophong::vk::buffer::Buffer;
 use anisophong::vk::commands::Commands;
 use anisophong::{prepare, Camera, Frame, FrameCount, Mode, Renderer, Scene, ShadingOptions};
-use anisophong_tests::{scene, scenes_dir, Harness, SPHERE_AND_TEAPOT};
+use anisophong_tests::{
+    camera_and_light, max_diff_covered, scene, scenes_dir, Harness, SPHERE_AND_TEAPOT,
+};
 
 fn teapot() -> Scene {
     Scene::load(&scenes_dir().join("teapot.toml")).unwrap()
-}
-
-/// Largest channel difference over pixels both images cover fully, and how many there are.
-fn max_diff_covered(a: &Frame, b: &Frame) -> (f32, usize) {
-    let mut worst = 0.0f32;
-    let mut n = 0;
-    for (p, q) in a.radiance.iter().zip(&b.radiance) {
-        if p[3] == 1.0 && q[3] == 1.0 {
-            n += 1;
-            for c in 0..3 {
-                worst = worst.max((p[c] - q[c]).abs());
-            }
-        }
-    }
-    (worst, n)
 }
 
 #[test]
@@ -163,9 +150,9 @@ fn caller_frame(
     let cmd = commands.cmd;
     commands.begin().unwrap();
     images.begin(cmd);
-    let stats = r
-        .record(cmd, uploaded, t, camera, &images.draw_target(), &mut data)
-        .unwrap();
+    // SAFETY: the commands and images are this device's; submitted and waited for below.
+    let stats =
+        unsafe { r.record(cmd, uploaded, t, camera, &images.draw_target(), &mut data) }.unwrap();
     images.copy_to(cmd, &readback);
     commands.end().unwrap();
     CallerFrame {
@@ -240,7 +227,7 @@ impl Gate {
             vk::SemaphoreTypeCreateInfo::default().semaphore_type(vk::SemaphoreType::TIMELINE);
         let info = vk::SemaphoreCreateInfo::default().push_next(&mut kind);
         // SAFETY: a plain timeline semaphore on a live device, destroyed by Drop.
-        let semaphore = unsafe { gpu.device.create_semaphore(&info, None) }.unwrap();
+        let semaphore = unsafe { gpu.device().create_semaphore(&info, None) }.unwrap();
         let (waits, values) = ([semaphore], [1u64]);
         let (stages, cmds) = ([vk::PipelineStageFlags::ALL_COMMANDS], [commands.cmd]);
         let mut wait_values =
@@ -265,7 +252,7 @@ impl Gate {
                 .semaphore(self.semaphore)
                 .value(1);
             // SAFETY: the semaphore is live and 1 is above its value.
-            unsafe { self.gpu.device.signal_semaphore(&signal) }.unwrap();
+            unsafe { self.gpu.device().signal_semaphore(&signal) }.unwrap();
             self.open = true;
         }
     }
@@ -276,7 +263,7 @@ impl Drop for Gate {
         self.open();
         self.gpu.wait_idle();
         // SAFETY: opened and waited for: no submission waits on it any more.
-        unsafe { self.gpu.device.destroy_semaphore(self.semaphore, None) };
+        unsafe { self.gpu.device().destroy_semaphore(self.semaphore, None) };
     }
 }
 
@@ -493,8 +480,8 @@ fn gpu_scenes_drawn_over_one_another_compose_and_one_can_be_dropped() {
                     clear_depth: k == 0,
                     ..images.draw_target()
                 };
-                r.record(commands.cmd, s, &t, &both.camera, &target, d)
-                    .unwrap();
+                // SAFETY: as in caller_frame: this device's commands and images, waited for.
+                unsafe { r.record(commands.cmd, s, &t, &both.camera, &target, d) }.unwrap();
             }
             images.copy_to(commands.cmd, &readback);
             commands.end().unwrap();
@@ -515,35 +502,27 @@ fn gpu_scenes_drawn_over_one_another_compose_and_one_can_be_dropped() {
 }
 
 /// Two spheres of one mesh, the scene's camera looking away from them.
-const TWO_SPHERES_BEHIND: &str = r#"
-[camera]
-eye = [0.0, 0.0, 3.0]
-target = [0.0, 0.0, 6.0]
-up = [0.0, 1.0, 0.0]
-fov_y_deg = 40.0
-[[lights]]
-type = "directional"
-direction = [0.4, 0.8, 0.6]
-intensity = [0.9, 0.9, 0.9]
-[[objects]]
-mesh = "builtin:sphere"
-params = { segments = 12, size = 0.5 }
-translate = [-0.6, 0.0, 0.0]
+fn two_spheres_behind() -> String {
+    let sphere = |x: f64| {
+        format!(
+            "[[objects]]
+mesh = \"builtin:sphere\"
+params = {{ segments = 12, size = 0.5 }}
+translate = [{x:.1}, 0.0, 0.0]
 [objects.material]
 ka = [0.2, 0.2, 0.2]
 kd = [0.5, 0.4, 0.3]
 ks = [0.6, 0.6, 0.6]
 shininess = 60.0
-[[objects]]
-mesh = "builtin:sphere"
-params = { segments = 12, size = 0.5 }
-translate = [0.6, 0.0, 0.0]
-[objects.material]
-ka = [0.2, 0.2, 0.2]
-kd = [0.5, 0.4, 0.3]
-ks = [0.6, 0.6, 0.6]
-shininess = 60.0
-"#;
+"
+        )
+    };
+    let view = camera_and_light(
+        ([0.0, 0.0, 3.0], [0.0, 0.0, 6.0], 40.0),
+        ([0.4, 0.8, 0.6], 0.9),
+    );
+    format!("{view}{}{}", sphere(-0.6), sphere(0.6))
+}
 
 /// Issue 39, item 1: after `Renderer::warm`, a frame recorded into a caller's target builds no
 /// pipeline, for every kind of technique (each pass: SSAA's downsample, the deferred passes,
@@ -553,7 +532,7 @@ shininess = 60.0
 fn after_warm_a_recorded_frame_builds_no_pipeline() {
     let h = Harness::new();
     let r = h.renderer();
-    let s = scene(TWO_SPHERES_BEHIND);
+    let s = scene(&two_spheres_behind());
     let mut techniques: Vec<ShadingOptions> = [Mode::Gouraud, Mode::Phong, Mode::Specaa]
         .into_iter()
         .map(ShadingOptions::new)

@@ -123,7 +123,7 @@ pub fn evaluate(renderer: &Renderer, calls: &[Call]) -> Result<Vec<Output>> {
     commands.submit_and_wait()?;
     let bytes = output
         .mapped()
-        .ok_or_else(|| EngineError::Options("guard probe results are not mapped".into()))?;
+        .ok_or_else(|| EngineError::options("guard probe results are not mapped"))?;
     let floats: Vec<f32> = bytes[..out_bytes as usize]
         .chunks_exact(4)
         .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))

@@ -80,20 +80,20 @@ impl TruthOptions {
     /// Check the options against `scene` (sample count, radius, analytic normals available).
     pub fn validate(&self, scene: &PreparedScene) -> Result<()> {
         if !(1..=MAX_SPP).contains(&self.spp) {
-            return Err(EngineError::Options(format!(
+            return Err(EngineError::options(format!(
                 "--spp {} is out of range; the samples per pixel must be from 1 to {MAX_SPP}",
                 self.spp
             )));
         }
         if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= 64.0) {
-            return Err(EngineError::Options(format!(
+            return Err(EngineError::options(format!(
                 "--radius {} must be in (0, 64]",
                 self.radius
             )));
         }
         if self.normals == TruthNormals::Analytic {
             if let Some(o) = scene.objects.iter().find(|o| !o.mesh.has_surface()) {
-                return Err(EngineError::Options(format!(
+                return Err(EngineError::options(format!(
                     "--truth analytic needs builtin meshes with a known surface; '{}' has none",
                     o.name
                 )));
@@ -136,7 +136,7 @@ impl TruthOptions {
 
 /// One stratum of the unit pixel square: `min` is its corner, `size` its extent.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Stratum {
+pub(crate) struct Stratum {
     /// The stratum's corner.
     pub min: DVec2,
     /// Its extent.
@@ -149,7 +149,7 @@ pub struct Stratum {
 /// and the samples keep equal weights. For n = S x S this is the S x S grid (row-major, x
 /// fastest); for any other n the strata are as close to square as rows allow (n = 200: 14 rows
 /// of 14 or 15, no stratum more than 1.3 times longer than wide; from n = 4 on, at most 2).
-pub fn box_stratum(i: u32, n: u32) -> Stratum {
+pub(crate) fn box_stratum(i: u32, n: u32) -> Stratum {
     // sqrt is exact for perfect squares in f64 (n <= 2^16 here), so S x S gives S rows.
     let rows = ((n as f64).sqrt().round() as u32).clamp(1, n.max(1));
     let (base, long_rows) = (n / rows, n % rows);

@@ -10,13 +10,7 @@
 //! - [`walk`]: walking the mesh to the triangle a sample lands on (shaders/include/walk.glsl)
 //! - [`albedo`]: the albedo texture at a sample over its share of the footprint
 //!   (shaders/include/texture.glsl)
-pub mod adaptive;
-pub mod albedo;
-pub mod barycentric;
-pub mod enlarged_triangle;
-pub mod footprint;
-pub mod normal_field;
-pub mod pattern;
-pub mod pixel;
-pub mod shading;
-pub mod walk;
+internal! {
+    adaptive, albedo, barycentric, enlarged_triangle, footprint, normal_field, pattern, pixel,
+    shading, walk,
+}

@@ -14,7 +14,7 @@ use crate::vk::device::Gpu;
 /// (`RecordChunks`).
 pub fn check_memory(bytes: u64, heap: u64, device: &str) -> Result<()> {
     if bytes > heap {
-        return Err(EngineError::Options(format!(
+        return Err(EngineError::options(format!(
             "the scene's meshes, textures and render targets need up to {} MiB, more than the \
              largest memory heap ({} MiB) of '{device}' holds",
             bytes >> 20,
@@ -58,7 +58,7 @@ pub fn texture_bytes(scene: &PreparedScene, vertices: usize, triangles: usize) -
 /// light array holds (a scene changed in code after its checks).
 pub fn check_prepared(scene: &PreparedScene, o: &crate::options::ShadingOptions) -> Result<()> {
     if o.subdivides() && !scene.subdivision.is_some_and(|d| d >= o.max_subdiv) {
-        return Err(EngineError::Options(format!(
+        return Err(EngineError::options(format!(
             "the scene was prepared {}, but mode {} with these options reads the enlarged \
              normal field after the subdivision pre-pass of depth {}: prepare it with the \
              options it is drawn with",
@@ -71,7 +71,7 @@ pub fn check_prepared(scene: &PreparedScene, o: &crate::options::ShadingOptions)
         )));
     }
     if scene.lights.len() > crate::scene::MAX_LIGHTS {
-        return Err(EngineError::Options(format!(
+        return Err(EngineError::options(format!(
             "the scene has {} lights; the shaders hold at most {} (scene::MAX_LIGHTS)",
             scene.lights.len(),
             crate::scene::MAX_LIGHTS
@@ -140,7 +140,7 @@ impl Renderer {
         let scale = t.scale as u64;
         let (rw, rh) = (scene.width as u64 * scale, scene.height as u64 * scale);
         if rw > max as u64 || rh > max as u64 {
-            return Err(EngineError::Options(format!(
+            return Err(EngineError::options(format!(
                 "render size {rw}x{rh} exceeds the device limit of {max} pixels per side on '{}'",
                 self.gpu.name
             )));

@@ -57,7 +57,7 @@ impl FrameData {
         // in one texel buffer (4,369 objects of 15 texels).
         let max_texels = gpu.properties.limits.max_texel_buffer_elements as usize;
         if bytes / 16 > max_texels {
-            return Err(EngineError::Options(format!(
+            return Err(EngineError::options(format!(
                 "{objects} objects need {} texels of object records, more than this device's \
                  maxTexelBufferElements ({max_texels}); draw at most {} objects per scene",
                 bytes / 16,

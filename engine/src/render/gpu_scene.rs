@@ -157,7 +157,7 @@ impl GpuScene {
     }
 
     /// What of the scene changes its pipelines' shaders.
-    pub fn shape(&self) -> super::variant::SceneShape {
+    pub(crate) fn shape(&self) -> super::variant::SceneShape {
         super::variant::SceneShape {
             chunks: self.chunks,
             textured: self.scene.textured(),

@@ -65,7 +65,7 @@ impl<'a> FrameInputs<'a> {
     /// frame within the range the shaders' f32 holds (`scene::range`). A refusal names the
     /// field and the index, or the object or light.
     pub fn check(&self, scene: &PreparedScene) -> Result<()> {
-        let bad = |what: String| Err(EngineError::Options(format!("FrameInputs: {what}")));
+        let bad = |what: String| Err(EngineError::options(format!("FrameInputs: {what}")));
         let finite = |xs: &[f64]| xs.iter().all(|&x| (x as f32).is_finite());
         if let Some(states) = self.objects {
             if states.len() != scene.objects.len() {

@@ -6,27 +6,16 @@
 //! radiance (R32G32B32A32_SFLOAT) with depth, timed with GPU timestamps and pipeline
 //! statistics. [`Renderer::record`] draws a GPU scene into a caller's command buffer and
 //! images instead.
+internal! {
+    frames, gpu_scene, gpu_textures, inputs, interface, offscreen, prepare, present, provoking,
+    shaders, subdivide, survey, taa, technique, variant,
+}
 mod checks;
 mod draw;
-pub mod frames;
-pub mod gpu_scene;
-pub mod gpu_textures;
-pub mod inputs;
-pub mod interface;
-pub mod offscreen;
 mod passes;
-pub mod prepare;
-pub mod present;
-pub mod provoking;
 mod record;
-pub mod shaders;
 mod stats;
-pub mod subdivide;
-pub mod survey;
-pub mod taa;
 mod targets;
-pub mod technique;
-pub mod variant;
 mod warm;
 
 use std::collections::HashMap;
@@ -41,8 +30,9 @@ use crate::scene::Camera;
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::{Pipeline, PipelineDesc};
 use crate::vk::query::PipelineStats;
+pub(crate) use checks::check_prepared;
 use checks::largest_device_heap;
-pub use checks::{check_memory, check_prepared, texture_bytes, upload_bytes};
+pub use checks::{check_memory, texture_bytes, upload_bytes};
 use draw::DrawPipelines;
 pub use draw::{DrawTarget, RecordStats};
 pub use frames::FrameData;
@@ -54,10 +44,14 @@ use prepare::PreparedScene;
 pub use present::{Presented, Presenter};
 use stats::median_timing;
 pub use stats::{CandidateStats, FrameRecord, RenderStats, SetupStats, TextureStats, Timing};
+pub use subdivide::SubdivStats;
+pub use survey::{survey, DeviceReport};
 use targets::{TargetKey, Targets};
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT};
 pub use technique::Technique;
-pub use variant::{Instrumentation, SceneShape, ShaderVariant, StageKind};
+pub use variant::Instrumentation;
+pub(crate) use variant::{SceneShape, ShaderVariant, StageKind};
+pub use warm::{load_pipeline_cache, pipeline_cache_contents, shaders_compiled, PipelineCacheLoad};
 
 /// A rendered image: RGBA linear radiance, alpha = coverage, row 0 at the top.
 #[derive(Clone, Debug)]
@@ -603,7 +597,7 @@ impl Renderer {
         let targets = s
             .targets
             .as_ref()
-            .ok_or_else(|| EngineError::Options("internal: render targets are missing".into()))?;
+            .ok_or_else(|| EngineError::Internal("render targets are missing".into()))?;
         if !every {
             seq.images.push(offscreen::read_pixels(&targets.readback)?);
         }
@@ -682,7 +676,7 @@ impl Renderer {
         let targets = s
             .targets
             .as_ref()
-            .ok_or_else(|| EngineError::Options("internal: render targets are missing".into()))?;
+            .ok_or_else(|| EngineError::Internal("render targets are missing".into()))?;
         let taa = match (&targets.taa, &taa_pipeline, taa_push) {
             (Some(history), Some(pipeline), Some(push)) => Some(taa::TaaFrame {
                 pipeline,

@@ -20,11 +20,11 @@ use crate::vk::image::{Image, ImageDesc};
 /// A caller's render target for one technique and size.
 pub struct OffscreenTarget {
     /// The image the frame ends in (the resolve of MSAA, the blit of SSAA).
-    pub color: Image,
+    pub(crate) color: Image,
     /// The multisampled colour image of an MSAA technique.
-    pub multisampled: Option<Image>,
+    pub(crate) multisampled: Option<Image>,
     /// Depth, with the technique's samples.
-    pub depth: Image,
+    pub(crate) depth: Image,
     /// The size.
     pub extent: vk::Extent2D,
     gpu: Arc<Gpu>,

@@ -90,7 +90,7 @@ impl Presenter {
         let gpu = renderer.gpu().clone();
         let modes = surface.present_modes()?;
         if !modes.contains(&mode) {
-            return Err(EngineError::Options(format!(
+            return Err(EngineError::options(format!(
                 "'{}' cannot present with {mode:?} to this window; it offers {modes:?}",
                 gpu.name
             )));
@@ -337,7 +337,9 @@ impl Presenter {
         };
         slot.queries
             .timestamp(cmd, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
-        renderer.record(cmd, scene, t, camera, &target, &mut slot.data)?;
+        // SAFETY: cmd is this slot's, begun, submitted on the renderer's queue below; the
+        // swapchain image and view outlive the submission (the slot's fence guards reuse).
+        unsafe { renderer.record(cmd, scene, t, camera, &target, &mut slot.data)? };
         slot.queries
             .timestamp(cmd, 1, vk::PipelineStageFlags2::BOTTOM_OF_PIPE);
         let mut last = COLOR_WRITE;

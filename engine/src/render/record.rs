@@ -44,7 +44,16 @@ impl Renderer {
     /// names. Dropping the scene, `data` or the renderer while the submission runs is safe
     /// (the device defers their destruction). Objects wholly outside the view frustum are not
     /// drawn; the returned [`RecordStats`] counts them.
-    pub fn record(
+    ///
+    /// # Safety
+    /// `cmd` is a command buffer of this renderer's device (allocated from a pool of the
+    /// queue family [`Renderer::gpu`] submits on), begun and outside a render pass; it is
+    /// submitted on that queue (`Gpu::submit`, which orders it with the renderer's own
+    /// submissions) or never; `target`'s images and views are alive until that submission has
+    /// finished, and in the layouts [`DrawTarget`] names. The engine cannot check a raw
+    /// handle: a command buffer of another device, or images freed before the submission ends,
+    /// is undefined behaviour in the driver, not an error.
+    pub unsafe fn record(
         &self,
         cmd: vk::CommandBuffer,
         scene: &GpuScene,
@@ -54,13 +63,23 @@ impl Renderer {
         data: &mut FrameData,
     ) -> Result<RecordStats> {
         let inputs = FrameInputs::camera(camera);
-        self.record_inputs(cmd, scene, t, &inputs, target, data)
+        // SAFETY: the caller keeps record's contract, which is record_inputs's.
+        unsafe { self.record_inputs(cmd, scene, t, &inputs, target, data) }
     }
 
     /// [`Renderer::record`] with every per-frame input: the camera, each object's transform
     /// and material, the lights and the ambient light, written into `data` (no upload; the
     /// meshes and their records stay), after [`FrameInputs::check`].
-    pub fn record_inputs(
+    ///
+    /// # Safety
+    /// `cmd` is a command buffer of this renderer's device (allocated from a pool of the
+    /// queue family [`Renderer::gpu`] submits on), begun and outside a render pass; it is
+    /// submitted on that queue (`Gpu::submit`, which orders it with the renderer's own
+    /// submissions) or never; `target`'s images and views are alive until that submission has
+    /// finished, and in the layouts [`DrawTarget`] names. The engine cannot check a raw
+    /// handle: a command buffer of another device, or images freed before the submission ends,
+    /// is undefined behaviour in the driver, not an error.
+    pub unsafe fn record_inputs(
         &self,
         cmd: vk::CommandBuffer,
         scene: &GpuScene,
@@ -74,7 +93,7 @@ impl Renderer {
         self.check_technique(scene.scene(), t)?;
         inputs.check(scene.scene())?;
         if !data.fits(scene.scene().objects.len()) {
-            return Err(EngineError::Options(format!(
+            return Err(EngineError::options(format!(
                 "the frame data holds fewer objects than the scene's {}; make it with \
                  Renderer::frame_data for this scene",
                 scene.scene().objects.len()
@@ -85,10 +104,9 @@ impl Renderer {
         }
         let (w, h, s) = (target.extent.width, target.extent.height, t.scale);
         if s > 1 && (target.samples != vk::SampleCountFlags::TYPE_1 || target.resolve.is_some()) {
-            return Err(EngineError::Options(
+            return Err(EngineError::options(
                 "ssaa draws into images of its own: give it a single-sampled target without \
-                 a resolve"
-                    .into(),
+                 a resolve",
             ));
         }
         if t.deferred && (target.samples != vk::SampleCountFlags::TYPE_1 || !target.clear_color) {
@@ -98,10 +116,9 @@ impl Renderer {
             ));
         }
         if s > 1 && !(target.clear_color && target.clear_depth) {
-            return Err(EngineError::Options(
+            return Err(EngineError::options(
                 "ssaa draws into images of its own and cannot draw over the target's \
-                 contents: give it a target that is cleared"
-                    .into(),
+                 contents: give it a target that is cleared",
             ));
         }
         let draws = visible_objects(scene, inputs, (w, h));

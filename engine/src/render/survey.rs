@@ -11,58 +11,128 @@ use crate::error::{EngineError, Result};
 use crate::vk::device::{driver_and_buffer_limits, feature_mask, offered, Features};
 use crate::vk::instance::Instance;
 
-/// One physical device as the engine sees it.
+/// One physical device as the engine sees it: its name and whether the engine can use it;
+/// the rest (features, limits, what each mode needs) in its `Display` (the lines of
+/// `anisophong devices`) and its JSON.
 #[derive(Clone, Debug, Serialize)]
 pub struct DeviceReport {
     /// Its name.
     pub name: String,
     /// Discrete, integrated, virtual, CPU or other.
-    pub device_type: String,
+    pub(crate) device_type: String,
     /// The Vulkan version it offers.
-    pub api_version: String,
+    pub(crate) api_version: String,
     /// Its driver.
-    pub driver: String,
+    pub(crate) driver: String,
     /// Whether the engine can use it (Vulkan 1.3, a graphics queue, dynamic rendering and
     /// synchronization2), and if not, why.
     pub usable: bool,
     /// Why it cannot be used.
     pub unusable_because: Option<String>,
     /// Geometry shaders.
-    pub geometry_shader: bool,
+    pub(crate) geometry_shader: bool,
     /// Pipeline statistics queries.
-    pub pipeline_statistics_query: bool,
+    pub(crate) pipeline_statistics_query: bool,
     /// Sample-rate shading.
-    pub sample_rate_shading: bool,
+    pub(crate) sample_rate_shading: bool,
     /// Stores and atomics in fragment shaders.
-    pub fragment_stores_and_atomics: bool,
+    pub(crate) fragment_stores_and_atomics: bool,
     /// Anisotropic texture filtering (`--texture-filter anisotropic`; trilinear without).
-    pub sampler_anisotropy: bool,
+    pub(crate) sampler_anisotropy: bool,
     /// timestampValidBits of the graphics queue family (0: no timestamps).
-    pub timestamp_valid_bits: u32,
+    pub(crate) timestamp_valid_bits: u32,
     /// Nanoseconds per timestamp tick.
-    pub timestamp_period_ns: f32,
+    pub(crate) timestamp_period_ns: f32,
     /// Sample counts offered for colour and depth together.
-    pub msaa_sample_counts: Vec<u32>,
+    pub(crate) msaa_sample_counts: Vec<u32>,
     /// maxStorageBufferRange.
-    pub max_storage_buffer_range: u32,
+    pub(crate) max_storage_buffer_range: u32,
     /// maxTexelBufferElements.
-    pub max_texel_buffer_elements: u32,
+    pub(crate) max_texel_buffer_elements: u32,
     /// maxMemoryAllocationSize.
-    pub max_memory_allocation_size: u64,
+    pub(crate) max_memory_allocation_size: u64,
     /// maxBufferSize.
-    pub max_buffer_size: u64,
+    pub(crate) max_buffer_size: u64,
     /// maxImageDimension2D.
-    pub max_image_dimension_2d: u32,
+    pub(crate) max_image_dimension_2d: u32,
     /// The largest memory heap, bytes.
-    pub largest_heap_bytes: u64,
+    pub(crate) largest_heap_bytes: u64,
     /// Triangles per chunk of per-triangle records, and the most triangles a scene may have.
-    pub triangles_per_record_chunk: u64,
+    pub(crate) triangles_per_record_chunk: u64,
     /// The most triangles a scene may have (record chunks times their size).
-    pub max_scene_triangles: u64,
+    pub(crate) max_scene_triangles: u64,
     /// Features `ANISOPHONG_MASK_FEATURES` makes the engine treat as absent.
-    pub masked: Vec<String>,
+    pub(crate) masked: Vec<String>,
     /// Per mode and option: "yes", or what is missing.
-    pub modes: Vec<(String, String)>,
+    pub(crate) modes: Vec<(String, String)>,
+}
+
+impl std::fmt::Display for DeviceReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let r = self;
+        writeln!(
+            f,
+            "{} ({}, Vulkan {}, {}){}",
+            r.name,
+            r.device_type,
+            r.api_version,
+            r.driver,
+            r.unusable_because
+                .as_ref()
+                .map_or(String::new(), |w| format!(": NOT usable, {w}"))
+        )?;
+        let yes = |b: bool| if b { "yes" } else { "no" };
+        writeln!(
+            f,
+            "  geometryShader {}, pipelineStatisticsQuery {}, sampleRateShading {}, \
+             fragmentStoresAndAtomics {}, samplerAnisotropy {}, timestamps {} ({} valid bits, \
+             {} ns per tick)",
+            yes(r.geometry_shader),
+            yes(r.pipeline_statistics_query),
+            yes(r.sample_rate_shading),
+            yes(r.fragment_stores_and_atomics),
+            yes(r.sampler_anisotropy),
+            yes(r.timestamp_valid_bits > 0),
+            r.timestamp_valid_bits,
+            r.timestamp_period_ns
+        )?;
+        let counts: Vec<String> = r.msaa_sample_counts.iter().map(|n| n.to_string()).collect();
+        writeln!(
+            f,
+            "  sample counts {}; maxStorageBufferRange {} MiB, maxTexelBufferElements {}, \
+             maxMemoryAllocationSize {} MiB, maxBufferSize {} MiB, largest heap {} MiB, \
+             images up to {} px",
+            counts.join(", "),
+            r.max_storage_buffer_range >> 20,
+            r.max_texel_buffer_elements,
+            r.max_memory_allocation_size >> 20,
+            r.max_buffer_size >> 20,
+            r.largest_heap_bytes >> 20,
+            r.max_image_dimension_2d
+        )?;
+        // What the heap holds at the upload's bound per triangle (vertices aside).
+        let per_triangle = super::upload_bytes(0, 1);
+        writeln!(
+            f,
+            "  per-triangle records: {} triangles per chunk, at most {} triangles by the \
+             descriptor limits; the largest heap holds about {} ({per_triangle} bytes \
+             each at most)",
+            r.triangles_per_record_chunk,
+            r.max_scene_triangles,
+            r.largest_heap_bytes / per_triangle
+        )?;
+        if !r.masked.is_empty() {
+            writeln!(
+                f,
+                "  treated as absent (ANISOPHONG_MASK_FEATURES): {}",
+                r.masked.join(", ")
+            )?;
+        }
+        for (mode, can) in &r.modes {
+            writeln!(f, "  {mode}: {can}")?;
+        }
+        Ok(())
+    }
 }
 
 fn version(v: u32) -> String {

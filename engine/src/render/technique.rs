@@ -37,21 +37,21 @@ pub enum Pipeline {
 pub struct Technique {
     options: ShadingOptions,
     /// The pipeline it draws with.
-    pub pipeline: Pipeline,
+    pub(crate) pipeline: Pipeline,
     /// The push constants of every draw (the object index is set per draw).
-    pub push: PushConstants,
+    pub(crate) push: PushConstants,
     /// Render-target scale per axis (SSAA's factor, else 1).
-    pub scale: u32,
+    pub(crate) scale: u32,
     /// Rasterisation samples of its own targets (`--msaa N`; 4 for sample-shading; 1 for the
     /// deferred pipeline, whose visibility pass sees the pixel centres).
-    pub samples: vk::SampleCountFlags,
+    pub(crate) samples: vk::SampleCountFlags,
     /// The deferred pipeline (`--pipeline deferred`): `pipeline` is the footprint shading's
     /// (its constants; the storage stage's stream), drawn by the visibility pass and shaded
     /// by the shading pass ([`Technique::shading_pass`]).
-    pub deferred: bool,
+    pub(crate) deferred: bool,
     /// The deferred candidate walk's visibility samples (`--msaa N`: a second, multisampled
     /// visibility pass whose samples' triangles join the candidates; 1: none).
-    pub visibility_samples: vk::SampleCountFlags,
+    pub(crate) visibility_samples: vk::SampleCountFlags,
 }
 
 /// The deferred pipeline's shading pass: the compute shader, its specialization constants
@@ -154,7 +154,7 @@ impl Technique {
 
     /// The deferred shading pass's description (None for a forward technique), with the
     /// renderer's instrumentation and the scene's split of its records.
-    pub fn shading_pass(
+    pub(crate) fn shading_pass(
         &self,
         instrumentation: &Instrumentation,
         shape: SceneShape,
@@ -221,7 +221,7 @@ impl Technique {
     }
 
     /// Whether it shades every sample (the sample-shading peer).
-    pub fn sample_shading(&self) -> bool {
+    pub(crate) fn sample_shading(&self) -> bool {
         matches!(
             self.pipeline,
             Pipeline::Interpolated {
@@ -233,7 +233,7 @@ impl Technique {
 
     /// Its shader variant (what changes the shaders' declarations), given the renderer's
     /// instrumentation, the scene's split of its records and whether the draw is instanced.
-    pub fn variant(
+    pub(crate) fn variant(
         &self,
         instrumentation: &Instrumentation,
         shape: SceneShape,
@@ -259,7 +259,7 @@ impl Technique {
     /// The pipeline description for colour and depth formats and a sample count, with the
     /// renderer's instrumentation, the scene's split of its records and whether its draws
     /// are instanced.
-    pub fn pipeline_desc(
+    pub(crate) fn pipeline_desc(
         &self,
         formats: (vk::Format, vk::Format),
         samples: vk::SampleCountFlags,
@@ -365,14 +365,14 @@ impl Technique {
     /// Whether its vertex stage reads per-vertex texture coordinates (vertex buffer binding 1)
     /// on a scene that is `textured` or not: the interpolated pipelines'; the footprint
     /// pipeline and the deferred shading pass read them per triangle at each sample.
-    pub fn reads_vertex_uvs(&self, textured: bool) -> bool {
+    pub(crate) fn reads_vertex_uvs(&self, textured: bool) -> bool {
         textured && !self.uses_footprint_pipeline()
     }
 
     /// Whether it draws the storage stage's stream (render::provoking), whose vertices carry
     /// the index of the triangle they start: the storage stage, which has no geometry stage
     /// to pass the index on.
-    pub fn pulls_triangle_index(&self) -> bool {
+    pub(crate) fn pulls_triangle_index(&self) -> bool {
         matches!(self.pipeline, Pipeline::Footprint(_, Stage::Storage))
     }
 

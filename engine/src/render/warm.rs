@@ -32,14 +32,18 @@ impl Renderer {
         target.begin(commands.cmd);
         let camera = scene.scene().camera.clone();
         self.lock().every_variant = true;
-        let recorded = self.record_inputs(
-            commands.cmd,
-            scene,
-            t,
-            &FrameInputs::camera(&camera),
-            &target.draw_target(),
-            &mut data,
-        );
+        // SAFETY: the scratch commands and target are this device's; the commands are
+        // submitted and waited for below, before the target is dropped.
+        let recorded = unsafe {
+            self.record_inputs(
+                commands.cmd,
+                scene,
+                t,
+                &FrameInputs::camera(&camera),
+                &target.draw_target(),
+                &mut data,
+            )
+        };
         self.lock().every_variant = false;
         recorded?;
         commands.end()?;
@@ -50,3 +54,31 @@ impl Renderer {
         Ok(self.setup_stats().pipelines_built - before)
     }
 }
+
+/// Load the pipeline cache file `path` (written by [`pipeline_cache_contents`] in an earlier
+/// run) into `gpu`'s `VkPipelineCache` and the process's SPIR-V cache, before the renderer
+/// builds its pipelines. A file from other shader sources, another format or damaged is
+/// [`PipelineCacheLoad::Unused`] (a note: the caller writes it anew); only one that exists
+/// and cannot be read is an error.
+pub fn load_pipeline_cache(
+    gpu: &crate::vk::Gpu,
+    path: &std::path::Path,
+) -> Result<PipelineCacheLoad> {
+    crate::vk::pipeline_cache::load(gpu, path, super::shaders::LIBRARY)
+}
+
+/// The bytes of a pipeline cache file for [`load_pipeline_cache`]: the SPIR-V this process
+/// compiled or loaded and `gpu`'s pipeline cache data. The caller writes them, atomically
+/// (`output::write_atomic`).
+pub fn pipeline_cache_contents(gpu: &crate::vk::Gpu) -> Result<Vec<u8>> {
+    crate::vk::pipeline_cache::contents(gpu, super::shaders::LIBRARY)
+}
+
+/// How many shaders this process has compiled: 0 after a pipeline cache file gave every one a
+/// run needs.
+pub fn shaders_compiled() -> usize {
+    crate::vk::shader::compiled()
+}
+
+/// What [`load_pipeline_cache`] did.
+pub use crate::vk::pipeline_cache::Loaded as PipelineCacheLoad;

@@ -33,7 +33,7 @@ impl Default for InputLimits {
 }
 
 /// What kind of file that is not a regular one `t` is, for a sentence ("it is a FIFO").
-pub fn file_kind(t: &std::fs::FileType) -> &'static str {
+pub(crate) fn file_kind(t: &std::fs::FileType) -> &'static str {
     if t.is_dir() {
         "a folder"
     } else if t.is_fifo() {
@@ -60,7 +60,7 @@ fn bytes(n: u64) -> String {
 
 /// The most characters of a file's own text (a name, a word, a key) that a message or a note
 /// repeats: a 30 MiB line is not echoed whole to stderr and into the stats (issue 38).
-pub const MAX_ECHO: usize = 200;
+pub(crate) const MAX_ECHO: usize = 200;
 
 /// `text` as a message repeats it: at most [`MAX_ECHO`] characters, the rest counted.
 pub fn clip(text: &str) -> std::borrow::Cow<'_, str> {
@@ -114,7 +114,7 @@ pub fn quiet_panics() {
 
 /// Read `path` (`what`: "scene file", "mesh") as UTF-8 text of at most `cap` bytes; `how`
 /// says how to raise the cap. Every refusal is one sentence naming the file.
-pub fn read_text(path: &Path, what: &str, cap: u64, how: &str) -> Result<String> {
+pub(crate) fn read_text(path: &Path, what: &str, cap: u64, how: &str) -> Result<String> {
     let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
     let data = read_bytes(path, what, cap, how)?;
     String::from_utf8(data).map_err(|e| {
@@ -126,7 +126,7 @@ pub fn read_text(path: &Path, what: &str, cap: u64, how: &str) -> Result<String>
 }
 
 /// Read `path` as bytes (a binary glTF, a buffer), with [`read_text`]'s checks.
-pub fn read_bytes(path: &Path, what: &str, cap: u64, how: &str) -> Result<Vec<u8>> {
+pub(crate) fn read_bytes(path: &Path, what: &str, cap: u64, how: &str) -> Result<Vec<u8>> {
     let fail = |msg: String| EngineError::Scene(format!("{}: {msg}", path.display()));
     // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer forever.
     let file = std::fs::OpenOptions::new()

@@ -226,7 +226,7 @@ impl Mesh {
     /// gives it (read by `read_mtl`, the path beside the OBJ), and its `map_Kd` texture
     /// (decoded by `read_texture`, the path beside the OBJ too). `path` names it in messages.
     /// A file without groups is one part, the mesh [`Mesh::parse_obj`] gives.
-    pub fn parse_obj_parts(
+    pub(crate) fn parse_obj_parts(
         text: &str,
         path: &Path,
         read_mtl: &dyn Fn(&Path) -> Result<Option<String>>,

@@ -7,9 +7,9 @@ use std::sync::Arc;
 use glam::{DMat3, DMat4, DVec3};
 
 pub mod builder;
+internal!(gltf_file);
 pub mod builtin;
 mod checker;
-pub mod gltf_file;
 pub mod input;
 pub mod mesh;
 pub mod range;

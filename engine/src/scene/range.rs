@@ -93,7 +93,7 @@ fn num(x: f64) -> String {
 /// distance from the eye in its own coordinates and in view space. `Err` says what is out of
 /// range, in a sentence that begins with the object's extent or distance (the caller names the
 /// object).
-pub fn check_object(
+pub(crate) fn check_object(
     (centre, radius): (DVec3, f64),
     transform: &DMat4,
     eye: DVec3,
@@ -170,7 +170,7 @@ fn largest_falloff(l: &Light) -> f64 {
 
 /// Check the lights seen from `eye`: each point light within [`MAX_VIEW_DISTANCE`]. `Err`
 /// names the light by its index.
-pub fn check_lights(lights: &[Light], eye: DVec3) -> Result<(), String> {
+pub(crate) fn check_lights(lights: &[Light], eye: DVec3) -> Result<(), String> {
     for (i, l) in lights.iter().enumerate() {
         if let LightKind::Point(p) = l.kind {
             let d = p.distance(eye);
@@ -195,15 +195,9 @@ fn largest_light(lights: &[Light]) -> DVec3 {
         .sum()
 }
 
-/// The largest radiance formula (1) can give a surface of material `m` under `ambient` and
-/// `lights`, per channel (the module's bound), in f64.
-pub fn largest_radiance(ambient: DVec3, lights: &[Light], m: &Material) -> DVec3 {
-    ambient * m.ka + largest_light(lights) * (m.kd + m.ks)
-}
-
 /// Check that no object's radiance can pass [`MAX_RADIANCE`]: `materials` gives each object's
 /// name and material. `Err` names the object whose bound is the largest, and the bound.
-pub fn check_radiance<'a>(
+pub(crate) fn check_radiance<'a>(
     ambient: DVec3,
     lights: &[Light],
     materials: impl Iterator<Item = (&'a str, Material)>,

@@ -44,7 +44,7 @@ pub struct Texture {
 /// The sRGB transfer function's inverse: an 8-bit code to linear [0, 1] (IEC 61966-2-1),
 /// from a table of the 256 codes made once by the formula (the mip chain of a 16384^2 texture
 /// decodes 1.1e9 codes: 20 s of `powf` on this machine).
-pub fn srgb_to_linear(code: u8) -> f64 {
+pub(crate) fn srgb_to_linear(code: u8) -> f64 {
     static TABLE: std::sync::OnceLock<[f64; 256]> = std::sync::OnceLock::new();
     TABLE.get_or_init(|| std::array::from_fn(|i| srgb_code_to_linear(i as u8)))[code as usize]
 }
@@ -60,7 +60,7 @@ fn srgb_code_to_linear(code: u8) -> f64 {
 }
 
 /// Linear [0, 1] to the nearest 8-bit sRGB code.
-pub fn linear_to_srgb(x: f64) -> u8 {
+pub(crate) fn linear_to_srgb(x: f64) -> u8 {
     let x = x.clamp(0.0, 1.0);
     let c = if x <= 0.0031308 {
         x * 12.92

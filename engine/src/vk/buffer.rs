@@ -98,7 +98,7 @@ impl Buffer {
             .as_mut()
             .and_then(|a| a.mapped_slice_mut())
             .filter(|s| stride >= size && (data.is_empty() || s.len() >= bytes))
-            .ok_or_else(|| EngineError::Options("buffer is not mapped or too small".into()))?;
+            .ok_or_else(|| EngineError::options("buffer is not mapped or too small"))?;
         for (i, d) in data.iter().enumerate() {
             // SAFETY: `T: Copy` is plain data; element i's `size` bytes at i * stride lie within
             // the slice (checked above) and do not overlap `data`.
@@ -121,7 +121,7 @@ impl Buffer {
             .as_mut()
             .and_then(|a| a.mapped_slice_mut())
             .filter(|s| s.len() >= bytes)
-            .ok_or_else(|| EngineError::Options("buffer is not mapped or too small".into()))?;
+            .ok_or_else(|| EngineError::options("buffer is not mapped or too small"))?;
         // SAFETY: `T: Copy` is plain data; the destination holds at least `bytes` bytes and
         // does not overlap `data`.
         unsafe {

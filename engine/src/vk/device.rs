@@ -69,7 +69,7 @@ pub fn feature_mask() -> Result<Vec<&'static str>> {
                 .find(|m| **m == name)
                 .copied()
                 .ok_or_else(|| {
-                    EngineError::Options(format!(
+                    EngineError::options(format!(
                         "ANISOPHONG_MASK_FEATURES names '{name}', which is not a feature it can \
                          mask; it takes {}",
                         MASKABLE_FEATURES.join(", ")
@@ -149,21 +149,21 @@ pub struct BufferLimits {
 /// The one shared device owner: every Vulkan object holds an `Arc<Gpu>`.
 pub struct Gpu {
     /// The logical device.
-    pub device: ash::Device,
+    pub(crate) device: ash::Device,
     /// The physical device.
-    pub physical: vk::PhysicalDevice,
+    pub(crate) physical: vk::PhysicalDevice,
     /// The one queue, behind a lock: Vulkan requires queue access to be externally
     /// synchronised, and `Gpu` is shared between threads. Submit through `submit` or
     /// `with_queue`.
     queue: Mutex<vk::Queue>,
     /// The queue's family.
-    pub queue_family: u32,
+    pub(crate) queue_family: u32,
     /// The physical device's properties and limits.
     pub properties: vk::PhysicalDeviceProperties,
     /// The optional features the engine uses, as enabled.
     pub features: Features,
     /// The allocation and buffer size limits.
-    pub buffer_limits: BufferLimits,
+    pub(crate) buffer_limits: BufferLimits,
     /// The features `ANISOPHONG_MASK_FEATURES` took away (empty without it).
     pub masked: Vec<&'static str>,
     /// The device's name.
@@ -171,7 +171,7 @@ pub struct Gpu {
     /// Its driver's name and version.
     pub driver: String,
     /// VK_KHR_swapchain is enabled (a display was given and the device has it).
-    pub presentation: bool,
+    pub(crate) presentation: bool,
     debug_utils: Option<debug_utils::Device>,
     /// The one pipeline cache every pipeline is created through (vk/pipeline_cache.rs: a
     /// file can fill it and keep it between runs).
@@ -181,7 +181,7 @@ pub struct Gpu {
     allocator: ManuallyDrop<Mutex<Allocator>>,
     // Dropped after `Gpu::drop` has destroyed the device (fields drop after the body).
     /// The instance (and the validation messenger).
-    pub instance: Instance,
+    pub(crate) instance: Instance,
 }
 
 /// The driver's name and info, and the buffer limits, of a physical device.
@@ -301,13 +301,13 @@ impl Gpu {
 
     /// The pipeline cache every pipeline is created through (internally synchronised: it may
     /// be used from several threads at once).
-    pub fn pipeline_cache(&self) -> vk::PipelineCache {
+    pub(crate) fn pipeline_cache(&self) -> vk::PipelineCache {
         self.pipeline_cache
     }
 
     /// The allocator, locked. A poisoned lock (a panic elsewhere) is recovered: the allocator's
     /// state is only mutated inside its own methods.
-    pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
+    pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
         self.allocator.lock().unwrap_or_else(|p| p.into_inner())
     }
 
@@ -342,7 +342,7 @@ impl Gpu {
     /// Wait until the submission that signalled `value` (from [`Gpu::submit`]) has passed
     /// the deferred-deletion timeline, and destroy what waited for it. A fence wait alone
     /// does not say so on every driver (lavapipe may signal the fence first).
-    pub fn wait_for_submission(&self, value: u64) -> Result<()> {
+    pub(crate) fn wait_for_submission(&self, value: u64) -> Result<()> {
         self.deferred.wait_for(&self.device, value)?;
         self.deferred.collect(self);
         Ok(())
@@ -351,7 +351,7 @@ impl Gpu {
     /// Run `f` with the queue locked (for a caller's own submissions or presentation); then
     /// the timeline is signalled after whatever `f` submitted, so that objects those
     /// submissions use are destroyed only when they have finished.
-    pub fn with_queue<R>(&self, f: impl FnOnce(vk::Queue) -> R) -> R {
+    pub(crate) fn with_queue<R>(&self, f: impl FnOnce(vk::Queue) -> R) -> R {
         let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner());
         let r = f(*queue);
         let value = self.deferred.next();
@@ -374,8 +374,19 @@ impl Gpu {
     /// Destroy with `destroy` once every submission made so far has finished (at once when
     /// none is pending). Owners of Vulkan objects call it from their `Drop`; the closure
     /// holds raw handles only, never an `Arc<Gpu>`.
-    pub fn destroy_later(&self, destroy: impl FnOnce(&Gpu) + Send + 'static) {
+    pub(crate) fn destroy_later(&self, destroy: impl FnOnce(&Gpu) + Send + 'static) {
         self.deferred.later(self, Box::new(destroy) as Destroy);
+    }
+
+    /// The logical device, for a caller's own Vulkan calls (its command buffers, semaphores
+    /// and queries; their objects are the caller's to destroy).
+    pub fn device(&self) -> &ash::Device {
+        &self.device
+    }
+
+    /// Whether the validation layer is on.
+    pub fn validation(&self) -> bool {
+        self.instance.validation
     }
 
     /// Run the deferred destructions whose submissions have finished (each submission does

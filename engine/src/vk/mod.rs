@@ -1,18 +1,16 @@
-//! Thin owners of Vulkan objects, one module per object family.
-pub mod access;
-pub mod buffer;
-pub mod commands;
-pub mod deferred;
-pub mod descriptors;
-pub mod device;
-pub mod image;
-pub mod instance;
-pub mod pipeline;
-pub mod pipeline_cache;
-pub mod query;
-pub mod sampler;
-pub mod shader;
-pub mod swapchain;
+//! Thin owners of Vulkan objects, one module per object family. A library caller reaches the
+//! device and what it records into its own command buffers with (re-exported here); the rest
+//! is the renderer's (feature `internals` opens it).
+internal! {
+    access, buffer, commands, deferred, descriptors, device, image, instance, pipeline,
+    pipeline_cache, query, sampler, shader, swapchain,
+}
+pub use buffer::Buffer;
+pub use commands::Commands;
+pub use device::{Features, Gpu, GpuDesc};
+pub use instance::ValidationCounts;
+pub use query::{PipelineStats, Queries};
+pub use swapchain::Surface;
 
 /// Fault injection for tests (feature `fault-injection`): make the next GPU allocations whose
 /// name matches fail on this thread, as an out-of-memory would.

@@ -5,7 +5,6 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anisophong::render::interface::{GEOMETRY_STAGE_COMPONENTS, GEOMETRY_STAGE_COMPONENTS_LEAN};
 use anisophong::{Edge, Gpu, GpuDesc, Mode, Renderer, ShadingOptions, Stage};
 use anisophong_samples::measure::{load_scene, measure, WarmScene};
 use anisophong_samples::methods::{Family, Method};
@@ -93,6 +92,15 @@ fn main() -> anyhow::Result<()> {
     for k in [1, 4, 16, 64] {
         configs.push(config(&format!("K={k} deferred"), Mode::Aniso, k, None));
     }
+    // The components the geometry stage emits, from the techniques (K = 4 reads the enlarged
+    // triangle, K = 1 does not).
+    let components = |samples| -> anyhow::Result<u32> {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        o.samples = samples;
+        Ok(anisophong::render::Technique::new(&o)?
+            .geometry_stage_components()
+            .unwrap_or(0))
+    };
     let mut table = String::new();
     let _ = writeln!(
         table,
@@ -101,8 +109,8 @@ fn main() -> anyhow::Result<()> {
         renderer.gpu().driver,
         args.rounds,
         args.frames,
-        GEOMETRY_STAGE_COMPONENTS,
-        GEOMETRY_STAGE_COMPONENTS_LEAN
+        components(4)?,
+        components(1)?
     );
     let _ = write!(table, "| scene | triangles (footprint) | phong |");
     for c in &configs[1..] {

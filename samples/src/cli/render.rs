@@ -51,7 +51,7 @@ pub fn run(
     let mut notes: Vec<String> = scene.notes.clone();
     let cache_notes = anisophong_samples::load_pipeline_cache(&gpu, cache.as_deref())?;
     notes.extend(cache_notes);
-    let compiled_before = anisophong::vk::shader::compiled();
+    let compiled_before = anisophong::render::shaders_compiled();
     notes.extend(anisophong_samples::fit_stage(
         &mut opts,
         image.shading.stage.is_some(),
@@ -130,7 +130,7 @@ pub fn run(
             "frames": render_stats.frames,
             "masked_features": masked,
             "pipeline_cache": { "file": cache,
-                                "shaders_compiled": anisophong::vk::shader::compiled() - compiled_before },
+                                "shaders_compiled": anisophong::render::shaders_compiled() - compiled_before },
             "validation": { "enabled": device.validation_on(),
                             "warnings": counts.warnings(), "errors": counts.errors() },
         });
