@@ -33,7 +33,8 @@ grazing: build
 	@mkdir -p out
 	$(CARGO) run --release -q -p anisophong-samples --bin grazing -- --out docs/grazing.png --frames 20
 
-# The speed/accuracy benchmark: docs/tradeoff.{csv,json,png}, contact sheets, BENCHMARKS.md.
+# The speed/accuracy benchmark: docs/tradeoff.{csv,json,png}, contact sheets,
+# docs/benchmarks/tradeoff.md and textures.md, BENCHMARKS.md's trade table.
 bench: build
 	$(CARGO) run --release -q -p anisophong-samples --bin bench
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The game loop's cost per frame (BENCHMARKS.md, "A game loop: per-frame inputs"): the
+# The game loop's cost per frame (docs/benchmarks/game-loop.md, "A game loop: per-frame inputs"): the
 # engine_loop example (samples/examples/engine_loop.rs) at 1, 100, 1,000 and 10,000 instances,
 # in phong and in aniso with --samples auto --edge walk, 320 x 240, without the validation layer
 # (its per-call checks are a cost of their own, measured on the last two rows). Writes

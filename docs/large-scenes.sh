@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Scenes past one descriptor range (BENCHMARKS.md, "Scenes past one descriptor range"): each
+# Scenes past one descriptor range (docs/benchmarks/large-scenes.md, "Scenes past one descriptor range"): each
 # large scene of samples/scenes/large in phong and aniso (K = 4: geometry stage, storage stage,
 # walking), validation on, 5 timed frames after a warm-up. Writes docs/large-scenes.md: GPU ms
 # (median), the upload's CPU ms (records and vertex streams included), the process's peak RSS,

@@ -39,7 +39,7 @@ layout(set = 2, binding = 2) uniform utexture2DMS visibility_samples;
 // Twin: engine/src/eval/deferred.rs, decision for decision.
 // The distinct triangles the 3 x 3 centres saw, and with `--msaa N` those the pixel's own N
 // visibility samples saw (a part smaller than a pixel that no centre sees: a thin handle or
-// rim in a far view; BENCHMARKS.md, "Deferred shading").
+// rim in a far view; docs/benchmarks/deferred.md, "Deferred shading").
 const int MAX_CANDIDATES = 9 + (MSAA > 1 ? MSAA : 0);
 
 // A neighbour of the same object is another surface (an occlusion contour) where its depth is
@@ -51,7 +51,7 @@ const float CONTOUR_DEPTH = 0.02;
 // front of that hit by more than this fraction of the depth: a surface in front that no
 // pixel centre saw (a thin rim, an ear edge-on) is reached by walking from a candidate
 // beside it. Below it (a curved surface's neighbouring tangent planes lie just in front of
-// the hit) no walk. Chosen by measurement (BENCHMARKS.md, "Deferred shading"); the twin's
+// the hit) no walk. Chosen by measurement (docs/benchmarks/deferred.md, "Deferred shading"); the twin's
 // FRONT_GAP (engine/src/eval/deferred.rs).
 const float FRONT_GAP = 3e-4;
 // Each candidate: (object record, triangle); the ray through screen offset `off` from the

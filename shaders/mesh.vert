@@ -3,7 +3,7 @@
 // The footprint pipeline's vertices (FOOTPRINT_PIPELINE) carry only gl_Position (and the
 // storage stage's triangle index): its normals come from the per-triangle record, its
 // fragments' positions from gl_FragCoord (anisotropic.frag), and llvmpipe stores every
-// declared output per vertex, read or not (BENCHMARKS.md, "The interface trimmed").
+// declared output per vertex, read or not (docs/benchmarks/stages.md, "The interface trimmed").
 // With STORAGE_STAGE the vertex also carries the index of the triangle it starts (its
 // provoking vertex, engine/src/render/provoking.rs), passed flat to the fragment stage: the
 // storage stage's record index without gl_PrimitiveID. With INSTANCED (an instanced draw)

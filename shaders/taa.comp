@@ -12,7 +12,7 @@
 //    Karis 2014): an edge pixel's own jittered sample flips between the two sides from
 //    frame to frame, and the edge moves with the nearer side. Not everywhere: inside a
 //    surface a neighbour's depth on p's ray is a point off the surface, misplaced by its
-//    parallax (both measured: BENCHMARKS.md, "Temporal antialiasing").
+//    parallax (both measured: docs/benchmarks/taa.md, "Temporal antialiasing").
 // 2. The history is fetched there bilinearly, each of the four taps kept only where p's own
 //    point's depth in the previous frame lies within the range of depths that frame stored
 //    around the tap (its 3 x 3, widened by `params2.z` relative): at a silhouette the

@@ -394,7 +394,7 @@ impl ShadingOptions {
             specaa_kappa: 0.18,
             taa: None,
             // Anisotropic where a pixel fetches once (what a game's renderer sets), trilinear
-            // per footprint sample: measured (BENCHMARKS.md, "Textures").
+            // per footprint sample: measured (docs/benchmarks/textures.md, "Textures").
             texture_filter: TextureFilter::Auto,
         }
     }

@@ -19,16 +19,13 @@ use std::time::Instant;
 
 use anisophong::glam::{DMat4, DVec3};
 use anisophong::output::{check_distinct, check_writable, Outputs};
-use anisophong::render::offscreen::read_pixels;
 use anisophong::render::{
-    FrameData, FrameInputs, ObjectState, OffscreenTarget, RecordStats, Technique,
+    read_pixels, FrameData, FrameInputs, ObjectState, OffscreenTarget, RecordStats, Technique,
 };
 use anisophong::scene::builtin::BuiltinParams;
 use anisophong::scene::mesh::Mesh;
 use anisophong::scene::{Falloff, Light, Material, ObjectDesc, SceneBuilder};
-use anisophong::vk::buffer::Buffer;
-use anisophong::vk::commands::Commands;
-use anisophong::vk::query::Queries;
+use anisophong::vk::{Buffer, Commands, Queries};
 use anisophong::{prepare, Frame, FrameCount, Gpu, GpuDesc, PreparedScene, Renderer};
 use anisophong_samples::ShadingArgs;
 use clap::Parser;

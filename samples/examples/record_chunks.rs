@@ -1,4 +1,4 @@
-//! The cost of splitting the per-triangle records into chunks (BENCHMARKS.md, "Scenes past
+//! The cost of splitting the per-triangle records into chunks (docs/benchmarks/large-scenes.md, "Scenes past
 //! one descriptor range"): one scene drawn by a renderer whose records are one chunk and by one
 //! whose chunks hold at most CAP triangles, aniso hybrid and walk at K = 16, five interleaved
 //! rounds of 10 timed frames, the median of the per-round medians.

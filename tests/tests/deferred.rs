@@ -276,7 +276,7 @@ fn twin_agrees_with_the_gpu(msaa: u32) {
 /// across): parts that no pixel centre sees are separate meshes that no walk reaches, and the
 /// pixel's own visibility samples (`--msaa 4`) find them. Against a box-filtered truth (64
 /// rays per pixel) deferred walking at K = 16 has less than half the error with them
-/// (BENCHMARKS.md, "Visibility samples"), and shades more pixels; the twin gives the GPU's
+/// (docs/benchmarks/deferred.md, "Visibility samples"), and shades more pixels; the twin gives the GPU's
 /// image (max difference 1e-3).
 #[test]
 fn visibility_samples_find_the_parts_no_pixel_centre_sees() {

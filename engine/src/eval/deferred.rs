@@ -60,7 +60,7 @@ pub fn standard_sample_locations(n: u32) -> &'static [(f64, f64)] {
 /// nearer than that hit by more than this fraction of its depth: a surface in front that no
 /// pixel centre saw (a thin rim, an ear edge-on) is found by walking from the candidates
 /// around it. Below it, a neighbour's plane (on a curved surface a tangent plane just in
-/// front of the hit) is not walked from. Chosen by measurement (BENCHMARKS.md, "Deferred
+/// front of the hit) is not walked from. Chosen by measurement (docs/benchmarks/deferred.md, "Deferred
 /// shading"); the shader's FRONT_GAP.
 pub const FRONT_GAP: f64 = 3e-4;
 

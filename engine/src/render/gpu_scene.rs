@@ -269,7 +269,7 @@ impl Streams {
 /// scene always did; more chunks are separate bindings (at most `MAX_RECORD_CHUNKS`) chosen by a
 /// branch in include/triangle_data.glsl, which needs no descriptor-indexing feature (llvmpipe
 /// has none). `anisophong devices` prints each device's chunk; the split's cost is in
-/// BENCHMARKS.md ("Scenes past one descriptor range").
+/// docs/benchmarks/large-scenes.md ("Scenes past one descriptor range").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct RecordChunks {
     /// Number of chunks (1 to `MAX_RECORD_CHUNKS`).

@@ -39,7 +39,7 @@ pub use frames::FrameData;
 use frames::{InFlight, Slot};
 pub use gpu_scene::{GpuScene, RecordChunks};
 pub use inputs::{FrameInputs, ObjectState};
-pub use offscreen::OffscreenTarget;
+pub use offscreen::{read_pixels, OffscreenTarget};
 use prepare::PreparedScene;
 pub use present::{Presented, Presenter};
 use stats::median_timing;
@@ -634,7 +634,7 @@ impl Renderer {
         let formats = (COLOR_FORMAT, DEPTH_FORMAT);
         // The renderer's own frames draw each object by itself, as their GPU time is what
         // they measure: an instanced draw's fragments read their record by texel fetches,
-        // per lane on llvmpipe, which costs GPU time (BENCHMARKS.md, "A game loop");
+        // per lane on llvmpipe, which costs GPU time (docs/benchmarks/game-loop.md, "A game loop");
         // `record`, whose callers pay for every call on the CPU, instances. The
         // deferred visibility pass draws every run instanced (its fragments write the
         // instance's record index).

@@ -248,7 +248,7 @@ impl Technique {
                 // Not only unwritten but undeclared: a specialization constant cannot remove
                 // an interface variable, and llvmpipe sizes the geometry stage's vertices and
                 // the rasteriser's set-up by the declared interface (measured in
-                // BENCHMARKS.md, "The interface trimmed").
+                // docs/benchmarks/stages.md, "The interface trimmed").
                 v.lean_interface = stage == Stage::Geometry && !c.reads_enlarged_field();
             }
             Pipeline::Interpolated { per_sample, .. } => v.per_sample = per_sample,

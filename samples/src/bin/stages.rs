@@ -1,7 +1,8 @@
 //! The lean data path, measured (`make stages`): on each shipped scene and a dense grid, GPU
 //! ms of Phong and of the footprint pipeline at K = 1, 4, 16, 64 with each stage, interleaved
 //! over rounds on one renderer (the median of the rounds' medians, so that the ratios are
-//! taken in one run), and the table written into BENCHMARKS.md between its stages markers.
+//! taken in one run), and the table written into docs/benchmarks/stages.md between its stages
+//! markers.
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -19,8 +20,8 @@ struct Args {
     /// up to 2x between rounds).
     #[arg(long, default_value_t = 5)]
     rounds: usize,
-    /// BENCHMARKS.md to update (between its stages markers); none with --print-only.
-    #[arg(long, default_value = "BENCHMARKS.md")]
+    /// The page to update (between its stages markers); none with --print-only.
+    #[arg(long, default_value = "docs/benchmarks/stages.md")]
     benchmarks: PathBuf,
     #[arg(long)]
     print_only: bool,

@@ -6,7 +6,7 @@
 //! the median of timed frames after warm-up,
 //! timestamps), fragment invocations and shading evaluations per covered pixel, and temporal
 //! stability. Writes CSV, JSON, plots, labelled contact sheets and flicker strips, and the
-//! tables of BENCHMARKS.md.
+//! tables of docs/benchmarks/tradeoff.md and textures.md and BENCHMARKS.md's trade table.
 mod motion;
 mod pictures;
 mod runs;
@@ -35,9 +35,16 @@ struct Args {
     /// Where the CSV, JSON, plot and sheets go.
     #[arg(long)]
     out_dir: Option<PathBuf>,
-    /// BENCHMARKS.md to regenerate (between its bench markers); not touched with --quick.
-    #[arg(long, default_value = "BENCHMARKS.md")]
+    /// The full tables to regenerate (between their bench markers); not touched with --quick.
+    #[arg(long, default_value = "docs/benchmarks/tradeoff.md")]
     benchmarks: PathBuf,
+    /// The first page, whose trade table a full run and --replot rewrite (between its
+    /// bench:summary markers).
+    #[arg(long, default_value = "BENCHMARKS.md")]
+    summary: PathBuf,
+    /// The textures page, whose block a full run and --textures rewrite.
+    #[arg(long, default_value = "docs/benchmarks/textures.md")]
+    textures_doc: PathBuf,
     /// Truth cache folder.
     #[arg(long, default_value = "out/cache")]
     cache: PathBuf,
@@ -82,7 +89,7 @@ struct Args {
     motion: bool,
     /// Only the textured scenes' section (the checker plane and BoxTextured, every texture
     /// method against the truth): docs/textures.csv, docs/textures-SCENE.png and the texture
-    /// block of BENCHMARKS.md (the full run does it too).
+    /// block of docs/benchmarks/textures.md (the full run does it too).
     #[arg(long)]
     textures: bool,
 }
@@ -391,7 +398,7 @@ fn main() -> anyhow::Result<()> {
     std::fs::create_dir_all(&plan.out_dir)?;
     anisophong_samples::labels::register_font()?;
     if args.replot {
-        return replot(&plan.out_dir, &plan.scenes);
+        return replot(&plan.out_dir, &plan.scenes, &args.summary);
     }
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
@@ -461,6 +468,9 @@ fn main() -> anyhow::Result<()> {
             text.push_str(&motion::table(&motion_rows, scenes, mp));
         }
         tables::update_benchmarks(&args.benchmarks, &text)?;
+        let source = out_dir.join("tradeoff.json");
+        let table = tables::summary(&rows, scenes, &device, &source.display().to_string());
+        tables::update_summary(&args.summary, &table)?;
     }
     // The deferred criteria, where the run measured what they read (`make deferred-check`).
     if let Ok(text) = verdict_of(out_dir, &rows, &device) {
@@ -478,7 +488,7 @@ fn main() -> anyhow::Result<()> {
 }
 
 /// The textured scenes' section: its rows, CSV and strips in the out dir, and its block of
-/// BENCHMARKS.md.
+/// docs/benchmarks/textures.md.
 fn run_textures(renderer: &Renderer, args: &Args, plan: &Plan, device: &str) -> anyhow::Result<()> {
     let out_dir = if args.out_dir.is_none() && args.textures {
         PathBuf::from("docs")
@@ -500,7 +510,7 @@ fn run_textures(renderer: &Renderer, args: &Args, plan: &Plan, device: &str) -> 
     };
     let text = textures::table(&rows, device, &tp, command);
     tables::update_block(
-        &args.benchmarks,
+        &args.textures_doc,
         (textures::BEGIN, textures::END),
         &text,
         "Textures",

@@ -206,7 +206,7 @@ pub fn plot_rows(rows: &[MotionRow]) -> Vec<crate::Row> {
         .collect()
 }
 
-/// The motion table of BENCHMARKS.md: per scene, each method's time per frame and its error
+/// The motion table of docs/benchmarks/tradeoff.md: per scene, each method's time per frame and its error
 /// and flicker still and turning.
 pub fn table(rows: &[MotionRow], scenes: &[SceneSpec], plan: &MotionPlan) -> String {
     let mut s = String::new();
@@ -225,7 +225,7 @@ pub fn table(rows: &[MotionRow], scenes: &[SceneSpec], plan: &MotionPlan) -> Str
         }
         let _ = writeln!(
             s,
-            "**{}** ({}x{}, [strip](docs/motion-{}.png))\n",
+            "**{}** ({}x{}, [strip](../motion-{}.png))\n",
             spec.name, spec.size.0, spec.size.1, spec.name
         );
         let _ = writeln!(s, "| method | GPU ms / frame | still RMSE | still interior | still flicker | turning RMSE | turning interior | turning flicker |");

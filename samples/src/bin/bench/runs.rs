@@ -57,7 +57,11 @@ pub fn write_verdict(out_dir: &std::path::Path, text: &str) -> anyhow::Result<()
 }
 
 /// `--replot`: the plots again from a run's JSON.
-pub fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result<()> {
+pub fn replot(
+    out_dir: &std::path::Path,
+    scenes: &[SceneSpec],
+    summary: &std::path::Path,
+) -> anyhow::Result<()> {
     let run = read_run(out_dir)?;
     let scenes: Vec<SceneSpec> = scenes
         .iter()
@@ -71,10 +75,19 @@ pub fn replot(out_dir: &std::path::Path, scenes: &[SceneSpec]) -> anyhow::Result
         .chain(motion::plot_rows(&run.motion))
         .collect();
     write_plots(out_dir, &plotted, &scenes, &run.device)?;
+    let source = out_dir.join("tradeoff.json");
+    let table = crate::tables::summary(
+        &run.rows,
+        &scenes,
+        &run.device,
+        &source.display().to_string(),
+    );
+    crate::tables::update_summary(summary, &table)?;
     eprintln!(
-        "bench --replot: {} rows; wrote the plots in {}",
+        "bench --replot: {} rows; wrote the plots in {} and the trade table in {}",
         run.rows.len(),
-        out_dir.display()
+        out_dir.display(),
+        summary.display()
     );
     Ok(())
 }

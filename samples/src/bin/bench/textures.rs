@@ -6,7 +6,7 @@
 //! supersampling filters it). The figures: RMSE and interior RMSE as the trade table's, and
 //! the GPU time (the median over rounds of the median of timed frames). A labelled contact
 //! sheet per scene (`textures-SCENE.png`: each image above its error map), `textures.csv`,
-//! and the table of BENCHMARKS.md's texture block.
+//! and the table of docs/benchmarks/textures.md's texture block.
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 pub const SCENES: [(&str, (u32, u32)); 2] =
     [("textured-plane", (320, 240)), ("box-textured", (320, 240))];
 
-/// BENCHMARKS.md's markers of the texture block (`bench --textures` rewrites it alone).
+/// docs/benchmarks/textures.md's markers of the texture block (`bench --textures` rewrites it alone).
 pub const BEGIN: &str =
     "<!-- bench:textures:begin (written by `make bench` or `bench --textures`; edit outside) -->";
 pub const END: &str = "<!-- bench:textures:end -->";
@@ -129,7 +129,7 @@ pub fn measure_all(
     Ok(rows)
 }
 
-/// The texture block of BENCHMARKS.md: per scene, each method's time, its error and how it
+/// The texture block of docs/benchmarks/textures.md: per scene, each method's time, its error and how it
 /// compares with Phong's anisotropic fetch.
 pub fn table(rows: &[TextureRow], device: &str, plan: &TexturePlan, command: &str) -> String {
     let mut s = String::new();
@@ -151,7 +151,7 @@ pub fn table(rows: &[TextureRow], device: &str, plan: &TexturePlan, command: &st
             .map_or(f64::NAN, |r| r.metrics.rmse);
         let _ = writeln!(
             s,
-            "**{name}** ({}x{}, [contact sheet](docs/textures-{name}.png))\n",
+            "**{name}** ({}x{}, [contact sheet](../textures-{name}.png))\n",
             size.0, size.1
         );
         let _ = writeln!(

@@ -291,11 +291,11 @@ pub fn report(rows: &[Row], device: &str, source: &str) -> Result<String, String
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use anisophong::eval::metrics::Metrics;
 
-    fn row(scene: &str, family: &str, option: &str, method: &str, param: u32) -> Row {
+    pub(crate) fn row(scene: &str, family: &str, option: &str, method: &str, param: u32) -> Row {
         Row {
             scene: scene.into(),
             family: family.into(),
