@@ -105,20 +105,23 @@ fn finite3(v: Vec3) -> bool {
     v.is_finite()
 }
 
-/// Holds when every item passes; the detail names the first that does not.
-/// Every probed vector finite and within `tol` of `want`.
-fn all_near<T: std::fmt::Debug>(
-    rows: &[(T, Vec3)],
+/// `function` probed on each input (its arguments from `args`): every first result finite and
+/// within `tol` of `want`.
+fn probe_near<T: Copy + std::fmt::Debug>(
+    r: &Renderer,
+    (function, inputs, args): (Function, &[T], impl Fn(T) -> (Vec<Vec3>, Vec<f32>)),
     (want, tol): (Vec3, f32),
     what: &str,
 ) -> Outcome {
+    let rows = probe_each(r, function, inputs, args, r0);
     all(
-        rows,
+        &rows,
         |(_, m)| finite3(*m) && (*m - want).length() < tol,
         what,
     )
 }
 
+/// Holds when every item passes; the detail names the first that does not.
 fn all<T: std::fmt::Debug>(items: &[T], pass: impl Fn(&T) -> bool, what: &str) -> Outcome {
     match items.iter().find(|i| !pass(i)) {
         None => Outcome {
@@ -194,15 +197,10 @@ fn unit_normal(r: &Renderer) -> Outcome {
         Vec3::new(1e-25, 0.0, 0.0),
         Vec3::NAN,
     ];
-    let rows = probe_each(
+    let args = |n| (vec![n, fallback], vec![]);
+    probe_near(
         r,
-        Function::Unit,
-        &inputs,
-        |n| (vec![n, fallback], vec![]),
-        r0,
-    );
-    all_near(
-        &rows,
+        (Function::Unit, &inputs, args),
         (fallback, 1e-6),
         "unit_normal of a vanishing (0, 1e-30, 1e-25) or NaN field is the fallback",
     )
@@ -227,11 +225,10 @@ fn zero_area(r: &Renderer) -> Outcome {
         ],
     ];
     let face = |t: [Vec3; 3]| (vec![t[0], t[1], t[2], nsum, Vec3::Z], vec![]);
-    let rows = probe_each(r, Function::Face, &tris, face, r0);
-    let want = nsum.normalize();
-    all_near(
-        &rows,
-        (want, 1e-5),
+    probe_near(
+        r,
+        (Function::Face, &tris, face),
+        (nsum.normalize(), 1e-5),
         "face_normal of a collinear, coincident or underflowing triangle is the mean vertex normal",
     )
 }
@@ -317,13 +314,18 @@ fn zero_pow_zero_scene(r: &Renderer) -> Outcome {
 const SIGMA2: f32 = 1.0 / (2.0 * PI);
 const KAPPA: f32 = 0.18;
 
-fn specaa_kappa(r: &Renderer) -> Outcome {
-    let cases = [(1000.0f32, 1e6f32), (100.0, 1e3), (1e5, 1e9)];
+/// specaa_shininess at each (shininess, normal variance): (shininess, the widened one).
+fn specaa_rows(r: &Renderer, cases: &[(f32, f32)]) -> Vec<(f32, f32)> {
     let specaa = |(n, var): (f32, f32)| (vec![], vec![n, var, SIGMA2, KAPPA]);
-    let rows: Vec<(f32, f32)> = probe_each(r, Function::Specaa, &cases, specaa, r0x)
+    probe_each(r, Function::Specaa, cases, specaa, r0x)
         .into_iter()
         .map(|((n, _), np)| (n, np))
-        .collect();
+        .collect()
+}
+
+fn specaa_kappa(r: &Renderer) -> Outcome {
+    let cases = [(1000.0f32, 1e6f32), (100.0, 1e3), (1e5, 1e9)];
+    let rows = specaa_rows(r, &cases);
     // n' = 2 / (2 / (n + 2) + kappa) - 2 at most widening.
     all(
         &rows,
@@ -337,11 +339,7 @@ fn specaa_kappa(r: &Renderer) -> Outcome {
 
 fn specaa_roughest(r: &Renderer) -> Outcome {
     let cases = [(0.0f32, 1.0f32), (0.0, 1e-3), (0.5, 10.0), (1.0, 100.0)];
-    let specaa = |(n, var): (f32, f32)| (vec![], vec![n, var, SIGMA2, KAPPA]);
-    let rows: Vec<(f32, f32)> = probe_each(r, Function::Specaa, &cases, specaa, r0x)
-        .into_iter()
-        .map(|((n, _), np)| (n, np))
-        .collect();
+    let rows = specaa_rows(r, &cases);
     all(
         &rows,
         |(n, np)| np.is_finite() && *np >= 0.0 && *np <= *n,

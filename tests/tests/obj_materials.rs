@@ -42,6 +42,11 @@ fn scene_text(material: &str) -> String {
     anisophong_tests::one_mesh_scene((64, 48), "two.obj", material)
 }
 
+/// A folder `name` with the two-group OBJ and its MTL.
+fn two_group_folder(name: &str) -> PathBuf {
+    folder(name, &[("two.obj", &two_groups()), ("two.mtl", TWO_MTL)])
+}
+
 fn folder(name: &str, files: &[(&str, &str)]) -> PathBuf {
     let d = std::env::temp_dir().join(format!("anisophong-obj-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -58,10 +63,7 @@ fn parse(dir: &Path, text: &str) -> anisophong::Result<Scene> {
 
 #[test]
 fn groups_are_objects_with_their_files_materials() {
-    let d = folder(
-        "groups",
-        &[("two.obj", &*two_groups()), ("two.mtl", TWO_MTL)],
-    );
+    let d = two_group_folder("groups");
     let s = parse(&d, &scene_text("")).unwrap_or_else(|e| panic!("{e}"));
     let names: Vec<&str> = s.objects.iter().map(|o| o.name.as_str()).collect();
     assert_eq!(names, ["two.obj:left", "two.obj:right"]);
@@ -85,10 +87,7 @@ fn groups_are_objects_with_their_files_materials() {
 
 #[test]
 fn the_scenes_material_overrides_the_files_terms() {
-    let d = folder(
-        "override",
-        &[("two.obj", &*two_groups()), ("two.mtl", TWO_MTL)],
-    );
+    let d = two_group_folder("override");
     let text = scene_text("[objects.material]\nkd = [0.2, 0.3, 0.4]\ndouble_sided = false\n");
     let s = parse(&d, &text).unwrap_or_else(|e| panic!("{e}"));
     for o in &s.objects {
@@ -146,10 +145,7 @@ fn a_material_is_needed_where_the_file_gives_none_and_a_bad_mtl_is_one_sentence(
 
 #[test]
 fn a_two_group_file_renders_each_part_in_its_colour() {
-    let d = folder(
-        "render",
-        &[("two.obj", &*two_groups()), ("two.mtl", TWO_MTL)],
-    );
+    let d = two_group_folder("render");
     let s = parse(&d, &scene_text("")).unwrap_or_else(|e| panic!("{e}"));
     let h = Harness::new();
     let (frame, _, _) = h.render(&s, &ShadingOptions::new(Mode::Phong), (64, 48));
