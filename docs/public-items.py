@@ -5,6 +5,8 @@
         -Zunstable-options --output-format json
     python3 docs/public-items.py /tmp/doctarget/doc/anisophong.json
 
+(add `--features eval` to the rustdoc command for the count with the CPU evaluation).
+
 An item counts where a caller outside the crate can name it: walked from the crate root
 through public modules and re-exports, into the public fields and variants of the types
 found and their inherent impls' public functions and constants (trait impls and the

@@ -53,6 +53,7 @@
 mod macros;
 
 pub mod error;
+#[cfg(feature = "eval")]
 pub mod eval;
 pub mod method;
 pub mod options;

@@ -456,7 +456,7 @@ impl ShadingOptions {
 
     /// Whether the deferred shading pass runs the candidate walk (`--edge walk`, K > 1: each
     /// footprint sample finds the surface its ray sees); the shader's `EDGE == 3 && SAMPLES > 1`.
-    pub fn candidate_walk(&self) -> bool {
+    pub(crate) fn candidate_walk(&self) -> bool {
         self.deferred() && self.edge == Edge::Walk && self.effective_samples() > 1
     }
 
@@ -472,7 +472,7 @@ impl ShadingOptions {
     /// Whether the shader evaluates the enlarged triangle's field: the enlarged policy always,
     /// hybrid and walk with the enlarged fallback where samples can leave the triangle (K > 1);
     /// clip, walk with the other fallbacks or deferred, and one sample at the centre, never.
-    pub fn uses_enlarged_field(&self) -> bool {
+    pub(crate) fn uses_enlarged_field(&self) -> bool {
         self.uses_footprint_pipeline()
             && (self.edge == Edge::Enlarged
                 || (self.effective_samples() > 1

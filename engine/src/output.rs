@@ -16,7 +16,7 @@ const MAX_LINKS: usize = 40;
 
 /// The file an output at `path` replaces: `path`, or where its chain of symlinks ends (which
 /// need not exist yet).
-pub fn resolve_output(path: &Path) -> Result<PathBuf> {
+pub(crate) fn resolve_output(path: &Path) -> Result<PathBuf> {
     let mut p = path.to_path_buf();
     for _ in 0..MAX_LINKS {
         match std::fs::symlink_metadata(&p) {
@@ -333,7 +333,7 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Res
 }
 
 /// The sRGB transfer function of a linear value, clamped to [0, 1].
-pub fn srgb_encode(x: f32) -> u8 {
+pub(crate) fn srgb_encode(x: f32) -> u8 {
     let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) };
     let y = if x <= 0.003_130_8 {
         12.92 * x
@@ -351,11 +351,6 @@ pub fn to_rgb8(frame: &Frame) -> image::RgbImage {
     })
 }
 
-/// Write `frame` as an sRGB PNG, atomically.
-pub fn write_png(frame: &Frame, path: &Path) -> Result<()> {
-    write_rgb_png(&to_rgb8(frame), path)
-}
-
 /// Write an RGB8 image as a PNG, atomically.
 pub fn write_rgb_png(img: &image::RgbImage, path: &Path) -> Result<()> {
     let mut o = Outputs::new();
@@ -363,14 +358,16 @@ pub fn write_rgb_png(img: &image::RgbImage, path: &Path) -> Result<()> {
     o.commit()
 }
 
-/// OpenEXR, 32-bit float RGBA: exactly the rendered radiance (alpha = coverage).
-pub fn write_exr(frame: &Frame, path: &Path) -> Result<()> {
+/// OpenEXR, 32-bit float RGBA: exactly the rendered radiance (alpha = coverage). The truth's
+/// cache writes it (a caller writes EXRs with [`Outputs::exr`]).
+#[cfg(feature = "eval")]
+pub(crate) fn write_exr(frame: &Frame, path: &Path) -> Result<()> {
     let mut o = Outputs::new();
     o.exr(frame, path)?;
     o.commit()
 }
 
-/// Read an OpenEXR written by [`write_exr`].
+/// Read an OpenEXR written by [`Outputs::exr`].
 pub fn read_exr(path: &Path) -> Result<Frame> {
     let img = image::open(path)
         .map_err(|e| EngineError::io(path, e))?

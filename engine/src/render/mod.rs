@@ -30,6 +30,7 @@ use crate::scene::Camera;
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::{Pipeline, PipelineDesc};
 use crate::vk::query::PipelineStats;
+#[cfg(feature = "eval")]
 pub(crate) use checks::check_prepared;
 use checks::largest_device_heap;
 pub use checks::{check_memory, texture_bytes, upload_bytes};

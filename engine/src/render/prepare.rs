@@ -40,10 +40,10 @@ pub struct PreparedScene {
     /// layers of the GPU's texture array (render/gpu_textures.rs).
     pub textures: Vec<Arc<Texture>>,
     /// Each object's layer in `textures` (None: untextured).
-    pub texture_layers: Vec<Option<u32>>,
+    pub(crate) texture_layers: Vec<Option<u32>>,
     /// Each object's bounding sphere in object space (centre, radius; `scene::range`): frustum
     /// culling and the range checks of every frame.
-    pub bounds: Vec<(DVec3, f64)>,
+    pub(crate) bounds: Vec<(DVec3, f64)>,
 }
 
 impl PreparedScene {
@@ -85,7 +85,7 @@ impl PreparedScene {
     }
 
     /// Whether an object has a texture.
-    pub fn textured(&self) -> bool {
+    pub(crate) fn textured(&self) -> bool {
         !self.textures.is_empty()
     }
 
@@ -95,7 +95,7 @@ impl PreparedScene {
     }
 
     /// The distinct meshes (objects sharing one `Arc` share its upload), first use first.
-    pub fn distinct_meshes(&self) -> Vec<&Arc<crate::scene::mesh::Mesh>> {
+    pub(crate) fn distinct_meshes(&self) -> Vec<&Arc<crate::scene::mesh::Mesh>> {
         let mut seen = std::collections::HashSet::new();
         self.objects
             .iter()

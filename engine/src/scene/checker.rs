@@ -8,7 +8,8 @@ use glam::{DMat3, DMat4, DVec3};
 use serde::Deserialize;
 
 use super::builtin::{self, BuiltinParams};
-use super::mesh::{Mesh, ObjMaterial};
+use super::mesh::Mesh;
+use super::obj_parts::ObjMaterial;
 use super::{
     input, Camera, Falloff, Light, LightKind, Material, MeshFiles, Object, Scene, TextureFiles,
     MAX_IMAGE_SIDE, MAX_LIGHTS,

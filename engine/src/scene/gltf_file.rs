@@ -22,7 +22,8 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use super::input::clip;
-use super::mesh::{Mesh, ObjFile, ObjMaterial, ObjPart};
+use super::mesh::Mesh;
+use super::obj_parts::{ObjFile, ObjMaterial, ObjPart};
 use super::texture::Texture;
 use crate::error::{EngineError, Result};
 

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use glam::{DMat3, DMat4, DVec3};
 
 pub mod builder;
-internal!(gltf_file);
+internal!(gltf_file, obj_parts);
 pub mod builtin;
 mod checker;
 pub mod input;
@@ -20,7 +20,8 @@ use crate::error::{EngineError, Result};
 pub use builder::{ObjectDesc, SceneBuilder};
 use checker::Checker;
 use checker::{RawAmbient, RawCamera, RawLight, RawMaterial, RawObject, RawScene};
-use mesh::{Mesh, ObjFile};
+use mesh::Mesh;
+use obj_parts::ObjFile;
 
 /// The most lights a scene may have: the size of the shaders' light array, which lives in
 /// the frame's uniform block (16 x 32 bytes) so that every fragment loops over the same

@@ -135,7 +135,7 @@ impl Texture {
     /// of the (up to) 2 x 2 texels of the level above it that it covers, averaged in linear
     /// light and encoded again (a box filter, the usual mip filter; averaging the sRGB codes
     /// would darken every level).
-    pub fn with_mips(name: String, level: Level) -> Texture {
+    pub(crate) fn with_mips(name: String, level: Level) -> Texture {
         let mut levels = vec![level];
         loop {
             let l = levels
@@ -192,7 +192,7 @@ impl Texture {
 
     /// This texture scaled to `width` x `height` (bilinear, in linear light), its mips built
     /// again: the scene's textures share one GPU array of one size (render/gpu_scene.rs).
-    pub fn resized(&self, width: u32, height: u32) -> Texture {
+    pub(crate) fn resized(&self, width: u32, height: u32) -> Texture {
         if (width, height) == (self.width(), self.height()) {
             return self.clone();
         }
@@ -226,7 +226,7 @@ impl Texture {
     /// wrapping (repeat) in both directions, as the GPU's sampler filters at magnification.
     /// The ground truth's fetch (its supersampling does the filtering, so it reads the full
     /// resolution).
-    pub fn bilinear(&self, uv: DVec2) -> DVec3 {
+    pub(crate) fn bilinear(&self, uv: DVec2) -> DVec3 {
         self.bilinear_at(0, uv)
     }
 
@@ -235,7 +235,7 @@ impl Texture {
     /// gradient in texels; at or below 0 the bilinear fetch of level 0 (magnification), above
     /// it the blend of the two levels around lambda (clamped to the last). The CPU twin's
     /// fetch (`--texture-filter trilinear`).
-    pub fn trilinear(&self, uv: DVec2, gx: DVec2, gy: DVec2) -> DVec3 {
+    pub(crate) fn trilinear(&self, uv: DVec2, gx: DVec2, gy: DVec2) -> DVec3 {
         let size = DVec2::new(self.width() as f64, self.height() as f64);
         let rho = (gx * size).length().max((gy * size).length());
         let lambda = rho.log2();

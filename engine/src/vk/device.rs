@@ -396,6 +396,7 @@ impl Gpu {
     }
 
     /// Destructions still waiting for submissions in flight.
+    #[cfg(feature = "internals")]
     pub fn deferred_destructions(&self) -> usize {
         self.deferred.waiting()
     }
