@@ -7,22 +7,23 @@
 //!
 //! Where things are (the folders are the layers, from the input to the evaluation):
 //! - [`scene`]: scene files, OBJ meshes ([`scene::mesh`]), procedural meshes
-//!   ([`scene::builtin`]) and their exact surfaces ([`scene::surface`]).
-//! - [`method`]: the paper's formulas in f64 (normal field, enlarged triangle, footprint,
+//!   ([`scene::builtin`]) and their exact surfaces ([`scene::surface`]);
+//!   [`scene::SceneBuilder`]: scenes built in code, checked as scene files are.
+//! - `method/`: the paper's formulas in f64 (normal field, enlarged triangle, footprint,
 //!   barycentric test, per-pixel algorithm, shading (1)), twins of the shaders in `shaders/`.
-//! - [`render`]: the GPU renderer: [`render::prepare`] (image size, the subdivision pre-pass of
-//!   [`render::subdivide`]), [`render::gpu_scene`] (a scene uploaded once),
-//!   [`render::technique`] (a validated shading technique and its pipeline key),
-//!   [`render::interface`] (the shaders' buffer layouts, push and specialization constants),
-//!   [`render::frames`] (frames in flight), [`render::inputs`] (what a frame may change
-//!   without an upload), [`render::offscreen`] (a caller's images) and [`Renderer`] itself.
-//! - [`scene::SceneBuilder`]: scenes built in code, checked as scene files are.
-//! - [`vk`]: thin owners of Vulkan objects, one module per family; [`vk::device::Gpu`] is the
-//!   one shared device owner. It knows nothing of the method.
-//! - [`eval`]: the CPU f64 oracle ([`eval::reference`]), the ground truth ([`eval::truth`])
-//!   and the error metrics ([`eval::metrics`]).
-//! - [`output`]: PNG, EXR and JSON written atomically; [`options`]: the command line's
-//!   shading options.
+//! - [`render`]: the GPU renderer: [`prepare()`] (image size, the subdivision pre-pass),
+//!   [`render::GpuScene`] (a scene uploaded once), [`render::Technique`] (a validated shading
+//!   technique), [`render::FrameInputs`] (what a frame may change without an upload),
+//!   [`render::OffscreenTarget`] (images for [`Renderer::record`]) and [`Renderer`] itself.
+//! - [`vk`]: thin owners of Vulkan objects, one module per family; [`Gpu`] is the one shared
+//!   device owner. It knows nothing of the method.
+//! - `eval` (feature `eval`): the CPU f64 oracle (`eval::reference`), the ground truth
+//!   (`eval::truth`) and the error metrics (`eval::metrics`).
+//! - [`output`]: PNG, EXR and JSON written atomically; [`options`]: the shading options.
+//!
+//! The modules `method/` and most of `render/` and `vk/` are the engine's own: public only
+//! with the feature `internals`, for the project's tests and tools (README, "Using the
+//! library").
 //!
 //! Using it (this is the README's example; it runs as a doctest):
 //!
@@ -55,7 +56,7 @@ mod macros;
 pub mod error;
 #[cfg(feature = "eval")]
 pub mod eval;
-pub mod method;
+internal!(method);
 pub mod options;
 pub mod output;
 pub mod render;

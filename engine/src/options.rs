@@ -494,7 +494,7 @@ impl ShadingOptions {
 
     /// `Err` where option `field` (a field's name, or `max_samples`, the cap `--max-samples`
     /// sets in `samples` with `--samples auto`) does not apply to these options: the one
-    /// place of the rules of which option applies to which mode ([`APPLICABILITY`]). `flag`
+    /// place of the rules of which option applies to which mode (`options::APPLICABILITY`). `flag`
     /// names the option as the command line does (`{field|flag}` of [`OptionError`]); None:
     /// `--field-with-dashes`. The sentence is the command line's: `--samples does not apply to
     /// --mode phong; it is for --mode aniso (K) and ssaa (s)` (`with_flags`), or the library's

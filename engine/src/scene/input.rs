@@ -62,7 +62,7 @@ fn bytes(n: u64) -> String {
 /// repeats: a 30 MiB line is not echoed whole to stderr and into the stats (issue 38).
 pub(crate) const MAX_ECHO: usize = 200;
 
-/// `text` as a message repeats it: at most [`MAX_ECHO`] characters, the rest counted.
+/// `text` as a message repeats it: at most 200 characters (`MAX_ECHO`), the rest counted.
 pub fn clip(text: &str) -> std::borrow::Cow<'_, str> {
     match text.char_indices().nth(MAX_ECHO) {
         None => text.into(),

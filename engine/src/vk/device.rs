@@ -80,7 +80,8 @@ pub fn feature_mask() -> Result<Vec<&'static str>> {
 }
 
 impl Features {
-    /// These features less the ones named in `mask` (names of [`MASKABLE_FEATURES`]).
+    /// These features less the ones named in `mask` (the names `ANISOPHONG_MASK_FEATURES`
+    /// takes: `vk::device::MASKABLE_FEATURES`).
     pub fn without(mut self, mask: &[&str]) -> Features {
         for name in mask {
             match *name {
