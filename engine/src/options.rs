@@ -206,8 +206,9 @@ pub fn specaa_preset(name: &str) -> Result<(f64, f64)> {
     }
 }
 
-/// Everything that selects how a frame is shaded.
-#[derive(Clone, Debug, Serialize)]
+/// Everything that selects how a frame is shaded. Compared as the key of `record`'s TAA
+/// history (a change of any option starts it again).
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ShadingOptions {
     /// The shading method.
     pub mode: Mode,

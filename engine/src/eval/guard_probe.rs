@@ -11,7 +11,8 @@ use gpu_allocator::MemoryLocation;
 
 use crate::error::{EngineError, Result};
 use crate::render::shaders::LIBRARY;
-use crate::render::{Renderer, ShaderVariant, StageKind};
+use crate::render::variant::{ShaderVariant, StageKind};
+use crate::render::Renderer;
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::{host_read_barrier, Commands};
 use crate::vk::descriptors::DescriptorSet;

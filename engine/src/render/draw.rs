@@ -1,20 +1,22 @@
-//! The draw pass and the renderer's own frames: a caller's attachments ([`DrawTarget`]), the
-//! draw itself (`record_draw`: one instanced draw per run of one mesh), the renderer's own
-//! frame (barriers, timestamps, the passes after the draw in `passes.rs`, the readback).
-//! [`Renderer::record`] into a caller's command buffer is in `record.rs`.
+//! The draw pass (the forward path's, and the deferred path's visibility pass) and the
+//! renderer's own frames: a caller's attachments ([`DrawTarget`]), the draw itself
+//! (`record_draw`: one instanced draw per run of one mesh), the renderer's own frame (the draw,
+//! then the path's pass after it: SSAA's downsample in ssaa.rs, the deferred shading pass in
+//! deferred.rs, TAA's resolve in taa.rs; timestamps; the readback), every pass's barriers
+//! derived by graph.rs. [`Renderer::record`] into a caller's command buffer is in `record.rs`.
 use ash::vk;
 
+use super::deferred::{record_visibility_samples, shading_pass, shading_uses};
 use super::frames::{FrameData, Slot};
+use super::graph::FrameImages;
 use super::inputs::FrameInputs;
-use super::passes::{downsample_into, shading_pass};
+use super::ssaa::downsample_into;
 use super::taa::{resolve, TaaFrame};
-use super::targets::{Targets, VisibilitySamples, COLOR_FORMAT, DEPTH_FORMAT};
+use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::Result;
-use crate::vk::access::{
-    COLOR_WRITE, COMPUTE_READ, COMPUTE_SAMPLED, COMPUTE_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME,
-};
-use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, image_barrier, memory_barrier};
+use crate::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME};
+use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, memory_barrier};
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::Pipeline;
 
@@ -172,29 +174,32 @@ impl Renderer {
             data: &slot.data,
             queries: Some(&slot.queries),
         };
-        self.record_own(cmd, &own, (scene, &draws), t, (pipelines, downsample), taa)?;
+        let mut images = FrameImages::new(&self.gpu, cmd);
+        let passes = (pipelines, downsample);
+        self.record_own((cmd, &mut images), &own, (scene, &draws), t, passes, taa)?;
         if read_back {
-            self.record_readback(cmd, targets, taa);
+            self.record_readback((cmd, &mut images), targets, taa)?;
         }
         slot.queries
             .timestamp(cmd, 3, vk::PipelineStageFlags2::ALL_COMMANDS);
         slot.commands.end()
     }
 
-    /// The body of a frame into the renderer's own targets: barriers, the draw (`draws`),
-    /// SSAA's downsample or the deferred shading pass, TAA's resolve; timed where `queries`
-    /// are given (timestamps 0 to 2). The image it leaves is the output, or with TAA the
-    /// history the frame wrote (in GENERAL). Returns the draw calls recorded.
+    /// The body of a frame into the renderer's own targets: the draw (`draws`), SSAA's
+    /// downsample or the deferred shading pass, TAA's resolve, each pass's barriers derived
+    /// by `images` from what it uses; timed where `queries` are given (timestamps 0 to 2). The
+    /// image it leaves is the output, or with TAA the history the frame wrote (in GENERAL).
+    /// Returns the draw calls recorded.
     pub(super) fn record_own(
         &self,
-        cmd: vk::CommandBuffer,
+        (cmd, images): (vk::CommandBuffer, &mut FrameImages),
         own: &OwnFrame,
         (scene, draws): (&GpuScene, &[ObjectDraw]),
         t: &Technique,
         (pipelines, downsample): (DrawPipelines, Option<&Pipeline>),
         taa: Option<&TaaFrame>,
     ) -> Result<usize> {
-        let gpu = &self.gpu;
+        let gpu: &Gpu = &self.gpu;
         let targets = own.targets;
         let timestamp = |i: u32, stage| {
             if let Some(q) = own.queries {
@@ -206,21 +211,19 @@ impl Renderer {
         let (rw, rh) = (w * key.scale, h * key.scale);
         let multisampled = key.samples != vk::SampleCountFlags::TYPE_1;
         let draw_image = targets.draw_image();
-        let color = vk::ImageAspectFlags::COLOR;
-        image_barrier(gpu, cmd, draw_image.raw, color, EARLIER_FRAME, COLOR_WRITE);
+        let (color, depth) = (vk::ImageAspectFlags::COLOR, vk::ImageAspectFlags::DEPTH);
+        // The targets are this frame's alone (the frame before has finished with them):
+        // whatever it left in them is discarded.
+        images.enter(draw_image.raw, color, EARLIER_FRAME);
+        images.enter(targets.output.raw, color, EARLIER_FRAME);
+        images.enter(targets.depth.raw, depth, EARLIER_FRAME);
+        let mut draw_uses = vec![(draw_image.raw, COLOR_WRITE)];
         if multisampled {
-            let out = targets.output.raw;
-            image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COLOR_WRITE);
+            // MSAA's resolve writes the output as an attachment.
+            draw_uses.push((targets.output.raw, COLOR_WRITE));
         }
-        let depth = vk::ImageAspectFlags::DEPTH;
-        image_barrier(
-            gpu,
-            cmd,
-            targets.depth.raw,
-            depth,
-            EARLIER_FRAME,
-            DEPTH_WRITE,
-        );
+        draw_uses.push((targets.depth.raw, DEPTH_WRITE));
+        images.pass(&draw_uses)?;
         timestamp(0, vk::PipelineStageFlags2::TOP_OF_PIPE);
         if let Some(q) = own.queries {
             q.begin_stats(cmd);
@@ -244,39 +247,30 @@ impl Renderer {
         let mut draw_calls = record_draw(gpu, cmd, (scene, draws), t, pipelines, own.data, &target);
         if let (Some(x), Some(p)) = (&targets.visibility_samples, pipelines.samples) {
             let extent = target.extent;
+            let frame = (gpu, cmd, &mut *images);
             draw_calls +=
-                record_visibility_samples(gpu, cmd, (scene, draws), t, p, own.data, (x, extent));
+                record_visibility_samples(frame, (scene, draws), t, p, own.data, (x, extent))?;
         }
         gpu.end_label(cmd);
         if let Some(q) = own.queries {
             q.end_stats(cmd);
         }
         timestamp(1, vk::PipelineStageFlags2::ALL_COMMANDS);
-        // How the output was last written: by the draw (or MSAA's resolve), or by a pass.
-        let mut written = COLOR_WRITE;
+        let out = targets.output.raw;
         if let (Some(large), Some(set), Some(down)) =
             (&targets.draw, &targets.downsample, downsample)
         {
-            let out = targets.output.raw;
-            downsample_into(gpu, cmd, down, set, (large.raw, out), (w, h, key.scale));
-            written = COMPUTE_WRITE;
+            let frame = (gpu, cmd, &mut *images);
+            downsample_into(frame, down, set, (large.raw, out), (w, h, key.scale))?;
         } else if let (Some((ids, set)), Some(shade)) = (&targets.visibility, downsample) {
-            let out = targets.output.raw;
             gpu.begin_label(cmd, "shading pass");
-            image_barrier(gpu, cmd, ids.raw, color, COLOR_WRITE, COMPUTE_READ);
-            image_barrier(gpu, cmd, out, color, EARLIER_FRAME, COMPUTE_WRITE);
+            let samples = targets.visibility_samples.as_ref().map(|x| x.ids.raw);
+            images.pass(&shading_uses(ids.raw, out, samples))?;
             shading_pass(cmd, shade, [&own.data.set, &scene.set, set], t, (w, h));
-            written = COMPUTE_WRITE;
             gpu.end_label(cmd);
         }
-        match taa {
-            Some(f) => {
-                let out = (targets.output.raw, written);
-                resolve(gpu, cmd, f, out, targets.depth.raw, (w, h));
-            }
-            None => {
-                image_barrier(gpu, cmd, targets.output.raw, color, written, COPY_SRC);
-            }
+        if let Some(f) = taa {
+            resolve((gpu, cmd, images), f, (out, targets.depth.raw), (w, h))?;
         }
         timestamp(2, vk::PipelineStageFlags2::ALL_COMMANDS);
         Ok(draw_calls)
@@ -284,17 +278,18 @@ impl Renderer {
 
     /// Copy the frame's image (the output, or TAA's history; see `record_own`) into the
     /// readback buffer, visible to the host once the frame's fence is waited on.
-    fn record_readback(&self, cmd: vk::CommandBuffer, targets: &Targets, taa: Option<&TaaFrame>) {
+    fn record_readback(
+        &self,
+        (cmd, images): (vk::CommandBuffer, &mut FrameImages),
+        targets: &Targets,
+        taa: Option<&TaaFrame>,
+    ) -> Result<()> {
         let gpu = &self.gpu;
-        let color = vk::ImageAspectFlags::COLOR;
         let result = match taa {
-            Some(f) => {
-                let result = f.history.colour[f.index % 2].raw;
-                image_barrier(gpu, cmd, result, color, COMPUTE_WRITE, COPY_SRC);
-                result
-            }
+            Some(f) => f.history.colour[f.index % 2].raw,
             None => targets.output.raw,
         };
+        images.pass(&[(result, COPY_SRC)])?;
         gpu.begin_label(cmd, "readback");
         let extent = vk::Extent2D {
             width: targets.key.width,
@@ -304,7 +299,7 @@ impl Renderer {
         copy_image_to_buffer(gpu, cmd, result, &targets.readback, extent);
         if taa.is_some() {
             // Back to GENERAL for the next frame's resolve, which reads it as its history.
-            image_barrier(gpu, cmd, result, color, COPY_SRC, HISTORY_KEPT);
+            images.leave(result, HISTORY_KEPT)?;
         }
         gpu.end_label(cmd);
         // Make the copy visible to the host.
@@ -314,6 +309,7 @@ impl Renderer {
             vk::PipelineStageFlags2::COPY,
             vk::AccessFlags2::TRANSFER_WRITE,
         );
+        Ok(())
     }
 }
 
@@ -329,49 +325,6 @@ pub(super) struct DrawPipelines<'a> {
     /// The deferred candidate walk's multisampled visibility pass (`--msaa N`), drawn after
     /// the centres' (record_visibility_samples).
     pub samples: Option<&'a Pipeline>,
-}
-
-/// The deferred candidate walk's multisampled visibility pass (`--msaa N`): every run drawn
-/// again with `pipeline` into `x`'s images at N samples (cleared: ids 0, depth 1), then
-/// made readable to the shading pass's texelFetch. Returns the draw calls recorded.
-pub(super) fn record_visibility_samples(
-    gpu: &Gpu,
-    cmd: vk::CommandBuffer,
-    (scene, objects): (&GpuScene, &[ObjectDraw]),
-    t: &Technique,
-    pipeline: &Pipeline,
-    data: &FrameData,
-    (x, extent): (&VisibilitySamples, vk::Extent2D),
-) -> usize {
-    let color = vk::ImageAspectFlags::COLOR;
-    // This frame's previous use of them has finished (the frame data's contract, or the
-    // renderer's own slot): their contents are discarded.
-    image_barrier(gpu, cmd, x.ids.raw, color, EARLIER_FRAME, COLOR_WRITE);
-    let depth = vk::ImageAspectFlags::DEPTH;
-    image_barrier(gpu, cmd, x.depth.raw, depth, EARLIER_FRAME, DEPTH_WRITE);
-    gpu.begin_label(cmd, "visibility samples");
-    let target = DrawTarget {
-        color: x.ids.view,
-        color_image: x.ids.raw,
-        color_format: super::technique::VISIBILITY_FORMAT,
-        depth: x.depth.view,
-        depth_format: DEPTH_FORMAT,
-        extent,
-        samples: x.samples,
-        resolve: None,
-        clear_color: true,
-        clear_depth: true,
-    };
-    let pipelines = DrawPipelines {
-        single: pipeline,
-        instanced: Some(pipeline),
-        every_run: true,
-        samples: None,
-    };
-    let n = record_draw(gpu, cmd, (scene, objects), t, pipelines, data, &target);
-    gpu.end_label(cmd);
-    image_barrier(gpu, cmd, x.ids.raw, color, COLOR_WRITE, COMPUTE_SAMPLED);
-    n
 }
 
 /// Consecutive draws of one mesh with one cull mode: `count` draws from `start`.

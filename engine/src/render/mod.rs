@@ -11,9 +11,13 @@ internal! {
     shaders, subdivide, survey, taa, technique, variant,
 }
 mod checks;
+mod deferred;
 mod draw;
+mod graph;
 mod passes;
+mod pipelines;
 mod record;
+mod ssaa;
 mod stats;
 mod targets;
 mod warm;
@@ -22,13 +26,11 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Instant;
 
-use ash::vk;
-
 use crate::error::{EngineError, Result};
 use crate::options::ShadingOptions;
 use crate::scene::Camera;
 use crate::vk::device::Gpu;
-use crate::vk::pipeline::{Pipeline, PipelineDesc};
+use crate::vk::pipeline::Pipeline;
 use crate::vk::query::PipelineStats;
 #[cfg(feature = "eval")]
 pub(crate) use checks::check_prepared;
@@ -51,7 +53,6 @@ use targets::{TargetKey, Targets};
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT};
 pub use technique::Technique;
 pub use variant::Instrumentation;
-pub(crate) use variant::{SceneShape, ShaderVariant, StageKind};
 pub use warm::{load_pipeline_cache, pipeline_cache_contents, shaders_compiled, PipelineCacheLoad};
 
 /// A rendered image: RGBA linear radiance, alpha = coverage, row 0 at the top.
@@ -184,15 +185,10 @@ impl Default for RendererDesc {
 struct State {
     slots: Vec<Slot>,
     targets: Option<Targets>,
-    pipelines: HashMap<PipelineDesc, Arc<Pipeline>>,
-    /// Compute passes' pipelines by shader name.
-    compute: Vec<(&'static str, Arc<Pipeline>)>,
-    /// The deferred pipeline's shading passes, by description.
-    shading_passes: HashMap<technique::ShadingPassDesc, Arc<Pipeline>>,
-    /// TAA's resolve, by whether it reads a multisampled depth target.
-    taa: HashMap<bool, Arc<Pipeline>>,
+    /// Every pipeline the renderer has built, by its typed description (render/pipelines.rs).
+    pipelines: HashMap<pipelines::PipelineKey, Arc<Pipeline>>,
     /// `record`'s TAA: its own targets and history.
-    record_taa: Option<record::RecordTaa>,
+    record_taa: Option<taa::RecordTaa>,
     /// While `Renderer::warm` records its scratch frame: the draws' instanced pipelines are
     /// built whether or not that frame's camera shows runs of one mesh.
     every_variant: bool,
@@ -266,164 +262,12 @@ impl Renderer {
         let cap = self.desc.max_records_per_chunk;
         let uploaded = GpuScene::upload(&self.gpu, scene, cap, &|layout| {
             let mut s = self.lock();
-            self.compute_pipeline(&mut s, "triangle_setup.comp", layout)
+            self.triangle_setup_pipeline(&mut s, layout)
         })?;
         let mut s = self.lock();
         s.setup.scene_uploads += 1;
         s.setup.upload_ms += uploaded.upload_ms;
         Ok(uploaded)
-    }
-
-    /// The pipeline of `t` for these attachments, and with `instanced` its instanced variant
-    /// too, built on first use; their layouts have the frame set (0) and the scene set (1).
-    fn pipelines(
-        &self,
-        s: &mut State,
-        t: &Technique,
-        (formats, samples): ((vk::Format, vk::Format), vk::SampleCountFlags),
-        set_layouts: [vk::DescriptorSetLayout; 2],
-        shape: SceneShape,
-        instanced: bool,
-    ) -> Result<(Arc<Pipeline>, Option<Arc<Pipeline>>)> {
-        if t.deferred {
-            // The visibility pass: instanced only (every draw writes its instance's index).
-            let p = self.pipeline(s, t, (formats, samples), set_layouts, (shape, true))?;
-            return Ok((p.clone(), Some(p)));
-        }
-        let single = self.pipeline(s, t, (formats, samples), set_layouts, (shape, false))?;
-        let instanced = match instanced || s.every_variant {
-            true => Some(self.pipeline(s, t, (formats, samples), set_layouts, (shape, true))?),
-            false => None,
-        };
-        Ok((single, instanced))
-    }
-
-    /// The deferred candidate walk's multisampled visibility pass of `t` (`--msaa N`; None
-    /// without one), built on first use: the visibility pass's pipeline at N samples.
-    fn visibility_samples_pipeline(
-        &self,
-        s: &mut State,
-        t: &Technique,
-        formats: (vk::Format, vk::Format),
-        set_layouts: [vk::DescriptorSetLayout; 2],
-        shape: SceneShape,
-    ) -> Result<Option<Arc<Pipeline>>> {
-        // (A forward technique has none: its MSAA is its targets'.)
-        if t.visibility_samples == vk::SampleCountFlags::TYPE_1 {
-            return Ok(None);
-        }
-        let samples = (formats, t.visibility_samples);
-        self.pipeline(s, t, samples, set_layouts, (shape, true))
-            .map(Some)
-    }
-
-    /// One pipeline of `t` (instanced or not), built on first use.
-    fn pipeline(
-        &self,
-        s: &mut State,
-        t: &Technique,
-        (formats, samples): ((vk::Format, vk::Format), vk::SampleCountFlags),
-        set_layouts: [vk::DescriptorSetLayout; 2],
-        variant: (SceneShape, bool),
-    ) -> Result<Arc<Pipeline>> {
-        // A scene whose records are split reads them through its own variant.
-        let desc = t.pipeline_desc(formats, samples, &self.desc.instrumentation, variant);
-        if let Some(p) = s.pipelines.get(&desc) {
-            return Ok(p.clone());
-        }
-        let start = Instant::now();
-        // Every frame set has the same layout, and so has every scene set of one split of the
-        // records (whose defines are in the key), so a pipeline made with one binds them all.
-        let p = Arc::new(Pipeline::new(&self.gpu, &desc, &set_layouts)?);
-        s.setup.pipelines_built += 1;
-        s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
-        s.pipelines.insert(desc, p.clone());
-        Ok(p)
-    }
-
-    /// The deferred shading pass of `t` (None: forward), built on first use; its layout has
-    /// the frame set (0), the scene set (1) and the visibility set (2), and the draws' push
-    /// constants.
-    fn shading_pass(
-        &self,
-        s: &mut State,
-        t: &Technique,
-        set_layouts: [vk::DescriptorSetLayout; 3],
-        shape: SceneShape,
-    ) -> Result<Option<Arc<Pipeline>>> {
-        let Some(desc) = t.shading_pass(&self.desc.instrumentation, shape) else {
-            return Ok(None);
-        };
-        if let Some(p) = s.shading_passes.get(&desc) {
-            return Ok(Some(p.clone()));
-        }
-        let start = Instant::now();
-        let defines: Vec<&str> = desc.defines.iter().map(String::as_str).collect();
-        let p = Arc::new(Pipeline::compute_with(
-            &self.gpu,
-            (shaders::LIBRARY, desc.shader, &defines),
-            &set_layouts,
-            std::mem::size_of::<interface::PushConstants>() as u32,
-            &desc.constants,
-        )?);
-        s.setup.pipelines_built += 1;
-        s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
-        s.shading_passes.insert(desc, p.clone());
-        Ok(Some(p))
-    }
-
-    /// The pipelines of the passes after the draw into targets whose sets have `layouts`
-    /// ([`Targets::pass_layouts`]): SSAA's downsample or the deferred shading pass (whose
-    /// layout adds the visibility set to the draw's `frame_layouts`), and TAA's resolve.
-    fn pass_pipelines(
-        &self,
-        s: &mut State,
-        t: &Technique,
-        layouts: targets::PassLayouts,
-        frame_layouts: [vk::DescriptorSetLayout; 2],
-        shape: SceneShape,
-    ) -> Result<PassPipelines> {
-        let post = match (layouts.downsample, layouts.shading) {
-            (Some(l), _) => Some(self.compute_pipeline(s, "downsample.comp", l)?),
-            (None, Some(l)) => {
-                self.shading_pass(s, t, [frame_layouts[0], frame_layouts[1], l], shape)?
-            }
-            _ => None,
-        };
-        let resolve = match layouts.taa {
-            Some(l) => {
-                let multisampled = t.samples != vk::SampleCountFlags::TYPE_1;
-                Some(self.taa_pipeline(s, multisampled, l)?)
-            }
-            None => None,
-        };
-        Ok((post, resolve))
-    }
-
-    /// A compute pass's pipeline (SSAA's downsample, the per-triangle set-up), built once; its
-    /// layout has one set of `set_layout`'s shape and a 4-byte push-constant block.
-    fn compute_pipeline(
-        &self,
-        s: &mut State,
-        shader: &'static str,
-        set_layout: vk::DescriptorSetLayout,
-    ) -> Result<Arc<Pipeline>> {
-        if let Some((_, p)) = s.compute.iter().find(|(name, _)| *name == shader) {
-            return Ok(p.clone());
-        }
-        let start = Instant::now();
-        let variant = ShaderVariant::compute(&self.desc.instrumentation);
-        let defines = variant.defines(StageKind::Compute);
-        let defines: Vec<&str> = defines.iter().map(String::as_str).collect();
-        let p = Arc::new(Pipeline::compute(
-            &self.gpu,
-            (shaders::LIBRARY, shader, &defines),
-            set_layout,
-            4,
-        )?);
-        s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
-        s.compute.push((shader, p.clone()));
-        Ok(p)
     }
 
     /// Render `scene` with `o`: one warm-up frame, then `frames.0` timed frames (at least 1).

@@ -9,12 +9,13 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::graph::FrameImages;
 use super::{DrawTarget, FrameData, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
 use crate::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_DEPTH, NOTHING, PRESENT};
 use crate::vk::buffer::Buffer;
-use crate::vk::commands::{image_barrier, Commands};
+use crate::vk::commands::Commands;
 use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
 use crate::vk::query::Queries;
@@ -309,16 +310,20 @@ impl Presenter {
         let d = &self.gpu;
         slot.commands.begin()?;
         slot.queries.reset(cmd);
-        let color = vk::ImageAspectFlags::COLOR;
+        let (color, depth) = (vk::ImageAspectFlags::COLOR, vk::ImageAspectFlags::DEPTH);
+        let mut images = FrameImages::new(d, cmd);
         // The swapchain image, and the presenter's own colour image if any, start undefined
         // (cleared by the draw); the previous frame's use of them is ordered by the barriers'
         // first scope (every earlier command on the queue).
-        image_barrier(d, cmd, image, color, NOTHING, COLOR_WRITE);
+        images.enter(image, color, NOTHING);
+        let mut uses = vec![(image, COLOR_WRITE)];
         if let Some(c) = &att.color {
-            image_barrier(d, cmd, c.raw, color, NOTHING, COLOR_WRITE);
+            images.enter(c.raw, color, NOTHING);
+            uses.push((c.raw, COLOR_WRITE));
         }
-        let depth = vk::ImageAspectFlags::DEPTH;
-        image_barrier(d, cmd, att.depth.raw, depth, EARLIER_DEPTH, DEPTH_WRITE);
+        images.enter(att.depth.raw, depth, EARLIER_DEPTH);
+        uses.push((att.depth.raw, DEPTH_WRITE));
+        images.pass(&uses)?;
         let (target_view, target_image, resolve) = match &att.color {
             Some(c) => (c.view, c.raw, Some(view)),
             None => (view, image, None),
@@ -342,13 +347,12 @@ impl Presenter {
         unsafe { renderer.record(cmd, scene, t, camera, &target, &mut slot.data)? };
         slot.queries
             .timestamp(cmd, 1, vk::PipelineStageFlags2::BOTTOM_OF_PIPE);
-        let mut last = COLOR_WRITE;
+        // `record` leaves the attachments as it found them (its contract).
         if let Some(buffer) = readback {
-            image_barrier(d, cmd, image, color, last, COPY_SRC);
+            images.pass(&[(image, COPY_SRC)])?;
             crate::vk::commands::copy_image_to_buffer(d, cmd, image, buffer, extent);
-            last = COPY_SRC;
         }
-        image_barrier(d, cmd, image, color, last, PRESENT);
+        images.leave(image, PRESENT)?;
         slot.commands.end()
     }
 }

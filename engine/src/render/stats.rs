@@ -24,8 +24,10 @@ pub struct Timing {
 pub struct SetupStats {
     /// Scenes uploaded by this renderer.
     pub scene_uploads: usize,
-    /// Graphics pipelines built (one per distinct technique and attachment set); the compute
-    /// passes' (per-triangle set-up, SSAA's downsample) are built once each and not counted.
+    /// Pipelines built, one per distinct description (render/pipelines.rs): the draws' (the
+    /// forward draw or the deferred visibility pass, instanced or not) and the passes' after
+    /// them (SSAA's downsample, the deferred shading pass, TAA's resolve). The upload's
+    /// per-triangle set-up pass is part of the upload and not counted.
     pub pipelines_built: usize,
     /// CPU milliseconds spent uploading scenes and building pipelines.
     pub upload_ms: f64,

@@ -29,19 +29,28 @@ use std::sync::Arc;
 use ash::vk;
 use glam::DMat4;
 
+use super::draw::{
+    runs_instances, visible_objects, DrawPipelines, DrawTarget, OwnFrame, RecordStats,
+    HISTORY_KEPT,
+};
+use super::frames::FrameData;
+use super::graph::FrameImages;
+use super::inputs::FrameInputs;
+use super::record::{blit_into_target, record_stats};
+use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
+use super::{GpuScene, Renderer, Technique};
 pub use super::interface::TaaPush;
-use super::{Renderer, State};
-use crate::error::Result;
+use crate::error::{EngineError, Result};
 use crate::options::Taa;
 use crate::scene::Camera;
 use crate::vk::access::{
-    Access, COMPUTE_READ, COMPUTE_WRITE, COMPUTE_WRITTEN, DEPTH_SAMPLED, DEPTH_WRITE, EARLIER_FRAME,
+    COLOR_WRITE,
+    COMPUTE_READ, COMPUTE_WRITE, COMPUTE_WRITTEN, DEPTH_SAMPLED, EARLIER_FRAME,
 };
-use crate::vk::commands::image_barrier;
 use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
-use crate::vk::pipeline::{Pipeline, Specialization};
+use crate::vk::pipeline::Pipeline;
 
 /// The history's range of view depths over each pixel's 3 x 3 (min, max) and the frames it
 /// holds, per pixel.
@@ -217,23 +226,17 @@ pub(super) struct TaaFrame<'a> {
     pub push: TaaPush,
 }
 
-/// Record `f`'s resolve over `w` x `h` pixels: the draw's radiance `output` (last accessed as
-/// `output_from`) and its depth target (`depth`, after the draw's depth writes) read, the
-/// history of the frame before read, this frame's written (left in GENERAL after the compute
-/// writes).
+/// Record `f`'s resolve over `w` x `h` pixels: the draw's radiance `output` and its depth
+/// target (`depth`) read, the history of the frame before read, this frame's written (in
+/// GENERAL by the compute writes).
 pub(super) fn resolve(
-    gpu: &Gpu,
-    cmd: vk::CommandBuffer,
+    (gpu, cmd, images): (&Gpu, vk::CommandBuffer, &mut FrameImages),
     f: &TaaFrame,
-    (output, output_from): (vk::Image, Access),
-    depth: vk::Image,
+    (output, depth): (vk::Image, vk::Image),
     (w, h): (u32, u32),
-) {
+) -> Result<()> {
     gpu.begin_label(cmd, "taa resolve");
     let color = vk::ImageAspectFlags::COLOR;
-    image_barrier(gpu, cmd, output, color, output_from, COMPUTE_READ);
-    let depth_aspect = vk::ImageAspectFlags::DEPTH;
-    image_barrier(gpu, cmd, depth, depth_aspect, DEPTH_WRITE, DEPTH_SAMPLED);
     let (next, prev) = (f.index % 2, 1 - f.index % 2);
     // The previous frame's history (its writes, and its readback copy); the first frame of a
     // sequence reads none (the shader's `valid` is 0), its contents discarded.
@@ -244,12 +247,20 @@ pub(super) fn resolve(
     };
     let h_ = f.history;
     for image in [&h_.colour[prev], &h_.depth[prev]] {
-        image_barrier(gpu, cmd, image.raw, color, prev_from, COMPUTE_READ);
+        images.enter(image.raw, color, prev_from);
     }
     // The history this frame writes was read by the frame before: wait for that, discard it.
     for image in [&h_.colour[next], &h_.depth[next]] {
-        image_barrier(gpu, cmd, image.raw, color, EARLIER_FRAME, COMPUTE_WRITE);
+        images.enter(image.raw, color, EARLIER_FRAME);
     }
+    images.pass(&[
+        (output, COMPUTE_READ),
+        (depth, DEPTH_SAMPLED),
+        (h_.colour[prev].raw, COMPUTE_READ),
+        (h_.depth[prev].raw, COMPUTE_READ),
+        (h_.colour[next].raw, COMPUTE_WRITE),
+        (h_.depth[next].raw, COMPUTE_WRITE),
+    ])?;
     f.pipeline.dispatch(
         cmd,
         (&[h_.sets[next].set], &[]),
@@ -257,38 +268,170 @@ pub(super) fn resolve(
         [w.div_ceil(8), h.div_ceil(8), 1],
     );
     gpu.end_label(cmd);
+    Ok(())
+}
+
+/// `Renderer::record`'s TAA: the renderer's own targets (as its frame loop's, with the
+/// histories), the frames recorded since the history started, and the last frame's camera
+/// (unjittered) and options (a change of either size, technique or options starts the history
+/// again; so does [`Renderer::restart_history`]).
+pub(super) struct RecordTaa {
+    pub targets: Targets,
+    pub frame: usize,
+    pub previous: Option<crate::scene::Camera>,
+    pub options: crate::options::ShadingOptions,
 }
 
 impl Renderer {
-    /// The resolve's pipeline (its depth read as a multisampled image or not), built once.
-    pub(super) fn taa_pipeline(
+    /// Start `Renderer::record`'s TAA history again at the next frame (a camera cut, a
+    /// teleport): that frame is drawn alone.
+    pub fn restart_history(&self) {
+        if let Some(r) = self.lock().record_taa.as_mut() {
+            (r.frame, r.previous) = (0, None);
+        }
+    }
+
+    /// `record`'s TAA targets for `key` and `options` (made anew, and the history started,
+    /// where either changed): the frame index of the history and the last frame's camera.
+    fn record_taa_targets(
         &self,
-        s: &mut State,
-        multisampled_depth: bool,
-        layout: vk::DescriptorSetLayout,
-    ) -> Result<Arc<Pipeline>> {
-        if let Some(p) = s.taa.get(&multisampled_depth) {
-            return Ok(p.clone());
+        st: &mut super::State,
+        key: super::targets::TargetKey,
+        options: &crate::options::ShadingOptions,
+    ) -> Result<(usize, Option<Camera>)> {
+        if !st
+            .record_taa
+            .as_ref()
+            .is_some_and(|r| r.targets.key == key && r.options == *options)
+        {
+            // The old targets, which frames in flight may still use, are destroyed by the
+            // device when those frames are done (deferred deletion).
+            st.record_taa = Some(RecordTaa {
+                targets: Targets::new(&self.gpu, key)?,
+                frame: 0,
+                previous: None,
+                options: options.clone(),
+            });
         }
-        // The renderer's instrumentation (guards compiled out in tests/guards.rs).
-        let variant = super::ShaderVariant::compute(&self.desc.instrumentation);
-        let mut defines = variant.defines(super::StageKind::Compute);
-        if multisampled_depth {
-            defines.push("DEPTH_MULTISAMPLED".into());
+        match &st.record_taa {
+            Some(r) => Ok((r.frame, r.previous.clone())),
+            None => Err(EngineError::Internal("TAA's targets are missing".into())),
         }
-        let defines: Vec<&str> = defines.iter().map(String::as_str).collect();
-        let start = std::time::Instant::now();
-        let p = Arc::new(Pipeline::compute_with(
-            &self.gpu,
-            (super::shaders::LIBRARY, "taa.comp", &defines),
-            &[layout],
-            std::mem::size_of::<TaaPush>() as u32,
-            &Specialization::default(),
-        )?);
-        s.setup.pipelines_built += 1;
-        s.setup.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
-        s.taa.insert(multisampled_depth, p.clone());
-        Ok(p)
+    }
+
+    /// `record` with `--taa`: the frame drawn into the renderer's own targets (as its frame
+    /// loop draws them, SSAA, MSAA and deferred included) from the camera turned by this
+    /// frame's offset, resolved into the history, and the history blitted into
+    /// `target.color_image` (left in COLOR_ATTACHMENT_OPTIMAL). The history is shared by the
+    /// frames in flight: the caller submits them in order on the renderer's queue (whose
+    /// barriers order one frame's use of it after the last's). The caller's depth attachment
+    /// is not written.
+    pub(super) fn record_taa(
+        &self,
+        cmd: vk::CommandBuffer,
+        (scene, t, o): (&GpuScene, &Technique, &crate::options::Taa),
+        inputs: &FrameInputs,
+        target: &DrawTarget,
+        data: &mut FrameData,
+    ) -> Result<RecordStats> {
+        if target.samples != vk::SampleCountFlags::TYPE_1
+            || target.resolve.is_some()
+            || !(target.clear_color && target.clear_depth)
+        {
+            return Err(EngineError::option(
+                "{taa} draws into images of its own and keeps a history there: give it a \
+                 single-sampled target without a resolve, cleared",
+            ));
+        }
+        let (w, h) = (target.extent.width, target.extent.height);
+        let key = super::targets::TargetKey {
+            width: w,
+            height: h,
+            scale: t.scale,
+            samples: t.samples,
+            deferred: t.deferred,
+            visibility_samples: t.visibility_samples,
+            taa: true,
+        };
+        let mut guard = self.lock();
+        let st = &mut *guard;
+        let (i, previous) = self.record_taa_targets(st, key, t.options())?;
+        let camera = inputs.camera;
+        let drawn = super::taa::drawn_camera(Some(o), camera, i, (w, h));
+        let push = super::taa::TaaPush::new(o, (previous.as_ref(), camera), (w, h), t.scale);
+        let jittered = FrameInputs {
+            camera: &drawn,
+            ..*inputs
+        };
+        let draws = visible_objects(scene, &jittered, (w, h));
+        let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
+        data.write(scene.scene(), &jittered, (w * t.scale, h * t.scale), &order)?;
+        let instanced = t.deferred || runs_instances(scene, &draws);
+        let layouts = [data.set.layout, scene.set.layout];
+        let formats = (COLOR_FORMAT, DEPTH_FORMAT);
+        let (pipeline, instanced) = self.pipelines(
+            st,
+            t,
+            (formats, t.samples),
+            layouts,
+            scene.shape(),
+            instanced,
+        )?;
+        let samples = self.visibility_samples_pipeline(st, t, formats, layouts, scene.shape())?;
+        let pass_layouts = st.record_taa.as_ref().map(|r| r.targets.pass_layouts());
+        let (post, resolve_pipeline) = self.pass_pipelines(
+            st,
+            t,
+            pass_layouts.unwrap_or_default(),
+            layouts,
+            scene.shape(),
+        )?;
+        let resolve_pipeline = resolve_pipeline
+            .ok_or_else(|| EngineError::Internal("TAA's histories are missing".into()))?;
+        let r = st
+            .record_taa
+            .as_mut()
+            .ok_or_else(|| EngineError::Internal("TAA's targets are missing".into()))?;
+        (r.frame, r.previous) = (i + 1, Some(camera.clone()));
+        let history = r
+            .targets
+            .taa
+            .as_ref()
+            .ok_or_else(|| EngineError::Internal("TAA's histories are missing".into()))?;
+        let frame = TaaFrame {
+            pipeline: &resolve_pipeline,
+            history,
+            index: i,
+            push,
+        };
+        let own = OwnFrame {
+            targets: &r.targets,
+            data,
+            queries: None,
+        };
+        let pipelines = DrawPipelines {
+            single: &pipeline,
+            instanced: instanced.as_deref(),
+            every_run: t.deferred,
+            samples: samples.as_deref(),
+        };
+        let gpu: &Gpu = &self.gpu;
+        let mut images = FrameImages::new(gpu, cmd);
+        let draw_calls = self.record_own(
+            (cmd, &mut images),
+            &own,
+            (scene, &draws),
+            t,
+            (pipelines, post.as_deref()),
+            Some(&frame),
+        )?;
+        let result = history.colour[i % 2].raw;
+        let color = vk::ImageAspectFlags::COLOR;
+        images.enter(target.color_image, color, COLOR_WRITE);
+        blit_into_target((gpu, cmd, &mut images), result, target)?;
+        // Back to GENERAL for the next frame's resolve, which reads it as its history.
+        images.leave(result, HISTORY_KEPT)?;
+        Ok(record_stats(scene, &draws, draw_calls))
     }
 }
 

@@ -54,18 +54,6 @@ pub struct Technique {
     pub(crate) visibility_samples: vk::SampleCountFlags,
 }
 
-/// The deferred pipeline's shading pass: the compute shader, its specialization constants
-/// (the footprint shading's) and defines; the key of the renderer's cache of them.
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
-pub struct ShadingPassDesc {
-    /// The shader's file name in the library.
-    pub shader: &'static str,
-    /// Its specialization constants.
-    pub constants: crate::vk::pipeline::Specialization,
-    /// Its defines.
-    pub defines: Vec<String>,
-}
-
 /// The visibility pass's colour attachment: per pixel the object record + 1 (0: none), the
 /// triangle, the depth's bits and 0 (shaders/visibility.frag).
 pub const VISIBILITY_FORMAT: vk::Format = vk::Format::R32G32B32A32_UINT;
@@ -158,18 +146,17 @@ impl Technique {
         &self,
         instrumentation: &Instrumentation,
         shape: SceneShape,
-    ) -> Option<ShadingPassDesc> {
+    ) -> Option<crate::vk::pipeline::StageDesc> {
         let Pipeline::Footprint(c, _) = self.pipeline else {
             return None;
         };
         self.deferred.then(|| {
-            let mut defines =
-                ShaderVariant::instrumented(instrumentation, shape).defines(StageKind::Compute);
-            if self.visibility_samples != vk::SampleCountFlags::TYPE_1 {
-                // The multisampled visibility image's binding (its count is MSAA's constant).
-                defines.push("VISIBILITY_SAMPLES".into());
-            }
-            ShadingPassDesc {
+            let variant = ShaderVariant {
+                visibility_samples: self.visibility_samples != vk::SampleCountFlags::TYPE_1,
+                ..ShaderVariant::instrumented(instrumentation, shape)
+            };
+            let defines = variant.defines(StageKind::Compute);
+            crate::vk::pipeline::StageDesc {
                 shader: "deferred_shading.comp",
                 constants: c.specialization(),
                 defines,

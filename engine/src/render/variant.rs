@@ -61,6 +61,10 @@ pub struct ShaderVariant {
     /// The scene has albedo textures: texture coordinates and fetches are compiled in
     /// (include/texture.glsl), the interpolated pipelines' vertices carry UVs.
     pub textured: bool,
+    /// TAA's resolve reads a multisampled depth target.
+    pub depth_multisampled: bool,
+    /// The deferred shading pass reads the candidate walk's visibility samples (`--msaa N`).
+    pub visibility_samples: bool,
     /// What the renderer adds for measurements and tests.
     pub instrumentation: Instrumentation,
 }
@@ -81,9 +85,9 @@ pub const DEFINES: &[&str] = &[
     "TRIANGLE_DATA_OUTPUT",
     // Set by deferred_shading.comp itself before it includes the footprint shading.
     "DEFERRED",
-    // TAA's resolve over a multisampled depth target (render/taa.rs, taa_pipeline).
+    // TAA's resolve over a multisampled depth target (`depth_multisampled`).
     "DEPTH_MULTISAMPLED",
-    // The deferred candidate walk's visibility samples (technique.rs, shading_pass).
+    // The deferred candidate walk's visibility samples (`visibility_samples`).
     "VISIBILITY_SAMPLES",
 ];
 
@@ -148,6 +152,13 @@ impl ShaderVariant {
             d.push(format!("RECORD_CHUNKS={}", c.count));
             d.push(format!("RECORD_CHUNK_SHIFT={}", c.shift));
         }
+        if stage == Compute && self.depth_multisampled {
+            d.push("DEPTH_MULTISAMPLED".into());
+        }
+        if stage == Compute && self.visibility_samples {
+            // The multisampled visibility image's binding (its count is MSAA's constant).
+            d.push("VISIBILITY_SAMPLES".into());
+        }
         d
     }
 }
@@ -170,6 +181,8 @@ mod tests {
                 shift: 18,
                 dispatch_shift: 18,
             }),
+            depth_multisampled: true,
+            visibility_samples: true,
             instrumentation: Instrumentation {
                 sample_count_output: true,
                 count_fragments: false,
@@ -198,6 +211,18 @@ mod tests {
                 "INSTANCED",
                 "RECORD_CHUNKS=3",
                 "RECORD_CHUNK_SHIFT=18"
+            ]
+        );
+        // The compute passes' own: after the scene's, only in a compute stage.
+        assert_eq!(
+            v.defines(StageKind::Compute),
+            [
+                "K_MAP",
+                "NO_GUARD_ZERO_AREA",
+                "RECORD_CHUNKS=3",
+                "RECORD_CHUNK_SHIFT=18",
+                "DEPTH_MULTISAMPLED",
+                "VISIBILITY_SAMPLES"
             ]
         );
         for stage in [

@@ -56,6 +56,19 @@ impl StageDesc {
     }
 }
 
+/// A compute pipeline's description: its shader stage and its push-constant block (its set
+/// layouts are given where it is built: every set of one shape binds to it); with
+/// [`PipelineDesc`], a key of the renderer's one pipeline cache.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct ComputeDesc {
+    /// Where the shader's source comes from.
+    pub library: ShaderLibrary,
+    /// The compute stage: its shader, specialization constants and defines.
+    pub stage: StageDesc,
+    /// The push-constant block's size in bytes.
+    pub push_size: u32,
+}
+
 /// A graphics pipeline described as data; equal descriptions build equal pipelines, so the
 /// description is the key of a pipeline cache.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
@@ -348,6 +361,17 @@ impl Pipeline {
     ) -> Result<Pipeline> {
         let none = Specialization::default();
         Self::compute_with(gpu, source, &[set_layout], push_size, &none)
+    }
+
+    /// The compute pipeline `desc` with the descriptor sets `set_layouts` (set 0, 1, ...).
+    pub fn compute_from(
+        gpu: &Arc<Gpu>,
+        desc: &ComputeDesc,
+        set_layouts: &[vk::DescriptorSetLayout],
+    ) -> Result<Pipeline> {
+        let defines: Vec<&str> = desc.stage.defines.iter().map(String::as_str).collect();
+        let source = (desc.library, desc.stage.shader, &defines[..]);
+        Self::compute_with(gpu, source, set_layouts, desc.push_size, &desc.stage.constants)
     }
 
     /// A compute pipeline with the descriptor sets `set_layouts` (set 0, 1, ...), a
