@@ -73,7 +73,7 @@ pub use options::{
     Adaptive, Bary, Edge, Footprint, Mode, Normals, Pattern, RenderPath, ShadingOptions, Stage,
     TextureFilter, WalkFallback, WalkSilhouette,
 };
-pub use render::prepare::{prepare, PreparedScene};
+pub use render::prepare::{prepare, prepare_for, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};
 pub use scene::{Camera, Scene, SceneBuilder};
 pub use vk::device::{Gpu, GpuDesc};

@@ -580,3 +580,57 @@ fn after_warm_a_recorded_frame_builds_no_pipeline() {
         assert_eq!(frame.stats.drawn, 2, "{label}");
     }
 }
+
+/// Issue 39, item 3: one scene prepared for a set of techniques (`prepare_for`) is uploaded
+/// once and drawn by each of them; the footprint pipeline's image is the one of the scene
+/// prepared for it alone, bit for bit. Phong, which then draws the subdivided mesh, is not
+/// Phong on the mesh as loaded: its highlights move (measured: RMSE 5.4e-3, 15 of 1,612
+/// pixels beyond 1e-3; asserted below 1e-2).
+#[test]
+fn a_scene_prepared_for_a_set_of_techniques_serves_each_with_one_upload() {
+    let h = Harness::new();
+    let s = teapot();
+    let size = (96, 72);
+    let phong = ShadingOptions::new(Mode::Phong);
+    let mut aniso = ShadingOptions::new(Mode::Aniso);
+    aniso.samples = 16;
+    let specaa = ShadingOptions::new(Mode::Specaa);
+    let both = anisophong::prepare_for(&s, &[&phong, &aniso, &specaa], Some(size)).unwrap();
+    assert_eq!(both.subdivision, Some(aniso.max_subdiv));
+    let r = Renderer::new(h.renderer().gpu().clone());
+    let uploaded = r.upload(&both).unwrap();
+    let mut images = Vec::new();
+    for o in [&phong, &aniso, &specaa] {
+        let t = Technique::new(o).unwrap();
+        let (f, stats) = r
+            .render_frames(&uploaded, &t, &FramePlan::still(1))
+            .unwrap();
+        assert_eq!(stats.setup.scene_uploads, 1, "{}", o.mode);
+        images.push(f);
+    }
+    let alone = |o: &ShadingOptions| {
+        let prepared = prepare(&s, o, Some(size)).unwrap();
+        h.renderer().render(&prepared, o, FrameCount(1)).unwrap().0
+    };
+    assert_eq!(images[1].radiance, alone(&aniso).radiance, "aniso");
+    let loaded = alone(&phong);
+    let (d, n) = max_diff_covered(&images[0], &loaded);
+    let mask: Vec<bool> = loaded.radiance.iter().map(|p| p[3] == 1.0).collect();
+    let rmse = anisophong_tests::rmse(&images[0].radiance, &loaded.radiance, &mask);
+    let changed = images[0]
+        .radiance
+        .iter()
+        .zip(&loaded.radiance)
+        .filter(|(a, b)| (0..3).any(|c| (a[c] - b[c]).abs() > 1e-3))
+        .count();
+    println!(
+        "phong on the subdivided mesh against the loaded one: RMSE {rmse:.2e}, max |diff| \
+         {d:.2e}, {changed} of {n} pixels beyond 1e-3"
+    );
+    assert!(n > 1000 && rmse < 1e-2, "RMSE {rmse}, max {d} over {n}");
+    // Prepared for techniques none of which subdivides: the mesh as loaded.
+    let plain = anisophong::prepare_for(&s, &[&phong, &specaa], Some(size)).unwrap();
+    assert_eq!(plain.subdivision, None);
+    let e = anisophong::prepare_for(&s, &[], Some(size)).unwrap_err();
+    assert!(e.to_string().contains("at least one"), "{e}");
+}

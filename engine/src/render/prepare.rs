@@ -105,6 +105,38 @@ impl PreparedScene {
     }
 }
 
+/// Prepare `scene` once for every technique of a set (`options`, each validated): a viewer or a
+/// game that switches between them uploads the result once and draws it with any of them. The
+/// meshes are those the most demanding one needs: after the subdivision pre-pass of the
+/// deepest `max_subdiv` among those that read the enlarged field, as loaded where none does.
+/// A technique that does not read the field then draws the subdivided mesh, the same surface
+/// in more triangles, and its image is not the one of the mesh as loaded: Phong's vertex
+/// normals are interpolated over the smaller triangles, which moves tight highlights (on the
+/// teapot at 96 x 72, RMSE 5.4e-3 over the covered pixels, 15 of 1,612 pixels off by more
+/// than 1e-3: tests/tests/retained.rs). Where that matters, prepare once per mesh it needs
+/// (a viewer keeps both uploads: samples/src/viewer.rs).
+/// `size` overrides the scene's image size. An empty set is refused.
+pub fn prepare_for(
+    scene: &Scene,
+    options: &[&ShadingOptions],
+    size: Option<(u32, u32)>,
+) -> Result<Arc<PreparedScene>> {
+    for o in options {
+        o.validate()?;
+    }
+    let deepest = options
+        .iter()
+        .filter(|o| o.subdivides())
+        .max_by_key(|o| o.max_subdiv)
+        .or(options.first());
+    match deepest {
+        Some(o) => prepare(scene, o, size),
+        None => Err(EngineError::options(
+            "prepare_for needs at least one technique's options",
+        )),
+    }
+}
+
 /// Prepare `scene` for `opts`; `size` overrides the scene's image size.
 pub fn prepare(
     scene: &Scene,
