@@ -12,7 +12,7 @@ use super::graph::FrameImages;
 use super::inputs::FrameInputs;
 use super::ssaa::downsample_into;
 use super::taa::{resolve, TaaFrame};
-use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
+use super::targets::{PathTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::Result;
 use crate::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME};
@@ -245,7 +245,11 @@ impl Renderer {
             clear_depth: true,
         };
         let mut draw_calls = record_draw(gpu, cmd, (scene, draws), t, pipelines, own.data, &target);
-        if let (Some(x), Some(p)) = (&targets.visibility_samples, pipelines.samples) {
+        let visibility_samples = match &targets.path {
+            PathTargets::Deferred { samples, .. } => samples.as_ref(),
+            _ => None,
+        };
+        if let (Some(x), Some(p)) = (visibility_samples, pipelines.samples) {
             let extent = target.extent;
             let frame = (gpu, cmd, &mut *images);
             draw_calls +=
@@ -257,17 +261,26 @@ impl Renderer {
         }
         timestamp(1, vk::PipelineStageFlags2::ALL_COMMANDS);
         let out = targets.output.raw;
-        if let (Some(large), Some(set), Some(down)) =
-            (&targets.draw, &targets.downsample, downsample)
-        {
-            let frame = (gpu, cmd, &mut *images);
-            downsample_into(frame, down, set, (large.raw, out), (w, h, key.scale))?;
-        } else if let (Some((ids, set)), Some(shade)) = (&targets.visibility, downsample) {
-            gpu.begin_label(cmd, "shading pass");
-            let samples = targets.visibility_samples.as_ref().map(|x| x.ids.raw);
-            images.pass(&shading_uses(ids.raw, out, samples))?;
-            shading_pass(cmd, shade, [&own.data.set, &scene.set, set], t, (w, h));
-            gpu.end_label(cmd);
+        match (&targets.path, downsample) {
+            (PathTargets::Ssaa { large, downsample }, Some(down)) => {
+                let frame = (gpu, cmd, &mut *images);
+                downsample_into(frame, down, downsample, (large.raw, out), (w, h, key.scale))?;
+            }
+            (
+                PathTargets::Deferred {
+                    visibility,
+                    shading,
+                    ..
+                },
+                Some(shade),
+            ) => {
+                gpu.begin_label(cmd, "shading pass");
+                let samples = visibility_samples.map(|x| x.ids.raw);
+                images.pass(&shading_uses(visibility.raw, out, samples))?;
+                shading_pass(cmd, shade, [&own.data.set, &scene.set, shading], t, (w, h));
+                gpu.end_label(cmd);
+            }
+            _ => {}
         }
         if let Some(f) = taa {
             resolve((gpu, cmd, images), f, (out, targets.depth.raw), (w, h))?;

@@ -47,21 +47,44 @@ pub struct PassLayouts {
     pub taa: Option<vk::DescriptorSetLayout>,
 }
 
+/// What a render path adds to the renderer's targets: the images its draw writes when that is
+/// not the output, and the sets of its pass after the draw.
+// One per set of targets (a renderer holds one or two): the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+pub enum PathTargets {
+    /// Forward: with MSAA the multisampled image the draw writes (resolved into the output at
+    /// the end of rendering); without, the draw writes the output.
+    Forward {
+        /// MSAA's image.
+        multisampled: Option<Image>,
+    },
+    /// SSAA: the large image the draw writes at s times the size, and the downsample's set
+    /// (the large image in, the output written).
+    Ssaa {
+        /// The draw's image.
+        large: Image,
+        /// The downsample pass's set.
+        downsample: DescriptorSet,
+    },
+    /// Deferred: the visibility image the draw writes (`VISIBILITY_FORMAT`), the shading
+    /// pass's set (the visibility image read, the output written, the visibility samples
+    /// read where there are any), and the candidate walk's visibility samples (`--msaa N`).
+    Deferred {
+        /// The visibility pass's image.
+        visibility: Image,
+        /// The shading pass's set.
+        shading: DescriptorSet,
+        /// The multisampled visibility pass's images.
+        samples: Option<VisibilitySamples>,
+    },
+}
+
 pub struct Targets {
     pub key: TargetKey,
-    /// What the draw writes when it is not `output`: the large image of SSAA, or the
-    /// multisampled image of MSAA (resolved into `output` at the end of rendering).
-    pub draw: Option<Image>,
+    /// The path's own images and sets.
+    pub path: PathTargets,
     pub output: Image,
     pub depth: Image,
-    /// SSAA's downsample pass: large image in, output written.
-    pub downsample: Option<DescriptorSet>,
-    /// The deferred pipeline's visibility image (`VISIBILITY_FORMAT`) and the shading
-    /// pass's set (the visibility image read, `output` written, and the visibility samples
-    /// read where there are any).
-    pub visibility: Option<(Image, DescriptorSet)>,
-    /// The deferred candidate walk's visibility samples (`--msaa N`).
-    pub visibility_samples: Option<VisibilitySamples>,
     /// TAA's histories and the resolve's sets (reading `output` and `depth`).
     pub taa: Option<TaaHistory>,
     pub readback: Buffer,
@@ -75,20 +98,7 @@ impl Targets {
             out_desc.usage |= vk::ImageUsageFlags::STORAGE;
         }
         let output = Image::new(gpu, "radiance output", out_desc)?;
-        let visibility_samples = match key.deferred {
-            true => VisibilitySamples::new(gpu, (w, h), key.visibility_samples)?,
-            false => None,
-        };
-        let visibility = match key.deferred {
-            true => {
-                let mut d = ImageDesc::color_target(w, h, super::technique::VISIBILITY_FORMAT);
-                d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
-                let ids = Image::new(gpu, "visibility", d)?;
-                let set = shading_set(gpu, &ids, &output, visibility_samples.as_ref())?;
-                Some((ids, set))
-            }
-            false => None,
-        };
+
         let mut depth_desc = ImageDesc::depth_target(w * s, h * s);
         depth_desc.samples = key.samples;
         if key.taa {
@@ -99,16 +109,30 @@ impl Targets {
             true => Some(TaaHistory::new(gpu, (w, h), output.view, depth.view)?),
             false => None,
         };
-        let (draw, downsample) = if s > 1 {
-            let (large, set) = supersampled(gpu, (w, h, s), &output)?;
-            (Some(large), Some(set))
+        // The technique makes the paths exclusive: deferred draws one sample at 1x, SSAA has
+        // no MSAA.
+        let path = if key.deferred {
+            let samples = VisibilitySamples::new(gpu, (w, h), key.visibility_samples)?;
+            let mut d = ImageDesc::color_target(w, h, super::technique::VISIBILITY_FORMAT);
+            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
+            let visibility = Image::new(gpu, "visibility", d)?;
+            let shading = shading_set(gpu, &visibility, &output, samples.as_ref())?;
+            PathTargets::Deferred {
+                visibility,
+                shading,
+                samples,
+            }
+        } else if s > 1 {
+            let (large, downsample) = supersampled(gpu, (w, h, s), &output)?;
+            PathTargets::Ssaa { large, downsample }
         } else if key.samples != vk::SampleCountFlags::TYPE_1 {
             let mut d = ImageDesc::color_target(w, h, COLOR_FORMAT);
             d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
             d.samples = key.samples;
-            (Some(Image::new(gpu, "multisampled target", d)?), None)
+            let multisampled = Some(Image::new(gpu, "multisampled target", d)?);
+            PathTargets::Forward { multisampled }
         } else {
-            (None, None)
+            PathTargets::Forward { multisampled: None }
         };
         let readback = Buffer::new(
             gpu,
@@ -119,12 +143,9 @@ impl Targets {
         )?;
         Ok(Targets {
             key,
-            draw,
+            path,
             output,
             depth,
-            downsample,
-            visibility,
-            visibility_samples,
             taa,
             readback,
         })
@@ -132,9 +153,14 @@ impl Targets {
 
     /// The layouts of the sets of the passes after the draw that these targets have.
     pub fn pass_layouts(&self) -> PassLayouts {
+        let (downsample, shading) = match &self.path {
+            PathTargets::Ssaa { downsample, .. } => (Some(downsample.layout), None),
+            PathTargets::Deferred { shading, .. } => (None, Some(shading.layout)),
+            PathTargets::Forward { .. } => (None, None),
+        };
         PassLayouts {
-            downsample: self.downsample.as_ref().map(|d| d.layout),
-            shading: self.visibility.as_ref().map(|(_, set)| set.layout),
+            downsample,
+            shading,
             taa: self.taa.as_ref().map(|x| x.sets[0].layout),
         }
     }
@@ -142,9 +168,10 @@ impl Targets {
     /// The colour image the draw writes: the visibility image (deferred), SSAA's large image,
     /// MSAA's multisampled one, or the output.
     pub fn draw_image(&self) -> &Image {
-        match &self.visibility {
-            Some((ids, _)) => ids,
-            None => self.draw.as_ref().unwrap_or(&self.output),
+        match &self.path {
+            PathTargets::Deferred { visibility, .. } => visibility,
+            PathTargets::Ssaa { large, .. } => large,
+            PathTargets::Forward { multisampled } => multisampled.as_ref().unwrap_or(&self.output),
         }
     }
 }
