@@ -393,23 +393,49 @@ pub fn load_pipeline_cache(
     })
 }
 
-/// Write `gpu`'s pipeline cache (and the SPIR-V this process compiled) to `path`, atomically,
-/// its folder made where it is missing: a note where it cannot be written (a cache is not
-/// worth failing a run for).
+/// A pipeline cache file's contents taken from a live device ([`take_pipeline_cache`]), to be
+/// written once the device is gone: a run drops its device, and so counts the validation
+/// messages of its teardown, before it decides to write anything.
+pub struct TakenPipelineCache {
+    path: PathBuf,
+    bytes: Result<Vec<u8>, EngineError>,
+}
+
+/// `gpu`'s pipeline cache (and the SPIR-V this process compiled), for the file `path` (None:
+/// no file).
+pub fn take_pipeline_cache(
+    gpu: &anisophong::Gpu,
+    path: Option<&Path>,
+) -> Option<TakenPipelineCache> {
+    Some(TakenPipelineCache {
+        path: path?.to_path_buf(),
+        bytes: anisophong::render::pipeline_cache_contents(gpu),
+    })
+}
+
+impl TakenPipelineCache {
+    /// Write the file atomically, its folder made where it is missing: a note where it
+    /// cannot be written (a cache is not worth failing a run for).
+    pub fn write(self) -> Option<String> {
+        let path = &self.path;
+        let write = || -> Result<(), EngineError> {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(|e| EngineError::io(dir, e))?;
+            }
+            let bytes = self.bytes?;
+            anisophong::output::write_atomic(path, |tmp| {
+                std::fs::write(tmp, &bytes).map_err(|e| EngineError::io(tmp, e))
+            })
+        };
+        write()
+            .err()
+            .map(|e| format!("the pipeline cache was not saved: {e}"))
+    }
+}
+
+/// Write `gpu`'s pipeline cache to `path` now ([`TakenPipelineCache::write`]).
 pub fn save_pipeline_cache(gpu: &anisophong::Gpu, path: Option<&Path>) -> Option<String> {
-    let path = path?;
-    let write = || -> Result<(), EngineError> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| EngineError::io(dir, e))?;
-        }
-        let bytes = anisophong::render::pipeline_cache_contents(gpu)?;
-        anisophong::output::write_atomic(path, |tmp| {
-            std::fs::write(tmp, &bytes).map_err(|e| EngineError::io(tmp, e))
-        })
-    };
-    write()
-        .err()
-        .map(|e| format!("the pipeline cache was not saved: {e}"))
+    take_pipeline_cache(gpu, path)?.write()
 }
 
 /// Fail where the validation layer said anything (a warning or an error): the bench's and

@@ -72,12 +72,14 @@ pub fn run(
         out.display()
     );
     drop(warm);
+    // Taken while the device lives, written after its teardown's messages are counted.
+    let taken = anisophong_samples::take_pipeline_cache(renderer.gpu(), cache.as_deref());
+    drop(renderer);
     if counts.errors() > 0 {
         anyhow::bail!("the validation layer reported {} error(s)", counts.errors());
     }
-    if let Some(note) = anisophong_samples::save_pipeline_cache(renderer.gpu(), cache.as_deref()) {
+    if let Some(note) = taken.and_then(|t| t.write()) {
         eprintln!("note: {note}");
     }
-    drop(renderer);
     Ok(())
 }

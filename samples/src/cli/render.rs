@@ -39,11 +39,6 @@ pub fn run(
             "--k-map needs --samples auto (a fixed K is the same everywhere)",
         ));
     }
-    if !(1..=10_000).contains(&frames) {
-        return Err(anisophong_samples::usage_error(format!(
-            "--frames {frames} is out of range; it must be from 1 to 10000"
-        )));
-    }
     let cache = device.pipeline_cache()?;
     let scene = source.load(limits)?;
     let gpu = device.gpu()?;
@@ -70,43 +65,21 @@ pub fn run(
     // validation included, has succeeded.
     let mut outputs = Outputs::new();
     image.stage_images(&frame, &mut outputs)?;
-    let t = render_stats.gpu_ms.as_ref();
-    println!(
-        "{}: {} {}x{} on '{}': {} triangles, GPU ms median {} (min {}, max {}, {} frames), {} fragment invocations",
-        source.display(),
-        opts.mode,
-        render_stats.width,
-        render_stats.height,
-        render_stats.device,
-        render_stats.triangles,
-        t.map_or("n/a".into(), |t| format!("{:.3}", t.median_ms)),
-        t.map_or("n/a".into(), |t| format!("{:.3}", t.min_ms)),
-        t.map_or("n/a".into(), |t| format!("{:.3}", t.max_ms)),
-        t.map_or(0, |t| t.frames),
-        render_stats.pipeline.map_or("n/a".into(), |p| p.fragment_shader_invocations.to_string()),
-    );
+    println!("{}", summary(&source.display(), &opts, &render_stats));
     for n in &notes {
         eprintln!("note: {n}");
     }
-    // What --samples auto chose: a render of the last frame's view with the shaders
-    // writing K (compiled with K_MAP).
-    let adaptive = if opts.adaptive && (stats.is_some() || k_map.is_some()) {
-        let writing_k = anisophong_samples::kmap::renderer(renderer.gpu());
-        let up = writing_k.upload(&prepared)?;
-        let (kframe, _) = writing_k.render_frames(&up, &technique, &FramePlan::orbit(1, orbit))?;
-        let s = anisophong_samples::kmap::stats(&kframe, opts.samples, opts.tolerance);
-        if let Some(p) = &k_map {
-            anisophong_samples::labels::register_font()?;
-            let img = anisophong_samples::kmap::image(&kframe, opts.samples, &s)?;
-            outputs.rgb_png(&img, p)?;
+    let adaptive = match opts.adaptive && (stats.is_some() || k_map.is_some()) {
+        true => {
+            let k_frame = (&renderer, &prepared, &technique, orbit);
+            Some(what_auto_chose(
+                k_frame,
+                &opts,
+                k_map.as_deref(),
+                &mut outputs,
+            )?)
         }
-        println!(
-            "adaptive: mean K {:.2}, most {}, histogram {:?}",
-            s.mean_samples, s.max_samples, s.histogram
-        );
-        Some(s)
-    } else {
-        None
+        false => None,
     };
     if let Some(p) = stats {
         let mut json = serde_json::json!({
@@ -139,6 +112,9 @@ pub fn run(
         outputs.json(&json, p)?;
     }
     drop(uploaded);
+    // Taken while the device lives, written after its teardown's messages are counted.
+    let taken = anisophong_samples::take_pipeline_cache(renderer.gpu(), cache.as_deref());
+    drop(renderer);
     if counts.errors() > 0 {
         anyhow::bail!(
             "the validation layer reported {} error(s); no output was written",
@@ -146,11 +122,62 @@ pub fn run(
         );
     }
     outputs.commit()?;
-    if let Some(note) = anisophong_samples::save_pipeline_cache(renderer.gpu(), cache.as_deref()) {
+    if let Some(note) = taken.and_then(|t| t.write()) {
         eprintln!("note: {note}");
     }
-    drop(renderer);
     Ok(())
+}
+
+/// The line a render prints: the scene, mode, size, device, triangles, GPU times and
+/// fragment invocations ("n/a" where the device has no timestamps or statistics).
+fn summary(scene: &str, opts: &ShadingOptions, render_stats: &anisophong::RenderStats) -> String {
+    let t = render_stats.gpu_ms.as_ref();
+    let ms = |f: fn(&anisophong::render::Timing) -> f64| {
+        t.map_or("n/a".into(), |t| format!("{:.3}", f(t)))
+    };
+    format!(
+        "{scene}: {} {}x{} on '{}': {} triangles, GPU ms median {} (min {}, max {}, {} frames), {} fragment invocations",
+        opts.mode,
+        render_stats.width,
+        render_stats.height,
+        render_stats.device,
+        render_stats.triangles,
+        ms(|t| t.median_ms),
+        ms(|t| t.min_ms),
+        ms(|t| t.max_ms),
+        t.map_or(0, |t| t.frames),
+        render_stats.pipeline.map_or("n/a".into(), |p| p.fragment_shader_invocations.to_string()),
+    )
+}
+
+/// What `--samples auto` chose: a render of the last frame's view (the orbit's end) with the
+/// shaders writing K (compiled with K_MAP), its statistics printed, and with `k_map` its
+/// heat map staged in `outputs`.
+fn what_auto_chose(
+    (renderer, prepared, technique, orbit): (
+        &Renderer,
+        &std::sync::Arc<anisophong::PreparedScene>,
+        &Technique,
+        f64,
+    ),
+    opts: &ShadingOptions,
+    k_map: Option<&std::path::Path>,
+    outputs: &mut Outputs,
+) -> anyhow::Result<anisophong_samples::kmap::AdaptiveStats> {
+    let writing_k = anisophong_samples::kmap::renderer(renderer.gpu());
+    let up = writing_k.upload(prepared)?;
+    let (kframe, _) = writing_k.render_frames(&up, technique, &FramePlan::orbit(1, orbit))?;
+    let s = anisophong_samples::kmap::stats(&kframe, opts.samples, opts.tolerance);
+    if let Some(p) = k_map {
+        anisophong_samples::labels::register_font()?;
+        let img = anisophong_samples::kmap::image(&kframe, opts.samples, &s)?;
+        outputs.rgb_png(&img, p)?;
+    }
+    println!(
+        "adaptive: mean K {:.2}, most {}, histogram {:?}",
+        s.mean_samples, s.max_samples, s.histogram
+    );
+    Ok(s)
 }
 
 /// The stats' GPU times and pipeline statistics; where the device has no timestamps or
