@@ -1,5 +1,6 @@
 //! `bench --quick` (what `make bench-quick` runs) writes a CSV with a row per method and the
 //! motion sequences' CSV and strip, and `bench --replot` redraws its plots from its JSON.
+use std::path::Path;
 use std::process::Command;
 
 mod common;
@@ -115,7 +116,10 @@ fn quick_benchmark_has_a_row_per_method() {
             }
         }
     }
-    // --replot redraws the two plots from the JSON, measuring nothing.
+    // --replot redraws the two plots from the JSON, measuring nothing, and touches no first
+    // page unless one is named (it once wrote a BENCHMARKS.md into the working folder).
+    let page = Path::new("BENCHMARKS.md");
+    let page_before = std::fs::read(page).ok();
     let plot = dir.join("out/tradeoff.png");
     std::fs::remove_file(&plot).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_bench"))
@@ -129,6 +133,11 @@ fn quick_benchmark_has_a_row_per_method() {
         "{stderr}"
     );
     assert!(plot.exists(), "--replot wrote no tradeoff.png");
+    assert_eq!(
+        std::fs::read(page).ok(),
+        page_before,
+        "--replot wrote a first page"
+    );
     // Without a run's JSON: one sentence naming the file, and a failure.
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();

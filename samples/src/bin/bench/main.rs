@@ -14,7 +14,7 @@ mod tables;
 mod textures;
 mod verdict;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anisophong::eval::metrics::{compare, Metrics};
 use anisophong::eval::truth::{self, Filter, TruthOptions};
@@ -38,10 +38,10 @@ struct Args {
     /// The full tables to regenerate (between their bench markers); not touched with --quick.
     #[arg(long, default_value = "docs/benchmarks/tradeoff.md")]
     benchmarks: PathBuf,
-    /// The first page, whose trade table a full run and --replot rewrite (between its
-    /// bench:summary markers).
-    #[arg(long, default_value = "BENCHMARKS.md")]
-    summary: PathBuf,
+    /// The first page whose trade table (between its bench:summary markers) to rewrite: a
+    /// full run rewrites BENCHMARKS.md's unless told another; --replot only the one named.
+    #[arg(long)]
+    summary: Option<PathBuf>,
     /// The textures page, whose block a full run and --textures rewrite.
     #[arg(long, default_value = "docs/benchmarks/textures.md")]
     textures_doc: PathBuf,
@@ -398,7 +398,7 @@ fn main() -> anyhow::Result<()> {
     std::fs::create_dir_all(&plan.out_dir)?;
     anisophong_samples::labels::register_font()?;
     if args.replot {
-        return replot(&plan.out_dir, &plan.scenes, &args.summary);
+        return replot(&plan.out_dir, &plan.scenes, args.summary.as_deref());
     }
     let renderer = Renderer::new(Gpu::new(&GpuDesc {
         validation: false,
@@ -470,7 +470,11 @@ fn main() -> anyhow::Result<()> {
         tables::update_benchmarks(&args.benchmarks, &text)?;
         let source = out_dir.join("tradeoff.json");
         let table = tables::summary(&rows, scenes, &device, &source.display().to_string());
-        tables::update_summary(&args.summary, &table)?;
+        let first_page = args
+            .summary
+            .as_deref()
+            .unwrap_or(Path::new("BENCHMARKS.md"));
+        tables::update_summary(first_page, &table)?;
     }
     // The deferred criteria, where the run measured what they read (`make deferred-check`).
     if let Ok(text) = verdict_of(out_dir, &rows, &device) {

@@ -60,7 +60,7 @@ pub fn write_verdict(out_dir: &std::path::Path, text: &str) -> anyhow::Result<()
 pub fn replot(
     out_dir: &std::path::Path,
     scenes: &[SceneSpec],
-    summary: &std::path::Path,
+    summary: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
     let run = read_run(out_dir)?;
     let scenes: Vec<SceneSpec> = scenes
@@ -75,19 +75,16 @@ pub fn replot(
         .chain(motion::plot_rows(&run.motion))
         .collect();
     write_plots(out_dir, &plotted, &scenes, &run.device)?;
-    let source = out_dir.join("tradeoff.json");
-    let table = crate::tables::summary(
-        &run.rows,
-        &scenes,
-        &run.device,
-        &source.display().to_string(),
-    );
-    crate::tables::update_summary(summary, &table)?;
+    if let Some(page) = summary {
+        let source = out_dir.join("tradeoff.json").display().to_string();
+        let table = crate::tables::summary(&run.rows, &scenes, &run.device, &source);
+        crate::tables::update_summary(page, &table)?;
+        eprintln!("bench --replot: the trade table in {}", page.display());
+    }
     eprintln!(
-        "bench --replot: {} rows; wrote the plots in {} and the trade table in {}",
+        "bench --replot: {} rows; wrote the plots in {}",
         run.rows.len(),
-        out_dir.display(),
-        summary.display()
+        out_dir.display()
     );
     Ok(())
 }

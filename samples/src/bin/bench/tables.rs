@@ -190,7 +190,7 @@ pub fn summary(rows: &[Row], scenes: &[SceneSpec], device: &str, source: &str) -
         writeln!(
         s,
         "Whole-image RMSE against the truth, then GPU ms, on {device}: the rows of `{source}`, \
-         written by `make bench` (`bench --replot --out-dir docs` rewrites this table from it). \
+         written by `make bench` (`bench --replot --out-dir docs --summary BENCHMARKS.md` rewrites this table from it). \
          {} of its {} methods: each family at the settings the findings below cite, and every \
          method on a scene's Pareto front, in **bold** there (no method both faster and more \
          accurate). Every method, with the interior, silhouette and flicker columns and the \
