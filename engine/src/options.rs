@@ -495,24 +495,19 @@ impl ShadingOptions {
 
     /// `Err` where option `field` (a field's name, or `max_samples`, the cap `--max-samples`
     /// sets in `samples` with `--samples auto`) does not apply to these options: the one
-    /// place of the rules of which option applies to which mode (`options::APPLICABILITY`). `flag`
-    /// names the option as the command line does (`{field|flag}` of [`OptionError`]); None:
-    /// `--field-with-dashes`. The sentence is the command line's: `--samples does not apply to
-    /// --mode phong; it is for --mode aniso (K) and ssaa (s)` (`with_flags`), or the library's
-    /// with the fields' names.
-    pub fn applies(&self, field: &str, flag: Option<&str>) -> std::result::Result<(), OptionError> {
+    /// place of the rules of which option applies to which mode (`options::APPLICABILITY`).
+    /// The sentence is the command line's, each option its flag (`--field-with-dashes`):
+    /// `--samples does not apply to --mode phong; it is for --mode aniso (K) and ssaa (s)`
+    /// (`with_flags`), or the library's with the fields' names.
+    pub fn applies(&self, field: &str) -> std::result::Result<(), OptionError> {
         let Some(rule) = APPLICABILITY.iter().find(|r| r.fields.contains(&field)) else {
             return Ok(());
         };
         if (rule.applies)(self) {
             return Ok(());
         }
-        let token = match flag {
-            Some(f) => format!("{{{field}|{f}}}"),
-            None => format!("{{{field}}}"),
-        };
         Err(OptionError::new(format!(
-            "{token} does not apply to {{mode}} {}{}; it is for {}",
+            "{{{field}}} does not apply to {{mode}} {}{}; it is for {}",
             self.mode,
             (rule.with)(self),
             (rule.what)(self)
@@ -546,7 +541,7 @@ impl ShadingOptions {
         };
         for rule in APPLICABILITY {
             for field in rule.fields.iter().filter(|f| differs(f)) {
-                self.applies(field, None).map_err(EngineError::Option)?;
+                self.applies(field).map_err(EngineError::Option)?;
             }
         }
         Ok(())
@@ -557,7 +552,7 @@ impl ShadingOptions {
     pub fn without_inapplicable(&self) -> ShadingOptions {
         let d = ShadingOptions::new(self.mode);
         let mut o = self.clone();
-        let off = |field: &str| self.applies(field, None).is_err();
+        let off = |field: &str| self.applies(field).is_err();
         if off("samples") {
             o.samples = d.samples;
         }
@@ -572,7 +567,7 @@ impl ShadingOptions {
             (o.bary, o.bary_eps, o.max_anisotropy) = (d.bary, d.bary_eps, d.max_anisotropy);
             (o.max_subdiv, o.stage) = (d.max_subdiv, d.stage);
         }
-        if o.applies("max_walk", None).is_err() {
+        if o.applies("max_walk").is_err() {
             (o.max_walk, o.walk_fallback, o.walk_silhouette) =
                 (d.max_walk, d.walk_fallback, d.walk_silhouette);
         }

@@ -726,58 +726,31 @@ impl ShadingArgs {
     /// (`ShadingOptions::applies`, which reads only the mode, pipeline, edge policy, `--samples
     /// auto` and `--msaa` of `o`), each flag mapped to the field it sets.
     fn refuse_flags_that_do_not_apply(&self, o: &ShadingOptions) -> Result<(), EngineError> {
-        let flags: [(&str, &str, bool); 19] = [
-            ("--samples", "samples", self.samples.is_some()),
-            ("--max-samples", "max_samples", self.max_samples.is_some()),
-            ("--tolerance", "tolerance", self.tolerance.is_some()),
-            ("--edge", "edge", self.edge.is_some()),
-            ("--footprint", "footprint", self.footprint.is_some()),
-            ("--pattern", "pattern", self.pattern.is_some()),
-            ("--radius", "radius", self.radius.is_some()),
-            ("--bary", "bary", self.bary.is_some()),
-            ("--bary-eps", "bary_eps", self.bary_eps.is_some()),
-            (
-                "--max-anisotropy",
-                "max_anisotropy",
-                self.max_anisotropy.is_some(),
-            ),
-            ("--max-subdiv", "max_subdiv", self.max_subdiv.is_some()),
-            ("--stage", "stage", self.stage.is_some()),
-            ("--max-walk", "max_walk", self.max_walk.is_some()),
-            (
-                "--walk-fallback",
-                "walk_fallback",
-                self.walk_fallback.is_some(),
-            ),
-            (
-                "--walk-silhouette",
-                "walk_silhouette",
-                self.walk_silhouette.is_some(),
-            ),
-            (
-                "--footprint-coverage",
-                "footprint_coverage",
-                self.footprint_coverage.is_some(),
-            ),
-            (
-                "--specaa-preset",
-                "specaa_preset",
-                self.specaa_preset.is_some(),
-            ),
-            (
-                "--specaa-sigma2",
-                "specaa_sigma2",
-                self.specaa_sigma2.is_some(),
-            ),
-            (
-                "--specaa-kappa",
-                "specaa_kappa",
-                self.specaa_kappa.is_some(),
-            ),
+        // Each flag is its field's name with dashes (`OptionError::with_flags`' default).
+        let given: [(&str, bool); 19] = [
+            ("samples", self.samples.is_some()),
+            ("max_samples", self.max_samples.is_some()),
+            ("tolerance", self.tolerance.is_some()),
+            ("edge", self.edge.is_some()),
+            ("footprint", self.footprint.is_some()),
+            ("pattern", self.pattern.is_some()),
+            ("radius", self.radius.is_some()),
+            ("bary", self.bary.is_some()),
+            ("bary_eps", self.bary_eps.is_some()),
+            ("max_anisotropy", self.max_anisotropy.is_some()),
+            ("max_subdiv", self.max_subdiv.is_some()),
+            ("stage", self.stage.is_some()),
+            ("max_walk", self.max_walk.is_some()),
+            ("walk_fallback", self.walk_fallback.is_some()),
+            ("walk_silhouette", self.walk_silhouette.is_some()),
+            ("footprint_coverage", self.footprint_coverage.is_some()),
+            ("specaa_preset", self.specaa_preset.is_some()),
+            ("specaa_sigma2", self.specaa_sigma2.is_some()),
+            ("specaa_kappa", self.specaa_kappa.is_some()),
         ];
-        for (flag, field, given) in flags {
+        for (field, given) in given {
             if given {
-                o.applies(field, Some(flag)).map_err(EngineError::Option)?;
+                o.applies(field).map_err(EngineError::Option)?;
             }
         }
         Ok(())
