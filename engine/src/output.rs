@@ -153,8 +153,8 @@ fn temp_in(dir: &Path, path: &Path) -> Result<Staged> {
 }
 
 /// Make SIGINT, SIGTERM and SIGHUP remove every staged output's temporary file before they end
-/// the process (issue 38: a render interrupted while writing left `.tmp` files beside its
-/// outputs). The signals are blocked in the calling thread, and so in every thread it starts
+/// the process, so that a render interrupted while writing leaves no `.tmp` file beside its
+/// outputs. The signals are blocked in the calling thread, and so in every thread it starts
 /// afterwards, and a thread of their own waits for them: it removes the files, holding the
 /// staged list's lock so that none is added or renamed meanwhile, and then ends the process
 /// by the same signal (its default action). Call it first in `main`, before any thread is

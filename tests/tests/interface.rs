@@ -202,7 +202,7 @@ fn push_block(shader: &str) -> Vec<(String, usize, usize)> {
 }
 
 /// TAA's push constants: every member of taa.comp's block at the offset, and of the size, of
-/// the Rust field of the same name (issue 39, item 4: it was two vec4s of packed values).
+/// the Rust field of the same name (integers as integers, no values packed into vectors).
 #[test]
 fn the_taa_push_constants_match_the_glsl_block_field_by_field() {
     use anisophong::render::interface::TaaPush;

@@ -584,8 +584,8 @@ fn after_warm_a_recorded_frame_builds_no_pipeline() {
 /// Issue 39, item 3: one scene prepared for a set of techniques (`prepare_for`) is uploaded
 /// once and drawn by each of them; the footprint pipeline's image is the one of the scene
 /// prepared for it alone, bit for bit. Phong, which then draws the subdivided mesh, is not
-/// Phong on the mesh as loaded: its highlights move (measured: RMSE 5.4e-3, 15 of 1,612
-/// pixels beyond 1e-3; asserted below 1e-2).
+/// Phong on the mesh as loaded: its highlights move (the test prints the RMSE and the pixels
+/// beyond 1e-3; the RMSE is asserted below 1e-2).
 #[test]
 fn a_scene_prepared_for_a_set_of_techniques_serves_each_with_one_upload() {
     let h = Harness::new();

@@ -111,9 +111,9 @@ impl PreparedScene {
 /// deepest `max_subdiv` among those that read the enlarged field, as loaded where none does.
 /// A technique that does not read the field then draws the subdivided mesh, the same surface
 /// in more triangles, and its image is not the one of the mesh as loaded: Phong's vertex
-/// normals are interpolated over the smaller triangles, which moves tight highlights (on the
-/// teapot at 96 x 72, RMSE 5.4e-3 over the covered pixels, 15 of 1,612 pixels off by more
-/// than 1e-3: tests/tests/retained.rs). Where that matters, prepare once per mesh it needs
+/// normals are interpolated over the smaller triangles, which moves tight highlights (measured
+/// by `a_scene_prepared_for_a_set_of_techniques_serves_each_with_one_upload`, its numbers in
+/// the README's "Using the library"). Where that matters, prepare once per mesh it needs
 /// (a viewer keeps both uploads: samples/src/viewer.rs).
 /// `size` overrides the scene's image size. An empty set is refused.
 pub fn prepare_for(

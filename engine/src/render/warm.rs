@@ -1,7 +1,7 @@
 //! `Renderer::warm`: every pipeline a caller's frames will use, made before the first of them
-//! (issue 39, item 1). A game's first frame otherwise builds them inside `record_inputs`: on
-//! lavapipe 0.3 s for Phong and about 1 s for deferred walking without a pipeline cache file
-//! (docs/benchmarks/game-loop.md, "Pipelines: the cache file").
+//! (issue 39, item 1). A game's first frame otherwise builds them inside `record_inputs`, a
+//! stall of a shader compile per pipeline without a pipeline cache file (measured:
+//! docs/benchmarks/game-loop.md, "Pipelines: the cache file").
 use ash::vk;
 
 use super::inputs::FrameInputs;

@@ -136,9 +136,9 @@ fn parse_file(
 }
 
 /// The glTF document of `bytes` (JSON or binary), validated: first what the `gltf` crate's
-/// validation would panic on or misreport (issue 38: a `POSITION` naming an accessor that does
-/// not exist panicked inside gltf-json's own check; a node with two parents was reported as its
-/// own ancestor), then the crate's validation of every index and value.
+/// validation would panic on or misreport (an attribute naming an accessor that does not exist
+/// panics inside gltf-json's own check; a node with two parents is reported as its own
+/// ancestor), then the crate's validation of every index and value.
 fn validated(bytes: &[u8], fail: &dyn Fn(String) -> EngineError) -> Result<gltf::Gltf> {
     let invalid = |e: gltf::Error| fail(format!("not a valid glTF file: {}", clip(&e.to_string())));
     let gltf::Gltf { document, blob } =

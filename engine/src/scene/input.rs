@@ -59,7 +59,7 @@ fn bytes(n: u64) -> String {
 }
 
 /// The most characters of a file's own text (a name, a word, a key) that a message or a note
-/// repeats: a 30 MiB line is not echoed whole to stderr and into the stats (issue 38).
+/// repeats, so that a huge line is not echoed whole to stderr and into the stats.
 pub(crate) const MAX_ECHO: usize = 200;
 
 /// `text` as a message repeats it: at most 200 characters (`MAX_ECHO`), the rest counted.

@@ -1,8 +1,8 @@
 //! The range of a scene's numbers within which the GPU's f32 arithmetic stays finite, derived
 //! from the shaders' formulas, and the checks that refuse a scene beyond it before any GPU work
 //! (`render::prepare`) and a frame beyond it before it is recorded (`FrameData::write`).
-//! Issue 38: a mesh with coordinates of 1e22 passed the "finite as f32" checks of the scene
-//! file, and the footprint pipeline then wrote NaN pixels with exit 0.
+//! Being finite as f32 is not enough: the formulas square and cube lengths, so coordinates far
+//! inside f32's range already overflow in them.
 //!
 //! **Lengths.** The footprint pipeline computes in eye-relative object space
 //! (shaders/anisotropic.frag: each object's own coordinates, its origin moved to the eye), and

@@ -82,8 +82,8 @@ impl Texture {
 
     fn decode_unguarded(bytes: &[u8], name: &str) -> Result<Texture> {
         let fail = |why: String| EngineError::Scene(format!("{name}: {why}"));
-        // The decoder's allocation limit is the documented size's (issue 38: its default, 512
-        // MiB, refused a 16384 x 16384 texture in its own words): what an image of
+        // The decoder's allocation limit is the documented size's (its default is smaller, and
+        // would refuse a documented size in its own words): what an image of
         // MAX_TEXTURE_SIDE per side needs at the largest texel the decoders give (RGBA, 16
         // bits a channel). The sides are checked below, from the header, in this module's
         // words; what the GPU's heap cannot hold is refused before any GPU work by the memory

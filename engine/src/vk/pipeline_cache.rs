@@ -1,8 +1,8 @@
 //! The device's pipeline cache (one `VkPipelineCache`, owned by [`Gpu`], through which every
 //! pipeline is created) and the file that carries it between runs, with the SPIR-V shaderc
-//! compiled (issue 39, item 1). On lavapipe the SPIR-V is most of what a run saves: shaderc
-//! takes 0.3-0.7 s for a pipeline's shaders, the driver 7-50 ms (docs/benchmarks/game-loop.md, "Pipelines");
-//! on a GPU whose driver caches its own compiles, the `VkPipelineCache` data carries those.
+//! compiled (issue 39, item 1). Where the driver compiles little itself (lavapipe) the SPIR-V
+//! is most of what a run saves; on a GPU whose driver caches its own compiles, the
+//! `VkPipelineCache` data carries those (measured: docs/benchmarks/game-loop.md, "Pipelines").
 //!
 //! The file: a header (`MAGIC`, the format's version, and a hash of the shader sources it was
 //! compiled from), the SPIR-V of each (shader, defines), and the `VkPipelineCache` data. A file
