@@ -163,16 +163,18 @@ pub(super) fn record_visibility_samples(
     Ok(n)
 }
 
-/// What the deferred shading pass uses: the visibility image `ids` read, the radiance `out`
-/// written, and the multisampled visibility ids `samples` (`--msaa N`) sampled.
+/// The deferred shading pass's uses, stated to `images`: the visibility image `ids` read, the
+/// radiance `out` written, and the multisampled visibility ids `samples` (`--msaa N`) sampled.
 pub(super) fn shading_uses(
-    ids: vk::Image,
-    out: vk::Image,
+    images: &mut FrameImages,
+    (ids, out): (vk::Image, vk::Image),
     samples: Option<vk::Image>,
-) -> Vec<(vk::Image, crate::vk::access::Access)> {
-    let mut uses = vec![(ids, COMPUTE_READ), (out, COMPUTE_WRITE)];
-    uses.extend(samples.map(|s| (s, COMPUTE_SAMPLED)));
-    uses
+) -> Result<()> {
+    images.pass(&[(ids, COMPUTE_READ), (out, COMPUTE_WRITE)])?;
+    match samples {
+        Some(s) => images.pass(&[(s, COMPUTE_SAMPLED)]),
+        None => Ok(()),
+    }
 }
 
 /// The deferred shading pass (shaders/deferred_shading.comp) over `w` x `h` pixels in 8 x 8
@@ -278,7 +280,7 @@ impl Renderer {
                 record_visibility_samples(frame, (scene, draws), t, p, data, (s, extent))?;
         }
         let samples = x.samples.as_ref().map(|s| s.ids.raw);
-        images.pass(&shading_uses(x.visibility.raw, x.output.raw, samples))?;
+        shading_uses(&mut images, (x.visibility.raw, x.output.raw), samples)?;
         shading_pass(cmd, &pass, [&data.set, &scene.set, &x.set], t, (w, h));
         blit_into_target((gpu, cmd, &mut images), x.output.raw, target)?;
         Ok(draw_calls)

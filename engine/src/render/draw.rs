@@ -217,13 +217,12 @@ impl Renderer {
         images.enter(draw_image.raw, color, EARLIER_FRAME);
         images.enter(targets.output.raw, color, EARLIER_FRAME);
         images.enter(targets.depth.raw, depth, EARLIER_FRAME);
-        let mut draw_uses = vec![(draw_image.raw, COLOR_WRITE)];
+        images.pass(&[(draw_image.raw, COLOR_WRITE)])?;
         if multisampled {
             // MSAA's resolve writes the output as an attachment.
-            draw_uses.push((targets.output.raw, COLOR_WRITE));
+            images.pass(&[(targets.output.raw, COLOR_WRITE)])?;
         }
-        draw_uses.push((targets.depth.raw, DEPTH_WRITE));
-        images.pass(&draw_uses)?;
+        images.pass(&[(targets.depth.raw, DEPTH_WRITE)])?;
         timestamp(0, vk::PipelineStageFlags2::TOP_OF_PIPE);
         if let Some(q) = own.queries {
             q.begin_stats(cmd);
@@ -276,7 +275,7 @@ impl Renderer {
             ) => {
                 gpu.begin_label(cmd, "shading pass");
                 let samples = visibility_samples.map(|x| x.ids.raw);
-                images.pass(&shading_uses(visibility.raw, out, samples))?;
+                shading_uses(images, (visibility.raw, out), samples)?;
                 shading_pass(cmd, shade, [&own.data.set, &scene.set, shading], t, (w, h));
                 gpu.end_label(cmd);
             }

@@ -54,7 +54,9 @@ impl<'g> FrameImages<'g> {
         FrameImages {
             gpu,
             cmd,
-            images: Vec::new(),
+            // The most a frame has: the draw's images, a pass's, TAA's four histories, a
+            // caller's target (no reallocation on the frame's path).
+            images: Vec::with_capacity(12),
         }
     }
 

@@ -316,14 +316,13 @@ impl Presenter {
         // (cleared by the draw); the previous frame's use of them is ordered by the barriers'
         // first scope (every earlier command on the queue).
         images.enter(image, color, NOTHING);
-        let mut uses = vec![(image, COLOR_WRITE)];
+        images.pass(&[(image, COLOR_WRITE)])?;
         if let Some(c) = &att.color {
             images.enter(c.raw, color, NOTHING);
-            uses.push((c.raw, COLOR_WRITE));
+            images.pass(&[(c.raw, COLOR_WRITE)])?;
         }
         images.enter(att.depth.raw, depth, EARLIER_DEPTH);
-        uses.push((att.depth.raw, DEPTH_WRITE));
-        images.pass(&uses)?;
+        images.pass(&[(att.depth.raw, DEPTH_WRITE)])?;
         let (target_view, target_image, resolve) = match &att.color {
             Some(c) => (c.view, c.raw, Some(view)),
             None => (view, image, None),
