@@ -1,8 +1,13 @@
-//! The blit that copies an image into a caller's (the passes of the paths live with them:
+//! The blits that copy an image into a caller's or a swapchain's (the passes of the paths live
+//! with them:
 //! SSAA's downsample in ssaa.rs, the deferred shading pass in deferred.rs, TAA's resolve in
 //! taa.rs).
 use ash::vk;
 
+use super::draw::DrawTarget;
+use super::graph::FrameImages;
+use crate::error::Result;
+use crate::vk::access::{BLIT_DST, BLIT_SRC, COLOR_WRITE};
 use crate::vk::device::Gpu;
 
 /// Copy `src` into `dst`, both `extent` and in TRANSFER_SRC / TRANSFER_DST layouts, through a
@@ -47,4 +52,16 @@ pub(super) fn blit_same_size(
             vk::Filter::NEAREST,
         )
     };
+}
+
+/// Blit `src` into the caller's colour image (which entered `images`), left in
+/// COLOR_ATTACHMENT_OPTIMAL as every mode leaves it; `src` is left a blit's source.
+pub(super) fn blit_into_target(
+    (gpu, cmd, images): (&Gpu, vk::CommandBuffer, &mut FrameImages),
+    src: vk::Image,
+    target: &DrawTarget,
+) -> Result<()> {
+    images.pass(&[(src, BLIT_SRC), (target.color_image, BLIT_DST)])?;
+    blit_same_size(gpu, cmd, (src, target.color_image), target.extent);
+    images.leave(target.color_image, COLOR_WRITE)
 }

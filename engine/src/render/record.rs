@@ -8,16 +8,12 @@ use super::draw::{
     RecordStats,
 };
 use super::frames::FrameData;
-use super::graph::FrameImages;
 use super::inputs::FrameInputs;
-use super::passes::blit_same_size;
 use super::ssaa::{record_supersampled, SsaaTargets};
 use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
 use super::{GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
-use crate::vk::access::{BLIT_DST, BLIT_SRC, COLOR_WRITE};
-use crate::vk::device::Gpu;
 
 impl Renderer {
     /// Per-frame buffers for drawing `scene` with [`Renderer::record`]; keep one per frame in
@@ -189,16 +185,4 @@ pub(super) fn record_stats(
         one_sided: draws.iter().filter(|d| d.cull_back).count(),
         draw_calls,
     }
-}
-
-/// Blit `src` into the caller's colour image (which entered `images`), left in
-/// COLOR_ATTACHMENT_OPTIMAL as every mode leaves it; `src` is left a blit's source.
-pub(super) fn blit_into_target(
-    (gpu, cmd, images): (&Gpu, vk::CommandBuffer, &mut FrameImages),
-    src: vk::Image,
-    target: &DrawTarget,
-) -> Result<()> {
-    images.pass(&[(src, BLIT_SRC), (target.color_image, BLIT_DST)])?;
-    blit_same_size(gpu, cmd, (src, target.color_image), target.extent);
-    images.leave(target.color_image, COLOR_WRITE)
 }

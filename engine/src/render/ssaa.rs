@@ -9,7 +9,7 @@ use ash::vk;
 use super::draw::{record_draw, DrawPipelines, DrawTarget, ObjectDraw};
 use super::frames::FrameData;
 use super::graph::FrameImages;
-use super::record::blit_into_target;
+use super::passes::blit_into_target;
 use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
 use super::{GpuScene, Technique};
 use crate::error::Result;

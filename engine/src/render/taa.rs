@@ -36,7 +36,8 @@ use super::draw::{
 use super::frames::FrameData;
 use super::graph::FrameImages;
 use super::inputs::FrameInputs;
-use super::record::{blit_into_target, record_stats};
+use super::passes::blit_into_target;
+use super::record::record_stats;
 use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{GpuScene, Renderer, Technique};
 pub use super::interface::TaaPush;
