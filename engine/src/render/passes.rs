@@ -1,7 +1,6 @@
 //! The blits that copy an image into a caller's or a swapchain's (the passes of the paths live
-//! with them:
-//! SSAA's downsample in ssaa.rs, the deferred shading pass in deferred.rs, TAA's resolve in
-//! taa.rs).
+//! with them: SSAA's downsample in ssaa.rs, the deferred shading pass in deferred.rs, TAA's
+//! resolve in taa.rs).
 use ash::vk;
 
 use super::draw::DrawTarget;
