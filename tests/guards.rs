@@ -884,7 +884,7 @@ pub const GUARDS: &[Guard] = &[
     },
     Guard {
         name: "PARALLEL_RAY",
-        place: "include/footprint.glsl, ray_meets_plane (backproject_ray; deferred_shading.comp's candidate_point)",
+        place: "include/footprint.glsl, ray_meets_plane (backproject_ray; include/candidates.glsl's candidate_point)",
         extreme: "a sample ray within 1e-7 rad of the plane (grazing view)",
         checks: &[Check {
             what: "probe: back-projection of near-parallel rays",
@@ -893,7 +893,7 @@ pub const GUARDS: &[Guard] = &[
     },
     Guard {
         name: "RAY_RANGE",
-        place: "include/footprint.glsl, ray_meets_plane (backproject_ray; deferred_shading.comp's candidate_point)",
+        place: "include/footprint.glsl, ray_meets_plane (backproject_ray; include/candidates.glsl's candidate_point)",
         extreme: "a sample ray past the horizon: it meets the plane behind the eye",
         checks: &[Check {
             what: "probe: back-projection of rays meeting the plane behind",

@@ -145,6 +145,12 @@ pub fn modes() -> Vec<(String, ShadingOptions, bool)> {
     let mut o = ShadingOptions::new(Mode::Aniso);
     (o.samples, o.edge, o.pipeline, o.msaa) = (16, Edge::Walk, anisophong::RenderPath::Deferred, 4);
     v.push(("deferred aniso walk msaa4".to_string(), o, true));
+    // And as wavefront passes (render/wavefront.rs), which the twin follows as it follows the
+    // fused pass.
+    let mut o = ShadingOptions::new(Mode::Aniso);
+    (o.samples, o.edge, o.pipeline) = (16, Edge::Walk, anisophong::RenderPath::Deferred);
+    o.deferred_passes = anisophong::DeferredPasses::Wavefront;
+    v.push(("deferred aniso walk wavefront".to_string(), o, true));
     v
 }
 

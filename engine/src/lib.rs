@@ -70,8 +70,8 @@ pub use error::{EngineError, OptionError, Result};
 pub use glam;
 pub use gpu_allocator;
 pub use options::{
-    Adaptive, Bary, Edge, Footprint, Mode, Normals, Pattern, RenderPath, ShadingOptions, Stage,
-    TextureFilter, WalkFallback, WalkSilhouette,
+    Adaptive, Bary, DeferredPasses, Edge, Footprint, Mode, Normals, Pattern, RenderPath,
+    ShadingOptions, Stage, TextureFilter, WalkFallback, WalkSilhouette,
 };
 pub use render::prepare::{prepare, prepare_for, PreparedScene};
 pub use render::{Frame, FrameCount, RenderStats, Renderer};

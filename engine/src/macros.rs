@@ -18,7 +18,7 @@ macro_rules! choice {
             type Err = $crate::error::EngineError;
             fn from_str(s: &str) -> $crate::error::Result<$name> {
                 match s { $($s => Ok($name::$var),)+ _ => Err($crate::error::EngineError::options(format!(
-                    "unknown {} '{}'; expected one of: {}", stringify!($name).to_lowercase(), s,
+                    "unknown {} '{}'; expected one of: {}", $crate::macros::words(stringify!($name)), s,
                     [$($s),+].join(", ")))) }
             }
         }
@@ -26,6 +26,19 @@ macro_rules! choice {
             fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result { f.write_str(self.name()) }
         }
     };
+}
+
+/// A type's name as words (`TextureFilter` -> "texture filter"), for the choices' errors.
+#[doc(hidden)]
+pub fn words(name: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in name.chars().enumerate() {
+        if c.is_uppercase() && i > 0 {
+            out.push(' ');
+        }
+        out.extend(c.to_lowercase());
+    }
+    out
 }
 
 /// Declares modules that are `pub` with the feature `internals` and private to the crate

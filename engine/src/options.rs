@@ -149,6 +149,23 @@ choice!(
         Deferred = "deferred"
     }
 );
+choice!(
+    /// How the deferred candidate walk's shading is organised (`--pipeline deferred --edge
+    /// walk`, K > 1); the same decisions and the same image either way.
+    DeferredPasses {
+        /// The wavefront passes with `--samples auto`, the fused pass with a fixed K: on
+        /// llvmpipe the faster of the two for each (docs/benchmarks/deferred.md, "Wavefront
+        /// passes").
+        Auto = "auto",
+        /// One invocation per pixel loops over its samples and their walks
+        /// (shaders/deferred_shading.comp).
+        Fused = "fused",
+        /// Wavefront passes over compacted work: per pixel its samples listed, per sample its
+        /// candidates tested, per walking sample its walks, then a resolve per pixel
+        /// (engine/src/render/wavefront.rs).
+        Wavefront = "wavefront"
+    }
+);
 
 /// The `--msaa` sample counts a device may offer.
 pub const MSAA_COUNTS: [u32; 4] = [1, 2, 4, 8];
@@ -271,6 +288,8 @@ pub struct ShadingOptions {
     pub taa: Option<Taa>,
     /// `--texture-filter`: how a textured scene's fetches filter (every mode).
     pub texture_filter: TextureFilter,
+    /// `--deferred-passes`: the deferred candidate walk's passes, fused or wavefront.
+    pub deferred_passes: DeferredPasses,
 }
 
 /// One rule of which options apply: its fields, whether they apply to given options, what
@@ -338,6 +357,15 @@ pub(crate) const APPLICABILITY: &[Applicability] = &[
         },
     },
     Applicability {
+        fields: &["deferred_passes"],
+        applies: |o| o.candidate_walk(),
+        what: |_| "{pipeline} deferred with {edge} walk and K above 1".into(),
+        with: |o| match o.mode {
+            Mode::Aniso => " without the deferred candidate walk".into(),
+            _ => String::new(),
+        },
+    },
+    Applicability {
         fields: &["footprint_coverage"],
         applies: |o| o.mode == Mode::Aniso && o.msaa > 1,
         what: |_| "{mode} aniso with {msaa} 2, 4 or 8".into(),
@@ -397,6 +425,7 @@ impl ShadingOptions {
             // Anisotropic where a pixel fetches once (what a game's renderer sets), trilinear
             // per footprint sample: measured (docs/benchmarks/textures.md, "Textures").
             texture_filter: TextureFilter::Auto,
+            deferred_passes: DeferredPasses::Auto,
         }
     }
 
@@ -459,6 +488,17 @@ impl ShadingOptions {
     /// footprint sample finds the surface its ray sees); the shader's `EDGE == 3 && SAMPLES > 1`.
     pub(crate) fn candidate_walk(&self) -> bool {
         self.deferred() && self.edge == Edge::Walk && self.effective_samples() > 1
+    }
+
+    /// Whether the candidate walk shades in the wavefront passes (`deferred_passes`; auto:
+    /// with `--samples auto`).
+    pub(crate) fn wavefront_passes(&self) -> bool {
+        self.candidate_walk()
+            && match self.deferred_passes {
+                DeferredPasses::Auto => self.adaptive,
+                DeferredPasses::Fused => false,
+                DeferredPasses::Wavefront => true,
+            }
     }
 
     /// The sample count the shader runs (1 for Phong).
@@ -535,6 +575,7 @@ impl ShadingOptions {
             "walk_fallback" => self.walk_fallback != d.walk_fallback,
             "walk_silhouette" => self.walk_silhouette != d.walk_silhouette,
             "footprint_coverage" => self.footprint_coverage != d.footprint_coverage,
+            "deferred_passes" => self.deferred_passes != d.deferred_passes,
             "specaa_sigma2" => self.specaa_sigma2 != d.specaa_sigma2,
             "specaa_kappa" => self.specaa_kappa != d.specaa_kappa,
             _ => false,
@@ -573,6 +614,9 @@ impl ShadingOptions {
         }
         if off("footprint_coverage") {
             o.footprint_coverage = d.footprint_coverage;
+        }
+        if off("deferred_passes") {
+            o.deferred_passes = d.deferred_passes;
         }
         if off("specaa_sigma2") {
             (o.specaa_sigma2, o.specaa_kappa) = (d.specaa_sigma2, d.specaa_kappa);

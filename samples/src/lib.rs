@@ -536,6 +536,13 @@ pub struct ShadingArgs {
     /// every pixel once; phong, specaa and aniso).
     #[arg(long)]
     pub pipeline: Option<String>,
+    /// The deferred candidate walk's passes (--pipeline deferred --edge walk, K above 1):
+    /// auto (the default: wavefront with --samples auto, fused with a fixed K, the faster of
+    /// the two for each on llvmpipe), fused (one invocation per pixel over its samples and
+    /// walks) or wavefront (a pass per pixel, per sample, per walking sample, then a resolve).
+    /// The same image either way.
+    #[arg(long)]
+    pub deferred_passes: Option<String>,
     /// Barycentric form of the inside test: robust (signed; the default) or paper (side
     /// lengths).
     #[arg(long)]
@@ -641,6 +648,9 @@ impl ShadingArgs {
         if let Some(p) = &self.pipeline {
             o.pipeline = p.parse::<anisophong::RenderPath>()?;
         }
+        if let Some(p) = &self.deferred_passes {
+            o.deferred_passes = p.parse::<anisophong::DeferredPasses>()?;
+        }
         if let Some(r) = self.radius {
             o.radius = r;
         }
@@ -727,7 +737,7 @@ impl ShadingArgs {
     /// auto` and `--msaa` of `o`), each flag mapped to the field it sets.
     fn refuse_flags_that_do_not_apply(&self, o: &ShadingOptions) -> Result<(), EngineError> {
         // Each flag is its field's name with dashes (`OptionError::with_flags`' default).
-        let given: [(&str, bool); 19] = [
+        let given: [(&str, bool); 20] = [
             ("samples", self.samples.is_some()),
             ("max_samples", self.max_samples.is_some()),
             ("tolerance", self.tolerance.is_some()),
@@ -744,6 +754,7 @@ impl ShadingArgs {
             ("walk_fallback", self.walk_fallback.is_some()),
             ("walk_silhouette", self.walk_silhouette.is_some()),
             ("footprint_coverage", self.footprint_coverage.is_some()),
+            ("deferred_passes", self.deferred_passes.is_some()),
             ("specaa_preset", self.specaa_preset.is_some()),
             ("specaa_sigma2", self.specaa_sigma2.is_some()),
             ("specaa_kappa", self.specaa_kappa.is_some()),

@@ -66,7 +66,8 @@ Object instance_record(uint i) {
 #endif
 
 layout(push_constant) uniform Push {
-    uint object;         // read by no shader (the record is bound per draw as draw_object)
+    uint object;         // read by no draw (the record is bound per draw as draw_object);
+                         // the wavefront passes' band's first row (include/wavefront.glsl)
     float radius;        // footprint disk radius, pixels
     float bary_eps;      // epsilon of the inside test (3)
     float specaa_sigma2; // geometric specular AA: variance scale

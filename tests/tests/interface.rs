@@ -240,8 +240,12 @@ fn float_constant(text: &str, name: &str) -> f64 {
 #[test]
 fn named_thresholds_are_the_same_in_the_shaders_and_the_engine() {
     assert_eq!(
-        float_constant(source("deferred_shading.comp"), "CONTOUR_DEPTH"),
+        float_constant(source("include/candidates.glsl"), "CONTOUR_DEPTH"),
         anisophong::render::interface::CONTOUR_DEPTH
+    );
+    assert_eq!(
+        float_constant(source("include/candidates.glsl"), "FRONT_GAP"),
+        anisophong::eval::deferred::FRONT_GAP
     );
     assert_eq!(
         float_constant(source("taa.comp"), "DILATE_DEPTH"),

@@ -168,7 +168,7 @@ fn caller_frame(
 /// `Renderer::render` gives, bit for bit: one sample, MSAA (resolved into the caller's
 /// image), SSAA at s = 3 (the renderer's own large images, averaged and blitted in) and the
 /// deferred pipeline (its visibility and radiance images, the radiance blitted in; and its
-/// multisampled visibility samples).
+/// multisampled visibility samples, and its wavefront passes).
 #[test]
 fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     let h = Harness::new();
@@ -187,6 +187,9 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
     // And with visibility samples (`--msaa 4`: a second, multisampled visibility pass).
     let mut deferred_samples = deferred_walk.clone();
     deferred_samples.msaa = 4;
+    // And as wavefront passes (their buffers in the frame's own deferred images).
+    let mut deferred_wavefront = deferred_samples.clone();
+    deferred_wavefront.deferred_passes = anisophong::DeferredPasses::Wavefront;
     for o in [
         ShadingOptions::new(Mode::Phong),
         ShadingOptions::new(Mode::Aniso),
@@ -195,6 +198,7 @@ fn a_caller_records_the_draw_into_its_own_command_buffer_and_images() {
         deferred,
         deferred_walk,
         deferred_samples,
+        deferred_wavefront,
     ] {
         let prepared = prepare(&s, &o, Some(size)).unwrap();
         let uploaded = r.upload(&prepared).unwrap();

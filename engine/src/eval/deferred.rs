@@ -1,6 +1,7 @@
 //! The CPU f64 twin of the deferred pipeline's candidate walk (`--pipeline deferred --edge
-//! walk`, K > 1; shaders/deferred_shading.comp), decision for decision: the visibility pass
-//! is a ray cast through every pixel centre (the nearest triangle and its depth), each
+//! walk`, K > 1; shaders/include/candidates.glsl, fused or as wavefront passes), decision for
+//! decision: the visibility pass is a ray cast through every pixel centre (the nearest
+//! triangle and its depth), each
 //! footprint sample a ray through its own screen point (the footprint is the disk on the
 //! screen), its surface the nearest of the candidate it meets inside and the ends of the walks
 //! from the candidates in front of that (`DeferredScene::sample`), else the background.

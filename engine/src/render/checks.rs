@@ -115,7 +115,13 @@ impl Renderer {
         let vertices: usize = meshes.iter().map(|m| m.positions.len()).sum();
         let mesh_bytes = upload_bytes(vertices as u64, triangles as u64);
         let samples = t.samples.as_raw() as u64;
-        let target_bytes = rw * rh * (16 + 4) * samples;
+        let mut target_bytes = rw * rh * (16 + 4) * samples;
+        if let Some(size) = self.wavefront_size(t) {
+            // The wavefront passes' buffers: a band of rows of each.
+            let rows = size.band_rows((rw as u32, rh as u32), &self.gpu.properties.limits)?;
+            let per_pixel: u64 = size.bytes_per_pixel().iter().sum();
+            target_bytes += rows as u64 * rw * per_pixel;
+        }
         check_memory(
             mesh_bytes + target_bytes + texture_bytes(scene, vertices, triangles),
             self.largest_heap,

@@ -12,7 +12,9 @@ use super::draw::{record_draw, DrawPipelines, DrawTarget, ObjectDraw};
 use super::frames::FrameData;
 use super::graph::FrameImages;
 use super::passes::blit_into_target;
+use super::pipelines::PostPass;
 use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
+use super::wavefront::{record_wavefront, WavefrontBuffers, WavefrontSize, FIRST_BINDING};
 use super::{GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::vk::access::{
@@ -58,13 +60,13 @@ impl VisibilitySamples {
 }
 
 /// The deferred shading pass's set: the visibility image read (binding 0), the radiance
-/// written (1), both storage images in GENERAL, and the visibility samples read with
-/// texelFetch (2, a sampled image in GENERAL) where there are any.
+/// written (1), both storage images in GENERAL, the visibility samples read with texelFetch
+/// (2, a sampled image in GENERAL) where there are any, and the wavefront passes' buffers
+/// (from binding 3, render/wavefront.rs) where the pass is those.
 pub(super) fn shading_set(
     gpu: &Arc<Gpu>,
-    ids: &Image,
-    output: &Image,
-    samples: Option<&VisibilitySamples>,
+    (ids, output, samples): (&Image, &Image, Option<&VisibilitySamples>),
+    wavefront: Option<&WavefrontBuffers>,
 ) -> Result<DescriptorSet> {
     let (storage, general) = (vk::DescriptorType::STORAGE_IMAGE, vk::ImageLayout::GENERAL);
     let mut images = vec![
@@ -74,7 +76,14 @@ pub(super) fn shading_set(
     if let Some(x) = samples {
         images.push((vk::DescriptorType::SAMPLED_IMAGE, x.ids.view, general));
     }
-    DescriptorSet::images(gpu, &images)
+    match wavefront {
+        Some(b) => {
+            let (buffers, texels) = b.bindings();
+            let bindings = (FIRST_BINDING, &buffers[..], &texels[..]);
+            DescriptorSet::images_buffers_texels(gpu, &images, bindings)
+        }
+        None => DescriptorSet::images(gpu, &images),
+    }
 }
 
 /// The deferred pipeline's own images for a frame that [`Renderer::record`](super::Renderer::record)
@@ -89,6 +98,8 @@ pub struct DeferredTargets {
     pub set: DescriptorSet,
     /// The visibility samples' images (`--msaa N`), and their count (the key's part).
     pub samples: Option<VisibilitySamples>,
+    /// The wavefront passes' buffers, and their sizes (the key's part).
+    pub wavefront: Option<WavefrontBuffers>,
 }
 
 impl DeferredTargets {
@@ -96,6 +107,7 @@ impl DeferredTargets {
         gpu: &Arc<Gpu>,
         (w, h): (u32, u32),
         samples: vk::SampleCountFlags,
+        wavefront: Option<WavefrontSize>,
     ) -> Result<DeferredTargets> {
         let mut d = ImageDesc::color_target(w, h, super::technique::VISIBILITY_FORMAT);
         d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
@@ -104,13 +116,22 @@ impl DeferredTargets {
         out_desc.usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
         let output = Image::new(gpu, "deferred radiance", out_desc)?;
         let samples = VisibilitySamples::new(gpu, (w, h), samples)?;
-        let set = shading_set(gpu, &visibility, &output, samples.as_ref())?;
+        let wavefront = match wavefront {
+            Some(size) => Some(WavefrontBuffers::new(gpu, (w, h), size)?),
+            None => None,
+        };
+        let set = shading_set(
+            gpu,
+            (&visibility, &output, samples.as_ref()),
+            wavefront.as_ref(),
+        )?;
         Ok(DeferredTargets {
             key: (w, h),
             visibility,
             output,
             set,
             samples,
+            wavefront,
         })
     }
 
@@ -119,6 +140,11 @@ impl DeferredTargets {
         self.samples
             .as_ref()
             .map_or(vk::SampleCountFlags::TYPE_1, |x| x.samples)
+    }
+
+    /// The sizes of its wavefront buffers (None: none).
+    pub fn wavefront_size(&self) -> Option<WavefrontSize> {
+        self.wavefront.as_ref().map(|b| b.size)
     }
 }
 
@@ -177,26 +203,46 @@ pub(super) fn shading_uses(
     }
 }
 
-/// The deferred shading pass (shaders/deferred_shading.comp) over `w` x `h` pixels in 8 x 8
-/// tiles: the frame set (its object record offset 0: the pass reads the records by index),
-/// the scene's records, and the visibility image read with the output written (GENERAL).
+/// The deferred shading pass over `w` x `h` pixels: the fused pass
+/// (shaders/deferred_shading.comp) in 8 x 8 tiles, or the wavefront passes
+/// (render/wavefront.rs) with `wavefront`'s buffers; with the frame set (its object record
+/// offset 0: the passes read the records by index), the scene's records, and the shading set
+/// (the visibility image read and the output written, in GENERAL).
 pub(super) fn shading_pass(
-    cmd: vk::CommandBuffer,
-    pass: &Pipeline,
-    [frame, scene, images]: [&DescriptorSet; 3],
+    (gpu, cmd): (&Gpu, vk::CommandBuffer),
+    pass: &PostPass,
+    sets: [&DescriptorSet; 3],
     t: &Technique,
-    (w, h): (u32, u32),
-) {
-    let sets = [frame.set, scene.set, images.set];
-    pass.dispatch(
-        cmd,
-        (&sets, &[0]),
-        t.push.bytes(),
-        [w.div_ceil(8), h.div_ceil(8), 1],
-    );
+    ((w, h), wavefront): ((u32, u32), Option<&WavefrontBuffers>),
+) -> Result<()> {
+    match (pass, wavefront) {
+        (PostPass::Shading(fused), None) => {
+            let [frame, scene, images] = sets;
+            let sets = [frame.set, scene.set, images.set];
+            let groups = [w.div_ceil(8), h.div_ceil(8), 1];
+            fused.dispatch(cmd, (&sets, &[0]), t.push.bytes(), groups);
+            Ok(())
+        }
+        (PostPass::Wavefront(passes), Some(buffers)) => {
+            record_wavefront((gpu, cmd), passes, sets, t, ((w, h), buffers));
+            Ok(())
+        }
+        _ => Err(EngineError::Internal(
+            "the deferred shading pass and its targets disagree on the wavefront passes".into(),
+        )),
+    }
 }
 
 impl Renderer {
+    /// The sizes of `t`'s wavefront buffers with this renderer's band limit (None: `t` has
+    /// no wavefront passes).
+    pub(super) fn wavefront_size(&self, t: &Technique) -> Option<WavefrontSize> {
+        t.wavefront().map(|size| WavefrontSize {
+            max_rows: self.desc.max_wavefront_rows,
+            ..size
+        })
+    }
+
     /// `record`'s deferred frame: the visibility pass into `data`'s own visibility image
     /// (with the caller's depth), the shading pass into its own radiance image, and that
     /// blitted into `target.color_image` (left in COLOR_ATTACHMENT_OPTIMAL). Returns the draw
@@ -210,14 +256,18 @@ impl Renderer {
         data: &mut FrameData,
     ) -> Result<usize> {
         let (w, h) = (target.extent.width, target.extent.height);
-        let wanted =
-            |x: &DeferredTargets| x.key == (w, h) && x.sample_count() == t.visibility_samples;
+        let wanted = |x: &DeferredTargets| {
+            x.key == (w, h)
+                && x.sample_count() == t.visibility_samples
+                && x.wavefront_size() == self.wavefront_size(t)
+        };
         if !data.deferred.as_ref().is_some_and(wanted) {
             // The frame's previous images: free now, as `data` is in no pending frame.
             data.deferred = Some(DeferredTargets::new(
                 &self.gpu,
                 (w, h),
                 t.visibility_samples,
+                self.wavefront_size(t),
             )?);
         }
         let data = &*data;
@@ -281,7 +331,8 @@ impl Renderer {
         }
         let samples = x.samples.as_ref().map(|s| s.ids.raw);
         shading_uses(&mut images, (x.visibility.raw, x.output.raw), samples)?;
-        shading_pass(cmd, &pass, [&data.set, &scene.set, &x.set], t, (w, h));
+        let sets = [&data.set, &scene.set, &x.set];
+        shading_pass((gpu, cmd), &pass, sets, t, ((w, h), x.wavefront.as_ref()))?;
         blit_into_target((gpu, cmd, &mut images), x.output.raw, target)?;
         Ok(draw_calls)
     }

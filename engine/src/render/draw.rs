@@ -10,6 +10,7 @@ use super::deferred::{record_visibility_samples, shading_pass, shading_uses};
 use super::frames::{FrameData, Slot};
 use super::graph::FrameImages;
 use super::inputs::FrameInputs;
+use super::pipelines::PostPass;
 use super::ssaa::downsample_into;
 use super::taa::{resolve, TaaFrame};
 use super::targets::{PathTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
@@ -162,7 +163,7 @@ impl Renderer {
         targets: &Targets,
         scene: &GpuScene,
         t: &Technique,
-        (pipelines, downsample): (DrawPipelines, Option<&Pipeline>),
+        (pipelines, post): (DrawPipelines, Option<&PostPass>),
         (taa, read_back): (Option<&TaaFrame>, bool),
     ) -> Result<()> {
         let cmd = slot.commands.cmd;
@@ -175,7 +176,7 @@ impl Renderer {
             queries: Some(&slot.queries),
         };
         let mut images = FrameImages::new(&self.gpu, cmd);
-        let passes = (pipelines, downsample);
+        let passes = (pipelines, post);
         self.record_own((cmd, &mut images), &own, (scene, &draws), t, passes, taa)?;
         if read_back {
             self.record_readback((cmd, &mut images), targets, taa)?;
@@ -196,7 +197,7 @@ impl Renderer {
         own: &OwnFrame,
         (scene, draws): (&GpuScene, &[ObjectDraw]),
         t: &Technique,
-        (pipelines, downsample): (DrawPipelines, Option<&Pipeline>),
+        (pipelines, post): (DrawPipelines, Option<&PostPass>),
         taa: Option<&TaaFrame>,
     ) -> Result<usize> {
         let gpu: &Gpu = &self.gpu;
@@ -260,8 +261,8 @@ impl Renderer {
         }
         timestamp(1, vk::PipelineStageFlags2::ALL_COMMANDS);
         let out = targets.output.raw;
-        match (&targets.path, downsample) {
-            (PathTargets::Ssaa { large, downsample }, Some(down)) => {
+        match (&targets.path, post) {
+            (PathTargets::Ssaa { large, downsample }, Some(PostPass::Downsample(down))) => {
                 let frame = (gpu, cmd, &mut *images);
                 downsample_into(frame, down, downsample, (large.raw, out), (w, h, key.scale))?;
             }
@@ -269,14 +270,16 @@ impl Renderer {
                 PathTargets::Deferred {
                     visibility,
                     shading,
+                    wavefront,
                     ..
                 },
-                Some(shade),
+                Some(pass),
             ) => {
                 gpu.begin_label(cmd, "shading pass");
                 let samples = visibility_samples.map(|x| x.ids.raw);
                 shading_uses(images, (visibility.raw, out), samples)?;
-                shading_pass(cmd, shade, [&own.data.set, &scene.set, shading], t, (w, h));
+                let sets = [&own.data.set, &scene.set, shading];
+                shading_pass((gpu, cmd), pass, sets, t, ((w, h), wavefront.as_ref()))?;
                 gpu.end_label(cmd);
             }
             _ => {}

@@ -67,7 +67,7 @@ pub struct GpuObject {
 
 /// The deferred candidate walk's occlusion-contour rule: a neighbour of the same object is
 /// another surface where its view depth is off the first candidate's plane at its centre by
-/// more than this fraction of it. deferred_shading.comp's `CONTOUR_DEPTH` and the CPU twin's
+/// more than this fraction of it. include/candidates.glsl's `CONTOUR_DEPTH` and the CPU twin's
 /// (eval/deferred.rs) are this one value (tests/tests/interface.rs checks the GLSL's).
 pub const CONTOUR_DEPTH: f64 = 0.02;
 
@@ -250,8 +250,9 @@ pub fn objects(scene: &PreparedScene, inputs: &FrameInputs, order: &[usize]) -> 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PushConstants {
-    /// An object the push was made for (read by no shader: the record is bound per draw;
-    /// kept for the block's layout).
+    /// An object the push was made for (read by no draw's shader: the record is bound per
+    /// draw; kept for the block's layout). The wavefront passes read it as their band's first
+    /// row (render/wavefront.rs).
     pub object: u32,
     /// Footprint disk radius in pixels.
     pub radius: f32,

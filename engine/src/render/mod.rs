@@ -21,6 +21,7 @@ mod ssaa;
 mod stats;
 mod targets;
 mod warm;
+mod wavefront;
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -154,7 +155,7 @@ struct Sequence {
 
 /// The pipelines of the passes after a draw: SSAA's downsample or the deferred shading pass,
 /// and TAA's resolve (None: not drawn).
-type PassPipelines = (Option<Arc<Pipeline>>, Option<Arc<Pipeline>>);
+type PassPipelines = (Option<pipelines::PostPass>, Option<Arc<Pipeline>>);
 
 /// How a renderer is set up.
 #[derive(Clone, Debug)]
@@ -168,6 +169,10 @@ pub struct RendererDesc {
     /// taken); `None`: as many as the device's limits allow. Tests split small scenes with it
     /// to check that a split scene renders as one that is not.
     pub max_records_per_chunk: Option<u32>,
+    /// At most this many rows per band of the deferred candidate walk's wavefront passes (a
+    /// multiple of 8 is taken); `None`: as many as the device's limits allow. Tests split
+    /// small images with it to check that a split image renders as one that is not.
+    pub max_wavefront_rows: Option<u32>,
 }
 
 impl Default for RendererDesc {
@@ -176,6 +181,7 @@ impl Default for RendererDesc {
             frames_in_flight: 2,
             instrumentation: Instrumentation::default(),
             max_records_per_chunk: None,
+            max_wavefront_rows: None,
         }
     }
 }
@@ -402,6 +408,7 @@ impl Renderer {
             samples: t.samples,
             deferred: t.deferred,
             visibility_samples: t.visibility_samples,
+            wavefront: self.wavefront_size(t),
             taa: t.options().taa.is_some(),
         };
         if s.targets.as_ref().map(|x| x.key) != Some(key) {
@@ -543,7 +550,7 @@ impl Renderer {
                     every_run: t.deferred,
                     samples: samples.as_deref(),
                 },
-                post.as_deref(),
+                post.as_ref(),
             ),
             (taa.as_ref(), every || i + 1 == total),
         )?;

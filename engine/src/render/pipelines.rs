@@ -13,8 +13,9 @@ use super::interface::PushConstants;
 use super::taa::TaaPush;
 use super::targets::PassLayouts;
 use super::variant::{SceneShape, ShaderVariant, StageKind};
+use super::wavefront::WavefrontPasses;
 use super::{shaders, PassPipelines, Renderer, State, Technique};
-use crate::error::Result;
+use crate::error::{EngineError, Result};
 use crate::vk::pipeline::{ComputeDesc, Pipeline, PipelineDesc, Specialization, StageDesc};
 
 /// What a pipeline of the cache is keyed by.
@@ -25,6 +26,14 @@ pub(crate) enum PipelineKey {
     Draw(Box<PipelineDesc>),
     /// A compute pass's: shader, defines, specialization constants, push-constant size.
     Compute(ComputeDesc),
+}
+
+/// The pass after a draw: SSAA's downsample, the deferred shading pass, or the deferred
+/// candidate walk's wavefront passes (render/wavefront.rs).
+pub(crate) enum PostPass {
+    Downsample(Arc<Pipeline>),
+    Shading(Arc<Pipeline>),
+    Wavefront(Box<WavefrontPasses>),
 }
 
 /// Whether a built pipeline counts in `SetupStats::pipelines_built`: the upload's per-triangle
@@ -146,8 +155,9 @@ impl Renderer {
         )
     }
 
-    /// The deferred shading pass of `t` (None: forward), built on first use; its layout has
-    /// the frame set (0), the scene set (1) and the visibility set (2), and the draws' push
+    /// The deferred shading pass of `t` (None: forward), built on first use: the fused pass,
+    /// or the candidate walk's wavefront passes ([`Technique::wavefront`]); their layout has
+    /// the frame set (0), the scene set (1) and the shading set (2), and the draws' push
     /// constants.
     pub(super) fn shading_pass(
         &self,
@@ -155,17 +165,38 @@ impl Renderer {
         t: &Technique,
         set_layouts: [vk::DescriptorSetLayout; 3],
         shape: SceneShape,
-    ) -> Result<Option<Arc<Pipeline>>> {
-        let Some(stage) = t.shading_pass(&self.desc.instrumentation, shape) else {
-            return Ok(None);
+    ) -> Result<Option<PostPass>> {
+        let push_size = std::mem::size_of::<PushConstants>() as u32;
+        let mut build = |stage| {
+            let desc = ComputeDesc {
+                library: shaders::LIBRARY,
+                stage,
+                push_size,
+            };
+            self.cached(s, PipelineKey::Compute(desc), &set_layouts, Counted::Yes)
         };
-        let desc = ComputeDesc {
-            library: shaders::LIBRARY,
-            stage,
-            push_size: std::mem::size_of::<PushConstants>() as u32,
-        };
-        let key = PipelineKey::Compute(desc);
-        self.cached(s, key, &set_layouts, Counted::Yes).map(Some)
+        if let Some(stages) = t.wavefront_passes(&self.desc.instrumentation, shape) {
+            let mut built = Vec::with_capacity(stages.len());
+            for stage in stages {
+                built.push(build(stage)?);
+            }
+            let [pixels, sample_groups, samples, walk_groups, walks, resolve]: [Arc<Pipeline>; 6] =
+                built
+                    .try_into()
+                    .map_err(|_| EngineError::Internal("the wavefront passes are six".into()))?;
+            return Ok(Some(PostPass::Wavefront(Box::new(WavefrontPasses {
+                pixels,
+                sample_groups,
+                samples,
+                walk_groups,
+                walks,
+                resolve,
+            }))));
+        }
+        match t.shading_pass(&self.desc.instrumentation, shape) {
+            Some(stage) => Ok(Some(PostPass::Shading(build(stage)?))),
+            None => Ok(None),
+        }
     }
 
     /// The pipelines of the passes after the draw into targets whose sets have `layouts`
@@ -181,7 +212,7 @@ impl Renderer {
         shape: SceneShape,
     ) -> Result<PassPipelines> {
         let post = match (layouts.downsample, layouts.shading) {
-            (Some(l), _) => Some(self.downsample_pipeline(s, l)?),
+            (Some(l), _) => Some(PostPass::Downsample(self.downsample_pipeline(s, l)?)),
             (None, Some(l)) => {
                 self.shading_pass(s, t, [frame_layouts[0], frame_layouts[1], l], shape)?
             }

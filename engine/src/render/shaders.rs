@@ -28,6 +28,34 @@ const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/deferred_shading.comp"),
     ),
     (
+        "wavefront_pixels.comp",
+        include_str!("../../../shaders/wavefront_pixels.comp"),
+    ),
+    (
+        "wavefront_args.comp",
+        include_str!("../../../shaders/wavefront_args.comp"),
+    ),
+    (
+        "wavefront_samples.comp",
+        include_str!("../../../shaders/wavefront_samples.comp"),
+    ),
+    (
+        "wavefront_walks.comp",
+        include_str!("../../../shaders/wavefront_walks.comp"),
+    ),
+    (
+        "wavefront_resolve.comp",
+        include_str!("../../../shaders/wavefront_resolve.comp"),
+    ),
+    (
+        "include/candidates.glsl",
+        include_str!("../../../shaders/include/candidates.glsl"),
+    ),
+    (
+        "include/wavefront.glsl",
+        include_str!("../../../shaders/include/wavefront.glsl"),
+    ),
+    (
         "triangle_setup.comp",
         include_str!("../../../shaders/triangle_setup.comp"),
     ),

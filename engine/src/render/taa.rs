@@ -352,6 +352,7 @@ impl Renderer {
             samples: t.samples,
             deferred: t.deferred,
             visibility_samples: t.visibility_samples,
+            wavefront: self.wavefront_size(t),
             taa: true,
         };
         let mut guard = self.lock();
@@ -423,7 +424,7 @@ impl Renderer {
             &own,
             (scene, &draws),
             t,
-            (pipelines, post.as_deref()),
+            (pipelines, post.as_ref()),
             Some(&frame),
         )?;
         let result = history.colour[i % 2].raw;

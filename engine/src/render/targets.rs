@@ -9,6 +9,7 @@ use gpu_allocator::MemoryLocation;
 use super::deferred::{shading_set, VisibilitySamples};
 use super::ssaa::supersampled;
 use super::taa::TaaHistory;
+use super::wavefront::{WavefrontBuffers, WavefrontSize};
 use crate::error::Result;
 use crate::vk::buffer::Buffer;
 use crate::vk::descriptors::DescriptorSet;
@@ -32,6 +33,9 @@ pub struct TargetKey {
     pub deferred: bool,
     /// The deferred candidate walk's multisampled visibility pass (1: none).
     pub visibility_samples: vk::SampleCountFlags,
+    /// The deferred candidate walk's wavefront buffers (render/wavefront.rs; None: the fused
+    /// shading pass, or not deferred).
+    pub wavefront: Option<WavefrontSize>,
     /// TAA's histories are wanted (the output read as a storage image, the depth sampled).
     pub taa: bool,
 }
@@ -68,7 +72,8 @@ pub enum PathTargets {
     },
     /// Deferred: the visibility image the draw writes (`VISIBILITY_FORMAT`), the shading
     /// pass's set (the visibility image read, the output written, the visibility samples
-    /// read where there are any), and the candidate walk's visibility samples (`--msaa N`).
+    /// read where there are any, the wavefront buffers where the passes are those), the
+    /// candidate walk's visibility samples (`--msaa N`) and its wavefront buffers.
     Deferred {
         /// The visibility pass's image.
         visibility: Image,
@@ -76,6 +81,8 @@ pub enum PathTargets {
         shading: DescriptorSet,
         /// The multisampled visibility pass's images.
         samples: Option<VisibilitySamples>,
+        /// The wavefront passes' buffers (bound in the shading set).
+        wavefront: Option<WavefrontBuffers>,
     },
 }
 
@@ -116,11 +123,17 @@ impl Targets {
             let mut d = ImageDesc::color_target(w, h, super::technique::VISIBILITY_FORMAT);
             d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE;
             let visibility = Image::new(gpu, "visibility", d)?;
-            let shading = shading_set(gpu, &visibility, &output, samples.as_ref())?;
+            let wavefront = match key.wavefront {
+                Some(size) => Some(WavefrontBuffers::new(gpu, (w, h), size)?),
+                None => None,
+            };
+            let images = (&visibility, &output, samples.as_ref());
+            let shading = shading_set(gpu, images, wavefront.as_ref())?;
             PathTargets::Deferred {
                 visibility,
                 shading,
                 samples,
+                wavefront,
             }
         } else if s > 1 {
             let (large, downsample) = supersampled(gpu, (w, h, s), &output)?;

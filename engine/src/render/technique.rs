@@ -10,6 +10,7 @@ use super::interface::{
 use super::shaders::LIBRARY;
 use super::variant::SceneShape;
 use super::variant::{Instrumentation, ShaderVariant, StageKind};
+use super::wavefront::WavefrontSize;
 use crate::error::Result;
 use crate::options::{Edge, Mode, Normals, ShadingOptions, Stage};
 use crate::vk::pipeline::{PipelineDesc, StageDesc};
@@ -140,27 +141,80 @@ impl Technique {
         })
     }
 
+    /// The sizes of the deferred candidate walk's wavefront passes (render/wavefront.rs), where
+    /// this technique shades with them (`ShadingOptions::deferred_passes`). None: the fused
+    /// shading pass (deferred_shading.comp) or a forward technique.
+    pub(crate) fn wavefront(&self) -> Option<WavefrontSize> {
+        let Pipeline::Footprint(c, _) = self.pipeline else {
+            return None;
+        };
+        self.options.wavefront_passes().then(|| WavefrontSize {
+            samples: c.samples,
+            // candidates.glsl's MAX_CANDIDATES: the 3 x 3 centres and the pixel's visibility
+            // samples.
+            candidates: 9 + if c.msaa > 1 { c.msaa } else { 0 },
+            max_rows: None,
+        })
+    }
+
+    /// Whether it shades the deferred candidate walk in the wavefront passes
+    /// (`ShadingOptions::deferred_passes`; render/wavefront.rs).
+    pub fn shades_in_wavefront_passes(&self) -> bool {
+        self.wavefront().is_some()
+    }
+
+    /// The wavefront passes' descriptions (render/wavefront.rs, `SHADERS`; None where the
+    /// technique has none): the shading pass's constants and defines, each with its own.
+    pub(crate) fn wavefront_passes(
+        &self,
+        instrumentation: &Instrumentation,
+        shape: SceneShape,
+    ) -> Option<Vec<StageDesc>> {
+        self.wavefront()?;
+        let constants = self.footprint_constants()?.specialization();
+        let stages = super::wavefront::SHADERS.iter().map(|&(shader, walk_groups)| {
+            let variant = ShaderVariant {
+                walk_groups,
+                ..self.shading_variant(instrumentation, shape)
+            };
+            StageDesc {
+                shader,
+                constants: constants.clone(),
+                defines: variant.defines(StageKind::Compute),
+            }
+        });
+        Some(stages.collect())
+    }
+
+    /// The deferred passes' variant: the renderer's instrumentation, the scene's split of its
+    /// records, the visibility samples where there are any.
+    fn shading_variant(&self, instrumentation: &Instrumentation, shape: SceneShape) -> ShaderVariant {
+        ShaderVariant {
+            visibility_samples: self.visibility_samples != vk::SampleCountFlags::TYPE_1,
+            ..ShaderVariant::instrumented(instrumentation, shape)
+        }
+    }
+
+    /// The footprint pipeline's constants (None: the interpolated pipeline).
+    fn footprint_constants(&self) -> Option<FootprintConstants> {
+        match self.pipeline {
+            Pipeline::Footprint(c, _) => Some(c),
+            Pipeline::Interpolated { .. } => None,
+        }
+    }
+
     /// The deferred shading pass's description (None for a forward technique), with the
     /// renderer's instrumentation and the scene's split of its records.
     pub(crate) fn shading_pass(
         &self,
         instrumentation: &Instrumentation,
         shape: SceneShape,
-    ) -> Option<crate::vk::pipeline::StageDesc> {
-        let Pipeline::Footprint(c, _) = self.pipeline else {
-            return None;
-        };
-        self.deferred.then(|| {
-            let variant = ShaderVariant {
-                visibility_samples: self.visibility_samples != vk::SampleCountFlags::TYPE_1,
-                ..ShaderVariant::instrumented(instrumentation, shape)
-            };
-            let defines = variant.defines(StageKind::Compute);
-            crate::vk::pipeline::StageDesc {
-                shader: "deferred_shading.comp",
-                constants: c.specialization(),
-                defines,
-            }
+    ) -> Option<StageDesc> {
+        let c = self.footprint_constants()?;
+        self.deferred.then(|| StageDesc {
+            shader: "deferred_shading.comp",
+            constants: c.specialization(),
+            defines: self.shading_variant(instrumentation, shape).defines(StageKind::Compute),
         })
     }
 

@@ -65,6 +65,9 @@ pub struct ShaderVariant {
     pub depth_multisampled: bool,
     /// The deferred shading pass reads the candidate walk's visibility samples (`--msaa N`).
     pub visibility_samples: bool,
+    /// The wavefront passes' count pass writes the walk pass's workgroups, not the sample
+    /// pass's (shaders/wavefront_args.comp; render/wavefront.rs).
+    pub walk_groups: bool,
     /// What the renderer adds for measurements and tests.
     pub instrumentation: Instrumentation,
 }
@@ -89,6 +92,8 @@ pub const DEFINES: &[&str] = &[
     "DEPTH_MULTISAMPLED",
     // The deferred candidate walk's visibility samples (`visibility_samples`).
     "VISIBILITY_SAMPLES",
+    // The wavefront passes' walk count pass (`walk_groups`).
+    "ARGS_WALKS",
 ];
 
 impl ShaderVariant {
@@ -159,6 +164,9 @@ impl ShaderVariant {
             // The multisampled visibility image's binding (its count is MSAA's constant).
             d.push("VISIBILITY_SAMPLES".into());
         }
+        if stage == Compute && self.walk_groups {
+            d.push("ARGS_WALKS".into());
+        }
         d
     }
 }
@@ -183,6 +191,7 @@ mod tests {
             }),
             depth_multisampled: true,
             visibility_samples: true,
+            walk_groups: true,
             instrumentation: Instrumentation {
                 sample_count_output: true,
                 count_fragments: false,
@@ -222,7 +231,8 @@ mod tests {
                 "RECORD_CHUNKS=3",
                 "RECORD_CHUNK_SHIFT=18",
                 "DEPTH_MULTISAMPLED",
-                "VISIBILITY_SAMPLES"
+                "VISIBILITY_SAMPLES",
+                "ARGS_WALKS"
             ]
         );
         for stage in [

@@ -260,9 +260,29 @@ impl DescriptorSet {
         gpu: &Arc<Gpu>,
         images: &[(vk::DescriptorType, vk::ImageView, vk::ImageLayout)],
     ) -> Result<DescriptorSet> {
-        let types: Vec<_> = images.iter().map(|&(ty, ..)| (ty, 1)).collect();
-        let d = Self::with_bindings(gpu, 0, &types, vk::ShaderStageFlags::COMPUTE)?;
-        let infos: Vec<_> = images
+        Self::images_buffers_texels(gpu, images, (0, &[], &[]))
+    }
+
+    /// Images for a compute shader at bindings 0, 1, ... (as [`DescriptorSet::images`]), then
+    /// whole storage buffers at bindings `first_buffer`, `first_buffer + 1`, ..., then uniform
+    /// texel buffers at the bindings after them, one per view.
+    pub fn images_buffers_texels(
+        gpu: &Arc<Gpu>,
+        images: &[(vk::DescriptorType, vk::ImageView, vk::ImageLayout)],
+        (first_buffer, buffers, texels): (u32, &[&Buffer], &[&BufferView]),
+    ) -> Result<DescriptorSet> {
+        let (storage, texel) = (
+            vk::DescriptorType::STORAGE_BUFFER,
+            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+        );
+        let first_texel = first_buffer + buffers.len() as u32;
+        let types: Vec<_> = (images.iter().enumerate())
+            .map(|(b, &(ty, ..))| (b as u32, ty, 1))
+            .chain((0..buffers.len()).map(|i| (first_buffer + i as u32, storage, 1)))
+            .chain((0..texels.len()).map(|i| (first_texel + i as u32, texel, 1)))
+            .collect();
+        let d = Self::with_numbered_bindings(gpu, &types, vk::ShaderStageFlags::COMPUTE)?;
+        let image_infos: Vec<_> = images
             .iter()
             .map(|&(_, image_view, image_layout)| {
                 [vk::DescriptorImageInfo {
@@ -272,10 +292,12 @@ impl DescriptorSet {
                 }]
             })
             .collect();
-        let writes: Vec<_> = infos
+        let buffer_infos: Vec<_> = buffers
             .iter()
-            .zip(images)
-            .enumerate()
+            .map(|b| [vk::DescriptorBufferInfo::default().buffer(b.raw).range(vk::WHOLE_SIZE)])
+            .collect();
+        let views: Vec<[vk::BufferView; 1]> = texels.iter().map(|v| [v.raw]).collect();
+        let writes: Vec<_> = (image_infos.iter().zip(images).enumerate())
             .map(|(b, (info, &(ty, ..)))| {
                 vk::WriteDescriptorSet::default()
                     .dst_set(d.set)
@@ -283,9 +305,23 @@ impl DescriptorSet {
                     .descriptor_type(ty)
                     .image_info(info)
             })
+            .chain(buffer_infos.iter().enumerate().map(|(i, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(first_buffer + i as u32)
+                    .descriptor_type(storage)
+                    .buffer_info(info)
+            }))
+            .chain(views.iter().enumerate().map(|(i, view)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(first_texel + i as u32)
+                    .descriptor_type(texel)
+                    .texel_buffer_view(view)
+            }))
             .collect();
-        // SAFETY: the set is unused; the views are live and made with the usage their
-        // descriptor type needs (the caller's).
+        // SAFETY: the set is unused; the views and buffers are live and made with the usage
+        // their descriptor types need (the caller's).
         unsafe { gpu.device.update_descriptor_sets(&writes, &[]) };
         Ok(d)
     }

@@ -240,9 +240,41 @@ impl Pipeline {
     pub fn dispatch(
         &self,
         cmd: vk::CommandBuffer,
-        (sets, dynamic_offsets): (&[vk::DescriptorSet], &[u32]),
+        sets: (&[vk::DescriptorSet], &[u32]),
         push: &[u8],
         groups: [u32; 3],
+    ) {
+        self.bind(cmd, sets, push);
+        // SAFETY: as `bind`'s.
+        unsafe {
+            self.gpu
+                .device
+                .cmd_dispatch(cmd, groups[0], groups[1], groups[2])
+        };
+    }
+
+    /// As [`Pipeline::dispatch`], with the workgroup counts read by the device from `buffer`
+    /// at `offset` (a `VkDispatchIndirectCommand` written by an earlier pass, made visible to
+    /// DRAW_INDIRECT by the caller's barrier).
+    pub fn dispatch_indirect(
+        &self,
+        cmd: vk::CommandBuffer,
+        sets: (&[vk::DescriptorSet], &[u32]),
+        push: &[u8],
+        (buffer, offset): (vk::Buffer, vk::DeviceSize),
+    ) {
+        self.bind(cmd, sets, push);
+        // SAFETY: as `bind`'s; `buffer` was made with INDIRECT_BUFFER usage and holds a
+        // VkDispatchIndirectCommand at the 4-aligned `offset` (the caller's).
+        unsafe { self.gpu.device.cmd_dispatch_indirect(cmd, buffer, offset) };
+    }
+
+    /// Bind this compute pipeline, its sets and its push constants on `cmd`.
+    fn bind(
+        &self,
+        cmd: vk::CommandBuffer,
+        (sets, dynamic_offsets): (&[vk::DescriptorSet], &[u32]),
+        push: &[u8],
     ) {
         let d = &self.gpu.device;
         // SAFETY: `cmd` is recording outside rendering; the caller keeps the pipeline, the sets
@@ -261,7 +293,6 @@ impl Pipeline {
             if !push.is_empty() {
                 d.cmd_push_constants(cmd, self.layout, vk::ShaderStageFlags::COMPUTE, 0, push);
             }
-            d.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
         }
     }
 }
