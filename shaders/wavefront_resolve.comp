@@ -33,7 +33,7 @@ void main() {
         vec3 sum = vec3(0.0);
         uint hits = 0u, walked = 0u, walks = 0u;
         for (uint j = 0u; j < k; ++j) {
-            vec4 r = sample_results.results[range.x + j];
+            vec4 r = texelFetch(result_texels, int(range.x + j));
             uint flags = uint(r.w);
             sum += r.rgb;
             hits += flags & 1u;

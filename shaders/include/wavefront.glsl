@@ -45,8 +45,9 @@ layout(set = 2, binding = 4, std430) buffer Candidates {
 // storage-buffer load with a per-lane address runs lane by lane.
 layout(set = 2, binding = 9) uniform samplerBuffer candidate_texels;
 layout(set = 2, binding = 10) uniform usamplerBuffer candidate_ids;
-// The sample list read as texels (RG32UI), likewise.
+// The sample list read as texels (RG32UI), and the samples' results (RGBA32F), likewise.
 layout(set = 2, binding = 11) uniform usamplerBuffer sample_texels;
+layout(set = 2, binding = 12) uniform samplerBuffer result_texels;
 
 // Per pixel: (its first entry in the sample list, K, n | mixed << 8, 0).
 layout(set = 2, binding = 5, std430) buffer Pixels {

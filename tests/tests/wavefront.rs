@@ -175,3 +175,57 @@ fn a_sample_list_past_one_row_of_workgroups_is_dispatched_whole() {
     let (b, ..) = counting.render(&s, &walk(16, false, DeferredPasses::Fused), size);
     assert!(a.radiance == b.radiance, "the wavefront image differs");
 }
+
+/// The wavefront passes are timed pass by pass (`RenderStats::shading_passes_ms`: six passes,
+/// the pixels', the samples' and the walks' taking time, within the frame's time after the
+/// draw); the fused pass reports none.
+#[test]
+fn the_wavefront_passes_are_timed_one_by_one() {
+    let h = Harness::new();
+    let s = scene(SPHERE_AND_TEAPOT);
+    let o = walk(16, false, DeferredPasses::Wavefront);
+    let prepared = anisophong::prepare(&s, &o, Some((96, 72))).unwrap();
+    let (_, stats) = h
+        .renderer()
+        .render(&prepared, &o, anisophong::FrameCount(3))
+        .unwrap();
+    let names: Vec<&str> = stats
+        .shading_passes_ms
+        .iter()
+        .map(|p| p.pass.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "pixels",
+            "sample groups",
+            "samples",
+            "walk groups",
+            "walks",
+            "resolve"
+        ]
+    );
+    let ms = |name: &str| {
+        let p = stats
+            .shading_passes_ms
+            .iter()
+            .find(|p| p.pass == name)
+            .unwrap();
+        assert_eq!(p.timing.frames, 3, "{name}: the timed frames");
+        p.timing.median_ms
+    };
+    assert!(ms("pixels") > 0.0 && ms("samples") > 0.0 && ms("walks") > 0.0);
+    let after_draw = stats.gpu_passes_ms.as_ref().unwrap().1.max_ms;
+    let sum: f64 = stats
+        .shading_passes_ms
+        .iter()
+        .map(|p| p.timing.min_ms)
+        .sum();
+    assert!(
+        sum <= after_draw * 1.01,
+        "the passes {sum} ms, after the draw {after_draw} ms"
+    );
+    let fused = walk(16, false, DeferredPasses::Fused);
+    let (_, stats, _) = h.render(&s, &fused, (96, 72));
+    assert!(stats.shading_passes_ms.is_empty());
+}

@@ -24,6 +24,7 @@ use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::image::{Image, ImageDesc};
 use crate::vk::pipeline::Pipeline;
+use crate::vk::query::Queries;
 
 /// The deferred candidate walk's multisampled visibility pass (`--msaa N`): its ids at N
 /// samples per pixel (`VISIBILITY_FORMAT`, read by the shading pass with texelFetch) and its
@@ -207,25 +208,27 @@ pub(super) fn shading_uses(
 /// (shaders/deferred_shading.comp) in 8 x 8 tiles, or the wavefront passes
 /// (render/wavefront.rs) with `wavefront`'s buffers; with the frame set (its object record
 /// offset 0: the passes read the records by index), the scene's records, and the shading set
-/// (the visibility image read and the output written, in GENERAL).
+/// (the visibility image read and the output written, in GENERAL). The wavefront passes are
+/// timed where `queries` are given: returns the timestamps they wrote
+/// (render/wavefront.rs, `record_wavefront`).
 pub(super) fn shading_pass(
-    (gpu, cmd): (&Gpu, vk::CommandBuffer),
+    (gpu, cmd, queries): (&Gpu, vk::CommandBuffer, Option<&Queries>),
     pass: &PostPass,
     sets: [&DescriptorSet; 3],
     t: &Technique,
     ((w, h), wavefront): ((u32, u32), Option<&WavefrontBuffers>),
-) -> Result<()> {
+) -> Result<u32> {
     match (pass, wavefront) {
         (PostPass::Shading(fused), None) => {
             let [frame, scene, images] = sets;
             let sets = [frame.set, scene.set, images.set];
             let groups = [w.div_ceil(8), h.div_ceil(8), 1];
             fused.dispatch(cmd, (&sets, &[0]), t.push.bytes(), groups);
-            Ok(())
+            Ok(0)
         }
         (PostPass::Wavefront(passes), Some(buffers)) => {
-            record_wavefront((gpu, cmd), passes, sets, t, ((w, h), buffers));
-            Ok(())
+            let frame = (gpu, cmd, queries);
+            Ok(record_wavefront(frame, passes, sets, t, ((w, h), buffers)))
         }
         _ => Err(EngineError::Internal(
             "the deferred shading pass and its targets disagree on the wavefront passes".into(),
@@ -332,7 +335,13 @@ impl Renderer {
         let samples = x.samples.as_ref().map(|s| s.ids.raw);
         shading_uses(&mut images, (x.visibility.raw, x.output.raw), samples)?;
         let sets = [&data.set, &scene.set, &x.set];
-        shading_pass((gpu, cmd), &pass, sets, t, ((w, h), x.wavefront.as_ref()))?;
+        shading_pass(
+            (gpu, cmd, None),
+            &pass,
+            sets,
+            t,
+            ((w, h), x.wavefront.as_ref()),
+        )?;
         blit_into_target((gpu, cmd, &mut images), x.output.raw, target)?;
         Ok(draw_calls)
     }

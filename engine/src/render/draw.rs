@@ -73,6 +73,8 @@ pub(super) struct OwnFrame<'a> {
     pub targets: &'a Targets,
     pub data: &'a FrameData,
     pub queries: Option<&'a crate::vk::query::Queries>,
+    /// Where the timestamps the wavefront passes wrote after the frame's own are counted.
+    pub pass_timestamps: Option<&'a std::cell::Cell<u32>>,
 }
 
 /// A history left in GENERAL after a transfer read it, for the next frame's resolve.
@@ -169,11 +171,13 @@ impl Renderer {
         let cmd = slot.commands.cmd;
         slot.commands.begin()?;
         slot.queries.reset(cmd);
+        slot.pass_timestamps.set(0);
         let draws = every_object(scene);
         let own = OwnFrame {
             targets,
             data: &slot.data,
             queries: Some(&slot.queries),
+            pass_timestamps: Some(&slot.pass_timestamps),
         };
         let mut images = FrameImages::new(&self.gpu, cmd);
         let passes = (pipelines, post);
@@ -279,7 +283,11 @@ impl Renderer {
                 let samples = visibility_samples.map(|x| x.ids.raw);
                 shading_uses(images, (visibility.raw, out), samples)?;
                 let sets = [&own.data.set, &scene.set, shading];
-                shading_pass((gpu, cmd), pass, sets, t, ((w, h), wavefront.as_ref()))?;
+                let frame = (gpu, cmd, own.queries);
+                let written = shading_pass(frame, pass, sets, t, ((w, h), wavefront.as_ref()))?;
+                if let Some(c) = own.pass_timestamps {
+                    c.set(written);
+                }
                 gpu.end_label(cmd);
             }
             _ => {}

@@ -165,11 +165,20 @@ pub(crate) struct InFlight {
     pub index: usize,
 }
 
+/// The timestamps of a frame of the renderer's own: 0 before the draw, 1 after it, 2 after
+/// the pass after it (and TAA's resolve), 3 at the end.
+pub(crate) const FRAME_TIMESTAMPS: u32 = 4;
+/// And after them, the wavefront passes' (render/wavefront.rs): one after each pass of each
+/// band, for up to this many bands (a frame of more bands times none of its passes).
+pub(crate) const TIMED_BANDS: u32 = 16;
+
 /// One frame in flight's resources.
 pub(crate) struct Slot {
     pub commands: Commands,
     pub data: FrameData,
     pub queries: Queries,
+    /// The wavefront passes' timestamps its frame wrote after the frame's own (0: none).
+    pub pass_timestamps: std::cell::Cell<u32>,
     pub pending: Option<InFlight>,
 }
 
@@ -178,7 +187,11 @@ impl Slot {
         Ok(Slot {
             commands: Commands::new(gpu, "frame commands")?,
             data: FrameData::new(gpu, objects)?,
-            queries: Queries::new(gpu, 4)?,
+            queries: Queries::new(
+                gpu,
+                FRAME_TIMESTAMPS + TIMED_BANDS * super::wavefront::PASSES as u32,
+            )?,
+            pass_timestamps: std::cell::Cell::new(0),
             pending: None,
         })
     }

@@ -47,7 +47,9 @@ pub use offscreen::{read_pixels, OffscreenTarget};
 use prepare::PreparedScene;
 pub use present::{Presented, Presenter};
 use stats::median_timing;
-pub use stats::{CandidateStats, FrameRecord, RenderStats, SetupStats, TextureStats, Timing};
+pub use stats::{
+    CandidateStats, FrameRecord, PassTiming, RenderStats, SetupStats, TextureStats, Timing,
+};
 pub use subdivide::SubdivStats;
 pub use survey::{survey, DeviceReport};
 use targets::{TargetKey, Targets};
@@ -147,7 +149,7 @@ fn check_finite(
 /// counters (fragments, and the candidate walk's counts).
 struct Sequence {
     images: Vec<Vec<[f32; 4]>>,
-    times: Vec<(f64, f64)>,
+    times: Vec<FrameTimes>,
     records: Vec<FrameRecord>,
     pipeline: Option<PipelineStats>,
     counted: Option<(u64, stats::CandidateStats)>,
@@ -213,15 +215,47 @@ pub struct Renderer {
 /// Wait for slot `k`'s frame, if it has one, and unless it was the warm-up frame add its times:
 /// the draw (timestamps 0 to 1) and the draw with the pass after it (SSAA's downsample, the
 /// deferred shading pass; 0 to 2).
-fn finish_slot(s: &mut State, k: usize, times: &mut Vec<(f64, f64)>) -> Result<()> {
+fn finish_slot(s: &mut State, k: usize, times: &mut Vec<FrameTimes>) -> Result<()> {
     if let Some(done) = s.slots[k].wait()? {
         if done.index > 0 {
-            if let Some(ms) = s.slots[k].queries.read_ms()? {
-                times.push((ms[1], ms[2]));
+            let slot = &s.slots[k];
+            let written = frames::FRAME_TIMESTAMPS + slot.pass_timestamps.get();
+            if let Some(ms) = slot.queries.read_first_ms(written)? {
+                times.push(FrameTimes {
+                    draw: ms[1],
+                    total: ms[2],
+                    passes: wavefront::pass_times(&ms),
+                });
             }
         }
     }
     Ok(())
+}
+
+/// One timed frame's GPU milliseconds: from its start to the draw's end and to the pass
+/// after it's end, and each wavefront pass's (None: none timed).
+struct FrameTimes {
+    draw: f64,
+    total: f64,
+    passes: Option<[f64; wavefront::PASSES]>,
+}
+
+/// The wavefront passes' timings over the frames that timed them all (empty: none did).
+fn shading_pass_timings(times: &[FrameTimes]) -> Vec<PassTiming> {
+    let timed: Vec<&[f64; wavefront::PASSES]> =
+        times.iter().filter_map(|t| t.passes.as_ref()).collect();
+    if timed.len() < times.len() || timed.is_empty() {
+        return Vec::new();
+    }
+    (wavefront::PASS_NAMES.iter().enumerate())
+        .filter_map(|(i, name)| {
+            let timing = median_timing(timed.iter().map(|t| t[i]).collect())?;
+            Some(PassTiming {
+                pass: name.to_string(),
+                timing,
+            })
+        })
+        .collect()
 }
 
 impl Renderer {
@@ -368,9 +402,11 @@ impl Renderer {
                 width: w,
                 height: h,
                 triangles: prepared.triangle_count(),
-                gpu_ms: median_timing(times.iter().map(|t| t.1).collect()),
-                gpu_passes_ms: median_timing(times.iter().map(|t| t.0).collect())
-                    .zip(median_timing(times.iter().map(|t| t.1 - t.0).collect())),
+                gpu_ms: median_timing(times.iter().map(|t| t.total).collect()),
+                gpu_passes_ms: median_timing(times.iter().map(|t| t.draw).collect()).zip(
+                    median_timing(times.iter().map(|t| t.total - t.draw).collect()),
+                ),
+                shading_passes_ms: shading_pass_timings(&times),
                 pipeline,
                 setup: s.setup,
                 frames: records,

@@ -19,6 +19,15 @@ pub struct Timing {
     pub samples_ms: Vec<f64>,
 }
 
+/// One pass's GPU time over the timed frames.
+#[derive(Clone, Debug, Serialize)]
+pub struct PassTiming {
+    /// The pass (render/wavefront.rs, `PASS_NAMES`).
+    pub pass: String,
+    /// Its time.
+    pub timing: Timing,
+}
+
 /// What the renderer has set up so far (cumulative over its life).
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct SetupStats {
@@ -63,6 +72,11 @@ pub struct RenderStats {
     /// after it (SSAA's downsample, the deferred shading pass; about 0 otherwise), each the
     /// median of its own frames' times (so the two medians need not sum to `gpu_ms`).
     pub gpu_passes_ms: Option<(Timing, Timing)>,
+    /// The deferred candidate walk's wavefront passes, each its own median over the frames
+    /// (`--deferred-passes wavefront`; empty otherwise, or where a frame's bands were too many
+    /// to time): from the timestamp before each pass (the draw's end, or the pass before) to
+    /// its own, summed over the bands.
+    pub shading_passes_ms: Vec<PassTiming>,
     /// Pipeline statistics of the last frame (None where the device has no statistics queries).
     pub pipeline: Option<PipelineStats>,
     /// The renderer's uploads and pipeline builds so far.

@@ -410,6 +410,7 @@ impl Renderer {
             targets: &r.targets,
             data,
             queries: None,
+            pass_timestamps: None,
         };
         let pipelines = DrawPipelines {
             single: &pipeline,

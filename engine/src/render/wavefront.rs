@@ -19,6 +19,9 @@ use crate::vk::commands::memory_barrier;
 use crate::vk::descriptors::DescriptorSet;
 use crate::vk::device::Gpu;
 use crate::vk::pipeline::Pipeline;
+use crate::vk::query::Queries;
+
+use super::frames::{FRAME_TIMESTAMPS, TIMED_BANDS};
 
 /// What a frame's wavefront buffers are sized for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -44,7 +47,7 @@ const WAVE_BYTES: u64 = 48;
 const SAMPLE_GROUPS: vk::DeviceSize = 16;
 const WALK_GROUPS: vk::DeviceSize = 32;
 
-/// The buffers between the wavefront passes (include/wavefront.glsl, bindings 3 to 11), each
+/// The buffers between the wavefront passes (include/wavefront.glsl, bindings 3 to 12), each
 /// sized for the most a band of `rows` rows can ask of it: every pixel at `samples` footprint
 /// samples, every sample walking, `candidates` candidates per pixel.
 pub struct WavefrontBuffers {
@@ -60,8 +63,9 @@ pub struct WavefrontBuffers {
     /// The candidates read as texels (a gather per vec4 on llvmpipe, where a storage-buffer
     /// load runs lane by lane): as RGBA32F, and as RGBA32UI for the ids.
     candidate_texels: [BufferView; 2],
-    /// The sample list read as texels (RG32UI).
+    /// The sample list read as texels (RG32UI), and the samples' results (RGBA32F).
     list_texels: BufferView,
+    result_texels: BufferView,
 }
 
 /// The most bytes of one wavefront buffer, whatever the device allows: a band of rows is
@@ -138,6 +142,8 @@ impl WavefrontBuffers {
         ];
         let list = make("wavefront sample list", list_bytes, texels)?;
         let list_texels = BufferView::new(gpu, &list, vk::Format::R32G32_UINT)?;
+        let results = make("wavefront sample results", result_bytes, texels)?;
+        let result_texels = BufferView::new(gpu, &results, vk::Format::R32G32B32A32_SFLOAT)?;
         Ok(WavefrontBuffers {
             size,
             rows,
@@ -147,14 +153,15 @@ impl WavefrontBuffers {
             pixels: make("wavefront pixels", pixel_bytes, none)?,
             list,
             list_texels,
-            results: make("wavefront sample results", result_bytes, none)?,
+            results,
+            result_texels,
             queue: make("wavefront walk queue", queue_bytes, none)?,
         })
     }
 
     /// The buffers at bindings FIRST_BINDING, FIRST_BINDING + 1, ..., in the shaders' order,
     /// and the texel views at the bindings after them.
-    pub fn bindings(&self) -> ([&Buffer; 6], [&BufferView; 3]) {
+    pub fn bindings(&self) -> ([&Buffer; 6], [&BufferView; 4]) {
         let buffers = [
             &self.wave,
             &self.candidates,
@@ -167,6 +174,7 @@ impl WavefrontBuffers {
             &self.candidate_texels[0],
             &self.candidate_texels[1],
             &self.list_texels,
+            &self.result_texels,
         ];
         (buffers, texels)
     }
@@ -183,9 +191,22 @@ pub struct WavefrontPasses {
     pub resolve: Arc<Pipeline>,
 }
 
+/// The wavefront passes of a band.
+pub const PASSES: usize = 6;
+
+/// Their names, in order (`RenderStats::shading_passes_ms`).
+pub const PASS_NAMES: [&str; PASSES] = [
+    "pixels",
+    "sample groups",
+    "samples",
+    "walk groups",
+    "walks",
+    "resolve",
+];
+
 /// The shaders of the wavefront passes in [`WavefrontPasses`]' order, each with whether it is
 /// the walk pass's count (`ShaderVariant::walk_groups`) rather than the sample pass's.
-pub const SHADERS: [(&str, bool); 6] = [
+pub const SHADERS: [(&str, bool); PASSES] = [
     ("wavefront_pixels.comp", false),
     ("wavefront_args.comp", false),
     ("wavefront_samples.comp", false),
@@ -214,21 +235,25 @@ fn between_passes(gpu: &Gpu, cmd: vk::CommandBuffer) {
 
 /// The wavefront candidate walk over `w` x `h` pixels, band by band: the counters zeroed,
 /// then the passes in order with a barrier between each (the sample and walk passes
-/// dispatched indirectly).
+/// dispatched indirectly). Where `queries` are given, a timestamp after each pass of each of
+/// the first TIMED_BANDS bands, from FRAME_TIMESTAMPS on; returns how many were written.
 /// `sets`: the frame set (its object record offset 0), the scene's records, the shading set
 /// with `buffers` bound. The caller has made the visibility image readable and the radiance
 /// writable by compute (deferred.rs, `shading_uses`).
 pub(super) fn record_wavefront(
-    (gpu, cmd): (&Gpu, vk::CommandBuffer),
+    (gpu, cmd, queries): (&Gpu, vk::CommandBuffer, Option<&Queries>),
     passes: &WavefrontPasses,
     [frame, scene, images]: [&DescriptorSet; 3],
     t: &Technique,
     ((w, h), buffers): ((u32, u32), &WavefrontBuffers),
-) {
+) -> u32 {
     let sets = ([frame.set, scene.set, images.set], [0u32]);
     let sets = (&sets.0[..], &sets.1[..]);
     let wave = buffers.wave.raw;
     let storage = vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE;
+    let bands = h.div_ceil(buffers.rows.max(1));
+    let timed = queries.filter(|_| bands <= TIMED_BANDS);
+    let mut written = 0;
     for first in (0..h).step_by(buffers.rows.max(1) as usize) {
         let rows = buffers.rows.min(h - first);
         // The band's first row, in the push block's `object` (read by no other shader).
@@ -267,6 +292,7 @@ pub(super) fn record_wavefront(
             (&passes.walks, None, WALK_GROUPS),
             (&passes.resolve, Some(tiles), 0),
         ];
+        debug_assert_eq!(order.len(), PASSES);
         for (i, (pass, groups, offset)) in order.into_iter().enumerate() {
             if i > 0 {
                 between_passes(gpu, cmd);
@@ -275,13 +301,61 @@ pub(super) fn record_wavefront(
                 Some(groups) => pass.dispatch(cmd, sets, push, groups),
                 None => pass.dispatch_indirect(cmd, sets, push, (wave, offset)),
             }
+            if let Some(q) = timed {
+                let stage = vk::PipelineStageFlags2::COMPUTE_SHADER;
+                q.timestamp(cmd, FRAME_TIMESTAMPS + written, stage);
+                written += 1;
+            }
         }
     }
+    written
+}
+
+/// Each wavefront pass's time in a frame from its timestamps `ms` (milliseconds from
+/// timestamp 0, FRAME_TIMESTAMPS of the frame's own and then those `record_wavefront` wrote):
+/// a pass's time is from the timestamp before it (the draw's end, or the pass before) to its
+/// own, summed over the bands.
+pub(super) fn pass_times(ms: &[f64]) -> Option<[f64; PASSES]> {
+    let after = ms.get(FRAME_TIMESTAMPS as usize..)?;
+    if after.is_empty() || after.len() % PASSES != 0 {
+        return None;
+    }
+    let mut times = [0.0; PASSES];
+    let mut before = *ms.get(1)?;
+    for (i, &t) in after.iter().enumerate() {
+        times[i % PASSES] += t - before;
+        before = t;
+    }
+    Some(times)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_pass_is_timed_from_the_timestamp_before_it_and_summed_over_bands() {
+        // The frame's four (0, the draw's end at 2, the shading's end, the frame's end), then
+        // two bands of six passes.
+        let mut ms = vec![0.0, 2.0, 30.0, 31.0];
+        ms.extend([3.0, 3.5, 8.0, 8.5, 20.0, 21.0]);
+        ms.extend([22.0, 22.5, 24.0, 24.5, 28.0, 29.0]);
+        let t = pass_times(&ms).unwrap();
+        assert_eq!(
+            t,
+            [
+                1.0 + 1.0,
+                0.5 + 0.5,
+                4.5 + 1.5,
+                0.5 + 0.5,
+                11.5 + 3.5,
+                1.0 + 1.0
+            ]
+        );
+        // None written, or a band cut short: nothing to report.
+        assert!(pass_times(&ms[..4]).is_none());
+        assert!(pass_times(&ms[..9]).is_none());
+    }
 
     fn limits(range: u32, texels: u32) -> vk::PhysicalDeviceLimits {
         vk::PhysicalDeviceLimits {

@@ -107,10 +107,16 @@ impl Queries {
     /// Milliseconds from timestamp 0 to each timestamp (the first is 0); `None` when the
     /// queue has no valid timestamp bits.
     pub fn read_ms(&self) -> Result<Option<Vec<f64>>> {
+        self.read_first_ms(self.count)
+    }
+
+    /// The same of the first `n` timestamps (at most the pool's; those a frame wrote: one
+    /// that was reset and not written would never be available).
+    pub fn read_first_ms(&self, n: u32) -> Result<Option<Vec<f64>>> {
         if !self.gpu.features.timestamps {
             return Ok(None);
         }
-        let mut ticks = vec![0u64; self.count as usize];
+        let mut ticks = vec![0u64; n.min(self.count) as usize];
         // SAFETY: the command buffer that wrote these queries has completed (fence waited).
         unsafe {
             self.gpu.device.get_query_pool_results(

@@ -193,6 +193,10 @@ fn timings_or_notes(
             if let Some((draw, after)) = &render_stats.gpu_passes_ms {
                 // The draw (the visibility pass when deferred) and the pass after it.
                 json["gpu_passes_ms"] = serde_json::json!({"draw": draw, "after_draw": after});
+                // The deferred candidate walk's wavefront passes, by name.
+                for p in &render_stats.shading_passes_ms {
+                    json["gpu_passes_ms"][p.pass.as_str()] = serde_json::json!(p.timing);
+                }
             }
         }
         None => notes.push(format!(
