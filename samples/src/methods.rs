@@ -104,7 +104,8 @@ impl Method {
 /// tables): `--samples auto --adaptive two-stage` at the full run's three tolerances,
 /// hybrid without the subdivision pre-pass (`--max-subdiv 0`; its truth is the loaded mesh's,
 /// as the other rows' `loaded_rmse`), `--msaa 4` hybrid and walking at K = 2 and 4, and
-/// walking with `--walk-silhouette fallback` at K = 2, 4 and 16.
+/// walking with `--walk-silhouette fallback` at K = 2, 4 and 16, and deferred walking with
+/// the passes `--deferred-passes auto` does not pick.
 pub fn extras() -> Vec<Method> {
     let mut v: Vec<Method> = [0.01, 0.04, 0.1]
         .into_iter()
@@ -176,6 +177,31 @@ pub fn extras() -> Vec<Method> {
             "walk msaa4"
         };
         v.push(method(Family::Deferred, option, label.into(), 16, o));
+    }
+    // Deferred walking with the passes its `--deferred-passes auto` does not pick: K = 16 and
+    // 64 as wavefront passes, `--samples auto` up to 16 and 64 fused (the same images as the
+    // full run's rows; the time of the other structure).
+    for (adaptive, most) in [(false, 16), (false, 64), (true, 16), (true, 64)] {
+        let mut o = ShadingOptions::new(Mode::Aniso);
+        o.pipeline = anisophong::RenderPath::Deferred;
+        (o.samples, o.edge, o.adaptive, o.tolerance) = (most, Edge::Walk, adaptive, 0.04);
+        let (passes, label) = match (adaptive, most) {
+            (false, k) => (
+                anisophong::DeferredPasses::Wavefront,
+                format!("deferred walk K={k} wavefront"),
+            ),
+            (true, 16) => (
+                anisophong::DeferredPasses::Fused,
+                "deferred walk auto T=0.04 max 16 fused".into(),
+            ),
+            (true, _) => (
+                anisophong::DeferredPasses::Fused,
+                "deferred walk auto T=0.04 fused".into(),
+            ),
+        };
+        o.deferred_passes = passes;
+        let option = if adaptive { "walk auto" } else { "walk" };
+        v.push(method(Family::Deferred, option, label, most, o));
     }
     // Walking with the rays that pass over a silhouette given to the fallback (as before the
     // crest), at the K where the crest decided against hybrid (2) and beyond.

@@ -37,6 +37,9 @@ pub struct ProfileRow {
     /// the shading pass; SSAA's draw and downsample. NaN for one-pass methods.
     pub first_pass_ms: f64,
     pub second_pass_ms: f64,
+    /// The deferred candidate walk's wavefront passes, each its median ms (empty for the
+    /// others); in the CSV as `pass=ms` joined by semicolons.
+    pub wavefront_passes_ms: Vec<(String, f64)>,
 }
 
 /// Profile every method on `warm` with `frames` timed frames each, reporting progress on
@@ -91,6 +94,9 @@ pub fn run(
                 .gpu_passes_ms
                 .as_ref()
                 .map_or(f64::NAN, |p| p.1.median_ms),
+            wavefront_passes_ms: (stats.shading_passes_ms.iter())
+                .map(|p| (p.pass.clone(), p.timing.median_ms))
+                .collect(),
         });
         eprintln!(
             "[{:>2}/{}] {:<28} {:>9.3} ms (min {:.3}, max {:.3}), {} fragment invocations",
@@ -109,12 +115,12 @@ pub fn run(
     let mut csv = String::from(
         "method,family,option,mode,width,height,triangles,gpu_ms_median,gpu_ms_min,gpu_ms_max,frames,\
          fragment_invocations,primitives,covered_pixels,shading_evaluations_per_pixel,\
-         first_pass_ms,second_pass_ms\n",
+         first_pass_ms,second_pass_ms,wavefront_passes_ms\n",
     );
     for r in &rows {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{},{:.3},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{},{:.3},{:.4},{:.4},{}",
             r.method,
             r.family,
             r.option,
@@ -131,7 +137,11 @@ pub fn run(
             r.covered_pixels,
             r.shading_evaluations_per_pixel,
             r.first_pass_ms,
-            r.second_pass_ms
+            r.second_pass_ms,
+            (r.wavefront_passes_ms.iter())
+                .map(|(pass, ms)| format!("{pass}={ms:.4}"))
+                .collect::<Vec<_>>()
+                .join(";")
         );
     }
     let csv_path = dir.join("profile.csv");

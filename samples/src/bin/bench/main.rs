@@ -56,8 +56,8 @@ struct Args {
     /// writes under out/bench-only and leaves BENCHMARKS.md alone.
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
-    /// Only these scenes (comma-separated names of the full run's scenes, or suzanne and spot,
-    /// which the full run leaves out).
+    /// Only these scenes (comma-separated names of the full run's scenes, or suzanne, spot and
+    /// spot-16-lights, which the full run leaves out).
     #[arg(long, value_delimiter = ',')]
     scenes: Vec<String>,
     /// Redraw the plots (tradeoff.png, tradeoff-interior.png) from the out dir's
@@ -169,6 +169,10 @@ pub struct Row {
     pub loaded_interior_rmse: f64,
     /// Mean excess frame-to-frame change over the truth's, for temporal scenes.
     pub excess_flicker: Option<f64>,
+    /// The deferred candidate walk's wavefront passes, each its median GPU ms over the first
+    /// round's frames (`RenderStats::shading_passes_ms`; empty for the other methods).
+    #[serde(default)]
+    pub shading_passes_ms: Vec<(String, f64)>,
 }
 
 fn one() -> usize {
@@ -323,16 +327,18 @@ fn plan(args: &Args) -> anyhow::Result<Plan> {
         .into_iter()
         .filter(|m| args.only.is_empty() || args.only.iter().any(|o| m.label.contains(o.as_str())))
         .collect();
-    // Real meshes outside the full run, measured when named (--scenes suzanne,spot).
+    // Real meshes outside the full run, measured when named (--scenes suzanne,spot), and
+    // spot under 16 lights (--scenes spot-16-lights: the shading a game's scene costs).
     let extras = [
         SceneSpec::new("suzanne", (256, 256), false),
         SceneSpec::new("spot", (256, 256), false),
+        SceneSpec::new("spot-16-lights", (256, 256), false),
     ];
     let scenes: Vec<SceneSpec> = scenes
         .into_iter()
         .chain(extras)
         .filter(|s| {
-            let extra = matches!(s.name, "suzanne" | "spot");
+            let extra = matches!(s.name, "suzanne" | "spot" | "spot-16-lights");
             if args.scenes.is_empty() {
                 !extra
             } else {
@@ -653,6 +659,9 @@ impl Bench<'_> {
                 loaded_rmse: vs_loaded.rmse,
                 loaded_interior_rmse: vs_loaded.interior_rmse,
                 excess_flicker: None,
+                shading_passes_ms: (measured.stats.shading_passes_ms.iter())
+                    .map(|p| (p.pass.clone(), p.timing.median_ms))
+                    .collect(),
             });
             images.push(frame);
             eprintln!(

@@ -202,6 +202,7 @@ pub fn plot_rows(rows: &[MotionRow]) -> Vec<crate::Row> {
             loaded_rmse: r.rmse,
             loaded_interior_rmse: r.interior_rmse,
             excess_flicker: Some(r.excess_flicker),
+            shading_passes_ms: Vec::new(),
         })
         .collect()
 }

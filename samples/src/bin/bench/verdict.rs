@@ -10,7 +10,12 @@
 //! 2. some deferred `--samples auto` walk below SSAA 2 x 2 on every scene in no more than
 //!    SSAA 3 x 3's time;
 //! 3. deferred Phong at most 1.5x forward Phong's time, with the same interior RMSE; deferred
-//!    hybrid with forward hybrid's errors.
+//!    hybrid with forward hybrid's errors;
+//! 4. and issue 40's, on the same four meshes: the deferred auto walk at T = 0.04 up to 16
+//!    within 1.5x SSAA 3 x 3's time, deferred walking at K = 16 within 1.5x SSAA 4 x 4's, and
+//!    the auto walk's time following its samples (its time over K = 16's at most its mean
+//!    samples per pixel over 16, plus 0.3). (Its first criterion, on a shipped 16-light
+//!    scene, has no scene yet: docs/benchmarks/deferred.md, "Wavefront passes".)
 //!
 //! Pixel-for-pixel equality, the twin, the stability bounds and validation are the tests'
 //! (tests/tests/deferred.rs, `make test`), not a table's: this says so and checks the rest.
@@ -20,7 +25,7 @@ use crate::Row;
 
 /// The `--only` selection that measures every row the verdict reads.
 pub const SELECTION: &str =
-    "deferred,ssaa 2x2,ssaa 3x3,aniso walk K=16 extrapolate,phong linear,aniso hybrid K=16";
+    "deferred,ssaa 2x2,ssaa 3x3,ssaa 4x4,aniso walk K=16 extrapolate,phong linear,aniso hybrid K=16";
 /// The scenes the criteria are stated on.
 pub const SCENES: [&str; 4] = ["teapot", "bunny", "spot", "suzanne"];
 /// Deferred walking's time against forward walking's, at most.
@@ -29,6 +34,12 @@ const WALK_TIME_RATIO: f64 = 0.35;
 const PHONG_TIME_RATIO: f64 = 1.5;
 /// Errors taken as equal (the issue's 1e-4 for deferred against forward hybrid).
 const EQUAL: f64 = 1e-4;
+/// Issue 40's time ratios: the auto walk against SSAA 3 x 3, walking K = 16 against SSAA
+/// 4 x 4, at most; and the slack of the auto walk's time over its samples' share of K = 16's.
+const WAVEFRONT_TIME_RATIO: f64 = 1.5;
+const SAMPLES_SLACK: f64 = 0.3;
+/// The auto walk the issue names.
+const AUTO: &str = "deferred walk auto T=0.04 max 16";
 
 /// One criterion: its statement, whether it holds, and the table that shows it.
 pub struct Criterion {
@@ -56,6 +67,7 @@ pub fn criteria(rows: &[Row]) -> Result<Vec<Criterion>, String> {
     out.extend(walking_criteria(&run)?);
     out.extend(auto_criteria(&run)?);
     out.extend(forward_criteria(&run)?);
+    out.extend(time_criteria(&run)?);
     Ok(out)
 }
 
@@ -263,6 +275,69 @@ fn forward_criteria(run: &Run) -> Result<Vec<Criterion>, String> {
     Ok(out)
 }
 
+/// Criterion 4 (issue 40): the auto walk and walking at K = 16 against SSAA's time, and the
+/// auto walk's time against its samples. Where the run has the other structure's rows
+/// (`deferred walk K=16 wavefront`, `... fused`), the table shows them beside the default's.
+fn time_criteria(run: &Run) -> Result<Vec<Criterion>, String> {
+    let mut table = String::from(
+        "| scene | auto ms | SSAA 3x3 ms | ratio | K=16 ms | SSAA 4x4 ms | ratio | auto / K=16 | mean samples / 16 + 0.3 | other structure: auto, K=16 ms |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let (mut auto_fast, mut walk_fast, mut follows) = (true, true, true);
+    let other = |scene: &str, method: &str| {
+        run.rows
+            .iter()
+            .find(|r| r.scene == scene && r.method == method)
+            .map_or("-".to_string(), |r| format!("{:.1}", r.gpu_ms_median))
+    };
+    for s in &SCENES {
+        let (a, k) = (run.find(s, AUTO)?, run.find(s, "deferred walk K=16")?);
+        let (three, four) = (run.ssaa(s, 3)?, run.ssaa(s, 4)?);
+        let (ra, rk) = (
+            a.gpu_ms_median / three.gpu_ms_median,
+            k.gpu_ms_median / four.gpu_ms_median,
+        );
+        let share = a.gpu_ms_median / k.gpu_ms_median;
+        let allowed = a.shading_evaluations_per_covered_pixel / 16.0 + SAMPLES_SLACK;
+        auto_fast &= ra <= WAVEFRONT_TIME_RATIO;
+        walk_fast &= rk <= WAVEFRONT_TIME_RATIO;
+        follows &= share <= allowed;
+        writeln!(
+            table,
+            "| {s} | {:.1} | {:.1} | {ra:.2}x | {:.1} | {:.1} | {rk:.2}x | {share:.2} | {allowed:.2} | {}, {} |",
+            a.gpu_ms_median,
+            three.gpu_ms_median,
+            k.gpu_ms_median,
+            four.gpu_ms_median,
+            other(s, &format!("{AUTO} fused")),
+            other(s, "deferred walk K=16 wavefront"),
+        )
+        .unwrap();
+    }
+    Ok(vec![
+        Criterion {
+            statement: format!(
+                "{AUTO}: at most {WAVEFRONT_TIME_RATIO}x SSAA 3x3's GPU time on each scene"
+            ),
+            holds: auto_fast,
+            table,
+        },
+        Criterion {
+            statement: format!(
+                "deferred walk K=16: at most {WAVEFRONT_TIME_RATIO}x SSAA 4x4's GPU time on each scene"
+            ),
+            holds: walk_fast,
+            table: String::new(),
+        },
+        Criterion {
+            statement: format!(
+                "{AUTO}: its time over K=16's at most its mean samples per pixel / 16 + {SAMPLES_SLACK} on each scene"
+            ),
+            holds: follows,
+            table: String::new(),
+        },
+    ])
+}
+
 /// The verdict as Markdown: the device, each criterion with "holds" or "does not hold" and
 /// its table, and what the tests check instead.
 pub fn report(rows: &[Row], device: &str, source: &str) -> Result<String, String> {
@@ -322,6 +397,7 @@ pub(crate) mod tests {
             loaded_rmse: 0.0,
             loaded_interior_rmse: 0.0,
             excess_flicker: None,
+            shading_passes_ms: Vec::new(),
         }
     }
 
@@ -333,6 +409,7 @@ pub(crate) mod tests {
             ("phong", "linear", "phong linear", 1, 2.0, 0.016),
             ("ssaa", "quadratic", "ssaa 2x2 (quadratic)", 4, 7.0, 0.006),
             ("ssaa", "quadratic", "ssaa 3x3 (quadratic)", 9, 13.0, 0.004),
+            ("ssaa", "quadratic", "ssaa 4x4 (quadratic)", 16, 20.0, 0.003),
             ("aniso", "hybrid", "aniso hybrid K=16", 16, 20.0, 0.015),
             ("aniso", "walk extrapolate", "aniso walk K=16 extrapolate", 16, 70.0, 0.014),
             ("deferred", "phong", "deferred phong", 1, 2.5, 0.016),
@@ -347,6 +424,10 @@ pub(crate) mod tests {
                 r.gpu_ms_median = ms;
                 r.metrics.rmse = rmse;
                 r.metrics.interior_rmse = rmse / 3.0;
+                // The auto walk's mean samples: 4 (its time may be 12 ms / 24 ms = 0.5 of
+                // K = 16's, within 4 / 16 + 0.3 = 0.55).
+                r.shading_evaluations_per_covered_pixel =
+                    if method.contains("auto") { 4.0 } else { 16.0 };
                 rows.push(r);
             }
         }
@@ -388,6 +469,17 @@ pub(crate) mod tests {
         let c = edited("bunny", "deferred walk K=16", |r| r.metrics.rmse = 0.005);
         assert!(!holds(&c, "lower whole-image RMSE"));
         assert!(holds(&c, "at most 0.35x"));
+        // Issue 40's: the auto walk past 1.5x SSAA 3 x 3 (19.5 ms), walking past 1.5x SSAA
+        // 4 x 4 (30 ms), the auto walk's time past its samples' share.
+        let c = edited("suzanne", auto, |r| r.gpu_ms_median = 19.6);
+        assert!(!holds(&c, "at most 1.5x SSAA 3x3"));
+        let c = edited("suzanne", auto, |r| {
+            r.shading_evaluations_per_covered_pixel = 3.0
+        });
+        assert!(!holds(&c, "mean samples per pixel"));
+        assert!(holds(&c, "at most 1.5x SSAA 3x3"));
+        let k16 = edited("teapot", "deferred walk K=16", |r| r.gpu_ms_median = 31.0);
+        assert!(!holds(&k16, "at most 1.5x SSAA 4x4"));
         // Deferred hybrid off forward hybrid by more than 1e-4.
         let c = edited("teapot", "deferred hybrid K=16", |r| {
             r.metrics.rmse = 0.0152
