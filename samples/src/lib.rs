@@ -34,6 +34,10 @@ pub const EMBEDDED_SCENES: &[(&str, &str)] = &[
     ("dense-grid", include_str!("../scenes/dense-grid.toml")),
     ("far-sphere", include_str!("../scenes/far-sphere.toml")),
     ("spot", include_str!("../scenes/spot.toml")),
+    (
+        "spot-16-lights",
+        include_str!("../scenes/spot-16-lights.toml"),
+    ),
     ("suzanne", include_str!("../scenes/suzanne.toml")),
     ("teapot", include_str!("../scenes/teapot.toml")),
     (
