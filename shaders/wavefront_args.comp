@@ -15,8 +15,10 @@ layout(local_size_x = 1) in;
 
 void main() {
 #ifdef ARGS_WALKS
-    wave.walk_groups = wave_groups(wave.walks);
+    // (Within the queue's end: the sample pass shaded the samples past it without walking.)
+    wave.walk_groups = wave_groups(min(wave.walks, uint(walk_queue.queue.length())));
 #else
-    wave.sample_groups = wave_groups(wave.samples);
+    // (Within the list's end: the pixel pass refused the ranges past it.)
+    wave.sample_groups = wave_groups(min(wave.samples, uint(sample_list.entries.length())));
 #endif
 }

@@ -17,7 +17,9 @@ layout(local_size_x = WAVE_GROUP) in;
 
 void main() {
     uint s = wave_index();
-    if (s >= wave.samples) {
+    // The list's entries taken, within its end (wave.samples counts the ranges the pixel pass
+    // refused too: past the end, where a list smaller than the band needs ends it).
+    if (s >= min(wave.samples, uint(sample_list.entries.length()))) {
         return;
     }
     SampleEntry x = sample_entry(s);

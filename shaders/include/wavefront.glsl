@@ -13,7 +13,10 @@
 // every pass, so that a buffer never passes the device's largest storage buffer. Every buffer
 // is sized by the renderer for the most a band can ask of it (every pixel at K samples, every
 // sample walking, MAX_CANDIDATES per pixel), and every write is checked against its length as
-// well. A pixel's index in the buffers is its position in its band, row by row.
+// well: a pixel whose range would pass the list's end is refused whole (the background), a
+// sample that would pass the queue's end is shaded without walking, each counted in
+// wave.overflow (tests/tests/wavefront.rs undersizes the list to trip the first). A pixel's
+// index in the buffers is its position in its band, row by row.
 #ifndef WAVEFRONT_GLSL
 #define WAVEFRONT_GLSL
 

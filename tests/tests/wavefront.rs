@@ -229,3 +229,51 @@ fn the_wavefront_passes_are_timed_one_by_one() {
     let (_, stats, _) = h.render(&s, &fused, (96, 72));
     assert!(stats.shading_passes_ms.is_empty());
 }
+
+/// The sample list's guard (wavefront_pixels.comp: a pixel whose range would pass the list's
+/// end is refused whole): with a list of a third of the entries the frame needs, the frame
+/// renders validation-clean and finite, the pixels that fit are the full list's bit for bit,
+/// the others are the background, and the samples taken (counted) fit in the list.
+#[test]
+fn a_sample_list_too_short_refuses_whole_pixels_and_nothing_else() {
+    let h = Harness::new();
+    let s = scene(SPHERE_AND_TEAPOT);
+    let o = walk(16, false, DeferredPasses::Wavefront);
+    let size = (96, 72);
+    let (full, ..) = h.render(&s, &o, size);
+    let needed = covered(&full) as u64 * 16;
+    let short = Harness::with_desc(RendererDesc {
+        max_wavefront_samples: Some(needed / 3),
+        instrumentation: Instrumentation {
+            count_fragments: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let (cut, stats, _) = short.render(&s, &o, size);
+    // The refused pixels take no samples: those counted fit in the list.
+    let counted = stats.counted_candidates.expect("the counters").samples;
+    assert!(
+        counted <= needed / 3,
+        "{counted} samples taken in a list of {}",
+        needed / 3
+    );
+    let (mut same, mut refused) = (0, 0);
+    for (a, b) in full.radiance.iter().zip(&cut.radiance) {
+        assert!(b.iter().all(|c| c.is_finite()), "{b:?}");
+        if a == b {
+            same += 1;
+        } else {
+            assert_eq!(*b, [0.0; 4], "a pixel neither the full list's nor refused");
+            refused += 1;
+        }
+    }
+    let kept = covered(&cut);
+    println!(
+        "{needed} entries needed, {} given: {kept} pixels shaded, {refused} refused",
+        needed / 3
+    );
+    assert!(refused > covered(&full) / 2, "{refused} refused");
+    assert!(kept > 0 && kept <= covered(&full) / 3 + 64, "{kept} shaded");
+    assert!(same + refused == full.radiance.len());
+}

@@ -242,6 +242,7 @@ impl Renderer {
     pub(super) fn wavefront_size(&self, t: &Technique) -> Option<WavefrontSize> {
         t.wavefront().map(|size| WavefrontSize {
             max_rows: self.desc.max_wavefront_rows,
+            max_samples: self.desc.max_wavefront_samples,
             ..size
         })
     }

@@ -175,6 +175,10 @@ pub struct RendererDesc {
     /// multiple of 8 is taken); `None`: as many as the device's limits allow. Tests split
     /// small images with it to check that a split image renders as one that is not.
     pub max_wavefront_rows: Option<u32>,
+    /// At most this many entries in the wavefront passes' sample list (and their results and
+    /// walk queue); `None`: as many as a band can ask for. Tests undersize the list with it:
+    /// the pixels whose samples do not fit are refused whole by the shaders' guard.
+    pub max_wavefront_samples: Option<u64>,
 }
 
 impl Default for RendererDesc {
@@ -184,6 +188,7 @@ impl Default for RendererDesc {
             instrumentation: Instrumentation::default(),
             max_records_per_chunk: None,
             max_wavefront_rows: None,
+            max_wavefront_samples: None,
         }
     }
 }

@@ -154,6 +154,7 @@ impl Technique {
             // samples.
             candidates: 9 + if c.msaa > 1 { c.msaa } else { 0 },
             max_rows: None,
+            max_samples: None,
         })
     }
 

@@ -33,6 +33,10 @@ pub struct WavefrontSize {
     /// At most this many rows per band (None: as many as the device's limits allow; tests
     /// split small images with it: `RendererDesc::max_wavefront_rows`).
     pub max_rows: Option<u32>,
+    /// At most this many entries in the sample list, the results and the walk queue (None:
+    /// every pixel of a band at `samples`; the tests undersize them with it to trip the
+    /// shaders' guards: `RendererDesc::max_wavefront_samples`).
+    pub max_samples: Option<u64>,
 }
 
 /// The first binding of the buffers in the shading set (after the images: the visibility
@@ -126,8 +130,17 @@ impl WavefrontBuffers {
     ) -> Result<WavefrontBuffers> {
         let rows = size.band_rows((w, h), &gpu.properties.limits)?;
         let band = rows as u64 * w as u64;
-        let [candidate_bytes, pixel_bytes, list_bytes, result_bytes, queue_bytes] =
+        let [candidate_bytes, pixel_bytes, mut list_bytes, mut result_bytes, mut queue_bytes] =
             size.bytes_per_pixel().map(|b| b * band);
+        if let Some(most) = size.max_samples {
+            // Fewer entries than a band can ask for (the tests'): the shaders' guards refuse
+            // what does not fit.
+            (list_bytes, result_bytes, queue_bytes) = (
+                list_bytes.min(most * 8),
+                result_bytes.min(most * 16),
+                queue_bytes.min(most * 4),
+            );
+        }
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let make = |name: &str, bytes: u64, usage: vk::BufferUsageFlags| {
             Buffer::new(gpu, name, bytes, storage | usage, MemoryLocation::GpuOnly)
@@ -371,6 +384,7 @@ mod tests {
             samples: 16,
             candidates: 9,
             max_rows: None,
+            max_samples: None,
         };
         // Per pixel the candidates take 9 x 64 = 576 bytes, the most of any buffer (the
         // results 16 x 16 = 256).
@@ -401,6 +415,7 @@ mod tests {
             samples: 64,
             candidates: 17,
             max_rows: None,
+            max_samples: None,
         };
         // 8 rows of 16384 pixels of 17 x 64 = 1088 bytes: 136 MiB.
         let e = most
