@@ -20,39 +20,35 @@ def row(scene, method):
     raise KeyError(f"{method} on {scene}")
 
 
-def ms(scene, method):
-    return float(row(scene, method)["gpu_ms_median"])
-
-
 def say(claim, values):
-    vals = {s: v for s, v in values.items()}
-    lo, hi = min(vals.values()), max(vals.values())
-    each = ", ".join(f"{s} {v:.2f}" for s, v in vals.items())
+    lo, hi = min(values.values()), max(values.values())
+    each = ", ".join(f"{s} {v:.2f}" for s, v in values.items())
     print(f"{claim}: {lo:.2f}-{hi:.2f} ({each})")
 
 
-say("walking K=16 (the default fallback, enlarged) / hybrid K=16 time",
-    {s: ms(s, "aniso walk K=16 enlarged") / ms(s, "aniso hybrid K=16") for s in scenes})
-say("SSAA 4x4 / deferred walking K=16 time, on the real meshes",
-    {s: ms(s, "ssaa 4x4 (quadratic)") / ms(s, "deferred walk K=16") for s in real})
-say("deferred Phong / forward Phong (linear) time",
-    {s: ms(s, "deferred phong") / ms(s, "phong linear") for s in scenes})
-say("deferred hybrid K=16 / storage-stage hybrid K=16 time",
-    {s: ms(s, "deferred hybrid K=16") / ms(s, "aniso hybrid K=16 storage") for s in scenes})
-say("hybrid auto T=0.04 / hybrid K=16 time",
-    {s: ms(s, "aniso hybrid auto T=0.04") / ms(s, "aniso hybrid K=16") for s in scenes})
-say("hybrid auto T=0.04 shading evaluations / hybrid K=16's",
-    {s: float(row(s, "aniso hybrid auto T=0.04")["shading_evaluations_per_covered_pixel"])
-     / float(row(s, "aniso hybrid K=16")["shading_evaluations_per_covered_pixel"]) for s in scenes})
-say("hybrid auto T=0.04 RMSE / hybrid K=16's",
-    {s: float(row(s, "aniso hybrid auto T=0.04")["rmse"])
-     / float(row(s, "aniso hybrid K=16")["rmse"]) for s in scenes})
-say("MSAA 4 walking K=16 / SSAA 2x2 time, on the real meshes",
-    {s: ms(s, "msaa4 aniso walk K=16") / ms(s, "ssaa 2x2 (quadratic)") for s in real})
-say("deferred walk auto T=0.04 max 16 / deferred walk K=16 time",
-    {s: ms(s, "deferred walk auto T=0.04 max 16") / ms(s, "deferred walk K=16") for s in scenes})
-say("deferred walk auto T=0.04 max 16 / SSAA 3x3 time",
-    {s: ms(s, "deferred walk auto T=0.04 max 16") / ms(s, "ssaa 3x3 (quadratic)") for s in scenes})
+def ratio(claim, a, b, on=None, column="gpu_ms_median"):
+    """The claim that `a` / `b` (their `column`) is the range printed, on the scenes `on`."""
+    say(claim, {s: float(row(s, a)[column]) / float(row(s, b)[column]) for s in on or scenes})
+
+
+ratio("walking K=16 (the default fallback, enlarged) / hybrid K=16 time",
+      "aniso walk K=16 enlarged", "aniso hybrid K=16")
+ratio("SSAA 4x4 / deferred walking K=16 time, on the real meshes",
+      "ssaa 4x4 (quadratic)", "deferred walk K=16", real)
+ratio("deferred Phong / forward Phong (linear) time", "deferred phong", "phong linear")
+ratio("deferred hybrid K=16 / storage-stage hybrid K=16 time",
+      "deferred hybrid K=16", "aniso hybrid K=16 storage")
+ratio("hybrid auto T=0.04 / hybrid K=16 time", "aniso hybrid auto T=0.04", "aniso hybrid K=16")
+ratio("hybrid auto T=0.04 shading evaluations / hybrid K=16's", "aniso hybrid auto T=0.04",
+      "aniso hybrid K=16", column="shading_evaluations_per_covered_pixel")
+ratio("hybrid auto T=0.04 RMSE / hybrid K=16's", "aniso hybrid auto T=0.04", "aniso hybrid K=16",
+      column="rmse")
+ratio("MSAA 4 walking K=16 / SSAA 2x2 time, on the real meshes",
+      "msaa4 aniso walk K=16", "ssaa 2x2 (quadratic)", real)
+ratio("deferred walk auto T=0.04 max 16 / deferred walk K=16 time",
+      "deferred walk auto T=0.04 max 16", "deferred walk K=16")
+ratio("deferred walk auto T=0.04 max 16 / SSAA 3x3 time",
+      "deferred walk auto T=0.04 max 16", "ssaa 3x3 (quadratic)")
 
 
 def mms(scene, speed, method):

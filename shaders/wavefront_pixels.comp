@@ -56,10 +56,9 @@ void main() {
     }
     uint first = tile_base + tile_counts[li];
     // Guard (the list's end): the renderer sizes the list for every pixel at K samples, so
-    // no range runs past it; one that would is refused whole (counted in wave.overflow, the
-    // pixel then background) rather than written past the buffer.
+    // no range runs past it; one that would is refused whole (the pixel then background)
+    // rather than written past the buffer.
     if (first + taken > uint(sample_list.entries.length())) {
-        atomicAdd(wave.overflow, 1u);
         taken = 0u;
         n = 0;
     }

@@ -28,12 +28,11 @@ void main() {
     SampleSeen seen = sample_direct(x.n, off);
     if (seen.starts != 0u) {
         uint q = atomicAdd(wave.walks, 1u);
-        // Guard (the queue's end): sized for every sample; past it, counted and not walked.
+        // Guard (the queue's end): sized for every sample; past it, shaded without walking.
         if (q < uint(walk_queue.queue.length())) {
             walk_queue.queue[q] = s;
             return;
         }
-        atomicAdd(wave.overflow, 1u);
     }
     vec3 radiance = vec3(0.0);
     if (seen.hit >= 0) {

@@ -13,9 +13,9 @@
 // every pass, so that a buffer never passes the device's largest storage buffer. Every buffer
 // is sized by the renderer for the most a band can ask of it (every pixel at K samples, every
 // sample walking, MAX_CANDIDATES per pixel), and every write is checked against its length as
-// well: a pixel whose range would pass the list's end is refused whole (the background), a
-// sample that would pass the queue's end is shaded without walking, each counted in
-// wave.overflow (tests/tests/wavefront.rs undersizes the list to trip the first). A pixel's
+// well: a pixel whose range would pass the list's end is refused whole (the background, and
+// uncounted), a sample that would pass the queue's end is shaded without walking
+// (tests/tests/wavefront.rs undersizes the list to trip the first). A pixel's
 // index in the buffers is its position in its band, row by row.
 #ifndef WAVEFRONT_GLSL
 #define WAVEFRONT_GLSL
@@ -26,8 +26,7 @@
 layout(set = 2, binding = 3, std430) buffer Wave {
     uint samples;      // entries of the sample list taken
     uint walks;        // entries of the walk queue taken
-    uint overflow;     // pixels or samples refused for want of room (none, by the sizes)
-    uint unused;
+    uint unused0, unused1;
     uvec4 sample_groups; // VkDispatchIndirectCommand of the sample pass (x, y, z)
     uvec4 walk_groups;   // and of the walk pass
 } wave;

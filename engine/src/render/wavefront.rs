@@ -45,6 +45,9 @@ pub const FIRST_BINDING: u32 = 3;
 
 /// Bytes of one candidate's record (include/wavefront.glsl, `CandidateRecord`: 4 vec4).
 const CANDIDATE_BYTES: u64 = 64;
+/// Bytes of one entry of the sample list (its pixel, j | K | n), of the samples' results (a
+/// vec4) and of the walk queue (a sample's index).
+const ENTRY_BYTES: [u64; 3] = [8, 16, 4];
 /// Bytes of the counters and the two indirect dispatches (include/wavefront.glsl, `Wave`).
 const WAVE_BYTES: u64 = 48;
 /// Where in it the sample pass's and the walk pass's `VkDispatchIndirectCommand` lie.
@@ -81,12 +84,13 @@ impl WavefrontSize {
     /// ranges, the sample list, the samples' results, the walk queue.
     pub(super) fn bytes_per_pixel(&self) -> [u64; 5] {
         let k = self.samples as u64;
+        let [list, result, queue] = ENTRY_BYTES;
         [
             self.candidates as u64 * CANDIDATE_BYTES,
             16,
-            k * 8,
-            k * 16,
-            k * 4,
+            k * list,
+            k * result,
+            k * queue,
         ]
     }
 
@@ -130,17 +134,11 @@ impl WavefrontBuffers {
     ) -> Result<WavefrontBuffers> {
         let rows = size.band_rows((w, h), &gpu.properties.limits)?;
         let band = rows as u64 * w as u64;
-        let [candidate_bytes, pixel_bytes, mut list_bytes, mut result_bytes, mut queue_bytes] =
-            size.bytes_per_pixel().map(|b| b * band);
-        if let Some(most) = size.max_samples {
-            // Fewer entries than a band can ask for (the tests'): the shaders' guards refuse
-            // what does not fit.
-            (list_bytes, result_bytes, queue_bytes) = (
-                list_bytes.min(most * 8),
-                result_bytes.min(most * 16),
-                queue_bytes.min(most * 4),
-            );
-        }
+        let [candidate_bytes, pixel_bytes, ..] = size.bytes_per_pixel().map(|b| b * band);
+        // Every pixel of a band at K, or fewer (the tests': the shaders' guards refuse what
+        // does not fit).
+        let entries = (band * size.samples as u64).min(size.max_samples.unwrap_or(u64::MAX));
+        let [list_bytes, result_bytes, queue_bytes] = ENTRY_BYTES.map(|b| b * entries);
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let make = |name: &str, bytes: u64, usage: vk::BufferUsageFlags| {
             Buffer::new(gpu, name, bytes, storage | usage, MemoryLocation::GpuOnly)
@@ -264,11 +262,12 @@ pub(super) fn record_wavefront(
     let sets = (&sets.0[..], &sets.1[..]);
     let wave = buffers.wave.raw;
     let storage = vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE;
-    let bands = h.div_ceil(buffers.rows.max(1));
-    let timed = queries.filter(|_| bands <= TIMED_BANDS);
+    // (At least 1: band_rows gives a multiple of 8 or refuses.)
+    let band_rows = buffers.rows.max(1);
+    let timed = queries.filter(|_| h.div_ceil(band_rows) <= TIMED_BANDS);
     let mut written = 0;
-    for first in (0..h).step_by(buffers.rows.max(1) as usize) {
-        let rows = buffers.rows.min(h - first);
+    for first in (0..h).step_by(band_rows as usize) {
+        let rows = band_rows.min(h - first);
         // The band's first row, in the push block's `object` (read by no other shader).
         let mut band = t.push;
         band.object = first;
@@ -297,7 +296,7 @@ pub(super) fn record_wavefront(
         );
         // Each pass with its workgroups: the tiles of the band, one, or (None) the count an
         // earlier pass wrote at that offset of `wave`. A barrier between each.
-        let order = [
+        let order: [_; PASSES] = [
             (&passes.pixels, Some(tiles), 0),
             (&passes.sample_groups, Some([1, 1, 1]), 0),
             (&passes.samples, None, SAMPLE_GROUPS),
@@ -305,7 +304,6 @@ pub(super) fn record_wavefront(
             (&passes.walks, None, WALK_GROUPS),
             (&passes.resolve, Some(tiles), 0),
         ];
-        debug_assert_eq!(order.len(), PASSES);
         for (i, (pass, groups, offset)) in order.into_iter().enumerate() {
             if i > 0 {
                 between_passes(gpu, cmd);
