@@ -28,6 +28,7 @@ teapot --width 160 --height 120 --mode ssaa --samples 3
 teapot --width 160 --height 120 --mode aniso --samples 16 --msaa 4 --edge walk
 wavy-grazing --width 160 --height 80 --mode aniso --samples 16
 bunny --width 128 --height 128 --mode phong --pipeline deferred
+spot --width 160 --height 120 --mode aniso --samples auto --edge walk
 CONFIGURATIONS
 rm -rf "$out"
 echo "$same of $i the same byte for byte, $different different"

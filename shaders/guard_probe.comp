@@ -34,7 +34,7 @@ const uint JACOBIAN = 7u;     // dP = plane_jacobian_ray(a1, a2, a3, a4.x, a5) -
 const uint CLAMP = 8u;        // anisotropy_clamp(mat2x3(a1, a2), a3.x)            -> r0.xyz
 const uint CENTRE = 9u;       // c0 = centre_point(a1, a2, a3, a4, (a3 - a2) x (a4 - a2), a5, a6)
                               // -> r0.xyz = c0, r1.xyz = P0
-const uint LIGHT_AT = 10u;    // light_at(Light((a1, 1), (1, 1, 1, a2.x)), a3, L, Il)
+const uint LIGHT_AT = 10u;    // light_at(Light((a1, 1), (1, 1, 1, a2.x), 0), a3, L, Il)
                               // -> r0 = (L, lit), r1.xyz = Il
 
 void main() {
@@ -83,7 +83,7 @@ void main() {
         r[0].xyz = centre_point(a[1].xyz, A, g1, g2, n2 > 1e-36, a[5].xyz, a[6].xyz, P0);
         r[1].xyz = P0;
     } else if (f == LIGHT_AT) {
-        Light l = Light(vec4(a[1].xyz, 1.0), vec4(1.0, 1.0, 1.0, a[2].x));
+        Light l = Light(vec4(a[1].xyz, 1.0), vec4(1.0, 1.0, 1.0, a[2].x), vec4(0.0));
         vec3 L, Il;
         bool lit = light_at(l, a[3].xyz, L, Il);
         r[0] = vec4(L, lit ? 1.0 : 0.0);

@@ -61,6 +61,7 @@ pub mod options;
 pub mod output;
 pub mod render;
 pub mod scene;
+pub mod tonemap;
 pub mod vk;
 
 /// The Vulkan bindings and allocator the API speaks (so that a caller uses the same versions).

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{EngineError, Result};
 use crate::render::Frame;
+use crate::tonemap::OutputTransform;
 
 /// Symlinks followed at most, resolving an output (a loop ends here).
 const MAX_LINKS: usize = 40;
@@ -276,6 +277,12 @@ impl Outputs {
         self.rgb_png(&to_rgb8(frame), path)
     }
 
+    /// Stage `frame` as an sRGB PNG at `path` through the output transform `t` (exposure and
+    /// tone curve).
+    pub fn png_with(&mut self, frame: &Frame, t: &OutputTransform, path: &Path) -> Result<()> {
+        self.rgb_png(&to_rgb8_with(frame, t), path)
+    }
+
     /// Stage an RGB8 image as a PNG at `path`.
     pub fn rgb_png(&mut self, img: &image::RgbImage, path: &Path) -> Result<()> {
         self.stage(path, |tmp| {
@@ -348,6 +355,18 @@ pub fn to_rgb8(frame: &Frame) -> image::RgbImage {
     image::RgbImage::from_fn(frame.width, frame.height, |x, y| {
         let p = frame.radiance[(y * frame.width + x) as usize];
         image::Rgb([srgb_encode(p[0]), srgb_encode(p[1]), srgb_encode(p[2])])
+    })
+}
+
+/// 8-bit sRGB RGB image of a frame through the output transform `t` (the same as
+/// [`to_rgb8`] for the identity).
+pub fn to_rgb8_with(frame: &Frame, t: &OutputTransform) -> image::RgbImage {
+    if t.is_identity() {
+        return to_rgb8(frame);
+    }
+    image::RgbImage::from_fn(frame.width, frame.height, |x, y| {
+        let p = frame.radiance[(y * frame.width + x) as usize];
+        image::Rgb(t.apply([p[0], p[1], p[2]]).map(srgb_encode))
     })
 }
 

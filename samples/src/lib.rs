@@ -38,6 +38,7 @@ pub const EMBEDDED_SCENES: &[(&str, &str)] = &[
         "spot-16-lights",
         include_str!("../scenes/spot-16-lights.toml"),
     ),
+    ("spot-lights", include_str!("../scenes/spot-lights.toml")),
     ("suzanne", include_str!("../scenes/suzanne.toml")),
     ("teapot", include_str!("../scenes/teapot.toml")),
     (
@@ -177,6 +178,32 @@ pub fn usage(e: impl Into<anyhow::Error>) -> anyhow::Error {
 /// A usage error of `message` (a flag's range check).
 pub fn usage_error(message: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(Usage(message.into()))
+}
+
+/// The output transform's flags (`render`, `cpu`, `reference`, `view`): what a PNG (or the
+/// window) shows. EXR and
+/// every comparison stay linear radiance.
+#[derive(Args, Clone, Debug, Default)]
+pub struct ToneArgs {
+    /// Exposure compensation for the PNG, in stops (the radiance times 2^EV; default 0).
+    #[arg(long, allow_negative_numbers = true)]
+    pub exposure: Option<f64>,
+    /// The PNG's tone curve: none (clamp to [0, 1], the default), aces (Hill's ACES fit), agx
+    /// (Sobotka's AgX base) or pbr-neutral (Khronos PBR Neutral).
+    #[arg(long)]
+    pub tonemap: Option<String>,
+}
+
+impl ToneArgs {
+    /// The output transform the flags ask for; `Err` is a usage error naming the flag.
+    pub fn transform(&self) -> anyhow::Result<anisophong::tonemap::OutputTransform> {
+        let tonemap = match &self.tonemap {
+            Some(t) => t.parse::<anisophong::tonemap::Tonemap>().map_err(usage)?,
+            None => anisophong::tonemap::Tonemap::None,
+        };
+        anisophong::tonemap::OutputTransform::new(self.exposure.unwrap_or(0.0), tonemap)
+            .map_err(usage)
+    }
 }
 
 /// The exit status of a usage error.

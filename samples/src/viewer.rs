@@ -52,6 +52,8 @@ pub struct ViewConfig {
     /// The pipeline cache file (`--pipeline-cache`; None: none), loaded when the device is
     /// made and saved when the run ends.
     pub pipeline_cache: Option<PathBuf>,
+    /// The presented frames' exposure and tone curve (`--exposure`, `--tonemap`).
+    pub output: anisophong::tonemap::OutputTransform,
 }
 
 /// What the run did (`--stats`).
@@ -349,7 +351,8 @@ impl Viewer {
         let size = window.inner_size();
         let size = (size.width.max(1), size.height.max(1));
         let first = upload(&renderer, &scene, &options, size)?;
-        let presenter = Presenter::new(&renderer, &first, surface, config.present, size, 2)?;
+        let mut presenter = Presenter::new(&renderer, &first, surface, config.present, size, 2)?;
+        presenter.set_output(config.output);
         let mut v = Viewer {
             presenter,
             scenes: vec![(options.subdivides(), first)],

@@ -209,7 +209,7 @@ fn light_falloffs_out_of_place() {
         &p,
         &[],
         &[],
-        &["a.toml", "lights[0].falloff", "point lights"],
+        &["a.toml", "lights[0].falloff", "point and spot lights"],
     );
     let p = c.scene_with("b.toml", dir, &format!("{dir}\nrange = 3.0"));
     c.expect_error(
@@ -723,4 +723,66 @@ fn damaged_files_of_every_kind_never_panic_nor_render_a_non_finite_pixel() {
     }
     assert_eq!(runs, 63);
     println!("{rendered} of {runs} damaged files rendered, the others refused in one sentence");
+}
+
+#[test]
+fn bad_output_transforms_are_usage_errors() {
+    let c = Case::new("tonemap");
+    let scene = c.scene_with("s.toml", "shininess = 200.0", "shininess = 200.0");
+    c.expect_usage_error(
+        &scene,
+        &["--tonemap", "filmic"],
+        &["unknown tonemap 'filmic'", "pbr-neutral"],
+    );
+    c.expect_usage_error(&scene, &["--exposure", "100"], &["--exposure", "+-64"]);
+    c.expect_usage_error(&scene, &["--exposure", "NaN"], &["--exposure"]);
+}
+
+#[test]
+fn the_output_transform_changes_the_png_and_not_the_exr() {
+    let c = Case::new("tonemap-good");
+    let scene = c.scene_with("s.toml", "shininess = 200.0", "shininess = 200.0");
+    let run = |name: &str, extra: &[&str]| {
+        let out = c.dir.join("out");
+        let status = Command::new(env!("CARGO_BIN_EXE_anisophong"))
+            .arg("render")
+            .arg(&scene)
+            .args(["--width", "48", "--height", "48", "--mode", "phong"])
+            .arg("--out")
+            .arg(out.join(format!("{name}.png")))
+            .arg("--exr")
+            .arg(out.join(format!("{name}.exr")))
+            .args(extra)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let png = image::open(out.join(format!("{name}.png")))
+            .unwrap()
+            .to_rgb8();
+        let exr = std::fs::read(out.join(format!("{name}.exr"))).unwrap();
+        (png, exr)
+    };
+    let (plain, plain_exr) = run("plain", &[]);
+    let (zero, _) = run("zero", &["--tonemap", "none", "--exposure", "0"]);
+    assert_eq!(plain, zero, "EV 0 without a curve is the PNG as before");
+    for (name, extra) in [
+        ("aces", &["--tonemap", "aces"][..]),
+        ("agx", &["--tonemap", "agx", "--exposure", "-1.5"][..]),
+        (
+            "neutral",
+            &["--tonemap", "pbr-neutral", "--exposure", "2"][..],
+        ),
+    ] {
+        let (png, exr) = run(name, extra);
+        assert_eq!(
+            exr, plain_exr,
+            "{name}: the EXR is linear radiance, untouched"
+        );
+        let differ = png
+            .pixels()
+            .zip(plain.pixels())
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(differ > 100, "{name}: {differ} pixels differ");
+    }
 }

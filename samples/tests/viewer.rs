@@ -66,6 +66,21 @@ fn mean_and_worst_difference(shot: &Path, render_args: &[&[&str]], headless: &Pa
     (mean, diffs.iter().copied().fold(0.0, f64::max))
 }
 
+/// `view COMMON --frames 3 --screenshot` against `render COMMON --out` (in `d`, files named
+/// after `name`): the mean and worst difference ([`mean_and_worst_difference`]) and the
+/// screenshot's path.
+fn presented_against_render(d: &Path, name: &str, common: &[&str]) -> (f64, f64, PathBuf) {
+    let (shot, headless) = (
+        d.join(format!("{name}.png")),
+        d.join(format!("h{name}.png")),
+    );
+    let mut args = common.to_vec();
+    args.extend(["--frames", "3", "--screenshot", shot.to_str().unwrap()]);
+    view_ok(&args);
+    let (mean, worst) = mean_and_worst_difference(&shot, &[common], &headless);
+    (mean, worst, shot)
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -314,24 +329,77 @@ fn the_viewer_presents_a_textured_scene_as_render_writes_it() {
             ][..],
         ),
     ] {
-        let (shot, headless) = (
-            d.join(format!("{name}.png")),
-            d.join(format!("h{name}.png")),
-        );
         let common = [
             &["box-textured"][..],
             mode,
             &["--width", "160", "--height", "120"],
         ]
         .concat();
-        let mut args = common.clone();
-        args.extend(["--frames", "3", "--screenshot", shot.to_str().unwrap()]);
-        view_ok(&args);
-        let (mean, worst) = mean_and_worst_difference(&shot, &[&common[..]], &headless);
+        let (mean, worst, _) = presented_against_render(&d, name, &common);
         println!("{name}: the viewer against render: mean {mean:.4} / 255, worst {worst} / 255");
         assert!(
             mean <= 0.05 && worst <= 1.0,
             "{name}: mean {mean}, worst {worst}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The output transform (`--exposure`, `--tonemap`) in a presented frame, applied on the GPU
+/// (shaders/output_transform.comp, f32) to the linear frame before the blit into the sRGB
+/// swapchain, against render's PNG, transformed on the CPU (engine/src/tonemap.rs, f64): the
+/// same image up to the rounding of the 8-bit encoding, with a single-sampled draw, an MSAA
+/// resolve, SSAA's downsample and the deferred pass landing in the presenter's linear image.
+#[test]
+fn the_viewers_tone_mapped_frames_are_the_pngs_render_writes() {
+    let d = dir("tonemap");
+    for (name, mode, tone) in [
+        (
+            "aces",
+            &["--mode", "phong"][..],
+            &["--tonemap", "aces", "--exposure", "1"][..],
+        ),
+        (
+            "agx-msaa",
+            &["--mode", "phong", "--msaa", "4"][..],
+            &["--tonemap", "agx"][..],
+        ),
+        (
+            "neutral-ssaa",
+            &["--mode", "ssaa", "--samples", "2"][..],
+            &["--tonemap", "pbr-neutral", "--exposure", "0.5"][..],
+        ),
+        (
+            "ev",
+            &["--mode", "aniso", "--samples", "4"][..],
+            &["--exposure", "-1"][..],
+        ),
+    ] {
+        let common = [
+            &["spot-lights"][..],
+            mode,
+            tone,
+            &["--width", "160", "--height", "120"],
+        ]
+        .concat();
+        let (mean, worst, shot) = presented_against_render(&d, name, &common);
+        println!("{name}: the viewer against render: mean {mean:.4} / 255, worst {worst} / 255");
+        assert!(
+            mean <= 0.1 && worst <= 1.0,
+            "{name}: mean {mean}, worst {worst}"
+        );
+        // And the transform is applied: the plain render differs.
+        let plain = d.join(format!("plain-{name}.png"));
+        let untoned = [
+            &["spot-lights"][..],
+            mode,
+            &["--width", "160", "--height", "120"],
+        ]
+        .concat();
+        let (mean_plain, _) = mean_and_worst_difference(&shot, &[&untoned[..]], &plain);
+        assert!(
+            mean_plain > 2.0,
+            "{name}: {mean_plain} from the untransformed image"
         );
     }
     let _ = std::fs::remove_dir_all(&d);

@@ -23,12 +23,32 @@ float lobe_range(vec2 ends, float p) {
     return a - b;
 }
 
+// The range of a spot light's cone factor clamp(x, 0, 1)^2 over a footprint whose points are
+// within `reach` (view space) of P, for the light `l` at distance `dist` in direction L from
+// P: seen from the light the footprint spans an angle of at most reach / dist, and cos of the
+// angle to the cone's axis moves by no more than that angle, so x (the cosine times the
+// scale, plus the offset) moves by at most scale * reach / dist either way; the factor is
+// monotone in x. Mirrors spot_range (engine/src/method/adaptive.rs).
+float spot_range(Light l, vec3 L, float dist, float reach) {
+    float scale = length(l.spot.xyz);
+    float x = dot(l.spot.xyz, -L) + l.spot.w;
+    // No guard is needed on dist: light_at lit P, so dist^2 > MIN_LIGHT_DIRECTION2
+    // (LIGHT_AT_POINT) and dx is finite (scale <= 1000); the clamps bound the range by 1.
+    float dx = scale * reach / dist;
+    float lo = clamp(x - dx, 0.0, 1.0), hi = clamp(x + dx, 0.0, 1.0);
+    return hi * hi - lo * lo;
+}
+
 // How far formula (1) can vary (the largest channel, radiance units) for a view-space point P
 // whose unit normal is within the angle delta of N (given as cos delta, the smallest cosine
-// between N and the normals at the ends of the footprint's axes): the diffuse and specular
-// lobes' ranges over that cone, per light, summed. The view and light vectors are taken as
-// constant over the footprint (a pixel's footprint is small against the distances).
-float shading_range(vec3 P, vec3 N, float cos_delta, Object o) {
+// between N and the normals at the ends of the footprint's axes), over a footprint whose
+// points are within `reach` of P (view space): the diffuse and specular lobes' ranges over
+// that cone, per light, and for a spot light the range of its cone factor over the footprint
+// times the most its lobes give (kd + ks, the falloff at P), summed. The view and light
+// vectors are otherwise taken as constant over the footprint (a pixel's footprint is small
+// against the distances; a spot's hard edge is not: issue 42's spot-lights scene had auto at
+// Phong's error without that term).
+float shading_range(vec3 P, vec3 N, float cos_delta, float reach, Object o) {
     vec3 V = normalize(-P);
     float cd = clamp(cos_delta, -1.0, 1.0);
     float sd = sqrt(1.0 - cd * cd);
@@ -47,6 +67,14 @@ float shading_range(vec3 P, vec3 N, float cos_delta, Object o) {
         if (ends_l.x > 0.0 && dot(lv, lv) > 1e-12) {
             vec2 ends_h = cone_ends(clamp(dot(N, normalize(lv)), -1.0, 1.0), cd, sd);
             range += max(ks.r, max(ks.g, ks.b)) * lobe_range(ends_h, o.ks_shininess.a);
+        }
+        Light l = frame.lights[i];
+        if (l.position.w == 2.0) {
+            vec3 d = l.position.xyz - P;
+            float d2 = dot(d, d);
+            vec3 If = l.intensity.rgb * (l.intensity.w != 0.0 ? light_falloff(d2, l.intensity.w) : 1.0);
+            vec3 k = (o.kd.rgb + o.ks_shininess.rgb) * If;
+            range += max(k.r, max(k.g, k.b)) * spot_range(l, L, sqrt(d2), reach);
         }
     }
     return range;

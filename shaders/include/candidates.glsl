@@ -184,6 +184,10 @@ int candidate_samples(int n, bool mixed, vec3 c0, vec3 P0, Object o) {
     uint t = cand[0].y;
     vec3 N0 = triangle_field(t, c0);
     float cos_delta = 1.0;
+    // The footprint's reach from P0 (view space; the candidates are of o's object, or the
+    // pixel is mixed): its axis ends' points.
+    float reach = 0.0;
+    mat3 to_view = mat3(o.model_view);
     for (int j = 0; j < 4; ++j) {
         vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
         vec2 off = push.radius * axis;
@@ -207,12 +211,14 @@ int candidate_samples(int n, bool mixed, vec3 c0, vec3 P0, Object o) {
         vec3 c;
         if (seen >= 0) {
             cos_delta = min(cos_delta, dot(triangle_field(cand[seen].y, seen_c), N0));
+            reach = max(reach, length(to_view * (nearest * candidate_ray(seen, off) - P0)));
         } else if (candidate_point(0, off, ta, c)) {
             cos_delta = min(cos_delta, dot(triangle_field(t, c), N0));
+            reach = max(reach, length(to_view * (ta * candidate_ray(0, off) - P0)));
         }
     }
     vec3 Nv = normalize(mat3(o.normal_matrix) * N0);
-    return adaptive_samples(shading_range(mat3(o.model_view) * P0, Nv, cos_delta, o),
+    return adaptive_samples(shading_range(to_view * P0, Nv, cos_delta, reach, o),
                             push.tolerance, SAMPLES);
 }
 

@@ -7,7 +7,10 @@
 struct Light {
     vec4 position;  // w = 0: directional, xyz = unit direction towards the light (view space)
                     // w = 1: point light, xyz = view-space position
-    vec4 intensity; // Il (rgb)
+                    // w = 2: spot light, xyz = view-space position
+    vec4 intensity; // Il (rgb); w: the falloff's code (light_falloff)
+    vec4 spot;      // a spot light's cone: xyz = the unit view-space direction it points times
+                    // KHR_lights_punctual's angular scale, w = its angular offset
 };
 
 layout(set = 0, binding = 0, std140) uniform Frame {

@@ -94,8 +94,8 @@ float light_falloff(float d2, float w) {
 const float MIN_LIGHT_DIRECTION2 = 1e-24;
 
 // Light `l` seen from view-space point P: the unit direction L towards it and the intensity
-// Il that reaches P (a point light's falloff applied); false where P is at a point light,
-// which then lights nothing. Mirrors ViewLight::at (engine/src/method/shading.rs).
+// Il that reaches P (a point light's falloff applied, and a spot light's cone); false where P
+// is at a point or spot light, which then lights nothing. Mirrors ViewLight::at (engine/src/method/shading.rs).
 bool light_at(Light l, vec3 P, out vec3 L, out vec3 Il) {
     Il = l.intensity.rgb;
     if (l.position.w == 0.0) {
@@ -116,6 +116,14 @@ bool light_at(Light l, vec3 P, out vec3 L, out vec3 Il) {
     L = normalize(d);
     if (l.intensity.w != 0.0) {
         Il *= light_falloff(d2, l.intensity.w);
+    }
+    if (l.position.w == 2.0) {
+        // A spot light's cone (KHR_lights_punctual): clamp(dot(direction, -L) scale + offset,
+        // 0, 1)^2, the scale folded into the direction. The scale is at most 1000 (the
+        // specification's max(1e-3, cos inner - cos outer), SPOT_CONE in
+        // engine/src/scene/light.rs), so the sum is finite. Mirrors spot_attenuation there.
+        float a = clamp(dot(l.spot.xyz, -L) + l.spot.w, 0.0, 1.0);
+        Il *= a * a;
     }
     return true;
 }

@@ -173,7 +173,16 @@ fn a_scene_not_prepared_for_its_technique_or_past_the_light_limit_is_refused() {
         e,
         "FrameInputs: lights has 17 entries; the shaders hold at most 16"
     );
-    use anisophong::scene::{Falloff, Light};
+    use anisophong::scene::{Falloff, Light, Spot};
+    let spot = |inner_cone_deg, outer_cone_deg, direction| {
+        let cone = Spot {
+            position: anisophong::glam::DVec3::Y,
+            direction,
+            inner_cone_deg,
+            outer_cone_deg,
+        };
+        Light::spot(cone, anisophong::glam::DVec3::ONE, Falloff::None)
+    };
     let sun = Light::directional(anisophong::glam::DVec3::Y, anisophong::glam::DVec3::ONE);
     let lamp = Light::point(
         anisophong::glam::DVec3::Y,
@@ -186,11 +195,25 @@ fn a_scene_not_prepared_for_its_technique_or_past_the_light_limit_is_refused() {
                 falloff: Falloff::InverseSquare { range: None },
                 ..sun
             },
-            "FrameInputs: lights[0] is directional and has a falloff (only point lights fall off)",
+            "FrameInputs: lights[0] is directional and has a falloff (only point and spot lights \
+             fall off)",
         ),
         (
             lamp,
             "FrameInputs: lights[0].falloff has range 0; it must be positive and finite as f32",
+        ),
+        (
+            spot(30.0, 30.0, anisophong::glam::DVec3::NEG_Y),
+            "FrameInputs: lights[0]: its inner cone angle must be at least 0 and below the \
+             outer one (30 degrees), got 30",
+        ),
+        (
+            spot(10.0, 120.0, anisophong::glam::DVec3::NEG_Y),
+            "FrameInputs: lights[0]: its outer cone angle must be in (0, 90] degrees, got 120",
+        ),
+        (
+            spot(10.0, 30.0, anisophong::glam::DVec3::ZERO),
+            "FrameInputs: lights[0] has a zero direction",
         ),
     ] {
         let lights = [light];

@@ -341,7 +341,8 @@ impl DeferredScene<'_> {
         };
         let first = &cands[0];
         let n0 = self.field(first.triangle, centre.c, o);
-        let mut cos_delta: f64 = 1.0;
+        // The smallest cosine, and the footprint's reach: its axis ends' points' distance.
+        let (mut cos_delta, mut reach): (f64, f64) = (1.0, 0.0);
         for axis in [DVec2::X, -DVec2::X, DVec2::Y, -DVec2::Y] {
             // The surface the axis end's ray meets among the candidates, else the first
             // candidate's field extrapolated to its plane point.
@@ -351,10 +352,11 @@ impl DeferredScene<'_> {
                 .or_else(|| self.plane_point(first.triangle, d));
             if let Some(e) = end {
                 cos_delta = cos_delta.min(self.field(e.triangle, e.c, o).dot(n0));
+                reach = reach.max((e.p - centre.p).length());
             }
         }
         let m = self.materials[first.object as usize];
-        let range = adaptive::shading_range(centre.p, n0, cos_delta, m, self.lights);
+        let range = adaptive::shading_range(centre.p, n0, cos_delta, reach, m, self.lights);
         adaptive::adaptive_samples(range, o.tolerance, k)
     }
 

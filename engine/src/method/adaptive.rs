@@ -25,14 +25,30 @@ pub fn lobe_range((lo, hi): (f64, f64), p: f64) -> f64 {
     f(lo) - f(hi)
 }
 
+/// The range of a spot light's cone factor clamp(x, 0, 1)^2 over a footprint within `reach`
+/// of the lit point, for the light at distance `dist` in unit direction `l` (towards it) with
+/// its cone `(dir, scale, offset)`: x moves by at most scale * reach / dist either way (the
+/// angle the footprint spans seen from the light). Twin of spot_range in
+/// shaders/include/adaptive.glsl.
+pub fn spot_range((dir, scale, offset): (DVec3, f64, f64), l: DVec3, dist: f64, reach: f64) -> f64 {
+    let x = dir.dot(-l) * scale + offset;
+    // No guard on dist, as in the shader: the caller's light is lit (ViewLight::at), so
+    // dist^2 > MIN_LIGHT_DIRECTION2 and dx is finite; the clamps bound the range by 1.
+    let dx = scale * reach / dist;
+    let (lo, hi) = ((x - dx).clamp(0.0, 1.0), (x + dx).clamp(0.0, 1.0));
+    hi * hi - lo * lo
+}
+
 /// How far formula (1) can vary (the largest channel) at view-space point `p` for unit
 /// normals within the angle delta of `n`, given as `cos_delta` (the smallest cosine between
-/// `n` and the normals at the ends of the footprint's axes): the diffuse and specular lobes'
-/// ranges per light.
+/// `n` and the normals at the ends of the footprint's axes), over a footprint within `reach`
+/// of `p`: the diffuse and specular lobes' ranges per light, and for a spot light its cone
+/// factor's range over the footprint ([`spot_range`]) times kd + ks and the falloff at `p`.
 pub fn shading_range(
     p: DVec3,
     n: DVec3,
     cos_delta: f64,
+    reach: f64,
     m: &Material,
     lights: &[ViewLight],
 ) -> f64 {
@@ -52,6 +68,17 @@ pub fn shading_range(
         if ends_l.0 > 0.0 && lv.length_squared() > 1e-12 {
             let ends_h = cone_ends(n.dot(lv.normalize()).clamp(-1.0, 1.0), cone);
             range += (m.ks * intensity).max_element() * lobe_range(ends_h, m.shininess);
+        }
+        if let ViewLight::Point {
+            pos,
+            intensity,
+            falloff,
+            cone: Some(cone),
+        } = *l
+        {
+            let d2 = (pos - p).length_squared();
+            let lit = ((m.kd + m.ks) * intensity * falloff.factor(d2)).max_element();
+            range += lit * spot_range(cone, dir, d2.sqrt(), reach);
         }
     }
     range
@@ -94,11 +121,45 @@ mod tests {
             DVec3::new(0.0, 0.0, -3.0),
             DVec3::Y,
             1.0,
+            0.01,
             &material(0.8, 200.0),
             &lights,
         );
         assert_eq!(r, 0.0);
         assert_eq!(adaptive_samples(r, 1e-3, 64), 1);
+    }
+
+    #[test]
+    fn a_spot_lights_edge_in_the_footprint_needs_samples_where_a_flat_normal_needs_none() {
+        // A flat plane y = 0 (view space here) under a spot 1 above it pointing down, with a
+        // hard edge at 20-21 degrees: the point on the edge, one well inside, one well outside.
+        let spot = crate::scene::Spot {
+            position: DVec3::Y,
+            direction: DVec3::NEG_Y,
+            inner_cone_deg: 20.0,
+            outer_cone_deg: 21.0,
+        };
+        let light = ViewLight::from_world(
+            &crate::scene::Light::spot(spot, DVec3::ONE, crate::scene::Falloff::None),
+            &glam::DMat4::IDENTITY,
+        );
+        let m = material(0.5, 50.0);
+        let at = |deg: f64, reach: f64| {
+            let p = DVec3::new(deg.to_radians().tan(), 0.0, 0.0);
+            shading_range(p, DVec3::Y, 1.0, reach, &m, &[light])
+        };
+        // The edge within a footprint of 0.01: the whole of kd + ks (the factor from 0 to 1).
+        assert!((at(20.5, 0.01) - 1.0).abs() < 1e-9, "{}", at(20.5, 0.01));
+        assert_eq!(adaptive_samples(at(20.5, 0.01), 0.04, 16), 16);
+        // Inside and outside, away from the edge by more than the footprint: nothing varies.
+        assert_eq!(at(10.0, 0.01), 0.0);
+        assert_eq!(at(30.0, 0.01), 0.0);
+        // A footprint of no size sees no edge; the nearest lit distance (1e-12) keeps the
+        // range within [0, 1].
+        assert_eq!(at(20.5, 0.0), 0.0);
+        let cone = (DVec3::NEG_Y, spot.angle_scale(), spot.angle_offset());
+        let r = spot_range(cone, DVec3::Y, 1e-12, 0.5);
+        assert!(r.is_finite() && (0.0..=1.0).contains(&r), "{r}");
     }
 
     #[test]
@@ -113,8 +174,8 @@ mod tests {
             intensity: DVec3::ONE,
         }];
         let cone = 3f64.to_radians().cos();
-        let near = shading_range(p, n, cone, &material(0.8, 800.0), &lights);
-        let none = shading_range(p, n, cone, &material(0.0, 800.0), &lights);
+        let near = shading_range(p, n, cone, 0.01, &material(0.8, 800.0), &lights);
+        let none = shading_range(p, n, cone, 0.01, &material(0.0, 800.0), &lights);
         assert!(near > 0.5, "{near}");
         assert!(none < 0.01, "{none}");
         assert!(adaptive_samples(near, 0.02, 64) > adaptive_samples(none, 0.02, 64));

@@ -164,20 +164,22 @@ impl ShadeContext<'_> {
 fn adaptive_k(
     tri: &PreparedTriangle,
     (c0, p0): (DVec3, DVec3),
-    (dc, clamp): ([DVec3; 2], (f64, DVec2)),
+    (dp, dc, clamp): ([DVec3; 2], [DVec3; 2], (f64, DVec2)),
     o: &ShadingOptions,
     ctx: &ShadeContext<'_>,
 ) -> u32 {
     let nc = unit_normal(tri.centre_normal(c0, o), tri.face);
-    // The largest angle as the smallest cosine (as the shader, which needs no acos).
-    let mut cos_delta: f64 = 1.0;
+    // The largest angle as the smallest cosine (as the shader, which needs no acos); the
+    // footprint's reach, its axis ends' plane points' distance from p0.
+    let (mut cos_delta, mut reach): (f64, f64) = (1.0, 0.0);
     for axis in [DVec2::X, -DVec2::X, DVec2::Y, -DVec2::Y] {
         let off = clamp_offset(axis * o.radius, clamp);
         let c = c0 + dc[0] * off.x + dc[1] * off.y;
         let n = unit_normal(tri.centre_normal(c, o), tri.face);
         cos_delta = cos_delta.min(n.dot(nc));
+        reach = reach.max((dp[0] * off.x + dp[1] * off.y).length());
     }
-    let range = adaptive::shading_range(p0, nc, cos_delta, ctx.material, ctx.lights);
+    let range = adaptive::shading_range(p0, nc, cos_delta, reach, ctx.material, ctx.lights);
     adaptive::adaptive_samples(range, o.tolerance, o.effective_samples())
 }
 
@@ -258,7 +260,7 @@ pub fn shade_pixel(
     };
     let two_stage = o.adaptive && o.adaptive_mode == Adaptive::TwoStage;
     let k = if o.adaptive && !two_stage && k > 1 {
-        adaptive_k(tri, (c0, p0), (dc, clamp), o, ctx)
+        adaptive_k(tri, (c0, p0), (dp, dc, clamp), o, ctx)
     } else {
         k
     };

@@ -1,6 +1,7 @@
 //! Formula (1), Blinn-Phong, in f64: the CPU twin of shaders/include/shading.glsl.
 use glam::DVec3;
 
+use crate::scene::light::spot_attenuation;
 use crate::scene::{Falloff, Light, LightKind, Material};
 
 /// A light in view space.
@@ -21,6 +22,10 @@ pub enum ViewLight {
         intensity: DVec3,
         /// How it falls off with distance.
         falloff: Falloff,
+        /// A spot light's cone: the view-space unit direction it points and
+        /// KHR_lights_punctual's angular scale and offset ([`crate::scene::Spot`]); none for
+        /// a point light.
+        cone: Option<(DVec3, f64, f64)>,
     },
 }
 
@@ -37,12 +42,24 @@ impl ViewLight {
                 pos: view.transform_point3(p),
                 intensity,
                 falloff: light.falloff,
+                cone: None,
+            },
+            LightKind::Spot(s) => ViewLight::Point {
+                pos: view.transform_point3(s.position),
+                intensity,
+                falloff: light.falloff,
+                cone: Some((
+                    view.transform_vector3(s.direction).normalize(),
+                    s.angle_scale(),
+                    s.angle_offset(),
+                )),
             },
         }
     }
 
     /// The unit direction towards the light from view-space point `p` and the intensity that
-    /// reaches `p` (a point light's falloff applied); none where `p` is at a point light
+    /// reaches `p` (a point light's falloff applied, and a spot light's cone); none where `p`
+    /// is at a point light
     /// (twin of light_at in shaders/include/shading.glsl).
     pub fn at(&self, p: DVec3) -> Option<(DVec3, DVec3)> {
         match *self {
@@ -51,6 +68,7 @@ impl ViewLight {
                 pos,
                 intensity,
                 falloff,
+                cone,
             } => {
                 let d = pos - p;
                 let d2 = d.length_squared();
@@ -60,7 +78,11 @@ impl ViewLight {
                     return None;
                 }
                 // d times 1 / |d|, as glam normalises.
-                Some((d * d2.sqrt().recip(), intensity * falloff.factor(d2)))
+                let l = d * d2.sqrt().recip();
+                let cone = cone.map_or(1.0, |(dir, scale, offset)| {
+                    spot_attenuation(dir, -l, scale, offset)
+                });
+                Some((l, intensity * falloff.factor(d2) * cone))
             }
         }
     }

@@ -102,25 +102,32 @@ impl<'a> FrameInputs<'a> {
                 ));
             }
             for (i, l) in lights.iter().enumerate() {
-                let v = match l.kind {
-                    LightKind::Directional(d) => d,
-                    LightKind::Point(p) => p,
+                let (v, direction) = match l.kind {
+                    LightKind::Directional(d) => (d, d),
+                    LightKind::Point(p) => (p, DVec3::ONE),
+                    LightKind::Spot(s) => (s.position, s.direction),
                 };
-                if !finite(&[v.to_array(), l.intensity.to_array()].concat()) {
+                let numbers = [v.to_array(), direction.to_array(), l.intensity.to_array()];
+                if !finite(&numbers.concat()) {
                     return bad(format!("lights[{i}] has a number beyond f32"));
                 }
                 if l.intensity.min_element() < 0.0 {
                     return bad(format!("lights[{i}].intensity is negative"));
                 }
-                if matches!(l.kind, LightKind::Directional(d) if d.length() == 0.0) {
+                if direction.length() == 0.0 {
                     return bad(format!("lights[{i}] has a zero direction"));
+                }
+                if let LightKind::Spot(s) = l.kind {
+                    if let Err(e) = s.check_cone() {
+                        return bad(format!("lights[{i}]: {e}"));
+                    }
                 }
                 match (l.kind, l.falloff) {
                     (_, Falloff::None) => {}
                     (LightKind::Directional(_), _) => {
                         return bad(format!(
-                            "lights[{i}] is directional and has a falloff (only point lights \
-                             fall off)"
+                            "lights[{i}] is directional and has a falloff (only point and \
+                             spot lights fall off)"
                         ))
                     }
                     (_, Falloff::InverseSquare { range: Some(r) })

@@ -21,10 +21,13 @@ use crate::vk::pipeline::Specialization;
 #[derive(Clone, Copy, Debug, Default)]
 /// `Light` (std140): one light of the frame block.
 pub struct GpuLight {
-    /// View-space direction towards the light (w = 0) or position (w = 1).
+    /// View-space direction towards the light (w = 0) or position (w = 1: point, 2: spot).
     pub position: Vec4,
-    /// Intensity (w unused).
+    /// Intensity (w: the falloff's code, [`crate::scene::Falloff::code`]).
     pub intensity: Vec4,
+    /// A spot light's cone: the unit view-space direction it points times the angular scale,
+    /// and the angular offset ([`crate::scene::Spot`]); zero for other lights.
+    pub spot: Vec4,
 }
 
 /// std140 `Frame` uniform block.
@@ -205,6 +208,11 @@ pub fn frame(
         let (p, w) = match l.kind {
             LightKind::Directional(d) => (view.transform_vector3(d).normalize(), 0.0),
             LightKind::Point(p) => (view.transform_point3(p), 1.0),
+            LightKind::Spot(s) => {
+                let d = view.transform_vector3(s.direction).normalize() * s.angle_scale();
+                dst.spot = d.as_vec3().extend(s.angle_offset() as f32);
+                (view.transform_point3(s.position), 2.0)
+            }
         };
         dst.position = Vec4::new(p.x as f32, p.y as f32, p.z as f32, w);
         // w: the falloff's code (0: none, the range, -1: inverse-square without one).

@@ -237,6 +237,19 @@ impl Renderer {
         self.one_set_pass(s, "downsample.comp", set_layout, Counted::Yes)
     }
 
+    /// A presented frame's output transform (shaders/output_transform.comp: one set of
+    /// `set_layout`'s shape, the radiance read and the display values written, and an 8-byte
+    /// push-constant block: the exposure's scale and the curve).
+    pub(super) fn output_transform_pipeline(
+        &self,
+        s: &mut State,
+        set_layout: vk::DescriptorSetLayout,
+    ) -> Result<Arc<Pipeline>> {
+        let variant = ShaderVariant::compute(&self.desc.instrumentation);
+        let desc = self.compute_desc("output_transform.comp", variant, 8);
+        self.cached(s, PipelineKey::Compute(desc), &[set_layout], Counted::Yes)
+    }
+
     /// The upload's per-triangle set-up pass (likewise); counted in the upload, not in
     /// `pipelines_built`.
     pub(super) fn triangle_setup_pipeline(

@@ -3,17 +3,29 @@
 //! in flight (command buffer, fence, acquire semaphore, per-frame buffers and timestamps each),
 //! and presents a GPU scene drawn by [`Renderer::record`]: straight into the swapchain image,
 //! through an MSAA resolve, or (SSAA) by the renderer's own supersampled draw and average,
-//! the image [`Renderer::render`] gives. A caller (the viewer) keeps only its window, input
-//! and camera.
+//! the image [`Renderer::render`] gives. Each frame's inputs are [`FrameInputs`] (moving objects
+//! and lights included), recorded by [`Renderer::record_inputs`]. With an output transform
+//! ([`Presenter::set_output`]: an exposure and a tone curve) the frame is drawn into the
+//! presenter's own linear image, transformed by shaders/output_transform.comp and blitted into
+//! the swapchain image, which encodes it (sRGB). A caller (the viewer) keeps only its window,
+//! input and inputs.
 use std::sync::Arc;
 
 use ash::vk;
 
 use super::graph::FrameImages;
-use super::{DrawTarget, FrameData, GpuScene, Renderer, Technique};
+use super::passes::blit_same_size;
+use super::targets::COLOR_FORMAT;
+use super::{DrawTarget, FrameData, FrameInputs, GpuScene, Renderer, Technique};
 use crate::error::{EngineError, Result};
 use crate::scene::Camera;
-use crate::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_DEPTH, NOTHING, PRESENT};
+use crate::tonemap::OutputTransform;
+use crate::vk::access::{
+    BLIT_DST, BLIT_SRC, COLOR_WRITE, COMPUTE_READ, COMPUTE_WRITE, COPY_SRC, DEPTH_WRITE,
+    EARLIER_DEPTH, NOTHING, PRESENT,
+};
+use crate::vk::descriptors::DescriptorSet;
+use crate::vk::pipeline::Pipeline;
 use crate::vk::buffer::Buffer;
 use crate::vk::commands::Commands;
 use crate::vk::device::Gpu;
@@ -30,12 +42,23 @@ struct Slot {
     pending: bool,
 }
 
-/// The attachments besides the swapchain image: depth, and the multisampled colour image an
-/// MSAA technique draws into.
+/// The attachments besides the swapchain image: depth, the multisampled colour image an
+/// MSAA technique draws into, and with an output transform its images.
 struct Attachments {
-    key: (vk::Extent2D, vk::SampleCountFlags, vk::Format),
+    key: (vk::Extent2D, vk::SampleCountFlags, vk::Format, bool),
     depth: Image,
     color: Option<Image>,
+    tone: Option<ToneImages>,
+}
+
+/// An output transform's images at the swapchain's size: the linear radiance the frame is drawn
+/// (or resolved) into, the display values the pass writes (blitted into the swapchain image),
+/// the pass's set reading one and writing the other, and its pipeline.
+struct ToneImages {
+    radiance: Image,
+    display: Image,
+    set: DescriptorSet,
+    pipeline: Arc<Pipeline>,
 }
 
 /// What presenting one frame gave.
@@ -62,6 +85,7 @@ pub struct Presenter {
     surface: Surface,
     mode: vk::PresentModeKHR,
     frame: usize,
+    output: OutputTransform,
     /// Swapchains made so far (the first and one per resize).
     pub swapchains: usize,
     gpu: Arc<Gpu>,
@@ -104,6 +128,7 @@ impl Presenter {
             surface,
             mode,
             frame: 0,
+            output: OutputTransform::default(),
             swapchains: 0,
             gpu: gpu.clone(),
         };
@@ -168,14 +193,27 @@ impl Presenter {
         Ok(self.swapchain.is_some())
     }
 
-    /// Attachments for `t` at the swapchain's size.
-    fn attachments(&mut self, t: &Technique) -> Result<()> {
+    /// The output transform applied to every presented frame from the next on (an exposure
+    /// and a tone curve; the default changes nothing and draws straight into the swapchain).
+    pub fn set_output(&mut self, output: OutputTransform) {
+        self.output = output;
+    }
+
+    /// The output transform presented frames get.
+    pub fn output(&self) -> OutputTransform {
+        self.output
+    }
+
+    /// Attachments for `t` at the swapchain's size (with the output transform's images and
+    /// pipeline where it is not the identity).
+    fn attachments(&mut self, renderer: &Renderer, t: &Technique) -> Result<()> {
         let Some((extent, format)) = self.swapchain.as_ref().map(|sc| (sc.extent, sc.format))
         else {
             return Ok(());
         };
         let samples = t.target_samples();
-        let key = (extent, samples, format);
+        let toned = !self.output.is_identity();
+        let key = (extent, samples, format, toned);
         if self.attachments.as_ref().is_some_and(|a| a.key == key) {
             return Ok(());
         }
@@ -184,19 +222,50 @@ impl Presenter {
         let mut depth = ImageDesc::depth_target(w, h);
         depth.samples = samples;
         let depth = Image::new(&self.gpu, "presenter depth", depth)?;
+        // With an output transform the frame is drawn in the renderer's own linear format.
+        let draw_format = if toned { COLOR_FORMAT } else { format };
         let color = if samples != vk::SampleCountFlags::TYPE_1 {
-            let mut d = ImageDesc::color_target(w, h, format);
+            let mut d = ImageDesc::color_target(w, h, draw_format);
             d.samples = samples;
             d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
             Some(Image::new(&self.gpu, "presenter colour", d)?)
         } else {
             None
         };
-        self.attachments = Some(Attachments { key, depth, color });
+        let tone = if toned {
+            let mut d = ImageDesc::color_target(w, h, COLOR_FORMAT);
+            d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+                | vk::ImageUsageFlags::STORAGE
+                | vk::ImageUsageFlags::TRANSFER_SRC
+                | vk::ImageUsageFlags::TRANSFER_DST;
+            let radiance = Image::new(&self.gpu, "presenter radiance", d)?;
+            d.usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
+            let display = Image::new(&self.gpu, "presenter display values", d)?;
+            let set = DescriptorSet::storage_image_pair(&self.gpu, radiance.view, display.view)?;
+            let pipeline = {
+                let mut st = renderer.lock();
+                renderer.output_transform_pipeline(&mut st, set.layout)?
+            };
+            Some(ToneImages {
+                radiance,
+                display,
+                set,
+                pipeline,
+            })
+        } else {
+            None
+        };
+        self.attachments = Some(Attachments {
+            key,
+            depth,
+            color,
+            tone,
+        });
         Ok(())
     }
 
-    /// Draw `scene` with `t` seen from `camera` and present it. With `screenshot`, the presented image is read back. `None`: nothing was presented (no
+    /// Draw `scene` with `t` seen from `camera` and present it. With `screenshot`, the
+    /// presented image is read back. `None`: nothing was presented (no
     /// swapchain while minimised, or it went out of date at acquire and was made again).
     pub fn present(
         &mut self,
@@ -204,6 +273,21 @@ impl Presenter {
         scene: &GpuScene,
         t: &Technique,
         camera: &Camera,
+        screenshot: bool,
+    ) -> Result<Option<Presented>> {
+        let inputs = FrameInputs::camera(camera);
+        self.present_inputs(renderer, scene, t, &inputs, screenshot)
+    }
+
+    /// [`Presenter::present`] with every per-frame input (the camera, each object's
+    /// transform and material, the lights, the ambient light), drawn by
+    /// [`Renderer::record_inputs`] after [`FrameInputs::check`].
+    pub fn present_inputs(
+        &mut self,
+        renderer: &Renderer,
+        scene: &GpuScene,
+        t: &Technique,
+        inputs: &FrameInputs,
         screenshot: bool,
     ) -> Result<Option<Presented>> {
         let Some(size) = self.extent().map(|e| (e.width, e.height)) else {
@@ -229,7 +313,7 @@ impl Presenter {
             self.resize(size)?;
             return Ok(None);
         };
-        self.attachments(t)?;
+        self.attachments(renderer, t)?;
         let readback = match (&self.swapchain, screenshot) {
             (Some(sc), true) => Some(Buffer::new(
                 &self.gpu,
@@ -240,7 +324,7 @@ impl Presenter {
             )?),
             _ => None,
         };
-        self.record(k, index, (renderer, scene, t), camera, readback.as_ref())?;
+        self.record(k, index, (renderer, scene, t), inputs, readback.as_ref())?;
         let slot = &self.slots[k];
         let waits = [slot.acquired];
         let stages =
@@ -290,7 +374,7 @@ impl Presenter {
         k: usize,
         index: u32,
         (renderer, scene, t): (&Renderer, &GpuScene, &Technique),
-        camera: &Camera,
+        inputs: &FrameInputs,
         readback: Option<&Buffer>,
     ) -> Result<()> {
         let missing = |what: &str| EngineError::Internal(format!("the presenter has no {what}"));
@@ -323,14 +407,24 @@ impl Presenter {
         }
         images.enter(att.depth.raw, depth, EARLIER_DEPTH);
         images.pass(&[(att.depth.raw, DEPTH_WRITE)])?;
+        // The image the frame lands in: the swapchain's, or the output transform's radiance.
+        let (draw_view, draw_image, draw_format) = match &att.tone {
+            Some(x) => {
+                images.enter(x.radiance.raw, color, NOTHING);
+                images.pass(&[(x.radiance.raw, COLOR_WRITE)])?;
+                images.enter(x.display.raw, color, NOTHING);
+                (x.radiance.view, x.radiance.raw, COLOR_FORMAT)
+            }
+            None => (view, image, format),
+        };
         let (target_view, target_image, resolve) = match &att.color {
-            Some(c) => (c.view, c.raw, Some(view)),
-            None => (view, image, None),
+            Some(c) => (c.view, c.raw, Some(draw_view)),
+            None => (draw_view, draw_image, None),
         };
         let target = DrawTarget {
             color: target_view,
             color_image: target_image,
-            color_format: format,
+            color_format: draw_format,
             depth: att.depth.view,
             depth_format: att.depth.desc.format,
             extent,
@@ -343,10 +437,22 @@ impl Presenter {
             .timestamp(cmd, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
         // SAFETY: cmd is this slot's, begun, submitted on the renderer's queue below; the
         // swapchain image and view outlive the submission (the slot's fence guards reuse).
-        unsafe { renderer.record(cmd, scene, t, camera, &target, &mut slot.data)? };
+        unsafe { renderer.record_inputs(cmd, scene, t, inputs, &target, &mut slot.data)? };
+        // `record` leaves the attachments as it found them (its contract). The output
+        // transform: the radiance to display values, blitted into the swapchain image (which
+        // encodes them; the blit converts the format).
+        if let Some(x) = &att.tone {
+            images.pass(&[(x.radiance.raw, COMPUTE_READ), (x.display.raw, COMPUTE_WRITE)])?;
+            let scale = 2f64.powf(self.output.exposure_ev) as f32;
+            let curve = self.output.tonemap.shader_code();
+            let push = [scale.to_le_bytes(), curve.to_le_bytes()].concat();
+            let groups = [extent.width.div_ceil(8), extent.height.div_ceil(8), 1];
+            x.pipeline.dispatch(cmd, (&[x.set.set], &[]), &push, groups);
+            images.pass(&[(x.display.raw, BLIT_SRC), (image, BLIT_DST)])?;
+            blit_same_size(d, cmd, (x.display.raw, image), extent);
+        }
         slot.queries
             .timestamp(cmd, 1, vk::PipelineStageFlags2::BOTTOM_OF_PIPE);
-        // `record` leaves the attachments as it found them (its contract).
         if let Some(buffer) = readback {
             images.pass(&[(image, COPY_SRC)])?;
             crate::vk::commands::copy_image_to_buffer(d, cmd, image, buffer, extent);

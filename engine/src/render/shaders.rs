@@ -85,6 +85,10 @@ const SOURCES: &[(&str, &str)] = &[
     ),
     ("taa.comp", include_str!("../../../shaders/taa.comp")),
     (
+        "output_transform.comp",
+        include_str!("../../../shaders/output_transform.comp"),
+    ),
+    (
         "guard_probe.comp",
         include_str!("../../../shaders/guard_probe.comp"),
     ),

@@ -188,6 +188,8 @@ impl SceneBuilder {
             intensity,
             falloff: None,
             range: None,
+            inner_cone_deg: None,
+            outer_cone_deg: None,
         });
         self
     }
@@ -201,16 +203,24 @@ impl SceneBuilder {
             intensity,
             falloff: None,
             range: None,
+            inner_cone_deg: None,
+            outer_cone_deg: None,
         });
         self
     }
 
-    /// A light of any kind and falloff ([`Light::directional`], [`Light::point`]), checked
-    /// at [`SceneBuilder::build`] as a scene file's `[[lights]]` entry.
+    /// A light of any kind and falloff ([`Light::directional`], [`Light::point`],
+    /// [`Light::spot`]), checked at [`SceneBuilder::build`] as a scene file's `[[lights]]`
+    /// entry.
     pub fn light(mut self, light: Light) -> SceneBuilder {
-        let (direction, position) = match light.kind {
-            LightKind::Directional(d) => (Some(d.to_array()), None),
-            LightKind::Point(p) => (None, Some(p.to_array())),
+        let (direction, position, cone) = match light.kind {
+            LightKind::Directional(d) => (Some(d.to_array()), None, None),
+            LightKind::Point(p) => (None, Some(p.to_array()), None),
+            LightKind::Spot(s) => (
+                Some(s.direction.to_array()),
+                Some(s.position.to_array()),
+                Some((s.inner_cone_deg, s.outer_cone_deg)),
+            ),
         };
         let (falloff, range) = match light.falloff {
             Falloff::None => (None, None),
@@ -220,12 +230,15 @@ impl SceneBuilder {
             kind: match light.kind {
                 LightKind::Directional(_) => "directional".into(),
                 LightKind::Point(_) => "point".into(),
+                LightKind::Spot(_) => "spot".into(),
             },
             direction,
             position,
             intensity: light.intensity.to_array(),
             falloff,
             range,
+            inner_cone_deg: cone.map(|c| c.0),
+            outer_cone_deg: cone.map(|c| c.1),
         });
         self
     }
@@ -300,6 +313,7 @@ fn raw_object(o: ObjectDesc) -> RawObject {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::Spot;
     use glam::DVec3;
 
     fn one_sphere() -> SceneBuilder {
@@ -392,7 +406,10 @@ mod tests {
             ..Light::directional(DVec3::Y, DVec3::ONE)
         };
         let e = refusal(one_sphere().light(directional));
-        assert!(e.contains("'lights[1].falloff' is for point lights"), "{e}");
+        assert!(
+            e.contains("'lights[1].falloff' is for point and spot lights"),
+            "{e}"
+        );
         // The factor: 1 / d^2, windowed by (1 - (d / r)^4)^2, and 1 / 0.01^2 nearer than 0.01.
         let f = |range, d: f64| Falloff::InverseSquare { range }.factor(d * d);
         assert_eq!(f(None, 2.0), 0.25);
@@ -401,6 +418,60 @@ mod tests {
         assert_eq!(f(Some(1.0), 1.0), 0.0);
         assert_eq!(f(Some(1.0), 7.0), 0.0);
         assert_eq!(Falloff::None.factor(0.0), 1.0);
+    }
+
+    #[test]
+    fn spot_lights_are_built_and_their_cones_checked_in_one_sentence() {
+        let spot = |inner: f64, outer: f64, direction: DVec3| {
+            let cone = Spot {
+                position: DVec3::Y * 2.0,
+                direction,
+                inner_cone_deg: inner,
+                outer_cone_deg: outer,
+            };
+            Light::spot(cone, DVec3::ONE, Falloff::InverseSquare { range: None })
+        };
+        // Every bound KHR_lights_punctual allows, 90 degrees included, round trips.
+        for (inner, outer) in [(0.0, 45.0), (20.0, 21.0), (89.0, 90.0)] {
+            let s = one_sphere()
+                .light(spot(inner, outer, DVec3::NEG_Y * 3.0))
+                .build()
+                .unwrap();
+            let LightKind::Spot(c) = s.lights[1].kind else {
+                panic!("not a spot: {:?}", s.lights[1].kind);
+            };
+            assert_eq!((c.inner_cone_deg, c.outer_cone_deg), (inner, outer));
+            // The direction is normalised.
+            assert!((c.direction - DVec3::NEG_Y).length() < 1e-15);
+        }
+        for (light, key, why) in [
+            (
+                spot(30.0, 30.0, DVec3::NEG_Y),
+                "inner_cone_deg",
+                "below outer_cone_deg (30",
+            ),
+            (
+                spot(-1.0, 30.0, DVec3::NEG_Y),
+                "inner_cone_deg",
+                "at least 0",
+            ),
+            (
+                spot(10.0, 91.0, DVec3::NEG_Y),
+                "outer_cone_deg",
+                "must be in (0, 90]",
+            ),
+            (
+                spot(10.0, 30.0, DVec3::ZERO),
+                "direction",
+                "must not be zero-length",
+            ),
+        ] {
+            let e = refusal(one_sphere().light(light));
+            assert!(
+                e.contains(&format!("'lights[1].{key}' ")) && e.contains(why),
+                "{e}"
+            );
+        }
     }
 
     #[test]

@@ -11,8 +11,8 @@ use super::builtin::{self, BuiltinParams};
 use super::mesh::Mesh;
 use super::obj_parts::ObjMaterial;
 use super::{
-    input, Camera, Falloff, Light, LightKind, Material, MeshFiles, Object, Scene, TextureFiles,
-    MAX_IMAGE_SIDE, MAX_LIGHTS,
+    input, Camera, Falloff, Light, LightKind, Material, MeshFiles, Object, Scene, Spot,
+    TextureFiles, MAX_IMAGE_SIDE, MAX_LIGHTS,
 };
 use crate::error::{EngineError, Result};
 
@@ -58,6 +58,12 @@ pub(super) struct RawLight {
     pub(super) falloff: Option<String>,
     /// Point lights with inverse-square falloff: the distance at which the light ends.
     pub(super) range: Option<f64>,
+    /// Spot lights: the inner cone's half-angle (degrees; 0 when not given, as
+    /// KHR_lights_punctual's default).
+    pub(super) inner_cone_deg: Option<f64>,
+    /// Spot lights: the outer cone's half-angle (degrees; 45 when not given, as
+    /// KHR_lights_punctual's default).
+    pub(super) outer_cone_deg: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -90,8 +96,13 @@ pub(super) struct RawMaterial {
 }
 
 /// An object's mesh in its parts (name, mesh, the file's material), with the material files
-/// its mesh file names that are missing.
-type Parts = (Vec<(String, Arc<Mesh>, Option<ObjMaterial>)>, Vec<PathBuf>);
+/// its mesh file names that are missing and the lights it places (a glTF file's, in its
+/// coordinates).
+type Parts = (
+    Vec<(String, Arc<Mesh>, Option<ObjMaterial>)>,
+    Vec<PathBuf>,
+    Vec<Light>,
+);
 
 /// The checks of one scene file's values: each refusal names the file and the key.
 pub(super) struct Checker {
@@ -130,7 +141,8 @@ impl Checker {
         }
     }
 
-    /// A light's falloff and range (`point`: a point light; a directional one has none).
+    /// A light's falloff and range (`point`: a point or spot light; a directional one has
+    /// none).
     pub(super) fn falloff(
         &self,
         k: &dyn Fn(&str) -> String,
@@ -143,7 +155,7 @@ impl Checker {
             Some("inverse_square") => {
                 return Err(self.key_err(
                     &k("falloff"),
-                    "is for point lights; a directional light has none".into(),
+                    "is for point and spot lights; a directional light has none".into(),
                 ))
             }
             Some(other) => {
@@ -263,22 +275,27 @@ impl Checker {
                             self.key_err(&k("direction"), "is not used by a point light".into())
                         );
                     }
-                    LightKind::Point(
-                        self.vec3(
-                            &k("position"),
-                            l.position
-                                .ok_or_else(|| self.key_err(&k("position"), "is missing".into()))?,
-                        )?,
-                    )
+                    LightKind::Point(self.light_position(&k, l)?)
                 }
+                "spot" => LightKind::Spot(self.spot(&k, l)?),
                 other => {
                     return Err(self.key_err(
                         &k("type"),
-                        format!("must be \"directional\" or \"point\", got \"{other}\""),
+                        format!("must be \"directional\", \"point\" or \"spot\", got \"{other}\""),
                     ))
                 }
             };
-            let falloff = self.falloff(&k, l, matches!(kind, LightKind::Point(_)))?;
+            if !matches!(kind, LightKind::Spot(_)) {
+                for (key, v) in [
+                    ("inner_cone_deg", l.inner_cone_deg),
+                    ("outer_cone_deg", l.outer_cone_deg),
+                ] {
+                    if v.is_some() {
+                        return Err(self.key_err(&k(key), "is for spot lights".into()));
+                    }
+                }
+            }
+            let falloff = self.falloff(&k, l, !matches!(kind, LightKind::Directional(_)))?;
             lights.push(Light {
                 kind,
                 intensity,
@@ -289,6 +306,51 @@ impl Checker {
         Ok(lights)
     }
 
+    /// A point or spot light's `position`.
+    fn light_position(&self, k: &dyn Fn(&str) -> String, l: &RawLight) -> Result<DVec3> {
+        let p = l
+            .position
+            .ok_or_else(|| self.key_err(&k("position"), "is missing".into()))?;
+        self.vec3(&k("position"), p)
+    }
+
+    /// A spot light's place and cone: `position`, `direction` (where the cone points, not
+    /// zero), `inner_cone_deg` (0 by default) and `outer_cone_deg` (45 by default), with
+    /// KHR_lights_punctual's bounds 0 <= inner < outer <= 90.
+    fn spot(&self, k: &dyn Fn(&str) -> String, l: &RawLight) -> Result<Spot> {
+        let position = self.light_position(k, l)?;
+        let d = l
+            .direction
+            .ok_or_else(|| self.key_err(&k("direction"), "is missing".into()))?;
+        let direction = self
+            .vec3(&k("direction"), d)?
+            .try_normalize()
+            .ok_or_else(|| self.key_err(&k("direction"), "must not be zero-length".into()))?;
+        let inner = self.num(&k("inner_cone_deg"), l.inner_cone_deg.unwrap_or(0.0))?;
+        let outer = self.num(&k("outer_cone_deg"), l.outer_cone_deg.unwrap_or(45.0))?;
+        if !(outer > 0.0 && outer <= 90.0) {
+            return Err(self.key_err(
+                &k("outer_cone_deg"),
+                format!("must be in (0, 90] (KHR_lights_punctual's bounds), got {outer}"),
+            ));
+        }
+        if !(inner >= 0.0 && inner < outer) {
+            return Err(self.key_err(
+                &k("inner_cone_deg"),
+                format!(
+                    "must be at least 0 and below outer_cone_deg ({outer}; \
+                     KHR_lights_punctual's bounds), got {inner}"
+                ),
+            ));
+        }
+        Ok(Spot {
+            position,
+            direction,
+            inner_cone_deg: inner,
+            outer_cone_deg: outer,
+        })
+    }
+
     /// The objects: their materials and transforms checked, their meshes built or read
     /// (each file once), the positions after the transform checked as f32.
     pub(super) fn objects(
@@ -296,16 +358,18 @@ impl Checker {
         raw: &[RawObject],
         base: &Path,
         meshes: &MeshFiles,
-    ) -> Result<(Vec<Object>, Vec<String>)> {
+    ) -> Result<(Vec<Object>, Vec<Light>, Vec<String>)> {
         let mut objects = Vec::new();
+        let mut lights = Vec::new();
         let mut notes = Vec::new();
         let mut cache: Vec<(String, String, Parts)> = Vec::new();
         let textures = TextureFiles::default();
         for (i, o) in raw.iter().enumerate() {
             let k = |s: &str| format!("objects[{i}].{s}");
             let transform = self.transform(&k, o)?;
-            let (parts, missing) =
+            let (parts, missing, file_lights) =
                 self.parts(i, o, (base, meshes, &textures), &mut cache, &mut notes)?;
+            lights.extend(file_lights.iter().map(|l| placed_light(l, &transform)));
             for (name, mesh, file_material) in parts {
                 let material = self.material(
                     &k,
@@ -360,7 +424,7 @@ impl Checker {
                 self.file
             )));
         }
-        Ok((objects, notes))
+        Ok((objects, lights, notes))
     }
 
     /// An object's transform from its `translate`, `rotate_deg` and `scale` (`k` names its
@@ -398,7 +462,11 @@ impl Checker {
         );
         if let Some(given) = &o.given {
             given.validate(&what)?;
-            return Ok((vec![(o.mesh.clone(), given.clone(), None)], Vec::new()));
+            return Ok((
+                vec![(o.mesh.clone(), given.clone(), None)],
+                Vec::new(),
+                Vec::new(),
+            ));
         }
         if let Some((_, _, p)) = cache
             .iter()
@@ -412,7 +480,11 @@ impl Checker {
                 &o.params.clone().unwrap_or_default(),
                 &format!("{}: objects[{i}]", self.file),
             )?;
-            (vec![(o.mesh.clone(), Arc::new(mesh), None)], Vec::new())
+            (
+                vec![(o.mesh.clone(), Arc::new(mesh), None)],
+                Vec::new(),
+                Vec::new(),
+            )
         } else {
             if o.params.is_some() {
                 return Err(self.key_err(
@@ -436,7 +508,7 @@ impl Checker {
                     (name, Arc::new(part.mesh), part.material)
                 })
                 .collect();
-            (parts, file.missing_materials)
+            (parts, file.missing_materials, file.lights)
         };
         for (_, mesh, _) in &parts.0 {
             mesh.validate(&what)?;
@@ -555,8 +627,21 @@ impl Checker {
             None => DVec3::ZERO,
         };
 
-        let lights = self.lights(&raw.lights)?;
-        let (objects, notes) = self.objects(&raw.objects, base, meshes)?;
+        let mut lights = self.lights(&raw.lights)?;
+        let (objects, file_lights, notes) = self.objects(&raw.objects, base, meshes)?;
+        // The mesh files' lights (glTF's KHR_lights_punctual) after the scene's own.
+        if lights.len() + file_lights.len() > MAX_LIGHTS {
+            return Err(self.key_err(
+                "lights",
+                format!(
+                    "has {} entries and the objects' glTF files place {} more; at most \
+                     {MAX_LIGHTS} in all",
+                    lights.len(),
+                    file_lights.len()
+                ),
+            ));
+        }
+        lights.extend(file_lights);
         Ok(Scene {
             path: path.to_path_buf(),
             width,
@@ -567,6 +652,33 @@ impl Checker {
             objects,
             notes,
         })
+    }
+}
+
+/// A mesh file's light `l` placed by its object's `transform` (a rotation, a uniform scale and
+/// a translation): its position and direction moved, its range scaled with the distances.
+fn placed_light(l: &Light, transform: &DMat4) -> Light {
+    let scale = transform.transform_vector3(DVec3::X).length();
+    let falloff = match l.falloff {
+        Falloff::InverseSquare { range } => Falloff::InverseSquare {
+            range: range.map(|r| r * scale),
+        },
+        f => f,
+    };
+    let turn = |d: DVec3| transform.transform_vector3(d).normalize();
+    let kind = match l.kind {
+        LightKind::Directional(d) => LightKind::Directional(turn(d)),
+        LightKind::Point(p) => LightKind::Point(transform.transform_point3(p)),
+        LightKind::Spot(s) => LightKind::Spot(Spot {
+            position: transform.transform_point3(s.position),
+            direction: turn(s.direction),
+            ..s
+        }),
+    };
+    Light {
+        kind,
+        falloff,
+        ..*l
     }
 }
 

@@ -25,6 +25,7 @@ use super::input::clip;
 use super::mesh::Mesh;
 use super::obj_parts::{ObjFile, ObjMaterial, ObjPart};
 use super::texture::Texture;
+use super::{Falloff, Light, Spot};
 use crate::error::{EngineError, Result};
 
 /// The smallest alpha (roughness^2) the material mapping takes: a mirror-smooth material
@@ -56,9 +57,10 @@ fn parse_file(
     let gltf = validated(bytes, &fail)?;
     let buffers = load_buffers(&gltf, path, read_file, &fail)?;
     let mut notes = Vec::new();
-    for e in gltf.extensions_used() {
+    for e in gltf.extensions_used().filter(|&e| e != "KHR_lights_punctual") {
         notes.push(format!("{}: extension {} ignored", path.display(), clip(e)));
     }
+    let mut lights = Vec::new();
     if gltf.skins().next().is_some() {
         notes.push(format!(
             "{}: skins ignored (the meshes in their bind pose)",
@@ -89,6 +91,9 @@ fn parse_file(
         let children: Vec<_> = node.children().collect();
         for child in children.into_iter().rev() {
             stack.push((child, world));
+        }
+        if let Some(l) = node.light() {
+            lights.push(punctual_light(&l, world, &fail)?);
         }
         let Some(mesh) = node.mesh() else { continue };
         for (pi, prim) in mesh.primitives().enumerate() {
@@ -132,6 +137,77 @@ fn parse_file(
         parts,
         notes,
         missing_materials: Vec::new(),
+        lights,
+    })
+}
+
+/// Each KHR_lights_punctual spot light has its `spot` member (gltf's `Light::kind` unwraps
+/// it).
+fn check_punctual_lights(json: &gltf::json::Root, fail: &dyn Fn(String) -> EngineError) -> Result<()> {
+    use gltf::json::extensions::scene::khr_lights_punctual::Type;
+    use gltf::json::validation::Checked;
+    let punctual = json.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref());
+    for (i, l) in punctual.map_or(&[][..], |p| &p.lights[..]).iter().enumerate() {
+        if matches!(l.type_, Checked::Valid(Type::Spot)) && l.spot.is_none() {
+            return Err(fail(format!(
+                "KHR_lights_punctual light {i} is a spot light without its 'spot' member"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// A KHR_lights_punctual light on a node whose transform (to the file's coordinates) is
+/// `world`, as the extension defines it: it shines along the node's -z (a spot's cone, a
+/// directional light's direction of travel), from the node's origin (a point or spot light);
+/// its intensity is its colour times its `intensity` (taken as the engine's Il: candela or lux
+/// are not converted); point and spot lights fall off inverse-square, with the `range` window
+/// where one is given. Each value checked: one sentence naming the light.
+fn punctual_light(
+    l: &gltf::khr_lights_punctual::Light,
+    world: DMat4,
+    fail: &dyn Fn(String) -> EngineError,
+) -> Result<Light> {
+    use gltf::khr_lights_punctual::Kind;
+    let what = format!(
+        "KHR_lights_punctual light {}{}",
+        l.index(),
+        l.name().map_or(String::new(), |n| format!(" '{}'", clip(n)))
+    );
+    let bad = |why: String| fail(format!("{what}: {why}"));
+    let color = DVec3::from_array(l.color().map(f64::from));
+    let intensity = color * f64::from(l.intensity());
+    if !(intensity.is_finite() && intensity.min_element() >= 0.0) {
+        return Err(bad(format!("its colour times its intensity must be finite and not negative, got {intensity:?}")));
+    }
+    let range = match l.range().map(f64::from) {
+        Some(r) if !(r > 0.0 && r.is_finite()) => {
+            return Err(bad(format!("its range must be positive, got {r}")))
+        }
+        r => r,
+    };
+    // Where the node's -z points, in the file's coordinates (a scale does not turn it).
+    let forward = world.transform_vector3(DVec3::NEG_Z).try_normalize().ok_or_else(|| {
+        bad("its node's transform is singular (no direction)".into())
+    })?;
+    let position = world.transform_point3(DVec3::ZERO);
+    let falloff = Falloff::InverseSquare { range };
+    Ok(match l.kind() {
+        Kind::Directional => Light::directional(-forward, intensity),
+        Kind::Point => Light::point(position, intensity, falloff),
+        Kind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => {
+            let spot = Spot {
+                position,
+                direction: forward,
+                inner_cone_deg: f64::from(inner_cone_angle).to_degrees(),
+                outer_cone_deg: f64::from(outer_cone_angle).to_degrees(),
+            };
+            spot.check_cone().map_err(bad)?;
+            Light::spot(spot, intensity, falloff)
+        }
     })
 }
 
@@ -180,6 +256,7 @@ fn validated(bytes: &[u8], fail: &dyn Fn(String) -> EngineError) -> Result<gltf:
             }
         }
     }
+    check_punctual_lights(&json, fail)?;
     // An image's source (gltf's `Image::source` unwraps both): a URI or a buffer view, and
     // with a buffer view its MIME type (glTF 2.0, 5.18: "required if bufferView is defined").
     for (i, image) in json.images.iter().enumerate() {

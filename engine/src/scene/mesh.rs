@@ -213,6 +213,7 @@ impl Mesh {
             parts,
             notes,
             missing_materials: missing,
+            lights: Vec::new(),
         })
     }
 

@@ -11,6 +11,7 @@ internal!(gltf_file, obj_parts);
 pub mod builtin;
 mod checker;
 pub mod input;
+pub mod light;
 pub mod mesh;
 pub mod range;
 pub mod surface;
@@ -20,20 +21,16 @@ use crate::error::{EngineError, Result};
 pub use builder::{ObjectDesc, SceneBuilder};
 use checker::Checker;
 use checker::{RawAmbient, RawCamera, RawLight, RawMaterial, RawObject, RawScene};
+pub use light::{Falloff, Light, LightKind, Spot, MIN_LIGHT_DISTANCE};
 use mesh::Mesh;
 use obj_parts::ObjFile;
 
 /// The most lights a scene may have: the size of the shaders' light array, which lives in
-/// the frame's uniform block (16 x 32 bytes) so that every fragment loops over the same
+/// the frame's uniform block (16 x 48 bytes) so that every fragment loops over the same
 /// uniform count and reads its lights at constant offsets; more lights would need a light
 /// list per tile (clustered shading), which the engine does not have.
 pub const MAX_LIGHTS: usize = 16;
 
-/// The nearest distance at which a point light's inverse-square falloff is evaluated (scene
-/// units): nearer points, the light's own position included, are lit as at this distance, so
-/// that 1 / d^2 stays finite (at most 10^4 times the intensity). Mirrors MIN_LIGHT_DISTANCE
-/// in shaders/include/shading.glsl.
-pub const MIN_LIGHT_DISTANCE: f64 = 1e-2;
 /// The largest image side accepted from a scene or the command line (device limits may be
 /// lower; the renderer checks them too).
 pub const MAX_IMAGE_SIDE: u32 = 16384;
@@ -111,93 +108,6 @@ impl Camera {
             n * f / (n - f),
             0.0,
         ])
-    }
-}
-
-#[derive(Clone, Copy, Debug)]
-/// A light's kind and where it is.
-pub enum LightKind {
-    /// Unit direction from the surface towards the light (world space).
-    Directional(DVec3),
-    /// World-space position (its falloff is the light's).
-    Point(DVec3),
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-/// How a point light's intensity falls off with the distance d from it.
-pub enum Falloff {
-    /// None: the intensity at any distance (the scene files' default, and a directional
-    /// light's only falloff).
-    #[default]
-    None,
-    /// Inverse-square, I / d^2 (d at least [`MIN_LIGHT_DISTANCE`]), and with a range r
-    /// windowed to 0 at r by (1 - (d / r)^4)^2 clamped to [0, 1] (the window of Karis 2013,
-    /// Unreal Engine 4; Frostbite likewise): the light ends smoothly at r instead of lighting
-    /// the whole scene faintly.
-    InverseSquare {
-        /// The range r (positive), or none: the light never ends.
-        range: Option<f64>,
-    },
-}
-
-impl Falloff {
-    /// The factor on the intensity at squared distance `d2` (f64 twin of light_falloff in
-    /// shaders/include/shading.glsl).
-    pub fn factor(&self, d2: f64) -> f64 {
-        match *self {
-            Falloff::None => 1.0,
-            Falloff::InverseSquare { range } => {
-                // Guard (LIGHT_DISTANCE, as in the shader): a point at the light.
-                let d2 = d2.max(MIN_LIGHT_DISTANCE * MIN_LIGHT_DISTANCE);
-                let window = range.map_or(1.0, |r| {
-                    let q = d2.sqrt() / r;
-                    let w = (1.0 - q * q * q * q).clamp(0.0, 1.0);
-                    w * w
-                });
-                window / d2
-            }
-        }
-    }
-
-    /// Its code in the GPU's light record (`Light.intensity.w`): 0 none, the range r > 0,
-    /// or -1 for inverse-square without a range.
-    pub fn code(&self) -> f32 {
-        match *self {
-            Falloff::None => 0.0,
-            Falloff::InverseSquare { range: Some(r) } => r as f32,
-            Falloff::InverseSquare { range: None } => -1.0,
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug)]
-/// A light.
-pub struct Light {
-    /// Directional or point.
-    pub kind: LightKind,
-    /// Its intensity per channel (not negative).
-    pub intensity: DVec3,
-    /// How a point light falls off with distance ([`Falloff::None`] for a directional one).
-    pub falloff: Falloff,
-}
-
-impl Light {
-    /// A directional light: `direction` from the surface towards the light (world space).
-    pub fn directional(direction: DVec3, intensity: DVec3) -> Light {
-        Light {
-            kind: LightKind::Directional(direction),
-            intensity,
-            falloff: Falloff::None,
-        }
-    }
-
-    /// A point light at `position` (world space) with `falloff`.
-    pub fn point(position: DVec3, intensity: DVec3, falloff: Falloff) -> Light {
-        Light {
-            kind: LightKind::Point(position),
-            intensity,
-            falloff,
-        }
     }
 }
 

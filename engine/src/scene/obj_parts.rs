@@ -125,4 +125,7 @@ pub struct ObjFile {
     /// The material files (`mtllib`) it names that do not exist: its parts then have no
     /// material of their own, and the scene's is used (refused where the scene gives none).
     pub missing_materials: Vec<std::path::PathBuf>,
+    /// The lights it places (a glTF file's KHR_lights_punctual lights, in the file's
+    /// coordinates; an OBJ file has none).
+    pub lights: Vec<super::Light>,
 }

@@ -172,11 +172,16 @@ fn largest_falloff(l: &Light) -> f64 {
 /// names the light by its index.
 pub(crate) fn check_lights(lights: &[Light], eye: DVec3) -> Result<(), String> {
     for (i, l) in lights.iter().enumerate() {
-        if let LightKind::Point(p) = l.kind {
+        if let Some(p) = l.position() {
             let d = p.distance(eye);
+            let kind = if matches!(l.kind, LightKind::Spot(_)) {
+                "spot"
+            } else {
+                "point"
+            };
             if d > MAX_VIEW_DISTANCE {
                 return Err(format!(
-                    "lights[{i}] (a point light) is {} from the eye, beyond 2^60 = {}, where \
+                    "lights[{i}] (a {kind} light) is {} from the eye, beyond 2^60 = {}, where \
                      shading's squared distances to it overflow f32",
                     num(d),
                     num(MAX_VIEW_DISTANCE)

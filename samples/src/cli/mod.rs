@@ -13,7 +13,7 @@ use anisophong::output::{check_distinct, check_writable, Outputs};
 use anisophong::render::{FramePlan, Technique};
 use anisophong::scene::input::InputLimits;
 use anisophong::{prepare, Frame, Gpu, GpuDesc, Renderer, Scene, ShadingOptions};
-use anisophong_samples::{resolve_scene, SceneSource, ShadingArgs};
+use anisophong_samples::{resolve_scene, SceneSource, ShadingArgs, ToneArgs};
 
 #[derive(clap::Args)]
 pub struct ImageArgs {
@@ -25,9 +25,11 @@ pub struct ImageArgs {
     /// Image height (overrides the scene's).
     #[arg(long, value_parser = anisophong_samples::whole::<u32, 1, 16384>)]
     height: Option<u32>,
-    /// Write an sRGB PNG (clamped to [0, 1]).
+    /// Write an sRGB PNG (clamped to [0, 1], after --exposure and --tonemap).
     #[arg(long)]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    tone: ToneArgs,
     /// Write the linear radiance as OpenEXR float.
     #[arg(long)]
     exr: Option<PathBuf>,
@@ -92,6 +94,7 @@ impl ImageArgs {
         more: &[(&str, &Option<PathBuf>)],
     ) -> anyhow::Result<(ShadingOptions, SceneSource)> {
         let opts = self.shading.options().map_err(anisophong_samples::usage)?;
+        self.tone.transform()?;
         let source = resolve_scene(&self.scene)?;
         let mut outputs = vec![
             ("--out", &self.out),
@@ -112,9 +115,9 @@ impl ImageArgs {
     }
 
     /// Stage `frame` as the PNG and the EXR asked for.
-    fn stage_images(&self, frame: &Frame, outputs: &mut Outputs) -> anisophong::Result<()> {
+    fn stage_images(&self, frame: &Frame, outputs: &mut Outputs) -> anyhow::Result<()> {
         if let Some(p) = &self.out {
-            outputs.png(frame, p)?;
+            outputs.png_with(frame, &self.tone.transform()?, p)?;
         }
         if let Some(p) = &self.exr {
             outputs.exr(frame, p)?;

@@ -39,9 +39,11 @@ pub struct Args {
     /// Write the linear radiance as OpenEXR float (alpha = coverage).
     #[arg(long)]
     exr: Option<PathBuf>,
-    /// Write an sRGB PNG.
+    /// Write an sRGB PNG (after --exposure and --tonemap).
     #[arg(long)]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    tone: anisophong_samples::ToneArgs,
     /// Write statistics (samples per pixel, filter, triangles, CPU seconds) as JSON.
     #[arg(long)]
     stats: Option<PathBuf>,
@@ -61,12 +63,14 @@ pub fn run(
         height,
         exr,
         out,
+        tone,
         stats,
     }: Args,
     limits: &InputLimits,
 ) -> anyhow::Result<()> {
     let source = resolve_scene(&scene)?;
     check_outputs(&[("--out", &out), ("--exr", &exr), ("--stats", &stats)])?;
+    let transform = tone.transform()?;
     let mut o = anisophong::eval::truth::TruthOptions {
         spp,
         filter: filter.parse().map_err(anisophong_samples::usage)?,
@@ -93,7 +97,7 @@ pub fn run(
     };
     let mut outputs = Outputs::new();
     if let Some(p) = &out {
-        outputs.png(&frame, p)?;
+        outputs.png_with(&frame, &transform, p)?;
     }
     if let Some(p) = &exr {
         outputs.exr(&frame, p)?;

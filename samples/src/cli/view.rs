@@ -17,6 +17,8 @@ pub struct Args {
     height: Option<u32>,
     #[command(flatten)]
     shading: ShadingArgs,
+    #[command(flatten)]
+    tone: ToneArgs,
     /// Presentation: fifo (default, vsync), mailbox or immediate, where the device offers
     /// it.
     #[arg(long, default_value = "fifo")]
@@ -51,6 +53,7 @@ pub fn run(
         width,
         height,
         shading,
+        tone,
         present,
         frames,
         orbit,
@@ -70,6 +73,7 @@ pub fn run(
         }
     }
     let options = shading.options().map_err(anisophong_samples::usage)?;
+    let output = tone.transform()?;
     let source = resolve_scene(&scene)?;
     check_outputs(&[("--screenshot", &screenshot), ("--stats", &stats)])?;
     // The scene is read here first, so that a bad file gets the sentence `render`
@@ -103,6 +107,7 @@ pub fn run(
         validation: device.validation,
         pipeline_cache: device.pipeline_cache()?,
         device: device.device,
+        output,
     })?;
     Ok(())
 }
