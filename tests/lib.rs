@@ -150,11 +150,9 @@ impl Drop for Harness {
     fn drop(&mut self) {
         drop(self.renderer.take());
         if !std::thread::panicking() {
-            assert_eq!(
-                (self.counts.warnings(), self.counts.errors()),
-                (0, 0),
-                "the validation layer reported warnings/errors (see the log)"
-            );
+            if let Some(summary) = self.counts.summary() {
+                panic!("{summary}");
+            }
         }
     }
 }

@@ -474,14 +474,10 @@ pub fn save_pipeline_cache(gpu: &anisophong::Gpu, path: Option<&Path>) -> Option
 pub fn fail_on_validation_messages(
     counts: &anisophong::vk::ValidationCounts,
 ) -> anyhow::Result<()> {
-    if counts.warnings() + counts.errors() > 0 {
-        anyhow::bail!(
-            "the validation layer reported {} warning(s) and {} error(s) (see the log)",
-            counts.warnings(),
-            counts.errors()
-        );
+    match counts.summary() {
+        Some(summary) => anyhow::bail!("{summary}"),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Shading options shared by `render` and `reference`.

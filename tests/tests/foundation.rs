@@ -208,3 +208,38 @@ fn a_scene_built_in_code_equals_the_same_scene_file() {
     assert_eq!(b.mesh.positions, f.mesh.positions);
     assert_eq!(b.mesh.indices, f.mesh.indices);
 }
+
+#[test]
+fn a_validation_message_keeps_its_text_without_a_logger() {
+    // A buffer of size 0 breaks VUID-VkBufferCreateInfo-size-00912: the layer reports an
+    // error, and the counts keep its text (this test installs no logger).
+    let gpu = anisophong::Gpu::new(&anisophong::GpuDesc {
+        validation: true,
+        device: None,
+        display: None,
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    let counts = gpu.validation_counts();
+    assert_eq!(counts.summary(), None);
+    let info = anisophong::ash::vk::BufferCreateInfo::default()
+        .size(0)
+        .usage(anisophong::ash::vk::BufferUsageFlags::STORAGE_BUFFER);
+    // SAFETY: a plain create on a live device; a buffer it makes is destroyed at once.
+    if let Ok(b) = unsafe { gpu.device().create_buffer(&info, None) } {
+        // SAFETY: the buffer was made above on this device and is used by nothing.
+        unsafe { gpu.device().destroy_buffer(b, None) };
+    }
+    assert!(counts.errors() >= 1, "no error reported");
+    let kept = counts.messages();
+    assert!(
+        kept.iter()
+            .any(|m| m.error && m.text.contains("VUID-VkBufferCreateInfo-size")),
+        "{kept:?}"
+    );
+    let summary = counts.summary().expect("a summary");
+    assert!(
+        summary.contains("error(s); the first error:")
+            && summary.contains("VUID-VkBufferCreateInfo-size"),
+        "{summary}"
+    );
+}

@@ -35,9 +35,9 @@ pub enum MeshSource {
         /// Its tessellation and shape.
         params: BuiltinParams,
     },
-    /// An OBJ file, read within the builder's [`InputLimits`] (relative paths from the
-    /// working directory).
-    Obj(PathBuf),
+    /// A mesh file, OBJ or glTF 2.0 (`.gltf`, `.glb`) by its extension as in a scene file,
+    /// read within the builder's [`InputLimits`] (relative paths from the working directory).
+    File(PathBuf),
     /// A mesh the caller made; checked as a file's mesh is.
     Mesh(Arc<Mesh>),
 }
@@ -53,35 +53,62 @@ pub struct ObjectDesc {
     pub rotate_deg: [f64; 3],
     /// Uniform scale, applied first; positive.
     pub scale: f64,
-    /// The Phong material.
-    pub material: Material,
+    /// The Phong material, whose every term replaces the file's; `None`: a file's own
+    /// materials (its MTL's or glTF's, group by group; refused in one sentence where the file
+    /// gives none).
+    pub material: Option<Material>,
+    /// An albedo texture (PNG or JPEG; relative paths from the working directory) that
+    /// replaces the file's, as a scene file's `material.texture`.
+    pub texture: Option<PathBuf>,
 }
 
 impl ObjectDesc {
-    fn with(mesh: MeshSource, material: Material) -> ObjectDesc {
+    fn with(mesh: MeshSource, material: Option<Material>) -> ObjectDesc {
         ObjectDesc {
             mesh,
             translate: [0.0; 3],
             rotate_deg: [0.0; 3],
             scale: 1.0,
             material,
+            texture: None,
         }
     }
 
     /// A builtin mesh (`name` one of [`super::builtin::NAMES`]).
     pub fn builtin(name: &str, params: BuiltinParams, material: Material) -> ObjectDesc {
         let name = name.to_string();
-        ObjectDesc::with(MeshSource::Builtin { name, params }, material)
+        ObjectDesc::with(MeshSource::Builtin { name, params }, Some(material))
     }
 
-    /// An OBJ file.
+    /// A mesh file, OBJ or glTF, with the file's own materials (and textures): its MTL's
+    /// `Ka`, `Kd`, `Ks`, `Ns`, `map_Kd`, or glTF's metallic-roughness mapped to formula (1).
+    /// [`ObjectDesc::material`] replaces them.
+    pub fn file(path: impl Into<PathBuf>) -> ObjectDesc {
+        ObjectDesc::with(MeshSource::File(path.into()), None)
+    }
+
+    /// A mesh file (OBJ or glTF) with `material` replacing the file's: `ObjectDesc::file(path)
+    /// .material(material)`.
     pub fn obj(path: impl Into<PathBuf>, material: Material) -> ObjectDesc {
-        ObjectDesc::with(MeshSource::Obj(path.into()), material)
+        ObjectDesc::file(path).material(material)
     }
 
     /// A mesh made in code.
     pub fn mesh(mesh: Arc<Mesh>, material: Material) -> ObjectDesc {
-        ObjectDesc::with(MeshSource::Mesh(mesh), material)
+        ObjectDesc::with(MeshSource::Mesh(mesh), Some(material))
+    }
+
+    /// With `material`, every term of which replaces the file's.
+    pub fn material(mut self, material: Material) -> ObjectDesc {
+        self.material = Some(material);
+        self
+    }
+
+    /// With the albedo texture at `path` (PNG or JPEG), which replaces the file's and needs
+    /// the mesh's texture coordinates.
+    pub fn texture(mut self, path: impl Into<PathBuf>) -> ObjectDesc {
+        self.texture = Some(path.into());
+        self
     }
 
     /// Moved by `t`.
@@ -249,7 +276,8 @@ impl SceneBuilder {
         self
     }
 
-    /// The caps on OBJ files read by [`MeshSource::Obj`] (the loader's defaults when not set).
+    /// The caps on mesh files read by [`MeshSource::File`] (the loader's defaults when not
+    /// set).
     pub fn limits(mut self, limits: InputLimits) -> SceneBuilder {
         self.limits = limits;
         self
@@ -288,24 +316,35 @@ impl SceneBuilder {
 fn raw_object(o: ObjectDesc) -> RawObject {
     let (mesh, params, given) = match o.mesh {
         MeshSource::Builtin { name, params } => (format!("builtin:{name}"), Some(params), None),
-        MeshSource::Obj(path) => (path.display().to_string(), None, None),
+        MeshSource::File(path) => (path.display().to_string(), None, None),
         MeshSource::Mesh(m) => ("(mesh made in code)".to_string(), None, Some(m)),
     };
-    let m = o.material;
+    let texture = o.texture.map(|t| t.display().to_string());
+    let material = match o.material {
+        Some(m) => Some(RawMaterial {
+            ka: Some(m.ka.to_array()),
+            kd: Some(m.kd.to_array()),
+            ks: Some(m.ks.to_array()),
+            shininess: Some(m.shininess),
+            double_sided: Some(m.double_sided),
+            texture,
+        }),
+        None => texture.map(|t| RawMaterial {
+            ka: None,
+            kd: None,
+            ks: None,
+            shininess: None,
+            double_sided: None,
+            texture: Some(t),
+        }),
+    };
     RawObject {
         mesh,
         translate: Some(o.translate),
         rotate_deg: Some(o.rotate_deg),
         scale: Some(o.scale),
         params,
-        material: Some(RawMaterial {
-            ka: Some(m.ka.to_array()),
-            kd: Some(m.kd.to_array()),
-            ks: Some(m.ks.to_array()),
-            shininess: Some(m.shininess),
-            double_sided: Some(m.double_sided),
-            texture: None,
-        }),
+        material,
         given,
     }
 }

@@ -66,8 +66,6 @@ impl Camera {
         )
     }
 
-    /// (sx, sy) = (tan(fov/2) * aspect, tan(fov/2)): a view-space ray through NDC (x, y) is
-    /// (x sx, -y sy, -1).
     /// This camera turned by `deg` degrees about the axis through `target` along `up`,
     /// right-handed: counter-clockwise seen from above (looking down along -up). The target
     /// and `up` stay.
@@ -75,6 +73,29 @@ impl Camera {
         let r = DMat3::from_axis_angle(self.up.normalize(), deg.to_radians());
         Camera {
             eye: self.target + r * (self.eye - self.target),
+            ..self.clone()
+        }
+    }
+
+    /// This camera moved to frame the box `bounds` (world space, min and max) in an image of
+    /// `aspect` (width over height): the same view direction, up and field of view, the
+    /// target at the box's centre and the eye back along the view direction until the box's
+    /// bounding sphere fits the narrower of the vertical and horizontal fields of view; near
+    /// and far around the sphere. A box of no size is framed as a sphere of radius 1e-3.
+    pub fn fitted(&self, (min, max): (DVec3, DVec3), aspect: f64) -> Camera {
+        let centre = (min + max) * 0.5;
+        // Guard (FIT_POINT): a box of one point has radius 0, the distance 0 and near = far;
+        // the smallest radius keeps a usable frustum (the scene checks refuse smaller extents).
+        let r = ((max - min).length() * 0.5).max(1e-3);
+        let half_y = (self.fov_y_deg.to_radians() * 0.5).tan();
+        let half = half_y.min(half_y * aspect).atan();
+        let distance = r / half.sin();
+        let forward = (self.target - self.eye).normalize();
+        Camera {
+            eye: centre - forward * distance,
+            target: centre,
+            near: ((distance - r) * 0.5).max(distance * 1e-4),
+            far: (distance + r) * 2.0,
             ..self.clone()
         }
     }
@@ -282,6 +303,31 @@ impl TextureFiles {
 }
 
 impl Scene {
+    /// The world-space axis-aligned box around every object's vertices (its transform
+    /// applied): min and max; none where no object has a vertex.
+    pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        let points = self.objects.iter().flat_map(|o| {
+            o.mesh
+                .positions
+                .iter()
+                .map(move |&p| o.transform.transform_point3(p))
+        });
+        points.fold(None, |b, p| match b {
+            None => Some((p, p)),
+            Some((lo, hi)) => Some((lo.min(p), hi.max(p))),
+        })
+    }
+
+    /// The camera moved to frame [`Scene::bounds`] at the scene's aspect ([`Camera::fitted`]):
+    /// a model whose file sits far off the origin comes into view.
+    pub fn fit_camera(&mut self) {
+        if let Some(b) = self.bounds() {
+            self.camera = self
+                .camera
+                .fitted(b, self.width as f64 / self.height as f64);
+        }
+    }
+
     /// Load a scene file and its meshes with the default [`input::InputLimits`].
     pub fn load(path: &Path) -> Result<Scene> {
         Scene::load_with(path, &input::InputLimits::default())

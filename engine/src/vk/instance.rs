@@ -10,12 +10,36 @@ use crate::error::{EngineError, Result};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
-/// Counts of validation messages seen by the messenger; shared with callers so that a test can
-/// read them after every Vulkan object is gone.
+/// The most validation messages whose text [`ValidationCounts`] keeps (the first ones; the
+/// counts go on): a run that repeats one message per frame keeps its first occurrences, not
+/// its memory's worth.
+pub const KEPT_VALIDATION_MESSAGES: usize = 32;
+
+/// One validation message kept with its text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ValidationMessage {
+    /// An error (else a warning).
+    pub error: bool,
+    /// The layer's text (its VUID first).
+    pub text: String,
+}
+
+impl std::fmt::Display for ValidationMessage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kind = if self.error { "error" } else { "warning" };
+        write!(f, "validation {kind}: {}", self.text)
+    }
+}
+
+/// Counts of validation messages seen by the messenger, and the text of the first
+/// [`KEPT_VALIDATION_MESSAGES`] warnings and errors (so that a count is never all a caller
+/// learns, with or without a logger); shared with callers so that a test can read them after
+/// every Vulkan object is gone.
 #[derive(Debug, Default)]
 pub struct ValidationCounts {
     warnings: AtomicU32,
     errors: AtomicU32,
+    kept: std::sync::Mutex<Vec<ValidationMessage>>,
 }
 
 impl ValidationCounts {
@@ -26,6 +50,38 @@ impl ValidationCounts {
     /// Errors reported.
     pub fn errors(&self) -> u32 {
         self.errors.load(Ordering::SeqCst)
+    }
+    /// The first warnings and errors with their text, in the order reported.
+    pub fn messages(&self) -> Vec<ValidationMessage> {
+        self.kept.lock().map(|k| k.clone()).unwrap_or_default()
+    }
+    /// One line for a failure: the counts and the first message's text (the first error's
+    /// where there is one), or `None` where the layer said nothing.
+    pub fn summary(&self) -> Option<String> {
+        let (w, e) = (self.warnings(), self.errors());
+        if w + e == 0 {
+            return None;
+        }
+        let kept = self.messages();
+        let first = kept.iter().find(|m| m.error).or(kept.first());
+        let text = first.map_or(String::new(), |m| {
+            let t: String = m.text.chars().take(400).collect();
+            format!("; the first {}: {t}", if m.error { "error" } else { "warning" })
+        });
+        Some(format!(
+            "the validation layer reported {w} warning(s) and {e} error(s){text}"
+        ))
+    }
+    fn keep(&self, error: bool, text: &str) {
+        // A poisoned lock (a panic while it was held) keeps no more text; the counts go on.
+        if let Ok(mut kept) = self.kept.lock() {
+            if kept.len() < KEPT_VALIDATION_MESSAGES {
+                kept.push(ValidationMessage {
+                    error,
+                    text: text.to_string(),
+                });
+            }
+        }
     }
 }
 
@@ -67,9 +123,11 @@ unsafe extern "system" fn debug_callback(
     };
     if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
         counts.errors.fetch_add(1, Ordering::SeqCst);
+        counts.keep(true, &message);
         log::error!("validation: {message}");
     } else if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
         counts.warnings.fetch_add(1, Ordering::SeqCst);
+        counts.keep(false, &message);
         log::warn!("validation: {message}");
     } else {
         log::debug!("validation: {message}");

@@ -8,7 +8,7 @@ internal! {
 pub use buffer::Buffer;
 pub use commands::Commands;
 pub use device::{Features, Gpu, GpuDesc};
-pub use instance::ValidationCounts;
+pub use instance::{ValidationCounts, ValidationMessage, KEPT_VALIDATION_MESSAGES};
 pub use query::{PipelineStats, Queries};
 pub use swapchain::Surface;
 

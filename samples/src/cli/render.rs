@@ -105,7 +105,8 @@ pub fn run(
             "pipeline_cache": { "file": cache,
                                 "shaders_compiled": anisophong::render::shaders_compiled() - compiled_before },
             "validation": { "enabled": device.validation_on(),
-                            "warnings": counts.warnings(), "errors": counts.errors() },
+                            "warnings": counts.warnings(), "errors": counts.errors(),
+                            "messages": counts.messages().iter().map(|m| m.to_string()).collect::<Vec<_>>() },
         });
         timings_or_notes(&mut json, &render_stats, &mut notes);
         json["notes"] = serde_json::json!(notes);
@@ -116,10 +117,8 @@ pub fn run(
     let taken = anisophong_samples::take_pipeline_cache(renderer.gpu(), cache.as_deref());
     drop(renderer);
     if counts.errors() > 0 {
-        anyhow::bail!(
-            "the validation layer reported {} error(s); no output was written",
-            counts.errors()
-        );
+        let summary = counts.summary().unwrap_or_default();
+        anyhow::bail!("{summary}; no output was written");
     }
     outputs.commit()?;
     if let Some(note) = taken.and_then(|t| t.write()) {
