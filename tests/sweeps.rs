@@ -66,6 +66,7 @@ pub fn one_object_scene(
             transform,
             material: m,
             texture: None,
+            spin: None,
         }],
         notes: Vec::new(),
     }

@@ -228,3 +228,84 @@ fn every_mode_and_pipeline_accumulates() {
         assert!(d > 1e-5 && d < 0.05, "{} {}: {d}", o.mode, o.pipeline);
     }
 }
+
+/// The teapot turning by 0.5 degrees a frame about its y axis (`spin_deg_per_frame`).
+fn spinning_teapot() -> Scene {
+    let text = std::fs::read_to_string(scenes_dir().join("teapot.toml")).unwrap();
+    let text = text.replacen(
+        "[[objects]]\n",
+        "[[objects]]\nspin_deg_per_frame = 0.5\n",
+        1,
+    );
+    Scene::parse(
+        &text,
+        &scenes_dir().join("spinning-teapot.toml"),
+        &scenes_dir(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn a_spinning_objects_frames_are_fresh_renders_of_its_turned_transform() {
+    let h = Harness::new();
+    let s = spinning_teapot();
+    assert!(s.objects.iter().all(|o| o.spin.is_some()));
+    // Frame 32 of a sequence is the scene at frame 32, still, bit for bit (no TAA: no
+    // history).
+    for mode in [Mode::Phong, Mode::Aniso] {
+        let o = ShadingOptions::new(mode);
+        let last = sequence(&h, &s, &o, FramePlan::still(32)).pop().unwrap();
+        let fresh = sequence(&h, &s.at_frame(32), &o, FramePlan::still(1))
+            .pop()
+            .unwrap();
+        assert_eq!(last.radiance, fresh.radiance, "{mode}");
+        let first = sequence(&h, &s.at_frame(0), &o, FramePlan::still(1))
+            .pop()
+            .unwrap();
+        assert_ne!(last.radiance, first.radiance, "{mode}: it turned");
+    }
+    // The transform of frame f is rotate_deg's y plus f times the spin.
+    let o = &s.objects[0];
+    let spin = o.spin.unwrap();
+    let want = anisophong::scene::placement(
+        spin.translate,
+        spin.rotate_deg + anisophong::glam::DVec3::new(0.0, 16.0, 0.0),
+        spin.scale,
+    );
+    assert!((o.transform_at(32) - want).abs_diff_eq(anisophong::glam::DMat4::ZERO, 1e-12));
+}
+
+/// What TAA does with a moving object today (issue 42, item 3, not done): its history is
+/// reprojected by the camera's motion only, so a spinning object's last frame is printed
+/// against Phong's (`cargo test --release -p anisophong-tests --test taa spinning_object_under
+/// -- --nocapture`); the assertion is only that both are finite and measured.
+#[test]
+fn a_spinning_object_under_taa_is_measured_against_phong() {
+    let h = Harness::new();
+    let s = spinning_teapot();
+    let end = s.at_frame(32);
+    let truth = truth_of(&end);
+    let phong = ShadingOptions::new(Mode::Phong);
+    let p = whole_rmse(
+        &sequence(&h, &end, &phong, FramePlan::still(1))
+            .pop()
+            .unwrap(),
+        &truth,
+    );
+    let taa = with_taa(phong, Taa::default());
+    let t = whole_rmse(
+        &sequence(&h, &s, &taa, FramePlan::still(32)).pop().unwrap(),
+        &truth,
+    );
+    let still = whole_rmse(
+        &sequence(&h, &end, &taa, FramePlan::still(32))
+            .pop()
+            .unwrap(),
+        &truth,
+    );
+    println!(
+        "teapot spinning 0.5 degrees a frame, 32 frames: TAA's last frame {t:.5}, Phong {p:.5}, \
+         TAA of the still end pose {still:.5}"
+    );
+    assert!(t.is_finite() && p.is_finite() && still < p);
+}

@@ -558,14 +558,31 @@ impl Renderer {
                 key.scale,
             )
         });
-        // This frame's camera (an orbit moves it) within the range the shaders hold.
-        FrameInputs::camera(&camera).check(prepared)?;
-        *previous = Some(camera);
+        // This frame's objects: a spinning one at its frame-i transform (scene files'
+        // `spin_deg_per_frame`); the others as prepared.
+        let states: Option<Vec<ObjectState>> =
+            prepared.objects.iter().any(|o| o.spin.is_some()).then(|| {
+                prepared
+                    .objects
+                    .iter()
+                    .map(|o| ObjectState {
+                        transform: o.transform_at(i),
+                        material: o.material,
+                    })
+                    .collect()
+            });
+        let inputs = |camera| FrameInputs {
+            objects: states.as_deref(),
+            ..FrameInputs::camera(camera)
+        };
+        // This frame's camera (an orbit moves it) and objects within the range the shaders
+        // hold.
+        inputs(&camera).check(prepared)?;
+        *previous = Some(camera.clone());
         let size = (key.width * key.scale, key.height * key.scale);
         let slot = &mut s.slots[k];
         let order: Vec<usize> = (0..objects).collect();
-        slot.data
-            .write(prepared, &FrameInputs::camera(&drawn), size, &order)?;
+        slot.data.write(prepared, &inputs(&drawn), size, &order)?;
         let targets = s
             .targets
             .as_ref()

@@ -60,6 +60,8 @@ pub struct ObjectDesc {
     /// An albedo texture (PNG or JPEG; relative paths from the working directory) that
     /// replaces the file's, as a scene file's `material.texture`.
     pub texture: Option<PathBuf>,
+    /// Degrees per frame about its y axis ([`super::Spin`]; 0: still).
+    pub spin_deg_per_frame: f64,
 }
 
 impl ObjectDesc {
@@ -71,6 +73,7 @@ impl ObjectDesc {
             scale: 1.0,
             material,
             texture: None,
+            spin_deg_per_frame: 0.0,
         }
     }
 
@@ -126,6 +129,13 @@ impl ObjectDesc {
     /// Scaled by `s`.
     pub fn scale(mut self, s: f64) -> ObjectDesc {
         self.scale = s;
+        self
+    }
+
+    /// Turning by `deg` degrees a frame about its y axis (a scene file's
+    /// `spin_deg_per_frame`).
+    pub fn spin(mut self, deg: f64) -> ObjectDesc {
+        self.spin_deg_per_frame = deg;
         self
     }
 }
@@ -343,6 +353,7 @@ fn raw_object(o: ObjectDesc) -> RawObject {
         translate: Some(o.translate),
         rotate_deg: Some(o.rotate_deg),
         scale: Some(o.scale),
+        spin_deg_per_frame: Some(o.spin_deg_per_frame),
         params,
         material,
         given,

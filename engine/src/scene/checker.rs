@@ -4,14 +4,14 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::{DMat3, DMat4, DVec3};
+use glam::{DMat4, DVec3};
 use serde::Deserialize;
 
 use super::builtin::{self, BuiltinParams};
 use super::mesh::Mesh;
 use super::obj_parts::ObjMaterial;
 use super::{
-    input, Camera, Falloff, Light, LightKind, Material, MeshFiles, Object, Scene, Spot,
+    input, Camera, Falloff, Light, LightKind, Material, MeshFiles, Object, Scene, Spin, Spot,
     TextureFiles, MAX_IMAGE_SIDE, MAX_LIGHTS,
 };
 use crate::error::{EngineError, Result};
@@ -73,6 +73,8 @@ pub(super) struct RawObject {
     pub(super) translate: Option<[f64; 3]>,
     pub(super) rotate_deg: Option<[f64; 3]>,
     pub(super) scale: Option<f64>,
+    /// Degrees per frame about the object's y axis (frame f: rotate_deg's y plus f times it).
+    pub(super) spin_deg_per_frame: Option<f64>,
     pub(super) params: Option<BuiltinParams>,
     /// Optional where the mesh's OBJ file gives its parts materials (`mtllib`); each term
     /// given here overrides the file's.
@@ -367,6 +369,7 @@ impl Checker {
         for (i, o) in raw.iter().enumerate() {
             let k = |s: &str| format!("objects[{i}].{s}");
             let transform = self.transform(&k, o)?;
+            let spin = self.spin(&k, o)?;
             let (parts, missing, file_lights) =
                 self.parts(i, o, (base, meshes, &textures), &mut cache, &mut notes)?;
             lights.extend(file_lights.iter().map(|l| placed_light(l, &transform)));
@@ -415,6 +418,7 @@ impl Checker {
                     transform,
                     material,
                     texture,
+                    spin,
                 });
             }
         }
@@ -436,12 +440,28 @@ impl Checker {
         if scale <= 0.0 {
             return Err(self.key_err(&k("scale"), format!("must be positive, got {scale}")));
         }
-        let rotation = DMat3::from_rotation_z(rot.z.to_radians())
-            * DMat3::from_rotation_y(rot.y.to_radians())
-            * DMat3::from_rotation_x(rot.x.to_radians());
-        Ok(DMat4::from_translation(translate)
-            * DMat4::from_mat3(rotation)
-            * DMat4::from_scale(DVec3::splat(scale)))
+        Ok(super::placement(translate, rot, scale))
+    }
+
+    /// An object's spin (`spin_deg_per_frame`, finite, at most 180 degrees a frame either
+    /// way: more is the same motion the other way round, aliased), none where not given or 0.
+    fn spin(&self, k: &dyn Fn(&str) -> String, o: &RawObject) -> Result<Option<Spin>> {
+        let Some(deg) = o.spin_deg_per_frame else {
+            return Ok(None);
+        };
+        let deg = self.num(&k("spin_deg_per_frame"), deg)?;
+        if deg.abs() > 180.0 {
+            return Err(self.key_err(
+                &k("spin_deg_per_frame"),
+                format!("must be within [-180, 180] degrees a frame, got {deg}"),
+            ));
+        }
+        Ok((deg != 0.0).then(|| Spin {
+            deg_per_frame: deg,
+            translate: DVec3::from_array(o.translate.unwrap_or([0.0; 3])),
+            rotate_deg: DVec3::from_array(o.rotate_deg.unwrap_or([0.0; 3])),
+            scale: o.scale.unwrap_or(1.0),
+        }))
     }
 
     /// The parts of object `i`'s mesh: given in code, a builtin, or a file's groups (each file,

@@ -173,6 +173,50 @@ pub struct Object {
     /// Its albedo texture (scene/texture.rs), which multiplies the material's kd and ka at
     /// the mesh's texture coordinates (which it then has); None: untextured.
     pub texture: Option<Arc<texture::Texture>>,
+    /// It turns about its own y axis from frame to frame (`spin_deg_per_frame`); None: it
+    /// stays at `transform`.
+    pub spin: Option<Spin>,
+}
+
+/// An object turning about its y axis from frame to frame: frame f's transform is that of
+/// `rotate_deg = [rx, ry + f * deg_per_frame, rz]` with its translation and scale (a scene
+/// file's `spin_deg_per_frame`; frame 0 is the warm-up frame, the last of `--frames N` is N).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spin {
+    /// Degrees per frame about the object's y axis (after its x rotation, before its z one).
+    pub deg_per_frame: f64,
+    /// The object's translation.
+    pub translate: DVec3,
+    /// Its rotations about x, y and z, degrees, at frame 0.
+    pub rotate_deg: DVec3,
+    /// Its uniform scale.
+    pub scale: f64,
+}
+
+impl Spin {
+    /// The transform of frame `f`.
+    pub fn transform(&self, f: f64) -> DMat4 {
+        let r = self.rotate_deg + DVec3::new(0.0, f * self.deg_per_frame, 0.0);
+        placement(self.translate, r, self.scale)
+    }
+}
+
+/// Object to world from a translation, rotations about x, then y, then z (degrees) and a
+/// uniform scale, as scene files give them.
+pub fn placement(translate: DVec3, rotate_deg: DVec3, scale: f64) -> DMat4 {
+    let rotation = DMat3::from_rotation_z(rotate_deg.z.to_radians())
+        * DMat3::from_rotation_y(rotate_deg.y.to_radians())
+        * DMat3::from_rotation_x(rotate_deg.x.to_radians());
+    DMat4::from_translation(translate)
+        * DMat4::from_mat3(rotation)
+        * DMat4::from_scale(DVec3::splat(scale))
+}
+
+impl Object {
+    /// Its transform at frame `f` (its spin applied).
+    pub fn transform_at(&self, f: usize) -> DMat4 {
+        self.spin.map_or(self.transform, |s| s.transform(f as f64))
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -303,6 +347,17 @@ impl TextureFiles {
 }
 
 impl Scene {
+    /// This scene as frame `f` of a sequence shows it, still: each spinning object at its
+    /// frame-`f` transform, without its spin (the truth of that frame).
+    pub fn at_frame(&self, f: usize) -> Scene {
+        let mut s = self.clone();
+        for o in &mut s.objects {
+            o.transform = o.transform_at(f);
+            o.spin = None;
+        }
+        s
+    }
+
     /// The world-space axis-aligned box around every object's vertices (its transform
     /// applied): min and max; none where no object has a vertex.
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
