@@ -7,7 +7,8 @@
 //!
 //! Where things are (the folders are the layers, from the input to the evaluation):
 //! - [`scene`]: scene files, OBJ meshes ([`scene::mesh`]), procedural meshes
-//!   ([`scene::builtin`]) and their exact surfaces ([`scene::surface`]);
+//!   ([`scene::builtin`]) and their exact surfaces ([`scene::surface`]), lights
+//!   ([`scene::light`]: directional, point, KHR_lights_punctual's spot);
 //!   [`scene::SceneBuilder`]: scenes built in code, checked as scene files are.
 //! - `method/`: the paper's formulas in f64 (normal field, enlarged triangle, footprint,
 //!   barycentric test, per-pixel algorithm, shading (1)), twins of the shaders in `shaders/`.
@@ -19,7 +20,8 @@
 //!   device owner. It knows nothing of the method.
 //! - `eval` (feature `eval`): the CPU f64 oracle (`eval::reference`), the ground truth
 //!   (`eval::truth`) and the error metrics (`eval::metrics`).
-//! - [`output`]: PNG, EXR and JSON written atomically; [`options`]: the shading options.
+//! - [`output`]: PNG, EXR and JSON written atomically; [`options`]: the shading options;
+//!   [`tonemap`]: the output transform (exposure, tone curves) for PNGs and presented frames.
 //!
 //! The modules `method/` and most of `render/` and `vk/` are the engine's own: public only
 //! with the feature `internals`, for the project's tests and tools (README, "Using the

@@ -68,8 +68,10 @@ float shading_range(vec3 P, vec3 N, float cos_delta, float reach, Object o) {
             vec2 ends_h = cone_ends(clamp(dot(N, normalize(lv)), -1.0, 1.0), cd, sd);
             range += max(ks.r, max(ks.g, ks.b)) * lobe_range(ends_h, o.ks_shininess.a);
         }
-        Light l = frame.lights[i];
-        if (l.position.w == 2.0) {
+        // Only where the frame has a spot light (a uniform branch: the other scenes' estimate
+        // costs what it did).
+        if (frame.counts.z > 0u && frame.lights[i].position.w == 2.0) {
+            Light l = frame.lights[i];
             vec3 d = l.position.xyz - P;
             float d2 = dot(d, d);
             vec3 If = l.intensity.rgb * (l.intensity.w != 0.0 ? light_falloff(d2, l.intensity.w) : 1.0);

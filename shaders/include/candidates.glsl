@@ -185,7 +185,7 @@ int candidate_samples(int n, bool mixed, vec3 c0, vec3 P0, Object o) {
     vec3 N0 = triangle_field(t, c0);
     float cos_delta = 1.0;
     // The footprint's reach from P0 (view space; the candidates are of o's object, or the
-    // pixel is mixed): its axis ends' points.
+    // pixel is mixed): its axis ends' points (only read for spot lights: frame.counts.z).
     float reach = 0.0;
     mat3 to_view = mat3(o.model_view);
     for (int j = 0; j < 4; ++j) {
@@ -211,10 +211,14 @@ int candidate_samples(int n, bool mixed, vec3 c0, vec3 P0, Object o) {
         vec3 c;
         if (seen >= 0) {
             cos_delta = min(cos_delta, dot(triangle_field(cand[seen].y, seen_c), N0));
-            reach = max(reach, length(to_view * (nearest * candidate_ray(seen, off) - P0)));
+            if (frame.counts.z > 0u) {
+                reach = max(reach, length(to_view * (nearest * candidate_ray(seen, off) - P0)));
+            }
         } else if (candidate_point(0, off, ta, c)) {
             cos_delta = min(cos_delta, dot(triangle_field(t, c), N0));
-            reach = max(reach, length(to_view * (ta * candidate_ray(0, off) - P0)));
+            if (frame.counts.z > 0u) {
+                reach = max(reach, length(to_view * (ta * candidate_ray(0, off) - P0)));
+            }
         }
     }
     vec3 Nv = normalize(mat3(o.normal_matrix) * N0);

@@ -303,14 +303,17 @@ vec3 footprint_radiance(vec4 frag, uint index, Object o, out int k_taken) {
             // which shading_range takes as it is (no acos).
             vec3 No = unit_normal(centre_field(c0), face);
             float cos_delta = 1.0;
-            // The footprint's reach from P0 (view space): its axis ends' plane points.
+            // The footprint's reach from P0 (view space): its axis ends' plane points (only
+            // read for spot lights: frame.counts.z).
             float reach = 0.0;
             for (int j = 0; j < 4; ++j) {
                 vec2 axis = j < 2 ? vec2(j == 0 ? 1.0 : -1.0, 0.0) : vec2(0.0, j == 2 ? 1.0 : -1.0);
                 vec2 off = clamp_offset(push.radius * axis, clamp_sv);
                 vec3 c = c0 + dc * off;
                 cos_delta = min(cos_delta, dot(unit_normal(centre_field(c), face), No));
-                reach = max(reach, length(to_view * (dP * off)));
+                if (frame.counts.z > 0u) {
+                    reach = max(reach, length(to_view * (dP * off)));
+                }
             }
             vec3 Nc = normalize(normal_to_view * No);
             k = adaptive_samples(shading_range(to_view * P0, Nc, cos_delta, reach, o),

@@ -17,7 +17,8 @@ layout(set = 0, binding = 0, std140) uniform Frame {
     mat4 proj;          // view -> clip (Vulkan: y down, depth 0..1)
     vec4 ambient;       // Ia (rgb)
     vec4 screen;        // width, height, sx = tan(fov/2) * aspect, sy = tan(fov/2)
-    uvec4 counts;       // x = number of lights, y = the object records' stride in texels
+    uvec4 counts;       // x = number of lights, y = the object records' stride in texels,
+                        // z = number of spot lights among them
     Light lights[MAX_LIGHTS];
 } frame;
 

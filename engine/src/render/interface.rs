@@ -41,7 +41,8 @@ pub struct GpuFrame {
     /// The drawn target's width and height, and the ray scales sx, sy.
     pub screen: Vec4,
     /// The number of lights, the object records' stride in 16-byte texels (an instanced
-    /// draw's index into them), and 2 unused.
+    /// draw's index into them), the number of spot lights (0: `--samples auto` skips the
+    /// footprint's reach and the cone term), and 1 unused.
     pub counts: [u32; 4],
     /// The lights (the first `counts[0]`).
     pub lights: [GpuLight; MAX_LIGHTS],
@@ -204,6 +205,10 @@ pub fn frame(
     // number written.
     let given = inputs.lights_of(scene);
     let count = given.len().min(MAX_LIGHTS);
+    let spots = given[..count]
+        .iter()
+        .filter(|l| matches!(l.kind, LightKind::Spot(_)))
+        .count() as u32;
     for (dst, l) in lights.iter_mut().zip(given) {
         let (p, w) = match l.kind {
             LightKind::Directional(d) => (view.transform_vector3(d).normalize(), 0.0),
@@ -224,7 +229,7 @@ pub fn frame(
         // The drawn target's size (gl_FragCoord's pixels), not the scene's: supersampling
         // draws into a larger target.
         screen: Vec4::new(width as f32, height as f32, sx as f32, sy as f32),
-        counts: [count as u32, object_stride / 16, 0, 0],
+        counts: [count as u32, object_stride / 16, spots, 0],
         lights,
     }
 }
