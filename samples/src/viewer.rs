@@ -431,9 +431,27 @@ impl Viewer {
             .ok_or_else(|| anyhow::anyhow!("internal: no GPU scene"))?
             .1;
         let shot = last && config.screenshot.is_some();
+        // Spinning objects (`spin_deg_per_frame`) at frame i (1-based), as `render --frames`
+        // draws them: the frame's inputs carry their transforms.
+        let prepared = scene.scene();
+        let states: Option<Vec<anisophong::render::ObjectState>> =
+            prepared.objects.iter().any(|o| o.spin.is_some()).then(|| {
+                let states = prepared
+                    .objects
+                    .iter()
+                    .map(|o| anisophong::render::ObjectState {
+                        transform: o.transform_at(self.frame + 1),
+                        material: o.material,
+                    });
+                states.collect()
+            });
+        let inputs = anisophong::render::FrameInputs {
+            objects: states.as_deref(),
+            ..anisophong::render::FrameInputs::camera(&camera)
+        };
         let Some(presented) =
             self.presenter
-                .present(&self.renderer, scene, &self.technique, &camera, shot)?
+                .present_inputs(&self.renderer, scene, &self.technique, &inputs, shot)?
         else {
             return Ok(false);
         };

@@ -404,3 +404,49 @@ fn the_viewers_tone_mapped_frames_are_the_pngs_render_writes() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A spinning object (`spin_deg_per_frame`) in a presented run: the viewer presents each
+/// frame's `FrameInputs` (`Presenter::present_inputs`, the object's transform of that frame),
+/// and its 8th frame is `render --frames 8`'s last (frame 8), not `render`'s one timed frame
+/// (frame 1, 28 degrees back).
+#[test]
+fn the_viewer_presents_a_spinning_objects_frames_as_render_draws_them() {
+    let d = dir("spin");
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let text = std::fs::read_to_string(scenes.join("teapot.toml")).unwrap();
+    let model = scenes.join("../models/teapot.obj");
+    let text = text.replacen(
+        "mesh = \"../models/teapot.obj\"",
+        &format!(
+            "mesh = {:?}\nspin_deg_per_frame = 4.0",
+            model.display().to_string()
+        ),
+        1,
+    );
+    assert!(text.contains("spin_deg_per_frame"));
+    let scene = d.join("spinning.toml");
+    std::fs::write(&scene, text).unwrap();
+    let common = [
+        scene.to_str().unwrap(),
+        "--mode",
+        "phong",
+        "--width",
+        "160",
+        "--height",
+        "120",
+    ];
+    let shot = d.join("shot.png");
+    let mut args = common.to_vec();
+    args.extend(["--frames", "8", "--screenshot", shot.to_str().unwrap()]);
+    view_ok(&args);
+    let frames = ["--frames", "8"];
+    let (mean, worst) = mean_and_worst_difference(&shot, &[&common[..], &frames], &d.join("h.png"));
+    println!("spinning: the viewer's frame 8 against render's: mean {mean:.4} / 255, worst {worst} / 255");
+    assert!(mean <= 0.05 && worst <= 1.0, "mean {mean}, worst {worst}");
+    let (mean_first, _) = mean_and_worst_difference(&shot, &[&common[..]], &d.join("h0.png"));
+    assert!(
+        mean_first > 0.5,
+        "{mean_first}: the frame-8 pose is not the first frame's"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
