@@ -696,6 +696,32 @@ pub fn shading(r: &Renderer, rows: &mut Vec<Row>) {
         (65, 65),
         rows,
     );
+    // Spot lights whose cone edge crosses the plane (the camera's axis at the plane's
+    // centre): a soft edge and one where inner is all but outer (SPOT_CONE: the angular scale
+    // stops at 1 / 1e-3).
+    for (case, inner, outer) in [
+        ("spot light, cone edge 29 to 30 degrees", 29.0, 30.0),
+        (
+            "spot light, inner cone 1e-9 degrees in the outer",
+            25.0,
+            25.0 + 1e-9,
+        ),
+    ] {
+        let spot = anisophong::scene::Spot {
+            position: DVec3::new(0.1, 0.05, 0.8),
+            direction: DVec3::new(0.0, 0.0, -1.0),
+            inner_cone_deg: inner,
+            outer_cone_deg: outer,
+        };
+        let s = one_object_scene(
+            flat(),
+            cam.clone(),
+            vec![Light::spot(spot, DVec3::splat(0.5), Falloff::None)],
+            material(20.0),
+            DMat4::IDENTITY,
+        );
+        run_case(r, "shading", case, &s, (65, 65), rows);
+    }
     // The eye on the axis and the light along it: H = N exactly at the centre.
     let s = one_object_scene(
         flat(),
