@@ -85,7 +85,8 @@ impl OutputTransform {
         })
     }
 
-    /// Whether it changes nothing (EV 0, no curve): PNGs are written as before.
+    /// Whether it changes nothing (EV 0, no curve): the PNG is the radiance clamped and
+    /// encoded, and the presenter draws straight into the swapchain.
     pub fn is_identity(&self) -> bool {
         *self == OutputTransform::default()
     }

@@ -181,8 +181,7 @@ pub fn usage_error(message: impl Into<String>) -> anyhow::Error {
 }
 
 /// The output transform's flags (`render`, `cpu`, `reference`, `view`): what a PNG (or the
-/// window) shows. EXR and
-/// every comparison stay linear radiance.
+/// window) shows. EXR and every comparison stay linear radiance.
 #[derive(Args, Clone, Debug, Default)]
 pub struct ToneArgs {
     /// Exposure compensation for the PNG, in stops (the radiance times 2^EV; default 0).

@@ -433,18 +433,7 @@ impl Viewer {
         let shot = last && config.screenshot.is_some();
         // Spinning objects (`spin_deg_per_frame`) at frame i (1-based), as `render --frames`
         // draws them: the frame's inputs carry their transforms.
-        let prepared = scene.scene();
-        let states: Option<Vec<anisophong::render::ObjectState>> =
-            prepared.objects.iter().any(|o| o.spin.is_some()).then(|| {
-                let states = prepared
-                    .objects
-                    .iter()
-                    .map(|o| anisophong::render::ObjectState {
-                        transform: o.transform_at(self.frame + 1),
-                        material: o.material,
-                    });
-                states.collect()
-            });
+        let states = scene.scene().states_at(self.frame + 1);
         let inputs = anisophong::render::FrameInputs {
             objects: states.as_deref(),
             ..anisophong::render::FrameInputs::camera(&camera)

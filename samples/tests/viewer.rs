@@ -374,6 +374,18 @@ fn the_viewers_tone_mapped_frames_are_the_pngs_render_writes() {
             &["--mode", "aniso", "--samples", "4"][..],
             &["--exposure", "-1"][..],
         ),
+        (
+            "agx-deferred",
+            &[
+                "--mode",
+                "aniso",
+                "--edge",
+                "walk",
+                "--pipeline",
+                "deferred",
+            ][..],
+            &["--tonemap", "agx", "--exposure", "0.5"][..],
+        ),
     ] {
         let common = [
             &["spot-lights"][..],

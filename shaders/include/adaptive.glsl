@@ -46,8 +46,8 @@ float spot_range(Light l, vec3 L, float dist, float reach) {
 // that cone, per light, and for a spot light the range of its cone factor over the footprint
 // times the most its lobes give (kd + ks, the falloff at P), summed. The view and light
 // vectors are otherwise taken as constant over the footprint (a pixel's footprint is small
-// against the distances; a spot's hard edge is not: issue 42's spot-lights scene had auto at
-// Phong's error without that term).
+// against the distances; a spot's cone edge is not: its factor can go from 1 to 0 inside one
+// footprint on a surface whose normal does not turn).
 float shading_range(vec3 P, vec3 N, float cos_delta, float reach, Object o) {
     vec3 V = normalize(-P);
     float cd = clamp(cos_delta, -1.0, 1.0);

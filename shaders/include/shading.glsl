@@ -95,7 +95,8 @@ const float MIN_LIGHT_DIRECTION2 = 1e-24;
 
 // Light `l` seen from view-space point P: the unit direction L towards it and the intensity
 // Il that reaches P (a point light's falloff applied, and a spot light's cone); false where P
-// is at a point or spot light, which then lights nothing. Mirrors ViewLight::at (engine/src/method/shading.rs).
+// is at a point or spot light, which then lights nothing. Mirrors ViewLight::at
+// (engine/src/method/shading.rs).
 bool light_at(Light l, vec3 P, out vec3 L, out vec3 Il) {
     Il = l.intensity.rgb;
     if (l.position.w == 0.0) {

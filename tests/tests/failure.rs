@@ -204,12 +204,12 @@ fn a_scene_not_prepared_for_its_technique_or_past_the_light_limit_is_refused() {
         ),
         (
             spot(30.0, 30.0, anisophong::glam::DVec3::NEG_Y),
-            "FrameInputs: lights[0]: its inner cone angle must be at least 0 and below the \
-             outer one (30 degrees), got 30",
+            "FrameInputs: lights[0].inner_cone_deg must be at least 0 and below \
+             outer_cone_deg (30 degrees), got 30",
         ),
         (
             spot(10.0, 120.0, anisophong::glam::DVec3::NEG_Y),
-            "FrameInputs: lights[0]: its outer cone angle must be in (0, 90] degrees, got 120",
+            "FrameInputs: lights[0].outer_cone_deg must be in (0, 90] degrees, got 120",
         ),
         (
             spot(10.0, 30.0, anisophong::glam::DVec3::ZERO),

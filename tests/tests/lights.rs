@@ -443,7 +443,8 @@ fn a_gltf_files_khr_lights_punctual_lights_are_read_and_placed_by_their_object()
     for (light, why) in [
         (
             r#"{"type": "spot", "spot": {"innerConeAngle": 0.5, "outerConeAngle": 0.5}}"#,
-            "light 0: its inner cone angle must be at least 0 and below the outer one",
+            "light 0: its cone, in degrees: inner_cone_deg must be at least 0 and below \
+             outer_cone_deg",
         ),
         (
             r#"{"type": "point", "range": -1.0}"#,
@@ -463,8 +464,8 @@ fn a_gltf_files_khr_lights_punctual_lights_are_read_and_placed_by_their_object()
 #[test]
 fn samples_auto_sees_a_spot_lights_edge_cross_the_footprint() {
     // The shipped scene's hard-edged cone (20 to 21 degrees) on a flat plane: the normal does
-    // not turn, so without the cone's term in the estimate auto took one sample there and had
-    // Phong's error (0.00351 against K = 16's 0.00237 at 320 x 240, forward).
+    // not turn, so only the estimate's cone term gives the edge's pixels their samples
+    // (docs/benchmarks/game-loop.md, "Spot lights").
     let s = load_shipped("spot-lights");
     let prepared = truth::prepare_mesh(&s, 0, SIZE).unwrap_or_else(|e| panic!("{e}"));
     let opts = TruthOptions {

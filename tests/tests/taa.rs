@@ -275,10 +275,10 @@ fn a_spinning_objects_frames_are_fresh_renders_of_its_turned_transform() {
     assert!((o.transform_at(32) - want).abs_diff_eq(anisophong::glam::DMat4::ZERO, 1e-12));
 }
 
-/// What TAA does with a moving object today (issue 42, item 3, not done): its history is
-/// reprojected by the camera's motion only, so a spinning object's last frame is printed
-/// against Phong's (`cargo test --release -p anisophong-tests --test taa spinning_object_under
-/// -- --nocapture`); the assertion is only that both are finite and measured.
+/// TAA on a moving object: its history is reprojected by the camera's motion only, so a
+/// spinning object's last frame is printed against Phong's for docs/benchmarks/taa.md ("A
+/// moving object"). Asserted: every image is finite, and TAA of the end pose held still beats
+/// Phong (the truth is the end pose's).
 #[test]
 fn a_spinning_object_under_taa_is_measured_against_phong() {
     let h = Harness::new();

@@ -59,8 +59,7 @@ impl ViewLight {
 
     /// The unit direction towards the light from view-space point `p` and the intensity that
     /// reaches `p` (a point light's falloff applied, and a spot light's cone); none where `p`
-    /// is at a point light
-    /// (twin of light_at in shaders/include/shading.glsl).
+    /// is at a point or spot light (twin of light_at in shaders/include/shading.glsl).
     pub fn at(&self, p: DVec3) -> Option<(DVec3, DVec3)> {
         match *self {
             ViewLight::Directional { dir, intensity } => Some((dir, intensity)),

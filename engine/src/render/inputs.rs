@@ -102,24 +102,25 @@ impl<'a> FrameInputs<'a> {
                 ));
             }
             for (i, l) in lights.iter().enumerate() {
+                // Its position or direction, and the direction a spot's cone points.
                 let (v, direction) = match l.kind {
-                    LightKind::Directional(d) => (d, d),
-                    LightKind::Point(p) => (p, DVec3::ONE),
-                    LightKind::Spot(s) => (s.position, s.direction),
+                    LightKind::Directional(d) => (d, Some(d)),
+                    LightKind::Point(p) => (p, None),
+                    LightKind::Spot(s) => (s.position, Some(s.direction)),
                 };
-                let numbers = [v.to_array(), direction.to_array(), l.intensity.to_array()];
-                if !finite(&numbers.concat()) {
+                let d = direction.unwrap_or(DVec3::ZERO);
+                if !finite(&[v.to_array(), d.to_array(), l.intensity.to_array()].concat()) {
                     return bad(format!("lights[{i}] has a number beyond f32"));
                 }
                 if l.intensity.min_element() < 0.0 {
                     return bad(format!("lights[{i}].intensity is negative"));
                 }
-                if direction.length() == 0.0 {
+                if direction.is_some_and(|d| d.length() == 0.0) {
                     return bad(format!("lights[{i}] has a zero direction"));
                 }
                 if let LightKind::Spot(s) = l.kind {
-                    if let Err(e) = s.check_cone() {
-                        return bad(format!("lights[{i}]: {e}"));
+                    if let Err((key, why)) = s.check_cone() {
+                        return bad(format!("lights[{i}].{key} {why}"));
                     }
                 }
                 match (l.kind, l.falloff) {

@@ -558,19 +558,8 @@ impl Renderer {
                 key.scale,
             )
         });
-        // This frame's objects: a spinning one at its frame-i transform (scene files'
-        // `spin_deg_per_frame`); the others as prepared.
-        let states: Option<Vec<ObjectState>> =
-            prepared.objects.iter().any(|o| o.spin.is_some()).then(|| {
-                prepared
-                    .objects
-                    .iter()
-                    .map(|o| ObjectState {
-                        transform: o.transform_at(i),
-                        material: o.material,
-                    })
-                    .collect()
-            });
+        // This frame's objects: a spinning one at its frame-i transform.
+        let states = prepared.states_at(i);
         let inputs = |camera| FrameInputs {
             objects: states.as_deref(),
             ..FrameInputs::camera(camera)

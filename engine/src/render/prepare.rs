@@ -7,6 +7,7 @@ use glam::{DMat4, DVec3};
 
 use crate::error::{EngineError, Result};
 use crate::options::ShadingOptions;
+use crate::render::inputs::ObjectState;
 use crate::render::subdivide::{subdivide, SubdivStats};
 use crate::scene::range;
 use crate::scene::texture::Texture;
@@ -47,6 +48,19 @@ pub struct PreparedScene {
 }
 
 impl PreparedScene {
+    /// Every object's state at frame `f` of a sequence where an object spins (scene files'
+    /// `spin_deg_per_frame`: [`Object::transform_at`]); none where no object does (the
+    /// prepared transforms are every frame's).
+    pub fn states_at(&self, f: usize) -> Option<Vec<ObjectState>> {
+        self.objects.iter().any(|o| o.spin.is_some()).then(|| {
+            let state = |o: &Object| ObjectState {
+                transform: o.transform_at(f),
+                material: o.material,
+            };
+            self.objects.iter().map(state).collect()
+        })
+    }
+
     /// The same scene seen from `camera`: the meshes shared (their `Arc`s), nothing prepared
     /// again (a moving sequence's truth: one preparation, the camera per frame).
     pub fn seen_from(&self, camera: &Camera) -> PreparedScene {

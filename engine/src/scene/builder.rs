@@ -525,6 +525,33 @@ mod tests {
     }
 
     #[test]
+    fn a_spin_is_kept_with_the_objects_placement_and_bounded() {
+        let sphere = || {
+            ObjectDesc::builtin(
+                "sphere",
+                BuiltinParams::default(),
+                Material::grey(0.5, 0.5, 9.0),
+            )
+            .translate([1.0, 2.0, 3.0])
+            .rotate_deg([10.0, 20.0, 30.0])
+            .scale(2.0)
+        };
+        let s = one_sphere().object(sphere().spin(-180.0)).build().unwrap();
+        let spin = s.objects[1].spin.expect("a spin");
+        assert_eq!(spin.deg_per_frame, -180.0);
+        assert_eq!(spin.transform(0.0), s.objects[1].transform);
+        // Still objects have none, and 0 is still.
+        assert!(s.objects[0].spin.is_none());
+        let s = one_sphere().object(sphere().spin(0.0)).build().unwrap();
+        assert!(s.objects[1].spin.is_none());
+        let e = refusal(one_sphere().object(sphere().spin(180.5)));
+        assert!(
+            e.contains("'objects[1].spin_deg_per_frame' must be within [-180, 180]"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn a_mesh_made_in_code_is_checked_as_a_file_mesh_is() {
         let mut mesh = (*one_sphere().build().unwrap().objects[0].mesh).clone();
         mesh.positions[0].x = f64::INFINITY;

@@ -330,27 +330,16 @@ impl Checker {
             .ok_or_else(|| self.key_err(&k("direction"), "must not be zero-length".into()))?;
         let inner = self.num(&k("inner_cone_deg"), l.inner_cone_deg.unwrap_or(0.0))?;
         let outer = self.num(&k("outer_cone_deg"), l.outer_cone_deg.unwrap_or(45.0))?;
-        if !(outer > 0.0 && outer <= 90.0) {
-            return Err(self.key_err(
-                &k("outer_cone_deg"),
-                format!("must be in (0, 90] (KHR_lights_punctual's bounds), got {outer}"),
-            ));
-        }
-        if !(inner >= 0.0 && inner < outer) {
-            return Err(self.key_err(
-                &k("inner_cone_deg"),
-                format!(
-                    "must be at least 0 and below outer_cone_deg ({outer}; \
-                     KHR_lights_punctual's bounds), got {inner}"
-                ),
-            ));
-        }
-        Ok(Spot {
+        let spot = Spot {
             position,
             direction,
             inner_cone_deg: inner,
             outer_cone_deg: outer,
-        })
+        };
+        spot.check_cone().map_err(|(key, why)| {
+            self.key_err(&k(key), format!("{why} (KHR_lights_punctual's bounds)"))
+        })?;
+        Ok(spot)
     }
 
     /// The objects: their materials and transforms checked, their meshes built or read
@@ -368,8 +357,7 @@ impl Checker {
         let textures = TextureFiles::default();
         for (i, o) in raw.iter().enumerate() {
             let k = |s: &str| format!("objects[{i}].{s}");
-            let transform = self.transform(&k, o)?;
-            let spin = self.spin(&k, o)?;
+            let (transform, spin) = self.transform(&k, o)?;
             let (parts, missing, file_lights) =
                 self.parts(i, o, (base, meshes, &textures), &mut cache, &mut notes)?;
             lights.extend(file_lights.iter().map(|l| placed_light(l, &transform)));
@@ -432,36 +420,37 @@ impl Checker {
     }
 
     /// An object's transform from its `translate`, `rotate_deg` and `scale` (`k` names its
-    /// keys), each checked.
-    fn transform(&self, k: &dyn Fn(&str) -> String, o: &RawObject) -> Result<DMat4> {
+    /// keys), each checked, and its spin from `spin_deg_per_frame` (finite, at most 180
+    /// degrees a frame either way: more is the same motion the other way round, aliased; none
+    /// where not given or 0) about those same values.
+    fn transform(
+        &self,
+        k: &dyn Fn(&str) -> String,
+        o: &RawObject,
+    ) -> Result<(DMat4, Option<Spin>)> {
         let translate = self.vec3(&k("translate"), o.translate.unwrap_or([0.0; 3]))?;
-        let rot = self.vec3(&k("rotate_deg"), o.rotate_deg.unwrap_or([0.0; 3]))?;
+        let rotate_deg = self.vec3(&k("rotate_deg"), o.rotate_deg.unwrap_or([0.0; 3]))?;
         let scale = self.num(&k("scale"), o.scale.unwrap_or(1.0))?;
         if scale <= 0.0 {
             return Err(self.key_err(&k("scale"), format!("must be positive, got {scale}")));
         }
-        Ok(super::placement(translate, rot, scale))
-    }
-
-    /// An object's spin (`spin_deg_per_frame`, finite, at most 180 degrees a frame either
-    /// way: more is the same motion the other way round, aliased), none where not given or 0.
-    fn spin(&self, k: &dyn Fn(&str) -> String, o: &RawObject) -> Result<Option<Spin>> {
-        let Some(deg) = o.spin_deg_per_frame else {
-            return Ok(None);
-        };
-        let deg = self.num(&k("spin_deg_per_frame"), deg)?;
+        let deg = self.num(
+            &k("spin_deg_per_frame"),
+            o.spin_deg_per_frame.unwrap_or(0.0),
+        )?;
         if deg.abs() > 180.0 {
             return Err(self.key_err(
                 &k("spin_deg_per_frame"),
                 format!("must be within [-180, 180] degrees a frame, got {deg}"),
             ));
         }
-        Ok((deg != 0.0).then(|| Spin {
+        let spin = (deg != 0.0).then_some(Spin {
             deg_per_frame: deg,
-            translate: DVec3::from_array(o.translate.unwrap_or([0.0; 3])),
-            rotate_deg: DVec3::from_array(o.rotate_deg.unwrap_or([0.0; 3])),
-            scale: o.scale.unwrap_or(1.0),
-        }))
+            translate,
+            rotate_deg,
+            scale,
+        });
+        Ok((super::placement(translate, rotate_deg, scale), spin))
     }
 
     /// The parts of object `i`'s mesh: given in code, a builtin, or a file's groups (each file,

@@ -178,7 +178,9 @@ fn punctual_light(
     let color = DVec3::from_array(l.color().map(f64::from));
     let intensity = color * f64::from(l.intensity());
     if !(intensity.is_finite() && intensity.min_element() >= 0.0) {
-        return Err(bad(format!("its colour times its intensity must be finite and not negative, got {intensity:?}")));
+        return Err(bad(format!(
+            "its colour times its intensity must be finite and not negative, got {intensity:?}"
+        )));
     }
     let range = match l.range().map(f64::from) {
         Some(r) if !(r > 0.0 && r.is_finite()) => {
@@ -205,7 +207,8 @@ fn punctual_light(
                 inner_cone_deg: f64::from(inner_cone_angle).to_degrees(),
                 outer_cone_deg: f64::from(outer_cone_angle).to_degrees(),
             };
-            spot.check_cone().map_err(bad)?;
+            spot.check_cone()
+                .map_err(|(key, why)| bad(format!("its cone, in degrees: {key} {why}")))?;
             Light::spot(spot, intensity, falloff)
         }
     })

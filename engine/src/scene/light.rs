@@ -27,8 +27,8 @@ pub const SPOT_MIN_COS_GAP: f64 = 1e-3;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 /// A spot light's place and cone, as KHR_lights_punctual defines them: full intensity within
-/// `inner_cone` of `direction`, none beyond `outer_cone`, and between them the square of a
-/// ramp linear in the cosine of the angle ([`Spot::attenuation`]).
+/// `inner_cone_deg` of `direction`, none beyond `outer_cone_deg`, and between them the square
+/// of a ramp linear in the cosine of the angle ([`Spot::attenuation`]).
 pub struct Spot {
     /// World-space position.
     pub position: DVec3,
@@ -43,18 +43,23 @@ pub struct Spot {
 }
 
 impl Spot {
-    /// Check the cone as KHR_lights_punctual bounds it: 0 <= inner < outer <= 90 degrees.
-    /// `Err` says which bound fails (a NaN fails every bound).
-    pub fn check_cone(&self) -> Result<(), String> {
+    /// Check the cone as KHR_lights_punctual bounds it: 0 <= inner < outer <= 90 degrees
+    /// (a NaN fails every bound). `Err` names the field that fails, as the scene files' key
+    /// (`inner_cone_deg`, `outer_cone_deg`), and says why: the one place the bounds are
+    /// written (scene files, `FrameInputs`, glTF lights).
+    pub fn check_cone(&self) -> Result<(), (&'static str, String)> {
         let (inner, outer) = (self.inner_cone_deg, self.outer_cone_deg);
         if !(outer > 0.0 && outer <= 90.0) {
-            Err(format!(
-                "its outer cone angle must be in (0, 90] degrees, got {outer}"
+            Err((
+                "outer_cone_deg",
+                format!("must be in (0, 90] degrees, got {outer}"),
             ))
         } else if !(inner >= 0.0 && inner < outer) {
-            Err(format!(
-                "its inner cone angle must be at least 0 and below the outer one ({outer} \
-                 degrees), got {inner}"
+            Err((
+                "inner_cone_deg",
+                format!(
+                    "must be at least 0 and below outer_cone_deg ({outer} degrees), got {inner}"
+                ),
             ))
         } else {
             Ok(())
