@@ -1,7 +1,8 @@
 #version 450
 // Temporal antialiasing's resolve (`--taa`; engine/src/render/taa.rs): this frame's image,
 // rendered from a camera jittered by a sub-pixel Halton (2, 3) offset, blended into the
-// history of the frames before it, reprojected by depth and the camera's motion.
+// history of the frames before it, reprojected by depth and the camera's motion (and a moved
+// object's pixels by the object's own: step 1).
 //
 // Per pixel p:
 // 1. The surface point p's centre sees (the unjittered camera's ray through p + 0.5, at the
@@ -13,6 +14,11 @@
 //    frame to frame, and the edge moves with the nearer side. Not everywhere: inside a
 //    surface a neighbour's depth on p's ray is a point off the surface, misplaced by its
 //    parallax (both measured: docs/benchmarks/taa.md, "Temporal antialiasing").
+//    Where an object moved (push.motion, the motion pass of engine/src/render/motion.rs:
+//    shaders/motion.frag), the place and the previous depth are its own instead: the motion
+//    image holds, per pixel, where the surface its unjittered centre sees was the frame
+//    before, and whether its object moved; dilated the same way, by the motion image's own
+//    depths (a moving silhouette takes the motion of the nearer side).
 // 2. The history is fetched there bilinearly, each of the four taps kept only where p's own
 //    point's depth in the previous frame lies within the range of depths that frame stored
 //    around the tap (its 3 x 3, widened by `params2.z` relative): at a silhouette the
@@ -51,6 +57,10 @@ layout(set = 0, binding = 2, rgba32f) uniform readonly image2D history;
 layout(set = 0, binding = 3, rgba32f) uniform readonly image2D history_depth;
 layout(set = 0, binding = 4, rgba32f) uniform writeonly image2D result;
 layout(set = 0, binding = 5, rgba32f) uniform writeonly image2D result_depth;
+// The motion pass's image (shaders/motion.frag): (previous NDC x, y, previous view depth,
+// view depth now), the last positive where the object moved, negative where it did not, 0
+// where no object is; read only where push.motion is 1.
+layout(set = 0, binding = 6, rgba32f) uniform readonly image2D motion;
 
 // A pixel reprojects the nearest depth of its 3 x 3 neighbourhood, not its own, where its own
 // is more than this many times the nearest (10% farther: a silhouette or occlusion contour).
@@ -69,6 +79,10 @@ layout(push_constant) uniform Push {
     uint history_valid;    // 1: a history exists; 0: the first frame
     uint depth_scale;      // the depth target's scale s per axis
     uint clip;             // 1: clamp the history into the variance box
+    uint motion;           // 1: some object moved; the motion image holds this frame's motion
+    uint pad0;             // zeros, to the Rust struct's size (a multiple of 16 bytes)
+    uint pad1;
+    uint pad2;
 } push;
 
 vec3 to_ycocg(vec3 c) {
@@ -158,6 +172,39 @@ void main() {
     vec2 q = (prev.xy / prev.w * 0.5 + 0.5) * vec2(size) - 0.5;
     // p's own surface point's view depth in the previous frame.
     float then = (push.reproject * vec4(ndc, z_own, 1.0)).w * own;
+    if (push.motion != 0u) {
+        // Step 1 by the objects' own motion: p's surface (the motion pass's, seen by the
+        // unjittered centre), or where it is more than DILATE_DEPTH farther than the nearest
+        // surface of the 3 x 3 (or there is none at p) that nearest one. A texel of an object
+        // that moved (w > 0) gives the motion, its surface's offset since the frame before
+        // (the previous place less the texel's own), applied at p; one of an object that did
+        // not keeps the camera's reprojection above.
+        vec4 m = imageLoad(motion, p);
+        vec4 source = m;
+        ivec2 at = p;
+        float nearest = m.w != 0.0 ? abs(m.w) : 3.0e38; // no surface at p: any is nearer
+        for (int j = -1; j <= 1; ++j) {
+            for (int i = -1; i <= 1; ++i) {
+                ivec2 t = clamp(p + ivec2(i, j), ivec2(0), size - 1);
+                vec4 mn = imageLoad(motion, t);
+                if (mn.w != 0.0 && abs(mn.w) < nearest) {
+                    nearest = abs(mn.w);
+                    source = mn;
+                    at = t;
+                }
+            }
+        }
+        if (m.w != 0.0 && abs(m.w) <= DILATE_DEPTH * nearest) {
+            source = m;
+            at = p;
+        }
+        if (source.w > 0.0) {
+            q = (source.xy * 0.5 + 0.5) * vec2(size) - 0.5 - vec2(at - p);
+        }
+        if (m.w > 0.0) {
+            then = m.z;
+        }
+    }
     // A point at or behind the previous eye (w <= 0) needs no guard of its own: `then` <= 0
     // lies below every stored range (depths >= near > 0), so each tap is rejected, and the
     // guard after the loop gives this frame alone.

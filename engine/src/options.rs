@@ -183,11 +183,13 @@ pub const MAX_SSAA: u32 = 8;
 
 /// Temporal antialiasing (`--taa`; render/taa.rs): each frame's camera jittered by a
 /// sub-pixel Halton (2, 3) offset, the result blended into a history reprojected by depth and
-/// the camera's motion.
+/// the camera's motion, and where an object moved by its own (render/motion.rs).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Taa {
     /// The weight of the current frame in the exponential blend, in (0, 1] (`--taa-alpha`;
-    /// default 0.1, Karis 2014's).
+    /// default 0.2: over four scenes still, turning and spinning it has the lowest mean error
+    /// of the values measured, and beats Phong in every case, where Karis 2014's 0.1 loses
+    /// to Phong on two spinning models: docs/benchmarks/taa.md, "TAA's defaults").
     pub alpha: f64,
     /// Clamp the history into the variance box (mean +- gamma sigma in YCoCg) of the current
     /// frame's 3 x 3 neighbourhood (`--taa-clip`; default on). Off: no defence against
@@ -203,7 +205,7 @@ pub struct Taa {
 impl Default for Taa {
     fn default() -> Self {
         Taa {
-            alpha: 0.1,
+            alpha: 0.2,
             clip: true,
             gamma: 1.0,
             jitter: true,

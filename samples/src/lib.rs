@@ -155,6 +155,36 @@ pub fn load_scene(scene: &str) -> Result<Scene, EngineError> {
     resolve_scene(scene)?.load(&InputLimits::default())
 }
 
+/// [`load_scene`] with every object spinning `deg` degrees a frame about its y axis: the
+/// scene's text with `spin_deg_per_frame = deg` given to each `[[objects]]` entry (the bench's
+/// spinning motion sequences; a scene whose objects spin already is refused, its key twice).
+pub fn load_scene_spinning(scene: &str, deg: f64) -> Result<Scene, EngineError> {
+    let spin = |text: &str| {
+        text.split_inclusive('\n')
+            .map(|line| match line.trim() {
+                "[[objects]]" => format!("{line}spin_deg_per_frame = {deg}\n"),
+                _ => line.to_string(),
+            })
+            .collect::<String>()
+    };
+    match resolve_scene(scene)? {
+        SceneSource::File(p) => {
+            let text = std::fs::read_to_string(&p)
+                .map_err(|e| EngineError::Scene(format!("{}: {e}", p.display())))?;
+            Scene::parse(&spin(&text), &p, p.parent().unwrap_or(Path::new(".")))
+        }
+        SceneSource::Embedded(name) => {
+            let (_, text) = EMBEDDED_SCENES
+                .iter()
+                .find(|(n, _)| *n == name)
+                .ok_or_else(|| EngineError::Scene(format!("{name}: no embedded scene")))?;
+            let path = PathBuf::from(format!("{name}.toml (embedded)"));
+            let meshes = MeshFiles::Embedded(EMBEDDED_MODELS);
+            Scene::parse_from(&spin(text), &path, Path::new("embedded/scenes"), &meshes)
+        }
+    }
+}
+
 /// A usage error: the command line itself is wrong (an unknown flag, a missing or malformed
 /// value, a number out of its range, a flag that does not apply to the mode). `anisophong`
 /// exits with status 2 for it, and 1 for every other error (a scene, a file, the device).
@@ -596,11 +626,12 @@ pub struct ShadingArgs {
     pub specaa_kappa: Option<f64>,
     /// Temporal antialiasing over the frames rendered (`--frames N`, `--orbit`): each frame's
     /// camera jittered by a sub-pixel Halton (2, 3) offset, blended into a history
-    /// reprojected by depth and the camera's motion, clamped to the neighbourhood's variance
-    /// box in YCoCg. Any mode, forward and deferred.
+    /// reprojected by depth and the camera's motion (and a moving object's pixels by the
+    /// object's own), clamped to the neighbourhood's variance box in YCoCg. Any mode, forward
+    /// and deferred.
     #[arg(long)]
     pub taa: bool,
-    /// --taa: the current frame's weight in the blend, in (0, 1] (default 0.1).
+    /// --taa: the current frame's weight in the blend, in (0, 1] (default 0.2).
     #[arg(long)]
     pub taa_alpha: Option<f64>,
     /// --taa: the variance box's half-width in standard deviations (default 1).

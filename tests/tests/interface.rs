@@ -217,6 +217,10 @@ fn the_taa_push_constants_match_the_glsl_block_field_by_field() {
         ("history_valid", offset_of!(TaaPush, history_valid), 4),
         ("depth_scale", offset_of!(TaaPush, depth_scale), 4),
         ("clip", offset_of!(TaaPush, clip), 4),
+        ("motion", offset_of!(TaaPush, motion), 4),
+        ("pad0", offset_of!(TaaPush, pad), 4),
+        ("pad1", offset_of!(TaaPush, pad) + 4, 4),
+        ("pad2", offset_of!(TaaPush, pad) + 8, 4),
     ]
     .map(|(n, o, s)| (n.to_string(), o, s));
     assert_eq!(push_block("taa.comp"), rust.to_vec());

@@ -638,3 +638,77 @@ fn a_scene_prepared_for_a_set_of_techniques_serves_each_with_one_upload() {
     let e = anisophong::prepare_for(&s, &[], Some(size)).unwrap_err();
     assert!(e.to_string().contains("at least one"), "{e}");
 }
+
+/// Issue 42, item 3: a moving object recorded under TAA (`Renderer::record_inputs`, a game's
+/// and the viewer's path) is reprojected by its own motion as the renderer's own frames are:
+/// the spinning teapot's 33 frames, each recorded with its frame's object states, end on the
+/// image `render_frames` gives (the motion pass, render/motion.rs, in both); after `warm` no
+/// frame builds a pipeline, the motion pass's included.
+#[test]
+fn moving_objects_recorded_under_taa_end_where_the_renderers_own_frames_do() {
+    let h = Harness::new();
+    let r = h.renderer();
+    let text = std::fs::read_to_string(scenes_dir().join("teapot.toml")).unwrap();
+    let text = text.replacen(
+        "[[objects]]\n",
+        "[[objects]]\nspin_deg_per_frame = 0.5\n",
+        1,
+    );
+    let s = Scene::parse(&text, &scenes_dir().join("spin.toml"), &scenes_dir()).unwrap();
+    let mut o = ShadingOptions::new(Mode::Phong);
+    o.taa = Some(Default::default());
+    let size = (80u32, 60u32);
+    let prepared = prepare(&s, &o, Some(size)).unwrap();
+    let up = r.upload(&prepared).unwrap();
+    let t = Technique::new(&o).unwrap();
+    let formats = (
+        anisophong::render::COLOR_FORMAT,
+        anisophong::render::DEPTH_FORMAT,
+    );
+    r.warm(&up, &t, formats).unwrap();
+    let before = r.setup_stats().pipelines_built;
+    let gpu = r.gpu().clone();
+    let images = OffscreenTarget::new(&gpu, &t, size).unwrap();
+    let readback = Buffer::new(
+        &gpu,
+        "caller readback",
+        (size.0 * size.1 * 16) as u64,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        anisophong::gpu_allocator::MemoryLocation::GpuToCpu,
+    )
+    .unwrap();
+    let mut data = r.frame_data(&up).unwrap();
+    let commands = Commands::new(&gpu, "caller commands").unwrap();
+    for i in 0..=32 {
+        let states = prepared.states_at(i).expect("the teapot spins");
+        let inputs = anisophong::render::FrameInputs {
+            objects: Some(&states),
+            ..anisophong::render::FrameInputs::camera(&prepared.camera)
+        };
+        commands.begin().unwrap();
+        images.begin(commands.cmd);
+        let target = images.draw_target();
+        // SAFETY: the commands and images are this device's; submitted and waited for below.
+        unsafe { r.record_inputs(commands.cmd, &up, &t, &inputs, &target, &mut data) }.unwrap();
+        if i == 32 {
+            images.copy_to(commands.cmd, &readback);
+        }
+        commands.end().unwrap();
+        commands.submit_and_wait().unwrap();
+    }
+    assert_eq!(
+        r.setup_stats().pipelines_built,
+        before,
+        "a moving frame built a pipeline after warm"
+    );
+    let mine = read_pixels(&readback).unwrap();
+    let (theirs, _) = r.render_frames(&up, &t, &FramePlan::still(32)).unwrap();
+    let diff = mine
+        .iter()
+        .zip(&theirs.radiance)
+        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0.0f32, f32::max);
+    println!("recorded against render_frames: max difference {diff:e}");
+    assert!(mine.iter().filter(|p| p[3] > 0.0).count() > 500);
+    assert!(diff < 1e-5, "{diff}");
+}

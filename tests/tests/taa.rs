@@ -275,10 +275,10 @@ fn a_spinning_objects_frames_are_fresh_renders_of_its_turned_transform() {
     assert!((o.transform_at(32) - want).abs_diff_eq(anisophong::glam::DMat4::ZERO, 1e-12));
 }
 
-/// TAA on a moving object: its history is reprojected by the camera's motion only, so a
-/// spinning object's last frame is printed against Phong's for docs/benchmarks/taa.md ("A
-/// moving object"). Asserted: every image is finite, and TAA of the end pose held still beats
-/// Phong (the truth is the end pose's).
+/// TAA on a moving object (issue 42's done-when): the spinning teapot's history is
+/// reprojected by its own motion (the motion pass, render/motion.rs), so its last frame is
+/// closer to the end pose's truth than Phong's; printed with TAA of the end pose held still
+/// for docs/benchmarks/taa.md ("A moving object").
 #[test]
 fn a_spinning_object_under_taa_is_measured_against_phong() {
     let h = Harness::new();
@@ -308,4 +308,104 @@ fn a_spinning_object_under_taa_is_measured_against_phong() {
          TAA of the still end pose {still:.5}"
     );
     assert!(t.is_finite() && p.is_finite() && still < p);
+    assert!(t < p, "TAA's last frame {t} against Phong's {p}");
+}
+
+/// TAA's defaults re-chosen (issue 42, item 3): `--taa-alpha` and `--taa-gamma` over four
+/// scenes (the teapot and bunny of the bench, suzanne and spot which it leaves out) and three
+/// motions (still, the camera orbiting 0.5 degrees a frame, every object spinning 0.5 degrees a
+/// frame), each the mean RMSE of frames 29-32 against their own truths (64 spp) over Phong's.
+/// Prints the table of docs/benchmarks/taa.md ("TAA's defaults"); asserts only that every
+/// figure is finite. `cargo test --release -p anisophong-tests --test taa
+/// taa_defaults_over_scenes_and_motions -- --ignored --nocapture` (about 10 minutes here).
+#[test]
+#[ignore]
+fn taa_defaults_over_scenes_and_motions() {
+    let h = Harness::new();
+    let alphas = [0.05, 0.1, 0.15, 0.2, 0.3];
+    let gammas = [0.75, 1.0, 1.5];
+    let last = 29..33;
+    let mut table: Vec<(String, Vec<f64>)> = Vec::new();
+    for name in ["teapot", "bunny", "suzanne", "spot"] {
+        let path = scenes_dir().join(format!("{name}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let spinning_text =
+            text.replace("[[objects]]\n", "[[objects]]\nspin_deg_per_frame = 0.5\n");
+        let still = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let spinning =
+            Scene::parse(&spinning_text, &path, &scenes_dir()).unwrap_or_else(|e| panic!("{e}"));
+        for motion in ["still", "turning", "spinning"] {
+            // The scene, its frame plan, and the scene as frame i shows it (for its truth and
+            // Phong's image).
+            let (s, plan) = match motion {
+                "spinning" => (&spinning, FramePlan::still(32)),
+                "turning" => (&still, FramePlan::orbit(32, 16.0)),
+                _ => (&still, FramePlan::still(32)),
+            };
+            let pose = |i: usize| -> Scene {
+                let mut p = s.at_frame(i);
+                p.camera = plan.camera(&s.camera, i);
+                p
+            };
+            let truths: Vec<Frame> = last.clone().map(|i| truth_of(&pose(i))).collect();
+            let phong = ShadingOptions::new(Mode::Phong);
+            let p: f64 = last
+                .clone()
+                .zip(&truths)
+                .map(|(i, t)| {
+                    let f = sequence(&h, &pose(i), &phong, FramePlan::still(1));
+                    whole_rmse(&f[1], t)
+                })
+                .sum::<f64>()
+                / truths.len() as f64;
+            let mut ratios = Vec::new();
+            for &alpha in &alphas {
+                for &gamma in &gammas {
+                    let taa = Taa {
+                        alpha,
+                        gamma,
+                        ..Taa::default()
+                    };
+                    let frames = sequence(&h, s, &with_taa(phong.clone(), taa), plan);
+                    let t: f64 = frames[last.clone()]
+                        .iter()
+                        .zip(&truths)
+                        .map(|(f, t)| whole_rmse(f, t))
+                        .sum::<f64>()
+                        / truths.len() as f64;
+                    assert!(t.is_finite());
+                    ratios.push(t / p);
+                }
+            }
+            println!("{name} {motion}: phong {p:.5}");
+            table.push((format!("{name} {motion}"), ratios));
+        }
+    }
+    let mut header = String::from("| scene, motion |");
+    for a in alphas {
+        for g in gammas {
+            header.push_str(&format!(" a {a}, g {g} |"));
+        }
+    }
+    println!("{header}");
+    println!("|---|{}", "---|".repeat(alphas.len() * gammas.len()));
+    let n = table.len() as f64;
+    let mut mean = vec![0.0; alphas.len() * gammas.len()];
+    let mut worst = vec![0.0f64; alphas.len() * gammas.len()];
+    for (label, ratios) in &table {
+        let cells: Vec<String> = ratios.iter().map(|r| format!("{r:.2}")).collect();
+        println!("| {label} | {} |", cells.join(" | "));
+        for (k, r) in ratios.iter().enumerate() {
+            mean[k] += r / n;
+            worst[k] = worst[k].max(*r);
+        }
+    }
+    let fmt = |v: &[f64]| {
+        v.iter()
+            .map(|r| format!("{r:.3}"))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    };
+    println!("| mean | {} |", fmt(&mean));
+    println!("| worst | {} |", fmt(&worst));
 }

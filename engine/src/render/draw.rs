@@ -95,7 +95,7 @@ pub(super) struct ObjectDraw {
 
 /// Every object of `scene`, drawn as its prepared material says (the renderer's own frames:
 /// no frustum culling, so that its timings stay those of the whole scene).
-fn every_object(scene: &GpuScene) -> Vec<ObjectDraw> {
+pub(super) fn every_object(scene: &GpuScene) -> Vec<ObjectDraw> {
     let objects = &scene.scene().objects;
     objects
         .iter()
@@ -449,16 +449,7 @@ pub(super) fn record_draw(
     // attachments are in the layouts named above.
     unsafe {
         d.cmd_begin_rendering(cmd, &rendering);
-        let viewport = vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: target.extent.width as f32,
-            height: target.extent.height as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        };
-        d.cmd_set_viewport(cmd, 0, &[viewport]);
-        d.cmd_set_scissor(cmd, 0, &[area]);
+        set_viewport(gpu, cmd, area);
         d.cmd_bind_descriptor_sets(
             cmd,
             vk::PipelineBindPoint::GRAPHICS,
@@ -493,6 +484,23 @@ pub(super) fn record_draw(
         let calls = draw_runs(gpu, cmd, (draws, objects), t, pipelines, data);
         d.cmd_end_rendering(cmd);
         calls
+    }
+}
+
+/// The viewport and scissor of a draw over `area` (depth 0 to 1), on `cmd`, recording.
+pub(super) fn set_viewport(gpu: &Gpu, cmd: vk::CommandBuffer, area: vk::Rect2D) {
+    let viewport = vk::Viewport {
+        x: area.offset.x as f32,
+        y: area.offset.y as f32,
+        width: area.extent.width as f32,
+        height: area.extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    };
+    // SAFETY: `cmd` is recording (the caller's); dynamic state needs nothing else.
+    unsafe {
+        gpu.device.cmd_set_viewport(cmd, 0, &[viewport]);
+        gpu.device.cmd_set_scissor(cmd, 0, &[area]);
     }
 }
 

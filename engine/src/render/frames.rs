@@ -8,6 +8,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::inputs::FrameInputs;
+use super::motion::MotionBuffer;
 use super::interface::{self, GpuFrame, GpuObject};
 use super::prepare::PreparedScene;
 use super::deferred::DeferredTargets;
@@ -39,6 +40,8 @@ pub struct FrameData {
     /// The deferred pipeline's own images when `record` draws deferred (made on first use,
     /// again when the size changes).
     pub(crate) deferred: Option<DeferredTargets>,
+    /// TAA's motion records where an object moves (render/motion.rs; made on first use).
+    pub(crate) motion: Option<MotionBuffer>,
 }
 
 impl FrameData {
@@ -91,6 +94,7 @@ impl FrameData {
             set,
             ssaa: None,
             deferred: None,
+            motion: None,
         })
     }
 

@@ -99,12 +99,19 @@ pub struct TaaPush {
     pub depth_scale: u32,
     /// 1: clamp the history into the variance box (`--taa-clip`); 0: not.
     pub clip: u32,
+    /// 1 where some object moved since the frame before: the motion pass (render/motion.rs)
+    /// ran and the resolve reprojects by its image; 0: by the camera alone.
+    pub motion: u32,
+    /// Zeros, to the struct's size (a multiple of the Mat4's 16-byte alignment), so that
+    /// every byte pushed is a field's.
+    pub pad: [u32; 3],
 }
 
 impl TaaPush {
     /// The bytes to push.
     pub fn bytes(&self) -> &[u8] {
-        // SAFETY: a `#[repr(C)]` struct of a Mat4 and eight 4-byte scalars: no padding.
+        // SAFETY: a `#[repr(C)]` struct of a Mat4 and twelve 4-byte scalars (the last three
+        // explicit padding): 112 bytes, no implicit padding.
         unsafe {
             std::slice::from_raw_parts(
                 self as *const TaaPush as *const u8,
@@ -112,6 +119,18 @@ impl TaaPush {
             )
         }
     }
+}
+
+/// One object's record in TAA's motion pass (`MotionObject` in shaders/motion.vert, std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct GpuMotion {
+    /// Object to clip space this frame (the unjittered camera; computed in f64).
+    pub now: Mat4,
+    /// Object to clip space the frame before (its transform and camera then).
+    pub then: Mat4,
+    /// x: 1 where the object's transform changed since the frame before, else 0.
+    pub flags: Vec4,
 }
 
 /// One triangle's corners, the input of triangle_setup.comp (object space).

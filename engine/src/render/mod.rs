@@ -7,8 +7,8 @@
 //! statistics. [`Renderer::record`] draws a GPU scene into a caller's command buffer and
 //! images instead.
 internal! {
-    frames, gpu_scene, gpu_textures, inputs, interface, offscreen, prepare, present, provoking,
-    shaders, subdivide, survey, taa, technique, variant,
+    frames, gpu_scene, gpu_textures, inputs, interface, motion, offscreen, prepare, present,
+    provoking, shaders, subdivide, survey, taa, technique, variant,
 }
 mod checks;
 mod deferred;
@@ -560,6 +560,7 @@ impl Renderer {
         });
         // This frame's objects: a spinning one at its frame-i transform.
         let states = prepared.states_at(i);
+        let before = previous.clone().filter(|_| taa_options.is_some());
         let inputs = |camera| FrameInputs {
             objects: states.as_deref(),
             ..FrameInputs::camera(camera)
@@ -569,9 +570,14 @@ impl Renderer {
         inputs(&camera).check(prepared)?;
         *previous = Some(camera.clone());
         let size = (key.width * key.scale, key.height * key.scale);
-        let slot = &mut s.slots[k];
         let order: Vec<usize> = (0..objects).collect();
-        slot.data.write(prepared, &inputs(&drawn), size, &order)?;
+        s.slots[k]
+            .data
+            .write(prepared, &inputs(&drawn), size, &order)?;
+        let cameras = (before.as_ref(), &camera);
+        let motion_pass =
+            self.sequence_motion(s, k, scene, (i, cameras, (key.width, key.height)))?;
+        let slot = &mut s.slots[k];
         let targets = s
             .targets
             .as_ref()
@@ -581,7 +587,11 @@ impl Renderer {
                 pipeline,
                 history,
                 index: i,
-                push,
+                push: taa::TaaPush {
+                    motion: motion_pass.is_some() as u32,
+                    ..push
+                },
+                motion: motion_pass,
             }),
             _ => None,
         };

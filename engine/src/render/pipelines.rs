@@ -276,6 +276,32 @@ impl Renderer {
 
     /// TAA's resolve (its depth read as a multisampled image or not; the renderer's
     /// instrumentation, so that tests/guards.rs can compile the guards out).
+    /// TAA's motion pass (render/motion.rs), built on first use; its layout has the motion
+    /// records' set (0).
+    pub(super) fn motion_pipeline(
+        &self,
+        s: &mut State,
+        layout: vk::DescriptorSetLayout,
+    ) -> Result<Arc<Pipeline>> {
+        let desc = PipelineDesc {
+            name: "taa motion pass".into(),
+            library: shaders::LIBRARY,
+            vertex: StageDesc::new("motion.vert", Specialization::default()),
+            geometry: None,
+            fragment: StageDesc::new("motion.frag", Specialization::default()),
+            color_format: super::motion::MOTION_FORMAT,
+            depth_format: super::targets::DEPTH_FORMAT,
+            samples: vk::SampleCountFlags::TYPE_1,
+            sample_shading: false,
+            push_size: 0,
+            triangle_attribute: false,
+            normal_attribute: false,
+            uv_attribute: false,
+        };
+        let key = PipelineKey::Draw(Box::new(desc));
+        self.cached(s, key, &[layout], Counted::Yes)
+    }
+
     pub(super) fn taa_pipeline(
         &self,
         s: &mut State,

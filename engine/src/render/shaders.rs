@@ -84,6 +84,8 @@ const SOURCES: &[(&str, &str)] = &[
         include_str!("../../../shaders/downsample.comp"),
     ),
     ("taa.comp", include_str!("../../../shaders/taa.comp")),
+    ("motion.vert", include_str!("../../../shaders/motion.vert")),
+    ("motion.frag", include_str!("../../../shaders/motion.frag")),
     (
         "output_transform.comp",
         include_str!("../../../shaders/output_transform.comp"),

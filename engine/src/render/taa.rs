@@ -19,10 +19,11 @@
 //! so do the frames of [`Renderer::record`](super::Renderer::record) (the viewer's), which
 //! with TAA draws into targets of the renderer's own and blits the history into the caller's
 //! image; its history starts again when the size, the technique or the options change, or at
-//! [`Renderer::restart_history`](super::Renderer::restart_history). What is not done: the
-//! objects' own motion (per-frame object transforms, `record_inputs`) is not reprojected, only
-//! the camera's; where an object moves, the depth-range test and the clamp reject or bound its
-//! history (ghosting, as a game's TAA without motion vectors has).
+//! [`Renderer::restart_history`](super::Renderer::restart_history). Where an object moved
+//! since the frame before (a scene file's `spin_deg_per_frame`, or the object states of
+//! `record_inputs`), the motion pass (render/motion.rs) gives each of its pixels its own
+//! motion, and the resolve reprojects them by it: the renderer keeps the transforms of the
+//! frame before as it keeps the camera.
 
 use std::sync::Arc;
 
@@ -36,6 +37,7 @@ use super::draw::{
 use super::frames::FrameData;
 use super::graph::FrameImages;
 use super::inputs::FrameInputs;
+use super::motion::{MotionPass, MotionTargets};
 use super::passes::blit_into_target;
 use super::record::record_stats;
 use super::targets::{Targets, COLOR_FORMAT, DEPTH_FORMAT};
@@ -157,6 +159,8 @@ impl TaaPush {
             history_valid: previous.is_some() as u32,
             depth_scale: scale,
             clip: o.clip as u32,
+            motion: 0,
+            pad: [0; 3],
         }
     }
 }
@@ -172,6 +176,8 @@ pub struct TaaHistory {
     pub depth: [Image; 2],
     /// The resolve's set of each parity.
     pub sets: [DescriptorSet; 2],
+    /// The motion pass's images (render/motion.rs), read by both sets.
+    pub motion: MotionTargets,
 }
 
 impl TaaHistory {
@@ -195,6 +201,7 @@ impl TaaHistory {
             Image::new(gpu, "taa history depth 0", dd)?,
             Image::new(gpu, "taa history depth 1", dd)?,
         ];
+        let motion = MotionTargets::new(gpu, (w, h))?;
         let storage = vk::DescriptorType::STORAGE_IMAGE;
         let general = vk::ImageLayout::GENERAL;
         let set = |k: usize| {
@@ -207,6 +214,7 @@ impl TaaHistory {
                     (storage, depth_history[1 - k].view, general),
                     (storage, colour[k].view, general),
                     (storage, depth_history[k].view, general),
+                    (storage, motion.image.view, general),
                 ],
             )
         };
@@ -215,16 +223,19 @@ impl TaaHistory {
             colour,
             depth: depth_history,
             sets,
+            motion,
         })
     }
 }
 
-/// One frame's resolve: which history it writes (`index % 2`), and its push constants.
+/// One frame's resolve: which history it writes (`index % 2`), its push constants, and
+/// where an object moved the motion pass before it (`push.motion` 1).
 pub(super) struct TaaFrame<'a> {
     pub pipeline: &'a Pipeline,
     pub history: &'a TaaHistory,
     pub index: usize,
     pub push: TaaPush,
+    pub motion: Option<MotionPass<'a>>,
 }
 
 /// Record `f`'s resolve over `w` x `h` pixels: the draw's radiance `output` and its depth
@@ -236,6 +247,7 @@ pub(super) fn resolve(
     (output, depth): (vk::Image, vk::Image),
     (w, h): (u32, u32),
 ) -> Result<()> {
+    super::motion::record((gpu, cmd, &mut *images), f.motion.as_ref(), &f.history.motion)?;
     gpu.begin_label(cmd, "taa resolve");
     let color = vk::ImageAspectFlags::COLOR;
     let (next, prev) = (f.index % 2, 1 - f.index % 2);
@@ -261,6 +273,7 @@ pub(super) fn resolve(
         (h_.depth[prev].raw, COMPUTE_READ),
         (h_.colour[next].raw, COMPUTE_WRITE),
         (h_.depth[next].raw, COMPUTE_WRITE),
+        (h_.motion.image.raw, COMPUTE_READ),
     ])?;
     f.pipeline.dispatch(
         cmd,
@@ -280,6 +293,9 @@ pub(super) struct RecordTaa {
     pub targets: Targets,
     pub frame: usize,
     pub previous: Option<crate::scene::Camera>,
+    /// Every object's transform (object to world) in the last frame: the motion pass's
+    /// (render/motion.rs).
+    pub transforms: Vec<DMat4>,
     pub options: crate::options::ShadingOptions,
 }
 
@@ -289,6 +305,7 @@ impl Renderer {
     pub fn restart_history(&self) {
         if let Some(r) = self.lock().record_taa.as_mut() {
             (r.frame, r.previous) = (0, None);
+            r.transforms.clear();
         }
     }
 
@@ -311,6 +328,7 @@ impl Renderer {
                 targets: Targets::new(&self.gpu, key)?,
                 frame: 0,
                 previous: None,
+                transforms: Vec::new(),
                 options: options.clone(),
             });
         }
@@ -390,6 +408,9 @@ impl Renderer {
         )?;
         let resolve_pipeline = resolve_pipeline
             .ok_or_else(|| EngineError::Internal("TAA's histories are missing".into()))?;
+        // The objects' motion since the frame before (none on the history's first frame).
+        let cameras = (previous.as_ref(), camera);
+        let motion = self.record_motion(st, data, (scene, &draws), inputs, (cameras, (w, h)))?;
         let r = st
             .record_taa
             .as_mut()
@@ -404,7 +425,11 @@ impl Renderer {
             pipeline: &resolve_pipeline,
             history,
             index: i,
-            push,
+            push: TaaPush {
+                motion: motion.is_some() as u32,
+                ..push
+            },
+            motion,
         };
         let own = OwnFrame {
             targets: &r.targets,

@@ -49,6 +49,12 @@ impl Renderer {
         commands.end()?;
         // Waited for: the scratch target and frame data are dropped (destroyed) after it.
         commands.submit_and_wait()?;
+        if t.options().taa.is_some() {
+            // A frame where an object moved draws TAA's motion pass (render/motion.rs),
+            // which the scratch frame, whose objects stand still, does not: its pipeline too.
+            let records = super::motion::MotionBuffer::new(&self.gpu, 1)?;
+            self.motion_pipeline(&mut self.lock(), records.set.layout)?;
+        }
         // A TAA history restarts at the caller's first frame, not at this one.
         self.restart_history();
         Ok(self.setup_stats().pipelines_built - before)

@@ -548,9 +548,10 @@ impl Bench<'_> {
             self.temporal(spec, &scene, &topts, &mut rows[first..])?;
         }
         if let Some(mp) = &self.plan.motion {
+            let spinning = anisophong_samples::load_scene_spinning(spec.name, motion::SPIN.1)?;
             motion_rows.extend(motion::measure(
                 self.renderer,
-                (spec, &scene),
+                (spec, &scene, &spinning),
                 &methods::motion_methods(),
                 (&truths.loaded, &topts, self.plan.spp),
                 mp,

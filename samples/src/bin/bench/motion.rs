@@ -27,6 +27,9 @@ pub const FRAMES: usize = 32;
 pub const FIRST_MEASURED: usize = 8;
 /// The speeds: (name, degrees per frame).
 pub const SPEEDS: [(&str, f64); 2] = [("still", 0.0), ("turning", 0.5)];
+/// The third sequence: the camera still, every object spinning this many degrees a frame
+/// about its y axis (`spin_deg_per_frame`), so TAA reprojects by the objects' motion.
+pub const SPIN: (&str, f64) = ("spinning", 0.5);
 
 /// One method at one speed on one scene.
 #[derive(Serialize, Deserialize, Clone)]
@@ -63,12 +66,13 @@ pub struct MotionPlan {
     pub spp: u32,
 }
 
-/// The sequences of `methods` on `scene` at both speeds: their rows, and the strip of the
+/// The sequences of `methods` on `scene` at both speeds, and on `spinning` (the scene with
+/// every object spinning, [`SPIN`]) from the still camera: their rows, and the strip of the
 /// turning orbit written to `out_dir/motion-SCENE.png`. `still_truth` is the trade table's
 /// truth of the scene's camera.
 pub fn measure(
     renderer: &Renderer,
-    (spec, scene): (&SceneSpec, &Scene),
+    (spec, scene, spinning): (&SceneSpec, &Scene, &Scene),
     methods: &[Method],
     (still_truth, topts, still_spp): (&Frame, &TruthOptions, u32),
     plan: &MotionPlan,
@@ -85,6 +89,13 @@ pub fn measure(
         let p = Arc::new(prepare(scene, &m.opts, Some(size))?);
         uploads.push((renderer.upload(&p)?, Technique::new(&m.opts)?));
     }
+    let seq = Sequences {
+        renderer,
+        spec,
+        methods,
+        plan,
+        still_spp,
+    };
     for (speed, deg) in SPEEDS {
         let orbit = FramePlan::orbit(timed, deg * timed as f64);
         // The truths of the measured frames.
@@ -110,41 +121,12 @@ pub fn measure(
                 measured.iter().rev().take(8).rev().cloned().collect(),
             ));
         }
-        for (m, (up, t)) in methods.iter().zip(&uploads) {
-            let (frames, stats) = renderer.render_sequence(up, t, &orbit)?;
-            let frames = &frames[plan.first_measured..];
-            let compared: Vec<Metrics> = frames
-                .iter()
-                .zip(&measured)
-                .map(|(f, t)| compare(f, t))
-                .collect();
-            let n = compared.len().max(1) as f64;
-            let row = MotionRow {
-                scene: spec.name.into(),
-                speed: speed.into(),
-                deg_per_frame: deg,
-                family: m.family.name().into(),
-                option: m.option.clone(),
-                method: m.label.clone(),
-                width: size.0,
-                height: size.1,
-                frames_measured: frames.len(),
-                truth_spp: if deg == 0.0 { still_spp } else { plan.spp },
-                gpu_ms_median: stats.gpu_ms.as_ref().map_or(f64::NAN, |t| t.median_ms),
-                rmse: compared.iter().map(|c| c.rmse).sum::<f64>() / n,
-                interior_rmse: compared.iter().map(|c| c.interior_rmse).sum::<f64>() / n,
-                last: compared.last().copied().unwrap_or_default(),
-                excess_flicker: excess_flicker(frames, &measured),
-            };
-            eprintln!(
-                "  motion {speed:<8} {:<26} {:>8.3} ms  rmse {:.5}  interior {:.5}  flicker {:.5}",
-                m.label, row.gpu_ms_median, row.rmse, row.interior_rmse, row.excess_flicker
-            );
+        for (row, frames) in seq.rows(&uploads, &orbit, &measured, (speed, deg))? {
             if deg != 0.0 {
                 strip.push((
                     format!(
                         "{}\nRMSE {:.4}, flicker {:.4}",
-                        m.label, row.rmse, row.excess_flicker
+                        row.method, row.rmse, row.excess_flicker
                     ),
                     frames.iter().rev().take(8).rev().cloned().collect(),
                 ));
@@ -152,6 +134,28 @@ pub fn measure(
             rows.push(row);
         }
     }
+    // The objects spinning before a still camera: each measured frame's truth is the scene
+    // posed at that frame (`Scene::at_frame`), the mesh as loaded.
+    let tt = TruthOptions {
+        spp: plan.spp,
+        ..topts.clone()
+    };
+    let mut measured = Vec::new();
+    for i in plan.first_measured..plan.frames {
+        let p = Arc::new(truth::prepare_mesh(&spinning.at_frame(i), 0, size)?);
+        measured.push(truth::cached(&p, &tt, cache, false)?.0);
+    }
+    let mut spun = Vec::new();
+    for m in methods {
+        let p = Arc::new(prepare(spinning, &m.opts, Some(size))?);
+        spun.push((renderer.upload(&p)?, Technique::new(&m.opts)?));
+    }
+    let still = FramePlan::still(timed);
+    rows.extend(
+        seq.rows(&spun, &still, &measured, SPIN)?
+            .into_iter()
+            .map(|(row, _)| row),
+    );
     // The strip's frames: the last eight measured (fewer with --quick).
     let first = plan.frames - (plan.frames - plan.first_measured).min(8);
     crate::pictures::frame_strip(
@@ -164,6 +168,68 @@ pub fn measure(
         &strip,
     )?;
     Ok(rows)
+}
+
+/// What every sequence of a scene shares.
+struct Sequences<'a> {
+    renderer: &'a Renderer,
+    spec: &'a SceneSpec,
+    methods: &'a [Method],
+    plan: &'a MotionPlan,
+    /// The still camera's truth's samples per pixel (the trade table's).
+    still_spp: u32,
+}
+
+impl Sequences<'_> {
+    /// Each method's sequence of `frames` (its upload in `uploads`) against the truths of its
+    /// measured frames: its row at `speed` and its measured frames.
+    fn rows(
+        &self,
+        uploads: &[(anisophong::render::GpuScene, Technique)],
+        frames: &FramePlan,
+        measured: &[Frame],
+        (speed, deg): (&str, f64),
+    ) -> anyhow::Result<Vec<(MotionRow, Vec<Frame>)>> {
+        let mut out = Vec::new();
+        for (m, (up, t)) in self.methods.iter().zip(uploads) {
+            let (all, stats) = self.renderer.render_sequence(up, t, frames)?;
+            let frames = all[self.plan.first_measured..].to_vec();
+            let compared: Vec<Metrics> = frames
+                .iter()
+                .zip(measured)
+                .map(|(f, t)| compare(f, t))
+                .collect();
+            let n = compared.len().max(1) as f64;
+            let (size, spp) = (self.spec.size, self.plan.spp);
+            let row = MotionRow {
+                scene: self.spec.name.into(),
+                speed: speed.into(),
+                deg_per_frame: deg,
+                family: m.family.name().into(),
+                option: m.option.clone(),
+                method: m.label.clone(),
+                width: size.0,
+                height: size.1,
+                frames_measured: frames.len(),
+                truth_spp: if speed == SPEEDS[0].0 {
+                    self.still_spp
+                } else {
+                    spp
+                },
+                gpu_ms_median: stats.gpu_ms.as_ref().map_or(f64::NAN, |t| t.median_ms),
+                rmse: compared.iter().map(|c| c.rmse).sum::<f64>() / n,
+                interior_rmse: compared.iter().map(|c| c.interior_rmse).sum::<f64>() / n,
+                last: compared.last().copied().unwrap_or_default(),
+                excess_flicker: excess_flicker(&frames, measured),
+            };
+            eprintln!(
+                "  motion {speed:<8} {:<26} {:>8.3} ms  rmse {:.5}  interior {:.5}  flicker {:.5}",
+                m.label, row.gpu_ms_median, row.rmse, row.interior_rmse, row.excess_flicker
+            );
+            out.push((row, frames));
+        }
+        Ok(out)
+    }
 }
 
 /// The rows of the plots for the TAA sequences: each TAA method at each speed one point (its
@@ -214,7 +280,12 @@ pub fn table(rows: &[MotionRow], scenes: &[SceneSpec], plan: &MotionPlan) -> Str
     let _ = writeln!(s, "\n### Motion: TAA against the method (`make bench`)\n");
     let _ = writeln!(s, "A camera orbit of {} frames (a warm-up frame, then {} timed, read back one by one), still and turning {} degrees a frame;", plan.frames, plan.frames - 1, SPEEDS[1].1);
     let _ = writeln!(s, "frames {}-{} compared with the truth of their own view (still: the table's truth; turning: {} spp per frame). RMSE: the mean over", plan.first_measured, plan.frames - 1, plan.spp);
-    let _ = writeln!(s, "those frames; flicker: the frame-to-frame change beyond the truth's (as the slide's). TAA: `--taa` (alpha 0.1, the variance clamp, Halton (2, 3)");
+    let _ = writeln!(s, "those frames; flicker: the frame-to-frame change beyond the truth's (as the slide's). Spinning: the camera still, every object turning {} degrees a frame", SPIN.1);
+    let _ = writeln!(s, "about its y axis (`spin_deg_per_frame`), each measured frame against the truth of its pose ({} spp); TAA reprojects it by the objects' motion (the motion pass).", plan.spp);
+    let _ = writeln!(
+        s,
+        "TAA: `--taa` (alpha 0.2, the variance clamp, Halton (2, 3)"
+    );
     let _ = writeln!(
         s,
         "jitter); its GPU time includes the resolve. Strips: `motion-SCENE.png` in docs/.\n"
@@ -229,8 +300,8 @@ pub fn table(rows: &[MotionRow], scenes: &[SceneSpec], plan: &MotionPlan) -> Str
             "**{}** ({}x{}, [strip](../motion-{}.png))\n",
             spec.name, spec.size.0, spec.size.1, spec.name
         );
-        let _ = writeln!(s, "| method | GPU ms / frame | still RMSE | still interior | still flicker | turning RMSE | turning interior | turning flicker |");
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(s, "| method | GPU ms / frame | still RMSE | still interior | still flicker | turning RMSE | turning interior | turning flicker | spinning RMSE | spinning interior | spinning flicker |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
         let mut labels: Vec<&str> = Vec::new();
         for r in &sr {
             if !labels.contains(&r.method.as_str()) {
@@ -242,9 +313,15 @@ pub fn table(rows: &[MotionRow], scenes: &[SceneSpec], plan: &MotionPlan) -> Str
             let (Some(still), Some(turning)) = (at(SPEEDS[0].0), at(SPEEDS[1].0)) else {
                 continue;
             };
+            let spinning = at(SPIN.0).map_or("| - | - | -".to_string(), |r| {
+                format!(
+                    "| {:.5} | {:.5} | {:.5}",
+                    r.rmse, r.interior_rmse, r.excess_flicker
+                )
+            });
             let _ = writeln!(
                 s,
-                "| {label} | {} | {:.5} | {:.5} | {:.5} | {:.5} | {:.5} | {:.5} |",
+                "| {label} | {} | {:.5} | {:.5} | {:.5} | {:.5} | {:.5} | {:.5} {spinning} |",
                 anisophong_samples::labels::plain_ms(still.gpu_ms_median),
                 still.rmse,
                 still.interior_rmse,
