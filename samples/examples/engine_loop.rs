@@ -13,6 +13,12 @@
 //! `last_frame_record` (the last frame's `RecordStats`: objects drawn and culled, draw calls,
 //! one per mesh as instances of a mesh are one instanced draw), `validation` and
 //! `last_frame_max_diff`.
+//!
+//! With `--live` the instances are live objects (`LiveScene`, `Renderer::record_live`): the
+//! camera and lights stay, every `--move-every`-th instance is moved on frames 1, 5, 9, ...,
+//! and the JSON has `cpu_ms_unchanged` and `cpu_ms_changed` (the frames where nothing / some
+//! instances changed since the frame before), `records_written` and `last_frame_max_diff`
+//! (against a fresh render of the live scene's snapshot).
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -20,7 +26,8 @@ use std::time::Instant;
 use anisophong::glam::{DMat4, DVec3};
 use anisophong::output::{check_distinct, check_writable, Outputs};
 use anisophong::render::{
-    read_pixels, FrameData, FrameInputs, ObjectState, OffscreenTarget, RecordStats, Technique,
+    read_pixels, FrameData, FrameInputs, LiveScene, ObjectState, OffscreenTarget, RecordStats,
+    Technique,
 };
 use anisophong::scene::builtin::BuiltinParams;
 use anisophong::scene::mesh::Mesh;
@@ -55,6 +62,15 @@ struct Args {
     /// the run.
     #[arg(long)]
     validation: bool,
+    /// Live objects (`LiveScene`, `Renderer::record_live`) instead of per-frame inputs: the
+    /// camera and lights still, every `--move-every`-th instance moved on frames 1, 5, 9, ...
+    /// (the three after each change nothing); the JSON then has `cpu_ms_unchanged`,
+    /// `cpu_ms_changed` and `records_written` (per kind of frame, the median).
+    #[arg(long)]
+    live: bool,
+    /// --live: a changing frame moves instances 0, N, 2N, ...
+    #[arg(long, default_value_t = 10)]
+    move_every: usize,
 }
 
 /// One frame in flight: its commands, buffers, timestamps and images.
@@ -132,6 +148,93 @@ fn lights(side: f64, f: usize) -> Vec<Light> {
             },
         ),
     ]
+}
+
+/// `--live`'s loop: what it draws with.
+struct LiveRun<'a> {
+    renderer: &'a Renderer,
+    t: &'a Technique,
+    places: &'a [DVec3],
+    base: &'a [DMat4],
+    readback: &'a Buffer,
+}
+
+impl LiveRun<'_> {
+    /// The frames of `--live` on `uploaded`, two in flight: the CPU ms and records written
+    /// of the unchanged ([0]) and changed ([1]) frames after the warm-up, the last frame's
+    /// image, and the live scene.
+    #[allow(clippy::type_complexity)]
+    fn frames(
+        &self,
+        uploaded: anisophong::render::GpuScene,
+        slots: &mut [Slot],
+        args: &Args,
+    ) -> anyhow::Result<([Vec<f64>; 2], [Vec<usize>; 2], Vec<[f32; 4]>, LiveScene)> {
+        let camera = uploaded.scene().camera.clone();
+        let mut live = LiveScene::new(uploaded);
+        let handles = live.handles();
+        let mut frames = [live.frame(self.renderer)?, live.frame(self.renderer)?];
+        let (mut cpu, mut records) = ([Vec::new(), Vec::new()], [Vec::new(), Vec::new()]);
+        let mut ignored = Vec::new();
+        for f in 0..args.frames {
+            let slot = &mut slots[f % 2];
+            slot.finish(f, &mut ignored)?;
+            let start = Instant::now();
+            // Frames 1, 5, 9, ... move every move_every-th instance (a bob, as the inputs
+            // loop's); the three after each change nothing. With two frames in flight the
+            // first of them still writes the moved records into its own buffers (the frame
+            // before wrote them into the other's); the next two write none.
+            let changed = f % 4 == 1;
+            if changed {
+                for (i, h) in handles.iter().enumerate().step_by(args.move_every.max(1)) {
+                    let lift = DVec3::new(0.0, 0.15 * (f as f64 * 0.1 + i as f64).sin(), 0.0);
+                    live.set_transform(
+                        *h,
+                        DMat4::from_translation(self.places[i] + lift) * self.base[i],
+                    )?;
+                }
+            }
+            let cmd = slot.commands.cmd;
+            slot.commands.begin()?;
+            let ts = anisophong::ash::vk::PipelineStageFlags2::ALL_COMMANDS;
+            slot.queries.reset(cmd);
+            slot.queries.timestamp(cmd, 0, ts);
+            slot.target.begin(cmd);
+            let target = slot.target.draw_target();
+            let frame = &mut frames[f % 2];
+            // SAFETY: as the inputs loop's: this device's command buffer, begun, submitted
+            // below; the slot's images outlive it; the frame's buffers are in no pending
+            // frame (the slot's fence was waited for).
+            unsafe {
+                self.renderer
+                    .record_live(cmd, &mut live, self.t, &camera, &target, frame)?
+            };
+            slot.queries.timestamp(cmd, 1, ts);
+            if f + 1 == args.frames {
+                slot.target.copy_to(cmd, self.readback);
+            }
+            slot.commands.end()?;
+            slot.commands.submit()?;
+            slot.pending = true;
+            // The first frame of each frame in flight writes everything: not counted.
+            if f > 1 {
+                cpu[changed as usize].push(start.elapsed().as_secs_f64() * 1e3);
+                records[changed as usize].push(frame.records_written());
+            }
+        }
+        for f in [args.frames, args.frames + 1] {
+            slots[f % 2].finish(f, &mut ignored)?;
+        }
+        Ok((cpu, records, read_pixels(self.readback)?, live))
+    }
+}
+
+/// The largest difference of two images, over every channel.
+fn max_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0.0f32, f32::max)
 }
 
 fn summary(mut v: Vec<f64>) -> serde_json::Value {
@@ -255,6 +358,53 @@ fn main() -> anyhow::Result<()> {
         });
     }
 
+    if args.live {
+        let run = LiveRun {
+            renderer: &renderer,
+            t: &t,
+            places: &places,
+            base: &base,
+            readback: &readback,
+        };
+        let (cpu, records, last, live) = run.frames(uploaded, &mut slots, &args)?;
+        let camera = prepared.camera.clone();
+        let (expected, _) = renderer.render(&live.snapshot(&camera), &opts, FrameCount(1))?;
+        let max_diff = max_diff(&last, &expected.radiance);
+        drop(slots);
+        drop(live);
+        drop(renderer);
+        gpu.collect_garbage();
+        let median = |v: &Vec<usize>| {
+            let mut v = v.clone();
+            v.sort_unstable();
+            v.get(v.len() / 2).copied()
+        };
+        let stats = json!({
+            "device": gpu.name,
+            "mode": opts.mode,
+            "width": size.0,
+            "height": size.1,
+            "instances": args.instances,
+            "frames": args.frames,
+            "live": true,
+            "moved_per_changed_frame": args.instances.div_ceil(args.move_every.max(1)),
+            "cpu_ms_unchanged": summary(cpu[0].clone()),
+            "cpu_ms_changed": summary(cpu[1].clone()),
+            "records_written": {"unchanged": median(&records[0]), "changed": median(&records[1])},
+            "validation": {
+                "errors": counts.errors(),
+                "warnings": counts.warnings(),
+            },
+            "last_frame_max_diff": max_diff,
+        });
+        println!("{}", serde_json::to_string_pretty(&stats)?);
+        anisophong_samples::fail_on_validation_messages(&counts)?;
+        let mut outputs = Outputs::new();
+        if let Some(p) = &args.stats {
+            outputs.json(&stats, p)?;
+        }
+        return outputs.commit().map_err(Into::into);
+    }
     let (mut cpu_ms, mut gpu_ms) = (Vec::new(), Vec::new());
     let mut uploads_after_first = 0;
     let mut record = RecordStats::default();
@@ -318,11 +468,7 @@ fn main() -> anyhow::Result<()> {
         (o.transform, o.material) = (s.transform, s.material);
     }
     let (expected, _) = renderer.render(&fresh, &opts, FrameCount(1))?;
-    let max_diff = last
-        .iter()
-        .zip(&expected.radiance)
-        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
-        .fold(0.0f32, f32::max);
+    let max_diff = max_diff(&last, &expected.radiance);
 
     drop(slots);
     drop(uploaded);

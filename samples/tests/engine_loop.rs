@@ -78,3 +78,45 @@ fn the_loop_moves_every_instance_without_an_upload_and_ends_as_a_fresh_render() 
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--live` (issue 42, item 2): the loop on a `LiveScene`, two frames in flight, a tenth of the
+/// instances moved every fourth frame: under validation, the last frame is a fresh render of
+/// the live scene's objects, a changed frame writes the moved records alone, and a frame
+/// after the frames in flight have caught up writes none.
+#[test]
+fn the_live_loop_writes_only_what_moved_and_ends_as_a_fresh_render() {
+    let dir = std::env::temp_dir().join(format!("anisophong-live-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("live.json");
+    common::run_ok(
+        "live",
+        Command::new(example())
+            .args(["--instances", "24", "--frames", "14", "--width", "96"])
+            .args([
+                "--height",
+                "72",
+                "--mode",
+                "phong",
+                "--live",
+                "--validation",
+            ])
+            .arg("--stats")
+            .arg(&json),
+    );
+    let s = common::read_json(&json);
+    assert_eq!(s["live"], true, "{s}");
+    assert_eq!(s["validation"]["errors"], 0, "{s}");
+    assert_eq!(s["validation"]["warnings"], 0, "{s}");
+    assert_eq!(s["moved_per_changed_frame"], 3, "{s}");
+    assert_eq!(s["records_written"]["changed"], 3, "{s}");
+    assert_eq!(s["records_written"]["unchanged"], 0, "{s}");
+    let diff = s["last_frame_max_diff"].as_f64().unwrap();
+    assert!(
+        diff <= 1e-4,
+        "the last frame differs from a fresh render by {diff}"
+    );
+    for kind in ["cpu_ms_unchanged", "cpu_ms_changed"] {
+        assert!(s[kind]["median"].as_f64().is_some_and(|ms| ms > 0.0), "{s}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,6 +5,7 @@
 //! deferred.rs, TAA's resolve in taa.rs; timestamps; the readback), every pass's barriers
 //! derived by graph.rs. [`Renderer::record`] into a caller's command buffer is in `record.rs`.
 use ash::vk;
+use glam::DMat4;
 
 use super::deferred::{record_visibility_samples, shading_pass, shading_uses};
 use super::frames::{FrameData, Slot};
@@ -16,6 +17,7 @@ use super::taa::{resolve, TaaFrame};
 use super::targets::{PathTargets, Targets, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{interface, GpuScene, Renderer, Technique};
 use crate::error::Result;
+use crate::scene::Camera;
 use crate::vk::access::{COLOR_WRITE, COPY_SRC, DEPTH_WRITE, EARLIER_FRAME};
 use crate::vk::commands::{copy_image_to_buffer, host_read_barrier, memory_barrier};
 use crate::vk::device::Gpu;
@@ -100,6 +102,7 @@ pub(super) fn every_object(scene: &GpuScene) -> Vec<ObjectDraw> {
     objects
         .iter()
         .enumerate()
+        .filter(|(object, _)| !scene.hidden[*object])
         .map(|(object, o)| ObjectDraw {
             object,
             cull_back: !o.material.double_sided,
@@ -107,52 +110,88 @@ pub(super) fn every_object(scene: &GpuScene) -> Vec<ObjectDraw> {
         .collect()
 }
 
+/// What frustum culling needs of a frame's camera: its view, its rays' scale and the
+/// footprint's reach (the widening of each bounding sphere, per unit depth).
+pub(super) struct Frustum<'a> {
+    camera: &'a Camera,
+    view: DMat4,
+    scale: (f64, f64),
+    reach: f64,
+}
+
+impl<'a> Frustum<'a> {
+    pub(super) fn new(camera: &'a Camera, size: (u32, u32)) -> Frustum<'a> {
+        let (sx, sy) = camera.ray_scale(size.0, size.1);
+        Frustum {
+            camera,
+            view: camera.view(),
+            scale: (sx, sy),
+            // The footprint (and the geometry stage's enlarged triangle) reaches a few pixels
+            // past a triangle: 4 pixels at the sphere's depth, per unit depth.
+            reach: 4.0 * 2.0 * sy / size.1 as f64,
+        }
+    }
+
+    /// Object `i` of `scene` with `transform` and `material`, drawn unless its bounding
+    /// sphere lies wholly outside the frustum (or it is hidden).
+    pub(super) fn object(
+        &self,
+        scene: &GpuScene,
+        i: usize,
+        (transform, material): (DMat4, crate::scene::Material),
+    ) -> Option<ObjectDraw> {
+        if scene.hidden[i] {
+            return None;
+        }
+        let (sx, sy) = self.scale;
+        let (centre, radius) = scene.bounds[i];
+        let c = (self.view * transform).transform_point3(centre);
+        let scale = transform
+            .x_axis
+            .truncate()
+            .length()
+            .max(transform.y_axis.truncate().length())
+            .max(transform.z_axis.truncate().length());
+        let depth = -c.z;
+        let r = radius * scale + self.reach * depth.max(0.0);
+        // The side planes u = +-k depth (u = x with k = sx, u = y with k = sy): the signed
+        // distance of the centre beyond one, against the radius.
+        let sides = [(c.x, sx), (-c.x, sx), (c.y, sy), (-c.y, sy)];
+        let outside = depth + r < self.camera.near
+            || depth - r > self.camera.far
+            || sides
+                .iter()
+                .any(|&(u, k)| (u - k * depth) / (1.0 + k * k).sqrt() > r);
+        (!outside).then_some(ObjectDraw {
+            object: i,
+            cull_back: !material.double_sided,
+        })
+    }
+}
+
 /// The objects of `scene` a frame with `inputs` on a `size` target draws: those whose
-/// bounding sphere is not wholly outside the view frustum.
+/// bounding sphere is not wholly outside the view frustum (a live scene's hidden ones left
+/// out).
 pub(super) fn visible_objects(
     scene: &GpuScene,
     inputs: &FrameInputs,
     size: (u32, u32),
 ) -> Vec<ObjectDraw> {
     let prepared = scene.scene();
-    let camera = inputs.camera;
-    let view = camera.view();
-    let (sx, sy) = camera.ray_scale(size.0, size.1);
-    // The footprint (and the geometry stage's enlarged triangle) reaches a few pixels past a
-    // triangle: 4 pixels at the sphere's depth, per unit depth.
-    let reach = 4.0 * 2.0 * sy / size.1 as f64;
+    let frustum = Frustum::new(inputs.camera, size);
     let mut visible: Vec<ObjectDraw> = (0..prepared.objects.len())
-        .filter_map(|i| {
-            let (transform, material) = inputs.object(prepared, i);
-            let (centre, radius) = scene.bounds[i];
-            let c = (view * transform).transform_point3(centre);
-            let scale = transform
-                .x_axis
-                .truncate()
-                .length()
-                .max(transform.y_axis.truncate().length())
-                .max(transform.z_axis.truncate().length());
-            let depth = -c.z;
-            let r = radius * scale + reach * depth.max(0.0);
-            // The side planes u = +-k depth (u = x with k = sx, u = y with k = sy): the signed
-            // distance of the centre beyond one, against the radius.
-            let sides = [(c.x, sx), (-c.x, sx), (c.y, sy), (-c.y, sy)];
-            let outside = depth + r < camera.near
-                || depth - r > camera.far
-                || sides
-                    .iter()
-                    .any(|&(u, k)| (u - k * depth) / (1.0 + k * k).sqrt() > r);
-            (!outside).then_some(ObjectDraw {
-                object: i,
-                cull_back: !material.double_sided,
-            })
-        })
+        .filter_map(|i| frustum.object(scene, i, inputs.object(prepared, i)))
         .collect();
     // Instances of one mesh drawn one after another, so that the draw's push constants (the
     // mesh's first triangle) are set once per mesh. The order changes only which of two
     // surfaces at exactly equal depth wins (the depth test is LESS).
-    visible.sort_by_key(|d| (scene.draws[d.object].first_triangle, d.cull_back));
+    sort_draws(scene, &mut visible);
     visible
+}
+
+/// The draw order: by mesh (its first triangle), then cull mode.
+pub(super) fn sort_draws(scene: &GpuScene, draws: &mut [ObjectDraw]) {
+    draws.sort_by_key(|d| (scene.draws[d.object].first_triangle, d.cull_back));
 }
 
 impl Renderer {

@@ -139,6 +139,36 @@ impl FrameData {
         objects <= self.capacity
     }
 
+    /// Write the frame block (and zero the counters) for `inputs` and a drawn target of
+    /// `size` pixels, not the object records. The caller makes sure no pending frame reads
+    /// them.
+    pub(crate) fn write_frame(
+        &mut self,
+        scene: &PreparedScene,
+        inputs: &FrameInputs,
+        size: (u32, u32),
+    ) -> Result<()> {
+        let frame = interface::frame(scene, inputs, size, self.object_stride);
+        self.frame.write(&[frame])?;
+        self.counters.write(&[0u32; COUNTERS])
+    }
+
+    /// Write the records of the objects `at` names at the draw positions it gives, for
+    /// `inputs` (the others left as they are).
+    pub(crate) fn write_records_at(
+        &mut self,
+        scene: &PreparedScene,
+        inputs: &FrameInputs,
+        at: &[(usize, usize)],
+    ) -> Result<()> {
+        for &(position, object) in at {
+            let record = interface::objects(scene, inputs, &[object]);
+            let offset = position * self.object_stride as usize;
+            self.objects.write_at(offset, &record)?;
+        }
+        Ok(())
+    }
+
     /// Write the frame block and the records of the objects `order` names, in its order (the
     /// frame's draws), for `inputs` and a drawn target of `width` x `height` pixels. The
     /// caller makes sure no pending frame reads them.

@@ -49,6 +49,10 @@ pub struct GpuScene {
     pub(crate) storage_draws: Vec<Draw>,
     /// Each object's bounding sphere in object space (centre, radius): frustum culling.
     pub(crate) bounds: Vec<(DVec3, f64)>,
+    /// Objects not drawn (a live scene's removed or hidden objects: render/live.rs), and how
+    /// many.
+    pub(crate) hidden: Vec<bool>,
+    pub(crate) hidden_count: usize,
     /// The set (set 1) that binds the per-triangle records, and the records' texel views and
     /// buffers, one per chunk (kept alive for it, dropped after it in this order).
     pub(crate) set: DescriptorSet,
@@ -58,7 +62,7 @@ pub struct GpuScene {
     /// The albedo textures and texture coordinates (bound in `set` too).
     pub(crate) textures: GpuTextures,
     _triangles: Vec<Buffer>,
-    scene: Arc<PreparedScene>,
+    pub(crate) scene: Arc<PreparedScene>,
     /// The meshes uploaded: one per distinct mesh (`Arc`) of the scene, however many objects
     /// share it.
     pub mesh_uploads: usize,
@@ -133,6 +137,8 @@ impl GpuScene {
             storage_vertices,
             storage_indices,
             storage_draws,
+            hidden: vec![false; bounds.len()],
+            hidden_count: 0,
             bounds,
             set,
             chunks,

@@ -76,24 +76,51 @@ impl<'a> FrameInputs<'a> {
                 ));
             }
             for (i, s) in states.iter().enumerate() {
-                let m = &s.material;
-                if !finite(&s.transform.to_cols_array()) {
-                    return bad(format!("objects[{i}].transform has a number beyond f32"));
-                }
-                // A singular transform has no normal matrix and no view-to-object inverse
-                // (the footprint's rays): refused rather than drawn with infinities.
-                if s.transform.determinant().abs() < 1e-30 {
-                    return bad(format!("objects[{i}].transform is singular"));
-                }
-                let coefficients = [m.ka.to_array(), m.kd.to_array(), m.ks.to_array()].concat();
-                if !finite(&coefficients) || !finite(&[m.shininess]) {
-                    return bad(format!("objects[{i}].material has a number beyond f32"));
-                }
-                if coefficients.iter().any(|&c| c < 0.0) || m.shininess < 0.0 {
-                    return bad(format!("objects[{i}].material has a negative value"));
-                }
+                Self::check_object(i, s).map_err(|what| {
+                    EngineError::options(format!("FrameInputs: {what}"))
+                })?;
             }
         }
+        self.check_lights()?;
+        if let Some(a) = self.ambient {
+            if !finite(&a.to_array()) || a.min_element() < 0.0 {
+                return bad("ambient must be finite and not negative".into());
+            }
+        }
+        // The range the shaders' f32 holds (scene/range.rs) for this frame: a camera moved far
+        // from an object, an object scaled, a brighter light.
+        scene
+            .check_range(self.camera, Some(self))
+            .map_err(|e| EngineError::Scene(format!("this frame's camera and inputs: {e}")))
+    }
+
+    /// Object `i`'s state checked as `check` checks each: the sentence naming the field, or
+    /// Ok.
+    pub(crate) fn check_object(i: usize, s: &ObjectState) -> std::result::Result<(), String> {
+        let finite = |xs: &[f64]| xs.iter().all(|&x| (x as f32).is_finite());
+        let m = &s.material;
+        if !finite(&s.transform.to_cols_array()) {
+            return Err(format!("objects[{i}].transform has a number beyond f32"));
+        }
+        // A singular transform has no normal matrix and no view-to-object inverse (the
+        // footprint's rays): refused rather than drawn with infinities.
+        if s.transform.determinant().abs() < 1e-30 {
+            return Err(format!("objects[{i}].transform is singular"));
+        }
+        let coefficients = [m.ka.to_array(), m.kd.to_array(), m.ks.to_array()].concat();
+        if !finite(&coefficients) || !finite(&[m.shininess]) {
+            return Err(format!("objects[{i}].material has a number beyond f32"));
+        }
+        if coefficients.iter().any(|&c| c < 0.0) || m.shininess < 0.0 {
+            return Err(format!("objects[{i}].material has a negative value"));
+        }
+        Ok(())
+    }
+
+    /// The lights checked as `check` checks them (where given).
+    pub(crate) fn check_lights(&self) -> Result<()> {
+        let bad = |what: String| Err(EngineError::options(format!("FrameInputs: {what}")));
+        let finite = |xs: &[f64]| xs.iter().all(|&x| (x as f32).is_finite());
         if let Some(lights) = self.lights {
             if lights.len() > MAX_LIGHTS {
                 return bad(format!(
@@ -143,15 +170,6 @@ impl<'a> FrameInputs<'a> {
                 }
             }
         }
-        if let Some(a) = self.ambient {
-            if !finite(&a.to_array()) || a.min_element() < 0.0 {
-                return bad("ambient must be finite and not negative".into());
-            }
-        }
-        // The range the shaders' f32 holds (scene/range.rs) for this frame: a camera moved far
-        // from an object, an object scaled, a brighter light.
-        scene
-            .check_range(self.camera, Some(self))
-            .map_err(|e| EngineError::Scene(format!("this frame's camera and inputs: {e}")))
+        Ok(())
     }
 }

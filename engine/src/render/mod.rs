@@ -14,6 +14,7 @@ mod checks;
 mod deferred;
 mod draw;
 mod graph;
+mod live;
 mod passes;
 mod pipelines;
 mod record;
@@ -43,6 +44,7 @@ pub use frames::FrameData;
 use frames::{InFlight, Slot};
 pub use gpu_scene::{GpuScene, RecordChunks};
 pub use inputs::{FrameInputs, ObjectState};
+pub use live::{LiveFrame, LiveScene, ObjectHandle};
 pub use offscreen::{read_pixels, OffscreenTarget};
 use prepare::PreparedScene;
 pub use present::{Presented, Presenter};
@@ -202,6 +204,8 @@ struct State {
     pipelines: HashMap<pipelines::PipelineKey, Arc<Pipeline>>,
     /// `record`'s TAA: its own targets and history.
     record_taa: Option<taa::RecordTaa>,
+    /// The last frame's draw pipelines (render/pipelines.rs).
+    draw_memo: pipelines::DrawMemo,
     /// While `Renderer::warm` records its scratch frame: the draws' instanced pipelines are
     /// built whether or not that frame's camera shows runs of one mesh.
     every_variant: bool,
@@ -570,7 +574,9 @@ impl Renderer {
         inputs(&camera).check(prepared)?;
         *previous = Some(camera.clone());
         let size = (key.width * key.scale, key.height * key.scale);
-        let order: Vec<usize> = (0..objects).collect();
+        // Every object the frame draws (a live scene's hidden ones left out), in the order
+        // record_frame draws them.
+        let order: Vec<usize> = draw::every_object(scene).iter().map(|d| d.object).collect();
         s.slots[k]
             .data
             .write(prepared, &inputs(&drawn), size, &order)?;

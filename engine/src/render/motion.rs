@@ -144,10 +144,11 @@ impl Renderer {
             then: &then,
             now: &now,
         };
-        let order: Vec<usize> = (0..prepared.objects.len()).collect();
+        let draws = super::draw::every_object(scene);
+        let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
         let data = &mut st.slots[k].data;
         let written = MotionBuffer::write(&self.gpu, &mut data.motion, Some(&m), &order)?;
-        self.motion_pass(st, written, (scene, super::draw::every_object(scene)))
+        self.motion_pass(st, written, (scene, draws))
     }
 
     /// `Renderer::record`'s motion pass (TAA): `inputs`' object transforms remembered for

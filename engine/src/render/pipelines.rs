@@ -18,6 +18,19 @@ use super::{shaders, PassPipelines, Renderer, State, Technique};
 use crate::error::{EngineError, Result};
 use crate::vk::pipeline::{ComputeDesc, Pipeline, PipelineDesc, Specialization, StageDesc};
 
+/// What [`Renderer::pipelines`]' memo of the last frame's draw pipelines is keyed by.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct DrawMemoKey {
+    options: crate::options::ShadingOptions,
+    formats: (vk::Format, vk::Format),
+    samples: vk::SampleCountFlags,
+    shape: SceneShape,
+    instanced: bool,
+}
+
+/// The last frame's draw pipelines and what they were asked for.
+pub(crate) type DrawMemo = Option<(DrawMemoKey, (Arc<Pipeline>, Option<Arc<Pipeline>>))>;
+
 /// What a pipeline of the cache is keyed by.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub(crate) enum PipelineKey {
@@ -96,6 +109,36 @@ impl Renderer {
     /// The pipeline of `t` for these attachments, and with `instanced` its instanced variant
     /// too, built on first use; their layouts have the frame set (0) and the scene set (1).
     pub(super) fn pipelines(
+        &self,
+        s: &mut State,
+        t: &Technique,
+        (formats, samples): ((vk::Format, vk::Format), vk::SampleCountFlags),
+        set_layouts: [vk::DescriptorSetLayout; 2],
+        shape: SceneShape,
+        instanced: bool,
+    ) -> Result<(Arc<Pipeline>, Option<Arc<Pipeline>>)> {
+        // The last frame's pipelines where this one asks for the same: building a
+        // description and hashing it costs tens of microseconds a frame, most of an
+        // unchanged live frame's CPU time (render/live.rs).
+        let key = DrawMemoKey {
+            options: t.options().clone(),
+            formats,
+            samples,
+            shape,
+            instanced: instanced || s.every_variant,
+        };
+        if let Some((k, p)) = &s.draw_memo {
+            if *k == key {
+                return Ok(p.clone());
+            }
+        }
+        let p = self.pipelines_uncached(s, t, (formats, samples), set_layouts, shape, instanced)?;
+        s.draw_memo = Some((key, p.clone()));
+        Ok(p)
+    }
+
+    /// [`Renderer::pipelines`] without the last frame's memo.
+    fn pipelines_uncached(
         &self,
         s: &mut State,
         t: &Technique,

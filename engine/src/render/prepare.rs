@@ -98,6 +98,25 @@ impl PreparedScene {
         )
     }
 
+    /// [`PreparedScene::check_range`] of objects `rows` alone (as they are), with `lights`
+    /// and `ambient`: a live scene's frame where only they changed.
+    pub(crate) fn check_range_of(
+        &self,
+        camera: &Camera,
+        rows: &[usize],
+        (lights, ambient): (&[Light], DVec3),
+    ) -> std::result::Result<(), String> {
+        for &i in rows {
+            let o = &self.objects[i];
+            range::check_object(self.bounds[i], &o.transform, camera.eye)
+                .map_err(|e| format!("object '{}' (objects[{i}]): {e}", o.name))?;
+        }
+        let materials = rows
+            .iter()
+            .map(|&i| (self.objects[i].name.as_str(), self.objects[i].material));
+        range::check_radiance(ambient, lights, materials)
+    }
+
     /// Whether an object has a texture.
     pub(crate) fn textured(&self) -> bool {
         !self.textures.is_empty()

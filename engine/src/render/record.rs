@@ -96,34 +96,33 @@ impl Renderer {
         if let Some(o) = t.options().taa {
             return self.record_taa(cmd, (scene, t, &o), inputs, target, data);
         }
+        check_target(t, target)?;
         let (w, h, s) = (target.extent.width, target.extent.height, t.scale);
-        if s > 1 && (target.samples != vk::SampleCountFlags::TYPE_1 || target.resolve.is_some()) {
-            return Err(EngineError::options(
-                "ssaa draws into images of its own: give it a single-sampled target without \
-                 a resolve",
-            ));
-        }
-        if t.deferred && (target.samples != vk::SampleCountFlags::TYPE_1 || !target.clear_color) {
-            return Err(EngineError::option(
-                "{pipeline} deferred shades every pixel of the target into images of its own: \
-                 give it a single-sampled target whose colour is cleared",
-            ));
-        }
-        if s > 1 && !(target.clear_color && target.clear_depth) {
-            return Err(EngineError::options(
-                "ssaa draws into images of its own and cannot draw over the target's \
-                 contents: give it a target that is cleared",
-            ));
-        }
         let draws = visible_objects(scene, inputs, (w, h));
         // The deferred visibility pass draws every run instanced.
         let instanced = t.deferred || runs_instances(scene, &draws);
-        // The draw calls are counted as they are recorded.
-        let mut stats = record_stats(scene, &draws, 0);
         let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
         data.write(scene.scene(), inputs, (w * s, h * s), &order)?;
+        self.record_written(cmd, (scene, &draws, instanced), t, target, data)
+    }
+
+    /// The frame of a technique without TAA once its inputs are in `data` (the records of
+    /// `draws`, in their order): the forward draw, SSAA or the deferred passes, into
+    /// `target` (checked by `check_target`); `instanced`: some run of `draws` is drawn
+    /// instanced (or the path draws every run so).
+    pub(super) fn record_written(
+        &self,
+        cmd: vk::CommandBuffer,
+        (scene, draws, instanced): (&GpuScene, &[ObjectDraw], bool),
+        t: &Technique,
+        target: &DrawTarget,
+        data: &mut FrameData,
+    ) -> Result<RecordStats> {
+        let (w, h, s) = (target.extent.width, target.extent.height, t.scale);
+        // The draw calls are counted as they are recorded.
+        let mut stats = record_stats(scene, draws, 0);
         if t.deferred {
-            stats.draw_calls = self.record_deferred(cmd, (scene, &draws), t, target, data)?;
+            stats.draw_calls = self.record_deferred(cmd, (scene, draws), t, target, data)?;
             return Ok(stats);
         }
         if s > 1 && !data.ssaa.as_ref().is_some_and(|x| x.key == (w, h, s)) {
@@ -161,14 +160,38 @@ impl Renderer {
         // The caches keep the pipelines alive for as long as the renderer lives.
         let (Some(x), Some(down)) = (ssaa, downsample) else {
             stats.draw_calls =
-                record_draw(&self.gpu, cmd, (scene, &draws), t, pipelines, data, target);
+                record_draw(&self.gpu, cmd, (scene, draws), t, pipelines, data, target);
             return Ok(stats);
         };
         let frame = (&*self.gpu, cmd);
-        let draw = (scene, &draws[..], pipelines);
+        let draw = (scene, draws, pipelines);
         stats.draw_calls = record_supersampled(frame, draw, t, (x, &down), data, target)?;
         Ok(stats)
     }
+}
+
+/// What a technique without TAA asks of a caller's target (record_inputs's refusals).
+pub(super) fn check_target(t: &Technique, target: &DrawTarget) -> Result<()> {
+    let s = t.scale;
+    if s > 1 && (target.samples != vk::SampleCountFlags::TYPE_1 || target.resolve.is_some()) {
+        return Err(EngineError::options(
+            "ssaa draws into images of its own: give it a single-sampled target without \
+                 a resolve",
+        ));
+    }
+    if t.deferred && (target.samples != vk::SampleCountFlags::TYPE_1 || !target.clear_color) {
+        return Err(EngineError::option(
+            "{pipeline} deferred shades every pixel of the target into images of its own: \
+                 give it a single-sampled target whose colour is cleared",
+        ));
+    }
+    if s > 1 && !(target.clear_color && target.clear_depth) {
+        return Err(EngineError::options(
+            "ssaa draws into images of its own and cannot draw over the target's \
+                 contents: give it a target that is cleared",
+        ));
+    }
+    Ok(())
 }
 
 /// What a recorded frame drew of `scene`: its objects, those `draws` drew (and culled, and
@@ -178,10 +201,12 @@ pub(super) fn record_stats(
     draws: &[ObjectDraw],
     draw_calls: usize,
 ) -> RecordStats {
+    // A live scene's hidden objects are neither drawn nor culled.
+    let objects = scene.scene().objects.len() - scene.hidden_count;
     RecordStats {
-        objects: scene.scene().objects.len(),
+        objects,
         drawn: draws.len(),
-        culled: scene.scene().objects.len() - draws.len(),
+        culled: objects.saturating_sub(draws.len()),
         one_sided: draws.iter().filter(|d| d.cull_back).count(),
         draw_calls,
     }

@@ -35,7 +35,7 @@ pub const MAX_LIGHTS: usize = 16;
 /// lower; the renderer checks them too).
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 /// A perspective camera.
 pub struct Camera {
     /// Where it is (world space).

@@ -113,6 +113,27 @@ impl Buffer {
         Ok(())
     }
 
+    /// Copy `data` into a mapped buffer at byte `offset`.
+    pub fn write_at<T: Copy>(&mut self, offset: usize, data: &[T]) -> Result<()> {
+        let bytes = std::mem::size_of_val(data);
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .filter(|s| offset.checked_add(bytes).is_some_and(|end| s.len() >= end))
+            .ok_or_else(|| EngineError::options("buffer is not mapped or too small"))?;
+        // SAFETY: `T: Copy` is plain data; the destination holds `bytes` bytes from `offset`
+        // (checked above) and does not overlap `data`.
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                data.as_ptr() as *const u8,
+                slice.as_mut_ptr().add(offset),
+                bytes,
+            )
+        };
+        Ok(())
+    }
+
     /// Copy `data` into the start of a mapped buffer.
     pub fn write<T: Copy>(&mut self, data: &[T]) -> Result<()> {
         let bytes = std::mem::size_of_val(data);
