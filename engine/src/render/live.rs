@@ -144,8 +144,9 @@ impl LiveScene {
 
     /// The handles of the objects it holds, in row order.
     pub fn handles(&self) -> Vec<ObjectHandle> {
+        let free: std::collections::HashSet<u32> = self.free.iter().copied().collect();
         (0..self.generations.len())
-            .filter(|&r| !self.free.contains(&(r as u32)))
+            .filter(|&r| !free.contains(&(r as u32)))
             .map(|r| ObjectHandle {
                 row: r as u32,
                 generation: self.generations[r],
@@ -190,7 +191,9 @@ impl LiveScene {
     fn row(&self, h: ObjectHandle) -> Result<usize> {
         let r = h.row as usize;
         match self.generations.get(r) {
-            Some(&g) if g == h.generation && !self.free.contains(&h.row) => Ok(r),
+            // A removed row's generation moved on (remove), so no handle names it until an add
+            // reuses it and hands out the new generation.
+            Some(&g) if g == h.generation => Ok(r),
             _ => Err(EngineError::options(format!(
                 "object handle {} (generation {}) names no object of this live scene (it was \
                  removed)",
