@@ -233,3 +233,27 @@ fn a_bad_live_change_is_one_sentence_and_changes_nothing() {
     assert_eq!(live.state(teapot).unwrap().transform, before);
     assert_eq!((live.version(), live.len()), (version, 1));
 }
+
+/// A frame in flight made for one live scene and recording another is written whole: two
+/// scenes at the same version and draw order do not share records.
+#[test]
+fn a_live_frame_recording_another_scene_is_rewritten() {
+    let h = Harness::new();
+    let r = h.renderer();
+    let o = ShadingOptions::new(Mode::Phong);
+    let prepared = Arc::new(prepare(&load_shipped("teapot"), &o, Some(SIZE)).unwrap());
+    let t = Technique::new(&o).unwrap();
+    let camera = prepared.camera.clone();
+    let mut a = LiveScene::new(r.upload(&prepared).unwrap());
+    let mut b = LiveScene::new(r.upload(&prepared).unwrap());
+    let m = Material::grey(0.5, 0.3, 20.0);
+    let first = a.handles()[0];
+    a.add(first, moved(-1.0, -1.5), m).unwrap();
+    b.add(first, moved(1.0, -1.5), m).unwrap();
+    assert_eq!(a.version(), b.version());
+    let mut f = a.frame(r).unwrap();
+    let _ = frame(r, &mut a, &t, &camera, &mut f);
+    let (img, _) = frame(r, &mut b, &t, &camera, &mut f);
+    assert_eq!(f.records_written(), 2);
+    assert_eq!(img, fresh(r, &b, &o, &camera));
+}

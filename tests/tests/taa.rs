@@ -226,6 +226,25 @@ fn every_mode_and_pipeline_accumulates() {
         let d = whole_rmse(last, plain.last().unwrap());
         println!("{} {}: taa against plain {d:.5}", o.mode, o.pipeline);
         assert!(d > 1e-5 && d < 0.05, "{} {}: {d}", o.mode, o.pipeline);
+        // And with the object spinning: the motion pass in every mode and pipeline
+        // (validation on), its last frame near the plain one of the same pose.
+        let spinning = spinning_teapot();
+        let plain = sequence(&h, &spinning, &o, FramePlan::still(3));
+        let taa = with_taa(o.clone(), Taa::default());
+        let frames = sequence(&h, &spinning, &taa, FramePlan::still(3));
+        let last = frames.last().unwrap();
+        assert!(last.radiance.iter().flatten().all(|v| v.is_finite()));
+        let d = whole_rmse(last, plain.last().unwrap());
+        println!(
+            "{} {} spinning: taa against plain {d:.5}",
+            o.mode, o.pipeline
+        );
+        assert!(
+            d > 1e-5 && d < 0.05,
+            "{} {} spinning: {d}",
+            o.mode,
+            o.pipeline
+        );
     }
 }
 

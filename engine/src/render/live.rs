@@ -59,8 +59,13 @@ struct Cull {
     order: u64,
 }
 
+/// The live scenes made so far: each one's id, so that a frame in flight made for one is
+/// rewritten whole, not patched, when it records another.
+static LIVE_SCENES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 /// A GPU scene whose objects change between frames (the module's note).
 pub struct LiveScene {
+    id: u64,
     scene: GpuScene,
     generations: Vec<u32>,
     free: Vec<u32>,
@@ -93,6 +98,7 @@ pub struct LiveFrame {
 /// `camera` on a target of `size`, in the draw order of cull `order` (the frame block, with
 /// the lights, is written every frame).
 struct Written {
+    scene: u64,
     camera: Camera,
     size: (u32, u32),
     version: u64,
@@ -113,6 +119,7 @@ impl LiveScene {
         let prepared = scene.scene().clone();
         let n = prepared.objects.len();
         LiveScene {
+            id: LIVE_SCENES.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             generations: vec![0; n],
             free: Vec::new(),
             version: 0,
@@ -530,11 +537,12 @@ impl Renderer {
         // still hold: their records alone (None: every record).
         let dirty = match &frame.written {
             Some(Written {
+                scene,
                 camera: c,
                 size: sz,
                 version: v,
                 order: o,
-            }) if c == camera && *sz == size && *o == cull.order => {
+            }) if *scene == live.id && c == camera && *sz == size && *o == cull.order => {
                 (*v >= live.log_start).then(|| {
                     // The log is in version order: the changes after v are its tail.
                     let from = live.log.partition_point(|(when, _)| when <= v);
@@ -554,6 +562,7 @@ impl Renderer {
             _ => None,
         };
         frame.written = Some(Written {
+            scene: live.id,
             camera: camera.clone(),
             size,
             version,
