@@ -118,8 +118,8 @@ impl Renderer {
         instanced: bool,
     ) -> Result<(Arc<Pipeline>, Option<Arc<Pipeline>>)> {
         // The last frame's pipelines where this one asks for the same: building a
-        // description and hashing it costs tens of microseconds a frame, most of an
-        // unchanged live frame's CPU time (render/live.rs).
+        // description and hashing it was most of an unchanged live frame's CPU time
+        // (docs/benchmarks/game-loop.md, "Live objects").
         let key = DrawMemoKey {
             options: t.options().clone(),
             formats,
