@@ -173,6 +173,13 @@ impl LiveRun<'_> {
         let camera = uploaded.scene().camera.clone();
         let mut live = LiveScene::new(uploaded);
         let handles = live.handles();
+        // Each instance in its grid cell (the scene as built has them all at its centre).
+        let place = |i: usize, lift: f64| {
+            DMat4::from_translation(self.places[i] + DVec3::new(0.0, lift, 0.0)) * self.base[i]
+        };
+        for (i, h) in handles.iter().enumerate() {
+            live.set_transform(*h, place(i, 0.0))?;
+        }
         let mut frames = [live.frame(self.renderer)?, live.frame(self.renderer)?];
         let (mut cpu, mut records) = ([Vec::new(), Vec::new()], [Vec::new(), Vec::new()]);
         let mut ignored = Vec::new();
@@ -187,11 +194,8 @@ impl LiveRun<'_> {
             let changed = f % 4 == 1;
             if changed {
                 for (i, h) in handles.iter().enumerate().step_by(args.move_every.max(1)) {
-                    let lift = DVec3::new(0.0, 0.15 * (f as f64 * 0.1 + i as f64).sin(), 0.0);
-                    live.set_transform(
-                        *h,
-                        DMat4::from_translation(self.places[i] + lift) * self.base[i],
-                    )?;
+                    let lift = 0.15 * (f as f64 * 0.1 + i as f64).sin();
+                    live.set_transform(*h, place(i, lift))?;
                 }
             }
             let cmd = slot.commands.cmd;
@@ -397,13 +401,7 @@ fn main() -> anyhow::Result<()> {
             },
             "last_frame_max_diff": max_diff,
         });
-        println!("{}", serde_json::to_string_pretty(&stats)?);
-        anisophong_samples::fail_on_validation_messages(&counts)?;
-        let mut outputs = Outputs::new();
-        if let Some(p) = &args.stats {
-            outputs.json(&stats, p)?;
-        }
-        return outputs.commit().map_err(Into::into);
+        return finish(&args, &stats, &counts, (size, last));
     }
     let (mut cpu_ms, mut gpu_ms) = (Vec::new(), Vec::new());
     let mut uploads_after_first = 0;
@@ -496,8 +494,19 @@ fn main() -> anyhow::Result<()> {
         },
         "last_frame_max_diff": max_diff,
     });
-    println!("{}", serde_json::to_string_pretty(&stats)?);
-    anisophong_samples::fail_on_validation_messages(&counts)?;
+    finish(&args, &stats, &counts, (size, last))
+}
+
+/// Print the statistics, fail on any validation message, and write `--out` (the last frame)
+/// and `--stats`, all or none.
+fn finish(
+    args: &Args,
+    stats: &serde_json::Value,
+    counts: &anisophong::vk::ValidationCounts,
+    (size, last): ((u32, u32), Vec<[f32; 4]>),
+) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(stats)?);
+    anisophong_samples::fail_on_validation_messages(counts)?;
     let mut outputs = Outputs::new();
     if let Some(p) = &args.out {
         let frame = Frame {
@@ -508,7 +517,7 @@ fn main() -> anyhow::Result<()> {
         outputs.png(&frame, p)?;
     }
     if let Some(p) = &args.stats {
-        outputs.json(&stats, p)?;
+        outputs.json(stats, p)?;
     }
     outputs.commit()?;
     Ok(())

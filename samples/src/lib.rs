@@ -91,15 +91,7 @@ impl SceneSource {
     pub fn load(&self, limits: &InputLimits) -> Result<Scene, EngineError> {
         match self {
             SceneSource::File(p) => Scene::load_with(p, limits),
-            SceneSource::Embedded(name) => {
-                let (_, text) = EMBEDDED_SCENES
-                    .iter()
-                    .find(|(n, _)| n == name)
-                    .ok_or_else(|| EngineError::Scene(format!("{name}: no embedded scene")))?;
-                let path = PathBuf::from(format!("{name}.toml (embedded)"));
-                let meshes = MeshFiles::Embedded(EMBEDDED_MODELS);
-                Scene::parse_from(text, &path, Path::new("embedded/scenes"), &meshes)
-            }
+            SceneSource::Embedded(name) => parse_embedded(name, &|text| text.to_string()),
         }
     }
 
@@ -173,16 +165,20 @@ pub fn load_scene_spinning(scene: &str, deg: f64) -> Result<Scene, EngineError> 
                 .map_err(|e| EngineError::Scene(format!("{}: {e}", p.display())))?;
             Scene::parse(&spin(&text), &p, p.parent().unwrap_or(Path::new(".")))
         }
-        SceneSource::Embedded(name) => {
-            let (_, text) = EMBEDDED_SCENES
-                .iter()
-                .find(|(n, _)| *n == name)
-                .ok_or_else(|| EngineError::Scene(format!("{name}: no embedded scene")))?;
-            let path = PathBuf::from(format!("{name}.toml (embedded)"));
-            let meshes = MeshFiles::Embedded(EMBEDDED_MODELS);
-            Scene::parse_from(&spin(text), &path, Path::new("embedded/scenes"), &meshes)
-        }
+        SceneSource::Embedded(name) => parse_embedded(name, &spin),
     }
+}
+
+/// The shipped scene `name` embedded in the binary, its text through `edit`, parsed with the
+/// embedded models.
+fn parse_embedded(name: &str, edit: &dyn Fn(&str) -> String) -> Result<Scene, EngineError> {
+    let (_, text) = EMBEDDED_SCENES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| EngineError::Scene(format!("{name}: no embedded scene")))?;
+    let path = PathBuf::from(format!("{name}.toml (embedded)"));
+    let meshes = MeshFiles::Embedded(EMBEDDED_MODELS);
+    Scene::parse_from(&edit(text), &path, Path::new("embedded/scenes"), &meshes)
 }
 
 /// A usage error: the command line itself is wrong (an unknown flag, a missing or malformed

@@ -180,14 +180,20 @@ fn live_changes_draw_what_a_fresh_upload_draws_and_write_only_what_changed() {
         assert_eq!(again.index(), added[2].index());
         assert_ne!(again, added[2]);
         live.set_visible(added[0], true).unwrap();
-        // New lights: the frame block, no record.
+        // Both frames in flight catch up on the add and the visibility (every record), then
+        // new lights: the frame block, no record.
+        let _ = frame(r, &mut live, &t, &camera, &mut frames[0]);
+        let _ = frame(r, &mut live, &t, &camera, &mut frames[1]);
         let lights = [anisophong::scene::Light::directional(
             DVec3::new(-0.4, 1.0, 0.3).normalize(),
             DVec3::new(0.9, 0.8, 0.7),
         )];
         live.set_lights(&lights).unwrap();
         let (img, _) = frame(r, &mut live, &t, &camera, &mut frames[0]);
+        assert_eq!(frames[0].records_written(), 0, "{label}: lights alone");
         assert_eq!(img, fresh(r, &live, &o, &camera), "{label}: lights");
+        let e = live.set_lights(&[lights[0]; 17]).unwrap_err().to_string();
+        assert!(e.contains("LiveScene") && e.contains("at most 16"), "{e}");
         // The camera moved: every record.
         let turned = camera.orbited(10.0);
         let (img, stats) = frame(r, &mut live, &t, &turned, &mut frames[1]);

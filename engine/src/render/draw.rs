@@ -195,14 +195,15 @@ pub(super) fn sort_draws(scene: &GpuScene, draws: &mut [ObjectDraw]) {
 }
 
 impl Renderer {
-    /// Record one frame of the renderer's own: barriers, the draw (timed), SSAA's
-    /// downsample or the deferred shading pass, TAA's resolve, and where `read_back` says
-    /// the copy into the readback buffer.
+    /// Record one frame of the renderer's own, drawing `draws` (`every_object`'s, whose
+    /// records the slot holds): barriers, the draw (timed), SSAA's downsample or the deferred
+    /// shading pass, TAA's resolve, and where `read_back` says the copy into the readback
+    /// buffer.
     pub(super) fn record_frame(
         &self,
         slot: &Slot,
         targets: &Targets,
-        scene: &GpuScene,
+        (scene, draws): (&GpuScene, &[ObjectDraw]),
         t: &Technique,
         (pipelines, post): (DrawPipelines, Option<&PostPass>),
         (taa, read_back): (Option<&TaaFrame>, bool),
@@ -211,7 +212,6 @@ impl Renderer {
         slot.commands.begin()?;
         slot.queries.reset(cmd);
         slot.pass_timestamps.set(0);
-        let draws = every_object(scene);
         let own = OwnFrame {
             targets,
             data: &slot.data,
@@ -220,7 +220,7 @@ impl Renderer {
         };
         let mut images = FrameImages::new(&self.gpu, cmd);
         let passes = (pipelines, post);
-        self.record_own((cmd, &mut images), &own, (scene, &draws), t, passes, taa)?;
+        self.record_own((cmd, &mut images), &own, (scene, draws), t, passes, taa)?;
         if read_back {
             self.record_readback((cmd, &mut images), targets, taa)?;
         }

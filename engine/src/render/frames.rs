@@ -161,10 +161,11 @@ impl FrameData {
         inputs: &FrameInputs,
         at: &[(usize, usize)],
     ) -> Result<()> {
-        for &(position, object) in at {
-            let record = interface::objects(scene, inputs, &[object]);
+        let objects: Vec<usize> = at.iter().map(|&(_, object)| object).collect();
+        let records = interface::objects(scene, inputs, &objects);
+        for (&(position, _), record) in at.iter().zip(&records) {
             let offset = position * self.object_stride as usize;
-            self.objects.write_at(offset, &record)?;
+            self.objects.write_at(offset, std::slice::from_ref(record))?;
         }
         Ok(())
     }

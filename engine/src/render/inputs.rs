@@ -81,7 +81,10 @@ impl<'a> FrameInputs<'a> {
                 })?;
             }
         }
-        self.check_lights()?;
+        if let Some(lights) = self.lights {
+            Self::check_lights(lights)
+                .map_err(|what| EngineError::options(format!("FrameInputs: {what}")))?;
+        }
         if let Some(a) = self.ambient {
             if !finite(&a.to_array()) || a.min_element() < 0.0 {
                 return bad("ambient must be finite and not negative".into());
@@ -117,57 +120,56 @@ impl<'a> FrameInputs<'a> {
         Ok(())
     }
 
-    /// The lights checked as `check` checks them (where given).
-    pub(crate) fn check_lights(&self) -> Result<()> {
-        let bad = |what: String| Err(EngineError::options(format!("FrameInputs: {what}")));
+    /// `lights` checked as `check` checks a frame's: the sentence naming the light and the
+    /// field, or Ok.
+    pub(crate) fn check_lights(lights: &[Light]) -> std::result::Result<(), String> {
+        let bad = |what: String| Err(what);
         let finite = |xs: &[f64]| xs.iter().all(|&x| (x as f32).is_finite());
-        if let Some(lights) = self.lights {
-            if lights.len() > MAX_LIGHTS {
-                return bad(format!(
-                    "lights has {} entries; the shaders hold at most {MAX_LIGHTS}",
-                    lights.len()
-                ));
+        if lights.len() > MAX_LIGHTS {
+            return bad(format!(
+                "lights has {} entries; the shaders hold at most {MAX_LIGHTS}",
+                lights.len()
+            ));
+        }
+        for (i, l) in lights.iter().enumerate() {
+            // Its position or direction, and the direction a spot's cone points.
+            let (v, direction) = match l.kind {
+                LightKind::Directional(d) => (d, Some(d)),
+                LightKind::Point(p) => (p, None),
+                LightKind::Spot(s) => (s.position, Some(s.direction)),
+            };
+            let d = direction.unwrap_or(DVec3::ZERO);
+            if !finite(&[v.to_array(), d.to_array(), l.intensity.to_array()].concat()) {
+                return bad(format!("lights[{i}] has a number beyond f32"));
             }
-            for (i, l) in lights.iter().enumerate() {
-                // Its position or direction, and the direction a spot's cone points.
-                let (v, direction) = match l.kind {
-                    LightKind::Directional(d) => (d, Some(d)),
-                    LightKind::Point(p) => (p, None),
-                    LightKind::Spot(s) => (s.position, Some(s.direction)),
-                };
-                let d = direction.unwrap_or(DVec3::ZERO);
-                if !finite(&[v.to_array(), d.to_array(), l.intensity.to_array()].concat()) {
-                    return bad(format!("lights[{i}] has a number beyond f32"));
+            if l.intensity.min_element() < 0.0 {
+                return bad(format!("lights[{i}].intensity is negative"));
+            }
+            if direction.is_some_and(|d| d.length() == 0.0) {
+                return bad(format!("lights[{i}] has a zero direction"));
+            }
+            if let LightKind::Spot(s) = l.kind {
+                if let Err((key, why)) = s.check_cone() {
+                    return bad(format!("lights[{i}].{key} {why}"));
                 }
-                if l.intensity.min_element() < 0.0 {
-                    return bad(format!("lights[{i}].intensity is negative"));
+            }
+            match (l.kind, l.falloff) {
+                (_, Falloff::None) => {}
+                (LightKind::Directional(_), _) => {
+                    return bad(format!(
+                        "lights[{i}] is directional and has a falloff (only point and \
+                         spot lights fall off)"
+                    ))
                 }
-                if direction.is_some_and(|d| d.length() == 0.0) {
-                    return bad(format!("lights[{i}] has a zero direction"));
+                (_, Falloff::InverseSquare { range: Some(r) })
+                    if !(r > 0.0 && finite(&[r])) =>
+                {
+                    return bad(format!(
+                        "lights[{i}].falloff has range {r}; it must be positive and finite \
+                         as f32"
+                    ))
                 }
-                if let LightKind::Spot(s) = l.kind {
-                    if let Err((key, why)) = s.check_cone() {
-                        return bad(format!("lights[{i}].{key} {why}"));
-                    }
-                }
-                match (l.kind, l.falloff) {
-                    (_, Falloff::None) => {}
-                    (LightKind::Directional(_), _) => {
-                        return bad(format!(
-                            "lights[{i}] is directional and has a falloff (only point and \
-                             spot lights fall off)"
-                        ))
-                    }
-                    (_, Falloff::InverseSquare { range: Some(r) })
-                        if !(r > 0.0 && finite(&[r])) =>
-                    {
-                        return bad(format!(
-                            "lights[{i}].falloff has range {r}; it must be positive and finite \
-                             as f32"
-                        ))
-                    }
-                    _ => {}
-                }
+                _ => {}
             }
         }
         Ok(())

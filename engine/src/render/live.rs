@@ -71,8 +71,8 @@ pub struct LiveScene {
     free: Vec<u32>,
     version: u64,
     /// The version of the last change of which objects there are or which are drawn (an add,
-    /// a remove, a visibility), or of the lights: a cull or a range check made since stands
-    /// but for the rows changed after it.
+    /// a remove, a visibility): a cull or a range check made since stands but for the rows
+    /// changed after it.
     set_version: u64,
     /// (version, row) of the last changes, oldest first; `log_start`: the version before the
     /// oldest kept.
@@ -189,8 +189,9 @@ impl LiveScene {
         }
     }
 
-    /// The scene's version: bumped by every change (a frame that finds it, its camera and its
-    /// lights unchanged writes no record).
+    /// The scene's version: bumped by every change of its objects (a frame that finds it and
+    /// its camera unchanged writes no record; the lights are in the frame block, written
+    /// every frame).
     pub fn version(&self) -> u64 {
         self.version
     }
@@ -209,7 +210,7 @@ impl LiveScene {
         }
     }
 
-    /// Note a change of row `r` (None: of the lights or of which objects are drawn).
+    /// Note a change of row `r` (None: of which objects there are or are drawn).
     fn changed(&mut self, r: Option<usize>) {
         self.version += 1;
         if r.is_none() {
@@ -359,15 +360,12 @@ impl LiveScene {
     /// The lights every frame shades with from now on (at most `MAX_LIGHTS`), checked as
     /// `FrameInputs::check` checks them.
     pub fn set_lights(&mut self, lights: &[Light]) -> Result<()> {
-        let camera = self.scene.scene().camera.clone();
-        let inputs = FrameInputs {
-            lights: Some(lights),
-            ..FrameInputs::camera(&camera)
-        };
-        inputs.check_lights()?;
+        FrameInputs::check_lights(lights)
+            .map_err(|e| EngineError::options(format!("LiveScene: {e}")))?;
         self.lights = lights.to_vec();
+        // The lights are in the frame block, written every frame: no record, no cull changes;
+        // the next frame checks the range again (`check_live`).
         self.lights_version += 1;
-        self.changed(None);
         Ok(())
     }
 

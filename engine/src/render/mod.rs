@@ -576,13 +576,14 @@ impl Renderer {
         let size = (key.width * key.scale, key.height * key.scale);
         // Every object the frame draws (a live scene's hidden ones left out), in the order
         // record_frame draws them.
-        let order: Vec<usize> = draw::every_object(scene).iter().map(|d| d.object).collect();
+        let draws = draw::every_object(scene);
+        let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
         s.slots[k]
             .data
             .write(prepared, &inputs(&drawn), size, &order)?;
         let cameras = (before.as_ref(), &camera);
-        let motion_pass =
-            self.sequence_motion(s, k, scene, (i, cameras, (key.width, key.height)))?;
+        let frame = (i, cameras, (key.width, key.height));
+        let motion_pass = self.sequence_motion(s, k, (scene, &draws), frame)?;
         let slot = &mut s.slots[k];
         let targets = s
             .targets
@@ -604,7 +605,7 @@ impl Renderer {
         self.record_frame(
             slot,
             targets,
-            scene,
+            (scene, &draws),
             t,
             (
                 DrawPipelines {

@@ -2,7 +2,7 @@
 //! frame before, the frame's objects are drawn once more (shaders/motion.vert, motion.frag)
 //! from the unjittered camera into a motion image of the output's size, which holds per pixel
 //! where the surface its centre sees was the frame before; taa.comp reprojects the pixels of
-//! a moved object by it, and every other pixel by the camera's motion as before. A frame where
+//! a moved object by it, and every other pixel by the camera's motion. A frame where
 //! nothing but the camera moved draws no motion pass (the resolve's push constant `motion` is
 //! 0), so such a sequence renders as it did without one.
 //!
@@ -120,8 +120,8 @@ pub(crate) fn transforms_at(scene: &PreparedScene, f: usize) -> Vec<DMat4> {
 }
 
 impl Renderer {
-    /// The motion pass of frame `i` of one of the renderer's own sequences (every object of
-    /// `scene` drawn, in the scene's order), recorded in slot `k`, seen by `cameras` (the
+    /// The motion pass of frame `i` of one of the renderer's own sequences (drawing `draws`,
+    /// `every_object`'s), recorded in slot `k`, seen by `cameras` (the
     /// frame before's, None where the frame starts TAA's history, and this one's) at `size`:
     /// where an object spins, its records written into the slot's frame data. None where no
     /// object moved.
@@ -129,7 +129,7 @@ impl Renderer {
         &self,
         st: &mut State,
         k: usize,
-        scene: &'a GpuScene,
+        (scene, draws): (&'a GpuScene, &'a [ObjectDraw]),
         (i, cameras, size): (usize, (Option<&Camera>, &Camera), (u32, u32)),
     ) -> Result<Option<MotionPass<'a>>> {
         let prepared = scene.scene();
@@ -144,7 +144,6 @@ impl Renderer {
             then: &then,
             now: &now,
         };
-        let draws = super::draw::every_object(scene);
         let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
         let data = &mut st.slots[k].data;
         let written = MotionBuffer::write(&self.gpu, &mut data.motion, Some(&m), &order)?;
@@ -160,7 +159,7 @@ impl Renderer {
         &self,
         st: &mut State,
         data: &mut super::FrameData,
-        (scene, draws): (&'a GpuScene, &[ObjectDraw]),
+        (scene, draws): (&'a GpuScene, &'a [ObjectDraw]),
         inputs: &super::FrameInputs,
         (cameras, size): ((Option<&Camera>, &Camera), (u32, u32)),
     ) -> Result<Option<MotionPass<'a>>> {
@@ -180,7 +179,7 @@ impl Renderer {
         });
         let order: Vec<usize> = draws.iter().map(|d| d.object).collect();
         let written = MotionBuffer::write(&self.gpu, &mut data.motion, moved.as_ref(), &order)?;
-        self.motion_pass(st, written, (scene, draws.to_vec()))
+        self.motion_pass(st, written, (scene, draws))
     }
 
     /// The motion pass of a frame drawing `draws` of `scene`, whose records `written` (from
@@ -190,7 +189,7 @@ impl Renderer {
         &self,
         st: &mut State,
         written: Option<(vk::DescriptorSet, vk::DescriptorSetLayout)>,
-        (scene, draws): (&'a GpuScene, Vec<ObjectDraw>),
+        (scene, draws): (&'a GpuScene, &'a [ObjectDraw]),
     ) -> Result<Option<MotionPass<'a>>> {
         let Some((set, layout)) = written else {
             return Ok(None);
@@ -245,7 +244,7 @@ pub(super) struct MotionPass<'a> {
     pub pipeline: Arc<Pipeline>,
     pub set: vk::DescriptorSet,
     pub scene: &'a GpuScene,
-    pub draws: Vec<ObjectDraw>,
+    pub draws: &'a [ObjectDraw],
 }
 
 /// Record the motion pass into `targets` (`pass`), or where there is none bring the motion
